@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(biax VERSION 0.1.0 LANGUAGES CXX)
+
+# biax: biaxial shear tests on rod assemblies — tracking, a 2D polygon DEM, calibration.
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(BIAX_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(BIAX_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(BIAX_NATIVE "Compile for this machine's CPU (-march=native); results stay bit-reproducible only on the same CPU" OFF)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(BIAX_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+
+# Where the executable looks for nothing at run time; outputs go where the user says.
+set(BIAX_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+
+add_subdirectory(common)
+add_subdirectory(tracking)
+add_subdirectory(dem)
+add_subdirectory(calibrate)
+add_subdirectory(cli)
+
+if(BIAX_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(BIAX_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,11 @@
+# biax_calibrate — see include/biax/calibrate/ for the public headers.
+file(GLOB BIAX_CALIBRATE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(BIAX_CALIBRATE_SOURCES)
+  add_library(biax_calibrate ${BIAX_CALIBRATE_SOURCES})
+  target_include_directories(biax_calibrate PUBLIC include)
+  target_link_libraries(biax_calibrate PUBLIC biax_common)
+else()
+  add_library(biax_calibrate INTERFACE)
+  target_include_directories(biax_calibrate INTERFACE include)
+  target_link_libraries(biax_calibrate INTERFACE biax_common)
+endif()

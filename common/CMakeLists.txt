@@ -1,0 +1,14 @@
+# biax_common: the small pieces every module shares — user-facing errors, atomic output files,
+# CSV tables, TOML-backed option schemas, gnuplot figures, terminal progress, run metadata.
+add_library(biax_common
+  src/error.cpp
+  src/atomic_file.cpp
+  src/csv.cpp
+  src/config.cpp
+  src/figure.cpp
+  src/progress.cpp
+  src/run_info.cpp
+)
+target_include_directories(biax_common PUBLIC include)
+target_link_libraries(biax_common PUBLIC nlohmann_json::nlohmann_json spdlog::spdlog PRIVATE PkgConfig::TOMLPP)
+target_compile_definitions(biax_common PRIVATE BIAX_VERSION="${PROJECT_VERSION}")

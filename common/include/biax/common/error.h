@@ -1,0 +1,21 @@
+#pragma once
+// User-facing errors. Every failure a user can cause (bad file, bad field, bad value) is thrown as
+// biax::Error with a one-line message that names the file, the field and what was expected; the
+// CLI catches it once, prints "biax: <message>" and exits non-zero.
+#include <stdexcept>
+#include <string>
+
+namespace biax {
+
+struct Error : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// "<file>: <field>: expected <expected>" (parts left empty are omitted).
+std::string describe_input_error(const std::string& file, const std::string& field,
+                                 const std::string& expected);
+
+[[noreturn]] void throw_input_error(const std::string& file, const std::string& field,
+                                    const std::string& expected);
+
+}  // namespace biax

@@ -1,0 +1,11 @@
+# biax_dem — see include/biax/dem/ for the public headers.
+file(GLOB BIAX_DEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(BIAX_DEM_SOURCES)
+  add_library(biax_dem ${BIAX_DEM_SOURCES})
+  target_include_directories(biax_dem PUBLIC include)
+  target_link_libraries(biax_dem PUBLIC biax_common)
+else()
+  add_library(biax_dem INTERFACE)
+  target_include_directories(biax_dem INTERFACE include)
+  target_link_libraries(biax_dem INTERFACE biax_common)
+endif()

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Installs biax's dependencies from Debian 12 packages and builds it into ./build.
+#   bash setup.sh               install what is missing, configure, build (Release)
+#   bash setup.sh --deps-only   install only
+#   BIAX_WITH_PEERS=1 bash setup.sh   also install LAMMPS, the peer used by bench/ comparisons
+# Safe to run again: it installs only what is missing and rebuilds only what changed.
+set -euo pipefail
+cd "$(dirname "$0")"
+SUDO=""
+if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
+packages=(
+  build-essential cmake ninja-build pkg-config
+  libopencv-dev libeigen3-dev libceres-dev libcgal-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
+  gnuplot-nox chromium
+)
+deps_only=0
+for arg in "$@"; do
+  case "$arg" in
+    --deps-only) deps_only=1 ;;
+    --with-peers) BIAX_WITH_PEERS=1 ;;
+    *) echo "setup.sh: unknown option '$arg' (expected --deps-only or --with-peers)" >&2; exit 2 ;;
+  esac
+done
+if [ "${BIAX_WITH_PEERS:-0}" = 1 ]; then packages+=(lammps); fi
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+else
+  echo "setup: all Debian packages present"
+fi
+[ "$deps_only" = 1 ] && exit 0
+
+jobs=$(nproc 2>/dev/null || echo 2)
+if [ ! -f build/CMakeCache.txt ]; then
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+fi
+cmake --build build -j "$jobs"
+echo "setup: built build/biax"

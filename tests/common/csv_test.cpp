@@ -1,0 +1,57 @@
+#include "biax/common/csv.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "biax/common/error.h"
+
+namespace {
+
+TEST(Csv, WriteThenReadRoundTrips) {
+  const auto dir = std::filesystem::temp_directory_path() / "biax_csv_test";
+  std::filesystem::create_directories(dir);
+  const auto path = dir / "t.csv";
+  {
+    biax::CsvWriter w(path, {"frame", "x", "label"});
+    w << 3 << 1.25 << "a,b";
+    w.end_row();
+    w << 4 << -2.5e-7 << "plain";
+    w.end_row();
+    EXPECT_FALSE(std::filesystem::exists(path));  // nothing visible before commit
+    w.commit();
+  }
+  const biax::CsvTable t = biax::read_csv(path);
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_EQ(t.integer(0, t.column("frame")), 3);
+  EXPECT_DOUBLE_EQ(t.number(1, t.column("x")), -2.5e-7);
+  EXPECT_EQ(t.rows[0][t.column("label")], "a,b");
+}
+
+TEST(Csv, UncommittedWriterLeavesNoFile) {
+  const auto path = std::filesystem::temp_directory_path() / "biax_csv_uncommitted.csv";
+  std::filesystem::remove(path);
+  {
+    biax::CsvWriter w(path, {"a"});
+    w << 1.0;
+    w.end_row();
+  }
+  EXPECT_FALSE(std::filesystem::exists(path));
+  for (const auto& entry : std::filesystem::directory_iterator(path.parent_path()))
+    EXPECT_EQ(entry.path().string().find("biax_csv_uncommitted.csv.tmp"), std::string::npos);
+}
+
+TEST(Csv, ErrorsNameFileLineAndColumn) {
+  const biax::CsvTable t = biax::parse_csv("frame,x\n0,1.5\n1,abc\n", "f.csv");
+  try {
+    (void)t.numbers("x");
+    FAIL();
+  } catch (const biax::Error& e) {
+    EXPECT_STREQ(e.what(), "f.csv:3: column 'x': expected a number, got 'abc'");
+  }
+  EXPECT_THROW((void)t.column("y"), biax::Error);
+  EXPECT_THROW(biax::parse_csv("a,b\n1\n", "g.csv"), biax::Error);
+  EXPECT_THROW(biax::parse_csv("", "h.csv"), biax::Error);
+}
+
+}  // namespace

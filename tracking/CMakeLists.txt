@@ -1,0 +1,11 @@
+# biax_tracking — see include/biax/tracking/ for the public headers.
+file(GLOB BIAX_TRACKING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(BIAX_TRACKING_SOURCES)
+  add_library(biax_tracking ${BIAX_TRACKING_SOURCES})
+  target_include_directories(biax_tracking PUBLIC include)
+  target_link_libraries(biax_tracking PUBLIC biax_common)
+else()
+  add_library(biax_tracking INTERFACE)
+  target_include_directories(biax_tracking INTERFACE include)
+  target_link_libraries(biax_tracking INTERFACE biax_common)
+endif()
