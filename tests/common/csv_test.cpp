@@ -12,6 +12,7 @@ TEST(Csv, WriteThenReadRoundTrips) {
   const auto dir = std::filesystem::temp_directory_path() / "biax_csv_test";
   std::filesystem::create_directories(dir);
   const auto path = dir / "t.csv";
+  std::filesystem::remove(path);
   {
     biax::CsvWriter w(path, {"frame", "x", "label"});
     w << 3 << 1.25 << "a,b";
