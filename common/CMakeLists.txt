@@ -8,6 +8,7 @@ add_library(biax_common
   src/figure.cpp
   src/progress.cpp
   src/run_info.cpp
+  src/particle_state.cpp
 )
 target_include_directories(biax_common PUBLIC include)
 target_link_libraries(biax_common PUBLIC nlohmann_json::nlohmann_json spdlog::spdlog PRIVATE PkgConfig::TOMLPP)

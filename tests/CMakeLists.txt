@@ -8,7 +8,6 @@ foreach(module common tracking dem calibrate)
     target_link_libraries(biax_${module}_tests PRIVATE biax_${module} GTest::gtest GTest::gtest_main OpenMP::OpenMP_CXX)
     target_compile_definitions(biax_${module}_tests PRIVATE
       BIAX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" BIAX_BINARY="$<TARGET_FILE:biax>")
-    add_dependencies(biax_${module}_tests biax)
     gtest_discover_tests(biax_${module}_tests DISCOVERY_TIMEOUT 120 WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
                          PROPERTIES LABELS ${module})
   endif()

@@ -1,0 +1,56 @@
+#include "biax/common/particle_state.h"
+
+#include <cmath>
+
+#include "biax/common/csv.h"
+#include "biax/common/error.h"
+
+namespace biax {
+
+std::vector<Point2> regular_polygon_vertices(int corners, double inscribed_radius, double angle,
+                                             double center_x, double center_y) {
+  std::vector<Point2> vertices(static_cast<std::size_t>(corners));
+  const double circumradius = inscribed_radius / std::cos(M_PI / corners);
+  for (int k = 0; k < corners; ++k) {
+    const double a = angle + (2 * k + 1) * M_PI / corners;
+    vertices[static_cast<std::size_t>(k)] = {center_x + circumradius * std::cos(a),
+                                             center_y + circumradius * std::sin(a)};
+  }
+  return vertices;
+}
+
+void write_particle_states(const std::filesystem::path& path, const std::vector<ParticleState>& states) {
+  CsvWriter w(path, {"frame", "particle", "x", "y", "angle", "corners", "inscribed_radius", "size"}, 12);
+  for (const auto& s : states) {
+    w << s.frame << s.particle << s.x << s.y << s.angle << s.corners << s.inscribed_radius << s.size;
+    w.end_row();
+  }
+  w.commit();
+}
+
+std::vector<ParticleState> read_particle_states(const std::filesystem::path& path) {
+  const CsvTable t = read_csv(path);
+  const std::size_t c_frame = t.column("frame"), c_particle = t.column("particle"), c_x = t.column("x"),
+                    c_y = t.column("y"), c_angle = t.column("angle"), c_corners = t.column("corners"),
+                    c_radius = t.column("inscribed_radius"), c_size = t.column("size");
+  std::vector<ParticleState> states(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    ParticleState& s = states[i];
+    s.frame = t.integer(i, c_frame);
+    s.particle = t.integer(i, c_particle);
+    s.x = t.number(i, c_x);
+    s.y = t.number(i, c_y);
+    s.angle = t.number(i, c_angle);
+    s.corners = static_cast<int>(t.integer(i, c_corners));
+    s.inscribed_radius = t.number(i, c_radius);
+    s.size = static_cast<int>(t.integer(i, c_size));
+    const std::string where = path.string() + ":" + std::to_string(t.line_numbers[i]);
+    if (s.corners != 0 && s.corners < 3) throw Error(where + ": column 'corners': expected 0 (disk) or >= 3, got " + std::to_string(s.corners));
+    if (!(s.inscribed_radius > 0)) throw Error(where + ": column 'inscribed_radius': expected a positive radius in m");
+    if (s.size != 0 && s.size != 1) throw Error(where + ": column 'size': expected 0 (small) or 1 (big)");
+    if (!std::isfinite(s.x) || !std::isfinite(s.y) || !std::isfinite(s.angle)) throw Error(where + ": expected finite x, y and angle");
+  }
+  return states;
+}
+
+}  // namespace biax
