@@ -1,0 +1,94 @@
+#pragma once
+// Calibration of model parameters (by default the DEM's shear modulus G) against experiments.
+//
+// Each evaluation of the model is a whole DEM run: minutes long, and noisy. The calibration is
+// therefore a sequential surrogate design (see surrogate.h for why):
+//   1. a small initial design of runs in log-parameter space, run in parallel;
+//   2. a kernel-weighted quadratic surrogate of every residual component in u = log(parameter);
+//   3. Ceres minimises the (robust) surrogate cost within the bounds -> u*;
+//   4. a confirming run at u* joins the design; back to 2 until u* moves by less than the
+//      tolerance, or the run budget is spent.
+// The uncertainty is Ceres' covariance of u* on the surrogate, scaled by the residual variance
+// and by the residuals' correlation along the strain grid (neighbouring grid points of a curve
+// are not independent measurements), then mapped to the parameter: sigma_G = G * sigma_u.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "biax/calibrate/curves.h"
+#include "biax/calibrate/residuals.h"
+#include "biax/calibrate/run_store.h"
+
+namespace biax::calibrate {
+
+struct Parameter {
+  std::string name = "shear_modulus";
+  std::string unit = "Pa";
+  double initial = 10e9;
+  double lower = 1e9, upper = 200e9;
+};
+
+struct CalibrationOptions {
+  std::vector<Parameter> parameters{Parameter{}};
+  int initial_design_runs = 3;     // for one parameter: initial/spread, initial, initial*spread
+  double initial_spread = 2.5;     // factor between design points of the first batch
+  int max_runs = 12;               // budget of model runs (per experiment set)
+  double tolerance = 0.005;        // stop when every parameter moves by less than this fraction
+  int parallel_runs = 2;           // model runs evaluated at once
+  std::string loss = "huber";      // "none", "huber", "cauchy", "soft_l1"
+  double loss_scale = 3.0;         // residual size (in sigmas) where the robust loss sets in
+  ResidualOptions residual;
+  // Throws biax::Error naming the bad field.
+  void validate() const;
+};
+
+struct RunRecord {
+  int index = 0;                  // 0-based order in which the run was requested
+  int iteration = 0;              // 0: initial design
+  std::vector<double> parameters; // natural units
+  double cost = 0;                // 0.5 * sum of squared residuals (no robust loss), all experiments
+  bool reused = false;            // loaded from the run store instead of recomputed
+  double seconds = 0;
+  std::string status = "ok";      // "ok" or "failed: <message>"
+};
+
+struct IterationRecord {
+  int iteration = 0;
+  std::vector<double> estimate;   // natural units
+  std::vector<double> sigma;      // 1-sigma, natural units
+  double surrogate_cost = 0;
+  double relative_step = 0;       // largest |change| / value against the previous estimate
+  int runs_so_far = 0;
+  int surrogate_degree = 0;
+};
+
+struct CalibrationSummary {
+  std::vector<std::string> names;
+  std::vector<double> estimate, sigma;  // natural units
+  std::vector<RunRecord> runs;
+  std::vector<IterationRecord> iterations;
+  bool converged = false;
+  bool at_bound = false;
+  std::string termination;              // why it stopped, in words
+  double residual_scale = 1;            // sqrt of the variance factor applied to the covariance
+  int residual_count = 0;
+
+  std::string BriefReport() const;
+  std::string FullReport() const;
+  nlohmann::json to_json() const;
+};
+
+// Runs the model at `parameters` (natural units) for experiment `experiment`, returning its
+// curves on the experiment's grid. Called from several threads at once; throws biax::Error when
+// a run fails (diverges).
+using ModelRun = std::function<GridCurves(const std::vector<double>& parameters, std::size_t experiment)>;
+
+// Calibrates against `experiments` (already on their grids). `store` may be null (no reuse).
+// Throws biax::Error if too few runs succeed to fit the surrogate; a budget spent before
+// convergence is not an exception: summary.converged is false and termination says so.
+CalibrationSummary calibrate(const std::vector<GridCurves>& experiments, const ModelRun& model,
+                             const CalibrationOptions& options, const RunStore* store);
+
+}  // namespace biax::calibrate

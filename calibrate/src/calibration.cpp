@@ -1,0 +1,472 @@
+#include "biax/calibrate/calibration.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include <ceres/ceres.h>
+#include <spdlog/spdlog.h>
+
+#include "biax/calibrate/surrogate.h"
+#include "biax/common/error.h"
+
+namespace biax::calibrate {
+namespace {
+
+// One surrogate residual component as a Ceres cost: r_k(u) with its exact gradient.
+class SurrogateComponent final : public ceres::CostFunction {
+ public:
+  SurrogateComponent(const Surrogate* surrogate, int component) : s_(surrogate), k_(component) {
+    set_num_residuals(1);
+    mutable_parameter_block_sizes()->push_back(s_->dimension);
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    Eigen::Map<const Eigen::VectorXd> u(parameters[0], s_->dimension);
+    const Eigen::VectorXd z = (u - s_->center) / s_->scale;
+    const int n = s_->dimension;
+    // Same basis ordering as surrogate.cpp: 1, z_i, z_i z_j (i <= j).
+    double value = s_->coefficients(0, k_);
+    Eigen::VectorXd grad = Eigen::VectorXd::Zero(n);
+    int row = 1;
+    if (s_->degree >= 1)
+      for (int i = 0; i < n; ++i, ++row) {
+        value += s_->coefficients(row, k_) * z[i];
+        grad[i] += s_->coefficients(row, k_);
+      }
+    if (s_->degree >= 2)
+      for (int i = 0; i < n; ++i)
+        for (int j = i; j < n; ++j, ++row) {
+          const double c = s_->coefficients(row, k_);
+          value += c * z[i] * z[j];
+          grad[i] += c * z[j];
+          grad[j] += c * z[i];
+        }
+    residuals[0] = value;
+    if (jacobians && jacobians[0])
+      for (int i = 0; i < n; ++i) jacobians[0][i] = grad[i] / s_->scale;
+    return true;
+  }
+
+ private:
+  const Surrogate* s_;
+  int k_;
+};
+
+ceres::LossFunction* make_loss(const std::string& name, double scale) {
+  if (name == "huber") return new ceres::HuberLoss(scale);
+  if (name == "cauchy") return new ceres::CauchyLoss(scale);
+  if (name == "soft_l1") return new ceres::SoftLOneLoss(scale);
+  return nullptr;
+}
+
+// Integrated autocorrelation factor of a residual sequence: 1 + 2 sum of positive-lag
+// autocorrelations, truncated at the first non-positive one. Neighbouring grid points of one
+// curve share the same sample's fluctuations; treating them as independent would understate the
+// uncertainty by about sqrt of this factor.
+double correlation_factor(const Eigen::VectorXd& r) {
+  const int m = static_cast<int>(r.size());
+  if (m < 4) return 1.0;
+  const double mean = r.mean();
+  const Eigen::VectorXd d = r.array() - mean;
+  const double c0 = d.squaredNorm() / m;
+  if (c0 <= 0) return 1.0;
+  double tau = 1.0;
+  for (int lag = 1; lag < m / 2; ++lag) {
+    double c = 0;
+    for (int i = 0; i + lag < m; ++i) c += d[i] * d[i + lag];
+    const double rho = c / (m * c0);
+    if (rho <= 0) break;
+    tau += 2.0 * rho;
+  }
+  return tau;
+}
+
+std::string format_parameters(const std::vector<double>& v) {
+  std::string s;
+  char buf[32];
+  for (double x : v) {
+    std::snprintf(buf, sizeof buf, "%s%.5g", s.empty() ? "" : ", ", x);
+    s += buf;
+  }
+  return s;
+}
+
+struct DesignPoint {
+  Eigen::VectorXd u;
+  Eigen::VectorXd residuals;
+  double cost = 0;
+};
+
+class Calibrator {
+ public:
+  Calibrator(const std::vector<GridCurves>& experiments, const ModelRun& model, const CalibrationOptions& options,
+             const RunStore* store)
+      : experiments_(experiments), model_(model), o_(options), store_(store), n_(static_cast<int>(options.parameters.size())) {
+    lower_.resize(n_);
+    upper_.resize(n_);
+    for (int i = 0; i < n_; ++i) {
+      lower_[i] = std::log(o_.parameters[static_cast<std::size_t>(i)].lower);
+      upper_[i] = std::log(o_.parameters[static_cast<std::size_t>(i)].upper);
+    }
+  }
+
+  CalibrationSummary run() {
+    for (const auto& p : o_.parameters) summary_.names.push_back(p.name);
+    Eigen::VectorXd estimate(n_);
+    for (int i = 0; i < n_; ++i) estimate[i] = std::log(o_.parameters[static_cast<std::size_t>(i)].initial);
+
+    evaluate(initial_design(estimate), 0);
+    if (static_cast<int>(design_.size()) < 2)
+      throw Error("calibration: only " + std::to_string(design_.size()) +
+                  " of the initial design runs succeeded; at least 2 are needed to fit a surrogate (see the failed runs above)");
+
+    // Start from the best run measured so far.
+    estimate = best_design_point();
+    Eigen::VectorXd previous = estimate;
+    for (int iteration = 1;; ++iteration) {
+      IterationRecord record;
+      record.iteration = iteration;
+      const Eigen::VectorXd optimum = solve_surrogate(estimate, record);
+      double relative_step = 0;
+      for (int i = 0; i < n_; ++i) relative_step = std::max(relative_step, std::abs(std::exp(optimum[i] - previous[i]) - 1.0));
+      record.relative_step = relative_step;
+      record.runs_so_far = static_cast<int>(summary_.runs.size());
+      summary_.iterations.push_back(record);
+      summary_.estimate = record.estimate;
+      summary_.sigma = record.sigma;
+      spdlog::info("calibration iteration {}: {} = {} (step {:.3g} %, {} runs)", iteration, summary_.names.front(),
+                   format_parameters(record.estimate), 100 * relative_step, record.runs_so_far);
+      previous = optimum;
+      estimate = optimum;
+      if (iteration > 1 && relative_step < o_.tolerance && inside_design(optimum)) {
+        summary_.converged = true;
+        summary_.termination = "converged: the estimate moved by " + format_percent(relative_step) +
+                               " < tolerance " + format_percent(o_.tolerance);
+        break;
+      }
+      if (already_in_design(optimum)) {
+        summary_.converged = true;
+        summary_.termination = "converged: the surrogate optimum coincides with a run already in the design";
+        break;
+      }
+      if (static_cast<int>(summary_.runs.size()) >= o_.max_runs) {
+        summary_.termination = "run budget of " + std::to_string(o_.max_runs) +
+                               " spent before convergence (last step " + format_percent(relative_step) +
+                               "); raise calibration.max_runs — finished runs are reused";
+        break;
+      }
+      evaluate({optimum}, iteration);
+    }
+    for (int i = 0; i < n_; ++i) {
+      const double margin = 1e-3;
+      if (std::log(summary_.estimate[static_cast<std::size_t>(i)]) < lower_[i] + margin ||
+          std::log(summary_.estimate[static_cast<std::size_t>(i)]) > upper_[i] - margin)
+        summary_.at_bound = true;
+    }
+    if (summary_.at_bound) summary_.termination += " (an estimate sits at its bound: widen the bounds)";
+    return summary_;
+  }
+
+ private:
+  static std::string format_percent(double fraction) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3g %%", 100 * fraction);
+    return buf;
+  }
+
+  std::vector<Eigen::VectorXd> initial_design(const Eigen::VectorXd& center) const {
+    // One parameter: centre and +/- k steps of log(spread); several: centre and +/- one step
+    // along each axis, as many as initial_design_runs allows (at least 2n+1 for a quadratic).
+    const double step = std::log(o_.initial_spread);
+    std::vector<Eigen::VectorXd> points{center};
+    for (int k = 1; static_cast<int>(points.size()) < std::max(o_.initial_design_runs, 2); ++k)
+      for (int i = 0; i < n_ && static_cast<int>(points.size()) < std::max(o_.initial_design_runs, 2); ++i)
+        for (int sign : {-1, 1}) {
+          if (static_cast<int>(points.size()) >= std::max(o_.initial_design_runs, 2)) break;
+          Eigen::VectorXd u = center;
+          u[i] = std::clamp(u[i] + sign * k * step, lower_[i], upper_[i]);
+          points.push_back(u);
+        }
+    return points;
+  }
+
+  std::vector<double> natural(const Eigen::VectorXd& u) const {
+    std::vector<double> p(static_cast<std::size_t>(n_));
+    for (int i = 0; i < n_; ++i) p[static_cast<std::size_t>(i)] = std::exp(u[i]);
+    return p;
+  }
+
+  bool already_in_design(const Eigen::VectorXd& u) const {
+    for (const auto& d : design_)
+      if ((d.u - u).cwiseAbs().maxCoeff() < 1e-9) return true;
+    return false;
+  }
+
+  // True when u lies within the span of the design in every parameter: an optimum outside it is
+  // an extrapolation of the surrogate and needs a run there before it can be trusted.
+  bool inside_design(const Eigen::VectorXd& u) const {
+    const double slack = 1e-6;
+    for (int i = 0; i < n_; ++i) {
+      double lo = design_.front().u[i], hi = lo;
+      for (const auto& d : design_) {
+        lo = std::min(lo, d.u[i]);
+        hi = std::max(hi, d.u[i]);
+      }
+      if (u[i] < lo - slack || u[i] > hi + slack) return false;
+    }
+    return true;
+  }
+
+  Eigen::VectorXd best_design_point() const {
+    const DesignPoint* best = &design_.front();
+    for (const auto& d : design_)
+      if (d.cost < best->cost) best = &d;
+    return best->u;
+  }
+
+  // Runs every point for every experiment, `parallel_runs` at a time, reusing stored runs.
+  void evaluate(const std::vector<Eigen::VectorXd>& points, int iteration) {
+    struct Job {
+      std::size_t point, experiment;
+      GridCurves curves;
+      std::string error;
+      bool reused = false;
+      double seconds = 0;
+    };
+    std::vector<Job> jobs;
+    for (std::size_t p = 0; p < points.size(); ++p)
+      for (std::size_t e = 0; e < experiments_.size(); ++e) jobs.push_back({p, e, {}, {}, false, 0});
+    std::atomic<std::size_t> next{0};
+    auto worker = [&] {
+      for (std::size_t j; (j = next.fetch_add(1)) < jobs.size();) {
+        Job& job = jobs[j];
+        const std::vector<double> parameters = natural(points[job.point]);
+        const auto start = std::chrono::steady_clock::now();
+        try {
+          if (store_) {
+            if (auto stored = store_->load(parameters, job.experiment)) {
+              job.curves = std::move(*stored);
+              job.reused = true;
+              continue;
+            }
+          }
+          job.curves = model_(parameters, job.experiment);
+          job.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          if (store_) store_->save(parameters, job.experiment, job.curves, job.seconds);
+        } catch (const std::exception& e) {
+          job.error = e.what();
+        }
+      }
+    };
+    const int threads = std::max(1, std::min<int>(o_.parallel_runs, static_cast<int>(jobs.size())));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& t : pool) t.join();
+
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      RunRecord record;
+      record.index = static_cast<int>(summary_.runs.size());
+      record.iteration = iteration;
+      record.parameters = natural(points[p]);
+      record.reused = true;
+      std::vector<double> residuals;
+      for (const Job& job : jobs) {
+        if (job.point != p) continue;
+        record.seconds += job.seconds;
+        record.reused = record.reused && job.reused;
+        if (!job.error.empty()) {
+          record.status = "failed: " + job.error;
+          continue;
+        }
+        const auto r = residual_vector(job.curves, experiments_[job.experiment], o_.residual);
+        residuals.insert(residuals.end(), r.begin(), r.end());
+      }
+      if (record.status == "ok") {
+        DesignPoint d;
+        d.u = points[p];
+        d.residuals = Eigen::Map<const Eigen::VectorXd>(residuals.data(), static_cast<Eigen::Index>(residuals.size()));
+        d.cost = 0.5 * d.residuals.squaredNorm();
+        record.cost = d.cost;
+        design_.push_back(std::move(d));
+      } else {
+        spdlog::warn("calibration run {} at {} {}", record.index, format_parameters(record.parameters), record.status);
+      }
+      summary_.runs.push_back(record);
+    }
+  }
+
+  Eigen::VectorXd solve_surrogate(const Eigen::VectorXd& around, IterationRecord& record) {
+    // Bandwidth: wide enough that the quadratic's basis (p points) carries weight >= ~0.8, so
+    // the fit is local around the estimate and far runs of the first design stop biasing it;
+    // never below 5 % in the parameter, so close confirming runs do not make it interpolate noise.
+    const int p = basis_size(n_, 2);
+    std::vector<double> distances;
+    for (const auto& d : design_) distances.push_back((d.u - around).norm());
+    std::sort(distances.begin(), distances.end());
+    const std::size_t k = std::min<std::size_t>(distances.size() - 1, static_cast<std::size_t>(p - 1));
+    const double bandwidth = std::max(0.05, 1.5 * distances[k]);
+    std::vector<Eigen::VectorXd> us, rs;
+    for (const auto& d : design_) {
+      us.push_back(d.u);
+      rs.push_back(d.residuals);
+    }
+    surrogate_ = fit_surrogate(us, rs, around, bandwidth);
+    record.surrogate_degree = surrogate_.degree;
+
+    // Trust region: the design's span plus one initial step, within the user's bounds.
+    const double step = std::log(o_.initial_spread);
+    Eigen::VectorXd lo = us.front(), hi = us.front();
+    for (const auto& u : us) {
+      lo = lo.cwiseMin(u);
+      hi = hi.cwiseMax(u);
+    }
+    Eigen::VectorXd u = around;
+    ceres::Problem::Options problem_options;
+    problem_options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+    problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    ceres::Problem problem(problem_options);
+    const int m = surrogate_.residual_count();
+    for (int c = 0; c < m; ++c)
+      problem.AddResidualBlock(new SurrogateComponent(&surrogate_, c), make_loss(o_.loss, o_.loss_scale), u.data());
+    for (int i = 0; i < n_; ++i) {
+      problem.SetParameterLowerBound(u.data(), i, std::max(lower_[i], lo[i] - step));
+      problem.SetParameterUpperBound(u.data(), i, std::min(upper_[i], hi[i] + step));
+    }
+    ceres::Solver::Options solver_options;
+    solver_options.linear_solver_type = ceres::DENSE_QR;
+    solver_options.max_num_iterations = 200;
+    solver_options.function_tolerance = 1e-12;
+    solver_options.parameter_tolerance = 1e-12;
+    solver_options.logging_type = ceres::SILENT;
+    ceres::Solver::Summary solver_summary;
+    ceres::Solve(solver_options, &problem, &solver_summary);
+    record.surrogate_cost = solver_summary.final_cost;
+
+    // Covariance of u on the surrogate (J^T J)^-1, scaled by the residual variance and the
+    // residuals' correlation along the grid.
+    const Eigen::VectorXd r = surrogate_.evaluate(u);
+    const double dof = std::max(1, m - n_);
+    const double variance_factor = std::max(r.squaredNorm() / dof, 1e-12) * correlation_factor(r);
+    summary_.residual_scale = std::sqrt(variance_factor);
+    summary_.residual_count = m;
+    std::vector<double> sigma_u(static_cast<std::size_t>(n_), std::numeric_limits<double>::quiet_NaN());
+    ceres::Covariance::Options covariance_options;
+    covariance_options.algorithm_type = ceres::DENSE_SVD;
+    covariance_options.null_space_rank = -1;
+    ceres::Covariance covariance(covariance_options);
+    std::vector<std::pair<const double*, const double*>> blocks{{u.data(), u.data()}};
+    if (covariance.Compute(blocks, &problem)) {
+      Eigen::MatrixXd cov(n_, n_);
+      covariance.GetCovarianceBlock(u.data(), u.data(), cov.data());
+      for (int i = 0; i < n_; ++i) sigma_u[static_cast<std::size_t>(i)] = std::sqrt(std::max(0.0, cov(i, i) * variance_factor));
+    }
+    record.estimate = natural(u);
+    record.sigma.resize(static_cast<std::size_t>(n_));
+    for (int i = 0; i < n_; ++i)
+      record.sigma[static_cast<std::size_t>(i)] = record.estimate[static_cast<std::size_t>(i)] * sigma_u[static_cast<std::size_t>(i)];
+    return u;
+  }
+
+  const std::vector<GridCurves>& experiments_;
+  const ModelRun& model_;
+  const CalibrationOptions& o_;
+  const RunStore* store_;
+  int n_;
+  Eigen::VectorXd lower_, upper_;
+  std::vector<DesignPoint> design_;
+  Surrogate surrogate_;
+  CalibrationSummary summary_;
+};
+
+}  // namespace
+
+void CalibrationOptions::validate() const {
+  if (parameters.empty()) throw Error("calibration: parameters: expected at least one parameter to fit");
+  for (const auto& p : parameters) {
+    const std::string where = "calibration: parameter '" + p.name + "'";
+    if (!(p.lower > 0) || !(p.upper > p.lower))
+      throw Error(where + ": expected 0 < lower < upper (the fit is in log space)");
+    if (!(p.initial >= p.lower && p.initial <= p.upper))
+      throw Error(where + ": initial: expected a value within [lower, upper]");
+  }
+  if (initial_design_runs < 2) throw Error("calibration: initial_design_runs: expected at least 2");
+  if (!(initial_spread > 1)) throw Error("calibration: initial_spread: expected a factor > 1");
+  if (max_runs < initial_design_runs)
+    throw Error("calibration: max_runs: expected at least initial_design_runs (" + std::to_string(initial_design_runs) + ")");
+  if (!(tolerance > 0)) throw Error("calibration: tolerance: expected a positive fraction");
+  if (parallel_runs < 1) throw Error("calibration: parallel_runs: expected at least 1");
+  if (loss != "none" && loss != "huber" && loss != "cauchy" && loss != "soft_l1")
+    throw Error("calibration: loss: expected one of none, huber, cauchy, soft_l1, got '" + loss + "'");
+  if (!(loss_scale > 0)) throw Error("calibration: loss_scale: expected a positive number of sigmas");
+  residual.validate();
+}
+
+CalibrationSummary calibrate(const std::vector<GridCurves>& experiments, const ModelRun& model,
+                             const CalibrationOptions& options, const RunStore* store) {
+  options.validate();
+  if (experiments.empty()) throw Error("calibration: expected at least one experiment");
+  Calibrator calibrator(experiments, model, options, store);
+  return calibrator.run();
+}
+
+std::string CalibrationSummary::BriefReport() const {
+  std::ostringstream out;
+  out << "Calibration " << (converged ? "converged" : "did not converge") << " after " << runs.size() << " runs, "
+      << iterations.size() << " iterations:";
+  char buf[128];
+  for (std::size_t i = 0; i < estimate.size(); ++i) {
+    std::snprintf(buf, sizeof buf, " %s = %.4g +/- %.2g", names[i].c_str(), estimate[i], sigma[i]);
+    out << buf;
+  }
+  out << " (" << termination << ")";
+  return out.str();
+}
+
+std::string CalibrationSummary::FullReport() const {
+  std::ostringstream out;
+  out << BriefReport() << "\n\nRuns\n  #  iter  status  cost  reused  seconds  parameters\n";
+  char buf[256];
+  for (const auto& r : runs) {
+    std::snprintf(buf, sizeof buf, "%3d  %4d  %-6s  %10.4g  %-3s  %8.1f  ", r.index, r.iteration,
+                  r.status == "ok" ? "ok" : "failed", r.cost, r.reused ? "yes" : "no", r.seconds);
+    out << buf << format_parameters(r.parameters) << "\n";
+  }
+  out << "\nIterations\n  iter  runs  degree  surrogate_cost  step_%  estimate +/- sigma\n";
+  for (const auto& it : iterations) {
+    std::snprintf(buf, sizeof buf, "%6d  %4d  %6d  %14.5g  %6.3f  ", it.iteration, it.runs_so_far, it.surrogate_degree,
+                  it.surrogate_cost, 100 * it.relative_step);
+    out << buf << format_parameters(it.estimate) << " +/- " << format_parameters(it.sigma) << "\n";
+  }
+  std::snprintf(buf, sizeof buf, "\nresidual scale %.3g over %d residuals\n", residual_scale, residual_count);
+  out << buf;
+  return out.str();
+}
+
+nlohmann::json CalibrationSummary::to_json() const {
+  nlohmann::json j;
+  j["converged"] = converged;
+  j["at_bound"] = at_bound;
+  j["termination"] = termination;
+  j["residual_scale"] = residual_scale;
+  j["parameters"] = nlohmann::json::object();
+  for (std::size_t i = 0; i < names.size(); ++i) j["parameters"][names[i]] = {{"value", estimate[i]}, {"sigma", sigma[i]}};
+  j["runs"] = nlohmann::json::array();
+  for (const auto& r : runs)
+    j["runs"].push_back({{"index", r.index}, {"iteration", r.iteration}, {"parameters", r.parameters}, {"cost", r.cost},
+                         {"reused", r.reused}, {"seconds", r.seconds}, {"status", r.status}});
+  j["iterations"] = nlohmann::json::array();
+  for (const auto& it : iterations)
+    j["iterations"].push_back({{"iteration", it.iteration}, {"estimate", it.estimate}, {"sigma", it.sigma},
+                               {"surrogate_cost", it.surrogate_cost}, {"relative_step", it.relative_step},
+                               {"runs_so_far", it.runs_so_far}, {"surrogate_degree", it.surrogate_degree}});
+  return j;
+}
+
+}  // namespace biax::calibrate

@@ -1,0 +1,232 @@
+// The calibration on a cheap analytic stand-in for the DEM: curves whose shape depends on G the
+// way a Hertzian assembly's does (initial stiffness ~ G^(1/3) through the strain scale), with
+// added noise in the "experiment" and in every "run", so the known optimum must be found through
+// the noise, as it must with real DEM runs.
+#include "biax/calibrate/calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <cstdio>
+#include <random>
+
+#include "biax/calibrate/surrogate.h"
+#include "biax/common/error.h"
+
+namespace biax::calibrate {
+namespace {
+
+constexpr double kTrueG = 26e9;
+
+// Mobilisation strain of the stand-in: a stiffer material mobilises its strength sooner.
+double strain_scale(double G) { return 0.02 * std::cbrt(10e9 / G); }
+
+// `sample_seed` plays the packing: the same seed gives the same fluctuations along the curve
+// (as the same DEM packing does), `jitter_seed` adds the small run-to-run chaos that a change of
+// G causes in a DEM run even on the same packing.
+GridCurves stand_in(double G, const std::vector<double>& grid, unsigned sample_seed, double noise,
+                    unsigned jitter_seed = 0, double jitter = 0.0) {
+  std::mt19937 rng(sample_seed), jitter_rng(jitter_seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  GridCurves g;
+  g.eps_s = grid;
+  // Correlated noise (an AR(1) walk with unit variance), like a sample's own fluctuations.
+  double walk_q = 0, walk_v = 0, walk_r = 0;
+  for (double e : grid) {
+    const double x = e / strain_scale(G);
+    walk_q = 0.8 * walk_q + 0.6 * gauss(rng) + jitter * gauss(jitter_rng);
+    walk_v = 0.8 * walk_v + 0.6 * gauss(rng) + jitter * gauss(jitter_rng);
+    walk_r = 0.8 * walk_r + 0.6 * gauss(rng) + jitter * gauss(jitter_rng);
+    g.q_over_p.push_back(0.45 * (1 - std::exp(-x)) + 0.1 * x * std::exp(-x) + noise * 0.02 * walk_q);
+    g.eps_v.push_back(0.004 * (1 - std::exp(-x)) - 0.15 * e + noise * 0.002 * walk_v);
+    g.r_m_deg.push_back(40.0 * e * std::pow(G / 10e9, 0.1) + noise * 0.5 * walk_r);
+  }
+  return g;
+}
+
+unsigned jitter_seed_of(double G) { return static_cast<unsigned>(std::fmod(G / 1e6, 1e6)) + 17u; }
+
+// The calibrator's runs: its own packing seed, plus a jitter of 5 % of the sample noise.
+ModelRun stand_in_model(const std::vector<double>& grid, unsigned packing_seed, std::atomic<int>* calls = nullptr,
+                        double noise = 1.0) {
+  return [grid, packing_seed, calls, noise](const std::vector<double>& p, std::size_t) {
+    if (calls) ++*calls;
+    return stand_in(p[0], grid, packing_seed, noise, jitter_seed_of(p[0]), 0.03);
+  };
+}
+
+TEST(Surrogate, ReproducesAQuadraticExactly) {
+  // r(u) = (1 + 2(u-1) - 3(u-1)^2, 0.5 u): degree 2 fits it exactly from any 3+ points.
+  std::vector<Eigen::VectorXd> us, rs;
+  for (double u : {-1.0, 0.3, 1.1, 2.5}) {
+    us.push_back(Eigen::VectorXd::Constant(1, u));
+    Eigen::VectorXd r(2);
+    r << 1 + 2 * (u - 1) - 3 * (u - 1) * (u - 1), 0.5 * u;
+    rs.push_back(r);
+  }
+  const Surrogate s = fit_surrogate(us, rs, Eigen::VectorXd::Constant(1, 0.7), 2.0);
+  EXPECT_EQ(s.degree, 2);
+  Eigen::MatrixXd jac;
+  const Eigen::VectorXd at = s.evaluate(Eigen::VectorXd::Constant(1, 1.6), &jac);
+  EXPECT_NEAR(at[0], 1 + 2 * 0.6 - 3 * 0.36, 1e-10);
+  EXPECT_NEAR(at[1], 0.8, 1e-10);
+  EXPECT_NEAR(jac(0, 0), 2 - 6 * 0.6, 1e-9);
+  EXPECT_NEAR(jac(1, 0), 0.5, 1e-9);
+}
+
+TEST(Calibration, SamePackingSeedRecoversWithinTwoPercent) {
+  const auto grid = make_grid(0.005, 0.30, 60);
+  for (unsigned seed : {11u, 12u, 13u, 14u, 15u}) {
+    const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, seed, 1.0)};
+    std::atomic<int> calls{0};
+    CalibrationOptions options;
+    options.parameters.front().initial = 8e9;  // a factor 3 away from the truth
+    const CalibrationSummary summary = calibrate(experiment, stand_in_model(grid, seed, &calls), options, nullptr);
+    SCOPED_TRACE(summary.FullReport());
+    EXPECT_TRUE(summary.converged);
+    EXPECT_LE(static_cast<int>(summary.runs.size()), 12);
+    EXPECT_EQ(calls.load(), static_cast<int>(summary.runs.size()));
+    // Same packing: only the run jitter separates model and experiment.
+    EXPECT_LT(std::abs(summary.estimate[0] / kTrueG - 1), 0.02) << "seed " << seed;
+    EXPECT_LT(std::abs(summary.estimate[0] - kTrueG), 3 * summary.sigma[0]) << "seed " << seed;
+  }
+}
+
+TEST(Calibration, OtherPackingSeedGivesAnHonestInterval) {
+  // The experiment's sample and the calibration's sample differ: the mismatch is a whole sample's
+  // fluctuation, which the residual scaling and the grid-correlation factor must carry into sigma.
+  // At full stand-in noise (q/p fluctuating by 0.02 between samples) the curves pin G only to tens
+  // of percent; what must hold is that sigma says so.
+  const auto grid = make_grid(0.005, 0.30, 60);
+  int covered_1sigma = 0, covered_2sigma = 0, trials = 0;
+  for (unsigned seed = 100; seed < 120; ++seed, ++trials) {
+    const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, seed, 1.0)};
+    const CalibrationSummary summary = calibrate(experiment, stand_in_model(grid, 7u), CalibrationOptions{}, nullptr);
+    SCOPED_TRACE(summary.FullReport());
+    EXPECT_LE(static_cast<int>(summary.runs.size()), 12);
+    const double error = std::abs(summary.estimate[0] - kTrueG);
+    covered_1sigma += error < summary.sigma[0];
+    covered_2sigma += error < 2 * summary.sigma[0];
+  }
+  std::printf("coverage: 1 sigma %d of %d, 2 sigma %d of %d\n", covered_1sigma, trials, covered_2sigma, trials);
+  // An honest 1-sigma interval covers the truth in ~68 % of samples: with 20 samples, fewer than
+  // 9 covered (binomial p < 0.01 if the coverage were really 68 %) means sigma is too small.
+  EXPECT_GE(covered_1sigma, 9) << covered_1sigma << " of " << trials;
+  EXPECT_GE(covered_2sigma, 16) << covered_2sigma << " of " << trials;
+}
+
+TEST(Calibration, OtherPackingSeedWithinTenPercentWhenSamplesAgreeClosely) {
+  // Sample-to-sample fluctuation of q/p of 0.005 (a quarter of the test above): G to 10 %.
+  const auto grid = make_grid(0.005, 0.30, 60);
+  for (unsigned seed = 200; seed < 210; ++seed) {
+    const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, seed, 0.25)};
+    const CalibrationSummary summary =
+        calibrate(experiment, stand_in_model(grid, 7u, nullptr, 0.25), CalibrationOptions{}, nullptr);
+    SCOPED_TRACE(summary.FullReport());
+    EXPECT_LE(static_cast<int>(summary.runs.size()), 12);
+    EXPECT_LT(std::abs(summary.estimate[0] / kTrueG - 1), 0.10) << "seed " << seed;
+  }
+}
+
+TEST(Calibration, NoiseFreeRecoveryIsTight) {
+  const auto grid = make_grid(0.005, 0.30, 60);
+  const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, 1u, 0.0)};
+  const ModelRun model = [&](const std::vector<double>& p, std::size_t) { return stand_in(p[0], grid, 1u, 0.0); };
+  CalibrationOptions options;
+  options.parameters.front().initial = 60e9;
+  const CalibrationSummary summary = calibrate(experiment, model, options, nullptr);
+  SCOPED_TRACE(summary.FullReport());
+  ASSERT_TRUE(summary.converged);
+  // Without noise only the surrogate's quadratic approximation and the tolerance limit accuracy.
+  EXPECT_LT(std::abs(summary.estimate[0] / kTrueG - 1), 0.01);
+}
+
+TEST(Calibration, StoredRunsAreReusedNotRecomputed) {
+  const auto dir = std::filesystem::temp_directory_path() / "biax_calibration_store_test";
+  std::filesystem::remove_all(dir);
+  const auto grid = make_grid(0.005, 0.30, 40);
+  const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, 99u, 1.0)};
+  std::atomic<int> calls{0};
+  const ModelRun model = stand_in_model(grid, 3u, &calls);
+  const RunStore store(dir, "stand-in v1");
+  CalibrationOptions options;
+  const auto first = calibrate(experiment, model, options, &store);
+  const int first_calls = calls.exchange(0);
+  EXPECT_GT(first_calls, 0);
+  const auto second = calibrate(experiment, model, options, &store);
+  EXPECT_EQ(calls.load(), 0);  // every run came from the store
+  EXPECT_DOUBLE_EQ(second.estimate[0], first.estimate[0]);
+  for (const auto& r : second.runs) EXPECT_TRUE(r.reused);
+  // A different context (model configuration) must not reuse them.
+  const RunStore other(dir, "stand-in v2");
+  (void)calibrate(experiment, model, options, &other);
+  EXPECT_GT(calls.load(), 0);
+}
+
+TEST(Calibration, BudgetTooSmallSaysSo) {
+  const auto grid = make_grid(0.005, 0.30, 40);
+  const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, 5u, 1.0)};
+  const ModelRun model = stand_in_model(grid, 3u);
+  CalibrationOptions options;
+  options.parameters.front().initial = 2e9;
+  options.max_runs = 3;
+  const auto summary = calibrate(experiment, model, options, nullptr);
+  EXPECT_FALSE(summary.converged);
+  EXPECT_NE(summary.termination.find("run budget of 3 spent"), std::string::npos) << summary.termination;
+}
+
+TEST(Calibration, FailingRunsAreReportedAndTooManyAreFatal) {
+  const auto grid = make_grid(0.005, 0.30, 40);
+  const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, 5u, 0.0)};
+  const ModelRun diverging = [&](const std::vector<double>&, std::size_t) -> GridCurves {
+    throw Error("run diverged: kinetic energy exploded at step 1200");
+  };
+  try {
+    (void)calibrate(experiment, diverging, CalibrationOptions{}, nullptr);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("initial design runs succeeded"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Calibration, OptionsAreValidatedByName) {
+  CalibrationOptions o;
+  o.max_runs = 1;
+  EXPECT_THROW(o.validate(), Error);
+  o = CalibrationOptions{};
+  o.parameters.front().lower = -1;
+  try {
+    o.validate();
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("shear_modulus"), std::string::npos);
+  }
+  o = CalibrationOptions{};
+  o.loss = "square";
+  EXPECT_THROW(o.validate(), Error);
+  o = CalibrationOptions{};
+  o.residual.sigma_eps_v = 0;
+  EXPECT_THROW(o.validate(), Error);
+}
+
+TEST(Curves, ResampleChecksCoverage) {
+  Curves c;
+  c.eps_s = {0.0, 0.1, 0.2};
+  c.q_over_p = {0.0, 0.4, 0.5};
+  c.eps_v = {0, 0.001, 0.0};
+  c.r_m_deg = {0, 2, 4};
+  const auto g = resample(c, make_grid(0.05, 0.15, 3), "exp");
+  EXPECT_NEAR(g.q_over_p[0], 0.2, 1e-12);
+  EXPECT_NEAR(g.q_over_p[2], 0.45, 1e-12);
+  try {
+    (void)resample(c, make_grid(0.05, 0.30, 6), "exp.csv");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("exp.csv: eps_s: expected the data to cover the grid"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace biax::calibrate
