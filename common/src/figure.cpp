@@ -76,7 +76,7 @@ FigureFiles write_figure(const std::filesystem::path& dir, const std::string& st
   if (uses_y2) gp << "set y2label '" << escape(spec.y2label) << "'\nset y2tics\nset ytics nomirror\n";
   if (spec.log_x) gp << "set logscale x\n";
   if (spec.log_y) gp << "set logscale y\n";
-  gp << "set grid\nset key best\n";
+  gp << "set grid\nset key top left box opaque\n";
   for (const auto& line : spec.extra_commands) gp << line << "\n";
   gp << "plot_all = \"";
   std::ostringstream plot;

@@ -1,0 +1,80 @@
+#include "biax/calibrate/validation.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "biax/common/error.h"
+
+namespace biax::calibrate {
+
+void ValidationOptions::validate() const {
+  if (!(cs_window_start >= 0 && cs_window_end > cs_window_start))
+    throw Error("validation: cs_window_start, cs_window_end: expected 0 <= start < end");
+  for (auto [value, name] : {std::pair{tolerance_cs_q_over_p, "tolerance_cs_q_over_p"},
+                             {tolerance_final_eps_v, "tolerance_final_eps_v"},
+                             {tolerance_r_m_at_20, "tolerance_r_m_at_20"},
+                             {tolerance_rms_q_over_p, "tolerance_rms_q_over_p"},
+                             {tolerance_rms_eps_v, "tolerance_rms_eps_v"},
+                             {tolerance_rms_r_m_deg, "tolerance_rms_r_m_deg"}})
+    if (!(value > 0)) throw Error(std::string("validation: ") + name + ": expected a positive tolerance");
+}
+
+CurveMetrics curve_metrics(const Curves& c, const ValidationOptions& o, const std::string& source) {
+  if (c.eps_s.size() < 2) throw Error(source + ": expected a shear curve with at least two points");
+  if (c.eps_s.back() < o.cs_window_end - 1e-9)
+    throw Error(source + ": eps_s: expected the test to reach the end of the critical-state window (" +
+                std::to_string(o.cs_window_end) + "), it ends at " + std::to_string(c.eps_s.back()));
+  CurveMetrics m;
+  double sum_q = 0, sum_v = 0;
+  int count = 0;
+  for (std::size_t i = 0; i < c.eps_s.size(); ++i)
+    if (c.eps_s[i] >= o.cs_window_start - 1e-12 && c.eps_s[i] <= o.cs_window_end + 1e-12) {
+      sum_q += c.q_over_p[i];
+      sum_v += c.eps_v[i];
+      ++count;
+    }
+  if (count == 0) throw Error(source + ": no point inside the critical-state window");
+  m.cs_q_over_p = sum_q / count;
+  m.cs_eps_v = sum_v / count;
+  m.final_eps_v = c.eps_v.back();
+  const GridCurves at20 = resample(c, {0.20}, source);
+  m.r_m_at_20 = at20.r_m_deg[0];
+  return m;
+}
+
+ValidationResult compare_curves(const Curves& exp, const Curves& sim, const ValidationOptions& o) {
+  o.validate();
+  const CurveMetrics me = curve_metrics(exp, o, "experiment");
+  const CurveMetrics ms = curve_metrics(sim, o, "simulation");
+  ValidationResult result;
+  auto add = [&](std::string name, std::string unit, double e, double s, double tol, bool relative) {
+    Metric m{std::move(name), std::move(unit), e, s, 0, tol, relative, false};
+    m.difference = relative ? (s - e) / std::abs(e) : s - e;
+    m.pass = std::abs(m.difference) <= tol;
+    result.metrics.push_back(m);
+  };
+  add("critical-state q/p", "-", me.cs_q_over_p, ms.cs_q_over_p, o.tolerance_cs_q_over_p, true);
+  add("final eps_v", "-", me.final_eps_v, ms.final_eps_v, o.tolerance_final_eps_v, false);
+  add("r_m at eps_s = 20 %", "deg", me.r_m_at_20, ms.r_m_at_20, o.tolerance_r_m_at_20, true);
+
+  // Whole curves: RMS difference over the grid both cover.
+  const double first = std::max(exp.eps_s.front(), sim.eps_s.front());
+  const double last = std::min(exp.eps_s.back(), sim.eps_s.back());
+  const auto grid = make_grid(first, last, 100);
+  const GridCurves ge = resample(exp, grid, "experiment"), gs = resample(sim, grid, "simulation");
+  auto rms = [](const std::vector<double>& a, const std::vector<double>& b) {
+    double s = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
+    return std::sqrt(s / static_cast<double>(a.size()));
+  };
+  auto add_rms = [&](std::string name, std::string unit, double value, double tol) {
+    result.metrics.push_back({std::move(name), std::move(unit), 0, 0, value, tol, false, value <= tol});
+  };
+  add_rms("RMS of q/p curve", "-", rms(ge.q_over_p, gs.q_over_p), o.tolerance_rms_q_over_p);
+  add_rms("RMS of eps_v curve", "-", rms(ge.eps_v, gs.eps_v), o.tolerance_rms_eps_v);
+  add_rms("RMS of r_m curve", "deg", rms(ge.r_m_deg, gs.r_m_deg), o.tolerance_rms_r_m_deg);
+  result.pass = std::all_of(result.metrics.begin(), result.metrics.end(), [](const Metric& m) { return m.pass; });
+  return result;
+}
+
+}  // namespace biax::calibrate

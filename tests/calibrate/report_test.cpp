@@ -1,0 +1,74 @@
+// The HTML report is opened in headless Chromium (Debian's package, installed by setup.sh) and
+// must lay out every figure it announces.
+#include "biax/calibrate/report.h"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <regex>
+
+#include "biax/common/figure.h"
+
+namespace biax::calibrate {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string run_capture(const std::string& command) {
+  std::array<char, 4096> buffer{};
+  std::string out;
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
+  if (!pipe) return out;
+  while (fgets(buffer.data(), static_cast<int>(buffer.size()), pipe.get())) out += buffer.data();
+  return out;
+}
+
+std::string chromium_dom(const fs::path& html) {
+  const fs::path profile = fs::temp_directory_path() / "biax_chromium_profile";
+  return run_capture("timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+                     "--disable-background-networking --disable-component-update --disable-sync --user-data-dir='" +
+                     profile.string() + "' --dump-dom 'file://" + fs::absolute(html).string() + "' 2>/dev/null");
+}
+
+TEST(HtmlReport, EscapesText) { EXPECT_EQ(html_escape("a<b & \"c\">"), "a&lt;b &amp; &quot;c&quot;&gt;"); }
+
+TEST(HtmlReport, RendersEveryFigureInChromium) {
+  if (std::system("command -v chromium >/dev/null 2>&1") != 0) GTEST_SKIP() << "chromium not installed (setup.sh installs it)";
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) GTEST_SKIP() << "gnuplot not installed (setup.sh installs it)";
+  const fs::path dir = fs::temp_directory_path() / "biax_report_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  HtmlReport report("Calibration report (test)");
+  report.paragraph("G = 2.6e10 +/- 1e9 Pa <unescaped?>");
+  report.table({"metric", "value", "pass"}, {{"q/p", "0.41", "yes"}, {"eps_v", "0.02", "no"}}, {"pass", "fail"});
+  for (int k = 0; k < 3; ++k) {
+    PlotSpec spec;
+    spec.title = "curve " + std::to_string(k);
+    spec.xlabel = "eps_s";
+    spec.ylabel = "q/p";
+    PlotSeries s;
+    s.title = "series";
+    for (int i = 0; i <= 20; ++i) {
+      s.x.push_back(i * 0.015);
+      s.y.push_back(0.4 * (1 - std::exp(-i / (3.0 + k))));
+    }
+    spec.series.push_back(s);
+    const FigureFiles files = write_figure(dir, "fig" + std::to_string(k), spec);
+    ASSERT_TRUE(files.rendered);
+    report.figure(files.svg, "figure " + std::to_string(k));
+  }
+  report.write(dir / "report.html");
+  const std::string dom = chromium_dom(dir / "report.html");
+  ASSERT_FALSE(dom.empty()) << "chromium produced no DOM";
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(dom, m, std::regex("data-figures-rendered=\"(\\d+)\""))) << dom.substr(0, 500);
+  EXPECT_EQ(std::stoi(m[1].str()), report.figure_count());
+  EXPECT_NE(dom.find("&lt;unescaped?&gt;"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace biax::calibrate
