@@ -1,0 +1,84 @@
+#pragma once
+// The biaxial test's configuration (SPEC "The DEM model"): sample, material, loading, numerics
+// and output. Every key has a default from SPEC; `biax simulate --print-config` lists them with
+// units, a TOML file and `--set key=value` override them, and the values in force are written
+// next to every output (config.toml, summary.json).
+#include <string>
+#include <vector>
+
+#include "biax/common/config.h"
+
+namespace biax::dem {
+
+struct BiaxialConfig {
+  // [sample]
+  std::string shape = "disk";        // "disk" or "polygon"
+  int corners = 6;                   // polygon corners (shape = "polygon")
+  double big_diameter = 0.010;       // m, inscribed diameter of the big rods
+  double small_diameter = 0.006;     // m
+  double big_mass_fraction = 0.4;    // big:small = 2:3 by mass
+  long long particle_count = 0;      // 0: as many as fill the box at the target void ratio;
+                                     // > 0: this many, and the box is scaled (same aspect) to hold them
+  double box_width = 0.35;           // m, inner box at the end of generation
+  double box_height = 0.35;          // m
+  double target_void_ratio = 0.2;    // generation target (voids / solids, 2D areas)
+  double corner_rounding = 0.02;     // x inscribed radius, contact rounding of polygon corners
+  long long seed = 1;                // packing seed
+
+  // [material]
+  double density = 2710;             // kg/m^3
+  double shear_modulus = 26e9;       // Pa
+  double poisson_ratio = 0.3;
+  double friction = 0.2;             // particle-particle
+  double wall_friction = 0.2;        // particle-wall
+  double damping = 0.2;              // local (Cundall) damping
+  double thickness = 1.0;            // m, prism thickness for mass and stress
+
+  // [loading]
+  double sigma3 = 39.2e3;                  // Pa, confining pressure
+  double final_shear_strain = 0.30;        // eps_s at the end of shear
+  double axial_strain_rate = 0;            // 1/s; 0: the largest rate with I <= max_inertial_number
+  double max_inertial_number = 1e-3;       // quasi-static bound on I = rate d sqrt(rho/p)
+  double isotropic_tolerance = 0.01;       // relative stress error accepted at the end of compression
+  double unbalanced_force_tolerance = 1e-3;  // unbalanced-force ratio accepted at equilibrium
+  double servo_relaxation = 0.5;           // fraction of the force error a servo removes per step
+  double generation_friction = 0.0;        // friction during radius expansion
+
+  // [numerics]
+  double time_step = 0;              // s; 0: automatic from the Hertz stiffness
+  double time_step_safety = 0.8;     // fraction of the stable time step used
+  int threads = 0;                   // 0: all cores
+
+  // [output]
+  double history_interval = 0.001;   // eps_s between history rows
+  std::vector<double> snapshot_strains{0.0, 0.075, 0.15, 0.20, 0.225, 0.24, 0.30};
+  double checkpoint_minutes = 3.0;   // wall-clock interval between checkpoints
+  bool vtk = true;                   // write VTK snapshots beside the state files
+  bool figures = true;               // render gnuplot figures and maps at the end
+  double cs_window_start = 0.20;     // eps_s window over which critical-state means are taken
+  double cs_window_end = 0.30;
+
+  // Cross-field checks the schema cannot express; throws biax::Error naming the key.
+  void validate(const std::string& source = "configuration") const;
+};
+
+// Binds every key ("sample.shape", "loading.sigma3", ...) to `config`'s fields; the values at
+// binding time are the documented defaults.
+void bind_biaxial_config(ConfigSchema& schema, BiaxialConfig& config);
+
+// Loads defaults, then the TOML file (if not empty), then the overrides, then validates.
+BiaxialConfig load_biaxial_config(const std::string& toml_path, const std::vector<std::string>& overrides);
+
+// Number of particles of each class that fill the box at the target void ratio with the mass mix
+// (equal density: mass fraction = area fraction). Returns {small, big}.
+std::pair<long long, long long> particle_counts(const BiaxialConfig& config);
+
+// Inner box {width, height} of the generated sample: the configured box, or with
+// particle_count > 0 the box of the same aspect ratio whose area holds the particles at the
+// target void ratio.
+std::pair<double, double> sample_box(const BiaxialConfig& config);
+
+// Area of one particle's cross-section (disk or regular polygon) by inscribed diameter.
+double cross_section_area(const BiaxialConfig& config, double inscribed_diameter);
+
+}  // namespace biax::dem

@@ -1,0 +1,118 @@
+#include "biax/dem/biaxial_config.h"
+
+#include <cmath>
+
+#include "biax/common/error.h"
+
+namespace biax::dem {
+
+void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
+  s.add("sample.shape", &c.shape, "-", "rod cross-section").choices({"disk", "polygon"});
+  s.add("sample.corners", &c.corners, "-", "corners of the regular polygons (shape = polygon)").range(3, 200);
+  s.add("sample.big_diameter", &c.big_diameter, "m", "inscribed diameter of the big rods").positive();
+  s.add("sample.small_diameter", &c.small_diameter, "m", "inscribed diameter of the small rods").positive();
+  s.add("sample.big_mass_fraction", &c.big_mass_fraction, "-", "mass fraction of big rods (2:3 big:small -> 0.4)")
+      .range(0, 1, false, false);
+  s.add("sample.particle_count", &c.particle_count, "-", "number of rods; 0 fills the box at the target void ratio")
+      .non_negative();
+  s.add("sample.box_width", &c.box_width, "m", "inner width of the box").positive();
+  s.add("sample.box_height", &c.box_height, "m", "inner height of the box").positive();
+  s.add("sample.target_void_ratio", &c.target_void_ratio, "-", "void ratio reached by radius expansion").positive();
+  s.add("sample.corner_rounding", &c.corner_rounding, "-", "polygon corner rounding radius / inscribed radius")
+      .range(0, 0.5);
+  s.add("sample.seed", &c.seed, "-", "seed of the random packing").non_negative();
+
+  s.add("material.density", &c.density, "kg/m^3", "particle density").positive();
+  s.add("material.shear_modulus", &c.shear_modulus, "Pa", "shear modulus G of the Hertz-Mindlin law").positive();
+  s.add("material.poisson_ratio", &c.poisson_ratio, "-", "Poisson's ratio").range(0, 0.5, true, false);
+  s.add("material.friction", &c.friction, "-", "particle-particle friction coefficient").non_negative();
+  s.add("material.wall_friction", &c.wall_friction, "-", "particle-wall friction coefficient").non_negative();
+  s.add("material.damping", &c.damping, "-", "local (Cundall) damping coefficient").range(0, 1, true, false);
+  s.add("material.thickness", &c.thickness, "m", "prism thickness for mass and stress (1 m as the 2D code; 0.05 for the rods)")
+      .positive();
+
+  s.add("loading.sigma3", &c.sigma3, "Pa", "confining pressure").positive();
+  s.add("loading.final_shear_strain", &c.final_shear_strain, "-", "deviatoric strain eps_s at the end of shear")
+      .range(0, 1, false, true);
+  s.add("loading.axial_strain_rate", &c.axial_strain_rate, "1/s", "axial strain rate of shear; 0 = from max_inertial_number")
+      .non_negative();
+  s.add("loading.max_inertial_number", &c.max_inertial_number, "-", "quasi-static bound on I = rate d sqrt(rho/p)")
+      .positive();
+  s.add("loading.isotropic_tolerance", &c.isotropic_tolerance, "-", "relative stress error accepted after compression")
+      .positive();
+  s.add("loading.unbalanced_force_tolerance", &c.unbalanced_force_tolerance, "-",
+        "unbalanced-force ratio accepted at equilibrium").positive();
+  s.add("loading.servo_relaxation", &c.servo_relaxation, "-", "fraction of a servo's force error removed per step")
+      .range(0, 1, false, true);
+  s.add("loading.generation_friction", &c.generation_friction, "-", "friction during radius expansion").non_negative();
+
+  s.add("numerics.time_step", &c.time_step, "s", "time step; 0 = automatic from the Hertz stiffness").non_negative();
+  s.add("numerics.time_step_safety", &c.time_step_safety, "-", "fraction of the stable time step used")
+      .range(0, 1, false, true);
+  s.add("numerics.threads", &c.threads, "-", "OpenMP threads; 0 = all cores").non_negative();
+
+  s.add("output.history_interval", &c.history_interval, "-", "eps_s between rows of history.csv").positive();
+  s.add("output.snapshot_strains", &c.snapshot_strains, "-", "eps_s values of the snapshots (VTK and state files)")
+      .range(0, 1);
+  s.add("output.checkpoint_minutes", &c.checkpoint_minutes, "min", "wall-clock time between checkpoints").positive();
+  s.add("output.vtk", &c.vtk, "-", "write VTK snapshots for ParaView");
+  s.add("output.figures", &c.figures, "-", "render figures and particle maps at the end");
+  s.add("output.cs_window_start", &c.cs_window_start, "-", "eps_s where the critical-state window starts").range(0, 1);
+  s.add("output.cs_window_end", &c.cs_window_end, "-", "eps_s where the critical-state window ends").range(0, 1);
+}
+
+void BiaxialConfig::validate(const std::string& source) const {
+  if (small_diameter >= big_diameter)
+    throw Error(source + ": key 'sample.small_diameter': expected less than sample.big_diameter");
+  if (cs_window_end <= cs_window_start)
+    throw Error(source + ": key 'output.cs_window_end': expected greater than output.cs_window_start");
+  if (cs_window_start >= final_shear_strain)
+    throw Error(source + ": key 'output.cs_window_start': expected below loading.final_shear_strain");
+  if (big_diameter > 0.25 * std::min(box_width, box_height))
+    throw Error(source + ": key 'sample.big_diameter': expected at most a quarter of the box size");
+}
+
+BiaxialConfig load_biaxial_config(const std::string& toml_path, const std::vector<std::string>& overrides) {
+  BiaxialConfig config;
+  ConfigSchema schema;
+  bind_biaxial_config(schema, config);
+  if (!toml_path.empty()) schema.load_file(toml_path);
+  for (const auto& o : overrides) schema.apply_override(o);
+  schema.validate(toml_path.empty() ? "configuration" : toml_path);
+  config.validate(toml_path.empty() ? "configuration" : toml_path);
+  return config;
+}
+
+double cross_section_area(const BiaxialConfig& c, double inscribed_diameter) {
+  const double r = 0.5 * inscribed_diameter;
+  if (c.shape == "disk") return M_PI * r * r;
+  // Regular Nc-gon of inscribed radius r: area = Nc r^2 tan(pi/Nc).
+  return c.corners * r * r * std::tan(M_PI / c.corners);
+}
+
+std::pair<long long, long long> particle_counts(const BiaxialConfig& c) {
+  const double a_big = cross_section_area(c, c.big_diameter);
+  const double a_small = cross_section_area(c, c.small_diameter);
+  // Same density: mass fractions are area fractions. Solids area = box area / (1 + e).
+  const double solids = c.box_width * c.box_height / (1.0 + c.target_void_ratio);
+  if (c.particle_count > 0) {
+    // Keep the mass mix: n_big a_big / (n_big a_big + n_small a_small) = f.
+    const double f = c.big_mass_fraction;
+    const double ratio = (f / a_big) / ((1 - f) / a_small);  // n_big / n_small
+    const long long small = std::llround(c.particle_count / (1 + ratio));
+    return {small, c.particle_count - small};
+  }
+  const long long big = std::llround(c.big_mass_fraction * solids / a_big);
+  const long long small = std::llround((1 - c.big_mass_fraction) * solids / a_small);
+  return {small, big};
+}
+
+std::pair<double, double> sample_box(const BiaxialConfig& c) {
+  if (c.particle_count <= 0) return {c.box_width, c.box_height};
+  const auto [small, big] = particle_counts(c);
+  const double solids = small * cross_section_area(c, c.small_diameter) + big * cross_section_area(c, c.big_diameter);
+  const double scale = std::sqrt(solids * (1 + c.target_void_ratio) / (c.box_width * c.box_height));
+  return {c.box_width * scale, c.box_height * scale};
+}
+
+}  // namespace biax::dem
