@@ -35,6 +35,7 @@ set(BIAX_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 add_subdirectory(common)
 add_subdirectory(tracking)
 add_subdirectory(dem)
+add_subdirectory(biaxial)
 add_subdirectory(calibrate)
 add_subdirectory(cli)
 

@@ -26,8 +26,8 @@ std::string html_escape(const std::string& text) {
 HtmlReport::HtmlReport(std::string title) : title_(std::move(title)) {}
 
 void HtmlReport::heading(const std::string& text, int level) {
-  const std::string tag = "h" + std::to_string(std::clamp(level, 1, 4));
-  body_ += "<" + tag + ">" + html_escape(text) + "</" + tag + ">\n";
+  const char digit = static_cast<char>('0' + std::clamp(level, 1, 4));
+  body_.append("<h").append(1, digit).append(">").append(html_escape(text)).append("</h").append(1, digit).append(">\n");
 }
 
 void HtmlReport::paragraph(const std::string& text) { body_ += "<p>" + html_escape(text) + "</p>\n"; }

@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace biax::dem {
+namespace biax::biaxial {
 
 struct HistoryRow {
   long long step = 0;
@@ -53,4 +53,4 @@ std::vector<std::filesystem::path> write_history_figures(const std::filesystem::
 
 nlohmann::json to_json(const CriticalStateMeans& cs);
 
-}  // namespace biax::dem
+}  // namespace biax::biaxial

@@ -1,4 +1,4 @@
-#include "biax/dem/biaxial_history.h"
+#include "biax/biaxial/history.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include "biax/common/error.h"
 #include "biax/common/figure.h"
 
-namespace biax::dem {
+namespace biax::biaxial {
 namespace {
 
 struct Column {
@@ -159,4 +159,4 @@ nlohmann::json to_json(const CriticalStateMeans& cs) {
           {"r_m", cs.r_m}};
 }
 
-}  // namespace biax::dem
+}  // namespace biax::biaxial

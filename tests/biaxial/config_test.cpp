@@ -1,4 +1,4 @@
-#include "biax/dem/biaxial_config.h"
+#include "biax/biaxial/config.h"
 
 #include <gtest/gtest.h>
 
@@ -7,9 +7,9 @@
 
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
-#include "biax/dem/biaxial_history.h"
+#include "biax/biaxial/history.h"
 
-namespace biax::dem {
+namespace biax::biaxial {
 namespace {
 
 std::string error_of(const std::string& toml, const std::vector<std::string>& overrides = {}) {
@@ -102,4 +102,4 @@ TEST(BiaxialHistory, CsvRoundTrip) {
 }
 
 }  // namespace
-}  // namespace biax::dem
+}  // namespace biax::biaxial

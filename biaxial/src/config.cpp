@@ -1,10 +1,10 @@
-#include "biax/dem/biaxial_config.h"
+#include "biax/biaxial/config.h"
 
 #include <cmath>
 
 #include "biax/common/error.h"
 
-namespace biax::dem {
+namespace biax::biaxial {
 
 void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
   s.add("sample.shape", &c.shape, "-", "rod cross-section").choices({"disk", "polygon"});
@@ -115,4 +115,4 @@ std::pair<double, double> sample_box(const BiaxialConfig& c) {
   return {c.box_width * scale, c.box_height * scale};
 }
 
-}  // namespace biax::dem
+}  // namespace biax::biaxial

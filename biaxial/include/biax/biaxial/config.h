@@ -8,7 +8,7 @@
 
 #include "biax/common/config.h"
 
-namespace biax::dem {
+namespace biax::biaxial {
 
 struct BiaxialConfig {
   // [sample]
@@ -81,4 +81,4 @@ std::pair<double, double> sample_box(const BiaxialConfig& config);
 // Area of one particle's cross-section (disk or regular polygon) by inscribed diameter.
 double cross_section_area(const BiaxialConfig& config, double inscribed_diameter);
 
-}  // namespace biax::dem
+}  // namespace biax::biaxial
