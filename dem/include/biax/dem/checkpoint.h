@@ -1,0 +1,25 @@
+#pragma once
+// Checkpoints: the whole world in a binary file (magic "BIAXDEM1", format version, sizes, every
+// array including the neighbour list and the contact history, and an FNV-1a 64 checksum), written
+// atomically. A world loaded from it continues bit-identically to one that never stopped.
+#include <filesystem>
+
+#include "biax/dem/integrator.h"
+#include "biax/dem/world.h"
+
+namespace biax::dem {
+
+inline constexpr int kCheckpointVersion = 1;
+
+void save_checkpoint(const World& world, const std::filesystem::path& path);
+// Throws biax::Error naming the file for a missing file, wrong magic/version, truncation or a
+// checksum mismatch.
+World load_checkpoint(const std::filesystem::path& path);
+
+// Steps `steps` steps, saving a checkpoint to `path` every `interval` steps (and at the end) only
+// while the run is stable: a run that goes unstable stops with the diagnostic and leaves the last
+// good checkpoint in place.
+StepSummary step_with_checkpoints(World& world, long long steps, const std::filesystem::path& path,
+                                  long long interval);
+
+}  // namespace biax::dem

@@ -1,0 +1,48 @@
+#pragma once
+// Measurements of a world after a step (or compute_forces): boundary stresses, the Love–Weber
+// average stress from the contacts, energies, the unbalanced-force ratio, coordination numbers and
+// the void ratio. Compression positive throughout (SPEC "Definitions").
+#include "biax/dem/world.h"
+
+namespace biax::dem {
+
+struct Stress2 {
+  double xx = 0, yy = 0, xy = 0, yx = 0;  // Pa
+};
+
+// Normal stress on one wall: its compressive normal force / (length x thickness).
+double wall_stress(const World& world, int wall, double length);
+
+// The four-wall box (walls 0..3 in make_box_walls order): geometry and boundary stresses, each
+// the mean of the two opposite walls, sigma_xx over the current height, sigma_yy over the width.
+struct BoxMeasure {
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0, width = 0, height = 0;  // m
+  double sigma_xx = 0, sigma_yy = 0;                            // Pa
+  double sigma_left = 0, sigma_right = 0, sigma_bottom = 0, sigma_top = 0;
+};
+BoxMeasure measure_box(const World& world);
+
+// Love–Weber: sigma_ij = 1 / (A t) sum_c f_i^c l_j^c over particle-particle contacts (f the force
+// on `second`, l the branch vector first -> second) and wall contacts (f the wall's force on the
+// particle, l from the particle centroid to the contact point, with the sign that makes
+// compression positive). In static equilibrium it equals the boundary stress over the same area.
+Stress2 love_weber_stress(const World& world, double area);
+
+double kinetic_energy(const World& world);  // J, translational + rotational, half-step velocities
+
+// mean |net force| over free particles / mean |contact force| over contacts (pairs and walls).
+double unbalanced_force_ratio(const World& world);
+
+struct Coordination {
+  long long contacts = 0;   // Nc: particle-particle contacts (a two-point face contact is ONE)
+  int particles = 0;        // Np
+  int zero = 0, one = 0;    // N0, N1: particles with 0 / 1 particle-particle contact
+  double z_mechanical = 0;  // Z^m = (2 Nc - N1) / (Np - N0 - N1)
+  double z_mean = 0;        // 2 Nc / Np
+};
+Coordination coordination(const World& world);
+
+double solid_area(const World& world);                          // m^2, sum of particle areas
+double void_ratio(const World& world, double container_area);   // (A - A_s) / A_s
+
+}  // namespace biax::dem

@@ -1,0 +1,245 @@
+// Contact forces of one step: pair kernel (particle-particle), wall contacts, gather.
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "biax/dem/narrow_phase.h"
+#include "world_internal.h"
+
+namespace biax::dem::detail {
+namespace {
+
+// Below this many particles per thread a step runs on fewer threads.
+constexpr std::size_t kParticlesPerThread = 256;
+
+
+PolygonView polygon_view(const World& w, std::size_t i) {
+  const int off = w.vertex_offset[i];
+  return {w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, {w.x[i], w.y[i]}};
+}
+
+Manifold collide_pair(const World& w, std::size_t i, std::size_t j) {
+  const bool pi = w.vertex_offset[i + 1] > w.vertex_offset[i], pj = w.vertex_offset[j + 1] > w.vertex_offset[j];
+  const Vec2 ci{w.x[i], w.y[i]}, cj{w.x[j], w.y[j]};
+  if (!pi && !pj) return collide_disks(ci, w.radius[i], cj, w.radius[j]);
+  if (!pi) return collide_disk_polygon(ci, w.radius[i], polygon_view(w, j));
+  if (!pj) {
+    Manifold m = collide_disk_polygon(cj, w.radius[j], polygon_view(w, i));
+    m.normal = -m.normal;  // reported from j to i; the pair's normal goes from i to j
+    return m;
+  }
+  const double tol = kReferenceFaceTolerance * std::min(w.radius[i], w.radius[j]);
+  return collide_polygons(polygon_view(w, i), polygon_view(w, j), tol);
+}
+
+// The pair's single contact from its manifold (contact_law.h): deepest overlap and the force
+// centre weighted by overlap^1.5.
+inline void resolve_manifold(const Manifold& m, double& overlap, Vec2& centre) {
+  if (m.count == 1) {
+    overlap = m.points[0].overlap;
+    centre = m.points[0].point;
+    return;
+  }
+  const double d0 = m.points[0].overlap, d1 = m.points[1].overlap;
+  const double w0 = d0 * std::sqrt(d0), w1 = d1 * std::sqrt(d1);
+  overlap = std::max(d0, d1);
+  centre = (1.0 / (w0 + w1)) * (w0 * m.points[0].point + w1 * m.points[1].point);
+}
+
+struct LawResult {
+  double fn, fs, kn;
+};
+
+// Hertz–Mindlin on one contact; `shear` is the history (force along t on body B).
+inline LawResult apply_law(const HertzMindlin& law, double r_eff, double overlap, double shear, double vt, double dt,
+                           double mu) {
+  const double root = std::sqrt(r_eff * overlap);
+  const double fn = law.normal_factor * root * overlap;
+  const double ks = law.tangential_factor * std::cbrt(r_eff * fn);
+  double fs = shear - ks * vt * dt;
+  const double cap = mu * fn;
+  fs = std::clamp(fs, -cap, cap);
+  return {fn, fs, 1.5 * law.normal_factor * root};
+}
+
+}  // namespace
+
+int thread_count(const World& w) {
+  // Small worlds run serially: a parallel region costs more than their whole step. The results do
+  // not depend on the thread count, so this changes nothing but speed.
+  const int wanted = w.options.threads > 0 ? w.options.threads : omp_get_max_threads();
+  return std::max(1, std::min<int>(wanted, static_cast<int>(w.size() / kParticlesPerThread)));
+}
+
+void outlines_kernel(World& w) {
+  if (w.all_disks) return;
+  const long long n = static_cast<long long>(w.size());
+#pragma omp for schedule(static)
+  for (long long ii = 0; ii < n; ++ii) {
+    const std::size_t i = static_cast<std::size_t>(ii);
+    const int off = w.vertex_offset[i], cnt = w.vertex_offset[i + 1] - off;
+    if (!cnt) continue;
+    const Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
+    const double c = std::cos(w.angle[i]), sn = std::sin(w.angle[i]);
+    const Vec2 x{w.x[i], w.y[i]};
+    for (int k = 0; k < cnt; ++k) {
+      w.world_vertices[static_cast<std::size_t>(off + k)] = x + rotate(s.vertices[static_cast<std::size_t>(k)], c, sn);
+      w.world_normals[static_cast<std::size_t>(off + k)] = rotate(s.normals[static_cast<std::size_t>(k)], c, sn);
+    }
+  }
+}
+
+void pair_kernel(World& w, bool commit, double& max_ratio) {
+  const long long m = static_cast<long long>(w.neighbours.first.size());
+  const double dt = w.dt, mu = w.material.friction_particle;
+  const HertzMindlin law = w.law;
+  PairContacts& c = w.pairs;
+  const std::uint32_t* first = w.neighbours.first.data();
+  const std::uint32_t* second = w.neighbours.second.data();
+  const double *x = w.x.data(), *y = w.y.data(), *vx = w.vx.data(), *vy = w.vy.data(), *om = w.omega.data(),
+               *rad = w.radius.data();
+  double local_max = 0;
+#pragma omp for schedule(static) nowait
+  for (long long p = 0; p < m; ++p) {
+    const std::size_t i = first[p], j = second[p];
+    Manifold man;
+    if (w.all_disks) {
+      // Disk fast path: the manifold of collide_disks inline, rejecting distant pairs early.
+      const double dx = x[j] - x[i], dy = y[j] - y[i], reach = rad[i] + rad[j];
+      const double d2 = dx * dx + dy * dy;
+      if (d2 < reach * reach) {
+        const double dist = std::sqrt(d2);
+        man.count = 1;
+        man.normal = dist > 0 ? Vec2{dx / dist, dy / dist} : Vec2{1, 0};
+        man.points[0].overlap = reach - dist;
+        man.points[0].point = Vec2{x[i], y[i]} + (rad[i] - 0.5 * man.points[0].overlap) * man.normal;
+      }
+    } else {
+      man = collide_pair(w, i, j);
+    }
+    if (man.count == 0) {
+      if (commit) c.shear[p] = 0;
+      c.points[p] = 0;
+      c.normal_force[p] = c.fx[p] = c.fy[p] = c.torque_first[p] = c.torque_second[p] = c.stiffness[p] = c.overlap[p] = 0;
+      continue;
+    }
+    double overlap;
+    Vec2 cp;
+    resolve_manifold(man, overlap, cp);
+    const Vec2 n = man.normal, t = perp(n);
+    const Vec2 ra{cp.x - x[i], cp.y - y[i]}, rb{cp.x - x[j], cp.y - y[j]};
+    const Vec2 vrel = Vec2{vx[j], vy[j]} + cross(om[j], rb) - Vec2{vx[i], vy[i]} - cross(om[i], ra);
+    const double r_eff = rad[i] * rad[j] / (rad[i] + rad[j]);
+    const LawResult f = apply_law(law, r_eff, overlap, c.shear[p], dot(vrel, t), dt, mu);
+    const Vec2 force = f.fn * n + f.fs * t;  // on j
+    if (commit) c.shear[p] = f.fs;
+    c.points[p] = static_cast<std::uint8_t>(man.count);
+    c.normal_force[p] = f.fn;
+    c.stiffness[p] = f.kn;
+    c.overlap[p] = overlap;
+    c.nx[p] = n.x;
+    c.ny[p] = n.y;
+    c.cx[p] = cp.x;
+    c.cy[p] = cp.y;
+    c.fx[p] = force.x;
+    c.fy[p] = force.y;
+    c.torque_first[p] = -cross(ra, force);
+    c.torque_second[p] = cross(rb, force);
+    local_max = std::max(local_max, overlap / std::min(rad[i], rad[j]));
+  }
+#pragma omp critical(biax_dem_max_overlap)
+  max_ratio = std::max(max_ratio, local_max);
+#pragma omp barrier
+}
+
+void wall_contacts(World& w, bool commit, double& max_ratio) {
+  const std::size_t n = w.size();
+  WallContacts& wc = w.wall_contacts;
+  for (std::size_t k = 0; k < w.walls.size(); ++k)
+    for (std::uint32_t i : wc.candidates[k]) {
+      w.wall_fx[i] = w.wall_fy[i] = w.wall_torque[i] = 0;
+      w.wall_contact_count[i] = 0;
+    }
+  const double dt = w.dt, mu = w.material.friction_wall;
+  for (std::size_t k = 0; k < w.walls.size(); ++k) {
+    Wall& wall = w.walls[k];
+    wall.force = {};
+    wall.normal_force = wall.contact_stiffness = 0;
+    wall.contact_count = 0;
+    for (std::uint32_t i : wc.candidates[k]) {
+      const std::size_t idx = k * n + i;
+      const Vec2 c{w.x[i], w.y[i]};
+      Manifold man;
+      if (w.vertex_offset[i + 1] > w.vertex_offset[i]) {
+        const int off = w.vertex_offset[i];
+        const PolygonView view{w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, c};
+        man = collide_polygon_wall(view, wall);
+      } else {
+        man = collide_disk_wall(c, w.radius[i], wall);
+      }
+      if (man.count == 0) {
+        if (commit) wc.shear[idx] = 0;
+        wc.points[idx] = 0;
+        wc.normal_force[idx] = wc.tangential_force[idx] = 0;
+        continue;
+      }
+      double overlap;
+      Vec2 cp;
+      resolve_manifold(man, overlap, cp);
+      const Vec2 nrm = man.normal, t = perp(nrm);  // particle -> wall
+      const Vec2 r = cp - c;
+      const Vec2 vrel = wall.velocity * wall.normal - (Vec2{w.vx[i], w.vy[i]} + cross(w.omega[i], r));
+      const LawResult f = apply_law(w.law, w.radius[i], overlap, wc.shear[idx], dot(vrel, t), dt, mu);
+      const Vec2 on_wall = f.fn * nrm + f.fs * t;
+      if (commit) wc.shear[idx] = f.fs;
+      wc.points[idx] = static_cast<std::uint8_t>(man.count);
+      wc.normal_force[idx] = f.fn;
+      wc.tangential_force[idx] = f.fs;
+      wc.cx[idx] = cp.x;
+      wc.cy[idx] = cp.y;
+      w.wall_fx[i] -= on_wall.x;
+      w.wall_fy[i] -= on_wall.y;
+      w.wall_torque[i] -= cross(r, on_wall);
+      ++w.wall_contact_count[i];
+      wall.force = wall.force + on_wall;
+      wall.normal_force += f.fn;
+      wall.contact_stiffness += f.kn;
+      ++wall.contact_count;
+      max_ratio = std::max(max_ratio, overlap / w.radius[i]);
+    }
+  }
+}
+
+void gather_kernel(World& w) {
+  const long long n = static_cast<long long>(w.size());
+  const PairContacts& c = w.pairs;
+  const double gx = w.options.gravity.x, gy = w.options.gravity.y;
+#pragma omp for schedule(static)
+  for (long long ii = 0; ii < n; ++ii) {
+    const std::size_t i = static_cast<std::size_t>(ii);
+    double fx = 0, fy = 0, tq = 0;
+    int count = 0;
+    for (int k = w.incidence_offset[i]; k < w.incidence_offset[i + 1]; ++k) {
+      const std::int32_t e = w.incidence[static_cast<std::size_t>(k)];
+      if (e >= 0) {
+        fx -= c.fx[static_cast<std::size_t>(e)];
+        fy -= c.fy[static_cast<std::size_t>(e)];
+        tq += c.torque_first[static_cast<std::size_t>(e)];
+        count += c.points[static_cast<std::size_t>(e)] != 0;
+      } else {
+        const std::size_t p = static_cast<std::size_t>(-e - 1);
+        fx += c.fx[p];
+        fy += c.fy[p];
+        tq += c.torque_second[p];
+        count += c.points[p] != 0;
+      }
+    }
+    w.fx[i] = fx + w.wall_fx[i] + w.mass[i] * gx + w.external_fx[i];
+    w.fy[i] = fy + w.wall_fy[i] + w.mass[i] * gy + w.external_fy[i];
+    w.torque[i] = tq + w.wall_torque[i] + w.external_torque[i];
+    w.contact_count[i] = count;
+  }
+}
+
+}  // namespace biax::dem::detail

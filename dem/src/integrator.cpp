@@ -1,0 +1,171 @@
+#include "biax/dem/integrator.h"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "biax/dem/measure.h"
+#include "biax/dem/servo.h"
+#include "biax/dem/timestep.h"
+#include "world_internal.h"
+
+namespace biax::dem {
+namespace {
+
+// Cundall local damping of one component: F - alpha |F| sign(v).
+inline double damped(double f, double v, double alpha) {
+  return f - alpha * std::abs(f) * (v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0));
+}
+
+struct IntegrateStats {
+  double max_disp_ratio = 0;   // |v| dt / r, largest
+  double max_drift2 = 0;       // squared displacement since the neighbour build, largest
+  double kinetic = 0;
+  long long worst = -1;        // particle with the largest step displacement
+};
+
+void integrate_kernel(World& w, IntegrateStats& stats) {
+  const long long n = static_cast<long long>(w.size());
+  const double dt = w.dt, alpha = w.material.damping;
+  IntegrateStats local;
+#pragma omp for schedule(static) nowait
+  for (long long ii = 0; ii < n; ++ii) {
+    const std::size_t i = static_cast<std::size_t>(ii);
+    const std::uint8_t frozen = w.frozen[i];
+    double vx = w.vx[i], vy = w.vy[i], om = w.omega[i];
+    if (frozen & kFrozenTranslation) {
+      vx = vy = 0;
+    } else {
+      const double inv_m = 1.0 / w.mass[i];
+      vx += damped(w.fx[i], vx, alpha) * inv_m * dt;
+      vy += damped(w.fy[i], vy, alpha) * inv_m * dt;
+      w.x[i] += vx * dt;
+      w.y[i] += vy * dt;
+    }
+    if (frozen & kFrozenRotation) {
+      om = 0;
+    } else {
+      om += damped(w.torque[i], om, alpha) / w.inertia[i] * dt;
+      w.angle[i] += om * dt;
+      w.rotation[i] += om * dt;
+    }
+    w.vx[i] = vx;
+    w.vy[i] = vy;
+    w.omega[i] = om;
+    const double v2 = vx * vx + vy * vy;
+    local.kinetic += 0.5 * (w.mass[i] * v2 + w.inertia[i] * om * om);
+    const double ratio = std::sqrt(v2) * dt / w.radius[i];
+    if (!(ratio <= local.max_disp_ratio)) {  // also catches NaN
+      local.max_disp_ratio = std::isnan(ratio) ? INFINITY : ratio;
+      local.worst = ii;
+    }
+    const double ddx = w.x[i] - w.neighbours.reference_x[i], ddy = w.y[i] - w.neighbours.reference_y[i];
+    local.max_drift2 = std::max(local.max_drift2, ddx * ddx + ddy * ddy);
+  }
+#pragma omp critical(biax_dem_integrate_stats)
+  {
+    stats.kinetic += local.kinetic;
+    if (local.max_disp_ratio > stats.max_disp_ratio || (local.max_disp_ratio == stats.max_disp_ratio && local.worst >= 0 &&
+                                                         (stats.worst < 0 || local.worst < stats.worst))) {
+      stats.max_disp_ratio = local.max_disp_ratio;
+      stats.worst = local.worst;
+    }
+    stats.max_drift2 = std::max(stats.max_drift2, local.max_drift2);
+  }
+#pragma omp barrier
+}
+
+void move_walls(World& w) {
+  for (std::size_t k = 0; k < w.walls.size(); ++k) {
+    Wall& wall = w.walls[k];
+    if (wall.mode == WallMode::Fixed) wall.velocity = 0;
+    else if (wall.mode == WallMode::Servo) wall.velocity = servo_velocity(wall, w.dt);
+    const double d = wall.velocity * w.dt;
+    wall.origin = wall.origin + d * wall.normal;
+    wall.displacement += d;
+    if (std::abs(wall_offset(wall) - w.wall_contacts.wall_offset_at_build[k]) > 0.5 * w.neighbours.skin)
+      w.neighbours_stale = true;
+  }
+}
+
+}  // namespace
+
+void compute_forces(World& w) {
+  if (w.neighbours_stale) detail::rebuild_contacts(w);
+  double max_ratio = 0;
+  detail::outlines_kernel(w);
+  detail::pair_kernel(w, false, max_ratio);
+  detail::wall_contacts(w, false, max_ratio);
+  detail::gather_kernel(w);
+  w.max_overlap_ratio = max_ratio;
+}
+
+StepSummary step(World& w, long long steps) {
+  StepSummary s;
+  const auto start = std::chrono::steady_clock::now();
+  const long long builds0 = w.neighbours.builds;
+  const int threads = detail::thread_count(w);
+  const double skin2 = 0.25 * w.neighbours.skin * w.neighbours.skin;
+  double max_ratio = 0;
+  IntegrateStats stats;
+  for (long long k = 0; k < steps; ++k) {
+    if (w.options.time_step == 0 && w.step > 0 && w.step % w.options.time_step_update_interval == 0)
+      refresh_time_step(w);
+    if (w.neighbours_stale) detail::rebuild_contacts(w);
+    max_ratio = 0;
+    stats = IntegrateStats{};
+#pragma omp parallel num_threads(threads)
+    {
+      detail::outlines_kernel(w);
+      detail::pair_kernel(w, true, max_ratio);
+#pragma omp single
+      detail::wall_contacts(w, true, max_ratio);
+      detail::gather_kernel(w);
+      integrate_kernel(w, stats);
+    }
+    move_walls(w);
+    w.max_overlap_ratio = max_ratio;
+    w.time += w.dt;
+    ++w.step;
+    ++s.steps;
+    if (stats.max_drift2 > skin2) w.neighbours_stale = true;
+    std::ostringstream why;
+    if (!std::isfinite(stats.kinetic) || !std::isfinite(stats.max_disp_ratio)) {
+      why << "step " << w.step << ": non-finite state (particle " << stats.worst << ")";
+    } else if (max_ratio > w.options.max_overlap_ratio) {
+      why << "step " << w.step << ": an overlap reached " << max_ratio << " x the smaller radius (limit dem.max_overlap_ratio = "
+          << w.options.max_overlap_ratio << "); the time step " << w.dt << " s is probably too large";
+    } else if (stats.max_disp_ratio > w.options.max_step_displacement_ratio) {
+      why << "step " << w.step << ": particle " << stats.worst << " moved " << stats.max_disp_ratio
+          << " x its radius in one step (limit dem.max_step_displacement_ratio = " << w.options.max_step_displacement_ratio
+          << "): kinetic energy exploding";
+    }
+    if (!why.str().empty()) {
+      s.status = StepStatus::Unstable;
+      s.diagnostic = why.str();
+      break;
+    }
+  }
+  s.time = w.time;
+  s.dt = w.dt;
+  s.dt_stable = w.dt_stable;
+  s.kinetic_energy = stats.kinetic;
+  s.max_overlap_ratio = max_ratio;
+  s.neighbour_builds = w.neighbours.builds - builds0;
+  s.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  s.particle_steps_per_second = s.wall_seconds > 0 ? double(s.steps) * double(w.size()) / s.wall_seconds : 0;
+  return s;
+}
+
+std::string StepSummary::brief_report() const {
+  std::ostringstream o;
+  o << (status == StepStatus::Ok ? "ok" : "UNSTABLE") << ": " << steps << " steps, t = " << time << " s, dt = " << dt
+    << " s (stable " << dt_stable << " s), Ek = " << kinetic_energy << " J, max overlap " << max_overlap_ratio
+    << " r, " << neighbour_builds << " neighbour builds, " << particle_steps_per_second << " particle-steps/s";
+  if (!diagnostic.empty()) o << "; " << diagnostic;
+  return o.str();
+}
+
+}  // namespace biax::dem

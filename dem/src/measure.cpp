@@ -1,0 +1,125 @@
+#include "biax/dem/measure.h"
+
+#include <cmath>
+
+namespace biax::dem {
+
+double wall_stress(const World& w, int k, double length) {
+  return w.walls[static_cast<std::size_t>(k)].normal_force / (length * w.material.thickness);
+}
+
+BoxMeasure measure_box(const World& w) {
+  BoxMeasure b;
+  b.x0 = w.walls[kLeft].origin.x;
+  b.x1 = w.walls[kRight].origin.x;
+  b.y0 = w.walls[kBottom].origin.y;
+  b.y1 = w.walls[kTop].origin.y;
+  b.width = b.x1 - b.x0;
+  b.height = b.y1 - b.y0;
+  b.sigma_left = wall_stress(w, kLeft, b.height);
+  b.sigma_right = wall_stress(w, kRight, b.height);
+  b.sigma_bottom = wall_stress(w, kBottom, b.width);
+  b.sigma_top = wall_stress(w, kTop, b.width);
+  b.sigma_xx = 0.5 * (b.sigma_left + b.sigma_right);
+  b.sigma_yy = 0.5 * (b.sigma_bottom + b.sigma_top);
+  return b;
+}
+
+Stress2 love_weber_stress(const World& w, double area) {
+  Stress2 s;
+  const PairContacts& c = w.pairs;
+  for (std::size_t p = 0; p < w.neighbours.first.size(); ++p) {
+    if (!c.points[p]) continue;
+    const std::size_t i = w.neighbours.first[p], j = w.neighbours.second[p];
+    const double lx = w.x[j] - w.x[i], ly = w.y[j] - w.y[i];
+    s.xx += c.fx[p] * lx;
+    s.yy += c.fy[p] * ly;
+    s.xy += c.fx[p] * ly;
+    s.yx += c.fy[p] * lx;
+  }
+  // A wall contact: the particle receives f at the contact point; as a "pair" of particle (first)
+  // and wall (second) the force on the wall is -f and the branch vector runs centroid -> contact.
+  const std::size_t n = w.size();
+  const WallContacts& wc = w.wall_contacts;
+  for (std::size_t k = 0; k < w.walls.size(); ++k)
+    for (std::uint32_t i : wc.candidates[k]) {
+      const std::size_t idx = k * n + i;
+      if (!wc.points[idx]) continue;
+      // Force of the wall on particle i from this wall alone: normal part from the stored normal
+      // force; the shear part along t = perp(-wall normal).
+      const Vec2 nrm = -w.walls[k].normal, t = perp(nrm);
+      const Vec2 on_wall = wc.normal_force[idx] * nrm + wc.tangential_force[idx] * t;
+      const double lx = wc.cx[idx] - w.x[i], ly = wc.cy[idx] - w.y[i];
+      s.xx += on_wall.x * lx;
+      s.yy += on_wall.y * ly;
+      s.xy += on_wall.x * ly;
+      s.yx += on_wall.y * lx;
+    }
+  const double v = area * w.material.thickness;
+  s.xx /= v;
+  s.yy /= v;
+  s.xy /= v;
+  s.yx /= v;
+  return s;
+}
+
+double kinetic_energy(const World& w) {
+  double e = 0;
+  for (std::size_t i = 0; i < w.size(); ++i)
+    e += 0.5 * (w.mass[i] * (w.vx[i] * w.vx[i] + w.vy[i] * w.vy[i]) + w.inertia[i] * w.omega[i] * w.omega[i]);
+  return e;
+}
+
+double unbalanced_force_ratio(const World& w) {
+  double net = 0, contact = 0;
+  long long free_particles = 0, contacts = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    if (w.frozen[i] & kFrozenTranslation) continue;
+    net += std::hypot(w.fx[i], w.fy[i]);
+    ++free_particles;
+  }
+  for (std::size_t p = 0; p < w.neighbours.first.size(); ++p)
+    if (w.pairs.points[p]) {
+      contact += std::hypot(w.pairs.fx[p], w.pairs.fy[p]);
+      ++contacts;
+    }
+  const std::size_t n = w.size();
+  for (std::size_t k = 0; k < w.walls.size(); ++k)
+    for (std::uint32_t i : w.wall_contacts.candidates[k]) {
+      const std::size_t idx = k * n + i;
+      if (!w.wall_contacts.points[idx]) continue;
+      contact += std::hypot(w.wall_contacts.normal_force[idx], w.wall_contacts.tangential_force[idx]);
+      ++contacts;
+    }
+  if (!free_particles || !contacts || contact == 0) return 0;
+  return (net / double(free_particles)) / (contact / double(contacts));
+}
+
+Coordination coordination(const World& w) {
+  Coordination c;
+  c.particles = static_cast<int>(w.size());
+  long long sum = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    sum += w.contact_count[i];
+    if (w.contact_count[i] == 0) ++c.zero;
+    if (w.contact_count[i] == 1) ++c.one;
+  }
+  c.contacts = sum / 2;
+  const int denom = c.particles - c.zero - c.one;
+  c.z_mechanical = denom > 0 ? double(2 * c.contacts - c.one) / denom : 0;
+  c.z_mean = c.particles ? 2.0 * double(c.contacts) / c.particles : 0;
+  return c;
+}
+
+double solid_area(const World& w) {
+  double a = 0;
+  for (int s : w.shape_index) a += w.shapes[static_cast<std::size_t>(s)].area;
+  return a;
+}
+
+double void_ratio(const World& w, double container_area) {
+  const double a = solid_area(w);
+  return (container_area - a) / a;
+}
+
+}  // namespace biax::dem

@@ -1,0 +1,172 @@
+#include "biax/dem/narrow_phase.h"
+
+#include <cfloat>
+#include <cmath>
+
+namespace biax::dem {
+namespace {
+
+struct Separation {
+  double distance;
+  int face;
+};
+
+// Largest separation of B from the faces of A: max over faces i of min over vertices j of
+// n_i . (b_j - a_i) (Box2D b2FindMaxSeparation). Positive: a separating axis exists.
+Separation max_separation(const PolygonView& a, const PolygonView& b) {
+  Separation best{-DBL_MAX, 0};
+  for (int i = 0; i < a.count; ++i) {
+    const Vec2 n = a.normals[i], v = a.vertices[i];
+    double s = DBL_MAX;
+    for (int j = 0; j < b.count; ++j) s = std::min(s, dot(n, b.vertices[j] - v));
+    if (s > best.distance) best = {s, i};
+    if (s > 0) return best;  // separating axis found: no contact
+  }
+  return best;
+}
+
+// Clips segment (p[0], p[1]) to the half-plane dot(dir, p) <= offset (Sutherland–Hodgman).
+void clip(Vec2 p[2], Vec2 dir, double offset) {
+  const double d0 = dot(dir, p[0]) - offset, d1 = dot(dir, p[1]) - offset;
+  if (d0 > 0 && d1 <= 0) p[0] = p[0] + (d0 / (d0 - d1)) * (p[1] - p[0]);
+  else if (d1 > 0 && d0 <= 0) p[1] = p[1] + (d1 / (d1 - d0)) * (p[0] - p[1]);
+}
+
+}  // namespace
+
+Manifold collide_disks(Vec2 ca, double ra, Vec2 cb, double rb) {
+  Manifold m;
+  const Vec2 d = cb - ca;
+  const double dist2 = dot(d, d), reach = ra + rb;
+  if (dist2 >= reach * reach) return m;
+  const double dist = std::sqrt(dist2);
+  m.normal = dist > 0 ? (1.0 / dist) * d : Vec2{1, 0};
+  m.count = 1;
+  m.points[0].overlap = reach - dist;
+  m.points[0].point = ca + (ra - 0.5 * m.points[0].overlap) * m.normal;
+  return m;
+}
+
+Manifold collide_disk_polygon(Vec2 c, double r, const PolygonView& b) {
+  // After Box2D b2CollidePolygonAndCircle: the face of B that the centre is farthest outside of,
+  // then the Voronoi region of that face or of one of its end vertices.
+  Manifold m;
+  int face = 0;
+  double sep = -DBL_MAX;
+  for (int i = 0; i < b.count; ++i) {
+    const double s = dot(b.normals[i], c - b.vertices[i]);
+    if (s > sep) {
+      sep = s;
+      face = i;
+    }
+  }
+  if (sep >= r) return m;
+  const Vec2 v1 = b.vertices[face], v2 = b.vertices[(face + 1) % b.count];
+  Vec2 normal_b = b.normals[face];  // from B towards the disk
+  double dist = sep;
+  std::uint16_t id = static_cast<std::uint16_t>(face << 8);
+  if (sep > 0) {
+    if (dot(c - v1, v2 - v1) <= 0) {
+      const Vec2 d = c - v1;
+      dist = length(d);
+      if (dist >= r) return m;
+      normal_b = (1.0 / dist) * d;
+      id = static_cast<std::uint16_t>(face);
+    } else if (dot(c - v2, v1 - v2) <= 0) {
+      const Vec2 d = c - v2;
+      dist = length(d);
+      if (dist >= r) return m;
+      normal_b = (1.0 / dist) * d;
+      id = static_cast<std::uint16_t>((face + 1) % b.count);
+    }
+  }
+  m.count = 1;
+  m.normal = -normal_b;
+  m.points[0].overlap = r - dist;
+  // Midway between the disk's deepest point c - r n_b and B's surface point c - dist n_b.
+  m.points[0].point = c - (0.5 * (r + dist)) * normal_b;
+  m.points[0].id = id;
+  return m;
+}
+
+Manifold collide_polygons(const PolygonView& a, const PolygonView& b, double tolerance) {
+  Manifold m;
+  const Separation sa = max_separation(a, b);
+  if (sa.distance > 0) return m;
+  const Separation sb = max_separation(b, a);
+  if (sb.distance > 0) return m;
+  const bool flip = sb.distance > sa.distance + tolerance;
+  const PolygonView& ref = flip ? b : a;
+  const PolygonView& inc = flip ? a : b;
+  const int rf = flip ? sb.face : sa.face;
+  const Vec2 nref = ref.normals[rf];
+  const Vec2 v1 = ref.vertices[rf], v2 = ref.vertices[(rf + 1) % ref.count];
+  // Incident face: the face of the other polygon most anti-parallel to the reference normal.
+  int inc_face = 0;
+  double most = DBL_MAX;
+  for (int k = 0; k < inc.count; ++k) {
+    const double d = dot(nref, inc.normals[k]);
+    if (d < most) {
+      most = d;
+      inc_face = k;
+    }
+  }
+  const int i1 = inc_face, i2 = (inc_face + 1) % inc.count;
+  Vec2 p[2] = {inc.vertices[i1], inc.vertices[i2]};
+  // Side planes of the reference face: keep t.p >= t.v1 and t.p <= t.v2.
+  const Vec2 t = perp(nref);  // along v1 -> v2: a CCW face with outward normal n runs along perp(n)
+  clip(p, -t, -dot(t, v1));
+  clip(p, t, dot(t, v2));
+  const int ids[2] = {i1, i2};
+  for (int k = 0; k < 2; ++k) {
+    const double s = dot(nref, p[k] - v1);
+    if (s >= 0) continue;
+    ManifoldPoint& mp = m.points[m.count++];
+    mp.overlap = -s;
+    mp.point = p[k] - (0.5 * s) * nref;
+    mp.id = static_cast<std::uint16_t>((rf << 8) | ids[k] | (flip ? 0x80 : 0));
+  }
+  m.normal = flip ? -nref : nref;
+  return m;
+}
+
+Manifold collide_disk_wall(Vec2 c, double r, const Wall& wall) {
+  Manifold m;
+  const double d = wall_distance(wall, c);
+  if (d >= r) return m;
+  m.count = 1;
+  m.normal = -wall.normal;
+  m.points[0].overlap = r - d;
+  m.points[0].point = c - (0.5 * (r + d)) * wall.normal;
+  return m;
+}
+
+Manifold collide_polygon_wall(const PolygonView& a, const Wall& wall) {
+  Manifold m;
+  int deepest = 0;
+  double smin = DBL_MAX;
+  for (int k = 0; k < a.count; ++k) {
+    const double s = wall_distance(wall, a.vertices[k]);
+    if (s < smin) {
+      smin = s;
+      deepest = k;
+    }
+  }
+  if (smin >= 0) return m;
+  const int prev = (deepest + a.count - 1) % a.count, next = (deepest + 1) % a.count;
+  const double sp = wall_distance(wall, a.vertices[prev]), sn = wall_distance(wall, a.vertices[next]);
+  const int other = sp < sn ? prev : next;
+  const double so = std::min(sp, sn);
+  m.normal = -wall.normal;
+  auto add = [&](int k, double s) {
+    ManifoldPoint& mp = m.points[m.count++];
+    mp.overlap = -s;
+    mp.point = a.vertices[k] - (0.5 * s) * wall.normal;
+    mp.id = static_cast<std::uint16_t>(k);
+  };
+  add(deepest, smin);
+  if (so < 0) add(other, so);
+  return m;
+}
+
+}  // namespace biax::dem

@@ -1,0 +1,216 @@
+#include "biax/dem/world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <unordered_map>
+
+#include "biax/common/error.h"
+#include "biax/dem/timestep.h"
+#include "world_internal.h"
+
+namespace biax::dem {
+namespace {
+
+std::string particle_field(std::size_t i, const char* name) {
+  return "particles[" + std::to_string(i) + "]." + name;
+}
+
+void set_particle_shape_data(World& w, std::size_t i) {
+  const Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
+  w.radius[i] = s.inscribed_radius;
+  w.bounding_radius[i] = s.bounding_radius;
+  w.mass[i] = w.material.density * w.material.thickness * s.area;
+  w.inertia[i] = w.material.density * w.material.thickness * s.polar_moment;
+}
+
+void layout_outlines(World& w) {
+  const std::size_t n = w.size();
+  w.vertex_offset.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
+    w.vertex_offset[i + 1] = w.vertex_offset[i] + (s.kind == ShapeKind::Polygon ? s.corners : 0);
+  }
+  w.world_vertices.assign(static_cast<std::size_t>(w.vertex_offset[n]), Vec2{});
+  w.world_normals.assign(static_cast<std::size_t>(w.vertex_offset[n]), Vec2{});
+}
+
+}  // namespace
+
+World make_world(const WorldSetup& setup) {
+  setup.material.validate();
+  setup.options.validate();
+  World w;
+  w.material = setup.material;
+  w.law = make_hertz_mindlin(w.material);
+  w.options = setup.options;
+  w.shapes = setup.shapes;
+  for (std::size_t k = 0; k < w.shapes.size(); ++k) {
+    const Shape& s = w.shapes[k];
+    const std::string f = "shapes[" + std::to_string(k) + "]";
+    if (!(s.inscribed_radius > 0) || !(s.area > 0) || !(s.polar_moment > 0))
+      throw_input_error("", f, "a shape built by make_disk / make_regular_polygon / make_convex_polygon");
+    if (s.kind == ShapeKind::Polygon && (s.corners < 3 || s.vertices.size() != static_cast<std::size_t>(s.corners) ||
+                                         s.normals.size() != s.vertices.size()))
+      throw_input_error("", f, "a polygon with matching vertices and normals");
+    if (s.kind == ShapeKind::Polygon && s.corners > 255) throw_input_error("", f, "at most 255 corners");
+    if (s.kind == ShapeKind::Polygon) w.all_disks = false;
+  }
+  const std::size_t n = setup.particles.size();
+  auto resize = [n](auto&... v) { (v.assign(n, {}), ...); };
+  resize(w.shape_index, w.size_class, w.x, w.y, w.angle, w.vx, w.vy, w.omega, w.radius, w.bounding_radius, w.mass,
+         w.inertia, w.fx, w.fy, w.torque, w.rotation, w.contact_count, w.wall_contact_count, w.external_fx,
+         w.external_fy, w.external_torque, w.frozen, w.wall_fx, w.wall_fy, w.wall_torque);
+  for (std::size_t i = 0; i < n; ++i) {
+    const ParticleSpec& p = setup.particles[i];
+    if (p.shape < 0 || static_cast<std::size_t>(p.shape) >= w.shapes.size())
+      throw_input_error("", particle_field(i, "shape"), "an index into shapes (0.." + std::to_string(w.shapes.size()) + ")");
+    if (!std::isfinite(p.position.x) || !std::isfinite(p.position.y) || !std::isfinite(p.angle))
+      throw_input_error("", particle_field(i, "position"), "finite position and angle");
+    if (!std::isfinite(p.velocity.x) || !std::isfinite(p.velocity.y) || !std::isfinite(p.angular_velocity))
+      throw_input_error("", particle_field(i, "velocity"), "finite velocities");
+    w.shape_index[i] = p.shape;
+    w.size_class[i] = p.size_class;
+    w.x[i] = p.position.x;
+    w.y[i] = p.position.y;
+    w.angle[i] = p.angle;
+    w.vx[i] = p.velocity.x;
+    w.vy[i] = p.velocity.y;
+    w.omega[i] = p.angular_velocity;
+    set_particle_shape_data(w, i);
+  }
+  for (std::size_t k = 0; k < setup.walls.size(); ++k) {
+    Wall wall = setup.walls[k];
+    const std::string f = "walls[" + std::to_string(k) + "]";
+    const double len = length(wall.normal);
+    if (!(len > 0) || !std::isfinite(len)) throw_input_error("", f + ".normal", "a non-zero finite normal");
+    wall.normal = (1.0 / len) * wall.normal;
+    if (!std::isfinite(wall.origin.x) || !std::isfinite(wall.origin.y)) throw_input_error("", f + ".origin", "a finite point");
+    if (wall.mode == WallMode::Servo) {
+      if (!(wall.servo.target_force >= 0)) throw_input_error("", f + ".servo.target_force", "a force >= 0 in N");
+      if (!(wall.servo.relaxation > 0 && wall.servo.relaxation <= 1)) throw_input_error("", f + ".servo.relaxation", "a value in (0, 1]");
+      if (!(wall.servo.max_speed > 0)) throw_input_error("", f + ".servo.max_speed", "a speed > 0 in m/s");
+    }
+    if (!std::isfinite(wall.velocity)) throw_input_error("", f + ".velocity", "a finite velocity in m/s");
+    w.walls.push_back(wall);
+  }
+  double rmin = INFINITY;
+  for (double r : w.radius) rmin = std::min(rmin, r);
+  w.neighbours.skin = w.options.neighbour_skin > 0 ? w.options.neighbour_skin : 0.3 * (n ? rmin : 1.0);
+  layout_outlines(w);
+  w.neighbours_stale = true;
+  compute_forces(w);
+
+  // Starting overlaps beyond tolerance are refused: they would release a burst of elastic energy.
+  for (std::size_t p = 0; p < w.neighbours.first.size(); ++p) {
+    if (!w.pairs.points[p]) continue;
+    const std::size_t i = w.neighbours.first[p], j = w.neighbours.second[p];
+    const double ratio = w.pairs.overlap[p] / std::min(w.radius[i], w.radius[j]);
+    if (ratio > w.options.initial_overlap_tolerance) {
+      std::ostringstream m;
+      m << "particles[" << i << "] and particles[" << j << "]: expected a start without overlap beyond "
+        << w.options.initial_overlap_tolerance << " x the smaller radius (dem.initial_overlap_tolerance), got " << ratio;
+      throw Error(m.str());
+    }
+  }
+  for (std::size_t k = 0; k < w.walls.size(); ++k)
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t idx = k * n + i;
+      if (!w.wall_contacts.points[idx]) continue;
+      // overlap recovered from the force: delta = (F / (K sqrt(R)))^(2/3)
+      const double fn = w.wall_contacts.normal_force[idx];
+      const double overlap = std::cbrt(std::pow(fn / (w.law.normal_factor * std::sqrt(w.radius[i])), 2));
+      if (overlap / w.radius[i] > w.options.initial_overlap_tolerance) {
+        std::ostringstream m;
+        m << "particles[" << i << "]: expected a start inside walls[" << k << "] (" << w.walls[k].name
+          << ") within dem.initial_overlap_tolerance = " << w.options.initial_overlap_tolerance << " x its radius";
+        throw Error(m.str());
+      }
+    }
+  if (w.options.time_step > 0) {
+    w.dt_stable = estimate_stable_time_step(w);
+    set_time_step(w, w.options.time_step, w.options.force_time_step);
+  } else {
+    refresh_time_step(w);
+  }
+  return w;
+}
+
+void scale_particles(World& w, double factor) {
+  if (!(factor > 0) || !std::isfinite(factor)) throw_input_error("", "scale factor", "a positive finite factor");
+  for (Shape& s : w.shapes) s = scaled(s, factor);
+  for (std::size_t i = 0; i < w.size(); ++i) set_particle_shape_data(w, i);
+  w.neighbours_stale = true;  // bounding radii grew: pairs may have come within reach
+}
+
+void set_friction(World& w, double particle_particle, double particle_wall) {
+  if (!(particle_particle >= 0) || !std::isfinite(particle_particle)) throw_input_error("", "material.friction_particle", "a friction coefficient >= 0");
+  if (!(particle_wall >= 0) || !std::isfinite(particle_wall)) throw_input_error("", "material.friction_wall", "a friction coefficient >= 0");
+  w.material.friction_particle = particle_particle;
+  w.material.friction_wall = particle_wall;
+}
+
+void reset_rotation(World& w) { std::fill(w.rotation.begin(), w.rotation.end(), 0.0); }
+
+namespace detail {
+
+void rebuild_contacts(World& w) {
+  const std::size_t n = w.size();
+  // Old pair keys with their shear history, to carry over to the new list (both sorted).
+  const std::vector<std::uint32_t> old_first = w.neighbours.first, old_second = w.neighbours.second;
+  const std::vector<double> old_shear = w.pairs.shear;
+  build_neighbour_list(w.neighbours, w.x, w.y, w.bounding_radius);
+  const std::size_t m = w.neighbours.first.size();
+  PairContacts& c = w.pairs;
+  auto resize = [m](auto&... v) { (v.assign(m, {}), ...); };
+  resize(c.shear, c.normal_force, c.nx, c.ny, c.cx, c.cy, c.overlap, c.stiffness, c.points, c.fx, c.fy, c.torque_first,
+         c.torque_second);
+  std::size_t q = 0;
+  for (std::size_t p = 0; p < m && q < old_first.size(); ++p) {
+    const std::uint64_t key = (std::uint64_t(w.neighbours.first[p]) << 32) | w.neighbours.second[p];
+    while (q < old_first.size() && ((std::uint64_t(old_first[q]) << 32) | old_second[q]) < key) ++q;
+    if (q < old_first.size() && ((std::uint64_t(old_first[q]) << 32) | old_second[q]) == key) c.shear[p] = old_shear[q];
+  }
+  // CSR incidence, each particle's pairs in increasing pair order.
+  w.incidence_offset.assign(n + 1, 0);
+  for (std::size_t p = 0; p < m; ++p) {
+    ++w.incidence_offset[w.neighbours.first[p] + 1];
+    ++w.incidence_offset[w.neighbours.second[p] + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) w.incidence_offset[i + 1] += w.incidence_offset[i];
+  w.incidence.assign(2 * m, 0);
+  std::vector<int> fill(w.incidence_offset.begin(), w.incidence_offset.end() - 1);
+  for (std::size_t p = 0; p < m; ++p) {
+    w.incidence[static_cast<std::size_t>(fill[w.neighbours.first[p]]++)] = static_cast<std::int32_t>(p);
+    w.incidence[static_cast<std::size_t>(fill[w.neighbours.second[p]]++)] = -static_cast<std::int32_t>(p) - 1;
+  }
+  // Wall candidates: particles whose bounding circle is within the skin of the wall.
+  WallContacts& wc = w.wall_contacts;
+  const std::size_t nw = w.walls.size();
+  if (wc.shear.size() != nw * n) {
+    auto r2 = [nw, n](auto&... v) { (v.assign(nw * n, {}), ...); };
+    r2(wc.shear, wc.normal_force, wc.tangential_force, wc.cx, wc.cy, wc.points);
+  }
+  wc.candidates.assign(nw, {});
+  wc.wall_offset_at_build.assign(nw, 0);
+  for (std::size_t k = 0; k < nw; ++k) {
+    wc.wall_offset_at_build[k] = wall_offset(w.walls[k]);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t idx = k * n + i;
+      if (wall_distance(w.walls[k], {w.x[i], w.y[i]}) < w.bounding_radius[i] + w.neighbours.skin) {
+        wc.candidates[k].push_back(static_cast<std::uint32_t>(i));
+      } else {
+        wc.shear[idx] = wc.normal_force[idx] = wc.tangential_force[idx] = 0;
+        wc.points[idx] = 0;
+      }
+    }
+  }
+  std::fill(w.wall_fx.begin(), w.wall_fx.end(), 0.0);
+  std::fill(w.wall_fy.begin(), w.wall_fy.end(), 0.0);
+  std::fill(w.wall_torque.begin(), w.wall_torque.end(), 0.0);
+  std::fill(w.wall_contact_count.begin(), w.wall_contact_count.end(), 0);
+  w.neighbours_stale = false;
+}
+
+}  // namespace detail
+}  // namespace biax::dem

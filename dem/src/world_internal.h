@@ -1,0 +1,23 @@
+#pragma once
+// Internal stages of a step, shared by world.cpp and integrator.cpp. The *_kernel functions contain
+// orphaned `omp for` loops: called inside a parallel region they split the work, called outside
+// they run serially; either way every result is written to its own slot, so the outcome does not
+// depend on the thread count.
+#include "biax/dem/world.h"
+
+namespace biax::dem::detail {
+
+// Neighbour list, history transfer, CSR incidence, wall candidates (serial).
+void rebuild_contacts(World& world);
+// Polygon outlines in world coordinates.
+void outlines_kernel(World& world);
+// Particle-particle contacts; commit = store the updated shear history. Returns (via the
+// reduction variable) the largest overlap / smaller inscribed radius.
+void pair_kernel(World& world, bool commit, double& max_overlap_ratio);
+// Wall contacts (serial): per-particle wall forces and the walls' measured force and stiffness.
+void wall_contacts(World& world, bool commit, double& max_overlap_ratio);
+// Net force per particle: gathered pair forces + wall forces + gravity + external, contact counts.
+void gather_kernel(World& world);
+int thread_count(const World& world);
+
+}  // namespace biax::dem::detail
