@@ -18,8 +18,6 @@ void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
   s.add("sample.box_width", &c.box_width, "m", "inner width of the box").positive();
   s.add("sample.box_height", &c.box_height, "m", "inner height of the box").positive();
   s.add("sample.target_void_ratio", &c.target_void_ratio, "-", "void ratio reached by radius expansion").positive();
-  s.add("sample.corner_rounding", &c.corner_rounding, "-", "polygon corner rounding radius / inscribed radius")
-      .range(0, 0.5);
   s.add("sample.seed", &c.seed, "-", "seed of the random packing").non_negative();
 
   s.add("material.density", &c.density, "kg/m^3", "particle density").positive();
@@ -57,6 +55,9 @@ void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
   s.add("output.checkpoint_minutes", &c.checkpoint_minutes, "min", "wall-clock time between checkpoints").positive();
   s.add("output.vtk", &c.vtk, "-", "write VTK snapshots for ParaView");
   s.add("output.figures", &c.figures, "-", "render figures and particle maps at the end");
+  s.add("output.frame_interval", &c.frame_interval, "-",
+        "eps_s between frames of frames/states.csv and frames/loads.csv (input for biax render); 0 = none")
+      .non_negative();
   s.add("output.cs_window_start", &c.cs_window_start, "-", "eps_s where the critical-state window starts").range(0, 1);
   s.add("output.cs_window_end", &c.cs_window_end, "-", "eps_s where the critical-state window ends").range(0, 1);
 }

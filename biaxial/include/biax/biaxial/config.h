@@ -22,7 +22,6 @@ struct BiaxialConfig {
   double box_width = 0.35;           // m, inner box at the end of generation
   double box_height = 0.35;          // m
   double target_void_ratio = 0.2;    // generation target (voids / solids, 2D areas)
-  double corner_rounding = 0.02;     // x inscribed radius, contact rounding of polygon corners
   long long seed = 1;                // packing seed
 
   // [material]
@@ -55,6 +54,7 @@ struct BiaxialConfig {
   double checkpoint_minutes = 3.0;   // wall-clock interval between checkpoints
   bool vtk = true;                   // write VTK snapshots beside the state files
   bool figures = true;               // render gnuplot figures and maps at the end
+  double frame_interval = 0.01;      // eps_s between frames of frames/states.csv (camera input); 0: none
   double cs_window_start = 0.20;     // eps_s window over which critical-state means are taken
   double cs_window_end = 0.30;
 
