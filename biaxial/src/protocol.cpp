@@ -56,6 +56,8 @@ struct ProtocolState {
   long long shear_start_step = 0;
   double shear_start_time = 0;
   double right_servo_integral = 0;  // N, the shear servo's integral term
+  double average_sum_1 = 0, average_sum_3 = 0;  // the stress average under way
+  long long average_samples = 0;
   double void_ratio_achieved = 0;
   bool isotropic_converged = true;
   long long steps_generation = 0, steps_isotropic = 0;
@@ -109,6 +111,7 @@ nlohmann::json state_to_json(const ProtocolState& s, const std::string& config_t
           {"next_history", s.next_history}, {"next_snapshot", s.next_snapshot}, {"next_frame", s.next_frame},
           {"frame_index", s.frame_index}, {"shear_start_step", s.shear_start_step},
           {"shear_start_time", s.shear_start_time}, {"right_servo_integral", s.right_servo_integral},
+          {"average", {s.average_sum_1, s.average_sum_3, s.average_samples}},
           {"void_ratio_achieved", s.void_ratio_achieved}, {"isotropic_converged", s.isotropic_converged},
           {"steps_generation", s.steps_generation}, {"steps_isotropic", s.steps_isotropic},
           {"seconds_before", s.seconds_before}, {"max_inertial", s.max_inertial},
@@ -138,6 +141,9 @@ ProtocolState state_from_json(const nlohmann::json& j) {
   s.shear_start_step = j.at("shear_start_step").get<long long>();
   s.shear_start_time = j.at("shear_start_time").get<double>();
   s.right_servo_integral = j.at("right_servo_integral").get<double>();
+  s.average_sum_1 = j.at("average")[0].get<double>();
+  s.average_sum_3 = j.at("average")[1].get<double>();
+  s.average_samples = j.at("average")[2].get<long long>();
   s.void_ratio_achieved = j.at("void_ratio_achieved").get<double>();
   s.isotropic_converged = j.at("isotropic_converged").get<bool>();
   s.steps_generation = j.at("steps_generation").get<long long>();
@@ -269,7 +275,22 @@ double mean_abs_rotation_deg(const dem::World& world, int size_class) {
   return n ? sum / static_cast<double>(n) * 180.0 / M_PI : 0.0;
 }
 
-HistoryRow measure_row(const dem::World& world, const ProtocolState& st, const BiaxialConfig& c) {
+// Wall stresses averaged over the steps since the last history row, as a load cell's filtered
+// reading: single-step values jump with every contact rearrangement (several percent in a
+// 2700-particle sample), which says nothing about the test's stress path.
+struct StressAverage {
+  double sum_1 = 0, sum_3 = 0;
+  long long samples = 0;
+  void add(const LoadingStresses& s) {
+    sum_1 += s.sigma_1;
+    sum_3 += s.sigma_3;
+    ++samples;
+  }
+  void reset() { *this = {}; }
+};
+
+HistoryRow measure_row(const dem::World& world, const ProtocolState& st, const BiaxialConfig& c,
+                       const StressAverage& average) {
   const dem::BoxMeasure box = dem::measure_box(world);
   HistoryRow r;
   r.step = world.step - st.shear_start_step;
@@ -279,8 +300,8 @@ HistoryRow measure_row(const dem::World& world, const ProtocolState& st, const B
   r.eps_v = r.eps_1 + r.eps_3;
   r.eps_s = r.eps_1 - r.eps_3;
   const LoadingStresses loads = loading_stresses(world, c.thickness);
-  r.sigma_1 = loads.sigma_1;
-  r.sigma_3 = loads.sigma_3;
+  r.sigma_1 = average.samples > 0 ? average.sum_1 / static_cast<double>(average.samples) : loads.sigma_1;
+  r.sigma_3 = average.samples > 0 ? average.sum_3 / static_cast<double>(average.samples) : loads.sigma_3;
   r.p = 0.5 * (r.sigma_1 + r.sigma_3);
   r.q = r.sigma_1 - r.sigma_3;
   r.q_over_p = r.p > 0 ? r.q / r.p : 0;
@@ -388,9 +409,9 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
     st.steps_generation = st.sample.expansion_steps;
 
     ProgressBar iso("isotropic", 1.0, o.progress && ::isatty(2));
-    // Frictionless consolidation to sigma3 (the servo walls of the generation), then friction on.
-    if (!equilibrate(world, c, st.steps_generation, "consolidation", &iso))
-      st.warnings.push_back("frictionless consolidation did not reach equilibrium within the step limit");
+    // Friction on at the void ratio of the generation, then servo walls to sigma3 (SPEC). A
+    // frictionless consolidation first would let the packing collapse to its frictionless
+    // jamming density (e ~ 0.18 for these disks) instead of keeping the generated e.
     dem::set_friction(world, c.friction, c.wall_friction);
     st.isotropic_converged = equilibrate(world, c, st.steps_isotropic, "isotropic compression", &iso);
     if (!st.isotropic_converged)
@@ -431,6 +452,10 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
   const auto shear_loop_start = Clock::now();
   IntegralServo right_servo;
   right_servo.accumulated = st.right_servo_integral;
+  StressAverage average;
+  average.sum_1 = st.average_sum_1;
+  average.sum_3 = st.average_sum_3;
+  average.samples = st.average_samples;
   const long long shear_steps_before = world.step - st.shear_start_step;
   while (true) {
     // Record before stepping so eps_s = 0 is the first row and every mark is met once.
@@ -438,7 +463,7 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
     bool measured = false;
     auto measured_row = [&]() -> HistoryRow& {
       if (!measured) {
-        row = measure_row(world, st, c);
+        row = measure_row(world, st, c, average);
         measured = true;
       }
       return row;
@@ -452,6 +477,7 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
       st.max_inertial = std::max(st.max_inertial, r.inertial_number);
       if (r.eps_s > 0.01) st.max_sigma3_deviation = std::max(st.max_sigma3_deviation, std::abs(r.sigma_3 / c.sigma3 - 1));
       while (st.next_history <= eps_s + 1e-12) st.next_history += c.history_interval;
+      average.reset();
     }
     while (st.next_snapshot < snapshots.size() && eps_s >= snapshots[st.next_snapshot] - 1e-12) {
       write_snapshot(world, out / "snapshots", strain_label(snapshots[st.next_snapshot]),
@@ -472,6 +498,9 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
     if (finished) break;
     if (o.stop_at_eps_s >= 0 && eps_s >= o.stop_at_eps_s) {
       st.right_servo_integral = right_servo.accumulated;
+      st.average_sum_1 = average.sum_1;
+      st.average_sum_3 = average.sum_3;
+      st.average_samples = average.samples;
       checkpointer.save(world, st, seconds_now());
       BiaxialSummary partial;
       partial.particles = static_cast<long long>(world.size());
@@ -481,12 +510,16 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
     }
     if (checkpointer.due()) {
       st.right_servo_integral = right_servo.accumulated;
+      st.average_sum_1 = average.sum_1;
+      st.average_sum_3 = average.sum_3;
+      st.average_samples = average.samples;
       checkpointer.save(world, st, seconds_now());
     }
 
     world.walls[dem::kRight].servo.target_force =
         right_servo.target(c.sigma3 * box.height * c.thickness, world.walls[dem::kRight].normal_force);
     const dem::StepSummary s = dem::step(world, kShearChunk);
+    average.add(loading_stresses(world, c.thickness));
     if (s.status != dem::StepStatus::Ok)
       throw Error("shear at eps_s = " + std::to_string(100 * eps_s) + " %: the run went unstable: " + s.diagnostic +
                   " (the last good checkpoint is in " + checkpoint_dir.string() + ")");
