@@ -103,3 +103,20 @@ TEST(BiaxialHistory, CsvRoundTrip) {
 
 }  // namespace
 }  // namespace biax::biaxial
+
+namespace biax::biaxial {
+namespace {
+
+TEST(BiaxialConfig, EveryShippedExampleLoads) {
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(BIAX_SOURCE_DIR) + "/examples")) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("biaxial_", 0) != 0 || entry.path().extension() != ".toml") continue;
+    EXPECT_NO_THROW((void)load_biaxial_config(entry.path().string(), {})) << name;
+    ++count;
+  }
+  EXPECT_GE(count, 10);  // circle, hexagon, quick and the seven polygons of the study
+}
+
+}  // namespace
+}  // namespace biax::biaxial
