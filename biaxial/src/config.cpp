@@ -19,6 +19,9 @@ void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
   s.add("sample.box_height", &c.box_height, "m", "inner height of the box").positive();
   s.add("sample.target_void_ratio", &c.target_void_ratio, "-", "void ratio reached by radius expansion").positive();
   s.add("sample.seed", &c.seed, "-", "seed of the random packing").non_negative();
+  s.add("sample.generation_shear_modulus", &c.generation_shear_modulus, "Pa",
+        "G during generation; 0 = material.shear_modulus (fix it to share one packing across G values)")
+      .non_negative();
 
   s.add("material.density", &c.density, "kg/m^3", "particle density").positive();
   s.add("material.shear_modulus", &c.shear_modulus, "Pa", "shear modulus G of the Hertz-Mindlin law").positive();

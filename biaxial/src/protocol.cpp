@@ -22,6 +22,7 @@
 #include "biax/dem/integrator.h"
 #include "biax/dem/measure.h"
 #include "biax/dem/state_file.h"
+#include "biax/dem/timestep.h"
 #include "biax/dem/vtk.h"
 #include "biax/dem/walls.h"
 
@@ -212,7 +213,7 @@ LoadingStresses loading_stresses(const dem::World& world, double thickness) {
 // (which removes half the error per step), so the two do not fight.
 struct IntegralServo {
   double accumulated = 0;  // N
-  static constexpr double kGain = 0.05;
+  static constexpr double kGain = 0.2;
   double target(double wanted, double measured) {
     accumulated += kGain * (wanted - measured);
     return wanted + accumulated;
@@ -412,6 +413,12 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
     // Friction on at the void ratio of the generation, then servo walls to sigma3 (SPEC). A
     // frictionless consolidation first would let the packing collapse to its frictionless
     // jamming density (e ~ 0.18 for these disks) instead of keeping the generated e.
+    if (world.material.shear_modulus != c.shear_modulus) {
+      // The packing was generated at sample.generation_shear_modulus: from here on the test's G.
+      world.material.shear_modulus = c.shear_modulus;
+      world.law = dem::make_hertz_mindlin(world.material);
+      if (c.time_step <= 0) dem::refresh_time_step(world);
+    }
     dem::set_friction(world, c.friction, c.wall_friction);
     st.isotropic_converged = equilibrate(world, c, st.steps_isotropic, "isotropic compression", &iso);
     if (!st.isotropic_converged)

@@ -98,7 +98,7 @@ dem::World make_loose_sample(const BiaxialConfig& c, SampleInfo& info) {
   for (const auto& s : final_shapes) setup.shapes.push_back(dem::scaled(s, scale));
   setup.particles = std::move(particles);
   setup.material.density = c.density;
-  setup.material.shear_modulus = c.shear_modulus;
+  setup.material.shear_modulus = c.generation_shear_modulus > 0 ? c.generation_shear_modulus : c.shear_modulus;
   setup.material.poisson_ratio = c.poisson_ratio;
   setup.material.friction_particle = c.generation_friction;
   setup.material.friction_wall = c.generation_friction;

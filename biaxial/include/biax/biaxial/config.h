@@ -23,6 +23,9 @@ struct BiaxialConfig {
   double box_height = 0.35;          // m
   double target_void_ratio = 0.2;    // generation target (voids / solids, 2D areas)
   long long seed = 1;                // packing seed
+  // G used while the sample is generated (Pa); 0: material.shear_modulus. A calibration fixes it
+  // so that every run starts from the identical packing, whatever G it tests.
+  double generation_shear_modulus = 0;
 
   // [material]
   double density = 2710;             // kg/m^3
