@@ -498,7 +498,9 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
                             dem::particle_states(world, st.frame_index, {0, 0}));
       st.frame_loads.push_back({static_cast<double>(st.frame_index), r.eps_1, r.eps_3, r.eps_v, r.eps_s, r.sigma_1,
                                 r.sigma_3, st.h0 - box.height, st.w0 - box.width,
-                                world.walls[dem::kTop].normal_force, world.walls[dem::kRight].normal_force});
+                                world.walls[dem::kTop].normal_force, world.walls[dem::kRight].normal_force,
+                                // the DEM's true rotations at this frame (frames/rotation_truth.csv)
+                                r.r_m, mean_abs_rotation_deg(world, 0), mean_abs_rotation_deg(world, 1), r.rotation_ratio});
       ++st.frame_index;
       while (st.next_frame <= eps_s + 1e-12) st.next_frame += c.frame_interval;
     }
@@ -580,13 +582,19 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
   write_history(out / "history.csv", st.history);
   summary.outputs.push_back("history.csv");
   if (!st.frame_loads.empty()) {
+    const std::size_t load_columns = frame_load_columns().size();
     CsvWriter loads(out / "frames" / "loads.csv", frame_load_columns(), 12);
+    CsvWriter truth(out / "frames" / "rotation_truth.csv", {"frame", "r_m", "r_m_small", "r_m_big", "rotation_ratio"}, 12);
     for (const auto& r : st.frame_loads) {
       loads << static_cast<long long>(r[0]);
-      for (std::size_t k = 1; k < r.size(); ++k) loads << r[k];
+      for (std::size_t k = 1; k < load_columns; ++k) loads << r[k];
       loads.end_row();
+      truth << static_cast<long long>(r[0]);
+      for (std::size_t k = load_columns; k < r.size(); ++k) truth << r[k];
+      truth.end_row();
     }
     loads.commit();
+    truth.commit();
     // One state file with every frame, for `biax render`.
     std::vector<ParticleState> all;
     for (long long f = 0; f < st.frame_index; ++f) {
@@ -597,6 +605,7 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
     for (long long f = 0; f < st.frame_index; ++f) fs::remove(out / "frames" / ("state_" + std::to_string(f) + ".csv"));
     summary.outputs.push_back("frames/states.csv");
     summary.outputs.push_back("frames/loads.csv");
+    summary.outputs.push_back("frames/rotation_truth.csv");
   }
   if (c.figures) {
     const fs::path figures = out / "figures";

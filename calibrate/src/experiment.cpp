@@ -1,8 +1,13 @@
 #include "biax/calibrate/experiment.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
+#include "biax/biaxial/config.h"
+#include "biax/biaxial/history.h"
+#include "biax/common/atomic_file.h"
 #include "biax/common/config.h"
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
@@ -99,20 +104,98 @@ Experiment load_experiment(const std::filesystem::path& folder) {
   std::map<long long, double> r_m_by_frame;
   for (std::size_t i = 0; i < rotation.size(); ++i) r_m_by_frame[rotation.integer(i, c_frame)] = rotation.number(i, c_rm);
 
+  // Rows with frame >= 0 were photographed and must have a rotation; rows with frame < 0 are
+  // load-log entries between photographs, whose r_m is interpolated in eps_s between the
+  // photographed rows around them (rows after the last photograph are dropped).
+  struct Row {
+    double eps_s, eps_v, q_over_p, r_m;
+    long long frame;
+  };
+  std::vector<Row> rows;
   for (std::size_t i = 0; i < n; ++i) {
-    const auto it = r_m_by_frame.find(frames[i]);
-    if (it == r_m_by_frame.end())
-      throw Error(rotation_path.string() + ": column 'frame': expected a row for frame " + std::to_string(frames[i]) +
-                  " of loads.csv (the two files must cover the same frames)");
+    double r_m = std::nan("");
+    if (frames[i] >= 0) {
+      const auto it = r_m_by_frame.find(frames[i]);
+      if (it == r_m_by_frame.end())
+        throw Error(rotation_path.string() + ": column 'frame': expected a row for frame " + std::to_string(frames[i]) +
+                    " of loads.csv (every photographed frame needs its rotation)");
+      r_m = it->second;
+    }
     const double eps_s = eps_1[i] - eps_3[i];
-    if (!e.curves.eps_s.empty() && !(eps_s > e.curves.eps_s.back())) continue;  // keep eps_s strictly increasing
-    e.frames.push_back(frames[i]);
-    e.curves.eps_s.push_back(eps_s);
-    e.curves.eps_v.push_back(eps_1[i] + eps_3[i]);
-    e.curves.q_over_p.push_back(stress_ratio(e.sigma_1[i], e.sigma_3[i]));
-    e.curves.r_m_deg.push_back(it->second);
+    if (!rows.empty() && !(eps_s > rows.back().eps_s)) continue;  // keep eps_s strictly increasing
+    rows.push_back({eps_s, eps_1[i] + eps_3[i], stress_ratio(e.sigma_1[i], e.sigma_3[i]), r_m, frames[i]});
+  }
+  std::size_t first = rows.size(), last = 0;
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    if (!std::isnan(rows[i].r_m)) {
+      first = std::min(first, i);
+      last = i;
+    }
+  if (first == rows.size()) throw Error(loads_path.string() + ": column 'frame': expected photographed rows (frame >= 0)");
+  for (std::size_t i = first, previous = first; i <= last; ++i) {
+    if (!std::isnan(rows[i].r_m)) {
+      previous = i;
+      continue;
+    }
+    std::size_t next = i + 1;
+    while (std::isnan(rows[next].r_m)) ++next;
+    const double t = (rows[i].eps_s - rows[previous].eps_s) / (rows[next].eps_s - rows[previous].eps_s);
+    rows[i].r_m = rows[previous].r_m + t * (rows[next].r_m - rows[previous].r_m);
+  }
+  for (std::size_t i = first; i <= last; ++i) {
+    e.frames.push_back(rows[i].frame);
+    e.curves.eps_s.push_back(rows[i].eps_s);
+    e.curves.eps_v.push_back(rows[i].eps_v);
+    e.curves.q_over_p.push_back(rows[i].q_over_p);
+    e.curves.r_m_deg.push_back(rows[i].r_m);
   }
   return e;
+}
+
+void write_experiment_from_simulation(const std::filesystem::path& run_dir, const std::filesystem::path& out_dir,
+                                      const std::string& name, const std::filesystem::path& rotation_csv) {
+  biaxial::BiaxialConfig c;
+  ConfigSchema schema;
+  biaxial::bind_biaxial_config(schema, c);
+  schema.load_file(run_dir / "config.toml");
+  const CsvTable frames = read_csv(run_dir / "frames" / "loads.csv");
+  const auto history = biaxial::read_history(run_dir / "history.csv");
+  ensure_directory(out_dir);
+  char meta[1024];
+  std::snprintf(meta, sizeof meta,
+                "# Synthetic experiment made by the DEM (%s)\n[experiment]\nname = \"%s\"\nshape = \"%s\"\ncorners = %d\n"
+                "sigma3 = %.10g\nrod_length = %.10g\nbig_diameter = %.10g\nsmall_diameter = %.10g\nbig_mass_fraction = %.10g\n",
+                run_dir.string().c_str(), name.c_str(), c.shape.c_str(), c.shape == "polygon" ? c.corners : 0, c.sigma3,
+                c.thickness, c.big_diameter, c.small_diameter, c.big_mass_fraction);
+  write_file_atomic(out_dir / "meta.toml", meta);
+
+  struct Row {
+    long long frame;
+    double eps_1, eps_3, sigma_1, sigma_3;
+  };
+  std::vector<Row> rows;
+  for (const auto& h : history) rows.push_back({-1, h.eps_1, h.eps_3, h.sigma_1, h.sigma_3});
+  const auto f_frame = frames.column("frame"), f_e1 = frames.column("eps_1"), f_e3 = frames.column("eps_3"),
+             f_s1 = frames.column("sigma_1"), f_s3 = frames.column("sigma_3");
+  for (std::size_t i = 0; i < frames.size(); ++i)
+    rows.push_back({frames.integer(i, f_frame), frames.number(i, f_e1), frames.number(i, f_e3), frames.number(i, f_s1),
+                    frames.number(i, f_s3)});
+  std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
+    const double ea = a.eps_1 - a.eps_3, eb = b.eps_1 - b.eps_3;
+    return ea < eb || (ea == eb && a.frame > b.frame);  // a photographed row wins a tie
+  });
+  CsvWriter w(out_dir / "loads.csv", {"frame", "eps_1", "eps_3", "sigma_1", "sigma_3"}, 12);
+  double last_eps_s = -1;
+  for (const auto& r : rows) {
+    const double eps_s = r.eps_1 - r.eps_3;
+    if (eps_s <= last_eps_s && r.frame < 0) continue;  // duplicate strain of a photographed row
+    last_eps_s = std::max(last_eps_s, eps_s);
+    w << r.frame << r.eps_1 << r.eps_3 << r.sigma_1 << r.sigma_3;
+    w.end_row();
+  }
+  w.commit();
+  const std::filesystem::path source = rotation_csv.empty() ? run_dir / "frames" / "rotation_truth.csv" : rotation_csv;
+  write_file_atomic(out_dir / "rotation.csv", read_file(source));
 }
 
 }  // namespace biax::calibrate

@@ -7,7 +7,10 @@
 //                 (eps_1, eps_3) or wall displacements (top_displacement, right_displacement,
 //                 m, inward positive) and either stresses (sigma_1, sigma_3, Pa) or wall forces
 //                 (top_force, right_force, N, compressive positive);
-//   rotation.csv  as written by `biax track` (frame, r_m, ...), joined on `frame`.
+//                 An optional `frame` column marks the photographed rows (frame >= 0); rows
+//                 with frame = -1 are load-log entries between photographs;
+//   rotation.csv  as written by `biax track` (frame, r_m, ...), joined on `frame`; r_m of the
+//                 rows between photographs is interpolated in eps_s.
 // Several pressures of one shape may sit side by side as separate folders.
 #include <filesystem>
 #include <string>
@@ -31,13 +34,21 @@ struct ExperimentMeta {
 struct Experiment {
   std::filesystem::path folder;
   ExperimentMeta meta;
-  std::vector<long long> frames;  // per point of the curves (rows where eps_s did not increase are dropped)
+  std::vector<long long> frames;  // per point of the curves (-1: between photographs)
   Curves curves;                  // shear phase, eps_s increasing
   std::vector<double> sigma_1, sigma_3;  // Pa, per row of loads.csv
 };
 
 // Reads and checks an experiment folder; every error names the file and the column or key.
 Experiment load_experiment(const std::filesystem::path& folder);
+
+// Turns a `biax simulate` run into an experiment folder (the synthetic "experiment" of the demo
+// and of calibration studies): meta.toml from the run's configuration, loads.csv from its history
+// (frame -1) and its camera frames (frames/loads.csv, frame k), rotation.csv copied from
+// `rotation_csv` (e.g. what `biax track` measured on the rendered frames) or, if empty, the
+// DEM's true rotations (frames/rotation_truth.csv).
+void write_experiment_from_simulation(const std::filesystem::path& run_dir, const std::filesystem::path& out_dir,
+                                      const std::string& name, const std::filesystem::path& rotation_csv = {});
 
 // q/p from principal stresses (compression positive): q = s1 - s3, p = (s1 + s3)/2.
 double stress_ratio(double sigma_1, double sigma_3);
