@@ -1,0 +1,362 @@
+// Crocker–Grier linking frame by frame (see link.h for the algorithm and what is fatal).
+#include "biax/tracking/link.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
+
+#include "biax/common/error.h"
+
+namespace biax::tracking {
+namespace {
+
+// A uniform grid over a set of points (compressed rows: cell -> point indices). The cell size
+// is at least `min_cell` (so a radius-min_cell query needs only the 3 x 3 cells around it) and
+// at least sqrt(area / n), so the grid never has many more cells than points.
+class PointGrid {
+ public:
+  PointGrid(const std::vector<double>& xs, const std::vector<double>& ys, double min_cell) {
+    const std::size_t n = xs.size();
+    if (n == 0) return;
+    x0_ = *std::min_element(xs.begin(), xs.end());
+    y0_ = *std::min_element(ys.begin(), ys.end());
+    const double x1 = *std::max_element(xs.begin(), xs.end());
+    const double y1 = *std::max_element(ys.begin(), ys.end());
+    const double area = std::max(x1 - x0_, 1.0) * std::max(y1 - y0_, 1.0);
+    cell_ = std::max(min_cell, std::sqrt(area / static_cast<double>(n)));
+    nx_ = static_cast<int>((x1 - x0_) / cell_) + 1;
+    ny_ = static_cast<int>((y1 - y0_) / cell_) + 1;
+    start_.assign(static_cast<std::size_t>(nx_) * ny_ + 1, 0);
+    std::vector<int> cell_of(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      cell_of[i] = cell_index(cell_x(xs[i]), cell_y(ys[i]));
+      ++start_[cell_of[i] + 1];
+    }
+    std::partial_sum(start_.begin(), start_.end(), start_.begin());
+    items_.resize(n);
+    std::vector<int> fill(start_.begin(), start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) items_[fill[cell_of[i]]++] = static_cast<int>(i);
+  }
+
+  // Calls f(index) for every point in the cells that can hold points within `cell_` of (x, y).
+  template <class F>
+  void for_each_near(double x, double y, F&& f) const {
+    if (items_.empty()) return;
+    const int cx = static_cast<int>(std::floor((x - x0_) / cell_));
+    const int cy = static_cast<int>(std::floor((y - y0_) / cell_));
+    for (int j = std::max(cy - 1, 0); j <= std::min(cy + 1, ny_ - 1); ++j)
+      for (int i = std::max(cx - 1, 0); i <= std::min(cx + 1, nx_ - 1); ++i) {
+        const int c = cell_index(i, j);
+        for (int k = start_[c]; k < start_[c + 1]; ++k) f(items_[k]);
+      }
+  }
+  double cell() const { return cell_; }
+
+ private:
+  int cell_x(double x) const { return std::clamp(static_cast<int>((x - x0_) / cell_), 0, nx_ - 1); }
+  int cell_y(double y) const { return std::clamp(static_cast<int>((y - y0_) / cell_), 0, ny_ - 1); }
+  int cell_index(int i, int j) const { return j * nx_ + i; }
+  double x0_ = 0, y0_ = 0, cell_ = 1;
+  int nx_ = 0, ny_ = 0;
+  std::vector<int> start_, items_;
+};
+
+double median(std::vector<double>& v) {
+  const std::size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  double m = v[mid];
+  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + mid));
+  return m;
+}
+
+struct Track {
+  long long id = 0;
+  double x = 0, y = 0;          // last position, px
+  long long last_frame = 0;     // frame number of the last position
+  long long last_step = 0;      // step index of the last position
+  double vx = 0, vy = 0;        // px per frame number, valid when has_velocity
+  bool has_velocity = false;
+};
+
+// Union-find over tracks [0, T) and points [T, T + P) of one frame step.
+struct DisjointSets {
+  std::vector<int> parent;
+  explicit DisjointSets(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int find(int a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  }
+  void unite(int a, int b) { parent[find(a)] = find(b); }
+};
+
+}  // namespace
+
+void LinkOptions::validate(const std::string& source) const {
+  if (!std::isfinite(search_range_px) || search_range_px <= 0)
+    throw_input_error(source, "link.search_range_px",
+                      "a finite distance > 0 px (the largest displacement between frames), got " +
+                          std::to_string(search_range_px));
+  if (memory < 0)
+    throw_input_error(source, "link.memory", "frames >= 0, got " + std::to_string(memory));
+  if (!std::isfinite(neighbour_radius_px) || neighbour_radius_px < 0)
+    throw_input_error(source, "link.neighbour_radius_px", "px >= 0 (0: 5 x search range)");
+  if (max_exact_subnet_tracks < 1)
+    throw_input_error(source, "link.max_exact_subnet_tracks", "an integer >= 1");
+  if (!(max_mean_candidates > 0)) throw_input_error(source, "link.max_mean_candidates", "a number > 0");
+}
+
+double LinkSummary::linked_fraction() const {
+  const long long could_link = points - first_frame_points;
+  return could_link > 0 ? static_cast<double>(links) / static_cast<double>(could_link) : 0.0;
+}
+
+std::string LinkSummary::brief_report() const {
+  std::ostringstream s;
+  s << "linked " << points << " points over " << frames << " frames into " << tracks
+    << " tracks (" << links << " links, " << memory_links << " after a gap); subnets: "
+    << subnets << " (" << trivial_subnets << " trivial, " << exact_subnets << " enumerated, "
+    << assignment_subnets << " by assignment, largest " << largest_subnet_tracks
+    << " tracks); mean candidates " << mean_candidates;
+  return s.str();
+}
+
+std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
+                                      const LinkOptions& options, LinkSummary* summary_out,
+                                      const std::vector<long long>& frame_numbers) {
+  const auto t_start = std::chrono::steady_clock::now();
+  options.validate();
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!std::isfinite(points[i].x) || !std::isfinite(points[i].y))
+      throw Error("link: point " + std::to_string(i) + " in frame " + std::to_string(points[i].frame) +
+                  ": expected finite x and y");
+
+  // Steps: the sorted distinct frame numbers of the points and of the caller's list.
+  std::vector<long long> frames = frame_numbers;
+  for (const LinkPoint& p : points) frames.push_back(p.frame);
+  std::sort(frames.begin(), frames.end());
+  frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+
+  // Points grouped by frame, keeping input order inside a frame.
+  std::vector<std::size_t> order(points.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return points[a].frame < points[b].frame; });
+
+  const double R = options.search_range_px;
+  const double R2 = R * R;
+  const double neighbour_radius = options.neighbour_radius_px > 0 ? options.neighbour_radius_px : 5 * R;
+  LinkSummary summary;
+  summary.points = static_cast<long long>(points.size());
+  std::vector<long long> ids(points.size(), -1);
+  std::vector<Track> tracks;       // every track ever started; index == id
+  std::vector<int> live;           // indices of tracks that may still link
+  long long candidate_sum = 0, live_sum = 0;
+  long long non_empty_frames = 0;
+
+  std::size_t cursor = 0;
+  std::vector<double> px, py, tx, ty;  // this frame's points and live tracks' predictions
+  for (std::size_t step = 0; step < frames.size(); ++step) {
+    const long long frame = frames[step];
+    std::size_t begin = cursor;
+    while (cursor < order.size() && points[order[cursor]].frame == frame) ++cursor;
+    const int n_points = static_cast<int>(cursor - begin);
+    ++summary.frames;
+    if (n_points > 0 && non_empty_frames++ == 0) summary.first_frame_points = n_points;
+
+    // Drop tracks missing for more than `memory` steps.
+    const long long oldest_step = static_cast<long long>(step) - 1 - options.memory;
+    live.erase(std::remove_if(live.begin(), live.end(),
+                              [&](int t) { return tracks[t].last_step < oldest_step; }),
+               live.end());
+    const int n_tracks = static_cast<int>(live.size());
+
+    // Predictions.
+    tx.resize(n_tracks);
+    ty.resize(n_tracks);
+    if (options.predict && n_tracks > 0) {
+      std::vector<int> with_v;
+      std::vector<double> wx, wy;
+      for (int t : live)
+        if (tracks[t].has_velocity) {
+          with_v.push_back(t);
+          wx.push_back(tracks[t].x);
+          wy.push_back(tracks[t].y);
+        }
+      double drift_vx = 0, drift_vy = 0;
+      if (!with_v.empty()) {
+        std::vector<double> a, b;
+        for (int t : with_v) a.push_back(tracks[t].vx), b.push_back(tracks[t].vy);
+        drift_vx = median(a);
+        drift_vy = median(b);
+      }
+      const PointGrid vgrid(wx, wy, neighbour_radius);
+      std::vector<double> nvx, nvy;
+      for (int k = 0; k < n_tracks; ++k) {
+        const Track& tr = tracks[live[k]];
+        double vx = tr.vx, vy = tr.vy;
+        if (!tr.has_velocity) {
+          vx = drift_vx;
+          vy = drift_vy;
+          if (!with_v.empty()) {
+            nvx.clear();
+            nvy.clear();
+            vgrid.for_each_near(tr.x, tr.y, [&](int i) {
+              const Track& o = tracks[with_v[i]];
+              const double dx = o.x - tr.x, dy = o.y - tr.y;
+              if (dx * dx + dy * dy <= neighbour_radius * neighbour_radius) {
+                nvx.push_back(o.vx);
+                nvy.push_back(o.vy);
+              }
+            });
+            if (!nvx.empty()) {
+              vx = median(nvx);
+              vy = median(nvy);
+            }
+          }
+        }
+        const double dt = static_cast<double>(frame - tr.last_frame);
+        tx[k] = tr.x + vx * dt;
+        ty[k] = tr.y + vy * dt;
+      }
+    } else {
+      for (int k = 0; k < n_tracks; ++k) {
+        tx[k] = tracks[live[k]].x;
+        ty[k] = tracks[live[k]].y;
+      }
+    }
+
+    // Candidate bonds.
+    px.resize(n_points);
+    py.resize(n_points);
+    for (int j = 0; j < n_points; ++j) {
+      px[j] = points[order[begin + j]].x;
+      py[j] = points[order[begin + j]].y;
+    }
+    std::vector<SubnetBond> bonds;
+    if (n_tracks > 0 && n_points > 0) {
+      const PointGrid grid(px, py, R);
+      for (int k = 0; k < n_tracks; ++k)
+        grid.for_each_near(tx[k], ty[k], [&](int j) {
+          const double dx = px[j] - tx[k], dy = py[j] - ty[k];
+          const double d2 = dx * dx + dy * dy;
+          if (d2 <= R2) bonds.push_back({k, j, d2});
+        });
+      candidate_sum += static_cast<long long>(bonds.size());
+      live_sum += n_tracks;
+      const double mean = static_cast<double>(bonds.size()) / n_tracks;
+      if (mean > options.max_mean_candidates && n_tracks >= 4)
+        throw Error("link.search_range_px: " + std::to_string(R) + " px gives " +
+                    std::to_string(mean) + " candidate points per track in frame " +
+                    std::to_string(frame) + " (more than link.max_mean_candidates = " +
+                    std::to_string(options.max_mean_candidates) +
+                    "); expected a search range below the particle spacing");
+    }
+
+    // Subnetworks: connected components of the bond graph.
+    std::vector<int> match(n_tracks, -1);  // point index per live track
+    if (!bonds.empty()) {
+      DisjointSets sets(n_tracks + n_points);
+      for (const SubnetBond& b : bonds) sets.unite(b.track, n_tracks + b.point);
+      // Group bonds by component root.
+      std::vector<int> root_of_bond(bonds.size());
+      for (std::size_t b = 0; b < bonds.size(); ++b) root_of_bond[b] = sets.find(bonds[b].track);
+      std::vector<std::size_t> bond_order(bonds.size());
+      std::iota(bond_order.begin(), bond_order.end(), 0);
+      std::sort(bond_order.begin(), bond_order.end(), [&](std::size_t a, std::size_t b) {
+        return root_of_bond[a] != root_of_bond[b] ? root_of_bond[a] < root_of_bond[b] : a < b;
+      });
+      std::vector<int> local_track(n_tracks, -1), local_point(n_points, -1);
+      std::vector<int> global_track, global_point;
+      std::vector<SubnetBond> sub;
+      for (std::size_t s = 0; s < bond_order.size();) {
+        std::size_t e = s;
+        while (e < bond_order.size() && root_of_bond[bond_order[e]] == root_of_bond[bond_order[s]]) ++e;
+        global_track.clear();
+        global_point.clear();
+        sub.clear();
+        for (std::size_t q = s; q < e; ++q) {
+          const SubnetBond& b = bonds[bond_order[q]];
+          if (local_track[b.track] < 0) {
+            local_track[b.track] = static_cast<int>(global_track.size());
+            global_track.push_back(b.track);
+          }
+          if (local_point[b.point] < 0) {
+            local_point[b.point] = static_cast<int>(global_point.size());
+            global_point.push_back(b.point);
+          }
+          sub.push_back({local_track[b.track], local_point[b.point], b.cost});
+        }
+        const int nt = static_cast<int>(global_track.size());
+        const int np = static_cast<int>(global_point.size());
+        ++summary.subnets;
+        summary.largest_subnet_tracks = std::max<long long>(summary.largest_subnet_tracks, nt);
+        std::vector<int> local_match;
+        if (sub.size() == 1) {
+          ++summary.trivial_subnets;
+          local_match = {0};  // cost d^2 <= R^2 = cost of not linking
+        } else if (nt <= options.max_exact_subnet_tracks) {
+          ++summary.exact_subnets;
+          local_match = solve_subnet_exact(nt, np, sub, R2);
+        } else {
+          ++summary.assignment_subnets;
+          local_match = solve_subnet_assignment(nt, np, sub, R2);
+        }
+        for (int k = 0; k < nt; ++k)
+          if (local_match[k] >= 0) match[global_track[k]] = global_point[local_match[k]];
+        for (int t : global_track) local_track[t] = -1;
+        for (int p : global_point) local_point[p] = -1;
+        s = e;
+      }
+    }
+
+    // Apply the links; unmatched points start tracks.
+    std::vector<char> point_taken(n_points, 0);
+    for (int k = 0; k < n_tracks; ++k) {
+      const int j = match[k];
+      if (j < 0) continue;
+      Track& tr = tracks[live[k]];
+      point_taken[j] = 1;
+      const double dt = static_cast<double>(frame - tr.last_frame);
+      const double dx = px[j] - tx[k], dy = py[j] - ty[k];
+      summary.total_squared_displacement_px2 += dx * dx + dy * dy;
+      tr.vx = (px[j] - tr.x) / dt;
+      tr.vy = (py[j] - tr.y) / dt;
+      tr.has_velocity = true;
+      if (tr.last_step < static_cast<long long>(step) - 1) ++summary.memory_links;
+      tr.x = px[j];
+      tr.y = py[j];
+      tr.last_frame = frame;
+      tr.last_step = static_cast<long long>(step);
+      ids[order[begin + j]] = tr.id;
+      ++summary.links;
+    }
+    for (int j = 0; j < n_points; ++j) {
+      if (point_taken[j]) continue;
+      Track tr;
+      tr.id = static_cast<long long>(tracks.size());
+      tr.x = px[j];
+      tr.y = py[j];
+      tr.last_frame = frame;
+      tr.last_step = static_cast<long long>(step);
+      ids[order[begin + j]] = tr.id;
+      tracks.push_back(tr);
+      live.push_back(static_cast<int>(tr.id));
+    }
+  }
+
+  summary.tracks = static_cast<long long>(tracks.size());
+  summary.mean_candidates = live_sum > 0 ? static_cast<double>(candidate_sum) / live_sum : 0.0;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  if (non_empty_frames >= 2 && summary.links == 0)
+    throw Error("link.search_range_px: no point linked to the previous frames with a search range of " +
+                std::to_string(R) + " px; expected a search range above the frame-to-frame displacement");
+  if (summary_out) *summary_out = summary;
+  return ids;
+}
+
+}  // namespace biax::tracking
