@@ -1,0 +1,39 @@
+#pragma once
+// Pictures a user looks at to trust (or not) a tracking run, drawn with OpenCV:
+//  - an annotated frame: each sticker's fitted circle, its particle id, and an arrow along the
+//    measured orientation (red dot -> green dot); stickers without an angle get no arrow;
+//  - a rotation map: each particle of a frame as a disk coloured by its cumulative theta on a
+//    diverging scale, clockwise (theta < 0) blue, counter-clockwise (theta > 0) brown, white
+//    at 0, with a colour bar; the scale is symmetric, +-theta_limit_deg (0: the 98th
+//    percentile of |theta| rounded up to a "nice" value).
+#include <filesystem>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "biax/tracking/features.h"
+
+namespace biax::tracking {
+
+struct OverlayOptions {
+  double line_width_px = 0;        // 0: from the image size (about 1/1000 of its width, >= 1)
+  bool draw_ids = true;
+  double theta_limit_deg = 0;      // rotation-map colour range; 0: automatic
+};
+
+// `rows` are the stickers of this frame (other frames' rows are ignored if `frame` >= 0).
+cv::Mat draw_annotated_frame(const cv::Mat& frame_bgr, const std::vector<TrackedFeature>& rows,
+                             long long frame, const OverlayOptions& options = {});
+
+// The colour of theta on the map's scale (BGR).
+cv::Vec3b rotation_colour(double theta_deg, double theta_limit_deg);
+
+// A map of `frame_size` (plus a colour bar on the right) of the rows in `frame`.
+cv::Mat draw_rotation_map(cv::Size frame_size, const std::vector<TrackedFeature>& rows,
+                          long long frame, const OverlayOptions& options = {},
+                          double* theta_limit_used_deg = nullptr);
+
+// Encodes an image (by the path's extension) and writes it atomically.
+void write_image_atomic(const std::filesystem::path& path, const cv::Mat& image);
+
+}  // namespace biax::tracking

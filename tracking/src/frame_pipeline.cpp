@@ -1,0 +1,145 @@
+#include "biax/tracking/frame_pipeline.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <map>
+#include <mutex>
+#include <thread>
+
+namespace biax::tracking {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct Collected {
+  long long frame;
+  std::string name;
+  FrameOutput output;
+};
+
+}  // namespace
+
+FramePipelineResult run_frame_pipeline(FrameSource& source, const FrameProcessor& processor,
+                                       int threads,
+                                       const std::function<void(std::size_t, std::size_t)>& on_frame) {
+  const auto t_start = Clock::now();
+  threads = std::max(threads, 1);
+  std::mutex mutex;
+  std::map<std::size_t, Collected> collected;
+  std::exception_ptr error;
+  std::atomic<bool> stop{false};
+  std::atomic<std::size_t> done{0};
+  double decode_seconds = 0, stage_seconds[4] = {0, 0, 0, 0};
+
+  auto fail = [&](std::exception_ptr e) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (!error) error = e;
+    stop = true;
+  };
+  auto finish_frame = [&](const DecodedFrame& frame, double decode_s) {
+    Collected c{frame.frame, frame.name, {}};
+    if (processor) c.output = processor(frame);
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      decode_seconds += decode_s;
+      for (int k = 0; k < 4; ++k) stage_seconds[k] += c.output.stage_seconds[k];
+      collected.emplace(frame.index, std::move(c));
+    }
+    const std::size_t n = ++done;
+    if (on_frame) on_frame(n, source.size());
+  };
+
+  std::vector<std::thread> workers;
+  if (source.random_access()) {
+    std::atomic<std::size_t> next{0};
+    const std::size_t total = source.size();
+    for (int w = 0; w < threads; ++w)
+      workers.emplace_back([&] {
+        omp_set_num_threads(1);
+        try {
+          for (std::size_t i; !stop && (i = next++) < total;) {
+            const auto t0 = Clock::now();
+            DecodedFrame frame = source.read(i);
+            finish_frame(frame, since(t0));
+          }
+        } catch (...) {
+          fail(std::current_exception());
+        }
+      });
+  } else {
+    // A video: one producer decodes in order into a bounded queue.
+    std::deque<std::pair<DecodedFrame, double>> queue;
+    std::condition_variable not_empty, not_full;
+    bool finished = false;
+    const std::size_t capacity = 2 * static_cast<std::size_t>(threads);
+    std::thread producer([&] {
+      try {
+        for (;;) {
+          const auto t0 = Clock::now();
+          DecodedFrame frame;
+          const bool ok = !stop && source.next(frame);
+          const double dt = since(t0);
+          std::unique_lock<std::mutex> lock(mutex);
+          if (!ok) break;
+          not_full.wait(lock, [&] { return queue.size() < capacity || stop; });
+          if (stop) break;
+          queue.emplace_back(std::move(frame), dt);
+          not_empty.notify_one();
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!error) error = std::current_exception();
+        stop = true;
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      finished = true;
+      not_empty.notify_all();
+    });
+    for (int w = 0; w < threads; ++w)
+      workers.emplace_back([&] {
+        omp_set_num_threads(1);
+        try {
+          for (;;) {
+            std::pair<DecodedFrame, double> item;
+            {
+              std::unique_lock<std::mutex> lock(mutex);
+              not_empty.wait(lock, [&] { return !queue.empty() || finished || stop; });
+              if (stop || queue.empty()) break;
+              item = std::move(queue.front());
+              queue.pop_front();
+              not_full.notify_one();
+            }
+            finish_frame(item.first, item.second);
+          }
+        } catch (...) {
+          fail(std::current_exception());
+          std::lock_guard<std::mutex> lock(mutex);
+          not_full.notify_all();
+          not_empty.notify_all();
+        }
+      });
+    producer.join();
+  }
+  for (auto& w : workers) w.join();
+  if (error) std::rethrow_exception(error);
+
+  FramePipelineResult result;
+  for (auto& [index, c] : collected) {
+    result.frames.push_back(c.frame);
+    result.names.push_back(std::move(c.name));
+    result.features.push_back(std::move(c.output.features));
+  }
+  result.decode_seconds = decode_seconds;
+  for (int k = 0; k < 4; ++k) result.stage_seconds[k] = stage_seconds[k];
+  result.wall_seconds = since(t_start);
+  return result;
+}
+
+}  // namespace biax::tracking
