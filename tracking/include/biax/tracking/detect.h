@@ -1,0 +1,100 @@
+#pragma once
+// Sticker detection: find every dark circular sticker on the rod faces of one frame, with a
+// sub-pixel centre and radius, its size class, and false circles rejected.
+//
+//   frame (BGR) --sticker_gray--> one-channel image in which the sticker is a uniform dark disk
+//               --find_candidates (cv::HoughCircles, on a downscaled copy)--> rough circles
+//               --refine_sticker (refine.h: sub-pixel radial edges + circle fit)--> x, y, r
+//               --classify_and_filter (classify.h)--> size 0/1, duplicates/false circles dropped
+//
+// All functions are pure over cv::Mat and plain structs (no I/O); they may use OpenMP inside.
+// Image convention: see features.h (pixels, origin at the centre of the top-left pixel, y down).
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "biax/tracking/features.h"
+
+namespace biax::tracking {
+
+struct DetectOptions {
+  // --- candidates (Hough) ---
+  // "gradient" (cv::HOUGH_GRADIENT) or "gradient_alt" (cv::HOUGH_GRADIENT_ALT). Chosen by
+  // measurement on the sample sequences; see the comment in detect.cpp for the figures.
+  std::string hough_method = "gradient";
+  // Hough runs on the sticker image shrunk by this factor (>= 1); refinement is at full res.
+  double hough_downscale = 2.0;
+  // HOUGH_GRADIENT: Canny upper threshold (param1) and accumulator threshold (param2), both on
+  // the downscaled 8-bit image. HOUGH_GRADIENT_ALT: param1 is the Canny threshold too and
+  // hough_alt_circularity (param2, 0..1) the "perfectness" required.
+  double hough_canny_threshold = 80.0;
+  double hough_accumulator_threshold = 14.0;
+  double hough_alt_circularity = 0.6;
+
+  // --- geometry ---
+  // Expected sticker radii in px at full resolution; 0 = estimate from the first frames
+  // (estimate_sticker_geometry). Used only when the caller builds a StickerGeometry from them.
+  double small_radius_px = 0.0;
+  double big_radius_px = 0.0;
+  // Bounds for the radius search when estimating the geometry (px, full resolution).
+  double min_radius_px = 4.0;
+  double max_radius_px = 150.0;
+
+  // --- refinement (refine.h) ---
+  int refine_rays = 48;          // radial profiles per sticker
+  int refine_iterations = 2;     // profile+fit passes (the second re-centres the rays)
+  double refine_step_px = 0.5;   // sampling step along a ray
+  // A refined circle is rejected when the RMS distance of its edge points to the circle
+  // exceeds this (px): a true sticker edge fits to ~0.1 px, a false circle does not.
+  double max_edge_residual_px = 0.8;
+  // Minimum brightness step (8-bit levels) from sticker interior to the face around it.
+  double min_edge_contrast = 25.0;
+  // Minimum fraction of rays that must find a valid edge.
+  double min_valid_ray_fraction = 0.75;
+
+  // --- classification / rejection (classify.h) ---
+  // A refined radius must lie in [min_radius_factor * small, max_radius_factor * big].
+  double min_radius_factor = 0.75;
+  double max_radius_factor = 1.25;
+  // Stickers whose circle is not fully inside the image by this margin (px) are dropped
+  // (their edge cannot be measured all round, and the renderer's truth drops them too).
+  double border_margin_px = 0.5;
+
+  // Throws biax::Error "detect.<field>: expected ..." naming the first bad field.
+  void validate() const;
+};
+
+// Sticker sizes in the frame (full-resolution pixels).
+struct StickerGeometry {
+  double small_radius_px = 0;
+  double big_radius_px = 0;
+  double px_per_mm = 0;  // 0 when unknown
+  // Radius separating small from big (geometric mean of the two).
+  double split_radius_px() const;
+  void validate() const;  // throws biax::Error naming the bad field
+};
+
+// One-channel image in which each sticker is a uniform dark disk: per pixel min(B, G, R), so
+// the red and green dots (dark in two channels) vanish into the black sticker while the
+// silver face stays bright. A one-channel input is copied.
+void sticker_gray(const cv::Mat& frame, cv::Mat& gray);
+
+// Estimates the two sticker radii from a few frames: dark compact blobs of the Otsu-thresholded
+// sticker image, refined, clustered into two sizes (if the radii are unimodal, small == big).
+// Throws biax::Error if no sticker is found.
+StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_frames_bgr,
+                                          const DetectOptions& options);
+
+// Rough circles from cv::HoughCircles on the downscaled sticker image (x, y, r in full-res px;
+// size unset).
+std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
+                                     const DetectOptions& options);
+
+// The whole detection of one frame: candidates, sub-pixel refinement, classification, false
+// circle rejection. A frame without stickers gives an empty vector (not an error). Features are
+// sorted by (y, x). angle/dot_confidence are left unmeasured (see dots.h).
+std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
+                                     const StickerGeometry& geometry, const DetectOptions& options);
+
+}  // namespace biax::tracking

@@ -1,0 +1,110 @@
+#pragma once
+// The synthetic camera: renders particle states (common/particle_state.h: SI, y up) into frames
+// that look like the experiment (SPEC "The experiment"), with exact ground truth.
+//
+// What a frame shows, per particle: a silver face (disk or regular polygon, the shared polygon
+// convention), a black circular sticker of sticker_fraction x the inscribed diameter, and on it a
+// red and a green dot on opposite sides of the sticker centre, the red -> green direction at the
+// particle angle plus a per-particle random offset. Background: dark grey. Then a smooth lighting
+// field (linear gradient + vignetting) times a per-frame flicker factor, a Gaussian optical blur,
+// Gaussian sensor noise, 8-bit quantisation.
+//
+// Anti-aliasing is analytic coverage: each layer's pixel coverage is clamp(0.5 - sd, 0, 1) with sd
+// the signed distance (px) from the pixel centre to the shape's boundary. This is the exact area
+// coverage of a pixel by a straight edge aligned with the pixel grid and, for any orientation, an
+// odd-symmetric function of sd about the edge, so it does not shift an edge; with the blur on top
+// the sub-pixel position of every boundary is carried by the grey levels.
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "biax/common/particle_state.h"
+#include "biax/tracking/features.h"
+
+namespace biax::tracking {
+
+// Orthographic camera: physical (X, Y up, m) -> image (x right, y down, px; origin at the centre
+// of the top-left pixel). The image's top-left pixel CORNER sees (left_m, top_m):
+//   x_px = (X - left_m) * px_per_m - 0.5,   y_px = (top_m - Y) * px_per_m - 0.5.
+struct CameraModel {
+  int width_px = 2048, height_px = 2048;
+  double px_per_m = 2048 / 0.35;
+  double left_m = 0.0, top_m = 0.35;
+  double to_x_px(double x_m) const { return (x_m - left_m) * px_per_m - 0.5; }
+  double to_y_px(double y_m) const { return (top_m - y_m) * px_per_m - 0.5; }
+  void validate() const;  // throws biax::Error "camera.<field>: expected ..."
+};
+
+struct RenderOptions {
+  double sticker_fraction = 0.8;       // sticker diameter / inscribed face diameter
+  double dot_radius_fraction = 0.2;    // dot radius / sticker radius
+  double dot_offset_fraction = 0.45;   // dot centre distance from the sticker centre / sticker radius
+  // Colours, 8-bit B, G, R before lighting.
+  cv::Scalar background_bgr{48, 46, 44};
+  cv::Scalar face_bgr{192, 188, 184};
+  double face_brightness_spread = 0.05;  // relative std of a face's brightness between rods
+  cv::Scalar sticker_bgr{26, 26, 28};
+  cv::Scalar red_bgr{40, 40, 205};
+  cv::Scalar green_bgr{60, 175, 45};
+  double gradient = 0.15;      // relative brightness change across the image (linear, diagonal)
+  double vignetting = 0.10;    // relative darkening at the image corners
+  double flicker = 0.02;       // relative std of the per-frame brightness factor
+  double blur_sigma_px = 0.7;  // optical blur (Gaussian), px; 0 = none
+  double noise_sigma = 2.0;    // sensor noise std, 8-bit levels; 0 = none
+  int jpeg_quality = 0;        // 0 = write PNG; 1..100 = JPEG quality (4:2:0 chroma subsampling)
+  std::uint64_t seed = 1;      // seeds the dot offsets, face brightness, flicker and noise
+
+  void validate() const;  // throws biax::Error "render.<field>: expected ..."
+};
+
+// Per-particle appearance drawn once per sequence from the seed: the dot direction offset (rad)
+// and the face brightness factor. Keyed by particle id.
+struct ParticleLook {
+  long long particle = 0;
+  double dot_offset_rad = 0;
+  double brightness = 1;
+};
+std::vector<ParticleLook> draw_looks(const std::vector<long long>& particle_ids, const RenderOptions& options);
+
+// Renders one frame: `states` are the particles of that frame, `looks` sorted by particle id
+// (draw_looks). Returns an 8-bit BGR image (before any JPEG compression). Deterministic for a
+// given seed and frame index, whatever the number of threads.
+cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector<ParticleLook>& looks,
+                     const CameraModel& camera, const RenderOptions& options, long long frame);
+
+// Ground truth of one frame in the trajectories.csv convention: x, y, r (sticker) in px, angle of
+// red -> green in deg (-180, 180], theta = cumulative rotation in deg since the first frame in
+// which the particle's sticker was visible (what a tracker can know), size. Only stickers wholly
+// inside the image (by 0.5 px: the detector's default border rule) are listed. Call it frame by
+// frame in order: `first_angle_rad` (particle -> angle at first sight) is filled as rods appear.
+std::vector<TrackedFeature> ground_truth(const std::vector<ParticleState>& states,
+                                         const std::vector<ParticleLook>& looks,
+                                         std::map<long long, double>& first_angle_rad,
+                                         const CameraModel& camera, const RenderOptions& options);
+
+// Writes a frame: PNG when jpeg_quality == 0, else JPEG (atomically).
+void write_frame(const std::string& path, const cv::Mat& image, const RenderOptions& options);
+
+}  // namespace biax::tracking
+
+#include <filesystem>
+
+namespace biax::tracking {
+
+struct RenderSequenceSummary {
+  long long frames = 0;
+  long long truth_rows = 0;
+  double seconds = 0;
+};
+
+// Renders every frame of `states` (grouped by frame, in frame order) into out_dir:
+// frame_<frame, 5 digits>.png|jpg and groundtruth.csv (frame, particle, x, y, r, size, angle,
+// theta, edge_residual, dot_confidence: the columns of trajectories.csv; the quality columns of
+// the truth are 0 and 1). out_dir must exist.
+RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, const CameraModel& camera,
+                                      const RenderOptions& options, const std::filesystem::path& out_dir);
+
+}  // namespace biax::tracking

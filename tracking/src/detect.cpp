@@ -1,0 +1,191 @@
+#include "biax/tracking/detect.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "biax/common/error.h"
+#include "biax/tracking/classify.h"
+#include "biax/tracking/refine.h"
+
+namespace biax::tracking {
+namespace {
+
+[[noreturn]] void bad(const std::string& field, const std::string& expected) {
+  throw Error(field + ": expected " + expected);
+}
+
+}  // namespace
+
+void DetectOptions::validate() const {
+  if (hough_method != "gradient" && hough_method != "gradient_alt")
+    bad("detect.hough_method", "\"gradient\" or \"gradient_alt\", got \"" + hough_method + "\"");
+  if (!(hough_downscale >= 1.0 && hough_downscale <= 8.0)) bad("detect.hough_downscale", "a factor in [1, 8]");
+  if (!(hough_canny_threshold > 0 && hough_canny_threshold <= 1000)) bad("detect.hough_canny_threshold", "a value in (0, 1000]");
+  if (!(hough_accumulator_threshold > 0)) bad("detect.hough_accumulator_threshold", "a positive count");
+  if (!(hough_alt_circularity > 0 && hough_alt_circularity <= 1)) bad("detect.hough_alt_circularity", "a value in (0, 1]");
+  if (!(small_radius_px >= 0)) bad("detect.small_radius_px", "a radius >= 0 px (0 = estimate)");
+  if (!(big_radius_px >= 0)) bad("detect.big_radius_px", "a radius >= 0 px (0 = estimate)");
+  if (big_radius_px > 0 && small_radius_px > big_radius_px) bad("detect.big_radius_px", "a radius >= detect.small_radius_px");
+  if (!(min_radius_px > 0)) bad("detect.min_radius_px", "a positive radius in px");
+  if (!(max_radius_px > min_radius_px)) bad("detect.max_radius_px", "a radius > detect.min_radius_px");
+  if (refine_rays < 8 || refine_rays > 256) bad("detect.refine_rays", "a count in [8, 256]");
+  if (refine_iterations < 1 || refine_iterations > 10) bad("detect.refine_iterations", "a count in [1, 10]");
+  if (!(refine_step_px > 0.05 && refine_step_px <= 2)) bad("detect.refine_step_px", "a step in (0.05, 2] px");
+  if (!(max_edge_residual_px > 0)) bad("detect.max_edge_residual_px", "a positive distance in px");
+  if (!(min_edge_contrast >= 0)) bad("detect.min_edge_contrast", "a level >= 0");
+  if (!(min_valid_ray_fraction > 0 && min_valid_ray_fraction <= 1)) bad("detect.min_valid_ray_fraction", "a fraction in (0, 1]");
+  if (!(min_radius_factor > 0 && min_radius_factor <= 1)) bad("detect.min_radius_factor", "a factor in (0, 1]");
+  if (!(max_radius_factor >= 1)) bad("detect.max_radius_factor", "a factor >= 1");
+  if (!(border_margin_px >= 0)) bad("detect.border_margin_px", "a margin >= 0 px");
+}
+
+double StickerGeometry::split_radius_px() const { return std::sqrt(small_radius_px * big_radius_px); }
+
+void StickerGeometry::validate() const {
+  if (!(small_radius_px > 0)) bad("geometry.small_radius_px", "a positive radius in px");
+  if (!(big_radius_px >= small_radius_px)) bad("geometry.big_radius_px", "a radius >= the small radius in px");
+  if (!(px_per_mm >= 0)) bad("geometry.px_per_mm", "a scale >= 0 (0 = unknown)");
+}
+
+void sticker_gray(const cv::Mat& frame, cv::Mat& gray) {
+  if (frame.empty()) throw Error("frame: expected a non-empty image");
+  if (frame.depth() != CV_8U) throw Error("frame: expected an 8-bit image");
+  if (frame.channels() == 1) {
+    frame.copyTo(gray);
+    return;
+  }
+  if (frame.channels() != 3) throw Error("frame: expected 1 or 3 channels");
+  gray.create(frame.rows, frame.cols, CV_8UC1);
+  const int rows = frame.rows, cols = frame.cols;
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < rows; ++y) {
+    const uchar* p = frame.ptr<uchar>(y);
+    uchar* q = gray.ptr<uchar>(y);
+    for (int x = 0; x < cols; ++x) q[x] = std::min(p[3 * x], std::min(p[3 * x + 1], p[3 * x + 2]));
+  }
+}
+
+StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_frames_bgr,
+                                          const DetectOptions& options) {
+  options.validate();
+  std::vector<double> radii;
+  for (const cv::Mat& frame : first_frames_bgr) {
+    cv::Mat gray, mask, labels, stats, centroids;
+    sticker_gray(frame, gray);
+    // Otsu splits dark (sticker, background) from bright (silver face). Stickers are dark
+    // components isolated by the silver ring around them; voids between rods are irregular.
+    cv::threshold(gray, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    std::vector<cv::Vec3d> candidates;
+    for (int i = 1; i < n; ++i) {
+      const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+      const double area = stats.at<int>(i, cv::CC_STAT_AREA);
+      const double r_eq = std::sqrt(area / M_PI);
+      if (r_eq < options.min_radius_px || r_eq > options.max_radius_px) continue;
+      if (std::abs(w - h) > 0.15 * std::max(w, h) + 2) continue;
+      const double fill = area / (M_PI * w * h / 4);
+      if (fill < 0.85 || fill > 1.15) continue;
+      candidates.push_back({centroids.at<double>(i, 0), centroids.at<double>(i, 1), r_eq});
+    }
+    std::vector<double> found(candidates.size(), 0.0);
+#pragma omp parallel for schedule(dynamic, 16)
+    for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
+      const auto& c = candidates[static_cast<std::size_t>(i)];
+      const RefineResult rr = refine_sticker(gray, c[0], c[1], c[2], options);
+      if (rr.ok && rr.edge_residual <= options.max_edge_residual_px) found[static_cast<std::size_t>(i)] = rr.r;
+    }
+    for (double r : found)
+      if (r > 0) radii.push_back(r);
+  }
+  if (radii.empty())
+    throw Error("frames: expected dark circular stickers of radius " + std::to_string(options.min_radius_px) +
+                " to " + std::to_string(options.max_radius_px) + " px, found none (set the sticker radii in the config)");
+  std::sort(radii.begin(), radii.end());
+  // Two classes by Otsu's criterion on the sorted radii (maximal between-class variance).
+  const std::size_t n = radii.size();
+  std::vector<double> prefix(n + 1, 0.0);
+  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + radii[i];
+  double best = -1;
+  std::size_t split = 0;
+  for (std::size_t k = 1; k < n; ++k) {
+    const double m0 = prefix[k] / k, m1 = (prefix[n] - prefix[k]) / (n - k);
+    const double v = static_cast<double>(k) * (n - k) * (m1 - m0) * (m1 - m0);
+    if (v > best) best = v, split = k;
+  }
+  StickerGeometry g;
+  auto median = [&](std::size_t a, std::size_t b) { return radii[a + (b - a) / 2]; };
+  if (split == 0 || median(split, n) / median(0, split) < 1.2 || split < n / 50 || n - split < n / 50) {
+    g.small_radius_px = g.big_radius_px = median(0, n);
+  } else {
+    g.small_radius_px = median(0, split);
+    g.big_radius_px = median(split, n);
+  }
+  return g;
+}
+
+// HOUGH_GRADIENT vs HOUGH_GRADIENT_ALT: see the measurement recorded in find_candidates' comment
+// and bench/tracking_bench.cpp.
+std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
+                                     const DetectOptions& options) {
+  const double f = options.hough_downscale;
+  cv::Mat small;
+  if (f > 1.0)
+    cv::resize(gray, small, cv::Size(), 1.0 / f, 1.0 / f, cv::INTER_AREA);
+  else
+    small = gray;
+  const double rs = geometry.small_radius_px / f, rb = geometry.big_radius_px / f;
+  const int min_r = std::max(1, static_cast<int>(std::floor(options.min_radius_factor * rs)));
+  const int max_r = static_cast<int>(std::ceil(options.max_radius_factor * rb));
+  // Stickers of two touching small rods are >= 2.5 small radii apart (sticker = 0.8 of the face).
+  const double min_dist = 1.5 * rs;
+  std::vector<cv::Vec3f> circles;
+  if (options.hough_method == "gradient_alt")
+    cv::HoughCircles(small, circles, cv::HOUGH_GRADIENT_ALT, 1.5, min_dist, options.hough_canny_threshold * 3,
+                     options.hough_alt_circularity, min_r, max_r);
+  else
+    cv::HoughCircles(small, circles, cv::HOUGH_GRADIENT, 1, min_dist, options.hough_canny_threshold,
+                     options.hough_accumulator_threshold, min_r, max_r);
+  std::vector<Feature> out;
+  out.reserve(circles.size());
+  for (const auto& c : circles) {
+    Feature ft;
+    // Downscaling by f with INTER_AREA maps full-res coordinate u to (u + 0.5) / f - 0.5.
+    ft.x = (c[0] + 0.5) * f - 0.5;
+    ft.y = (c[1] + 0.5) * f - 0.5;
+    ft.r = c[2] * f;
+    out.push_back(ft);
+  }
+  return out;
+}
+
+std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
+                                     const StickerGeometry& geometry, const DetectOptions& options) {
+  options.validate();
+  geometry.validate();
+  cv::Mat gray;
+  sticker_gray(frame_bgr, gray);
+  std::vector<Feature> candidates = find_candidates(gray, geometry, options);
+  std::vector<char> ok(candidates.size(), 0);
+#pragma omp parallel for schedule(dynamic, 32)
+  for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
+    Feature& ft = candidates[static_cast<std::size_t>(i)];
+    const RefineResult rr = refine_sticker(gray, ft.x, ft.y, ft.r, options);
+    if (!rr.ok || rr.edge_residual > options.max_edge_residual_px) continue;
+    ft.frame = frame;
+    ft.x = rr.x, ft.y = rr.y, ft.r = rr.r;
+    ft.edge_residual = rr.edge_residual;
+    // Only stickers wholly inside the image (the truth of `biax render` uses the same rule).
+    const double m = options.border_margin_px - 0.5;
+    if (ft.x - ft.r < m || ft.y - ft.r < m || ft.x + ft.r > gray.cols - 1 - m || ft.y + ft.r > gray.rows - 1 - m) continue;
+    ok[static_cast<std::size_t>(i)] = 1;
+  }
+  std::vector<Feature> refined;
+  refined.reserve(candidates.size());
+  for (std::size_t i = 0; i < candidates.size(); ++i)
+    if (ok[i]) refined.push_back(candidates[i]);
+  return classify_and_filter(std::move(refined), geometry, options);
+}
+
+}  // namespace biax::tracking

@@ -1,0 +1,244 @@
+#include "biax/tracking/evaluate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <unordered_map>
+
+#include "biax/common/error.h"
+#include "biax/tracking/features.h"
+
+namespace biax::tracking {
+namespace {
+
+struct Row {
+  long long frame = 0;
+  double x = 0, y = 0, r = kNaN, angle = kNaN, theta = kNaN;
+  int size = -1;
+  long long particle = -1;
+};
+
+std::vector<Row> load(const CsvTable& t) {
+  const std::size_t cf = t.column("frame"), cx = t.column("x"), cy = t.column("y");
+  const auto cr = t.find_column("r"), ca = t.find_column("angle"), ct = t.find_column("theta"),
+             cs = t.find_column("size"), cp = t.find_column("particle");
+  auto num = [&](std::size_t i, std::optional<std::size_t> c) {
+    if (!c) return kNaN;
+    const std::string& s = t.rows[i][*c];
+    if (s.empty() || s == "nan" || s == "NaN" || s == "-nan") return kNaN;
+    return t.number(i, *c);
+  };
+  std::vector<Row> rows(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    Row& r = rows[i];
+    r.frame = t.integer(i, cf);
+    r.x = t.number(i, cx);
+    r.y = t.number(i, cy);
+    r.r = num(i, cr);
+    r.angle = num(i, ca);
+    r.theta = num(i, ct);
+    if (cs) r.size = static_cast<int>(t.integer(i, *cs));
+    if (cp) r.particle = t.integer(i, *cp);
+  }
+  return rows;
+}
+
+double wrap_deg(double a) {
+  a = std::remainder(a, 360.0);
+  return a <= -180.0 ? a + 360.0 : a;
+}
+
+struct Rotation {
+  double rm = kNaN, ratio = kNaN;
+};
+Rotation rotations_at(const std::vector<Row>& rows, long long frame) {
+  double s_all = 0, s_small = 0, s_big = 0;
+  long long n_all = 0, n_small = 0, n_big = 0;
+  for (const Row& r : rows) {
+    if (r.frame != frame || !std::isfinite(r.theta)) continue;
+    const double a = std::abs(r.theta);
+    s_all += a, ++n_all;
+    if (r.size == 0) s_small += a, ++n_small;
+    if (r.size == 1) s_big += a, ++n_big;
+  }
+  Rotation out;
+  if (n_all) out.rm = s_all / n_all;
+  if (n_small && n_big && s_big > 0) out.ratio = (s_small / n_small) / (s_big / n_big);
+  return out;
+}
+
+}  // namespace
+
+void EvaluateOptions::validate() const {
+  if (!(match_radius_px >= 0)) throw Error("evaluate.match_radius_px: expected a radius >= 0 px (0 = half the small radius)");
+}
+
+EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& truth_table, const EvaluateOptions& options) {
+  options.validate();
+  const std::vector<Row> tracked = load(tracked_table), truth = load(truth_table);
+  EvaluateReport rep;
+  rep.truth_features = static_cast<long long>(truth.size());
+  rep.tracked_features = static_cast<long long>(tracked.size());
+  double match_r = options.match_radius_px;
+  if (match_r <= 0) {
+    double r_min = 1e300;
+    for (const Row& t : truth)
+      if (std::isfinite(t.r)) r_min = std::min(r_min, t.r);
+    if (r_min == 1e300) throw Error(truth_table.source + ": column 'r': expected sticker radii (or give a match radius)");
+    match_r = 0.5 * r_min;
+  }
+  std::map<long long, std::vector<std::size_t>> truth_by_frame, tracked_by_frame;
+  for (std::size_t i = 0; i < truth.size(); ++i) truth_by_frame[truth[i].frame].push_back(i);
+  for (std::size_t i = 0; i < tracked.size(); ++i) tracked_by_frame[tracked[i].frame].push_back(i);
+  rep.frames = static_cast<long long>(truth_by_frame.size());
+  const bool have_r = tracked_table.has_column("r"), have_size = tracked_table.has_column("size") && truth_table.has_column("size");
+  const bool have_angle = tracked_table.has_column("angle") && truth_table.has_column("angle");
+  const bool have_ids = tracked_table.has_column("particle") && truth_table.has_column("particle");
+  const bool have_theta = tracked_table.has_column("theta") && truth_table.has_column("theta");
+
+  double se_c = 0, se_r = 0, sum_r = 0, se_a = 0, se_t = 0;
+  long long n_r = 0, size_ok = 0, n_truth_angle = 0, n_theta = 0;
+  std::vector<double> angle_errors;
+  // (track id, frame) -> truth id, and (truth id, frame) -> track id, for identity changes.
+  std::map<long long, std::vector<std::pair<long long, long long>>> by_track, by_truth;
+  for (const auto& [frame, tids] : truth_by_frame) {
+    auto it = tracked_by_frame.find(frame);
+    if (it == tracked_by_frame.end()) continue;
+    const std::vector<std::size_t>& fids = it->second;
+    // Grid of truth stickers with cell = match radius: candidates lie in the 3x3 neighbourhood.
+    std::unordered_map<long long, std::vector<std::size_t>> grid;
+    auto key = [&](double x, double y) {
+      return (static_cast<long long>(std::floor(y / match_r)) << 32) ^ static_cast<long long>(std::floor(x / match_r) + (1LL << 30));
+    };
+    for (std::size_t t : tids) grid[key(truth[t].x, truth[t].y)].push_back(t);
+    struct Pair { double d2; std::size_t f, t; };
+    std::vector<Pair> pairs;
+    for (std::size_t f : fids) {
+      const Row& a = tracked[f];
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          auto g = grid.find(key(a.x + dx * match_r, a.y + dy * match_r));
+          if (g == grid.end()) continue;
+          for (std::size_t t : g->second) {
+            const double d2 = (a.x - truth[t].x) * (a.x - truth[t].x) + (a.y - truth[t].y) * (a.y - truth[t].y);
+            if (d2 <= match_r * match_r) pairs.push_back({d2, f, t});
+          }
+        }
+    }
+    std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.d2 < b.d2; });
+    std::unordered_map<std::size_t, char> used_f, used_t;
+    for (const Pair& p : pairs) {
+      if (used_f.count(p.f) || used_t.count(p.t)) continue;
+      used_f[p.f] = 1, used_t[p.t] = 1;
+      const Row& a = tracked[p.f];
+      const Row& b = truth[p.t];
+      ++rep.matched;
+      se_c += p.d2;
+      rep.centre_max_px = std::max(rep.centre_max_px, std::sqrt(p.d2));
+      if (have_r && std::isfinite(a.r) && std::isfinite(b.r)) se_r += (a.r - b.r) * (a.r - b.r), sum_r += a.r - b.r, ++n_r;
+      if (have_size && a.size == b.size) ++size_ok;
+      if (have_angle && std::isfinite(b.angle)) {
+        ++n_truth_angle;
+        if (std::isfinite(a.angle)) {
+          const double e = wrap_deg(a.angle - b.angle);
+          se_a += e * e;
+          angle_errors.push_back(std::abs(e));
+        }
+      }
+      if (have_theta && std::isfinite(a.theta) && std::isfinite(b.theta)) se_t += (a.theta - b.theta) * (a.theta - b.theta), ++n_theta;
+      if (have_ids) {
+        by_track[a.particle].push_back({frame, b.particle});
+        by_truth[b.particle].push_back({frame, a.particle});
+      }
+    }
+  }
+  rep.recall = rep.truth_features ? static_cast<double>(rep.matched) / rep.truth_features : kNaN;
+  rep.precision = rep.tracked_features ? static_cast<double>(rep.matched) / rep.tracked_features : kNaN;
+  rep.centre_rms_px = rep.matched ? std::sqrt(se_c / rep.matched) : kNaN;
+  if (n_r) rep.radius_rms_px = std::sqrt(se_r / n_r), rep.radius_bias_px = sum_r / n_r;
+  if (have_size && rep.matched) rep.size_accuracy = static_cast<double>(size_ok) / rep.matched;
+  rep.angle_pairs = static_cast<long long>(angle_errors.size());
+  if (n_truth_angle) rep.angle_coverage = static_cast<double>(rep.angle_pairs) / n_truth_angle;
+  if (!angle_errors.empty()) {
+    rep.orientation_rms_deg = std::sqrt(se_a / angle_errors.size());
+    std::sort(angle_errors.begin(), angle_errors.end());
+    rep.orientation_max_deg = angle_errors.back();
+    rep.orientation_p99_deg = angle_errors[static_cast<std::size_t>(0.99 * (angle_errors.size() - 1))];
+    rep.orientation_outliers = std::count_if(angle_errors.begin(), angle_errors.end(), [](double e) { return e > 10.0; });
+  }
+  if (n_theta) rep.theta_rms_deg = std::sqrt(se_t / n_theta);
+  if (have_ids) {
+    auto changes = [](std::map<long long, std::vector<std::pair<long long, long long>>>& m) {
+      long long n = 0;
+      for (auto& [id, seq] : m) {
+        std::sort(seq.begin(), seq.end());
+        for (std::size_t i = 1; i < seq.size(); ++i)
+          if (seq[i].second != seq[i - 1].second) ++n;
+      }
+      return n;
+    };
+    rep.track_changes = changes(by_track);
+    rep.truth_splits = changes(by_truth);
+    rep.identity_switches = rep.track_changes + rep.truth_splits;
+  }
+  if (!truth_by_frame.empty()) {
+    rep.last_frame = truth_by_frame.rbegin()->first;
+    if (have_theta) {
+      const Rotation a = rotations_at(tracked, rep.last_frame), b = rotations_at(truth, rep.last_frame);
+      rep.rm_last_deg = a.rm, rep.rm_last_truth_deg = b.rm;
+      rep.rm_relative_error = (a.rm - b.rm) / b.rm;
+      rep.rotation_ratio = a.ratio, rep.rotation_ratio_truth = b.ratio;
+      rep.rotation_ratio_relative_error = (a.ratio - b.ratio) / b.ratio;
+    }
+  }
+  return rep;
+}
+
+std::string EvaluateReport::brief_report() const {
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "frames %lld, truth %lld, tracked %lld, recall %.5f, precision %.5f, centre RMS %.4f px (max %.3f), "
+                "radius RMS %.4f px (bias %+.4f), size acc %.5f, orientation RMS %.3f deg (p99 %.3f, >10deg %lld, "
+                "coverage %.5f), identity switches %lld, r_m(last) %.4f vs %.4f deg (%+.3f %%), rotation ratio %.4f vs "
+                "%.4f (%+.3f %%)",
+                frames, truth_features, tracked_features, recall, precision, centre_rms_px, centre_max_px, radius_rms_px,
+                radius_bias_px, size_accuracy, orientation_rms_deg, orientation_p99_deg, orientation_outliers, angle_coverage,
+                identity_switches, rm_last_deg, rm_last_truth_deg, 100 * rm_relative_error, rotation_ratio,
+                rotation_ratio_truth, 100 * rotation_ratio_relative_error);
+  return buf;
+}
+
+nlohmann::json EvaluateReport::to_json() const {
+  auto v = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  return {{"frames", frames},
+          {"truth_features", truth_features},
+          {"tracked_features", tracked_features},
+          {"matched", matched},
+          {"recall", v(recall)},
+          {"precision", v(precision)},
+          {"centre_rms_px", v(centre_rms_px)},
+          {"centre_max_px", v(centre_max_px)},
+          {"radius_rms_px", v(radius_rms_px)},
+          {"radius_bias_px", v(radius_bias_px)},
+          {"size_accuracy", v(size_accuracy)},
+          {"angle_pairs", angle_pairs},
+          {"angle_coverage", v(angle_coverage)},
+          {"orientation_rms_deg", v(orientation_rms_deg)},
+          {"orientation_max_deg", v(orientation_max_deg)},
+          {"orientation_p99_deg", v(orientation_p99_deg)},
+          {"orientation_outliers_over_10deg", orientation_outliers},
+          {"identity_switches", identity_switches},
+          {"track_changes", track_changes},
+          {"truth_splits", truth_splits},
+          {"last_frame", last_frame},
+          {"rm_last_deg", v(rm_last_deg)},
+          {"rm_last_truth_deg", v(rm_last_truth_deg)},
+          {"rm_relative_error", v(rm_relative_error)},
+          {"rotation_ratio", v(rotation_ratio)},
+          {"rotation_ratio_truth", v(rotation_ratio_truth)},
+          {"rotation_ratio_relative_error", v(rotation_ratio_relative_error)},
+          {"theta_rms_deg", v(theta_rms_deg)}};
+}
+
+}  // namespace biax::tracking

@@ -1,0 +1,212 @@
+#include "biax/tracking/refine.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "biax/tracking/detect.h"
+
+namespace biax::tracking {
+namespace {
+
+constexpr int kMaxRays = 256;
+constexpr int kMaxSamples = 512;
+// Distance (px) from the edge guess beyond which a sample counts as "inside" or "outside" level.
+// With optical blur sigma <= ~1 px a blurred step is within ~7 % of its plateau 1.5 px away; the
+// same offset on both sides keeps the mid-level unbiased.
+constexpr double kPlateauOffsetPx = 1.5;
+
+inline float sample_bilinear(const cv::Mat& gray, double x, double y) {
+  // x, y in the image convention: pixel (i, j) has its centre at (i, j).
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+  const uchar* r0 = gray.ptr<uchar>(y0);
+  const uchar* r1 = gray.ptr<uchar>(y0 + 1);
+  const float top = r0[x0] + fx * (r0[x0 + 1] - r0[x0]);
+  const float bottom = r1[x0] + fx * (r1[x0 + 1] - r1[x0]);
+  return top + fy * (bottom - top);
+}
+
+bool solve3(double a[3][3], double b[3], double x[3]) {
+  // Gaussian elimination with partial pivoting on a 3x3 system.
+  int idx[3] = {0, 1, 2};
+  for (int c = 0; c < 3; ++c) {
+    int p = c;
+    for (int r = c + 1; r < 3; ++r)
+      if (std::abs(a[idx[r]][c]) > std::abs(a[idx[p]][c])) p = r;
+    std::swap(idx[c], idx[p]);
+    const double piv = a[idx[c]][c];
+    if (std::abs(piv) < 1e-12) return false;
+    for (int r = c + 1; r < 3; ++r) {
+      const double f = a[idx[r]][c] / piv;
+      for (int k = c; k < 3; ++k) a[idx[r]][k] -= f * a[idx[c]][k];
+      b[idx[r]] -= f * b[idx[c]];
+    }
+  }
+  for (int c = 2; c >= 0; --c) {
+    double s = b[idx[c]];
+    for (int k = c + 1; k < 3; ++k) s -= a[idx[c]][k] * x[k];
+    x[c] = s / a[idx[c]][c];
+  }
+  return true;
+}
+
+}  // namespace
+
+bool fit_circle_algebraic(const double* xs, const double* ys, int n, double& cx, double& cy, double& r) {
+  // Kasa fit: minimise sum (x^2 + y^2 + D x + E y + F)^2, linear in D, E, F. Coordinates are
+  // shifted to their mean first for conditioning.
+  if (n < 3) return false;
+  double mx = 0, my = 0;
+  for (int i = 0; i < n; ++i) mx += xs[i], my += ys[i];
+  mx /= n, my /= n;
+  double a[3][3] = {}, b[3] = {};
+  for (int i = 0; i < n; ++i) {
+    const double x = xs[i] - mx, y = ys[i] - my, z = x * x + y * y;
+    const double row[3] = {x, y, 1.0};
+    for (int j = 0; j < 3; ++j) {
+      for (int k = 0; k < 3; ++k) a[j][k] += row[j] * row[k];
+      b[j] -= row[j] * z;
+    }
+  }
+  double s[3];
+  if (!solve3(a, b, s)) return false;
+  cx = -s[0] / 2 + mx;
+  cy = -s[1] / 2 + my;
+  const double r2 = s[0] * s[0] / 4 + s[1] * s[1] / 4 - s[2];
+  if (!(r2 > 0)) return false;
+  r = std::sqrt(r2);
+  return true;
+}
+
+bool fit_circle_geometric(const double* xs, const double* ys, int n, double& cx, double& cy, double& r,
+                          int iterations) {
+  // Gauss-Newton on the orthogonal distances d_i - r, d_i = |p_i - c| (Chernov, "Circular and
+  // linear regression", ch. 4); starts from the caller's (usually algebraic) estimate.
+  if (n < 3) return false;
+  for (int it = 0; it < iterations; ++it) {
+    double a[3][3] = {}, b[3] = {};
+    for (int i = 0; i < n; ++i) {
+      const double dx = xs[i] - cx, dy = ys[i] - cy, d = std::sqrt(dx * dx + dy * dy);
+      if (d < 1e-9) continue;
+      const double j[3] = {-dx / d, -dy / d, -1.0};
+      const double res = d - r;
+      for (int p = 0; p < 3; ++p) {
+        for (int q = 0; q < 3; ++q) a[p][q] += j[p] * j[q];
+        b[p] -= j[p] * res;
+      }
+    }
+    double step[3];
+    if (!solve3(a, b, step)) return false;
+    cx += step[0], cy += step[1], r += step[2];
+    if (std::abs(step[0]) + std::abs(step[1]) + std::abs(step[2]) < 1e-6) break;
+  }
+  return r > 0;
+}
+
+RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0,
+                            const DetectOptions& options) {
+  RefineResult out;
+  const int rays = std::clamp(options.refine_rays, 8, kMaxRays);
+  const double step = options.refine_step_px;
+  std::array<double, kMaxRays> ex, ey, cosv, sinv;
+  std::array<double, kMaxRays> contrast;
+  std::array<float, kMaxSamples> prof;
+  for (int k = 0; k < rays; ++k) {
+    const double a = 2 * M_PI * (k + 0.5) / rays;
+    cosv[static_cast<std::size_t>(k)] = std::cos(a);
+    sinv[static_cast<std::size_t>(k)] = std::sin(a);
+  }
+  double cx = x0, cy = y0, r = r0;
+  for (int iter = 0; iter < std::max(1, options.refine_iterations); ++iter) {
+    // The band sampled: inside past the dots (which end at ~0.65 r), outside before the face
+    // edge (>= 1.25 r for a sticker of 0.8 of the inscribed diameter). The first pass is wider
+    // because the Hough radius can be off by a pixel or two.
+    const double s0 = iter == 0 ? 0.62 * r : 0.72 * r;
+    const double s1 = iter == 0 ? 1.16 * r + 1.0 : 1.16 * r;
+    const int n = std::min(kMaxSamples, static_cast<int>((s1 - s0) / step) + 1);
+    if (n < 6) return out;
+    // All samples must be inside the image with a 1 px guard for bilinear access.
+    const double reach = s1 + 1.0;
+    if (cx - reach < 0 || cy - reach < 0 || cx + reach > gray.cols - 2 || cy + reach > gray.rows - 2) return out;
+    const int plateau = std::max(1, static_cast<int>(std::lround(kPlateauOffsetPx / step)));
+    int m = 0;
+    for (int k = 0; k < rays; ++k) {
+      const double c = cosv[static_cast<std::size_t>(k)], s = sinv[static_cast<std::size_t>(k)];
+      for (int i = 0; i < n; ++i) {
+        const double d = s0 + i * step;
+        prof[static_cast<std::size_t>(i)] = sample_bilinear(gray, cx + d * c, cy + d * s);
+      }
+      // Steepest rise = edge guess.
+      int imax = 0;
+      float gmax = -1e9f;
+      for (int i = 0; i + 1 < n; ++i) {
+        const float g = prof[static_cast<std::size_t>(i + 1)] - prof[static_cast<std::size_t>(i)];
+        if (g > gmax) gmax = g, imax = i;
+      }
+      // Plateau levels on both sides, the same distance from the guess.
+      double lo = 0, hi = 0;
+      int nlo = 0, nhi = 0;
+      for (int i = 0; i <= imax - plateau; ++i) lo += prof[static_cast<std::size_t>(i)], ++nlo;
+      for (int i = imax + 1 + plateau; i < n; ++i) hi += prof[static_cast<std::size_t>(i)], ++nhi;
+      if (nlo == 0 || nhi == 0) continue;
+      lo /= nlo, hi /= nhi;
+      if (hi - lo < options.min_edge_contrast) continue;
+      const double half = 0.5 * (lo + hi);
+      // Crossing of the mid-level nearest the steepest rise.
+      int j = -1;
+      for (int d = 0; d < n; ++d) {
+        const int a = imax - d, b = imax + d;
+        if (a >= 0 && a + 1 < n && prof[static_cast<std::size_t>(a)] < half && prof[static_cast<std::size_t>(a + 1)] >= half) { j = a; break; }
+        if (b + 1 < n && prof[static_cast<std::size_t>(b)] < half && prof[static_cast<std::size_t>(b + 1)] >= half) { j = b; break; }
+      }
+      if (j < 0) continue;
+      const double pa = prof[static_cast<std::size_t>(j)], pb = prof[static_cast<std::size_t>(j + 1)];
+      const double d = s0 + step * (j + (half - pa) / (pb - pa));
+      ex[static_cast<std::size_t>(m)] = cx + d * c;
+      ey[static_cast<std::size_t>(m)] = cy + d * s;
+      contrast[static_cast<std::size_t>(m)] = hi - lo;
+      ++m;
+    }
+    out.valid_rays = m;
+    if (m < options.min_valid_ray_fraction * rays) return out;
+    double fx, fy, fr;
+    if (!fit_circle_algebraic(ex.data(), ey.data(), m, fx, fy, fr)) return out;
+    if (!fit_circle_geometric(ex.data(), ey.data(), m, fx, fy, fr)) return out;
+    // Robust trim: drop edge points beyond 3 robust sigmas (a neighbour's corner, a scratch).
+    std::array<double, kMaxRays> res;
+    for (int i = 0; i < m; ++i)
+      res[static_cast<std::size_t>(i)] = std::abs(std::hypot(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr);
+    std::array<double, kMaxRays> sorted = res;
+    std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
+    const double cut = std::max(0.25, 3.0 * 1.4826 * sorted[static_cast<std::size_t>(m / 2)]);
+    int kept = 0;
+    for (int i = 0; i < m; ++i) {
+      if (res[static_cast<std::size_t>(i)] <= cut) {
+        ex[static_cast<std::size_t>(kept)] = ex[static_cast<std::size_t>(i)];
+        ey[static_cast<std::size_t>(kept)] = ey[static_cast<std::size_t>(i)];
+        contrast[static_cast<std::size_t>(kept)] = contrast[static_cast<std::size_t>(i)];
+        ++kept;
+      }
+    }
+    if (kept < options.min_valid_ray_fraction * rays) return out;
+    if (kept < m && !fit_circle_geometric(ex.data(), ey.data(), kept, fx, fy, fr)) return out;
+    double ss = 0;
+    for (int i = 0; i < kept; ++i) {
+      const double e = std::hypot(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr;
+      ss += e * e;
+    }
+    std::nth_element(contrast.begin(), contrast.begin() + kept / 2, contrast.begin() + kept);
+    out.contrast = contrast[static_cast<std::size_t>(kept / 2)];
+    out.edge_residual = std::sqrt(ss / kept);
+    out.valid_rays = kept;
+    // A wild jump means the rays did not see this sticker's edge.
+    if (std::hypot(fx - x0, fy - y0) > 0.5 * r0 || fr < 0.5 * r0 || fr > 1.6 * r0) return out;
+    cx = fx, cy = fy, r = fr;
+  }
+  out.ok = true;
+  out.x = cx, out.y = cy, out.r = r;
+  return out;
+}
+
+}  // namespace biax::tracking

@@ -1,0 +1,205 @@
+#include "biax/tracking/scenario.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/core.hpp>
+
+#include "biax/common/error.h"
+
+namespace biax::tracking {
+namespace {
+
+[[noreturn]] void bad(const std::string& field, const std::string& expected) {
+  throw Error(field + ": expected " + expected);
+}
+
+struct Disk {
+  double x, y, r;
+};
+
+// Jacobi overlap relaxation: every overlapping pair is pushed apart by half its overlap each
+// sweep, radii grow from 80 % to full size over the first half of the sweeps (so the random start
+// unjams), walls clamp the centres. A uniform grid of cell = largest diameter finds the pairs.
+void relax(std::vector<Disk>& disks, double width, double height, int iterations) {
+  double r_max = 0;
+  for (const Disk& d : disks) r_max = std::max(r_max, d.r);
+  const double cell = 2 * r_max;
+  const int gx = std::max(1, static_cast<int>(width / cell)), gy = std::max(1, static_cast<int>(height / cell));
+  const std::size_t n = disks.size();
+  std::vector<int> head, next(n);
+  std::vector<double> dx(n), dy(n);
+  for (int it = 0; it < iterations; ++it) {
+    const double grow = std::min(1.0, 0.8 + 0.2 * it / std::max(1.0, 0.5 * iterations));
+    head.assign(static_cast<std::size_t>(gx * gy), -1);
+    auto cell_of = [&](const Disk& d, int& cx, int& cy) {
+      cx = std::clamp(static_cast<int>(d.x / width * gx), 0, gx - 1);
+      cy = std::clamp(static_cast<int>(d.y / height * gy), 0, gy - 1);
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      int cx, cy;
+      cell_of(disks[i], cx, cy);
+      next[i] = head[static_cast<std::size_t>(cy * gx + cx)];
+      head[static_cast<std::size_t>(cy * gx + cx)] = static_cast<int>(i);
+    }
+#pragma omp parallel for schedule(static)
+    for (int ii = 0; ii < static_cast<int>(n); ++ii) {
+      const std::size_t i = static_cast<std::size_t>(ii);
+      const Disk& a = disks[i];
+      int cx, cy;
+      cell_of(a, cx, cy);
+      double sx = 0, sy = 0;
+      for (int yy = std::max(0, cy - 1); yy <= std::min(gy - 1, cy + 1); ++yy)
+        for (int xx = std::max(0, cx - 1); xx <= std::min(gx - 1, cx + 1); ++xx)
+          for (int j = head[static_cast<std::size_t>(yy * gx + xx)]; j >= 0; j = next[static_cast<std::size_t>(j)]) {
+            if (static_cast<std::size_t>(j) == i) continue;
+            const Disk& b = disks[static_cast<std::size_t>(j)];
+            const double ex = a.x - b.x, ey = a.y - b.y, d = std::sqrt(ex * ex + ey * ey);
+            const double overlap = grow * (a.r + b.r) - d;
+            if (overlap <= 0) continue;
+            if (d < 1e-12) {
+              sx += 0.5 * overlap * ((i & 1) ? 1 : -1);
+              continue;
+            }
+            sx += 0.5 * overlap * ex / d, sy += 0.5 * overlap * ey / d;
+          }
+      dx[i] = sx, dy[i] = sy;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      Disk& d = disks[i];
+      const double r = grow * d.r;
+      d.x = std::clamp(d.x + dx[i], r, width - r);
+      d.y = std::clamp(d.y + dy[i], r, height - r);
+    }
+  }
+}
+
+}  // namespace
+
+void ScenarioOptions::validate() const {
+  if (corners != 0 && corners < 3) bad("scenario.corners", "0 (disks) or >= 3");
+  if (!(box_width_m > 0)) bad("scenario.box_width_m", "a positive width in m");
+  if (!(box_height_m > 0)) bad("scenario.box_height_m", "a positive height in m");
+  if (!(small_inscribed_diameter_m > 0)) bad("scenario.small_inscribed_diameter_m", "a positive diameter in m");
+  if (!(big_inscribed_diameter_m >= small_inscribed_diameter_m)) bad("scenario.big_inscribed_diameter_m", "a diameter >= the small one in m");
+  if (!(big_mass_fraction >= 0 && big_mass_fraction <= 1)) bad("scenario.big_mass_fraction", "a fraction in [0, 1]");
+  if (!(packing_fraction > 0 && packing_fraction < 0.9)) bad("scenario.packing_fraction", "a fraction in (0, 0.9)");
+  if (!(polygon_relax_factor >= 1)) bad("scenario.polygon_relax_factor", "a factor >= 1");
+  if (relax_iterations < 0) bad("scenario.relax_iterations", "a count >= 0");
+  if (frames < 1) bad("scenario.frames", "at least 1 frame");
+  if (!(std::abs(axial_strain_per_frame) < 0.05)) bad("scenario.axial_strain_per_frame", "|d eps_1| < 0.05 per frame");
+  if (!std::isfinite(lateral_ratio)) bad("scenario.lateral_ratio", "a finite ratio");
+  if (!std::isfinite(drift_x_m_per_frame)) bad("scenario.drift_x_m_per_frame", "a finite drift in m/frame");
+  if (!(big_rotation_sigma_deg >= 0)) bad("scenario.big_rotation_sigma_deg", "a spread >= 0 deg/frame");
+  if (!(rotation_ratio >= 0)) bad("scenario.rotation_ratio", "a ratio >= 0");
+  if (!(large_rotation_fraction >= 0 && large_rotation_fraction <= 1)) bad("scenario.large_rotation_fraction", "a fraction in [0, 1]");
+}
+
+AffineStrain scenario_strain(const ScenarioOptions& o, int k) {
+  AffineStrain e;
+  e.eps_1 = o.axial_strain_per_frame * k;
+  e.eps_3 = -o.lateral_ratio * o.axial_strain_per_frame * k;
+  return e;
+}
+
+std::vector<ParticleState> make_scenario(const ScenarioOptions& o, ScenarioSummary* summary) {
+  o.validate();
+  cv::RNG rng(o.seed * 2654435761ull + 12345);
+  const double rb = 0.5 * o.big_inscribed_diameter_m, rs = 0.5 * o.small_inscribed_diameter_m;
+  const double relax_factor = o.corners ? o.polygon_relax_factor : 1.0;
+  // Number ratio small/big from the mass fractions (same shape and density: mass ~ r^2).
+  const double ratio = o.big_mass_fraction > 0 ? (1 - o.big_mass_fraction) / o.big_mass_fraction * (rb * rb) / (rs * rs) : 1e9;
+  const double area = o.packing_fraction * o.box_width_m * o.box_height_m;
+  const double per_big = M_PI * relax_factor * relax_factor * (rb * rb + ratio * rs * rs);
+  long long n_big = o.big_mass_fraction > 0 ? std::llround(area / per_big) : 0;
+  long long n_small = o.big_mass_fraction > 0 ? std::llround(ratio * n_big)
+                                              : std::llround(area / (M_PI * relax_factor * relax_factor * rs * rs));
+  std::vector<Disk> disks;
+  std::vector<int> sizes;
+  for (long long i = 0; i < n_big + n_small; ++i) {
+    const bool big = i < n_big;
+    const double r = relax_factor * (big ? rb : rs);
+    disks.push_back({rng.uniform(r, o.box_width_m - r), rng.uniform(r, o.box_height_m - r), r});
+    sizes.push_back(big ? 1 : 0);
+  }
+  relax(disks, o.box_width_m, o.box_height_m, o.relax_iterations);
+  // Shuffle ids so id order says nothing about size.
+  const std::size_t n = disks.size();
+  std::vector<std::size_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = i;
+  for (std::size_t i = n; i > 1; --i) std::swap(order[i - 1], order[static_cast<std::size_t>(rng.uniform(0, static_cast<int>(i)))]);
+
+  std::vector<double> angle(n), rate(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    angle[i] = rng.uniform(0.0, 2 * M_PI);
+    const double sigma = o.big_rotation_sigma_deg * (sizes[i] ? 1.0 : o.rotation_ratio);
+    rate[i] = rng.gaussian(sigma);
+    if (rng.uniform(0.0, 1.0) < o.large_rotation_fraction) rate[i] = (rng.uniform(0, 2) ? 1 : -1) * rng.uniform(10.0, 25.0);
+  }
+  const double xc = 0.5 * o.box_width_m, yc = 0.5 * o.box_height_m;
+  std::vector<ParticleState> states;
+  states.reserve(n * static_cast<std::size_t>(o.frames));
+  for (int k = 0; k < o.frames; ++k) {
+    const AffineStrain e = scenario_strain(o, k);
+    for (std::size_t j = 0; j < n; ++j) {
+      const std::size_t i = order[j];
+      if (k > 0) {
+        const double sigma = o.big_rotation_sigma_deg * (sizes[i] ? 1.0 : o.rotation_ratio);
+        angle[i] += (rate[i] + 0.3 * rng.gaussian(std::max(1e-12, sigma))) * M_PI / 180.0;
+      }
+      ParticleState s;
+      s.frame = o.first_frame + k;
+      s.particle = static_cast<long long>(j);
+      s.x = xc + (disks[i].x - xc) * (1 - e.eps_3) + o.drift_x_m_per_frame * k;
+      s.y = yc + (disks[i].y - yc) * (1 - e.eps_1);
+      s.angle = angle[i];
+      s.corners = o.corners;
+      s.inscribed_radius = sizes[i] ? rb : rs;
+      s.size = sizes[i];
+      states.push_back(s);
+    }
+  }
+  if (summary) {
+    summary->particles = static_cast<long long>(n);
+    summary->big = n_big;
+    summary->small = n_small;
+    const double shape_area = o.corners ? o.corners * std::tan(M_PI / o.corners) : M_PI;  // per r^2
+    summary->packing_fraction_achieved = shape_area * (n_big * rb * rb + n_small * rs * rs) / (o.box_width_m * o.box_height_m);
+    double worst = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = i + 1; j < n; ++j) {
+        const double d = std::hypot(disks[i].x - disks[j].x, disks[i].y - disks[j].y);
+        if (d < disks[i].r + disks[j].r) worst = std::max(worst, (disks[i].r + disks[j].r - d) / (relax_factor * rs));
+      }
+    summary->max_overlap_fraction = worst;
+  }
+  return states;
+}
+
+}  // namespace biax::tracking
+
+namespace biax::tracking {
+
+std::vector<LoadRow> synthetic_loads(const ScenarioOptions& o, const LoadModel& m) {
+  std::vector<LoadRow> rows;
+  for (int k = 0; k < o.frames; ++k) {
+    const AffineStrain e = scenario_strain(o, k);
+    LoadRow r;
+    r.frame = o.first_frame + k;
+    r.eps_1 = e.eps_1, r.eps_3 = e.eps_3;
+    r.eps_v = e.eps_1 + e.eps_3;
+    r.eps_s = e.eps_1 - e.eps_3;
+    r.top_displacement_m = e.eps_1 * o.box_height_m;
+    r.side_displacement_m = -e.eps_3 * o.box_width_m;
+    r.sigma_3_pa = m.sigma_3_pa;
+    const double q = m.q_max_over_sigma3 * m.sigma_3_pa * r.eps_s / (r.eps_s + m.hardening_strain);
+    r.sigma_1_pa = m.sigma_3_pa + q;
+    const double width = o.box_width_m * (1 - e.eps_3), height = o.box_height_m * (1 - e.eps_1);
+    r.top_force_n = r.sigma_1_pa * width * m.rod_length_m;
+    r.side_force_n = r.sigma_3_pa * height * m.rod_length_m;
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+}  // namespace biax::tracking
