@@ -1,0 +1,88 @@
+// biax track FRAMES --out DIR: stickers -> dots -> links -> rotations -> rotation.csv, overlays.
+#include <unistd.h>
+
+#include <cstdio>
+#include <memory>
+#include <mutex>
+
+#include <spdlog/spdlog.h>
+
+#include "biax/common/config.h"
+#include "biax/common/error.h"
+#include "biax/common/progress.h"
+#include "biax/tracking/frames.h"
+#include "biax/tracking/track.h"
+#include "command.h"
+
+namespace {
+
+struct TrackArgs {
+  std::string frames, out, config, loads;
+  std::vector<std::string> sets;
+  bool print_config = false, decode_only = false;
+  double search_range_px = -1;
+  int memory = -1;
+  biax::tracking::TrackOptions options;
+};
+
+void run(TrackArgs& a, biax::ConfigSchema& schema) {
+  if (!a.config.empty()) schema.load_file(a.config);
+  for (const auto& s : a.sets) schema.apply_override(s);
+  // Command-line options win over the config file.
+  if (!a.loads.empty()) a.options.loads_csv = a.loads;
+  if (a.search_range_px >= 0) a.options.link.search_range_px = a.search_range_px;
+  if (a.memory >= 0) a.options.link.memory = a.memory;
+  schema.validate(a.config.empty() ? "configuration" : a.config);
+  if (a.print_config) {
+    std::printf("# biax track configuration: every key with its default, [unit] and meaning.\n%s",
+                schema.describe().c_str());
+    return;
+  }
+  if (a.frames.empty()) throw biax::Error("biax track: FRAMES: expected a folder of images, a glob or a video");
+  if (a.out.empty() && !a.decode_only) throw biax::Error("biax track: --out: expected an output folder");
+  a.options.validate(a.config.empty() ? "biax track" : a.config);
+
+  biax::tracking::FrameSource source(a.frames);
+  if (a.decode_only) {
+    const auto summary = biax::tracking::decode_frames_only(source, a.options);
+    std::printf("%s\n", summary.brief_report().c_str());
+    return;
+  }
+  biax::ProgressBar bar("track", static_cast<double>(std::max<std::size_t>(source.size(), 1)));
+  std::mutex bar_mutex;
+  const auto result_progress = [&](std::size_t done, std::size_t) {
+    std::lock_guard<std::mutex> lock(bar_mutex);
+    bar.update(static_cast<double>(done), std::to_string(done) + " frames");
+  };
+  auto result = biax::tracking::track_frames(source, a.options, result_progress);
+  bar.finish();
+  spdlog::info("{}", result.summary.link.brief_report());
+  biax::tracking::write_track_outputs(a.out, result, a.options, schema.to_toml());
+  std::printf("%s\nwrote %s/{trajectories.csv, rotation.csv, features.csv, overlays/, summary.json}\n",
+              result.summary.brief_report().c_str(), a.out.c_str());
+}
+
+biax::cli::CommandRegistration reg(20, [](CLI::App& app) {
+  auto a = std::make_shared<TrackArgs>();
+  auto schema = std::make_shared<biax::ConfigSchema>();
+  biax::tracking::add_track_config(*schema, a->options);
+  auto* sub = app.add_subcommand(
+      "track",
+      "Track rod-end stickers through a photo sequence: detection, dot orientation, Crocker-Grier "
+      "linking, cumulative rotations. Writes trajectories.csv (frame, particle, x, y, r [px], size, "
+      "angle, theta [deg, CCW in image], quality columns), rotation.csv (r_m per frame), overlays, "
+      "track_config.toml and summary.json into --out");
+  sub->add_option("FRAMES", a->frames,
+                  "A folder of images (png, jpg, tif, bmp; natural order), a glob such as 'run/*.jpg', or a video file");
+  sub->add_option("--out", a->out, "Output folder (created)");
+  sub->add_option("--config", a->config, "TOML file with keys of --print-config");
+  sub->add_option("--set", a->sets, "Override a key, e.g. --set link.memory=3 (repeatable)");
+  sub->add_option("--loads", a->loads, "Load log CSV (frame, eps_1, eps_3, eps_v, eps_s, stresses) joined into rotation.csv");
+  sub->add_option("--search-range", a->search_range_px, "Link search range [px] (default: 0.75 x small sticker radius)");
+  sub->add_option("--memory", a->memory, "Frames a sticker may be missing and keep its id [frames] (default 2)");
+  sub->add_flag("--print-config", a->print_config, "Print every key with its default and unit, then exit");
+  sub->add_flag("--decode-only", a->decode_only, "Only decode the frames (the throughput floor) and report the time");
+  sub->callback([a, schema] { run(*a, *schema); });
+});
+
+}  // namespace

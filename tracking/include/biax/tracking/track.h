@@ -1,0 +1,122 @@
+#pragma once
+// The whole tracker, `biax track FRAMES --out DIR`:
+//
+//   frames --decode--> BGR --detect_stickers--> x, y, r, size --measure_dots--> angle
+//     (decode of frame k+1 overlapped with detect/dots of frame k: frame_pipeline.h)
+//   --link_positions--> particle --compute_rotations--> theta --compute_kinematics--> r_m ...
+//   --write_track_outputs--> DIR/{features,trajectories,rotation}.csv, overlays/, figures,
+//                            track_config.toml, summary.json
+//
+// Geometry: the sticker radii come from (in this order) geometry.px_per_mm with both
+// geometry.*_sticker_diameter_mm, or detect.small_radius_px and detect.big_radius_px, or are
+// estimated from the first geometry.estimate_frames frames (estimate_sticker_geometry).
+// The link search range, when 0, is link_search_range_factor x the small sticker radius.
+//
+// Nothing is written until every frame has been processed and linked, so a failed run leaves no
+// output; each file is itself written atomically. A frame with no stickers is a warning (its
+// frame number is listed in the summary); a sequence in which no frame has a sticker is an error.
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "biax/common/config.h"
+#include "biax/tracking/detect.h"
+#include "biax/tracking/dots.h"
+#include "biax/tracking/features.h"
+#include "biax/tracking/frames.h"
+#include "biax/tracking/kinematics.h"
+#include "biax/tracking/link.h"
+#include "biax/tracking/overlay.h"
+
+namespace biax::tracking {
+
+struct TrackOptions {
+  DetectOptions detect;
+  DotOptions dots;
+  // search_range_px = 0: automatic (see above); memory 2 bridges a sticker missed in one or two
+  // frames (a detection gap must not cost a rod its identity and its cumulative rotation).
+  LinkOptions link = [] {
+    LinkOptions l;
+    l.search_range_px = 0;
+    l.memory = 2;
+    return l;
+  }();
+  OverlayOptions overlay;
+
+  // Geometry (0 = unknown / estimate).
+  double px_per_mm = 0;
+  double small_sticker_diameter_mm = 0;
+  double big_sticker_diameter_mm = 0;
+  int estimate_frames = 3;
+  double link_search_range_factor = 0.75;
+
+  // Outputs.
+  std::string loads_csv;                 // load log to join into rotation.csv ("" = none)
+  std::vector<double> overlay_frames;    // frame numbers to annotate; empty: first and last
+  bool write_overlays = true;            // annotated frames, rotation map, r_m figure
+  bool write_features = true;            // features.csv (pre-link)
+
+  int threads = 0;  // workers over frames; 0: omp_get_max_threads()
+
+  // Throws biax::Error naming the bad field.
+  void validate(const std::string& source = "track options") const;
+};
+
+// Binds every key of TrackOptions (detect.*, dots.*, link.*, geometry.*, output.*, input.*).
+void add_track_config(ConfigSchema& schema, TrackOptions& options);
+
+struct StageTimes {
+  double decode_cpu = 0, detect_cpu = 0, dots_cpu = 0;  // summed over workers, s
+  double frames_wall = 0;                               // decode+detect+dots, wall, s
+  double geometry = 0, link = 0, rotations = 0, write = 0, total = 0;  // wall, s
+};
+
+struct TrackSummary {
+  std::string frames_spec;
+  long long frames = 0;
+  long long features = 0;
+  std::vector<long long> frame_numbers;
+  std::vector<long long> features_per_frame;
+  std::vector<long long> frames_without_stickers;
+  long long features_with_angle = 0;
+  long long tracks = 0;
+  long long tracks_spanning_all_frames = 0;
+  StickerGeometry geometry;
+  std::string geometry_source;  // "estimated", "given in mm", "given in px"
+  double search_range_px = 0;
+  LinkSummary link;
+  StageTimes seconds;
+  int threads = 1;
+  bool decode_only = false;
+  std::vector<std::string> warnings;
+
+  double frames_per_second() const { return seconds.total > 0 ? frames / seconds.total : 0; }
+  std::string brief_report() const;
+  nlohmann::json to_json() const;  // includes run_metadata()
+};
+
+struct TrackResult {
+  std::vector<Feature> features;             // every frame, in frame order
+  std::vector<TrackedFeature> trajectories;  // same rows with particle and theta
+  std::vector<FrameKinematics> kinematics;
+  TrackSummary summary;
+};
+
+using TrackProgress = std::function<void(std::size_t done, std::size_t total)>;
+
+// Runs the tracker on a frame source and returns everything in memory (no files).
+TrackResult track_frames(FrameSource& frames, const TrackOptions& options,
+                         const TrackProgress& progress = {});
+
+// Decodes every frame with the same workers and nothing else: the throughput floor.
+TrackSummary decode_frames_only(FrameSource& frames, const TrackOptions& options);
+
+// Writes the outputs into `dir` (created). `frames` is used to re-read the overlay frames (a
+// video is re-opened from its spec). `config_toml` is written as track_config.toml.
+void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
+                         const TrackOptions& options, const std::string& config_toml);
+
+}  // namespace biax::tracking

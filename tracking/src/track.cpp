@@ -1,0 +1,391 @@
+#include "biax/tracking/track.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
+
+#include "biax/common/atomic_file.h"
+#include "biax/common/error.h"
+#include "biax/common/figure.h"
+#include "biax/common/run_info.h"
+#include "biax/tracking/feature_io.h"
+#include "biax/tracking/frame_pipeline.h"
+#include "biax/tracking/rotation.h"
+
+namespace biax::tracking {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+int worker_count(const TrackOptions& o) { return o.threads > 0 ? o.threads : std::max(1, omp_get_max_threads()); }
+
+StickerGeometry choose_geometry(FrameSource& frames, const TrackOptions& o, std::string* source) {
+  StickerGeometry g;
+  if (o.px_per_mm > 0 && o.small_sticker_diameter_mm > 0 && o.big_sticker_diameter_mm > 0) {
+    g.small_radius_px = 0.5 * o.small_sticker_diameter_mm * o.px_per_mm;
+    g.big_radius_px = 0.5 * o.big_sticker_diameter_mm * o.px_per_mm;
+    g.px_per_mm = o.px_per_mm;
+    *source = "given in mm";
+  } else if (o.detect.small_radius_px > 0 && o.detect.big_radius_px > 0) {
+    g.small_radius_px = o.detect.small_radius_px;
+    g.big_radius_px = o.detect.big_radius_px;
+    g.px_per_mm = o.px_per_mm;
+    *source = "given in px";
+  } else {
+    std::vector<cv::Mat> first;
+    const std::size_t n = static_cast<std::size_t>(std::max(o.estimate_frames, 1));
+    if (frames.random_access()) {
+      for (std::size_t i = 0; i < std::min(n, frames.size()); ++i) first.push_back(frames.read(i).image);
+    } else {
+      FrameSource again(frames.spec());  // do not consume the caller's video
+      DecodedFrame f;
+      while (first.size() < n && again.next(f)) first.push_back(f.image);
+    }
+    g = estimate_sticker_geometry(first, o.detect);
+    if (o.px_per_mm > 0) g.px_per_mm = o.px_per_mm;
+    *source = "estimated from " + std::to_string(first.size()) + " frames";
+  }
+  g.validate();
+  return g;
+}
+
+nlohmann::json link_json(const LinkSummary& s) {
+  return {{"frames", s.frames},
+          {"points", s.points},
+          {"tracks", s.tracks},
+          {"links", s.links},
+          {"memory_links", s.memory_links},
+          {"linked_fraction", s.linked_fraction()},
+          {"subnets", s.subnets},
+          {"trivial_subnets", s.trivial_subnets},
+          {"exact_subnets", s.exact_subnets},
+          {"assignment_subnets", s.assignment_subnets},
+          {"largest_subnet_tracks", s.largest_subnet_tracks},
+          {"mean_candidates", s.mean_candidates},
+          {"rms_prediction_error_px",
+           s.links ? std::sqrt(s.total_squared_displacement_px2 / s.links) : 0.0},
+          {"seconds", s.seconds}};
+}
+
+}  // namespace
+
+void TrackOptions::validate(const std::string& source) const {
+  detect.validate();
+  dots.validate();
+  LinkOptions l = link;
+  if (l.search_range_px == 0) l.search_range_px = 1;  // 0 means automatic
+  l.validate(source);
+  if (!(px_per_mm >= 0)) throw_input_error(source, "geometry.px_per_mm", "px/mm >= 0 (0: unknown)");
+  if (!(small_sticker_diameter_mm >= 0))
+    throw_input_error(source, "geometry.small_sticker_diameter_mm", "mm >= 0 (0: estimate)");
+  if (!(big_sticker_diameter_mm >= 0))
+    throw_input_error(source, "geometry.big_sticker_diameter_mm", "mm >= 0 (0: estimate)");
+  if ((small_sticker_diameter_mm > 0) != (big_sticker_diameter_mm > 0))
+    throw_input_error(source, "geometry.small_sticker_diameter_mm",
+                      "both sticker diameters, or neither (then they are estimated)");
+  if (small_sticker_diameter_mm > 0 && !(px_per_mm > 0))
+    throw_input_error(source, "geometry.px_per_mm", "> 0 when the sticker diameters are given in mm");
+  if (small_sticker_diameter_mm > big_sticker_diameter_mm)
+    throw_input_error(source, "geometry.small_sticker_diameter_mm", "at most the big sticker diameter");
+  if (estimate_frames < 1) throw_input_error(source, "geometry.estimate_frames", "an integer >= 1");
+  if (!(link_search_range_factor > 0)) throw_input_error(source, "link.search_range_factor", "a number > 0");
+  for (double f : overlay_frames)
+    if (!std::isfinite(f) || f != std::floor(f))
+      throw_input_error(source, "output.overlay_frames", "integer frame numbers");
+  if (threads < 0) throw_input_error(source, "threads", "an integer >= 0 (0: all cores)");
+}
+
+void add_track_config(ConfigSchema& s, TrackOptions& o) {
+  s.add("geometry.px_per_mm", &o.px_per_mm, "px/mm", "Image scale (0: unknown; then radii are estimated or given in px)").non_negative();
+  s.add("geometry.small_sticker_diameter_mm", &o.small_sticker_diameter_mm, "mm", "Small sticker diameter (0: estimate from the first frames)").non_negative();
+  s.add("geometry.big_sticker_diameter_mm", &o.big_sticker_diameter_mm, "mm", "Big sticker diameter (0: estimate)").non_negative();
+  s.add("geometry.estimate_frames", &o.estimate_frames, "frames", "Frames used to estimate the sticker radii").range(1, 100);
+
+  auto& d = o.detect;
+  s.add("detect.hough_method", &d.hough_method, "-", "cv::HoughCircles method: gradient or gradient_alt").choices({"gradient", "gradient_alt"});
+  s.add("detect.hough_downscale", &d.hough_downscale, "-", "Hough runs on the image shrunk by this factor").range(1, 8);
+  s.add("detect.hough_canny_threshold", &d.hough_canny_threshold, "8-bit levels", "Canny upper threshold (param1)").positive();
+  s.add("detect.hough_accumulator_threshold", &d.hough_accumulator_threshold, "votes", "HOUGH_GRADIENT accumulator threshold (param2)").positive();
+  s.add("detect.hough_alt_circularity", &d.hough_alt_circularity, "-", "HOUGH_GRADIENT_ALT circle perfectness (param2)").range(0, 1, false);
+  s.add("detect.small_radius_px", &d.small_radius_px, "px", "Small sticker radius (0 = estimate from the first frames)").non_negative();
+  s.add("detect.big_radius_px", &d.big_radius_px, "px", "Big sticker radius (0 = estimate)").non_negative();
+  s.add("detect.min_radius_px", &d.min_radius_px, "px", "Smallest sticker radius considered when estimating").positive();
+  s.add("detect.max_radius_px", &d.max_radius_px, "px", "Largest sticker radius considered when estimating").positive();
+  s.add("detect.refine_rays", &d.refine_rays, "-", "Radial edge profiles per sticker").range(8, 256);
+  s.add("detect.refine_iterations", &d.refine_iterations, "-", "Refinement passes").range(1, 10);
+  s.add("detect.refine_step_px", &d.refine_step_px, "px", "Sampling step along a ray").range(0.05, 2, false);
+  s.add("detect.max_edge_residual_px", &d.max_edge_residual_px, "px", "Reject circles whose edge fits worse (RMS)").positive();
+  s.add("detect.min_edge_contrast", &d.min_edge_contrast, "8-bit levels", "Minimum sticker-to-face brightness step on a ray").non_negative();
+  s.add("detect.min_valid_ray_fraction", &d.min_valid_ray_fraction, "-", "Fraction of rays that must see the edge").range(0, 1, false);
+  s.add("detect.min_radius_factor", &d.min_radius_factor, "-", "Reject radii below this x the small radius").range(0, 1, false);
+  s.add("detect.max_radius_factor", &d.max_radius_factor, "-", "Reject radii above this x the big radius").range(1, 10);
+  s.add("detect.border_margin_px", &d.border_margin_px, "px", "Keep stickers inside the image by this margin").non_negative();
+
+  auto& t = o.dots;
+  s.add("dots.min_peak_chroma", &t.min_peak_chroma, "8-bit levels", "A dot's peak chroma must reach this").range(0, 255, false, false);
+  s.add("dots.weight_threshold_fraction", &t.weight_threshold_fraction, "-", "Centroid weights above this fraction of the peak").range(0, 1, true, false);
+  s.add("dots.search_radius_fraction", &t.search_radius_fraction, "-", "Dots searched within this x the sticker radius").range(0, 1.2, false);
+  s.add("dots.window_radius_fraction", &t.window_radius_fraction, "-", "Refinement window radius / sticker radius").range(0, 1, false);
+  s.add("dots.min_separation_fraction", &t.min_separation_fraction, "-", "Smallest accepted dot separation / sticker radius").non_negative();
+  s.add("dots.max_separation_fraction", &t.max_separation_fraction, "-", "Largest accepted dot separation / sticker radius").positive();
+  s.add("dots.max_midpoint_offset_fraction", &t.max_midpoint_offset_fraction, "-", "Largest offset of the dots' midpoint from the centre / radius").positive();
+  s.add("dots.min_confidence", &t.min_confidence, "-", "Below this the angle is flagged (NaN)").range(0, 1);
+
+  auto& l = o.link;
+  s.add("link.search_range_px", &l.search_range_px, "px", "Largest distance between a predicted and a found position (0: search_range_factor x small sticker radius)").non_negative();
+  s.add("link.search_range_factor", &o.link_search_range_factor, "-", "Automatic search range / small sticker radius").positive();
+  s.add("link.memory", &l.memory, "frames", "Frames a sticker may be missing and keep its id").range(0, 1000);
+  s.add("link.predict", &l.predict, "-", "Predict each track's position from its velocity (else from its neighbours' median)");
+  s.add("link.neighbour_radius_px", &l.neighbour_radius_px, "px", "Neighbours for the fallback predictor (0: 5 x search range)").non_negative();
+  s.add("link.max_exact_subnet_tracks", &l.max_exact_subnet_tracks, "tracks", "Subnetworks with more tracks use the assignment solver").range(1, 30);
+  s.add("link.max_mean_candidates", &l.max_mean_candidates, "points", "Error if tracks have more candidates on average (search range >> spacing)").positive();
+
+  s.add("input.loads", &o.loads_csv, "path", "Load log (CSV: frame, eps_1, eps_3, eps_v, eps_s, stresses ...) joined into rotation.csv");
+  s.add("output.overlay_frames", &o.overlay_frames, "frame numbers", "Frames drawn with circles, ids and arrows (empty: first and last)");
+  s.add("output.overlays", &o.write_overlays, "-", "Write annotated frames, the rotation map and the r_m figure");
+  s.add("output.features_csv", &o.write_features, "-", "Write features.csv (the pre-link table, for editing and `biax link`)");
+  s.add("output.theta_limit_deg", &o.overlay.theta_limit_deg, "deg", "Rotation map colour range +-limit (0: 98th percentile of |theta|)").non_negative();
+}
+
+std::string TrackSummary::brief_report() const {
+  std::ostringstream s;
+  s.precision(3);
+  if (decode_only) {
+    s << "decoded " << frames << " frames in " << seconds.total << " s (" << frames_per_second()
+      << " frames/s, " << threads << " workers)";
+    return s.str();
+  }
+  s << frames << " frames, " << features << " stickers (" << (frames ? features / frames : 0)
+    << " per frame, " << features_with_angle << " with an angle), " << tracks << " tracks ("
+    << tracks_spanning_all_frames << " over all frames); " << seconds.total << " s, "
+    << frames_per_second() << " frames/s on " << threads << " workers";
+  return s.str();
+}
+
+nlohmann::json TrackSummary::to_json() const {
+  nlohmann::json j;
+  j["frames_spec"] = frames_spec;
+  j["frames"] = frames;
+  j["features"] = features;
+  j["frame_numbers"] = frame_numbers;
+  j["features_per_frame"] = features_per_frame;
+  j["frames_without_stickers"] = frames_without_stickers;
+  j["features_with_angle"] = features_with_angle;
+  j["tracks"] = tracks;
+  j["tracks_spanning_all_frames"] = tracks_spanning_all_frames;
+  j["geometry"] = {{"small_radius_px", geometry.small_radius_px},
+                   {"big_radius_px", geometry.big_radius_px},
+                   {"px_per_mm", geometry.px_per_mm},
+                   {"source", geometry_source}};
+  j["search_range_px"] = search_range_px;
+  j["link"] = link_json(link);
+  j["seconds"] = {{"decode_cpu", seconds.decode_cpu}, {"detect_cpu", seconds.detect_cpu},
+                  {"dots_cpu", seconds.dots_cpu},     {"frames_wall", seconds.frames_wall},
+                  {"geometry", seconds.geometry},     {"link", seconds.link},
+                  {"rotations", seconds.rotations},   {"write", seconds.write},
+                  {"total", seconds.total}};
+  j["frames_per_second"] = frames_per_second();
+  j["threads"] = threads;
+  j["warnings"] = warnings;
+  j["run"] = run_metadata();
+  return j;
+}
+
+TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const TrackProgress& progress) {
+  const auto t_start = Clock::now();
+  options.validate();
+  TrackResult result;
+  TrackSummary& summary = result.summary;
+  summary.frames_spec = frames.spec();
+  summary.threads = worker_count(options);
+  if (!options.loads_csv.empty()) (void)read_load_log(options.loads_csv);  // fail before the work
+
+  auto t = Clock::now();
+  const StickerGeometry geometry = choose_geometry(frames, options, &summary.geometry_source);
+  summary.geometry = geometry;
+  summary.seconds.geometry = since(t);
+  LinkOptions link = options.link;
+  if (link.search_range_px == 0) link.search_range_px = options.link_search_range_factor * geometry.small_radius_px;
+  summary.search_range_px = link.search_range_px;
+  spdlog::info("sticker radii {:.2f} px (small) and {:.2f} px (big), {}; search range {:.2f} px",
+               geometry.small_radius_px, geometry.big_radius_px, summary.geometry_source, link.search_range_px);
+
+  const DetectOptions detect = options.detect;
+  const DotOptions dots = options.dots;
+  FrameProcessor processor = [&geometry, detect, dots](const DecodedFrame& frame) {
+    FrameOutput out;
+    const auto t0 = Clock::now();
+    out.features = detect_stickers(frame.image, frame.frame, geometry, detect);
+    const auto t1 = Clock::now();
+    measure_dots(frame.image, out.features, dots);
+    out.stage_seconds[0] = std::chrono::duration<double>(t1 - t0).count();
+    out.stage_seconds[1] = since(t1);
+    return out;
+  };
+  FramePipelineResult per_frame = run_frame_pipeline(frames, processor, summary.threads, progress);
+  summary.seconds.decode_cpu = per_frame.decode_seconds;
+  summary.seconds.detect_cpu = per_frame.stage_seconds[0];
+  summary.seconds.dots_cpu = per_frame.stage_seconds[1];
+  summary.seconds.frames_wall = per_frame.wall_seconds;
+  summary.frames = static_cast<long long>(per_frame.frames.size());
+  summary.frame_numbers = per_frame.frames;
+  if (summary.frames == 0) throw Error(frames.spec() + ": expected frames, none could be read");
+
+  for (std::size_t k = 0; k < per_frame.frames.size(); ++k) {
+    const auto n = static_cast<long long>(per_frame.features[k].size());
+    summary.features_per_frame.push_back(n);
+    summary.features += n;
+    if (n == 0) summary.frames_without_stickers.push_back(per_frame.frames[k]);
+    for (auto& f : per_frame.features[k]) {
+      if (std::isfinite(f.angle)) ++summary.features_with_angle;
+      result.features.push_back(f);
+    }
+  }
+  if (summary.features == 0)
+    throw Error(frames.spec() + ": no sticker found in any of the " + std::to_string(summary.frames) +
+                " frames; expected dark circular stickers of radius about " +
+                std::to_string(geometry.small_radius_px) + " px (check geometry.* and detect.* keys)");
+  if (!summary.frames_without_stickers.empty()) {
+    std::string list;
+    for (std::size_t k = 0; k < std::min<std::size_t>(summary.frames_without_stickers.size(), 10); ++k)
+      list += (k ? ", " : "") + std::to_string(summary.frames_without_stickers[k]);
+    if (summary.frames_without_stickers.size() > 10) list += ", ...";
+    const std::string w = std::to_string(summary.frames_without_stickers.size()) +
+                          " frame(s) without any sticker: " + list;
+    spdlog::warn("{}", w);
+    summary.warnings.push_back(w);
+  }
+  if (summary.features_with_angle == 0) {
+    const std::string w = "no sticker has a measured dot orientation: theta and r_m are undefined (check dots.* keys)";
+    spdlog::warn("{}", w);
+    summary.warnings.push_back(w);
+  }
+
+  t = Clock::now();
+  std::vector<LinkPoint> points(result.features.size());
+  for (std::size_t i = 0; i < points.size(); ++i)
+    points[i] = {result.features[i].frame, result.features[i].x, result.features[i].y};
+  const std::vector<long long> ids = link_positions(points, link, &summary.link, per_frame.frames);
+  summary.seconds.link = since(t);
+  summary.tracks = summary.link.tracks;
+
+  t = Clock::now();
+  result.trajectories.resize(result.features.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) result.trajectories[i] = {result.features[i], ids[i], kNaN};
+  compute_rotations(result.trajectories);
+  result.kinematics = compute_kinematics(result.trajectories, per_frame.frames);
+  std::vector<long long> length(summary.tracks, 0);
+  for (long long id : ids) ++length[id];
+  summary.tracks_spanning_all_frames = std::count(length.begin(), length.end(), summary.frames);
+  summary.seconds.rotations = since(t);
+  summary.seconds.total = since(t_start);
+  return result;
+}
+
+TrackSummary decode_frames_only(FrameSource& frames, const TrackOptions& options) {
+  const auto t_start = Clock::now();
+  TrackSummary summary;
+  summary.decode_only = true;
+  summary.frames_spec = frames.spec();
+  summary.threads = worker_count(options);
+  const FramePipelineResult r = run_frame_pipeline(frames, {}, summary.threads);
+  summary.frames = static_cast<long long>(r.frames.size());
+  summary.frame_numbers = r.frames;
+  summary.seconds.decode_cpu = r.decode_seconds;
+  summary.seconds.frames_wall = r.wall_seconds;
+  summary.seconds.total = since(t_start);
+  return summary;
+}
+
+void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
+                         const TrackOptions& options, const std::string& config_toml) {
+  const auto t_start = Clock::now();
+  TrackSummary& summary = result.summary;
+  ensure_directory(dir);
+  LoadLog loads;
+  const bool have_loads = !options.loads_csv.empty();
+  if (have_loads) loads = read_load_log(options.loads_csv);
+
+  if (options.write_features) write_features_csv(dir / "features.csv", result.features);
+  write_trajectories_csv(dir / "trajectories.csv", result.trajectories);
+  write_rotation_csv(dir / "rotation.csv", result.kinematics, have_loads ? &loads : nullptr);
+
+  if (options.write_overlays && !summary.frame_numbers.empty()) {
+    const auto overlay_dir = dir / "overlays";
+    ensure_directory(overlay_dir);
+    std::set<long long> wanted;
+    if (options.overlay_frames.empty()) {
+      wanted = {summary.frame_numbers.front(), summary.frame_numbers.back()};
+    } else {
+      for (double f : options.overlay_frames) wanted.insert(static_cast<long long>(f));
+    }
+    for (long long f : wanted)
+      if (!std::binary_search(summary.frame_numbers.begin(), summary.frame_numbers.end(), f)) {
+        const std::string w = "output.overlay_frames: frame " + std::to_string(f) + " is not in the sequence";
+        spdlog::warn("{}", w);
+        summary.warnings.push_back(w);
+      }
+    FrameSource source(summary.frames_spec);
+    auto annotate = [&](const DecodedFrame& frame) {
+      if (!wanted.count(frame.frame)) return;
+      write_image_atomic(overlay_dir / ("frame_" + std::to_string(frame.frame) + "_annotated.png"),
+                         draw_annotated_frame(frame.image, result.trajectories, frame.frame, options.overlay));
+    };
+    if (source.random_access()) {
+      for (std::size_t i = 0; i < summary.frame_numbers.size(); ++i)
+        if (wanted.count(summary.frame_numbers[i])) annotate(source.read(i));
+    } else {
+      DecodedFrame frame;
+      std::size_t seen = 0;
+      while (seen < wanted.size() && source.next(frame))
+        if (wanted.count(frame.frame)) annotate(frame), ++seen;
+    }
+    const long long last = summary.frame_numbers.back();
+    double limit = 0;
+    write_image_atomic(overlay_dir / ("rotation_map_frame_" + std::to_string(last) + ".png"),
+                       draw_rotation_map(source.frame_size(), result.trajectories, last, options.overlay, &limit));
+
+    // r_m against eps_s when the load log has it for the tracked frames, else against frame.
+    PlotSpec spec;
+    spec.title = "Mean absolute rotation";
+    spec.ylabel = "r_m = mean |theta| [deg]";
+    const int eps_col = have_loads ? loads.column("eps_s") : -1;
+    std::vector<double> x;
+    bool use_eps = eps_col >= 0;
+    for (const auto& k : result.kinematics) {
+      double v = static_cast<double>(k.frame);
+      if (eps_col >= 0) {
+        const long long row = loads.find(k.frame);
+        v = row >= 0 ? 100.0 * loads.values[row][eps_col] : kNaN;
+        if (!std::isfinite(v)) use_eps = false;
+      }
+      x.push_back(v);
+    }
+    if (!use_eps)
+      for (std::size_t i = 0; i < x.size(); ++i) x[i] = static_cast<double>(result.kinematics[i].frame);
+    spec.xlabel = use_eps ? "deviatoric strain eps_s [%]" : "frame";
+    PlotSeries all{"all", x, {}, "linespoints lw 2 pt 7 ps 0.6"}, small{"small", x, {}, "lines lw 1.5 dt 2"},
+        big{"big", x, {}, "lines lw 1.5 dt 3"};
+    for (const auto& k : result.kinematics) {
+      all.y.push_back(k.r_m_deg);
+      small.y.push_back(k.r_m_small_deg);
+      big.y.push_back(k.r_m_big_deg);
+    }
+    spec.series = {all, small, big};
+    write_figure(overlay_dir, "r_m", spec);
+  }
+
+  write_file_atomic(dir / "track_config.toml", config_toml);
+  summary.seconds.write = since(t_start);
+  write_file_atomic(dir / "summary.json", summary.to_json().dump(2) + "\n");
+}
+
+}  // namespace biax::tracking
