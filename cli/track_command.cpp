@@ -1,6 +1,7 @@
 // biax track FRAMES --out DIR: stickers -> dots -> links -> rotations -> rotation.csv, overlays.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <mutex>
@@ -20,7 +21,7 @@ struct TrackArgs {
   std::string frames, out, config, loads;
   std::vector<std::string> sets;
   bool print_config = false, decode_only = false;
-  double search_range_px = -1;
+  double search_range_px = std::nan("");  // NaN: not given
   int memory = -1;
   biax::tracking::TrackOptions options;
 };
@@ -30,7 +31,7 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
   for (const auto& s : a.sets) schema.apply_override(s);
   // Command-line options win over the config file.
   if (!a.loads.empty()) a.options.loads_csv = a.loads;
-  if (a.search_range_px >= 0) a.options.link.search_range_px = a.search_range_px;
+  if (!std::isnan(a.search_range_px)) a.options.link.search_range_px = a.search_range_px;
   if (a.memory >= 0) a.options.link.memory = a.memory;
   schema.validate(a.config.empty() ? "configuration" : a.config);
   if (a.print_config) {

@@ -1,6 +1,10 @@
 #include "biax/tracking/frames.h"
 
+#include <fcntl.h>
 #include <glob.h>
+#include <unistd.h>
+
+#include <cstdio>
 
 #include <algorithm>
 #include <cctype>
@@ -8,6 +12,7 @@
 #include <optional>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -65,6 +70,32 @@ void check_not_truncated(const std::vector<unsigned char>& bytes, const fs::path
     if (declared > n) fail("the BMP is shorter than its header declares (truncated)");
   }
 }
+
+// Redirects file descriptor 2 to /dev/null for its lifetime (process-wide; used only around
+// opening a video, before any worker thread runs).
+class StderrSilencer {
+ public:
+  StderrSilencer() {
+    std::fflush(stderr);
+    saved_ = ::dup(2);
+    const int null_fd = ::open("/dev/null", O_WRONLY);
+    if (saved_ >= 0 && null_fd >= 0) ::dup2(null_fd, 2);
+    if (null_fd >= 0) ::close(null_fd);
+    level_ = cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  }
+  ~StderrSilencer() {
+    cv::utils::logging::setLogLevel(level_);
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+      ::dup2(saved_, 2);
+      ::close(saved_);
+    }
+  }
+
+ private:
+  int saved_ = -1;
+  cv::utils::logging::LogLevel level_;
+};
 
 cv::Mat to_bgr8(cv::Mat image) {
   if (image.depth() != CV_8U) {
@@ -143,10 +174,15 @@ FrameSource::FrameSource(const std::string& spec) : spec_(spec) {
     } else {
       video_ = std::make_unique<cv::VideoCapture>();
       bool opened = false;
-      try {
-        opened = video_->open(spec);
-      } catch (const cv::Exception&) {
-        opened = false;
+      {
+        // FFmpeg and GStreamer print their own multi-line complaints about a bad file on
+        // stderr; the user gets our one-line error instead.
+        StderrSilencer quiet;
+        try {
+          opened = video_->open(spec);
+        } catch (const cv::Exception&) {
+          opened = false;
+        }
       }
       if (!opened) throw Error(spec + ": expected a video OpenCV can open (or a folder of images), it does not open");
       const double count = video_->get(cv::CAP_PROP_FRAME_COUNT);

@@ -124,7 +124,12 @@ cv::Mat draw_rotation_map(cv::Size frame_size, const std::vector<TrackedFeature>
 
 void write_image_atomic(const std::filesystem::path& path, const cv::Mat& image) {
   std::vector<unsigned char> bytes;
-  if (!cv::imencode(path.extension().string(), image, bytes))
+  // Fast settings: a 2048 x 2048 PNG at the default level takes ~0.3 s to compress.
+  std::vector<int> params;
+  const std::string ext = path.extension().string();
+  if (ext == ".png") params = {cv::IMWRITE_PNG_COMPRESSION, 1};
+  if (ext == ".jpg" || ext == ".jpeg") params = {cv::IMWRITE_JPEG_QUALITY, 92};
+  if (!cv::imencode(ext, image, bytes, params))
     throw Error(path.string() + ": cannot encode the image (expected a .png or .jpg name)");
   write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), true);
 }

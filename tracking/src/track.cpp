@@ -314,14 +314,18 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
   const bool have_loads = !options.loads_csv.empty();
   if (have_loads) loads = read_load_log(options.loads_csv);
 
-  if (options.write_features) write_features_csv(dir / "features.csv", result.features);
-  write_trajectories_csv(dir / "trajectories.csv", result.trajectories);
-  write_rotation_csv(dir / "rotation.csv", result.kinematics, have_loads ? &loads : nullptr);
+  // Independent jobs (each writes its own files), run on the workers: the overlays' decoding,
+  // drawing and encoding would otherwise dominate the tail of a short run.
+  std::vector<std::function<void()>> jobs;
+  if (options.write_features) jobs.push_back([&] { write_features_csv(dir / "features.csv", result.features); });
+  jobs.push_back([&] { write_trajectories_csv(dir / "trajectories.csv", result.trajectories); });
+  jobs.push_back([&] { write_rotation_csv(dir / "rotation.csv", result.kinematics, have_loads ? &loads : nullptr); });
 
+  const auto overlay_dir = dir / "overlays";
+  std::set<long long> wanted;
+  std::unique_ptr<FrameSource> source;
   if (options.write_overlays && !summary.frame_numbers.empty()) {
-    const auto overlay_dir = dir / "overlays";
     ensure_directory(overlay_dir);
-    std::set<long long> wanted;
     if (options.overlay_frames.empty()) {
       wanted = {summary.frame_numbers.front(), summary.frame_numbers.back()};
     } else {
@@ -333,58 +337,75 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
         spdlog::warn("{}", w);
         summary.warnings.push_back(w);
       }
-    FrameSource source(summary.frames_spec);
-    auto annotate = [&](const DecodedFrame& frame) {
-      if (!wanted.count(frame.frame)) return;
-      write_image_atomic(overlay_dir / ("frame_" + std::to_string(frame.frame) + "_annotated.png"),
+    source = std::make_unique<FrameSource>(summary.frames_spec);
+    auto annotate = [&, overlay_dir](const DecodedFrame& frame) {
+      write_image_atomic(overlay_dir / ("frame_" + std::to_string(frame.frame) + "_annotated.jpg"),
                          draw_annotated_frame(frame.image, result.trajectories, frame.frame, options.overlay));
     };
-    if (source.random_access()) {
+    if (source->random_access()) {
       for (std::size_t i = 0; i < summary.frame_numbers.size(); ++i)
-        if (wanted.count(summary.frame_numbers[i])) annotate(source.read(i));
+        if (wanted.count(summary.frame_numbers[i])) jobs.push_back([&, annotate, i] { annotate(source->read(i)); });
     } else {
-      DecodedFrame frame;
-      std::size_t seen = 0;
-      while (seen < wanted.size() && source.next(frame))
-        if (wanted.count(frame.frame)) annotate(frame), ++seen;
+      jobs.push_back([&, annotate] {
+        DecodedFrame frame;
+        std::size_t seen = 0;
+        while (seen < wanted.size() && source->next(frame))
+          if (wanted.count(frame.frame)) annotate(frame), ++seen;
+      });
     }
-    const long long last = summary.frame_numbers.back();
-    double limit = 0;
-    write_image_atomic(overlay_dir / ("rotation_map_frame_" + std::to_string(last) + ".png"),
-                       draw_rotation_map(source.frame_size(), result.trajectories, last, options.overlay, &limit));
-
-    // r_m against eps_s when the load log has it for the tracked frames, else against frame.
-    PlotSpec spec;
-    spec.title = "Mean absolute rotation";
-    spec.ylabel = "r_m = mean |theta| [deg]";
-    const int eps_col = have_loads ? loads.column("eps_s") : -1;
-    std::vector<double> x;
-    bool use_eps = eps_col >= 0;
-    for (const auto& k : result.kinematics) {
-      double v = static_cast<double>(k.frame);
-      if (eps_col >= 0) {
-        const long long row = loads.find(k.frame);
-        v = row >= 0 ? 100.0 * loads.values[row][eps_col] : kNaN;
-        if (!std::isfinite(v)) use_eps = false;
+    jobs.push_back([&, overlay_dir] {
+      const long long last = summary.frame_numbers.back();
+      write_image_atomic(overlay_dir / ("rotation_map_frame_" + std::to_string(last) + ".png"),
+                         draw_rotation_map(source->frame_size(), result.trajectories, last, options.overlay));
+    });
+    jobs.push_back([&, overlay_dir] {
+      // r_m against eps_s when the load log has it for every tracked frame, else against frame.
+      PlotSpec spec;
+      spec.title = "Mean absolute rotation";
+      spec.ylabel = "r_m = mean |theta| [deg]";
+      const int eps_col = have_loads ? loads.column("eps_s") : -1;
+      std::vector<double> x;
+      bool use_eps = eps_col >= 0;
+      for (const auto& k : result.kinematics) {
+        double v = static_cast<double>(k.frame);
+        if (eps_col >= 0) {
+          const long long row = loads.find(k.frame);
+          v = row >= 0 ? 100.0 * loads.values[row][eps_col] : kNaN;
+          if (!std::isfinite(v)) use_eps = false;
+        }
+        x.push_back(v);
       }
-      x.push_back(v);
-    }
-    if (!use_eps)
-      for (std::size_t i = 0; i < x.size(); ++i) x[i] = static_cast<double>(result.kinematics[i].frame);
-    spec.xlabel = use_eps ? "deviatoric strain eps_s [%]" : "frame";
-    PlotSeries all{"all", x, {}, "linespoints lw 2 pt 7 ps 0.6"}, small{"small", x, {}, "lines lw 1.5 dt 2"},
-        big{"big", x, {}, "lines lw 1.5 dt 3"};
-    for (const auto& k : result.kinematics) {
-      all.y.push_back(k.r_m_deg);
-      small.y.push_back(k.r_m_small_deg);
-      big.y.push_back(k.r_m_big_deg);
-    }
-    spec.series = {all, small, big};
-    write_figure(overlay_dir, "r_m", spec);
+      if (!use_eps)
+        for (std::size_t i = 0; i < x.size(); ++i) x[i] = static_cast<double>(result.kinematics[i].frame);
+      spec.xlabel = use_eps ? "deviatoric strain eps_s [%]" : "frame";
+      PlotSeries all{"all", x, {}, "linespoints lw 2 pt 7 ps 0.6"}, small{"small", x, {}, "lines lw 1.5 dt 2"},
+          big{"big", x, {}, "lines lw 1.5 dt 3"};
+      for (const auto& k : result.kinematics) {
+        all.y.push_back(k.r_m_deg);
+        small.y.push_back(k.r_m_small_deg);
+        big.y.push_back(k.r_m_big_deg);
+      }
+      spec.series = {all, small, big};
+      write_figure(overlay_dir, "r_m", spec);
+    });
   }
+
+  std::exception_ptr error;
+  std::mutex error_mutex;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(worker_count(options))
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    try {
+      jobs[k]();
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
 
   write_file_atomic(dir / "track_config.toml", config_toml);
   summary.seconds.write = since(t_start);
+  // Last: a summary.json marks a complete output folder.
   write_file_atomic(dir / "summary.json", summary.to_json().dump(2) + "\n");
 }
 

@@ -50,7 +50,7 @@ struct TrackOptions {
   double px_per_mm = 0;
   double small_sticker_diameter_mm = 0;
   double big_sticker_diameter_mm = 0;
-  int estimate_frames = 3;
+  int estimate_frames = 1;  // one frame of a packing holds thousands of stickers
   double link_search_range_factor = 0.75;
 
   // Outputs.

@@ -1,0 +1,283 @@
+// End to end: render a small sequence with known truth (biax render's library), track it, and
+// compare; then the CLI on bad input (exit code, one-line message, no output left).
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "biax/common/csv.h"
+#include "biax/common/error.h"
+#include "biax/tracking/feature_io.h"
+#include "biax/tracking/render.h"
+#include "biax/tracking/rotation.h"
+#include "biax/tracking/scenario.h"
+#include "biax/tracking/track.h"
+
+namespace biax::tracking {
+namespace {
+namespace fs = std::filesystem;
+
+// A 512 x 512 px view of a 55 mm box (9.3 px/mm): ~67 rods, 6 frames, the default render
+// (lighting gradient, vignetting, flicker, blur 0.7 px, sensor noise sigma 2 levels, PNG), and
+// rotations up to 25 deg per frame. Rendered once for the whole suite.
+class TrackEndToEnd : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("biax_track_e2e_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "frames");
+    ScenarioOptions s;
+    s.box_width_m = s.box_height_m = 0.055;
+    s.frames = 6;
+    s.first_frame = 10;  // frame numbers that do not start at 0
+    s.seed = 5;
+    CameraModel cam;
+    cam.width_px = cam.height_px = 512;
+    cam.px_per_m = 512 / 0.055;
+    cam.left_m = 0;
+    cam.top_m = 0.055;
+    RenderOptions r;
+    r.seed = 5;
+    render_sequence(make_scenario(s), cam, r, dir_ / "frames");
+    fs::rename(dir_ / "frames" / "groundtruth.csv", dir_ / "groundtruth.csv");
+    CsvWriter w(dir_ / "loads.csv", {"frame", "eps_1", "eps_3", "eps_v", "eps_s"});
+    for (const auto& row : synthetic_loads(s, LoadModel{})) {
+      w << row.frame << row.eps_1 << row.eps_3 << row.eps_v << row.eps_s;
+      w.end_row();
+    }
+    w.commit();
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static fs::path dir_;
+};
+fs::path TrackEndToEnd::dir_;
+
+struct Match {
+  const TrackedFeature* tracked;
+  const TrackedFeature* truth;
+};
+
+TEST_F(TrackEndToEnd, TrajectoriesMatchTheTruth) {
+  FrameSource source((dir_ / "frames").string());
+  TrackOptions options;
+  options.loads_csv = (dir_ / "loads.csv").string();
+  TrackResult result = track_frames(source, options);
+  const auto truth = read_trajectories_csv(dir_ / "groundtruth.csv");
+  ASSERT_EQ(result.summary.frames, 6);
+  EXPECT_EQ(result.summary.frame_numbers.front(), 10);
+
+  // Match each tracked row to the nearest truth sticker of its frame within half the small
+  // radius (stickers are at least two radii apart, so the match is unambiguous).
+  std::map<long long, std::vector<const TrackedFeature*>> truth_by_frame;
+  double min_r = 1e9;
+  for (const auto& t : truth) truth_by_frame[t.feature.frame].push_back(&t), min_r = std::min(min_r, t.feature.r);
+  std::vector<Match> matches;
+  long long unmatched = 0;
+  for (const auto& t : result.trajectories) {
+    const TrackedFeature* best = nullptr;
+    double best_d2 = 0.25 * min_r * min_r;
+    for (const auto* g : truth_by_frame[t.feature.frame]) {
+      const double dx = g->feature.x - t.feature.x, dy = g->feature.y - t.feature.y;
+      if (dx * dx + dy * dy < best_d2) best_d2 = dx * dx + dy * dy, best = g;
+    }
+    if (best) matches.push_back({&t, best});
+    else ++unmatched;
+  }
+  // Every detection is a true sticker (precision 1).
+  EXPECT_EQ(unmatched, 0);
+  ASSERT_GT(matches.size(), 0.3 * truth.size()) << "too few detections to judge the linking";
+
+  // Positions: centre RMS within the issue's budget for noisy frames, 0.15 px (this render has
+  // sensor noise and flicker; the refinement averages ~48 edge rays).
+  double se = 0;
+  for (const auto& m : matches) {
+    const double dx = m.tracked->feature.x - m.truth->feature.x, dy = m.tracked->feature.y - m.truth->feature.y;
+    se += dx * dx + dy * dy;
+  }
+  EXPECT_LT(std::sqrt(se / matches.size()), 0.15);
+
+  // Identity: a track never changes truth particle (no switch), and a truth particle keeps its
+  // track id wherever it was detected without a gap longer than link.memory frames.
+  std::map<long long, std::set<long long>> truth_of_track;
+  std::map<long long, std::vector<std::pair<long long, long long>>> rows_of_truth;  // frame, id
+  for (const auto& m : matches) {
+    truth_of_track[m.tracked->particle].insert(m.truth->particle);
+    rows_of_truth[m.truth->particle].push_back({m.tracked->feature.frame, m.tracked->particle});
+  }
+  for (const auto& [track, ids] : truth_of_track) EXPECT_EQ(ids.size(), 1u) << "track " << track << " switched";
+  long long unexplained_splits = 0;
+  for (auto& [p, rows] : rows_of_truth) {
+    std::sort(rows.begin(), rows.end());
+    for (std::size_t k = 1; k < rows.size(); ++k)
+      if (rows[k].second != rows[k - 1].second && rows[k].first - rows[k - 1].first <= options.link.memory + 1)
+        ++unexplained_splits;
+  }
+  EXPECT_EQ(unexplained_splits, 0);
+
+  // Rotation: theta increments since each track's first row against the truth's increments over
+  // the same frames. Each is a difference of two orientations (issue budget 0.5 deg RMS each on
+  // clean frames), so sqrt(2) x 0.5 ~ 0.7 deg RMS; no increment may be off by 10 deg (an
+  // unwrapping error would be ~360 deg off).
+  std::map<long long, const Match*> first_of_track;
+  for (const auto& m : matches)
+    if (std::isfinite(m.tracked->theta)) {
+      auto& f = first_of_track[m.tracked->particle];
+      if (!f || m.tracked->feature.frame < f->tracked->feature.frame) f = &m;
+    }
+  double theta_se = 0, theta_max = 0;
+  long long n_theta = 0;
+  double truth_abs_sum = 0, tracked_abs_sum = 0;
+  for (const auto& m : matches) {
+    if (!std::isfinite(m.tracked->theta)) continue;
+    const Match* f = first_of_track[m.tracked->particle];
+    const double tracked_inc = m.tracked->theta - f->tracked->theta;
+    const double truth_inc = m.truth->theta - f->truth->theta;
+    const double e = tracked_inc - truth_inc;
+    theta_se += e * e;
+    theta_max = std::max(theta_max, std::abs(e));
+    ++n_theta;
+    if (m.tracked->feature.frame == 15) truth_abs_sum += std::abs(truth_inc), tracked_abs_sum += std::abs(tracked_inc);
+  }
+  ASSERT_GT(n_theta, 0);
+  EXPECT_LT(std::sqrt(theta_se / n_theta), 0.7);
+  EXPECT_LT(theta_max, 10.0);
+  // r_m at the last frame over the same particles and reference frames: within the issue's 1 %.
+  ASSERT_GT(truth_abs_sum, 0);
+  std::printf("e2e: %zu of %zu truth stickers detected, centre RMS %.4f px, theta increment RMS %.3f deg "
+              "(max %.3f), r_m(last) tracked/truth %.5f, %lld tracks\n",
+              matches.size(), truth.size(), std::sqrt(se / matches.size()), std::sqrt(theta_se / n_theta), theta_max,
+              tracked_abs_sum / truth_abs_sum, result.summary.tracks);
+  EXPECT_NEAR(tracked_abs_sum / truth_abs_sum, 1.0, 0.01);
+
+  // Kinematics joined with the load log; the outputs are written.
+  const fs::path out = dir_ / "out";
+  write_track_outputs(out, result, options, "# test\n");
+  const CsvTable rot = read_csv(out / "rotation.csv");
+  ASSERT_EQ(rot.size(), 6u);
+  EXPECT_GT(rot.number(5, rot.column("eps_s")), 0.0);
+  EXPECT_DOUBLE_EQ(rot.number(0, rot.column("r_m")), 0.0);  // theta = 0 at each track's start
+  for (const char* f : {"trajectories.csv", "features.csv", "summary.json", "track_config.toml",
+                        "overlays/frame_10_annotated.jpg", "overlays/frame_15_annotated.jpg",
+                        "overlays/rotation_map_frame_15.png", "overlays/r_m.dat", "overlays/r_m.gp"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  // trajectories.csv reads back into the same rows (round trip of the table a user edits).
+  EXPECT_EQ(read_trajectories_csv(out / "trajectories.csv").size(), result.trajectories.size());
+}
+
+// ---------- CLI on bad input ----------
+
+struct RunResult {
+  int exit_code;
+  std::string stderr_text;
+};
+
+RunResult run_biax(const std::string& args, const fs::path& dir) {
+  const fs::path err = dir / "stderr.txt";
+  const std::string cmd = std::string(BIAX_BINARY) + " -q " + args + " >/dev/null 2>" + err.string();
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(err);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
+}
+
+void expect_clean_failure(const RunResult& r, const std::string& needle, const fs::path& out) {
+  EXPECT_NE(r.exit_code, 0);
+  std::string msg = r.stderr_text;
+  while (!msg.empty() && msg.back() == '\n') msg.pop_back();
+  EXPECT_EQ(msg.find('\n'), std::string::npos) << "expected one line, got: " << r.stderr_text;
+  EXPECT_EQ(msg.rfind("biax: ", 0), 0u) << msg;
+  EXPECT_NE(msg.find(needle), std::string::npos) << "expected '" << needle << "' in: " << msg;
+  EXPECT_FALSE(fs::exists(out / "trajectories.csv"));
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+}
+
+TEST_F(TrackEndToEnd, CliBadInput) {
+  const fs::path work = dir_ / "cli";
+  fs::create_directories(work / "empty");
+  const fs::path out = work / "out";
+
+  expect_clean_failure(run_biax("track " + (work / "empty").string() + " --out " + out.string(), work), "has none", out);
+
+  // A truncated frame among good ones: the error names it.
+  fs::create_directories(work / "trunc");
+  for (const auto& e : fs::directory_iterator(dir_ / "frames")) fs::copy_file(e.path(), work / "trunc" / e.path().filename());
+  fs::resize_file(work / "trunc" / "frame_00013.png", fs::file_size(work / "trunc" / "frame_00013.png") / 3);
+  expect_clean_failure(run_biax("track " + (work / "trunc").string() + " --out " + out.string(), work),
+                       "frame_00013.png", out);
+
+  // Frames without any sticker (uniform grey): an error, not an empty result.
+  fs::create_directories(work / "blank");
+  for (int k = 0; k < 3; ++k)
+    cv::imwrite((work / "blank" / ("f" + std::to_string(k) + ".png")).string(), cv::Mat(200, 200, CV_8UC3, cv::Scalar(128, 128, 128)));
+  expect_clean_failure(run_biax("track " + (work / "blank").string() + " --out " + out.string() +
+                                    " --set detect.small_radius_px=10 --set detect.big_radius_px=16", work),
+                       "no sticker", out);
+
+  const std::string frames = (dir_ / "frames").string();
+  std::ofstream(work / "bad.toml") << "[link]\nmemroy = 3\n";
+  expect_clean_failure(run_biax("track " + frames + " --out " + out.string() + " --config " + (work / "bad.toml").string(), work),
+                       "memroy", out);
+  expect_clean_failure(run_biax("track " + frames + " --out " + out.string() + " --search-range -2", work),
+                       "search_range", out);
+  expect_clean_failure(run_biax("track " + frames + " --out " + out.string() + " --set detect.big_radius_px=-3", work),
+                       "big_radius_px", out);
+  std::ofstream(work / "video.mp4") << "not a video";
+  expect_clean_failure(run_biax("track " + (work / "video.mp4").string() + " --out " + out.string(), work), "video.mp4", out);
+  std::ofstream(work / "loads.csv") << "step,eps_s\n0,0\n";
+  expect_clean_failure(run_biax("track " + frames + " --out " + out.string() + " --loads " + (work / "loads.csv").string(), work),
+                       "frame", out);
+
+  // biax link on a table without x.
+  std::ofstream(work / "noxy.csv") << "frame,u,y\n0,1,2\n";
+  const RunResult r = run_biax("link " + (work / "noxy.csv").string() + " --search-range 3 --out " + (work / "t.csv").string(), work);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.stderr_text.find("'x'"), std::string::npos) << r.stderr_text;
+  EXPECT_FALSE(fs::exists(work / "t.csv"));
+
+  // --print-config lists every key with its unit and succeeds without FRAMES.
+  const RunResult p = run_biax("track --print-config", work);
+  EXPECT_EQ(p.exit_code, 0) << p.stderr_text;
+}
+
+TEST_F(TrackEndToEnd, CliTrackThenRelinkTheFeatures) {
+  const fs::path work = dir_ / "cli_ok";
+  fs::create_directories(work);
+  const fs::path out = work / "out";
+  const RunResult r = run_biax("track " + (dir_ / "frames").string() + " --out " + out.string() + " --loads " +
+                                   (dir_ / "loads.csv").string() + " --set output.overlays=false",
+                               work);
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  ASSERT_TRUE(fs::exists(out / "summary.json"));
+  // features.csv re-linked by `biax link` with the same search range gives the same partition.
+  const auto summary_text = read_file(out / "summary.json");
+  const auto j = nlohmann::json::parse(summary_text);
+  const double range = j["search_range_px"];
+  const RunResult l = run_biax("link " + (out / "features.csv").string() + " --search-range " + std::to_string(range) +
+                                   " --memory 2 --out " + (work / "relinked.csv").string(),
+                               work);
+  ASSERT_EQ(l.exit_code, 0) << l.stderr_text;
+  const CsvTable relinked = read_csv(work / "relinked.csv");
+  const auto tracked = read_trajectories_csv(out / "trajectories.csv");
+  std::map<std::tuple<long long, long long, long long>, long long> track_of;  // (frame, x*1e3, y*1e3)
+  for (const auto& t : tracked)
+    track_of[{t.feature.frame, std::llround(t.feature.x * 1e3), std::llround(t.feature.y * 1e3)}] = t.particle;
+  std::map<long long, std::set<long long>> pairing;
+  const auto c_f = relinked.column("frame"), c_x = relinked.column("x"), c_y = relinked.column("y"),
+             c_p = relinked.column("particle");
+  for (std::size_t i = 0; i < relinked.size(); ++i) {
+    const auto key = std::make_tuple(relinked.integer(i, c_f), std::llround(relinked.number(i, c_x) * 1e3),
+                                     std::llround(relinked.number(i, c_y) * 1e3));
+    ASSERT_TRUE(track_of.count(key));
+    pairing[relinked.integer(i, c_p)].insert(track_of[key]);
+  }
+  for (const auto& [p, s] : pairing) EXPECT_EQ(s.size(), 1u);
+}
+
+}  // namespace
+}  // namespace biax::tracking
