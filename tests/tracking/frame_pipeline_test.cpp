@@ -116,7 +116,7 @@ TEST(Overlay, RotationColoursAndDrawing) {
   rows[1].theta = 3;
   double limit = 0;
   const cv::Mat map = draw_rotation_map({160, 120}, rows, 4, {}, &limit);
-  EXPECT_EQ(limit, 20.0);  // 98th percentile of |theta| = 12 -> nice 20
+  EXPECT_EQ(limit, 20.0);  // 90th percentile of |theta| = 12 -> nice 20
   EXPECT_EQ(map.rows, 120);
   EXPECT_GT(map.cols, 160);
   const cv::Vec3b at0 = map.at<cv::Vec3b>(60, 40), at1 = map.at<cv::Vec3b>(60, 110);

@@ -47,17 +47,17 @@ cv::Mat draw_annotated_frame(const cv::Mat& frame_bgr, const std::vector<Tracked
     if (frame >= 0 && f.frame != frame) continue;
     const cv::Scalar circle_colour = f.size == 1 ? cv::Scalar(255, 255, 0) : cv::Scalar(0, 255, 255);
     cv::circle(out, fixed(f.x, f.y), static_cast<int>(std::lround(f.r * kScale)), circle_colour, lw,
-               cv::LINE_AA, kShift);
+               cv::LINE_8, kShift);
     if (std::isfinite(f.angle)) {
       // Image convention: angle CCW as seen, y down, so the direction is (cos a, -sin a).
       const double a = f.angle * kPi / 180.0, len = 1.3 * f.r;
       cv::arrowedLine(out, fixed(f.x, f.y), fixed(f.x + len * std::cos(a), f.y - len * std::sin(a)),
-                      cv::Scalar(255, 0, 255), lw, cv::LINE_AA, kShift, 0.3);
+                      cv::Scalar(255, 0, 255), lw, cv::LINE_8, kShift, 0.3);
     }
     if (options.draw_ids && t.particle >= 0)
       cv::putText(out, std::to_string(t.particle),
                   cv::Point(static_cast<int>(f.x + 0.8 * f.r), static_cast<int>(f.y - 0.8 * f.r)),
-                  cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(0, 0, 255), std::max(1, lw / 2), cv::LINE_AA);
+                  cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(0, 0, 255), std::max(1, lw / 2), cv::LINE_8);
   }
   return out;
 }
@@ -81,12 +81,19 @@ cv::Mat draw_rotation_map(cv::Size frame_size, const std::vector<TrackedFeature>
     if (magnitudes.empty()) {
       limit = 1.0;
     } else {
-      const std::size_t k = std::min(magnitudes.size() - 1, static_cast<std::size_t>(0.98 * magnitudes.size()));
+      const std::size_t k = std::min(magnitudes.size() - 1, static_cast<std::size_t>(0.90 * magnitudes.size()));
       std::nth_element(magnitudes.begin(), magnitudes.begin() + k, magnitudes.end());
       limit = nice_ceiling(magnitudes[k]);
     }
   }
   if (limit_used) *limit_used = limit;
+  // Drawn at most map_max_width_px wide: a map is read at a glance, and a 2048 px PNG costs
+  // ~0.25 s to compress.
+  const double scale = options.map_max_width_px > 0 && frame_size.width > options.map_max_width_px
+                           ? static_cast<double>(options.map_max_width_px) / frame_size.width
+                           : 1.0;
+  frame_size = cv::Size(static_cast<int>(std::lround(frame_size.width * scale)),
+                        static_cast<int>(std::lround(frame_size.height * scale)));
   const int bar_w = std::max(60, frame_size.width / 12);
   cv::Mat out(frame_size.height, frame_size.width + bar_w, CV_8UC3, cv::Scalar(255, 255, 255));
   cv::Mat map = out(cv::Rect(0, 0, frame_size.width, frame_size.height));
@@ -96,9 +103,10 @@ cv::Mat draw_rotation_map(cv::Size frame_size, const std::vector<TrackedFeature>
     const Feature& f = t.feature;
     if (frame >= 0 && f.frame != frame) continue;
     const cv::Vec3b c = rotation_colour(t.theta, limit);
-    const int r = static_cast<int>(std::lround(f.r * kScale));
-    cv::circle(map, fixed(f.x, f.y), r, cv::Scalar(c[0], c[1], c[2]), cv::FILLED, cv::LINE_AA, kShift);
-    cv::circle(map, fixed(f.x, f.y), r, cv::Scalar(90, 90, 90), std::max(1, lw / 2), cv::LINE_AA, kShift);
+    const int r = static_cast<int>(std::lround(scale * f.r * kScale));
+    const cv::Point centre = fixed(scale * (f.x + 0.5) - 0.5, scale * (f.y + 0.5) - 0.5);
+    cv::circle(map, centre, r, cv::Scalar(c[0], c[1], c[2]), cv::FILLED, cv::LINE_AA, kShift);
+    cv::circle(map, centre, r, cv::Scalar(90, 90, 90), std::max(1, lw / 2), cv::LINE_AA, kShift);
   }
   // Colour bar: top = +limit (CCW, brown), bottom = -limit (CW, blue).
   const int top = frame_size.height / 10, bottom = frame_size.height - frame_size.height / 10;

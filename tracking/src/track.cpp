@@ -152,7 +152,7 @@ void add_track_config(ConfigSchema& s, TrackOptions& o) {
   s.add("output.overlay_frames", &o.overlay_frames, "frame numbers", "Frames drawn with circles, ids and arrows (empty: first and last)");
   s.add("output.overlays", &o.write_overlays, "-", "Write annotated frames, the rotation map and the r_m figure");
   s.add("output.features_csv", &o.write_features, "-", "Write features.csv (the pre-link table, for editing and `biax link`)");
-  s.add("output.theta_limit_deg", &o.overlay.theta_limit_deg, "deg", "Rotation map colour range +-limit (0: 98th percentile of |theta|)").non_negative();
+  s.add("output.theta_limit_deg", &o.overlay.theta_limit_deg, "deg", "Rotation map colour range +-limit (0: 90th percentile of |theta|)").non_negative();
 }
 
 std::string TrackSummary::brief_report() const {
@@ -395,7 +395,9 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
 #pragma omp parallel for schedule(dynamic, 1) num_threads(worker_count(options))
   for (std::size_t k = 0; k < jobs.size(); ++k) {
     try {
+      const auto t0 = Clock::now();
       jobs[k]();
+      spdlog::debug("output job {} took {:.3f} s", k, since(t0));
     } catch (...) {
       std::lock_guard<std::mutex> lock(error_mutex);
       if (!error) error = std::current_exception();

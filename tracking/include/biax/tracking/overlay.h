@@ -19,6 +19,7 @@ struct OverlayOptions {
   double line_width_px = 0;        // 0: from the image size (about 1/1000 of its width, >= 1)
   bool draw_ids = true;
   double theta_limit_deg = 0;      // rotation-map colour range; 0: automatic
+  int map_max_width_px = 1024;     // the rotation map is scaled down to at most this width
 };
 
 // `rows` are the stickers of this frame (other frames' rows are ignored if `frame` >= 0).
@@ -28,7 +29,8 @@ cv::Mat draw_annotated_frame(const cv::Mat& frame_bgr, const std::vector<Tracked
 // The colour of theta on the map's scale (BGR).
 cv::Vec3b rotation_colour(double theta_deg, double theta_limit_deg);
 
-// A map of `frame_size` (plus a colour bar on the right) of the rows in `frame`.
+// A map of `frame_size` (scaled to map_max_width_px, plus a colour bar on the right) of the
+// rows in `frame`.
 cv::Mat draw_rotation_map(cv::Size frame_size, const std::vector<TrackedFeature>& rows,
                           long long frame, const OverlayOptions& options = {},
                           double* theta_limit_used_deg = nullptr);
