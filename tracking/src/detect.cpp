@@ -19,6 +19,8 @@ namespace {
 }  // namespace
 
 void DetectOptions::validate() const {
+  if (candidates != "blobs" && candidates != "hough")
+    bad("detect.candidates", "\"blobs\" or \"hough\", got \"" + candidates + "\"");
   if (hough_method != "gradient" && hough_method != "gradient_alt")
     bad("detect.hough_method", "\"gradient\" or \"gradient_alt\", got \"" + hough_method + "\"");
   if (!(hough_downscale >= 1.0 && hough_downscale <= 8.0)) bad("detect.hough_downscale", "a factor in [1, 8]");
@@ -125,8 +127,45 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
   return g;
 }
 
-// HOUGH_GRADIENT vs HOUGH_GRADIENT_ALT: see the measurement recorded in find_candidates' comment
-// and bench/tracking_bench.cpp.
+namespace {
+
+constexpr double kFallbackInscribedFraction = 0.9;
+
+// cv::HoughCircles over `img` (already downscaled), one pass per size class with a narrow radius
+// band. A single wide band [small, big] lets the face's own outer edge (1.25 x the sticker radius
+// for a sticker of 0.8 of the face) and the neighbours' edges win the radius vote: measured on a
+// 2048 px disk render, candidate recall 0.58 with one wide band, 1.00 with two narrow ones.
+// Method: HOUGH_GRADIENT (default) vs HOUGH_GRADIENT_ALT measured on the same frame (2645
+// stickers, downscale 2): GRADIENT 100 % of stickers among the candidates in ~270 ms, ALT 61 %
+// after refinement in ~5 s (its Scharr + contour-arc voting is slow on thousands of touching
+// rings, and it rejects the stickers whose ring is interrupted by a contact). Hence GRADIENT.
+// inscribed > 0: only the size class whose radius band holds it (a crop around one blob).
+void hough(const cv::Mat& img, double rs, double rb, const DetectOptions& options, std::vector<cv::Vec3f>& circles,
+           double inscribed = 0) {
+  const double min_dist = 1.5 * rs;  // stickers of two touching small rods are >= 2.5 rs apart
+  auto pass = [&](double r_lo, double r_hi) {
+    const int min_r = std::max(1, static_cast<int>(std::floor(r_lo)));
+    const int max_r = static_cast<int>(std::ceil(r_hi));
+    std::vector<cv::Vec3f> found;
+    if (options.hough_method == "gradient_alt")
+      cv::HoughCircles(img, found, cv::HOUGH_GRADIENT_ALT, 1.5, min_dist, options.hough_canny_threshold * 3,
+                       options.hough_alt_circularity, min_r, max_r);
+    else
+      cv::HoughCircles(img, found, cv::HOUGH_GRADIENT, 1, min_dist, options.hough_canny_threshold,
+                       options.hough_accumulator_threshold, min_r, max_r);
+    circles.insert(circles.end(), found.begin(), found.end());
+  };
+  const double split = std::sqrt(rs * rb);
+  if (rb > rs * 1.15) {
+    if (inscribed <= 0 || inscribed < 1.1 * rs) pass(options.min_radius_factor * rs, std::min(split, 1.15 * rs));
+    if (inscribed <= 0 || inscribed >= 0.9 * split) pass(std::max(split, 0.87 * rb), options.max_radius_factor * rb);
+  } else {
+    pass(options.min_radius_factor * rs, options.max_radius_factor * rb);
+  }
+}
+
+}  // namespace
+
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
                                      const DetectOptions& options) {
   const double f = options.hough_downscale;
@@ -136,17 +175,59 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
   else
     small = gray;
   const double rs = geometry.small_radius_px / f, rb = geometry.big_radius_px / f;
-  const int min_r = std::max(1, static_cast<int>(std::floor(options.min_radius_factor * rs)));
-  const int max_r = static_cast<int>(std::ceil(options.max_radius_factor * rb));
-  // Stickers of two touching small rods are >= 2.5 small radii apart (sticker = 0.8 of the face).
-  const double min_dist = 1.5 * rs;
   std::vector<cv::Vec3f> circles;
-  if (options.hough_method == "gradient_alt")
-    cv::HoughCircles(small, circles, cv::HOUGH_GRADIENT_ALT, 1.5, min_dist, options.hough_canny_threshold * 3,
-                     options.hough_alt_circularity, min_r, max_r);
-  else
-    cv::HoughCircles(small, circles, cv::HOUGH_GRADIENT, 1, min_dist, options.hough_canny_threshold,
-                     options.hough_accumulator_threshold, min_r, max_r);
+  if (options.candidates == "hough") {
+    hough(small, rs, rb, options, circles);
+  } else {
+    // Dark components: Otsu splits the dark levels (sticker, background) from the silver faces,
+    // whatever the exposure of the frame; a sticker is a round component of its own because the
+    // silver ring of its face surrounds it.
+    cv::Mat mask, labels, stats, centroids;
+    cv::threshold(small, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    const double a_min = M_PI * std::pow(options.min_radius_factor * rs, 2);
+    const double a_max = M_PI * std::pow(options.max_radius_factor * rb, 2);
+    for (int i = 1; i < n; ++i) {
+      const int x0 = stats.at<int>(i, cv::CC_STAT_LEFT), y0 = stats.at<int>(i, cv::CC_STAT_TOP);
+      const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+      const double area = stats.at<int>(i, cv::CC_STAT_AREA);
+      if (area < a_min) continue;  // voids between rods, noise: smaller than any sticker
+      const double fill = area / (M_PI * w * h / 4);
+      const bool round = std::abs(w - h) <= 0.2 * std::max(w, h) + 2 && fill > 0.75 && fill < 1.15;
+      if (round && area >= a_min && area <= a_max) {
+        circles.push_back({static_cast<float>(centroids.at<double>(i, 0)), static_cast<float>(centroids.at<double>(i, 1)),
+                           static_cast<float>(std::sqrt(area / M_PI))});
+        continue;
+      }
+      // Not one round blob: a sticker may be merged with a dark gap (or with a neighbour's
+      // sticker through a broken ring). Voids between rods are far more common and are thin
+      // (concave triangles): only a component whose largest inscribed disk (distance transform)
+      // is of sticker size goes to Hough, on its bounding box.
+      if (std::max(w, h) > 10 * rb) continue;
+      // Dark margins of the frame (outside the box) touch its border; a sticker touching the
+      // border is cut and dropped anyway.
+      if (x0 == 0 || y0 == 0 || x0 + w >= small.cols || y0 + h >= small.rows) continue;
+      const cv::Rect own(x0, y0, static_cast<int>(w), static_cast<int>(h));
+      cv::Mat only, dist;
+      cv::compare(labels(own), i, only, cv::CMP_EQ);
+      cv::copyMakeBorder(only, only, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+      cv::distanceTransform(only, dist, cv::DIST_L2, 3);
+      double dist_max = 0;
+      cv::minMaxLoc(dist, nullptr, &dist_max);
+      // The mask holds a sticker out to its half-level edge, so a sticker inside the component
+      // gives an inscribed radius of ~r (>= 0.9 r with the 3x3 distance approximation).
+      if (dist_max < kFallbackInscribedFraction * rs) continue;
+      const int m = static_cast<int>(std::ceil(rb)) + 2;
+      const cv::Rect box = cv::Rect(x0 - m, y0 - m, static_cast<int>(w) + 2 * m, static_cast<int>(h) + 2 * m) &
+                           cv::Rect(0, 0, small.cols, small.rows);
+      std::vector<cv::Vec3f> found;
+      hough(small(box), rs, rb, options, found, dist_max);
+      for (auto c : found) {
+        c[0] += box.x, c[1] += box.y;
+        if (c[0] >= x0 && c[0] < x0 + w && c[1] >= y0 && c[1] < y0 + h) circles.push_back(c);
+      }
+    }
+  }
   std::vector<Feature> out;
   out.reserve(circles.size());
   for (const auto& c : circles) {
@@ -171,7 +252,13 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
 #pragma omp parallel for schedule(dynamic, 32)
   for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
     Feature& ft = candidates[static_cast<std::size_t>(i)];
-    const RefineResult rr = refine_sticker(gray, ft.x, ft.y, ft.r, options);
+    RefineResult rr = refine_sticker(gray, ft.x, ft.y, ft.r, options);
+    // Hough's radius vote can lock onto the face's outer edge or a neighbour: retry from the
+    // nominal radii of both classes before giving up.
+    for (double r_try : {geometry.small_radius_px, geometry.big_radius_px}) {
+      if (rr.ok && rr.edge_residual <= options.max_edge_residual_px) break;
+      if (std::abs(r_try - ft.r) > 0.1 * r_try) rr = refine_sticker(gray, ft.x, ft.y, r_try, options);
+    }
     if (!rr.ok || rr.edge_residual > options.max_edge_residual_px) continue;
     ft.frame = frame;
     ft.x = rr.x, ft.y = rr.y, ft.r = rr.r;

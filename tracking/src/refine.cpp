@@ -11,13 +11,21 @@ namespace {
 
 constexpr int kMaxRays = 256;
 constexpr int kMaxSamples = 512;
-// Distance (px) from the edge guess beyond which a sample counts as "inside" or "outside" level.
-// With optical blur sigma <= ~1 px a blurred step is within ~7 % of its plateau 1.5 px away; the
-// same offset on both sides keeps the mid-level unbiased.
-constexpr double kPlateauOffsetPx = 1.5;
+// The dark and bright levels of a ray are means over [guess - offset - width, guess - offset] and
+// [guess + offset, guess + offset + width] (px). With optical blur sigma <= ~0.8 px a blurred step
+// is within ~6 % of its plateau 1.25 px away, and the same offset on both sides keeps the
+// mid-level unbiased; the outer window stays clear of the face edge, 0.25 r beyond the sticker.
+constexpr double kPlateauOffsetPx = 1.25;
+constexpr double kPlateauWidthPx = 1.0;
+// Edge points are trimmed only beyond max(this, 3 robust sigmas) px: JPEG and noise scatter a
+// single ray's crossing by a few tenths of a pixel, a neighbour's corner or a wrong rise by more.
+constexpr double kMinTrimPx = 0.6;
 
 inline float sample_bilinear(const cv::Mat& gray, double x, double y) {
-  // x, y in the image convention: pixel (i, j) has its centre at (i, j).
+  // x, y in the image convention: pixel (i, j) has its centre at (i, j). Outside the image the
+  // border pixels are repeated (rays of a sticker at the image edge).
+  x = std::clamp(x, 0.0, gray.cols - 1.000001);
+  y = std::clamp(y, 0.0, gray.rows - 1.000001);
   const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
   const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
   const uchar* r0 = gray.ptr<uchar>(y0);
@@ -118,20 +126,26 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
     sinv[static_cast<std::size_t>(k)] = std::sin(a);
   }
   double cx = x0, cy = y0, r = r0;
-  for (int iter = 0; iter < std::max(1, options.refine_iterations); ++iter) {
+  // Pass 0 is coarse: a wide band because the Hough centre can be off by a few pixels and its
+  // radius by a few more, every second ray, and half the rays suffice. Then refine_iterations
+  // fine passes on a narrow band around the current circle with all rays.
+  const int passes = 1 + std::max(1, options.refine_iterations);
+  for (int iter = 0; iter < passes; ++iter) {
+    const int ray_stride = iter == 0 ? 2 : 1;
+    const double need = iter == 0 ? 0.5 * rays / ray_stride : options.min_valid_ray_fraction * rays;
     // The band sampled: inside past the dots (which end at ~0.65 r), outside before the face
     // edge (>= 1.25 r for a sticker of 0.8 of the inscribed diameter). The first pass is wider
     // because the Hough radius can be off by a pixel or two.
-    const double s0 = iter == 0 ? 0.62 * r : 0.72 * r;
-    const double s1 = iter == 0 ? 1.16 * r + 1.0 : 1.16 * r;
+    const double s0 = iter == 0 ? 0.55 * r - 1.0 : 0.8 * r - 1.0;
+    const double s1 = iter == 0 ? 1.2 * r + 4.0 : r + kPlateauOffsetPx + kPlateauWidthPx + 0.5;
     const int n = std::min(kMaxSamples, static_cast<int>((s1 - s0) / step) + 1);
     if (n < 6) return out;
-    // All samples must be inside the image with a 1 px guard for bilinear access.
-    const double reach = s1 + 1.0;
-    if (cx - reach < 0 || cy - reach < 0 || cx + reach > gray.cols - 2 || cy + reach > gray.rows - 2) return out;
+    // The centre itself must be inside the image.
+    if (cx < 0 || cy < 0 || cx > gray.cols - 1 || cy > gray.rows - 1) return out;
     const int plateau = std::max(1, static_cast<int>(std::lround(kPlateauOffsetPx / step)));
+    const int width = std::max(1, static_cast<int>(std::lround(kPlateauWidthPx / step)));
     int m = 0;
-    for (int k = 0; k < rays; ++k) {
+    for (int k = 0; k < rays; k += ray_stride) {
       const double c = cosv[static_cast<std::size_t>(k)], s = sinv[static_cast<std::size_t>(k)];
       for (int i = 0; i < n; ++i) {
         const double d = s0 + i * step;
@@ -147,8 +161,8 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
       // Plateau levels on both sides, the same distance from the guess.
       double lo = 0, hi = 0;
       int nlo = 0, nhi = 0;
-      for (int i = 0; i <= imax - plateau; ++i) lo += prof[static_cast<std::size_t>(i)], ++nlo;
-      for (int i = imax + 1 + plateau; i < n; ++i) hi += prof[static_cast<std::size_t>(i)], ++nhi;
+      for (int i = std::max(0, imax - plateau - width); i <= imax - plateau; ++i) lo += prof[static_cast<std::size_t>(i)], ++nlo;
+      for (int i = imax + 1 + plateau; i < std::min(n, imax + 2 + plateau + width); ++i) hi += prof[static_cast<std::size_t>(i)], ++nhi;
       if (nlo == 0 || nhi == 0) continue;
       lo /= nlo, hi /= nhi;
       if (hi - lo < options.min_edge_contrast) continue;
@@ -169,7 +183,7 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
       ++m;
     }
     out.valid_rays = m;
-    if (m < options.min_valid_ray_fraction * rays) return out;
+    if (m < need) return out;
     double fx, fy, fr;
     if (!fit_circle_algebraic(ex.data(), ey.data(), m, fx, fy, fr)) return out;
     if (!fit_circle_geometric(ex.data(), ey.data(), m, fx, fy, fr)) return out;
@@ -179,7 +193,7 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
       res[static_cast<std::size_t>(i)] = std::abs(std::hypot(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr);
     std::array<double, kMaxRays> sorted = res;
     std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
-    const double cut = std::max(0.25, 3.0 * 1.4826 * sorted[static_cast<std::size_t>(m / 2)]);
+    const double cut = std::max(kMinTrimPx, 3.0 * 1.4826 * sorted[static_cast<std::size_t>(m / 2)]);
     int kept = 0;
     for (int i = 0; i < m; ++i) {
       if (res[static_cast<std::size_t>(i)] <= cut) {
@@ -189,7 +203,8 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
         ++kept;
       }
     }
-    if (kept < options.min_valid_ray_fraction * rays) return out;
+    // The ray count was checked before trimming; trimming may drop a minority more.
+    if (2 * kept < m) return out;
     if (kept < m && !fit_circle_geometric(ex.data(), ey.data(), kept, fx, fy, fr)) return out;
     double ss = 0;
     for (int i = 0; i < kept; ++i) {

@@ -19,11 +19,20 @@
 namespace biax::tracking {
 
 struct DetectOptions {
-  // --- candidates (Hough) ---
+  // --- candidates ---
+  // "blobs" (default): dark compact components of the Otsu-thresholded sticker image (each
+  // sticker is isolated from the dark background by its silver ring), with cv::HoughCircles run
+  // only on the crops of components that are not one round blob (stickers merged with a dark gap
+  // or with each other). "hough": cv::HoughCircles over the whole frame, one pass per size class.
+  // Measured on the 2048 px sample frames (2645 stickers, 2 cores, loaded machine): "hough"
+  // takes 180-280 ms per frame for 97-100 % candidate recall (HOUGH_GRADIENT_ALT: ~5 s), "blobs"
+  // ~10 ms for 100 %; see bench/tracking_bench.cpp and the report.
+  std::string candidates = "blobs";
   // "gradient" (cv::HOUGH_GRADIENT) or "gradient_alt" (cv::HOUGH_GRADIENT_ALT). Chosen by
   // measurement on the sample sequences; see the comment in detect.cpp for the figures.
   std::string hough_method = "gradient";
-  // Hough runs on the sticker image shrunk by this factor (>= 1); refinement is at full res.
+  // Candidates are found on the sticker image shrunk by this factor (>= 1); refinement is at
+  // full resolution.
   double hough_downscale = 2.0;
   // HOUGH_GRADIENT: Canny upper threshold (param1) and accumulator threshold (param2), both on
   // the downscaled 8-bit image. HOUGH_GRADIENT_ALT: param1 is the Canny threshold too and
