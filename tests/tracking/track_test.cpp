@@ -91,7 +91,12 @@ TEST_F(TrackEndToEnd, TrajectoriesMatchTheTruth) {
   }
   // Every detection is a true sticker (precision 1).
   EXPECT_EQ(unmatched, 0);
-  ASSERT_GT(matches.size(), 0.3 * truth.size()) << "too few detections to judge the linking";
+  // Recall: the 99.9 %; on this small render that means every sticker. Each rod is then
+  // one track: the number of tracks equals the number of rods.
+  EXPECT_GE(static_cast<double>(matches.size()), 0.999 * truth.size());
+  std::set<long long> rods;
+  for (const auto& t : truth) rods.insert(t.particle);
+  EXPECT_EQ(result.summary.tracks, static_cast<long long>(rods.size()));
 
   // Positions: centre RMS within the budget for noisy frames, 0.15 px (this render has
   // sensor noise and flicker; the refinement averages ~48 edge rays).
