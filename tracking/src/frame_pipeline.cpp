@@ -73,6 +73,7 @@ FramePipelineResult run_frame_pipeline(FrameSource& source, const FrameProcessor
           fail(std::current_exception());
         }
       });
+    for (auto& w : workers) w.join();  // `next` and `total` live in this scope
   } else {
     // A video: one producer decodes in order into a bounded queue.
     std::deque<std::pair<DecodedFrame, double>> queue;
@@ -126,8 +127,8 @@ FramePipelineResult run_frame_pipeline(FrameSource& source, const FrameProcessor
         }
       });
     producer.join();
+    for (auto& w : workers) w.join();  // before the queue and condition variables go out of scope
   }
-  for (auto& w : workers) w.join();
   if (error) std::rethrow_exception(error);
 
   FramePipelineResult result;
