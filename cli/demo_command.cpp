@@ -1,8 +1,9 @@
-// biax demo --out DIR: tracks the shipped sample sequences (sample_frames/circles and
-// sample_frames/hexagons, made by `biax render`) with their load logs, and says where the
-// outputs are. Later issues add the DEM and the calibration to the demo.
+// biax demo --out DIR: tracks the shipped sample sequences (every sub-folder of sample_frames/,
+// e.g. the circular-rod and the hexagonal-rod sequence made by `biax render`) with their load
+// logs, and says where the outputs are. Later issues add the DEM and the calibration to the demo.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -39,10 +40,21 @@ void run(const DemoArgs& a) {
   const fs::path samples = a.samples.empty() ? default_samples() : fs::path(a.samples);
   if (!fs::is_directory(samples))
     throw biax::Error(samples.string() + ": expected the sample_frames folder (give --samples DIR)");
+  // Every sub-folder holding a sequence (circular rods, hexagonal rods, ...), in name order.
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(samples))
+    if (e.is_directory())
+      for (const auto& f : fs::directory_iterator(e.path()))
+        if (f.path().extension() == ".png" || f.path().extension() == ".jpg") {
+          names.push_back(e.path().filename().string());
+          break;
+        }
+  std::sort(names.begin(), names.end());
+  if (names.empty())
+    throw biax::Error(samples.string() + ": expected sample sequences (sub-folders of frames made by `biax render`)");
   std::vector<std::string> done;
-  for (const char* name : {"circles", "hexagons"}) {
+  for (const std::string& name : names) {
     const fs::path in = samples / name;
-    if (!fs::is_directory(in)) throw biax::Error(in.string() + ": expected a sample sequence folder");
     biax::tracking::TrackOptions options;
     biax::ConfigSchema schema;
     biax::tracking::add_track_config(schema, options);
@@ -54,7 +66,7 @@ void run(const DemoArgs& a) {
     auto result = biax::tracking::track_frames(source, options);
     const fs::path out = fs::path(a.out) / name;
     biax::tracking::write_track_outputs(out, result, options, schema.to_toml());
-    std::printf("%s: %s\n", name, result.summary.brief_report().c_str());
+    std::printf("%s: %s\n", name.c_str(), result.summary.brief_report().c_str());
     done.push_back(out.string());
   }
   std::printf("\nOutputs:\n");

@@ -12,7 +12,7 @@ namespace {
 struct LinkArgs {
   std::string features, out;
   biax::tracking::LinkOptions options;
-  bool no_predict = false;
+  bool no_predict = false, no_bootstrap = false;
 };
 
 biax::cli::CommandRegistration reg(30, [](CLI::App& app) {
@@ -30,11 +30,14 @@ biax::cli::CommandRegistration reg(30, [](CLI::App& app) {
                   "Frames a particle may be missing and keep its id [frames] (default 0)");
   sub->add_flag("--no-predict", args->no_predict,
                 "Predict zero motion instead of each particle's (or its neighbours') velocity");
+  sub->add_flag("--no-bootstrap", args->no_bootstrap,
+                "Do not re-link the first step with the neighbours' displacements (see link.h)");
   sub->add_option("--max-exact-subnet", args->options.max_exact_subnet_tracks,
                   "Subnetworks with more tracks go to the assignment solver [tracks] (default 8)");
   sub->add_option("--out", args->out, "Output table (CSV: the input columns plus particle)")->required();
   sub->callback([args] {
     args->options.predict = !args->no_predict;
+    args->options.bootstrap = !args->no_bootstrap;
     args->options.validate("biax link");
     const biax::CsvTable table = biax::read_csv(args->features);
     biax::tracking::LinkSummary summary;

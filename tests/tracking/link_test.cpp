@@ -321,6 +321,36 @@ TEST(Link, LargeAffineStrainNeedsThePredictor) {
   EXPECT_GT(s.tracks, n * n);
 }
 
+TEST(Link, BootstrapLinksALargeStrainInTheFirstStep) {
+  // The same lattice sheared by 5 % from the very first step: up to 9.5 px at the edges with a
+  // 6 px search range, and no velocities yet. Zero motion links only the centre; the bootstrap
+  // grows the linked region outwards with the neighbours' displacements (which differ by
+  // 5 % x 20 px = 1 px between neighbours, well within the search range).
+  const int n = 20;
+  const double c = 190;
+  std::vector<LinkPoint> pts;
+  std::vector<int> truth;
+  std::vector<double> x(n * n), y(n * n);
+  for (int i = 0; i < n * n; ++i) x[i] = 20.0 * (i % n), y[i] = 20.0 * (i / n);
+  for (int f = 0; f < 5; ++f) {
+    for (int i = 0; i < n * n; ++i) {
+      pts.push_back({f, x[i], y[i]});
+      truth.push_back(i);
+      x[i] = c + (x[i] - c) * 1.05;
+      y[i] = c + (y[i] - c) / 1.05;
+    }
+  }
+  LinkOptions o;
+  o.search_range_px = 6;
+  LinkSummary s;
+  expect_ids_match_truth(link_positions(pts, o, &s), truth);
+  EXPECT_EQ(s.tracks, n * n);
+  EXPECT_GE(s.bootstrap_passes, 1);
+  o.bootstrap = false;
+  link_positions(pts, o, &s);
+  EXPECT_GT(s.tracks, n * n);  // without it the edge rows of the first step do not link
+}
+
 TEST(Link, FatalInputs) {
   std::vector<LinkPoint> pts = {{0, 0, 0}, {1, 0.5, 0}};
   LinkOptions o;

@@ -94,6 +94,91 @@ struct DisjointSets {
   void unite(int a, int b) { parent[find(a)] = find(b); }
 };
 
+
+constexpr int kMaxBootstrapPasses = 8;
+
+// One frame step: candidate bonds from the predictions (tx, ty) to the points (px, py), split
+// into subnetworks, each solved for the least total squared displacement. Returns the matched
+// point per track (-1: none). Subnet counts go to `stats`, and the number of bonds to
+// stats->links (a scratch use of the field).
+std::vector<int> solve_step(const std::vector<double>& tx, const std::vector<double>& ty,
+                            const std::vector<double>& px, const std::vector<double>& py,
+                            const LinkOptions& options, long long frame, LinkSummary* stats) {
+  const int n_tracks = static_cast<int>(tx.size()), n_points = static_cast<int>(px.size());
+  const double R = options.search_range_px, R2 = R * R;
+  std::vector<SubnetBond> bonds;
+  if (n_tracks > 0 && n_points > 0) {
+    const PointGrid grid(px, py, R);
+    for (int k = 0; k < n_tracks; ++k)
+      grid.for_each_near(tx[k], ty[k], [&](int j) {
+        const double dx = px[j] - tx[k], dy = py[j] - ty[k];
+        const double d2 = dx * dx + dy * dy;
+        if (d2 <= R2) bonds.push_back({k, j, d2});
+      });
+    const double mean = static_cast<double>(bonds.size()) / n_tracks;
+    if (mean > options.max_mean_candidates && n_tracks >= 4)
+      throw Error("link.search_range_px: " + std::to_string(R) + " px gives " + std::to_string(mean) +
+                  " candidate points per track in frame " + std::to_string(frame) +
+                  " (more than link.max_mean_candidates = " + std::to_string(options.max_mean_candidates) +
+                  "); expected a search range below the particle spacing");
+  }
+  stats->links = static_cast<long long>(bonds.size());
+  std::vector<int> match(n_tracks, -1);
+  if (bonds.empty()) return match;
+  DisjointSets sets(n_tracks + n_points);
+  for (const SubnetBond& b : bonds) sets.unite(b.track, n_tracks + b.point);
+  std::vector<int> root_of_bond(bonds.size());
+  for (std::size_t b = 0; b < bonds.size(); ++b) root_of_bond[b] = sets.find(bonds[b].track);
+  std::vector<std::size_t> bond_order(bonds.size());
+  std::iota(bond_order.begin(), bond_order.end(), 0);
+  std::sort(bond_order.begin(), bond_order.end(), [&](std::size_t a, std::size_t b) {
+    return root_of_bond[a] != root_of_bond[b] ? root_of_bond[a] < root_of_bond[b] : a < b;
+  });
+  std::vector<int> local_track(n_tracks, -1), local_point(n_points, -1);
+  std::vector<int> global_track, global_point;
+  std::vector<SubnetBond> sub;
+  for (std::size_t s = 0; s < bond_order.size();) {
+    std::size_t e = s;
+    while (e < bond_order.size() && root_of_bond[bond_order[e]] == root_of_bond[bond_order[s]]) ++e;
+    global_track.clear();
+    global_point.clear();
+    sub.clear();
+    for (std::size_t q = s; q < e; ++q) {
+      const SubnetBond& b = bonds[bond_order[q]];
+      if (local_track[b.track] < 0) {
+        local_track[b.track] = static_cast<int>(global_track.size());
+        global_track.push_back(b.track);
+      }
+      if (local_point[b.point] < 0) {
+        local_point[b.point] = static_cast<int>(global_point.size());
+        global_point.push_back(b.point);
+      }
+      sub.push_back({local_track[b.track], local_point[b.point], b.cost});
+    }
+    const int nt = static_cast<int>(global_track.size());
+    const int np = static_cast<int>(global_point.size());
+    ++stats->subnets;
+    stats->largest_subnet_tracks = std::max<long long>(stats->largest_subnet_tracks, nt);
+    std::vector<int> local_match;
+    if (sub.size() == 1) {
+      ++stats->trivial_subnets;
+      local_match = {0};  // cost d^2 <= R^2 = cost of not linking
+    } else if (nt <= options.max_exact_subnet_tracks) {
+      ++stats->exact_subnets;
+      local_match = solve_subnet_exact(nt, np, sub, R2);
+    } else {
+      ++stats->assignment_subnets;
+      local_match = solve_subnet_assignment(nt, np, sub, R2);
+    }
+    for (int k = 0; k < nt; ++k)
+      if (local_match[k] >= 0) match[global_track[k]] = global_point[local_match[k]];
+    for (int t : global_track) local_track[t] = -1;
+    for (int p : global_point) local_point[p] = -1;
+    s = e;
+  }
+  return match;
+}
+
 }  // namespace
 
 void LinkOptions::validate(const std::string& source) const {
@@ -148,7 +233,6 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
                    [&](std::size_t a, std::size_t b) { return points[a].frame < points[b].frame; });
 
   const double R = options.search_range_px;
-  const double R2 = R * R;
   const double neighbour_radius = options.neighbour_radius_px > 0 ? options.neighbour_radius_px : 5 * R;
   LinkSummary summary;
   summary.points = static_cast<long long>(points.size());
@@ -175,143 +259,129 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
                live.end());
     const int n_tracks = static_cast<int>(live.size());
 
-    // Predictions.
-    tx.resize(n_tracks);
-    ty.resize(n_tracks);
-    if (options.predict && n_tracks > 0) {
-      std::vector<int> with_v;
-      std::vector<double> wx, wy;
-      for (int t : live)
-        if (tracks[t].has_velocity) {
-          with_v.push_back(t);
-          wx.push_back(tracks[t].x);
-          wy.push_back(tracks[t].y);
-        }
-      double drift_vx = 0, drift_vy = 0;
-      if (!with_v.empty()) {
-        std::vector<double> a, b;
-        for (int t : with_v) a.push_back(tracks[t].vx), b.push_back(tracks[t].vy);
-        drift_vx = median(a);
-        drift_vy = median(b);
-      }
-      const PointGrid vgrid(wx, wy, neighbour_radius);
-      std::vector<double> nvx, nvy;
-      for (int k = 0; k < n_tracks; ++k) {
-        const Track& tr = tracks[live[k]];
-        double vx = tr.vx, vy = tr.vy;
-        if (!tr.has_velocity) {
-          vx = drift_vx;
-          vy = drift_vy;
-          if (!with_v.empty()) {
-            nvx.clear();
-            nvy.clear();
-            vgrid.for_each_near(tr.x, tr.y, [&](int i) {
-              const Track& o = tracks[with_v[i]];
-              const double dx = o.x - tr.x, dy = o.y - tr.y;
-              if (dx * dx + dy * dy <= neighbour_radius * neighbour_radius) {
-                nvx.push_back(o.vx);
-                nvy.push_back(o.vy);
-              }
-            });
-            if (!nvx.empty()) {
-              vx = median(nvx);
-              vy = median(nvy);
-            }
-          }
-        }
-        const double dt = static_cast<double>(frame - tr.last_frame);
-        tx[k] = tr.x + vx * dt;
-        ty[k] = tr.y + vy * dt;
-      }
-    } else {
-      for (int k = 0; k < n_tracks; ++k) {
-        tx[k] = tracks[live[k]].x;
-        ty[k] = tracks[live[k]].y;
-      }
-    }
-
-    // Candidate bonds.
     px.resize(n_points);
     py.resize(n_points);
     for (int j = 0; j < n_points; ++j) {
       px[j] = points[order[begin + j]].x;
       py[j] = points[order[begin + j]].y;
     }
-    std::vector<SubnetBond> bonds;
-    if (n_tracks > 0 && n_points > 0) {
-      const PointGrid grid(px, py, R);
+
+    // Velocity of each live track: its own (two positions), else the median of the known
+    // velocities of tracks within neighbour_radius, else their median over the frame (drift),
+    // else zero. `known` marks the tracks whose velocity counts as known.
+    std::vector<double> vx(n_tracks, 0.0), vy(n_tracks, 0.0);
+    auto predict = [&](const std::vector<char>& known) {
+      std::vector<int> with_v;
+      std::vector<double> wx, wy, a, b;
       for (int k = 0; k < n_tracks; ++k)
-        grid.for_each_near(tx[k], ty[k], [&](int j) {
-          const double dx = px[j] - tx[k], dy = py[j] - ty[k];
-          const double d2 = dx * dx + dy * dy;
-          if (d2 <= R2) bonds.push_back({k, j, d2});
-        });
-      candidate_sum += static_cast<long long>(bonds.size());
-      live_sum += n_tracks;
-      const double mean = static_cast<double>(bonds.size()) / n_tracks;
-      if (mean > options.max_mean_candidates && n_tracks >= 4)
-        throw Error("link.search_range_px: " + std::to_string(R) + " px gives " +
-                    std::to_string(mean) + " candidate points per track in frame " +
-                    std::to_string(frame) + " (more than link.max_mean_candidates = " +
-                    std::to_string(options.max_mean_candidates) +
-                    "); expected a search range below the particle spacing");
+        if (known[k]) {
+          with_v.push_back(k);
+          wx.push_back(tracks[live[k]].x);
+          wy.push_back(tracks[live[k]].y);
+          a.push_back(vx[k]);
+          b.push_back(vy[k]);
+        }
+      const double drift_vx = with_v.empty() ? 0.0 : median(a);
+      const double drift_vy = with_v.empty() ? 0.0 : median(b);
+      const PointGrid vgrid(wx, wy, neighbour_radius);
+      std::vector<double> nvx, nvy;
+      for (int k = 0; k < n_tracks; ++k) {
+        const Track& tr = tracks[live[k]];
+        double ux = vx[k], uy = vy[k];
+        if (!tr.has_velocity) {
+          ux = drift_vx;
+          uy = drift_vy;
+          nvx.clear();
+          nvy.clear();
+          vgrid.for_each_near(tr.x, tr.y, [&](int i) {
+            const Track& o = tracks[live[with_v[i]]];
+            const double dx = o.x - tr.x, dy = o.y - tr.y;
+            if (dx * dx + dy * dy <= neighbour_radius * neighbour_radius) {
+              nvx.push_back(vx[with_v[i]]);
+              nvy.push_back(vy[with_v[i]]);
+            }
+          });
+          if (!nvx.empty()) {
+            ux = median(nvx);
+            uy = median(nvy);
+          }
+        }
+        const double dt = static_cast<double>(frame - tr.last_frame);
+        tx[k] = tr.x + ux * dt;
+        ty[k] = tr.y + uy * dt;
+      }
+    };
+
+    tx.resize(n_tracks);
+    ty.resize(n_tracks);
+    std::vector<char> known(n_tracks, 0);
+    long long with_own_velocity = 0;
+    for (int k = 0; k < n_tracks; ++k) {
+      const Track& tr = tracks[live[k]];
+      if (options.predict && tr.has_velocity) {
+        vx[k] = tr.vx;
+        vy[k] = tr.vy;
+        known[k] = 1;
+        ++with_own_velocity;
+      }
+    }
+    if (options.predict) {
+      predict(known);
+    } else {
+      for (int k = 0; k < n_tracks; ++k) tx[k] = tracks[live[k]].x, ty[k] = tracks[live[k]].y;
     }
 
-    // Subnetworks: connected components of the bond graph.
-    std::vector<int> match(n_tracks, -1);  // point index per live track
-    if (!bonds.empty()) {
-      DisjointSets sets(n_tracks + n_points);
-      for (const SubnetBond& b : bonds) sets.unite(b.track, n_tracks + b.point);
-      // Group bonds by component root.
-      std::vector<int> root_of_bond(bonds.size());
-      for (std::size_t b = 0; b < bonds.size(); ++b) root_of_bond[b] = sets.find(bonds[b].track);
-      std::vector<std::size_t> bond_order(bonds.size());
-      std::iota(bond_order.begin(), bond_order.end(), 0);
-      std::sort(bond_order.begin(), bond_order.end(), [&](std::size_t a, std::size_t b) {
-        return root_of_bond[a] != root_of_bond[b] ? root_of_bond[a] < root_of_bond[b] : a < b;
-      });
-      std::vector<int> local_track(n_tracks, -1), local_point(n_points, -1);
-      std::vector<int> global_track, global_point;
-      std::vector<SubnetBond> sub;
-      for (std::size_t s = 0; s < bond_order.size();) {
-        std::size_t e = s;
-        while (e < bond_order.size() && root_of_bond[bond_order[e]] == root_of_bond[bond_order[s]]) ++e;
-        global_track.clear();
-        global_point.clear();
-        sub.clear();
-        for (std::size_t q = s; q < e; ++q) {
-          const SubnetBond& b = bonds[bond_order[q]];
-          if (local_track[b.track] < 0) {
-            local_track[b.track] = static_cast<int>(global_track.size());
-            global_track.push_back(b.track);
-          }
-          if (local_point[b.point] < 0) {
-            local_point[b.point] = static_cast<int>(global_point.size());
-            global_point.push_back(b.point);
-          }
-          sub.push_back({local_track[b.track], local_point[b.point], b.cost});
+    LinkSummary pass_stats;
+    std::vector<int> match = solve_step(tx, ty, px, py, options, frame, &pass_stats);
+
+    // Bootstrap (link.h): when most tracks have no velocity of their own (the first step, or a
+    // sequence restarting), their neighbours' displacements just found predict them better than
+    // zero motion. Re-link with those as long as more tracks link.
+    if (options.predict && options.bootstrap && n_tracks > 0 && with_own_velocity * 2 < n_tracks) {
+      auto count_links = [](const std::vector<int>& m) {
+        return std::count_if(m.begin(), m.end(), [](int j) { return j >= 0; });
+      };
+      long long best_links = count_links(match);
+      for (int pass = 0; pass < kMaxBootstrapPasses; ++pass) {
+        std::vector<char> provisional = known;
+        for (int k = 0; k < n_tracks; ++k) {
+          const Track& tr = tracks[live[k]];
+          if (tr.has_velocity || match[k] < 0) continue;
+          const double dt = static_cast<double>(frame - tr.last_frame);
+          vx[k] = (px[match[k]] - tr.x) / dt;
+          vy[k] = (py[match[k]] - tr.y) / dt;
+          provisional[k] = 1;
         }
-        const int nt = static_cast<int>(global_track.size());
-        const int np = static_cast<int>(global_point.size());
-        ++summary.subnets;
-        summary.largest_subnet_tracks = std::max<long long>(summary.largest_subnet_tracks, nt);
-        std::vector<int> local_match;
-        if (sub.size() == 1) {
-          ++summary.trivial_subnets;
-          local_match = {0};  // cost d^2 <= R^2 = cost of not linking
-        } else if (nt <= options.max_exact_subnet_tracks) {
-          ++summary.exact_subnets;
-          local_match = solve_subnet_exact(nt, np, sub, R2);
-        } else {
-          ++summary.assignment_subnets;
-          local_match = solve_subnet_assignment(nt, np, sub, R2);
-        }
-        for (int k = 0; k < nt; ++k)
-          if (local_match[k] >= 0) match[global_track[k]] = global_point[local_match[k]];
-        for (int t : global_track) local_track[t] = -1;
-        for (int p : global_point) local_point[p] = -1;
-        s = e;
+        predict(provisional);
+        LinkSummary stats;
+        std::vector<int> again = solve_step(tx, ty, px, py, options, frame, &stats);
+        const long long links = count_links(again);
+        if (links <= best_links) break;
+        best_links = links;
+        match = std::move(again);
+        pass_stats = stats;
+        ++summary.bootstrap_passes;
       }
+      // Leave the predictions of the accepted pass in tx, ty for the statistics below.
+      std::vector<char> provisional = known;
+      for (int k = 0; k < n_tracks; ++k) {
+        const Track& tr = tracks[live[k]];
+        if (tr.has_velocity || match[k] < 0) continue;
+        const double dt = static_cast<double>(frame - tr.last_frame);
+        vx[k] = (px[match[k]] - tr.x) / dt;
+        vy[k] = (py[match[k]] - tr.y) / dt;
+        provisional[k] = 1;
+      }
+      predict(provisional);
+    }
+    summary.subnets += pass_stats.subnets;
+    summary.trivial_subnets += pass_stats.trivial_subnets;
+    summary.exact_subnets += pass_stats.exact_subnets;
+    summary.assignment_subnets += pass_stats.assignment_subnets;
+    summary.largest_subnet_tracks = std::max(summary.largest_subnet_tracks, pass_stats.largest_subnet_tracks);
+    if (n_tracks > 0 && n_points > 0) {
+      candidate_sum += pass_stats.links;  // solve_step stores its bond count here
+      live_sum += n_tracks;
     }
 
     // Apply the links; unmatched points start tracks.

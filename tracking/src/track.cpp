@@ -69,6 +69,7 @@ nlohmann::json link_json(const LinkSummary& s) {
           {"exact_subnets", s.exact_subnets},
           {"assignment_subnets", s.assignment_subnets},
           {"largest_subnet_tracks", s.largest_subnet_tracks},
+          {"bootstrap_passes", s.bootstrap_passes},
           {"mean_candidates", s.mean_candidates},
           {"rms_prediction_error_px",
            s.links ? std::sqrt(s.total_squared_displacement_px2 / s.links) : 0.0},
@@ -144,6 +145,7 @@ void add_track_config(ConfigSchema& s, TrackOptions& o) {
   s.add("link.search_range_factor", &o.link_search_range_factor, "-", "Automatic search range / small sticker radius").positive();
   s.add("link.memory", &l.memory, "frames", "Frames a sticker may be missing and keep its id").range(0, 1000);
   s.add("link.predict", &l.predict, "-", "Predict each track's position from its velocity (else from its neighbours' median)");
+  s.add("link.bootstrap", &l.bootstrap, "-", "Re-link a step whose tracks lack velocities (the first) with their neighbours' displacements");
   s.add("link.neighbour_radius_px", &l.neighbour_radius_px, "px", "Neighbours for the fallback predictor (0: 5 x search range)").non_negative();
   s.add("link.max_exact_subnet_tracks", &l.max_exact_subnet_tracks, "tracks", "Subnetworks with more tracks use the assignment solver").range(1, 30);
   s.add("link.max_mean_candidates", &l.max_mean_candidates, "points", "Error if tracks have more candidates on average (search range >> spacing)").positive();

@@ -19,8 +19,14 @@
 // positions, per frame number); a track with one position takes the median velocity of the
 // tracks with a velocity within `neighbour_radius_px` of it, else the median over all such
 // tracks (the drift). So an affine strain much larger per frame than the search range still
-// links once the first step is linked. The first step of the sequence is linked with zero
-// prediction: its displacements must be within the search range.
+// links once the first step is linked.
+// Bootstrap: in a step where most live tracks have no velocity of their own (the first step of
+// the sequence), the step is first linked with what is known (zero motion at the start), then
+// re-linked with each velocity-less track predicted by the median displacement its neighbours
+// just got; repeated (at most 8 passes) while more tracks link. In a smooth deformation field
+// this grows the linked region outwards from where displacements are small, so even the first
+// step may have displacements several times the search range away from the "still" region, as
+// long as neighbours within neighbour_radius_px move alike to within the search range.
 //
 // Frames and memory: the linker steps through the frame numbers present (in `points`, or the
 // caller's list of all frames, which may include frames with no points); numbering may start
@@ -48,6 +54,7 @@ struct LinkOptions {
   double search_range_px = 10.0;     // largest displacement between a prediction and its match
   int memory = 0;                    // frames a particle may be missing and keep its id
   bool predict = true;               // use the velocity / neighbour predictor (else zero motion)
+  bool bootstrap = true;             // re-link a step whose tracks mostly lack a velocity (below)
   double neighbour_radius_px = 0.0;  // neighbours for the fallback predictor; 0: 5 * search range
   int max_exact_subnet_tracks = 8;   // larger subnetworks go to the assignment solver
   double max_mean_candidates = 30.0; // mean candidate points per track above which it is an error
@@ -68,6 +75,7 @@ struct LinkSummary {
   long long exact_subnets = 0;        // solved by enumeration (2+ bonds)
   long long assignment_subnets = 0;   // solved by the assignment solver
   long long largest_subnet_tracks = 0;
+  long long bootstrap_passes = 0;     // accepted re-links of velocity-less steps
   double mean_candidates = 0;         // candidate points per live track, over the sequence
   double total_squared_displacement_px2 = 0;  // of the accepted links (from predictions)
   double seconds = 0;
