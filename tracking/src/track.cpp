@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <future>
 #include <cmath>
 #include <mutex>
 #include <set>
@@ -144,7 +145,7 @@ void add_track_config(ConfigSchema& s, TrackOptions& o) {
   s.add("link.search_range_px", &l.search_range_px, "px", "Largest distance between a predicted and a found position (0: search_range_factor x small sticker radius)").non_negative();
   s.add("link.search_range_factor", &o.link_search_range_factor, "-", "Automatic search range / small sticker radius").positive();
   s.add("link.memory", &l.memory, "frames", "Frames a sticker may be missing and keep its id").range(0, 1000);
-  s.add("link.predict", &l.predict, "-", "Predict each track's position from its velocity (else from its neighbours' median)");
+  s.add("link.predict", &l.predict, "-", "Predict positions from each track's velocity, or its neighbours' median velocity for a new track (false: zero motion)");
   s.add("link.bootstrap", &l.bootstrap, "-", "Re-link a step whose tracks lack velocities (the first) with their neighbours' displacements");
   s.add("link.neighbour_radius_px", &l.neighbour_radius_px, "px", "Neighbours for the fallback predictor (0: 5 x search range)").non_negative();
   s.add("link.max_exact_subnet_tracks", &l.max_exact_subnet_tracks, "tracks", "Subnetworks with more tracks use the assignment solver").range(1, 30);
@@ -210,19 +211,22 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
   summary.threads = worker_count(options);
   if (!options.loads_csv.empty()) (void)read_load_log(options.loads_csv);  // fail before the work
 
+  // The geometry is estimated on its own thread while the workers already decode the first
+  // frames (they wait for it before detecting), so the estimate costs little wall time.
   auto t = Clock::now();
-  const StickerGeometry geometry = choose_geometry(frames, options, &summary.geometry_source);
-  summary.geometry = geometry;
-  summary.seconds.geometry = since(t);
-  LinkOptions link = options.link;
-  if (link.search_range_px == 0) link.search_range_px = options.link_search_range_factor * geometry.small_radius_px;
-  summary.search_range_px = link.search_range_px;
-  spdlog::info("sticker radii {:.2f} px (small) and {:.2f} px (big), {}; search range {:.2f} px",
-               geometry.small_radius_px, geometry.big_radius_px, summary.geometry_source, link.search_range_px);
+  std::shared_future<StickerGeometry> geometry_future =
+      std::async(std::launch::async, [&frames, &options, &summary, t] {
+        StickerGeometry g = choose_geometry(frames, options, &summary.geometry_source);
+        summary.seconds.geometry = since(t);
+        spdlog::info("sticker radii {:.2f} px (small) and {:.2f} px (big), {}", g.small_radius_px,
+                     g.big_radius_px, summary.geometry_source);
+        return g;
+      }).share();
 
   const DetectOptions detect = options.detect;
   const DotOptions dots = options.dots;
-  FrameProcessor processor = [&geometry, detect, dots](const DecodedFrame& frame) {
+  FrameProcessor processor = [geometry_future, detect, dots](const DecodedFrame& frame) {
+    const StickerGeometry& geometry = geometry_future.get();  // rethrows an estimation error
     FrameOutput out;
     const auto t0 = Clock::now();
     out.features = detect_stickers(frame.image, frame.frame, geometry, detect);
@@ -232,7 +236,19 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
     out.stage_seconds[1] = since(t1);
     return out;
   };
-  FramePipelineResult per_frame = run_frame_pipeline(frames, processor, summary.threads, progress);
+  FramePipelineResult per_frame;
+  try {
+    per_frame = run_frame_pipeline(frames, processor, summary.threads, progress);
+  } catch (...) {
+    if (geometry_future.valid()) geometry_future.wait();  // never leave the thread behind
+    throw;
+  }
+  const StickerGeometry geometry = geometry_future.get();
+  summary.geometry = geometry;
+  LinkOptions link = options.link;
+  if (link.search_range_px == 0) link.search_range_px = options.link_search_range_factor * geometry.small_radius_px;
+  summary.search_range_px = link.search_range_px;
+  spdlog::debug("search range {:.2f} px", link.search_range_px);
   summary.seconds.decode_cpu = per_frame.decode_seconds;
   summary.seconds.detect_cpu = per_frame.stage_seconds[0];
   summary.seconds.dots_cpu = per_frame.stage_seconds[1];
