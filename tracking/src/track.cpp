@@ -50,7 +50,11 @@ StickerGeometry choose_geometry(FrameSource& frames, const TrackOptions& o, std:
       DecodedFrame f;
       while (first.size() < n && again.next(f)) first.push_back(f.image);
     }
-    g = estimate_sticker_geometry(first, o.detect);
+    try {
+      g = estimate_sticker_geometry(first, o.detect);
+    } catch (const Error& e) {
+      throw Error(frames.spec() + ": " + e.what());
+    }
     if (o.px_per_mm > 0) g.px_per_mm = o.px_per_mm;
     *source = "estimated from " + std::to_string(first.size()) + " frames";
   }
