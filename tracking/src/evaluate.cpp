@@ -8,6 +8,7 @@
 
 #include "biax/common/error.h"
 #include "biax/tracking/features.h"
+#include "biax/tracking/render.h"
 
 namespace biax::tracking {
 namespace {
@@ -17,12 +18,13 @@ struct Row {
   double x = 0, y = 0, r = kNaN, angle = kNaN, theta = kNaN;
   int size = -1;
   long long particle = -1;
+  double border_px = 1e9;  // truth only: sticker edge to image border (render.h GroundTruthRow)
 };
 
 std::vector<Row> load(const CsvTable& t) {
   const std::size_t cf = t.column("frame"), cx = t.column("x"), cy = t.column("y");
   const auto cr = t.find_column("r"), ca = t.find_column("angle"), ct = t.find_column("theta"),
-             cs = t.find_column("size"), cp = t.find_column("particle");
+             cs = t.find_column("size"), cp = t.find_column("particle"), cb = t.find_column("border_px");
   auto num = [&](std::size_t i, std::optional<std::size_t> c) {
     if (!c) return kNaN;
     const std::string& s = t.rows[i][*c];
@@ -40,6 +42,7 @@ std::vector<Row> load(const CsvTable& t) {
     r.theta = num(i, ct);
     if (cs) r.size = static_cast<int>(t.integer(i, *cs));
     if (cp) r.particle = t.integer(i, *cp);
+    if (cb) r.border_px = t.number(i, *cb);
   }
   return rows;
 }
@@ -56,7 +59,7 @@ Rotation rotations_at(const std::vector<Row>& rows, long long frame) {
   double s_all = 0, s_small = 0, s_big = 0;
   long long n_all = 0, n_small = 0, n_big = 0;
   for (const Row& r : rows) {
-    if (r.frame != frame || !std::isfinite(r.theta)) continue;
+    if (r.frame != frame || !std::isfinite(r.theta) || r.border_px < 0) continue;
     const double a = std::abs(r.theta);
     s_all += a, ++n_all;
     if (r.size == 0) s_small += a, ++n_small;
@@ -78,7 +81,11 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
   options.validate();
   const std::vector<Row> tracked = load(tracked_table), truth = load(truth_table);
   EvaluateReport rep;
-  rep.truth_features = static_cast<long long>(truth.size());
+  // Truth stickers within kTruthBorderBandPx of the image border (either side) are optional:
+  // finding one is not a false positive, missing one is not a miss.
+  auto required = [](const Row& t) { return t.border_px >= kTruthBorderBandPx; };
+  rep.truth_features = std::count_if(truth.begin(), truth.end(), required);
+  long long matched_optional = 0;
   rep.tracked_features = static_cast<long long>(tracked.size());
   double match_r = options.match_radius_px;
   if (match_r <= 0) {
@@ -133,6 +140,10 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
       used_f[p.f] = 1, used_t[p.t] = 1;
       const Row& a = tracked[p.f];
       const Row& b = truth[p.t];
+      if (!required(b)) {
+        ++matched_optional;
+        continue;
+      }
       ++rep.matched;
       se_c += p.d2;
       rep.centre_max_px = std::max(rep.centre_max_px, std::sqrt(p.d2));
@@ -154,7 +165,9 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
     }
   }
   rep.recall = rep.truth_features ? static_cast<double>(rep.matched) / rep.truth_features : kNaN;
-  rep.precision = rep.tracked_features ? static_cast<double>(rep.matched) / rep.tracked_features : kNaN;
+  rep.optional_matched = matched_optional;
+  rep.precision = rep.tracked_features > matched_optional
+                      ? static_cast<double>(rep.matched) / (rep.tracked_features - matched_optional) : kNaN;
   rep.centre_rms_px = rep.matched ? std::sqrt(se_c / rep.matched) : kNaN;
   if (n_r) rep.radius_rms_px = std::sqrt(se_r / n_r), rep.radius_bias_px = sum_r / n_r;
   if (have_size && rep.matched) rep.size_accuracy = static_cast<double>(size_ok) / rep.matched;
@@ -215,6 +228,7 @@ nlohmann::json EvaluateReport::to_json() const {
           {"truth_features", truth_features},
           {"tracked_features", tracked_features},
           {"matched", matched},
+          {"optional_matched_at_border", optional_matched},
           {"recall", v(recall)},
           {"precision", v(precision)},
           {"centre_rms_px", v(centre_rms_px)},

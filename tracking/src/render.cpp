@@ -221,20 +221,24 @@ cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector
   return out;
 }
 
-std::vector<TrackedFeature> ground_truth(const std::vector<ParticleState>& states,
+std::vector<GroundTruthRow> ground_truth(const std::vector<ParticleState>& states,
                                          const std::vector<ParticleLook>& looks,
                                          std::map<long long, double>& first_angle_rad,
                                          const CameraModel& camera, const RenderOptions& o) {
-  std::vector<TrackedFeature> out;
+  std::vector<GroundTruthRow> out;
   out.reserve(states.size());
   for (const ParticleState& p : states) {
-    TrackedFeature t;
+    GroundTruthRow row;
+    TrackedFeature& t = row.truth;
     Feature& f = t.feature;
     f.frame = p.frame;
     f.x = camera.to_x_px(p.x);
     f.y = camera.to_y_px(p.y);
     f.r = o.sticker_fraction * p.inscribed_radius * camera.px_per_m;
-    if (f.x - f.r < 0 || f.y - f.r < 0 || f.x + f.r > camera.width_px - 1 || f.y + f.r > camera.height_px - 1) continue;
+    // The image spans [-0.5, W - 0.5] x [-0.5, H - 0.5] in pixel-centre coordinates.
+    row.border_px = std::min(std::min(f.x - f.r + 0.5, f.y - f.r + 0.5),
+                             std::min(camera.width_px - 0.5 - f.x - f.r, camera.height_px - 0.5 - f.y - f.r));
+    if (row.border_px < -kTruthBorderBandPx) continue;
     f.size = p.size;
     const double a = std::remainder(sticker_angle_rad(p, find_look(looks, p.particle)), 2 * M_PI);
     f.angle = a * 180.0 / M_PI;
@@ -242,9 +246,11 @@ std::vector<TrackedFeature> ground_truth(const std::vector<ParticleState>& state
     f.dot_confidence = 1;
     t.particle = p.particle;
     // The state angle is the cumulative orientation (not wrapped), so theta is a difference.
-    const double a0 = first_angle_rad.emplace(p.particle, p.angle).first->second;
-    t.theta = (p.angle - a0) * 180.0 / M_PI;
-    out.push_back(t);
+    // A tracker starts a track where it first sees the whole sticker.
+    auto it = first_angle_rad.find(p.particle);
+    if (it == first_angle_rad.end() && row.border_px >= 0) it = first_angle_rad.emplace(p.particle, p.angle).first;
+    t.theta = it != first_angle_rad.end() ? (p.angle - it->second) * 180.0 / M_PI : 0.0;
+    out.push_back(row);
   }
   return out;
 }
@@ -254,7 +260,7 @@ void write_frame(const std::string& path, const cv::Mat& image, const RenderOpti
   std::vector<int> params;
   const std::string ext = options.jpeg_quality > 0 ? ".jpg" : ".png";
   if (options.jpeg_quality > 0)
-    params = {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality};
+    params = {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality, cv::IMWRITE_JPEG_OPTIMIZE, 1};  // baseline (fast decode), Huffman-optimised (~4 % smaller)
   else
     params = {cv::IMWRITE_PNG_COMPRESSION, 3};
   if (!cv::imencode(ext, image, buffer, params)) throw Error(path + ": could not encode the frame");
@@ -283,7 +289,7 @@ RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, 
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return states[a].frame < states[b].frame; });
   CsvWriter truth(out_dir / "groundtruth.csv",
-                  {"frame", "particle", "x", "y", "r", "size", "angle", "theta", "edge_residual", "dot_confidence"}, 10);
+                  {"frame", "particle", "x", "y", "r", "size", "angle", "theta", "edge_residual", "dot_confidence", "border_px"}, 8);
   std::map<long long, double> first_angle;
   RenderSequenceSummary summary;
   for (std::size_t i = 0; i < order.size();) {
@@ -295,9 +301,10 @@ RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, 
     char name[64];
     std::snprintf(name, sizeof name, "frame_%05lld.%s", frame, options.jpeg_quality > 0 ? "jpg" : "png");
     write_frame((out_dir / name).string(), image, options);
-    for (const TrackedFeature& t : ground_truth(frame_states, looks, first_angle, camera, options)) {
+    for (const GroundTruthRow& row : ground_truth(frame_states, looks, first_angle, camera, options)) {
+      const TrackedFeature& t = row.truth;
       truth << t.feature.frame << t.particle << t.feature.x << t.feature.y << t.feature.r << t.feature.size
-            << t.feature.angle << t.theta << 0.0 << 1.0;
+            << t.feature.angle << t.theta << 0.0 << 1.0 << row.border_px;
       truth.end_row();
       ++summary.truth_rows;
     }

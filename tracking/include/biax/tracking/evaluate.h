@@ -6,7 +6,8 @@
 //
 // Matching: per frame, each tracked feature is paired with the nearest truth sticker within the
 // match radius (default half the smallest truth radius, far below half the closest sticker
-// spacing, so the nearest pair is unambiguous), one-to-one, closest pairs first.
+// spacing, so the nearest pair is unambiguous), one-to-one, closest pairs first. Truth stickers
+// within 1 px of the image border (column border_px) may or may not be found: see render.h.
 #include <limits>
 #include <string>
 
@@ -23,8 +24,11 @@ struct EvaluateOptions {
 
 struct EvaluateReport {
   long long frames = 0;
-  long long truth_features = 0, tracked_features = 0, matched = 0;
-  double recall = 0, precision = 0;  // matched / truth, matched / tracked
+  // truth_features: required truth rows (not in the border band, see render.h GroundTruthRow);
+  // optional_matched: tracked features matched to a truth sticker in the border band (neither
+  // hits nor false positives).
+  long long truth_features = 0, tracked_features = 0, matched = 0, optional_matched = 0;
+  double recall = 0, precision = 0;  // matched / truth, matched / (tracked - optional_matched)
   double centre_rms_px = 0, centre_max_px = 0;
   double radius_rms_px = kNaNValue(), radius_bias_px = kNaNValue();
   double size_accuracy = kNaNValue();  // fraction of matches with the truth size class

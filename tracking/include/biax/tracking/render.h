@@ -77,10 +77,20 @@ cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector
 
 // Ground truth of one frame in the trajectories.csv convention: x, y, r (sticker) in px, angle of
 // red -> green in deg (-180, 180], theta = cumulative rotation in deg since the first frame in
-// which the particle's sticker was visible (what a tracker can know), size. Only stickers wholly
-// inside the image (by 0.5 px: the detector's default border rule) are listed. Call it frame by
-// frame in order: `first_angle_rad` (particle -> angle at first sight) is filled as rods appear.
-std::vector<TrackedFeature> ground_truth(const std::vector<ParticleState>& states,
+// which the particle's sticker was visible (what a tracker can know), size. Listed: stickers wholly
+// inside the image, and those cut by the border by less than kTruthBorderBandPx; border_px says
+// which (see GroundTruthRow). Call it frame by frame in order: `first_angle_rad` (particle ->
+// angle at first sight) is filled as stickers become wholly visible.
+constexpr double kTruthBorderBandPx = 1.0;
+struct GroundTruthRow {
+  TrackedFeature truth;
+  // Distance (px) from the sticker's edge to the image border (edge of the outer pixels):
+  // >= 0 wholly inside, < 0 cut. The detector keeps a sticker when this is >= its margin
+  // (0.5 px by default) as measured with its own (slightly biased) radius, so `biax evaluate`
+  // treats |border_px| < kTruthBorderBandPx as a band where either answer is right.
+  double border_px = 0;
+};
+std::vector<GroundTruthRow> ground_truth(const std::vector<ParticleState>& states,
                                          const std::vector<ParticleLook>& looks,
                                          std::map<long long, double>& first_angle_rad,
                                          const CameraModel& camera, const RenderOptions& options);
@@ -102,8 +112,8 @@ struct RenderSequenceSummary {
 
 // Renders every frame of `states` (grouped by frame, in frame order) into out_dir:
 // frame_<frame, 5 digits>.png|jpg and groundtruth.csv (frame, particle, x, y, r, size, angle,
-// theta, edge_residual, dot_confidence: the columns of trajectories.csv; the quality columns of
-// the truth are 0 and 1). out_dir must exist.
+// theta, edge_residual, dot_confidence: the columns of trajectories.csv, the quality columns of
+// the truth being 0 and 1; plus border_px, see GroundTruthRow). out_dir must exist.
 RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, const CameraModel& camera,
                                       const RenderOptions& options, const std::filesystem::path& out_dir);
 

@@ -1,0 +1,163 @@
+// Detection: recovered ground truth on small synthetic renders, classification, empty frames,
+// option validation, geometry estimation.
+#include "biax/tracking/detect.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "biax/common/error.h"
+#include "synthetic_scene.h"
+
+namespace biax::tracking::testing {
+
+namespace {
+
+StickerGeometry sample_geometry() {
+  // Sticker = 0.8 of the 6 / 10 mm faces at 2048 px / 350 mm.
+  return {0.8 * 0.003 * 2048 / 0.35, 0.8 * 0.005 * 2048 / 0.35, 2048 / 350.0};
+}
+
+struct Errors {
+  int matched = 0, wrong_size = 0;
+  double centre_rms = 0, centre_max = 0, radius_rms = 0, radius_max = 0;
+};
+
+Errors compare(const std::vector<Feature>& found, const std::vector<GroundTruthRow>& truth) {
+  Errors e;
+  for (const auto& row : truth) {
+    const Feature& t = row.truth.feature;
+    const Feature* best = nullptr;
+    double bd = 1e9;
+    for (const auto& f : found) {
+      const double d = std::hypot(f.x - t.x, f.y - t.y);
+      if (d < bd) bd = d, best = &f;
+    }
+    if (!best || bd > 0.5 * t.r) continue;
+    ++e.matched;
+    e.centre_rms += bd * bd;
+    e.centre_max = std::max(e.centre_max, bd);
+    e.radius_rms += (best->r - t.r) * (best->r - t.r);
+    e.radius_max = std::max(e.radius_max, std::abs(best->r - t.r));
+    if (best->size != t.size) ++e.wrong_size;
+  }
+  if (e.matched) e.centre_rms = std::sqrt(e.centre_rms / e.matched), e.radius_rms = std::sqrt(e.radius_rms / e.matched);
+  return e;
+}
+
+TEST(Detect, RecoversCentresRadiiAndSizesOnACleanRender) {
+  RenderOptions o;
+  o.noise_sigma = 2.0;
+  const Scene s = make_scene(o);
+  ASSERT_EQ(s.truth.size(), 49u);
+  const auto found = detect_stickers(s.image, 0, sample_geometry(), DetectOptions{});
+  ASSERT_EQ(found.size(), 49u);
+  const Errors e = compare(found, s.truth);
+  EXPECT_EQ(e.matched, 49);
+  EXPECT_EQ(e.wrong_size, 0);
+  // Noise 2 levels on a ~160-level edge step, 48 rays of ~3 samples: a ray's crossing scatters by
+  // ~0.02-0.05 px, so the centre by ~0.01 px; 0.05 px is the clean target.
+  EXPECT_LT(e.centre_rms, 0.05);
+  EXPECT_LT(e.centre_max, 0.12);
+  // The half-level contour of a blurred disk lies ~sigma^2 / (2 r) inside it and the narrow
+  // silver ring lowers the bright level: a bias of about -0.1 px; 0.2 px is the target.
+  EXPECT_LT(e.radius_rms, 0.2);
+  for (const auto& f : found) {
+    EXPECT_EQ(f.frame, 0);
+    EXPECT_LT(f.edge_residual, 0.3);
+  }
+}
+
+TEST(Detect, HexagonalFacesAndJpeg) {
+  RenderOptions o;
+  o.noise_sigma = 3.0;
+  const Scene s = make_scene(o, 6, 5);
+  const cv::Mat jpeg = jpeg_round_trip(s.image, 80);
+  const auto found = detect_stickers(jpeg, 0, sample_geometry(), DetectOptions{});
+  EXPECT_EQ(found.size(), s.truth.size());
+  const Errors e = compare(found, s.truth);
+  EXPECT_EQ(e.matched, static_cast<int>(s.truth.size()));
+  EXPECT_EQ(e.wrong_size, 0);
+  // JPEG 80 block noise adds ~0.05-0.1 px per ray crossing; the noisy/JPEG target.
+  EXPECT_LT(e.centre_rms, 0.15);
+  EXPECT_LT(e.radius_rms, 0.2);
+}
+
+TEST(Detect, WholeFrameHoughFindsTheSame) {
+  RenderOptions o;
+  const Scene s = make_scene(o, 0, 9);
+  DetectOptions d;
+  d.candidates = "hough";
+  const auto found = detect_stickers(s.image, 0, sample_geometry(), d);
+  const Errors e = compare(found, s.truth);
+  EXPECT_EQ(e.matched, 49);
+  EXPECT_EQ(found.size(), 49u);
+  EXPECT_LT(e.centre_rms, 0.05);
+}
+
+TEST(Detect, FrameWithoutStickersGivesNoFeatures) {
+  cv::Mat empty(300, 400, CV_8UC3, cv::Scalar(48, 46, 44));
+  cv::randn(empty, cv::Scalar::all(48), cv::Scalar::all(3));
+  EXPECT_TRUE(detect_stickers(empty, 4, sample_geometry(), DetectOptions{}).empty());
+  cv::Mat bright(300, 400, CV_8UC3, cv::Scalar(190, 190, 190));
+  EXPECT_TRUE(detect_stickers(bright, 4, sample_geometry(), DetectOptions{}).empty());
+}
+
+TEST(Detect, StickersCutByTheBorderAreDropped) {
+  RenderOptions o;
+  Scene s = make_scene(o);
+  // Shift the camera so the first column of rods is cut by the left border.
+  s.camera.left_m += 0.0065;
+  s.image = render_frame(s.states, s.looks, s.camera, o, 0);
+  std::map<long long, double> first;
+  s.truth = ground_truth(s.states, s.looks, first, s.camera, o);
+  const auto found = detect_stickers(s.image, 0, sample_geometry(), DetectOptions{});
+  for (const auto& f : found) EXPECT_GE(f.x - f.r, 0.0 - 1e-9);
+  int required = 0;
+  for (const auto& row : s.truth) required += row.border_px >= kTruthBorderBandPx;
+  EXPECT_EQ(compare(found, s.truth).matched, static_cast<int>(found.size()));
+  EXPECT_GE(static_cast<int>(found.size()), required);
+}
+
+TEST(Detect, BadOptionsNameTheField) {
+  auto message = [](const DetectOptions& o) {
+    try {
+      o.validate();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  DetectOptions o;
+  EXPECT_EQ(message(o), "");
+  o.hough_method = "circles";
+  EXPECT_NE(message(o).find("detect.hough_method"), std::string::npos);
+  o = DetectOptions{};
+  o.refine_rays = 2;
+  EXPECT_NE(message(o).find("detect.refine_rays"), std::string::npos);
+  o = DetectOptions{};
+  o.small_radius_px = -3;
+  EXPECT_NE(message(o).find("detect.small_radius_px"), std::string::npos);
+  o = DetectOptions{};
+  o.candidates = "magic";
+  EXPECT_NE(message(o).find("detect.candidates"), std::string::npos);
+  StickerGeometry g{10, 5, 0};
+  EXPECT_THROW(g.validate(), Error);
+  EXPECT_THROW(detect_stickers(cv::Mat(), 0, sample_geometry(), DetectOptions{}), Error);
+}
+
+TEST(Detect, EstimatesTheTwoStickerRadii) {
+  RenderOptions o;
+  const Scene s = make_scene(o, 0, 11);
+  const StickerGeometry g = estimate_sticker_geometry({s.image}, DetectOptions{});
+  const StickerGeometry want = sample_geometry();
+  // Refined radii are biased by ~-0.1 px (see above); the estimate is their median per class.
+  EXPECT_NEAR(g.small_radius_px, want.small_radius_px, 0.3);
+  EXPECT_NEAR(g.big_radius_px, want.big_radius_px, 0.3);
+  cv::Mat empty(200, 200, CV_8UC3, cv::Scalar(180, 180, 180));
+  EXPECT_THROW(estimate_sticker_geometry({empty}, DetectOptions{}), Error);
+}
+
+}  // namespace
+}  // namespace biax::tracking::testing

@@ -1,0 +1,81 @@
+// biax evaluate's metrics on hand-made tables.
+#include "biax/tracking/evaluate.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+namespace biax::tracking {
+namespace {
+
+const char* kTruth =
+    "frame,particle,x,y,r,size,angle,theta,border_px\n"
+    "0,1,100,100,14,0,179,0,50\n"
+    "0,2,200,100,23,1,0,0,50\n"
+    "0,3,300,100,14,0,90,0,50\n"
+    "1,1,101,100,14,0,-179,2,50\n"
+    "1,2,201,100,23,1,10,10,50\n"
+    "1,3,301,100,14,0,80,-10,50\n"
+    "1,4,5,5,14,0,0,0,0.3\n";  // in the border band: optional
+
+TEST(Evaluate, PerfectTrackingScoresPerfectly) {
+  const CsvTable truth = parse_csv(kTruth, "truth.csv");
+  const EvaluateReport r = evaluate_tracking(truth, truth);
+  EXPECT_EQ(r.truth_features, 6);
+  EXPECT_EQ(r.matched, 6);
+  EXPECT_EQ(r.optional_matched, 1);
+  EXPECT_DOUBLE_EQ(r.recall, 1.0);
+  EXPECT_DOUBLE_EQ(r.precision, 1.0);
+  EXPECT_DOUBLE_EQ(r.centre_rms_px, 0.0);
+  EXPECT_EQ(r.identity_switches, 0);
+  EXPECT_DOUBLE_EQ(r.orientation_rms_deg, 0.0);
+  // Last frame: |theta| = 2, 10, 10 and 0 for the wholly visible border-band sticker -> r_m =
+  // 22/4; small mean (2 + 10 + 0) / 3 = 4, big 10 -> ratio 0.4.
+  EXPECT_NEAR(r.rm_last_truth_deg, 5.5, 1e-12);
+  EXPECT_NEAR(r.rotation_ratio_truth, 0.4, 1e-12);
+}
+
+TEST(Evaluate, ErrorsSwitchesAndMisses) {
+  const CsvTable truth = parse_csv(kTruth, "truth.csv");
+  // Track 10 follows truth 1 then jumps to truth 3 (a switch); truth 3's frame-1 sticker is also
+  // a split of truth 3 across tracks 30 and 10; truth 2 is missed in frame 1; one false positive.
+  const CsvTable tracked = parse_csv(
+      "frame,particle,x,y,r,size,angle,theta\n"
+      "0,10,100.3,100.4,14.1,0,-179,0\n"   // 0.5 px off, angle 179 vs -179: 2 deg (wrapped)
+      "0,20,200,100,23,1,0,0\n"
+      "0,30,300,100,14,0,90,0\n"
+      "1,11,101,100,14,0,-179,2\n"
+      "1,10,301,100,14,0,nan,nan\n"        // dot flagged
+      "1,99,600,600,14,0,0,0\n",           // false positive
+      "tracked.csv");
+  const EvaluateReport r = evaluate_tracking(tracked, truth);
+  EXPECT_EQ(r.truth_features, 6);
+  EXPECT_EQ(r.matched, 5);
+  EXPECT_NEAR(r.recall, 5.0 / 6, 1e-12);
+  EXPECT_NEAR(r.precision, 5.0 / 6, 1e-12);
+  EXPECT_NEAR(r.centre_max_px, 0.5, 1e-12);
+  EXPECT_NEAR(r.centre_rms_px, std::sqrt(0.25 / 5), 1e-12);
+  EXPECT_NEAR(r.radius_rms_px, std::sqrt(0.01 / 5), 1e-12);
+  // Angles: 2 deg error (wrap), 0, 0, 0 over 4 pairs; the flagged one lowers coverage.
+  EXPECT_EQ(r.angle_pairs, 4);
+  EXPECT_NEAR(r.orientation_rms_deg, std::sqrt(4.0 / 4), 1e-12);
+  EXPECT_NEAR(r.angle_coverage, 4.0 / 5, 1e-12);
+  // Track 10: truth 1 -> 3 (1 change). Truth 1: track 10 -> 11 (1), truth 3: 30 -> 10 (1).
+  EXPECT_EQ(r.track_changes, 1);
+  EXPECT_EQ(r.truth_splits, 2);
+  EXPECT_EQ(r.identity_switches, 3);
+}
+
+TEST(Evaluate, FeatureTableWithoutIds) {
+  const CsvTable truth = parse_csv(kTruth, "truth.csv");
+  const CsvTable features = parse_csv("frame,x,y\n0,100,100\n0,200.2,100\n", "f.csv");
+  const EvaluateReport r = evaluate_tracking(features, truth);
+  EXPECT_EQ(r.matched, 2);
+  EXPECT_EQ(r.identity_switches, -1);
+  EXPECT_TRUE(std::isnan(r.orientation_rms_deg));
+  EXPECT_TRUE(std::isnan(r.rm_last_deg));
+  EXPECT_NE(r.brief_report().find("recall"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace biax::tracking
