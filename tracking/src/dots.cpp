@@ -19,45 +19,43 @@ struct DotEstimate {
   double area = 0;      // px, pixels above half the peak
 };
 
-// channel 2 (R) for red, 1 (G) for green: chroma = C - max(other two).
-inline int chroma(const uchar* p, int c) {
+// Chroma of a BGR pixel: redness R - max(G, B), greenness G - max(R, B).
+inline void chroma(const uchar* p, int& red, int& green) {
   const int b = p[0], g = p[1], r = p[2];
-  return c == 2 ? r - std::max(g, b) : g - std::max(r, b);
+  red = r - std::max(g, b);
+  green = g - std::max(r, b);
 }
 
-// Weighted centroid of the chroma of channel c inside the disk (cx, cy, radius), weights
-// chroma - t with t = fraction * peak (peak measured in the same disk).
-DotEstimate centroid(const cv::Mat& img, int c, double cx, double cy, double radius, const DotOptions& o) {
+struct Window {
+  int x0, x1, y0, y1;
+};
+Window window(const cv::Mat& img, double cx, double cy, double radius) {
+  return {std::max(0, static_cast<int>(cx - radius)), std::min(img.cols - 1, static_cast<int>(cx + radius) + 1),
+          std::max(0, static_cast<int>(cy - radius)), std::min(img.rows - 1, static_cast<int>(cy + radius) + 1)};
+}
+
+// Weighted centroid of one colour's chroma (channel: 0 red, 1 green) in the disk (cx, cy,
+// radius) with weights chroma - t, t = fraction * peak (the peak found over the sticker).
+DotEstimate centroid(const cv::Mat& img, int colour, double cx, double cy, double radius, double peak,
+                     const DotOptions& o) {
   DotEstimate e;
-  const int x0 = std::max(0, static_cast<int>(std::floor(cx - radius)));
-  const int x1 = std::min(img.cols - 1, static_cast<int>(std::ceil(cx + radius)));
-  const int y0 = std::max(0, static_cast<int>(std::floor(cy - radius)));
-  const int y1 = std::min(img.rows - 1, static_cast<int>(std::ceil(cy + radius)));
-  const double r2 = radius * radius;
-  int peak = 0;
-  for (int y = y0; y <= y1; ++y) {
-    const uchar* row = img.ptr<uchar>(y);
-    const double dy2 = (y - cy) * (y - cy);
-    for (int x = x0; x <= x1; ++x) {
-      if ((x - cx) * (x - cx) + dy2 > r2) continue;
-      peak = std::max(peak, chroma(row + 3 * x, c));
-    }
-  }
   e.peak = peak;
-  if (peak < o.min_peak_chroma) return e;
-  const double t = o.weight_threshold_fraction * peak, half = 0.5 * peak;
+  const Window w = window(img, cx, cy, radius);
+  const double r2 = radius * radius, t = o.weight_threshold_fraction * peak, half = 0.5 * peak;
   double sw = 0, sx = 0, sy = 0;
   int above_half = 0;
-  for (int y = y0; y <= y1; ++y) {
+  for (int y = w.y0; y <= w.y1; ++y) {
     const uchar* row = img.ptr<uchar>(y);
     const double dy2 = (y - cy) * (y - cy);
-    for (int x = x0; x <= x1; ++x) {
+    for (int x = w.x0; x <= w.x1; ++x) {
       if ((x - cx) * (x - cx) + dy2 > r2) continue;
-      const double v = chroma(row + 3 * x, c);
+      int red, green;
+      chroma(row + 3 * x, red, green);
+      const double v = colour == 0 ? red : green;
       if (v <= t) continue;
-      const double w = v - t;
-      sw += w, sx += w * x, sy += w * y;
-      if (v >= half) ++above_half;
+      const double wt = v - t;
+      sw += wt, sx += wt * x, sy += wt * y;
+      above_half += v >= half;
     }
   }
   if (sw <= 0) return e;
@@ -67,16 +65,44 @@ DotEstimate centroid(const cv::Mat& img, int c, double cx, double cy, double rad
   return e;
 }
 
-DotEstimate locate_dot(const cv::Mat& img, int c, const Feature& f, const DotOptions& o) {
-  DotEstimate e = centroid(img, c, f.x, f.y, o.search_radius_fraction * f.r, o);
-  // Two passes in a window around the estimate: the coarse pass over the whole sticker can be
-  // pulled by stray chroma (noise, JPEG ringing) far from the dot.
-  for (int pass = 0; pass < 2 && e.found; ++pass) {
-    const DotEstimate w = centroid(img, c, e.x, e.y, o.window_radius_fraction * f.r, o);
-    if (!w.found) break;
-    e = w;
+// Both dots of one sticker: one sweep over the sticker finds each colour's peak, the same
+// weights give a first centroid; then one pass in a window around each first estimate (the
+// sweep over the whole sticker can be pulled by stray chroma, noise or JPEG ringing).
+void locate_dots(const cv::Mat& img, const Feature& f, const DotOptions& o, DotEstimate& red, DotEstimate& green) {
+  const double radius = o.search_radius_fraction * f.r, r2 = radius * radius;
+  const Window w = window(img, f.x, f.y, radius);
+  int peak_r = 0, peak_g = 0, rx = 0, ry = 0, gx = 0, gy = 0;
+  for (int y = w.y0; y <= w.y1; ++y) {
+    const uchar* row = img.ptr<uchar>(y);
+    const double dy2 = (y - f.y) * (y - f.y);
+    if (dy2 > r2) continue;
+    // The disk's span on this row, so the inner loop has no test.
+    const double half = std::sqrt(r2 - dy2);
+    const int xa = std::max(w.x0, static_cast<int>(std::ceil(f.x - half)));
+    const int xb = std::min(w.x1, static_cast<int>(std::floor(f.x + half)));
+    for (int x = xa; x <= xb; ++x) {
+      int rr, gg;
+      chroma(row + 3 * x, rr, gg);
+      if (rr > peak_r) peak_r = rr, rx = x, ry = y;
+      if (gg > peak_g) peak_g = gg, gx = x, gy = y;
+    }
   }
-  return e;
+  red = DotEstimate{}, green = DotEstimate{};
+  red.peak = peak_r, green.peak = peak_g;
+  if (peak_r < o.min_peak_chroma || peak_g < o.min_peak_chroma) return;
+  // Two centroid passes in a window around the peak pixel, then around the first centroid: the
+  // peak lies inside its dot, the window (0.38 r) holds the whole dot (0.2 r) after one pass.
+  const double win = o.window_radius_fraction * f.r;
+  red = centroid(img, 0, rx, ry, win, peak_r, o);
+  green = centroid(img, 1, gx, gy, win, peak_g, o);
+  if (red.found) {
+    const DotEstimate e = centroid(img, 0, red.x, red.y, win, peak_r, o);
+    if (e.found) red = e;
+  }
+  if (green.found) {
+    const DotEstimate e = centroid(img, 1, green.x, green.y, win, peak_g, o);
+    if (e.found) green = e;
+  }
 }
 
 }  // namespace
@@ -101,8 +127,8 @@ void measure_dots(const cv::Mat& frame_bgr, std::vector<Feature>& features, cons
     f.angle = kNaN;
     f.dot_confidence = 0;
     if (!(f.r > 0) || f.x < 0 || f.y < 0 || f.x > frame_bgr.cols - 1 || f.y > frame_bgr.rows - 1) continue;
-    const DotEstimate red = locate_dot(frame_bgr, 2, f, options);
-    const DotEstimate green = locate_dot(frame_bgr, 1, f, options);
+    DotEstimate red, green;
+    locate_dots(frame_bgr, f, options, red, green);
     if (!red.found || !green.found) continue;
     const double dx = green.x - red.x, dy = green.y - red.y;
     const double sep = std::hypot(dx, dy) / f.r;

@@ -21,6 +21,17 @@ constexpr double kPlateauWidthPx = 1.0;
 // single ray's crossing by a few tenths of a pixel, a neighbour's corner or a wrong rise by more.
 constexpr double kMinTrimPx = 0.6;
 
+// Unchecked bilinear sample at (x, y) >= 0 with (x + 1, y + 1) inside: truncation is floor.
+inline float sample_unchecked(const uchar* data, std::size_t stride, float x, float y) {
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const float fx = x - x0, fy = y - y0;
+  const uchar* r0 = data + static_cast<std::size_t>(y0) * stride + x0;
+  const uchar* r1 = r0 + stride;
+  const float top = r0[0] + fx * (r0[1] - r0[0]);
+  const float bottom = r1[0] + fx * (r1[1] - r1[0]);
+  return top + fy * (bottom - top);
+}
+
 inline float sample_bilinear(const cv::Mat& gray, double x, double y) {
   // x, y in the image convention: pixel (i, j) has its centre at (i, j). Outside the image the
   // border pixels are repeated (rays of a sticker at the image edge).
@@ -34,6 +45,8 @@ inline float sample_bilinear(const cv::Mat& gray, double x, double y) {
   const float bottom = r1[x0] + fx * (r1[x0 + 1] - r1[x0]);
   return top + fy * (bottom - top);
 }
+
+inline double dist(double dx, double dy) { return std::sqrt(dx * dx + dy * dy); }  // no hypot: 5x slower
 
 bool solve3(double a[3][3], double b[3], double x[3]) {
   // Gaussian elimination with partial pivoting on a 3x3 system.
@@ -116,15 +129,23 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
                             const DetectOptions& options) {
   RefineResult out;
   const int rays = std::clamp(options.refine_rays, 8, kMaxRays);
-  const double step = options.refine_step_px;
-  std::array<double, kMaxRays> ex, ey, cosv, sinv;
+  const double fine_step = options.refine_step_px;
+  std::array<double, kMaxRays> ex, ey;
   std::array<double, kMaxRays> contrast;
   std::array<float, kMaxSamples> prof;
-  for (int k = 0; k < rays; ++k) {
-    const double a = 2 * M_PI * (k + 0.5) / rays;
-    cosv[static_cast<std::size_t>(k)] = std::cos(a);
-    sinv[static_cast<std::size_t>(k)] = std::sin(a);
+  // Ray directions, computed once per thread for the ray count in use.
+  thread_local int cached_rays = 0;
+  thread_local std::array<double, kMaxRays> cosv, sinv;
+  if (cached_rays != rays) {
+    for (int k = 0; k < rays; ++k) {
+      const double a = 2 * M_PI * (k + 0.5) / rays;
+      cosv[static_cast<std::size_t>(k)] = std::cos(a);
+      sinv[static_cast<std::size_t>(k)] = std::sin(a);
+    }
+    cached_rays = rays;
   }
+  const uchar* data = gray.ptr<uchar>(0);
+  const std::size_t stride = gray.step[0];
   double cx = x0, cy = y0, r = r0;
   // Pass 0 is coarse: a wide band because the Hough centre can be off by a few pixels and its
   // radius by a few more, every second ray, and half the rays suffice. Then refine_iterations
@@ -132,11 +153,13 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
   const int passes = 1 + std::max(1, options.refine_iterations);
   for (int iter = 0; iter < passes; ++iter) {
     const int ray_stride = iter == 0 ? 2 : 1;
+    // The coarse pass samples every pixel: it only has to land within a pixel of the edge.
+    const double step = iter == 0 ? std::max(1.0, fine_step) : fine_step;
     const double need = iter == 0 ? 0.5 * rays / ray_stride : options.min_valid_ray_fraction * rays;
     // The band sampled: inside past the dots (which end at ~0.65 r), outside before the face
     // edge (>= 1.25 r for a sticker of 0.8 of the inscribed diameter). The first pass is wider
     // because the Hough radius can be off by a pixel or two.
-    const double s0 = iter == 0 ? 0.55 * r - 1.0 : 0.8 * r - 1.0;
+    const double s0 = iter == 0 ? 0.55 * r - 1.0 : r - kPlateauOffsetPx - kPlateauWidthPx - 0.5;
     const double s1 = iter == 0 ? 1.2 * r + 4.0 : r + kPlateauOffsetPx + kPlateauWidthPx + 0.5;
     const int n = std::min(kMaxSamples, static_cast<int>((s1 - s0) / step) + 1);
     if (n < 6) return out;
@@ -144,12 +167,20 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
     if (cx < 0 || cy < 0 || cx > gray.cols - 1 || cy > gray.rows - 1) return out;
     const int plateau = std::max(1, static_cast<int>(std::lround(kPlateauOffsetPx / step)));
     const int width = std::max(1, static_cast<int>(std::lround(kPlateauWidthPx / step)));
+    const double reach = s0 + (n - 1) * step + 1.0;
+    const bool inside = cx - reach >= 0 && cy - reach >= 0 && cx + reach <= gray.cols - 2 && cy + reach <= gray.rows - 2;
     int m = 0;
     for (int k = 0; k < rays; k += ray_stride) {
       const double c = cosv[static_cast<std::size_t>(k)], s = sinv[static_cast<std::size_t>(k)];
-      for (int i = 0; i < n; ++i) {
-        const double d = s0 + i * step;
-        prof[static_cast<std::size_t>(i)] = sample_bilinear(gray, cx + d * c, cy + d * s);
+      if (inside) {
+        float px = static_cast<float>(cx + s0 * c), py = static_cast<float>(cy + s0 * s);
+        const float dx = static_cast<float>(step * c), dy = static_cast<float>(step * s);
+        for (int i = 0; i < n; ++i, px += dx, py += dy) prof[static_cast<std::size_t>(i)] = sample_unchecked(data, stride, px, py);
+      } else {
+        for (int i = 0; i < n; ++i) {
+          const double d = s0 + i * step;
+          prof[static_cast<std::size_t>(i)] = sample_bilinear(gray, cx + d * c, cy + d * s);
+        }
       }
       // Steepest rise = edge guess.
       int imax = 0;
@@ -190,7 +221,7 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
     // Robust trim: drop edge points beyond 3 robust sigmas (a neighbour's corner, a scratch).
     std::array<double, kMaxRays> res;
     for (int i = 0; i < m; ++i)
-      res[static_cast<std::size_t>(i)] = std::abs(std::hypot(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr);
+      res[static_cast<std::size_t>(i)] = std::abs(dist(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr);
     std::array<double, kMaxRays> sorted = res;
     std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
     const double cut = std::max(kMinTrimPx, 3.0 * 1.4826 * sorted[static_cast<std::size_t>(m / 2)]);
@@ -208,7 +239,7 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
     if (kept < m && !fit_circle_geometric(ex.data(), ey.data(), kept, fx, fy, fr)) return out;
     double ss = 0;
     for (int i = 0; i < kept; ++i) {
-      const double e = std::hypot(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr;
+      const double e = dist(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr;
       ss += e * e;
     }
     std::nth_element(contrast.begin(), contrast.begin() + kept / 2, contrast.begin() + kept);

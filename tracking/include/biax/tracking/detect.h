@@ -52,7 +52,7 @@ struct DetectOptions {
 
   // --- refinement (refine.h) ---
   int refine_rays = 48;          // radial profiles per sticker
-  int refine_iterations = 2;     // profile+fit passes (the second re-centres the rays)
+  int refine_iterations = 1;     // fine passes after the coarse one (2: +0.2 ms per 100 stickers, no gain measured)
   double refine_step_px = 0.5;   // sampling step along a ray
   // A refined circle is rejected when the RMS distance of its edge points to the circle
   // exceeds this (px): a true sticker edge fits to ~0.1 px, a false circle does not.
