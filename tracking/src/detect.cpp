@@ -187,6 +187,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
     const double a_min = M_PI * std::pow(options.min_radius_factor * rs, 2);
     const double a_max = M_PI * std::pow(options.max_radius_factor * rb, 2);
+    std::vector<int> ambiguous;
     for (int i = 1; i < n; ++i) {
       const int x0 = stats.at<int>(i, cv::CC_STAT_LEFT), y0 = stats.at<int>(i, cv::CC_STAT_TOP);
       const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
@@ -202,31 +203,40 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
       // Not one round blob: a sticker may be merged with a dark gap (or with a neighbour's
       // sticker through a broken ring). Voids between rods are far more common and are thin
       // (concave triangles): only a component whose largest inscribed disk (distance transform)
-      // is of sticker size goes to Hough, on its bounding box.
-      if (std::max(w, h) > 10 * rb) continue;
+      // is of sticker size goes to Hough, on a box around that disk.
+      if (!options.hough_fallback || std::max(w, h) > 10 * rb) continue;
       // Dark margins of the frame (outside the box) touch its border; a sticker touching the
       // border is cut and dropped anyway.
       if (x0 == 0 || y0 == 0 || x0 + w >= small.cols || y0 + h >= small.rows) continue;
-      const cv::Rect own(x0, y0, static_cast<int>(w), static_cast<int>(h));
+      ambiguous.push_back(i);
+    }
+    std::vector<std::vector<cv::Vec3f>> extra(ambiguous.size());
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int k = 0; k < static_cast<int>(ambiguous.size()); ++k) {
+      const int i = ambiguous[static_cast<std::size_t>(k)];
+      const cv::Rect own(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+                         stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
       cv::Mat only, dist;
       cv::compare(labels(own), i, only, cv::CMP_EQ);
       cv::copyMakeBorder(only, only, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
       cv::distanceTransform(only, dist, cv::DIST_L2, 3);
       double dist_max = 0;
-      cv::minMaxLoc(dist, nullptr, &dist_max);
+      cv::Point at;
+      cv::minMaxLoc(dist, nullptr, &dist_max, nullptr, &at);
       // The mask holds a sticker out to its half-level edge, so a sticker inside the component
       // gives an inscribed radius of ~r (>= 0.9 r with the 3x3 distance approximation).
       if (dist_max < kFallbackInscribedFraction * rs) continue;
-      const int m = static_cast<int>(std::ceil(rb)) + 2;
-      const cv::Rect box = cv::Rect(x0 - m, y0 - m, static_cast<int>(w) + 2 * m, static_cast<int>(h) + 2 * m) &
-                           cv::Rect(0, 0, small.cols, small.rows);
+      const int half = static_cast<int>(std::ceil(1.3 * std::max(dist_max, rs))) + 3;
+      const int cx = own.x + at.x - 1, cy = own.y + at.y - 1;
+      const cv::Rect box = cv::Rect(cx - half, cy - half, 2 * half + 1, 2 * half + 1) & cv::Rect(0, 0, small.cols, small.rows);
       std::vector<cv::Vec3f> found;
       hough(small(box), rs, rb, options, found, dist_max);
       for (auto c : found) {
         c[0] += box.x, c[1] += box.y;
-        if (c[0] >= x0 && c[0] < x0 + w && c[1] >= y0 && c[1] < y0 + h) circles.push_back(c);
+        if (own.contains(cv::Point(static_cast<int>(c[0]), static_cast<int>(c[1])))) extra[static_cast<std::size_t>(k)].push_back(c);
       }
     }
+    for (const auto& e : extra) circles.insert(circles.end(), e.begin(), e.end());
   }
   std::vector<Feature> out;
   out.reserve(circles.size());

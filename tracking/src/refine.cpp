@@ -207,6 +207,10 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
       }
       if (j < 0) continue;
       const double pa = prof[static_cast<std::size_t>(j)], pb = prof[static_cast<std::size_t>(j + 1)];
+      // Measured alternative: the sub-pixel peak of the derivative (parabolic or Gaussian fit)
+      // is not lowered by a narrow silver ring (radius bias -0.04 instead of -0.08 px on a clean
+      // 2048 px render) but is noisier: centre RMS 0.027 vs 0.011 px clean, 0.049 vs 0.022 px on
+      // JPEG 70 + noise 5. The centre matters more, so the mid-level crossing stays.
       const double d = s0 + step * (j + (half - pa) / (pb - pa));
       ex[static_cast<std::size_t>(m)] = cx + d * c;
       ey[static_cast<std::size_t>(m)] = cy + d * s;

@@ -28,6 +28,9 @@ struct DetectOptions {
   // takes 180-280 ms per frame for 97-100 % candidate recall (HOUGH_GRADIENT_ALT: ~5 s), "blobs"
   // ~10 ms for 100 %; see bench/tracking_bench.cpp and the report.
   std::string candidates = "blobs";
+  // With "blobs": run Hough on components that are not one round blob but hold a sticker-sized
+  // disk (false: such components are skipped, which loses stickers merged with dark gaps).
+  bool hough_fallback = true;
   // "gradient" (cv::HOUGH_GRADIENT) or "gradient_alt" (cv::HOUGH_GRADIENT_ALT). Chosen by
   // measurement on the sample sequences; see the comment in detect.cpp for the figures.
   std::string hough_method = "gradient";

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Detection + dots accuracy of the image half on fresh renders (other seeds, hard settings) and on
+# sample_frames: renders each case with `biax render`, runs `biax detect` and `biax evaluate`.
+# Usage: bench/tracking_accuracy.sh [build dir (default build)] [frames per case (default 6)]
+# Writes <build>/accuracy/<case>/{frames, groundtruth.csv, features.csv, report.json} and prints
+# one summary line per case. (Trajectory-level figures — identity switches, r_m, rotation ratio —
+# come from `biax track` + `biax evaluate` on the same folders.)
+set -euo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+build="${1:-$here/build}"
+frames="${2:-6}"
+biax="${BIAX:-$build/biax}"
+out="$build/accuracy"
+mkdir -p "$out"
+run_case() {
+  local name="$1"; shift
+  rm -rf "$out/$name"
+  "$biax" -q render --out "$out/$name" --set scenario.frames="$frames" "$@"
+  "$biax" -q detect "$out/$name" --out "$out/$name/features.csv"
+  printf '%-26s ' "$name"
+  "$biax" evaluate "$out/$name/features.csv" "$out/$name/groundtruth.csv" --out "$out/$name/report.json" | cut -c1-260
+}
+hard=(--set render.jpeg_quality=70 --set render.noise_sigma=5 --set render.flicker=0.08)
+edges=(--set camera.fov_width_mm=300 --set scenario.drift_x_m_per_frame=0.002)
+run_case disks_clean_png       --scenario disk    --set seed=101 --set render.noise_sigma=1
+run_case hexagons_clean_png    --scenario hexagon --set seed=102 --set render.noise_sigma=1
+run_case disks_jpeg70_noisy    --scenario disk    --set seed=103 "${hard[@]}"
+run_case hexagons_jpeg70_noisy --scenario hexagon --set seed=104 "${hard[@]}"
+run_case disks_edges_jpeg85    --scenario disk    --set seed=105 --set render.jpeg_quality=85 "${edges[@]}"
+run_case hexagons_edges_hard   --scenario hexagon --set seed=106 "${hard[@]}" "${edges[@]}"
+for d in disks hexagons; do
+  "$biax" -q detect "$here/sample_frames/$d" --out "$out/sample_$d.csv"
+  printf '%-26s ' "sample_frames/$d"
+  "$biax" evaluate "$out/sample_$d.csv" "$here/sample_frames/$d/groundtruth.csv" --out "$out/sample_$d.json" | cut -c1-260
+done
