@@ -79,12 +79,15 @@ void BM_Refine(benchmark::State& s) {
   cv::Mat g;
   sticker_gray(frame(), g);
   DetectOptions o;
-  const auto c = find_candidates(g, geometry(), o);
+  std::vector<double> err;
+  const auto c = find_candidates(g, geometry(), o, &err);
   for (auto _ : s) {
     int ok = 0;
 #pragma omp parallel for schedule(dynamic, 32) reduction(+ : ok)
-    for (int i = 0; i < static_cast<int>(c.size()); ++i)
-      ok += refine_sticker(g, c[static_cast<std::size_t>(i)].x, c[static_cast<std::size_t>(i)].y, c[static_cast<std::size_t>(i)].r, o).ok;
+    for (int i = 0; i < static_cast<int>(c.size()); ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      ok += refine_sticker(g, c[k].x, c[k].y, c[k].r, o, err[k]).ok;
+    }
     benchmark::DoNotOptimize(ok);
   }
 }

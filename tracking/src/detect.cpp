@@ -167,7 +167,7 @@ void hough(const cv::Mat& img, double rs, double rb, const DetectOptions& option
 }  // namespace
 
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
-                                     const DetectOptions& options) {
+                                     const DetectOptions& options, std::vector<double>* error_px) {
   const double f = options.hough_downscale;
   cv::Mat small;
   if (f > 1.0)
@@ -176,6 +176,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     small = gray;
   const double rs = geometry.small_radius_px / f, rb = geometry.big_radius_px / f;
   std::vector<cv::Vec3f> circles;
+  std::size_t blob_count = 0;  // the first blob_count circles are round blobs
   if (options.candidates == "hough") {
     hough(small, rs, rb, options, circles);
   } else {
@@ -210,6 +211,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
       if (x0 == 0 || y0 == 0 || x0 + w >= small.cols || y0 + h >= small.rows) continue;
       ambiguous.push_back(i);
     }
+    blob_count = circles.size();
     std::vector<std::vector<cv::Vec3f>> extra(ambiguous.size());
 #pragma omp parallel for schedule(dynamic, 1)
     for (int k = 0; k < static_cast<int>(ambiguous.size()); ++k) {
@@ -248,6 +250,12 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     ft.r = c[2] * f;
     out.push_back(ft);
   }
+  if (error_px) {
+    // A round blob's centroid is good to a fraction of a (downscaled) pixel and its equivalent
+    // radius (area at the Otsu level, not the half level) to about one: 1.5 downscaled px + 1.
+    error_px->assign(out.size(), 0.0);
+    for (std::size_t i = 0; i < blob_count; ++i) (*error_px)[i] = 1.5 * f + 1.0;
+  }
   return out;
 }
 
@@ -257,12 +265,13 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
   geometry.validate();
   cv::Mat gray;
   sticker_gray(frame_bgr, gray);
-  std::vector<Feature> candidates = find_candidates(gray, geometry, options);
+  std::vector<double> error_px;
+  std::vector<Feature> candidates = find_candidates(gray, geometry, options, &error_px);
   std::vector<char> ok(candidates.size(), 0);
 #pragma omp parallel for schedule(dynamic, 32)
   for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
     Feature& ft = candidates[static_cast<std::size_t>(i)];
-    RefineResult rr = refine_sticker(gray, ft.x, ft.y, ft.r, options);
+    RefineResult rr = refine_sticker(gray, ft.x, ft.y, ft.r, options, error_px[static_cast<std::size_t>(i)]);
     // Hough's radius vote can lock onto the face's outer edge or a neighbour: retry from the
     // nominal radii of both classes before giving up.
     for (double r_try : {geometry.small_radius_px, geometry.big_radius_px}) {

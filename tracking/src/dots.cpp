@@ -71,8 +71,11 @@ DotEstimate centroid(const cv::Mat& img, int colour, double cx, double cy, doubl
 void locate_dots(const cv::Mat& img, const Feature& f, const DotOptions& o, DotEstimate& red, DotEstimate& green) {
   const double radius = o.search_radius_fraction * f.r, r2 = radius * radius;
   const Window w = window(img, f.x, f.y, radius);
+  // The sweep for the peaks visits every second pixel of every second row: a dot (radius
+  // 0.2 r >= 2.8 px for the small stickers here) always holds grid pixels near its centre, and
+  // the peaks (and hence the thresholds) are re-measured in the windows below.
   int peak_r = 0, peak_g = 0, rx = 0, ry = 0, gx = 0, gy = 0;
-  for (int y = w.y0; y <= w.y1; ++y) {
+  for (int y = w.y0; y <= w.y1; y += 2) {
     const uchar* row = img.ptr<uchar>(y);
     const double dy2 = (y - f.y) * (y - f.y);
     if (dy2 > r2) continue;
@@ -80,7 +83,7 @@ void locate_dots(const cv::Mat& img, const Feature& f, const DotOptions& o, DotE
     const double half = std::sqrt(r2 - dy2);
     const int xa = std::max(w.x0, static_cast<int>(std::ceil(f.x - half)));
     const int xb = std::min(w.x1, static_cast<int>(std::floor(f.x + half)));
-    for (int x = xa; x <= xb; ++x) {
+    for (int x = xa; x <= xb; x += 2) {
       int rr, gg;
       chroma(row + 3 * x, rr, gg);
       if (rr > peak_r) peak_r = rr, rx = x, ry = y;

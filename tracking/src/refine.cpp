@@ -126,7 +126,7 @@ bool fit_circle_geometric(const double* xs, const double* ys, int n, double& cx,
 }
 
 RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0,
-                            const DetectOptions& options) {
+                            const DetectOptions& options, double initial_error_px) {
   RefineResult out;
   const int rays = std::clamp(options.refine_rays, 8, kMaxRays);
   const double fine_step = options.refine_step_px;
@@ -152,15 +152,21 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
   // fine passes on a narrow band around the current circle with all rays.
   const int passes = 1 + std::max(1, options.refine_iterations);
   for (int iter = 0; iter < passes; ++iter) {
-    const int ray_stride = iter == 0 ? 2 : 1;
+    const int ray_stride = iter == 0 ? (initial_error_px > 0 ? 3 : 2) : 1;
     // The coarse pass samples every pixel: it only has to land within a pixel of the edge.
     const double step = iter == 0 ? std::max(1.0, fine_step) : fine_step;
     const double need = iter == 0 ? 0.5 * rays / ray_stride : options.min_valid_ray_fraction * rays;
     // The band sampled: inside past the dots (which end at ~0.65 r), outside before the face
     // edge (>= 1.25 r for a sticker of 0.8 of the inscribed diameter). The first pass is wider
     // because the Hough radius can be off by a pixel or two.
-    const double s0 = iter == 0 ? 0.55 * r - 1.0 : r - kPlateauOffsetPx - kPlateauWidthPx - 0.5;
-    const double s1 = iter == 0 ? 1.2 * r + 4.0 : r + kPlateauOffsetPx + kPlateauWidthPx + 0.5;
+    const double margin = kPlateauOffsetPx + kPlateauWidthPx + 0.5;
+    double s0 = r - margin, s1 = r + margin;
+    if (iter == 0) {
+      if (initial_error_px > 0)
+        s0 = r - initial_error_px - margin, s1 = r + initial_error_px + margin;
+      else
+        s0 = 0.55 * r - 1.0, s1 = 1.2 * r + 4.0;
+    }
     const int n = std::min(kMaxSamples, static_cast<int>((s1 - s0) / step) + 1);
     if (n < 6) return out;
     // The centre itself must be inside the image.

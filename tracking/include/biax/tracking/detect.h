@@ -98,10 +98,11 @@ void sticker_gray(const cv::Mat& frame, cv::Mat& gray);
 StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_frames_bgr,
                                           const DetectOptions& options);
 
-// Rough circles from cv::HoughCircles on the downscaled sticker image (x, y, r in full-res px;
-// size unset).
+// Rough circles (x, y, r in full-res px; size unset) from the downscaled sticker image. If
+// error_px is given it receives, per candidate, a bound on its edge error in px (0 = unknown:
+// Hough circles), which lets the refinement search a narrower band around blob candidates.
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
-                                     const DetectOptions& options);
+                                     const DetectOptions& options, std::vector<double>* error_px = nullptr);
 
 // The whole detection of one frame: candidates, sub-pixel refinement, classification, false
 // circle rejection. A frame without stickers gives an empty vector (not an error). Features are

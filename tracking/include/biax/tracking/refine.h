@@ -26,8 +26,10 @@ struct RefineResult {
 };
 
 // Refines the circle (x0, y0, r0) on the one-channel 8-bit sticker image `gray`.
+// initial_error_px bounds the error of the starting circle's edge (centre + radius); <= 0 means
+// unknown (a Hough circle: the coarse pass then searches a wide band, 0.55 r .. 1.2 r + 4 px).
 RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0,
-                            const DetectOptions& options);
+                            const DetectOptions& options, double initial_error_px = 0);
 
 // Circle fits over point sets (exposed for tests). Return false if degenerate.
 bool fit_circle_algebraic(const double* xs, const double* ys, int n, double& cx, double& cy, double& r);
