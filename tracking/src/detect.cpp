@@ -167,7 +167,7 @@ void hough(const cv::Mat& img, double rs, double rb, const DetectOptions& option
 }  // namespace
 
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
-                                     const DetectOptions& options) {
+                                     const DetectOptions& options, std::vector<double>* error_px) {
   const double f = options.hough_downscale;
   cv::Mat small;
   if (f > 1.0)
@@ -176,6 +176,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     small = gray;
   const double rs = geometry.small_radius_px / f, rb = geometry.big_radius_px / f;
   std::vector<cv::Vec3f> circles;
+  std::size_t blob_count = 0;  // the first blob_count circles are round blobs
   if (options.candidates == "hough") {
     hough(small, rs, rb, options, circles);
   } else {
@@ -187,6 +188,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
     const double a_min = M_PI * std::pow(options.min_radius_factor * rs, 2);
     const double a_max = M_PI * std::pow(options.max_radius_factor * rb, 2);
+    std::vector<int> ambiguous;
     for (int i = 1; i < n; ++i) {
       const int x0 = stats.at<int>(i, cv::CC_STAT_LEFT), y0 = stats.at<int>(i, cv::CC_STAT_TOP);
       const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
@@ -202,31 +204,41 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
       // Not one round blob: a sticker may be merged with a dark gap (or with a neighbour's
       // sticker through a broken ring). Voids between rods are far more common and are thin
       // (concave triangles): only a component whose largest inscribed disk (distance transform)
-      // is of sticker size goes to Hough, on its bounding box.
-      if (std::max(w, h) > 10 * rb) continue;
+      // is of sticker size goes to Hough, on a box around that disk.
+      if (!options.hough_fallback || std::max(w, h) > 10 * rb) continue;
       // Dark margins of the frame (outside the box) touch its border; a sticker touching the
       // border is cut and dropped anyway.
       if (x0 == 0 || y0 == 0 || x0 + w >= small.cols || y0 + h >= small.rows) continue;
-      const cv::Rect own(x0, y0, static_cast<int>(w), static_cast<int>(h));
+      ambiguous.push_back(i);
+    }
+    blob_count = circles.size();
+    std::vector<std::vector<cv::Vec3f>> extra(ambiguous.size());
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int k = 0; k < static_cast<int>(ambiguous.size()); ++k) {
+      const int i = ambiguous[static_cast<std::size_t>(k)];
+      const cv::Rect own(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+                         stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
       cv::Mat only, dist;
       cv::compare(labels(own), i, only, cv::CMP_EQ);
       cv::copyMakeBorder(only, only, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
       cv::distanceTransform(only, dist, cv::DIST_L2, 3);
       double dist_max = 0;
-      cv::minMaxLoc(dist, nullptr, &dist_max);
+      cv::Point at;
+      cv::minMaxLoc(dist, nullptr, &dist_max, nullptr, &at);
       // The mask holds a sticker out to its half-level edge, so a sticker inside the component
       // gives an inscribed radius of ~r (>= 0.9 r with the 3x3 distance approximation).
       if (dist_max < kFallbackInscribedFraction * rs) continue;
-      const int m = static_cast<int>(std::ceil(rb)) + 2;
-      const cv::Rect box = cv::Rect(x0 - m, y0 - m, static_cast<int>(w) + 2 * m, static_cast<int>(h) + 2 * m) &
-                           cv::Rect(0, 0, small.cols, small.rows);
+      const int half = static_cast<int>(std::ceil(1.3 * std::max(dist_max, rs))) + 3;
+      const int cx = own.x + at.x - 1, cy = own.y + at.y - 1;
+      const cv::Rect box = cv::Rect(cx - half, cy - half, 2 * half + 1, 2 * half + 1) & cv::Rect(0, 0, small.cols, small.rows);
       std::vector<cv::Vec3f> found;
       hough(small(box), rs, rb, options, found, dist_max);
       for (auto c : found) {
         c[0] += box.x, c[1] += box.y;
-        if (c[0] >= x0 && c[0] < x0 + w && c[1] >= y0 && c[1] < y0 + h) circles.push_back(c);
+        if (own.contains(cv::Point(static_cast<int>(c[0]), static_cast<int>(c[1])))) extra[static_cast<std::size_t>(k)].push_back(c);
       }
     }
+    for (const auto& e : extra) circles.insert(circles.end(), e.begin(), e.end());
   }
   std::vector<Feature> out;
   out.reserve(circles.size());
@@ -238,6 +250,12 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     ft.r = c[2] * f;
     out.push_back(ft);
   }
+  if (error_px) {
+    // A round blob's centroid is good to a fraction of a (downscaled) pixel and its equivalent
+    // radius (area at the Otsu level, not the half level) to about one: 1.5 downscaled px + 1.
+    error_px->assign(out.size(), 0.0);
+    for (std::size_t i = 0; i < blob_count; ++i) (*error_px)[i] = 1.5 * f + 1.0;
+  }
   return out;
 }
 
@@ -247,12 +265,13 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
   geometry.validate();
   cv::Mat gray;
   sticker_gray(frame_bgr, gray);
-  std::vector<Feature> candidates = find_candidates(gray, geometry, options);
+  std::vector<double> error_px;
+  std::vector<Feature> candidates = find_candidates(gray, geometry, options, &error_px);
   std::vector<char> ok(candidates.size(), 0);
 #pragma omp parallel for schedule(dynamic, 32)
   for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
     Feature& ft = candidates[static_cast<std::size_t>(i)];
-    RefineResult rr = refine_sticker(gray, ft.x, ft.y, ft.r, options);
+    RefineResult rr = refine_sticker(gray, ft.x, ft.y, ft.r, options, error_px[static_cast<std::size_t>(i)]);
     // Hough's radius vote can lock onto the face's outer edge or a neighbour: retry from the
     // nominal radii of both classes before giving up.
     for (double r_try : {geometry.small_radius_px, geometry.big_radius_px}) {

@@ -28,6 +28,9 @@ struct DetectOptions {
   // takes 180-280 ms per frame for 97-100 % candidate recall (HOUGH_GRADIENT_ALT: ~5 s), "blobs"
   // ~10 ms for 100 %; see bench/tracking_bench.cpp and the report.
   std::string candidates = "blobs";
+  // With "blobs": run Hough on components that are not one round blob but hold a sticker-sized
+  // disk (false: such components are skipped, which loses stickers merged with dark gaps).
+  bool hough_fallback = true;
   // "gradient" (cv::HOUGH_GRADIENT) or "gradient_alt" (cv::HOUGH_GRADIENT_ALT). Chosen by
   // measurement on the sample sequences; see the comment in detect.cpp for the figures.
   std::string hough_method = "gradient";
@@ -52,7 +55,7 @@ struct DetectOptions {
 
   // --- refinement (refine.h) ---
   int refine_rays = 48;          // radial profiles per sticker
-  int refine_iterations = 2;     // profile+fit passes (the second re-centres the rays)
+  int refine_iterations = 1;     // fine passes after the coarse one (2: +0.2 ms per 100 stickers, no gain measured)
   double refine_step_px = 0.5;   // sampling step along a ray
   // A refined circle is rejected when the RMS distance of its edge points to the circle
   // exceeds this (px): a true sticker edge fits to ~0.1 px, a false circle does not.
@@ -95,10 +98,11 @@ void sticker_gray(const cv::Mat& frame, cv::Mat& gray);
 StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_frames_bgr,
                                           const DetectOptions& options);
 
-// Rough circles from cv::HoughCircles on the downscaled sticker image (x, y, r in full-res px;
-// size unset).
+// Rough circles (x, y, r in full-res px; size unset) from the downscaled sticker image. If
+// error_px is given it receives, per candidate, a bound on its edge error in px (0 = unknown:
+// Hough circles), which lets the refinement search a narrower band around blob candidates.
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
-                                     const DetectOptions& options);
+                                     const DetectOptions& options, std::vector<double>* error_px = nullptr);
 
 // The whole detection of one frame: candidates, sub-pixel refinement, classification, false
 // circle rejection. A frame without stickers gives an empty vector (not an error). Features are
