@@ -5,6 +5,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include <unistd.h>
+
 #include "biax/biaxial/config.h"
 #include "biax/biaxial/history.h"
 #include "biax/biaxial/protocol.h"
@@ -27,7 +29,8 @@ Loaded quick(const std::string& out, const std::vector<std::string>& overrides =
   bind_biaxial_config(schema, l.config);
   schema.load_file(std::string(BIAX_SOURCE_DIR) + "/examples/biaxial_quick.toml");
   for (const auto& o : overrides) schema.apply_override(o);
-  l.options.out_dir = fs::temp_directory_path() / out;
+  // ctest runs each test in its own process, several at once: one folder per process.
+  l.options.out_dir = fs::temp_directory_path() / (out + "_" + std::to_string(::getpid()));
   fs::remove_all(l.options.out_dir);
   l.options.progress = false;
   l.options.config_toml = schema.to_toml();
