@@ -1,6 +1,7 @@
-// biax demo --out DIR: tracks the shipped sample sequences (every sub-folder of sample_frames/,
-// e.g. the circular-rod and the hexagonal-rod sequence made by `biax render`) with their load
-// logs, and says where the outputs are. Later issues add the DEM and the calibration to the demo.
+// biax demo --out DIR: the end-to-end demo (calibrate/demo.h): the DEM makes a circular-rod and a
+// hexagonal-rod experiment at a hidden G, biax render photographs them, biax track recovers the
+// rotations, biax calibrate fits G on the circles and biax validate predicts the hexagons. It
+// also tracks the shipped sample sequences (every sub-folder of sample_frames/) into DIR/samples.
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,7 +11,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include "biax/calibrate/demo.h"
 #include "biax/common/config.h"
+#include "biax/common/progress.h"
 #include "biax/common/error.h"
 #include "biax/tracking/frames.h"
 #include "biax/tracking/track.h"
@@ -20,7 +23,10 @@ namespace {
 namespace fs = std::filesystem;
 
 struct DemoArgs {
-  std::string out = "biax_demo", samples;
+  std::string out = "demo_out", samples;
+  bool full = false, other_seed = false, skip_samples = false, samples_only = false;
+  double true_G = 18e9;
+  long long particles = 700;
 };
 
 // sample_frames/ next to the sources: the compile-time source dir, else beside the executable's
@@ -36,7 +42,7 @@ fs::path default_samples() {
   return "sample_frames";
 }
 
-void run(const DemoArgs& a) {
+void track_samples(const DemoArgs& a) {
   const fs::path samples = a.samples.empty() ? default_samples() : fs::path(a.samples);
   if (!fs::is_directory(samples))
     throw biax::Error(samples.string() + ": expected the sample_frames folder (give --samples DIR)");
@@ -64,7 +70,7 @@ void run(const DemoArgs& a) {
     spdlog::info("demo: tracking {}", in.string());
     biax::tracking::FrameSource source(in.string());
     auto result = biax::tracking::track_frames(source, options);
-    const fs::path out = fs::path(a.out) / name;
+    const fs::path out = fs::path(a.out) / "samples" / name;
     biax::tracking::write_track_outputs(out, result, options, schema.to_toml());
     std::printf("%s: %s\n", name.c_str(), result.summary.brief_report().c_str());
     done.push_back(out.string());
@@ -75,11 +81,41 @@ void run(const DemoArgs& a) {
                 d.c_str());
 }
 
+void run(const DemoArgs& a) {
+  if (!a.skip_samples) track_samples(a);
+  if (a.samples_only) return;
+  biax::calibrate::DemoOptions options;
+  options.out_dir = a.out;
+  options.full_size = a.full;
+  options.other_packing_seed = a.other_seed;
+  options.true_shear_modulus = a.true_G;
+  options.reduced_particles = a.particles;
+  const auto s = biax::calibrate::run_demo(options);
+  std::printf("\nDemo: hidden G = %.4g Pa, calibrated G = %.4g +/- %.2g Pa (error %+.2f %%, %d DEM runs, %s); "
+              "validation on hexagons: %s; %s\n",
+              s.true_shear_modulus, s.shear_modulus, s.shear_modulus_sigma,
+              100 * (s.shear_modulus / s.true_shear_modulus - 1), s.calibration_runs,
+              s.calibration_converged ? "converged" : "not converged", s.validation_pass ? "PASS" : "FAIL",
+              biax::format_duration(s.seconds).c_str());
+  std::printf("Reports: %s\n         %s\nSummary: %s/demo.json\n", s.calibration_report.c_str(),
+              s.validation_report.c_str(), a.out.c_str());
+}
+
 biax::cli::CommandRegistration reg(100, [](CLI::App& app) {
   auto a = std::make_shared<DemoArgs>();
-  auto* sub = app.add_subcommand("demo", "Run the demo: track the sample sequences (circular and hexagonal rods) and write their outputs");
-  sub->add_option("--out", a->out, "Output folder (default biax_demo)");
+  auto* sub = app.add_subcommand(
+      "demo",
+      "End-to-end demo on synthetic frames: DEM experiments at a hidden G (circles, hexagons) -> render -> track -> "
+      "calibrate G on the circles -> validate on the hexagons; also tracks sample_frames/. Reduced size by default "
+      "(a few minutes); --full for the SPEC box");
+  sub->add_option("--out", a->out, "Output folder (default demo_out)");
+  sub->add_flag("--full", a->full, "Full-size samples (~2700 disks, ~2400 hexagons) instead of reduced ones");
+  sub->add_flag("--other-seed", a->other_seed, "Calibrate with a packing seed the experiment did not use");
+  sub->add_option("--true-G", a->true_G, "Hidden shear modulus of the synthetic experiments (Pa)")->check(CLI::PositiveNumber);
+  sub->add_option("--particles", a->particles, "Particles of the reduced-size samples")->check(CLI::Range(50, 100000));
   sub->add_option("--samples", a->samples, "The sample_frames folder (default: the one beside the sources)");
+  sub->add_flag("--skip-samples", a->skip_samples, "Do not track the sample_frames sequences");
+  sub->add_flag("--samples-only", a->samples_only, "Only track the sample_frames sequences");
   sub->callback([a] { run(*a); });
 });
 

@@ -1,0 +1,233 @@
+#include "biax/calibrate/demo.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "biax/biaxial/protocol.h"
+#include "biax/calibrate/experiment.h"
+#include "biax/calibrate/report.h"
+#include "biax/calibrate/setup.h"
+#include "biax/calibrate/workflow.h"
+#include "biax/common/atomic_file.h"
+#include "biax/common/csv.h"
+#include "biax/common/error.h"
+#include "biax/common/figure.h"
+#include "biax/common/particle_state.h"
+#include "biax/common/run_info.h"
+#include "biax/tracking/frames.h"
+#include "biax/tracking/render.h"
+#include "biax/tracking/track.h"
+
+namespace biax::calibrate {
+namespace fs = std::filesystem;
+namespace {
+
+// The packings of every demo run are generated at this G, so the calibration's runs and the
+// experiment share one packing when they share a seed (sample.generation_shear_modulus).
+constexpr double kGenerationShearModulus = 26e9;
+
+std::vector<std::string> model_overrides(const DemoOptions& o) {
+  std::vector<std::string> v{"sample.generation_shear_modulus=" + std::to_string(kGenerationShearModulus),
+                             "loading.final_shear_strain=0.30"};
+  if (!o.full_size) v.push_back("sample.particle_count=" + std::to_string(o.reduced_particles));
+  return v;
+}
+
+// Simulates one synthetic experiment (the "laboratory"), with camera frames every 1 % of eps_s.
+fs::path simulate_experiment(const DemoOptions& o, const std::string& name, const std::string& shape, long long seed) {
+  biaxial::BiaxialConfig c;
+  ConfigSchema schema;
+  biaxial::bind_biaxial_config(schema, c);
+  for (const auto& s : model_overrides(o)) schema.apply_override(s);
+  schema.apply_override("sample.shape=" + shape);
+  schema.apply_override("sample.corners=6");
+  schema.apply_override("sample.seed=" + std::to_string(seed));
+  schema.apply_override("material.shear_modulus=" + std::to_string(o.true_shear_modulus));
+  schema.apply_override("output.frame_interval=0.01");
+  schema.apply_override("output.vtk=false");
+  c.validate();
+  biaxial::RunOptions run;
+  run.out_dir = o.out_dir / "laboratory" / name;
+  run.config_toml = schema.to_toml();
+  run.config_json = schema.to_json();
+  run.resume = fs::exists(run.out_dir / "checkpoint" / "protocol.json") && !fs::exists(run.out_dir / "summary.json");
+  if (!fs::exists(run.out_dir / "summary.json")) {
+    spdlog::info("demo: simulating the {} experiment (hidden G = {:.3g} Pa)", name, o.true_shear_modulus);
+    const auto summary = biaxial::run_biaxial(c, run);
+    spdlog::info("demo: {}: {}", name, summary.brief_report());
+  }
+  return run.out_dir;
+}
+
+// Renders the run's camera frames; the camera sees the box with room for the right wall's
+// outward travel (the sample widens by up to ~20 % in shear).
+fs::path render_frames(const DemoOptions& o, const fs::path& run_dir, const std::string& name) {
+  const fs::path images = o.out_dir / "laboratory" / (name + "_images");
+  if (fs::exists(images / "groundtruth.csv")) return images;
+  const auto states = read_particle_states(run_dir / "frames" / "states.csv");
+  double x_max = 0, y_max = 0;
+  for (const auto& s : states) {
+    x_max = std::max(x_max, s.x + s.inscribed_radius / std::cos(M_PI / 6));
+    y_max = std::max(y_max, s.y + s.inscribed_radius / std::cos(M_PI / 6));
+  }
+  tracking::CameraModel camera;
+  camera.px_per_m = o.px_per_mm * 1000;
+  const double margin = 0.004;  // m
+  camera.left_m = -margin;
+  camera.top_m = y_max + margin;
+  camera.width_px = static_cast<int>(std::ceil((x_max + 2 * margin) * camera.px_per_m));
+  camera.height_px = static_cast<int>(std::ceil((y_max + 2 * margin) * camera.px_per_m));
+  tracking::RenderOptions render;
+  render.seed = 5;
+  const fs::path staging = images.string() + ".partial";
+  fs::remove_all(staging);
+  ensure_directory(staging);
+  spdlog::info("demo: rendering {} frames of {} x {} px for {}", states.empty() ? 0 : states.back().frame + 1,
+               camera.width_px, camera.height_px, name);
+  (void)tracking::render_sequence(states, camera, render, staging);
+  fs::remove_all(images);
+  fs::rename(staging, images);
+  return images;
+}
+
+fs::path track_images(const DemoOptions& o, const fs::path& images, const std::string& name) {
+  const fs::path out = o.out_dir / "laboratory" / (name + "_tracked");
+  if (fs::exists(out / "rotation.csv")) return out;
+  tracking::TrackOptions options;
+  ConfigSchema schema;
+  tracking::add_track_config(schema, options);
+  options.px_per_mm = o.px_per_mm;
+  // Sticker diameters as rendered: 0.8 of the inscribed face diameters (render.h).
+  options.small_sticker_diameter_mm = 0.8 * 6.0;
+  options.big_sticker_diameter_mm = 0.8 * 10.0;
+  options.validate();
+  spdlog::info("demo: tracking {}", images.string());
+  tracking::FrameSource source(images.string());
+  auto result = tracking::track_frames(source, options);
+  tracking::write_track_outputs(out, result, options, schema.to_toml());
+  spdlog::info("demo: {}: {}", name, result.summary.brief_report());
+  return out;
+}
+
+// Tracked against true r_m per frame, as a figure and a small table for the report.
+std::string kinematics_section(const fs::path& figures, const std::vector<std::pair<std::string, fs::path>>& runs,
+                               const std::vector<fs::path>& tracked) {
+  PlotSpec spec;
+  spec.title = "rotations recovered from the images against the DEM's truth";
+  spec.xlabel = "frame (1 % of {/Symbol e}_s each)";
+  spec.ylabel = "r_m (deg)";
+  std::string rows;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const CsvTable truth = read_csv(runs[k].second / "frames" / "rotation_truth.csv");
+    const CsvTable measured = read_csv(tracked[k] / "rotation.csv");
+    PlotSeries t, m;
+    t.title = runs[k].first + " truth";
+    t.style = "lines lw 2";
+    m.title = runs[k].first + " tracked";
+    m.style = "points pt 7 ps 0.7";
+    t.x = truth.numbers("frame");
+    t.y = truth.numbers("r_m");
+    m.x = measured.numbers("frame");
+    m.y = measured.numbers("r_m");
+    spec.series.push_back(t);
+    spec.series.push_back(m);
+    if (!t.y.empty() && !m.y.empty()) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "<tr><td>%s</td><td>%.3f</td><td>%.3f</td><td>%.2f %%</td></tr>", runs[k].first.c_str(),
+                    t.y.back(), m.y.back(), 100 * (m.y.back() / t.y.back() - 1));
+      rows += buf;
+    }
+  }
+  const FigureFiles f = write_figure(figures, "tracked_vs_true_r_m", spec);
+  HtmlReport fragment("");
+  fragment.figure(f.svg, "r_m per frame: tracked from the rendered images (points) and the DEM's truth (lines)");
+  std::string html = "<table><thead><tr><th>experiment</th><th>true r_m, last frame (deg)</th><th>tracked (deg)</th>"
+                     "<th>difference</th></tr></thead><tbody>" + rows + "</tbody></table>\n";
+  // The fragment's body: reuse the figure markup without a full page.
+  const fs::path tmp = figures / "tracked_vs_true_r_m.fragment.html";
+  fragment.write(tmp);
+  const std::string page = read_file(tmp);
+  fs::remove(tmp);
+  const auto a = page.find("<figure"), b = page.find("</figure>");
+  if (a != std::string::npos && b != std::string::npos) html += page.substr(a, b + 9 - a);
+  return html;
+}
+
+}  // namespace
+
+DemoSummary run_demo(const DemoOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
+  ensure_directory(o.out_dir);
+  DemoSummary summary;
+  summary.true_shear_modulus = o.true_shear_modulus;
+
+  // 1-3: the laboratory: two experiments, photographed and tracked.
+  const fs::path circles_run = simulate_experiment(o, "circles", "disk", o.experiment_seed);
+  const fs::path hexagons_run = simulate_experiment(o, "hexagons", "polygon", o.experiment_seed + 1);
+  const fs::path circles_images = render_frames(o, circles_run, "circles");
+  const fs::path hexagons_images = render_frames(o, hexagons_run, "hexagons");
+  const fs::path circles_tracked = track_images(o, circles_images, "circles");
+  const fs::path hexagons_tracked = track_images(o, hexagons_images, "hexagons");
+  const fs::path circles = o.out_dir / "experiments" / "circles";
+  const fs::path hexagons = o.out_dir / "experiments" / "hexagons";
+  write_experiment_from_simulation(circles_run, circles, "circles", circles_tracked / "rotation.csv");
+  write_experiment_from_simulation(hexagons_run, hexagons, "hexagons", hexagons_tracked / "rotation.csv");
+
+  // 4: calibration on the circles, told nothing of the hidden G.
+  CalibrateRequest request;
+  ConfigSchema schema;
+  bind_calibration_setup(schema, request.setup);
+  for (const auto& s : model_overrides(o)) schema.apply_override(s);
+  schema.apply_override("sample.seed=" + std::to_string(o.experiment_seed + (o.other_packing_seed ? 100 : 0)));
+  schema.apply_override("calibration.max_runs=" + std::to_string(o.max_runs));
+  schema.apply_override("output.frame_interval=0");
+  schema.validate("demo");
+  finish_calibration_setup(request.setup, "demo");
+  request.experiments = {circles};
+  request.setup_toml = schema.to_toml();
+  request.setup_json = schema.to_json();
+  request.out_dir = o.out_dir / "calibration";
+  request.true_value = o.true_shear_modulus;
+  request.extra_sections.emplace_back(
+      "Tracked against true kinematics",
+      kinematics_section(request.out_dir / "figures", {{"circles", circles_run}, {"hexagons", hexagons_run}},
+                         {circles_tracked, hexagons_tracked}));
+  const CalibrationSummary cal = run_calibrate(request);
+  summary.shear_modulus = cal.estimate.front();
+  summary.shear_modulus_sigma = cal.sigma.front();
+  summary.calibration_runs = static_cast<int>(cal.runs.size());
+  summary.calibration_converged = cal.converged;
+  summary.calibration_report = request.out_dir / "report.html";
+
+  // 5: validation on the hexagons, untouched.
+  ValidateRequest validate;
+  validate.experiments = {hexagons};
+  validate.calibration_dir = request.out_dir;
+  validate.out_dir = o.out_dir / "validation";
+  const ValidateOutcome outcome = run_validate(validate);
+  summary.validation_pass = outcome.pass;
+  summary.validation_report = validate.out_dir / "report.html";
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  nlohmann::json j = {{"G_true", summary.true_shear_modulus},
+                      {"G", summary.shear_modulus},
+                      {"G_sigma", summary.shear_modulus_sigma},
+                      {"G_error_relative", summary.shear_modulus / summary.true_shear_modulus - 1},
+                      {"calibration_runs", summary.calibration_runs},
+                      {"calibration_converged", summary.calibration_converged},
+                      {"validation_pass", summary.validation_pass},
+                      {"full_size", o.full_size},
+                      {"other_packing_seed", o.other_packing_seed},
+                      {"seconds", summary.seconds},
+                      {"calibration_report", summary.calibration_report.string()},
+                      {"validation_report", summary.validation_report.string()},
+                      {"run", run_metadata()}};
+  write_file_atomic(o.out_dir / "demo.json", j.dump(2));
+  return summary;
+}
+
+}  // namespace biax::calibrate
