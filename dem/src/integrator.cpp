@@ -131,18 +131,21 @@ StepSummary step(World& w, long long steps) {
     ++w.step;
     ++s.steps;
     if (stats.max_drift2 > skin2) w.neighbours_stale = true;
-    std::ostringstream why;
-    if (!std::isfinite(stats.kinetic) || !std::isfinite(stats.max_disp_ratio)) {
-      why << "step " << w.step << ": non-finite state (particle " << stats.worst << ")";
-    } else if (max_ratio > w.options.max_overlap_ratio) {
-      why << "step " << w.step << ": an overlap reached " << max_ratio << " x the smaller radius (limit dem.max_overlap_ratio = "
-          << w.options.max_overlap_ratio << "); the time step " << w.dt << " s is probably too large";
-    } else if (stats.max_disp_ratio > w.options.max_step_displacement_ratio) {
-      why << "step " << w.step << ": particle " << stats.worst << " moved " << stats.max_disp_ratio
-          << " x its radius in one step (limit dem.max_step_displacement_ratio = " << w.options.max_step_displacement_ratio
-          << "): kinetic energy exploding";
-    }
-    if (!why.str().empty()) {
+    const bool bad_value = !std::isfinite(stats.kinetic) || !std::isfinite(stats.max_disp_ratio);
+    if (bad_value || max_ratio > w.options.max_overlap_ratio ||
+        stats.max_disp_ratio > w.options.max_step_displacement_ratio) {
+      std::ostringstream why;
+      if (bad_value) {
+        why << "step " << w.step << ": non-finite state (particle " << stats.worst << ")";
+      } else if (max_ratio > w.options.max_overlap_ratio) {
+        why << "step " << w.step << ": an overlap reached " << max_ratio
+            << " x the smaller radius (limit dem.max_overlap_ratio = " << w.options.max_overlap_ratio
+            << "); the time step " << w.dt << " s is probably too large";
+      } else {
+        why << "step " << w.step << ": particle " << stats.worst << " moved " << stats.max_disp_ratio
+            << " x its radius in one step (limit dem.max_step_displacement_ratio = "
+            << w.options.max_step_displacement_ratio << "): kinetic energy exploding";
+      }
       s.status = StepStatus::Unstable;
       s.diagnostic = why.str();
       break;

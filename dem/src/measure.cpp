@@ -95,19 +95,21 @@ double unbalanced_force_ratio(const World& w) {
   return (net / double(free_particles)) / (contact / double(contacts));
 }
 
-Coordination coordination(const World& w) {
+Coordination coordination(const World& w, bool include_walls) {
   Coordination c;
   c.particles = static_cast<int>(w.size());
-  long long sum = 0;
+  long long sum = 0, pp = 0;
   for (std::size_t i = 0; i < w.size(); ++i) {
-    sum += w.contact_count[i];
-    if (w.contact_count[i] == 0) ++c.zero;
-    if (w.contact_count[i] == 1) ++c.one;
+    const int k = w.contact_count[i] + (include_walls ? w.wall_contact_count[i] : 0);
+    pp += w.contact_count[i];
+    sum += k;
+    if (k == 0) ++c.zero;
+    if (k == 1) ++c.one;
   }
-  c.contacts = sum / 2;
+  c.contacts = pp / 2;
   const int denom = c.particles - c.zero - c.one;
-  c.z_mechanical = denom > 0 ? double(2 * c.contacts - c.one) / denom : 0;
-  c.z_mean = c.particles ? 2.0 * double(c.contacts) / c.particles : 0;
+  c.z_mechanical = denom > 0 ? double(sum - c.one) / denom : 0;
+  c.z_mean = c.particles ? double(sum) / c.particles : 0;
   return c;
 }
 

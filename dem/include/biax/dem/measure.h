@@ -40,7 +40,10 @@ struct Coordination {
   double z_mechanical = 0;  // Z^m = (2 Nc - N1) / (Np - N0 - N1)
   double z_mean = 0;        // 2 Nc / Np
 };
-Coordination coordination(const World& world);
+// SPEC counts particle-particle contacts only. With include_wall_contacts a particle's wall
+// contacts count towards its contact number too (2 Nc becomes the sum of per-particle counts), so
+// that particles held by a wall are not taken for rattlers in small boxes.
+Coordination coordination(const World& world, bool include_wall_contacts = false);
 
 double solid_area(const World& world);                          // m^2, sum of particle areas
 double void_ratio(const World& world, double container_area);   // (A - A_s) / A_s
