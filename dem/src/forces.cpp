@@ -66,10 +66,10 @@ inline LawResult apply_law(const HertzMindlin& law, double r_eff, double overlap
 }  // namespace
 
 int thread_count(const World& w) {
-  // Small worlds run serially: a parallel region costs more than their whole step. The results do
-  // not depend on the thread count, so this changes nothing but speed.
-  const int wanted = w.options.threads > 0 ? w.options.threads : omp_get_max_threads();
-  return std::max(1, std::min<int>(wanted, static_cast<int>(w.size() / kParticlesPerThread)));
+  // Automatic: small worlds run serially, a parallel region costs more than their whole step. The
+  // results do not depend on the thread count, so this changes nothing but speed.
+  if (w.options.threads > 0) return w.options.threads;
+  return std::max(1, std::min<int>(omp_get_max_threads(), static_cast<int>(w.size() / kParticlesPerThread)));
 }
 
 void outlines_kernel(World& w) {
