@@ -12,6 +12,7 @@ void build_neighbour_list(NeighbourList& list, const std::vector<double>& x, con
   list.second.clear();
   list.reference_x = x;
   list.reference_y = y;
+  list.growth = 0;
   ++list.builds;
   if (n == 0) return;
   double xmin = x[0], xmax = x[0], ymin = y[0], ymax = y[0], bmax = 0;
@@ -66,7 +67,7 @@ void build_neighbour_list(NeighbourList& list, const std::vector<double>& x, con
 
 bool neighbour_list_stale(const NeighbourList& list, const std::vector<double>& x, const std::vector<double>& y) {
   if (list.reference_x.size() != x.size()) return true;
-  const double limit2 = 0.25 * list.skin * list.skin;
+  const double limit = std::max(0.0, 0.5 * list.skin - list.growth), limit2 = limit * limit;
   for (std::size_t i = 0; i < x.size(); ++i) {
     const double dx = x[i] - list.reference_x[i], dy = y[i] - list.reference_y[i];
     if (dx * dx + dy * dy > limit2) return true;

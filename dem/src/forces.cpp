@@ -72,22 +72,23 @@ int thread_count(const World& w) {
   return std::max(1, std::min<int>(omp_get_max_threads(), static_cast<int>(w.size() / kParticlesPerThread)));
 }
 
+void outline_one(World& w, std::size_t i) {
+  const int off = w.vertex_offset[i], cnt = w.vertex_offset[i + 1] - off;
+  if (!cnt) return;
+  const Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
+  const double c = std::cos(w.angle[i]), sn = std::sin(w.angle[i]);
+  const Vec2 x{w.x[i], w.y[i]};
+  for (int k = 0; k < cnt; ++k) {
+    w.world_vertices[static_cast<std::size_t>(off + k)] = x + rotate(s.vertices[static_cast<std::size_t>(k)], c, sn);
+    w.world_normals[static_cast<std::size_t>(off + k)] = rotate(s.normals[static_cast<std::size_t>(k)], c, sn);
+  }
+}
+
 void outlines_kernel(World& w) {
   if (w.all_disks) return;
   const long long n = static_cast<long long>(w.size());
 #pragma omp for schedule(static)
-  for (long long ii = 0; ii < n; ++ii) {
-    const std::size_t i = static_cast<std::size_t>(ii);
-    const int off = w.vertex_offset[i], cnt = w.vertex_offset[i + 1] - off;
-    if (!cnt) continue;
-    const Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
-    const double c = std::cos(w.angle[i]), sn = std::sin(w.angle[i]);
-    const Vec2 x{w.x[i], w.y[i]};
-    for (int k = 0; k < cnt; ++k) {
-      w.world_vertices[static_cast<std::size_t>(off + k)] = x + rotate(s.vertices[static_cast<std::size_t>(k)], c, sn);
-      w.world_normals[static_cast<std::size_t>(off + k)] = rotate(s.normals[static_cast<std::size_t>(k)], c, sn);
-    }
-  }
+  for (long long ii = 0; ii < n; ++ii) outline_one(w, static_cast<std::size_t>(ii));
 }
 
 void pair_kernel(World& w, bool commit, double& max_ratio) {
@@ -100,7 +101,7 @@ void pair_kernel(World& w, bool commit, double& max_ratio) {
   const double *x = w.x.data(), *y = w.y.data(), *vx = w.vx.data(), *vy = w.vy.data(), *om = w.omega.data(),
                *rad = w.radius.data();
   double local_max = 0;
-#pragma omp for schedule(static) nowait
+#pragma omp for schedule(dynamic, 512) nowait
   for (long long p = 0; p < m; ++p) {
     const std::size_t i = first[p], j = second[p];
     Manifold man;
@@ -162,6 +163,7 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
       w.wall_contact_count[i] = 0;
     }
   const double dt = w.dt, mu = w.material.friction_wall;
+  double local_max = 0;
   for (std::size_t k = 0; k < w.walls.size(); ++k) {
     Wall& wall = w.walls[k];
     wall.force = {};
@@ -206,40 +208,42 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
       wall.normal_force += f.fn;
       wall.contact_stiffness += f.kn;
       ++wall.contact_count;
-      max_ratio = std::max(max_ratio, overlap / w.radius[i]);
+      local_max = std::max(local_max, overlap / w.radius[i]);
     }
   }
+#pragma omp critical(biax_dem_max_overlap)
+  max_ratio = std::max(max_ratio, local_max);
+}
+
+void gather_one(World& w, std::size_t i) {
+  const PairContacts& c = w.pairs;
+  double fx = 0, fy = 0, tq = 0;
+  int count = 0;
+  for (int k = w.incidence_offset[i]; k < w.incidence_offset[i + 1]; ++k) {
+    const std::int32_t e = w.incidence[static_cast<std::size_t>(k)];
+    if (e >= 0) {
+      fx -= c.fx[static_cast<std::size_t>(e)];
+      fy -= c.fy[static_cast<std::size_t>(e)];
+      tq += c.torque_first[static_cast<std::size_t>(e)];
+      count += c.points[static_cast<std::size_t>(e)] != 0;
+    } else {
+      const std::size_t p = static_cast<std::size_t>(-e - 1);
+      fx += c.fx[p];
+      fy += c.fy[p];
+      tq += c.torque_second[p];
+      count += c.points[p] != 0;
+    }
+  }
+  w.fx[i] = fx + w.wall_fx[i] + w.mass[i] * w.options.gravity.x + w.external_fx[i];
+  w.fy[i] = fy + w.wall_fy[i] + w.mass[i] * w.options.gravity.y + w.external_fy[i];
+  w.torque[i] = tq + w.wall_torque[i] + w.external_torque[i];
+  w.contact_count[i] = count;
 }
 
 void gather_kernel(World& w) {
   const long long n = static_cast<long long>(w.size());
-  const PairContacts& c = w.pairs;
-  const double gx = w.options.gravity.x, gy = w.options.gravity.y;
 #pragma omp for schedule(static)
-  for (long long ii = 0; ii < n; ++ii) {
-    const std::size_t i = static_cast<std::size_t>(ii);
-    double fx = 0, fy = 0, tq = 0;
-    int count = 0;
-    for (int k = w.incidence_offset[i]; k < w.incidence_offset[i + 1]; ++k) {
-      const std::int32_t e = w.incidence[static_cast<std::size_t>(k)];
-      if (e >= 0) {
-        fx -= c.fx[static_cast<std::size_t>(e)];
-        fy -= c.fy[static_cast<std::size_t>(e)];
-        tq += c.torque_first[static_cast<std::size_t>(e)];
-        count += c.points[static_cast<std::size_t>(e)] != 0;
-      } else {
-        const std::size_t p = static_cast<std::size_t>(-e - 1);
-        fx += c.fx[p];
-        fy += c.fy[p];
-        tq += c.torque_second[p];
-        count += c.points[p] != 0;
-      }
-    }
-    w.fx[i] = fx + w.wall_fx[i] + w.mass[i] * gx + w.external_fx[i];
-    w.fy[i] = fy + w.wall_fy[i] + w.mass[i] * gy + w.external_fy[i];
-    w.torque[i] = tq + w.wall_torque[i] + w.external_torque[i];
-    w.contact_count[i] = count;
-  }
+  for (long long ii = 0; ii < n; ++ii) gather_one(w, static_cast<std::size_t>(ii));
 }
 
 }  // namespace biax::dem::detail

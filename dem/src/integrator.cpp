@@ -26,6 +26,8 @@ struct IntegrateStats {
   long long worst = -1;        // particle with the largest step displacement
 };
 
+// Gather of the pair forces (detail::gather_one), damping, leapfrog update and the new polygon
+// outline, particle by particle: one pass, so a step needs only the barrier after the pair loop.
 void integrate_kernel(World& w, IntegrateStats& stats) {
   const long long n = static_cast<long long>(w.size());
   const double dt = w.dt, alpha = w.material.damping;
@@ -33,6 +35,7 @@ void integrate_kernel(World& w, IntegrateStats& stats) {
 #pragma omp for schedule(static) nowait
   for (long long ii = 0; ii < n; ++ii) {
     const std::size_t i = static_cast<std::size_t>(ii);
+    detail::gather_one(w, i);
     const std::uint8_t frozen = w.frozen[i];
     double vx = w.vx[i], vy = w.vy[i], om = w.omega[i];
     if (frozen & kFrozenTranslation) {
@@ -54,6 +57,7 @@ void integrate_kernel(World& w, IntegrateStats& stats) {
     w.vx[i] = vx;
     w.vy[i] = vy;
     w.omega[i] = om;
+    if (!w.all_disks) detail::outline_one(w, i);
     const double v2 = vx * vx + vy * vy;
     local.kinetic += 0.5 * (w.mass[i] * v2 + w.inertia[i] * om * om);
     const double ratio = std::sqrt(v2) * dt / w.radius[i];
@@ -74,7 +78,6 @@ void integrate_kernel(World& w, IntegrateStats& stats) {
     }
     stats.max_drift2 = std::max(stats.max_drift2, local.max_drift2);
   }
-#pragma omp barrier
 }
 
 void move_walls(World& w) {
@@ -107,9 +110,9 @@ StepSummary step(World& w, long long steps) {
   const auto start = std::chrono::steady_clock::now();
   const long long builds0 = w.neighbours.builds;
   const int threads = detail::thread_count(w);
-  const double skin2 = 0.25 * w.neighbours.skin * w.neighbours.skin;
   double max_ratio = 0;
   IntegrateStats stats;
+  detail::outlines_kernel(w);  // the integrate pass keeps them current from here on
   for (long long k = 0; k < steps; ++k) {
     if (w.options.time_step == 0 && w.step > 0 && w.step % w.options.time_step_update_interval == 0)
       refresh_time_step(w);
@@ -118,11 +121,11 @@ StepSummary step(World& w, long long steps) {
     stats = IntegrateStats{};
 #pragma omp parallel num_threads(threads)
     {
-      detail::outlines_kernel(w);
-      detail::pair_kernel(w, true, max_ratio);
-#pragma omp single
+      // One thread takes the few wall contacts while the others start on the pairs (dynamic
+      // schedule); the pair loop's closing barrier makes both complete before the gather.
+#pragma omp single nowait
       detail::wall_contacts(w, true, max_ratio);
-      detail::gather_kernel(w);
+      detail::pair_kernel(w, true, max_ratio);
       integrate_kernel(w, stats);
     }
     move_walls(w);
@@ -130,7 +133,8 @@ StepSummary step(World& w, long long steps) {
     w.time += w.dt;
     ++w.step;
     ++s.steps;
-    if (stats.max_drift2 > skin2) w.neighbours_stale = true;
+    const double reach = 0.5 * w.neighbours.skin - w.neighbours.growth;
+    if (reach <= 0 || stats.max_drift2 > reach * reach) w.neighbours_stale = true;
     const bool bad_value = !std::isfinite(stats.kinetic) || !std::isfinite(stats.max_disp_ratio);
     if (bad_value || max_ratio > w.options.max_overlap_ratio ||
         stats.max_disp_ratio > w.options.max_step_displacement_ratio) {

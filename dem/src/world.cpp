@@ -138,9 +138,15 @@ World make_world(const WorldSetup& setup) {
 
 void scale_particles(World& w, double factor) {
   if (!(factor > 0) || !std::isfinite(factor)) throw_input_error("", "scale factor", "a positive finite factor");
+  double bmax = 0;
+  for (const Shape& s : w.shapes) bmax = std::max(bmax, s.bounding_radius);
   for (Shape& s : w.shapes) s = scaled(s, factor);
   for (std::size_t i = 0; i < w.size(); ++i) set_particle_shape_data(w, i);
-  w.neighbours_stale = true;  // bounding radii grew: pairs may have come within reach
+  // Grown bounding radii eat into the skin: the list stays valid while growth + drift < skin / 2,
+  // so a gradual expansion (a small factor every few steps) does not rebuild every time.
+  w.neighbours.growth += std::max(0.0, (factor - 1) * bmax);
+  if (factor < 1 || w.neighbours.growth > 0.25 * w.neighbours.skin) w.neighbours_stale = true;
+  if (!w.all_disks) detail::outlines_kernel(w);
 }
 
 void set_friction(World& w, double particle_particle, double particle_wall) {

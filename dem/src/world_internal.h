@@ -14,10 +14,14 @@ void outlines_kernel(World& world);
 // Particle-particle contacts; commit = store the updated shear history. Returns (via the
 // reduction variable) the largest overlap / smaller inscribed radius.
 void pair_kernel(World& world, bool commit, double& max_overlap_ratio);
-// Wall contacts (serial): per-particle wall forces and the walls' measured force and stiffness.
+// Wall contacts (serial; must not run concurrently with gather): per-particle wall forces and
+// the walls' measured force and stiffness. max_overlap_ratio is updated under a critical section.
 void wall_contacts(World& world, bool commit, double& max_overlap_ratio);
 // Net force per particle: gathered pair forces + wall forces + gravity + external, contact counts.
 void gather_kernel(World& world);
 int thread_count(const World& world);
+// One particle's share of gather_kernel / outlines_kernel.
+void gather_one(World& world, std::size_t i);
+void outline_one(World& world, std::size_t i);
 
 }  // namespace biax::dem::detail

@@ -1,0 +1,121 @@
+#pragma once
+// The benchmark packings (issue 3 "Speed"): the biaxial box of SPEC, 350 mm square, bidisperse
+// 10 / 6 mm (inscribed) diameters mixed 2:3 by mass, about 2700 disks or 2400 hexagons, made
+// dense by radius expansion at zero friction and confined by servo walls at 40 kPa. Built once
+// and cached as a checkpoint (it takes a minute).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "biax/dem/checkpoint.h"
+#include "biax/dem/integrator.h"
+#include "biax/dem/measure.h"
+#include "biax/dem/world.h"
+
+namespace biax::bench {
+
+using namespace biax::dem;
+
+inline constexpr double kBox = 0.35, kSigma = 40e3, kBigRadius = 0.005, kSmallRadius = 0.003;
+
+// Particle counts for void ratio `e` in the box with large:small = 2:3 by mass.
+inline void bidisperse_counts(int corners, double e, int& n_big, int& n_small) {
+  const Shape big = corners ? make_regular_polygon(corners, kBigRadius) : make_disk(kBigRadius);
+  const Shape small = corners ? make_regular_polygon(corners, kSmallRadius) : make_disk(kSmallRadius);
+  // N_b A_b : N_s A_s = 2 : 3 and N_b A_b + N_s A_s = box area / (1 + e).
+  const double solid = kBox * kBox / (1 + e);
+  n_big = static_cast<int>(std::lround(0.4 * solid / big.area));
+  n_small = static_cast<int>(std::lround(0.6 * solid / small.area));
+}
+
+inline void servo_walls(World& w, double sigma, double max_speed) {
+  for (int k : {kTop, kRight}) {
+    Wall& wall = w.walls[static_cast<std::size_t>(k)];
+    wall.mode = WallMode::Servo;
+    wall.servo.max_speed = max_speed;
+  }
+  const BoxMeasure b = measure_box(w);
+  w.walls[kTop].servo.target_force = sigma * b.width * w.material.thickness;
+  w.walls[kRight].servo.target_force = sigma * b.height * w.material.thickness;
+}
+
+// Random sequential row fill at `scale` of full size, then expansion and confinement.
+inline World make_packing(int corners, int threads, bool verbose) {
+  int n_big, n_small;
+  bidisperse_counts(corners, 0.2, n_big, n_small);
+  const double scale = corners ? 0.7 : 0.8;  // hexagons need room for their corners in the row fill
+  // Gradual expansion at fixed walls to e = 0.5 only (a larger box), then servo walls compress to
+  // 40 kPa at zero friction: expanding straight to e = 0.2 jams with large overlaps.
+  const double box0 = kBox * std::sqrt(1.5 / 1.2);
+  WorldSetup s;
+  s.options.threads = threads;
+  auto shape = [&](double r) { return corners ? make_regular_polygon(corners, r * scale) : make_disk(r * scale); };
+  s.shapes = {shape(kSmallRadius), shape(kBigRadius)};
+  std::vector<int> kinds(static_cast<std::size_t>(n_big), 1);
+  kinds.resize(static_cast<std::size_t>(n_big + n_small), 0);
+  std::mt19937 rng(2026);
+  std::shuffle(kinds.begin(), kinds.end(), rng);
+  std::uniform_real_distribution<double> u(0, 1);
+  double x = 0, y = 0, row = 0;
+  for (int k : kinds) {
+    const double b = s.shapes[static_cast<std::size_t>(k)].bounding_radius * 1.01;
+    if (x + 2 * b > box0) {
+      x = 0;
+      y += row;
+      row = 0;
+    }
+    ParticleSpec p;
+    p.shape = k;
+    p.size_class = k;
+    p.position = {x + b, y + b};
+    p.angle = 2 * M_PI * u(rng);
+    s.particles.push_back(p);
+    x += 2 * b;
+    row = std::max(row, 2 * b);
+  }
+  if (y + row > box0) {
+    std::fprintf(stderr, "row fill overflow\n");
+    std::exit(1);
+  }
+  for (const Wall& wall : make_box_walls(0, 0, box0, box0)) s.walls.push_back(wall);
+  World w = make_world(s);
+  // Expansion at zero friction with the walls fixed: 1/scale in 40 stages.
+  set_friction(w, 0, 0);
+  const int stages = 2000;
+  const double f = std::pow(1 / scale, 1.0 / stages);
+  for (int k = 0; k < stages; ++k) {
+    scale_particles(w, f);
+    const StepSummary st = step(w, 5);
+    if (verbose && k % 200 == 199) std::fprintf(stderr, "expand %d/%d: %s\n", k + 1, stages, st.brief_report().c_str());
+  }
+  for (int k = 0; k < 20; ++k) {  // frictionless servo compression to 40 kPa
+    servo_walls(w, kSigma, 0.15);
+    const StepSummary st = step(w, 1000);
+    if (verbose) std::fprintf(stderr, "compress %d: %s\n", k, st.brief_report().c_str());
+  }
+  set_friction(w, 0.2, 0.2);
+  for (int k = 0; k < 10; ++k) {
+    servo_walls(w, kSigma, 0.05);
+    const StepSummary st = step(w, 1000);
+    if (verbose && k % 3 == 2) {
+      const BoxMeasure b = measure_box(w);
+      std::fprintf(stderr, "confine: box %.4f x %.4f m, e %.3f, sxx %.0f syy %.0f Pa, unbalanced %.2g; %s\n", b.width,
+                   b.height, void_ratio(w, b.width * b.height), b.sigma_xx, b.sigma_yy, unbalanced_force_ratio(w),
+                   st.brief_report().c_str());
+    }
+  }
+  return w;
+}
+
+inline World cached_packing(int corners, const std::filesystem::path& dir, bool verbose = true) {
+  const std::filesystem::path path = dir / (corners ? "packing_hexagons.ckpt" : "packing_disks.ckpt");
+  if (std::filesystem::exists(path)) return load_checkpoint(path);
+  std::filesystem::create_directories(dir);
+  World w = make_packing(corners, 0, verbose);
+  save_checkpoint(w, path);
+  return w;
+}
+
+}  // namespace biax::bench
