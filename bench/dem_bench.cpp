@@ -3,10 +3,13 @@
 //
 //   build/bench/dem_bench                       # Google Benchmark run (median of repetitions)
 //   build/bench/dem_bench --prepare             # only build the cached packings
-//   build/bench/dem_bench --export-lammps DIR   # writes DIR/disks.data, DIR/hexagons.data
+//   build/bench/dem_bench --export-lammps DIR   # writes DIR/{disks,hexagons}.{data,params}
+//   build/bench/dem_bench --measure CORNERS THREADS STEPS REPEATS   # prints the median rate
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdlib>
+#include <ctime>
 #include <cstring>
 #include <fstream>
 #include <iomanip>
@@ -47,52 +50,106 @@ void BM_Hexagons(benchmark::State& state) { run(state, 6); }
 BENCHMARK(BM_Disks)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_Hexagons)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 
-// LAMMPS data file of a packing: atom_style sphere (disks) or body (hexagons, rounded/polygon).
-// SI for the disks; for the hexagons the scaled lj units of bench/lammps/README (length 1e-4 m,
-// mass 1e-6 kg, time 1e-6 s), because body/rounded/polygon compares with an absolute 1e-3.
+// LAMMPS data file of a packing plus a parameter file (LAMMPS `include` with the variables the
+// input scripts in bench/lammps use). Disks: SI, atom_style sphere, masses set per type from
+// ours (2D prisms of thickness t). Hexagons: atom_style body rounded/polygon in lj units scaled to
+// the problem (length 1e-4 m, mass 1e-6 kg, time 1e-6 s; force unit 100 N, stiffness unit
+// 1e6 N/m), because body/rounded/polygon compares distances with an absolute 1e-3; the vertices
+// are inset by the rounding radius so that the rounded outline is our hexagon.
 void export_lammps(const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);
   for (int corners : {0, 6}) {
-    const biax::dem::World& w = packing(corners);
+    biax::dem::World w = packing(corners);
+    biax::dem::compute_forces(w);
     const biax::dem::BoxMeasure b = biax::dem::measure_box(w);
-    const double L = corners ? 1e-4 : 1.0, M = corners ? 1e-6 : 1.0;
-    std::ofstream o(dir / (corners ? "hexagons.data" : "disks.data"));
+    const double L = corners ? 1e-4 : 1.0, M = corners ? 1e-6 : 1.0, T = corners ? 1e-6 : 1.0;
+    const std::string stem = corners ? "hexagons" : "disks";
+    std::ofstream o(dir / (stem + ".data"));
     o << std::setprecision(12);
     o << "# biax benchmark packing (" << (corners ? "hexagons, lj units: 1e-4 m, 1e-6 kg, 1e-6 s" : "disks, SI") << ")\n\n"
-      << w.size() << " atoms\n" << (corners ? "" : "") << "2 atom types\n";
+      << w.size() << " atoms\n2 atom types\n";
     if (corners) o << w.size() << " bodies\n";
     o << "\n" << b.x0 / L << " " << b.x1 / L << " xlo xhi\n" << b.y0 / L << " " << b.y1 / L << " ylo yhi\n"
-      << "-0.5 0.5 zlo zhi\n\nAtoms # " << (corners ? "body" : "sphere") << "\n\n";
+      << (corners ? "-50 50" : "-0.005 0.005") << " zlo zhi\n\nAtoms # " << (corners ? "body" : "sphere") << "\n\n";
+    double mass[2] = {0, 0};
     for (std::size_t i = 0; i < w.size(); ++i) {
       const int type = w.size_class[i] + 1;
-      if (corners) {
-        // id type bodyflag mass x y z
+      mass[w.size_class[i]] = w.mass[i];
+      if (corners) {  // id type bodyflag mass x y z
         o << i + 1 << " " << type << " 1 " << w.mass[i] / M << " " << w.x[i] / L << " " << w.y[i] / L << " 0\n";
-      } else {
-        // id type diameter density x y z ; LAMMPS 2d: mass = density * pi r^2 (thickness 1)
-        o << i + 1 << " " << type << " " << 2 * w.radius[i] << " " << w.material.density * w.material.thickness << " "
-          << w.x[i] << " " << w.y[i] << " 0\n";
+      } else {  // id type diameter density x y z (mass reset per type in the script)
+        o << i + 1 << " " << type << " " << 2 * w.radius[i] << " " << w.material.density << " " << w.x[i] << " " << w.y[i]
+          << " 0\n";
       }
+    }
+    o << "\nVelocities\n\n";
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      if (corners)  // id vx vy vz lx ly lz (angular momentum)
+        o << i + 1 << " " << w.vx[i] / (L / T) << " " << w.vy[i] / (L / T) << " 0 0 0 "
+          << w.inertia[i] * w.omega[i] / (M * L * L / T) << "\n";
+      else  // id vx vy vz wx wy wz
+        o << i + 1 << " " << w.vx[i] << " " << w.vy[i] << " 0 0 0 " << w.omega[i] << "\n";
     }
     if (corners) {
       o << "\nBodies\n\n";
       for (std::size_t i = 0; i < w.size(); ++i) {
         const biax::dem::Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
         const int n = s.corners;
-        // body/rounded/polygon: "id 1 M" then N, then Ixx Iyy Izz Ixy Ixz Iyz (space frame), then the
-        // vertices (space frame, relative to the centre), then the rounding diameter.
+        const double rounding = 0.02 * s.inscribed_radius, inset = (s.inscribed_radius - rounding) / s.inscribed_radius;
         o << i + 1 << " 1 " << 6 + 3 * n + 1 << "\n" << n << "\n";
         const double I = w.inertia[i] / (M * L * L);
         o << 0.5 * I << " " << 0.5 * I << " " << I << " 0 0 0\n";
         const double c = std::cos(w.angle[i]), sn = std::sin(w.angle[i]);
         for (const biax::dem::Vec2& v : s.vertices) {
-          const biax::dem::Vec2 p = biax::dem::rotate(v, c, sn);
+          const biax::dem::Vec2 p = biax::dem::rotate(inset * v, c, sn);
           o << p.x / L << " " << p.y / L << " 0\n";
         }
-        o << 0.02 * w.radius[i] / L << "\n";
+        o << 2 * rounding / L << "\n";
       }
     }
+    // Parameters. Stiffness for the linear body contacts: our mean tangent Hertz stiffness.
+    double kn = 0;
+    long long nc = 0;
+    for (std::size_t p = 0; p < w.pairs.points.size(); ++p)
+      if (w.pairs.points[p]) {
+        kn += w.pairs.stiffness[p];
+        ++nc;
+      }
+    kn = nc ? kn / double(nc) : 1e7;
+    std::ofstream q(dir / (stem + ".params"));
+    q << std::setprecision(12);
+    q << "variable dt equal " << w.dt / T << "\n"
+      << "variable xlo equal " << b.x0 / L << "\nvariable xhi equal " << b.x1 / L << "\n"
+      << "variable ylo equal " << b.y0 / L << "\nvariable yhi equal " << b.y1 / L << "\n"
+      << "variable youngs equal " << 2 * w.material.shear_modulus * (1 + w.material.poisson_ratio) << "\n"
+      << "variable poisson equal " << w.material.poisson_ratio << "\n"
+      << "variable mu equal " << w.material.friction_particle << "\n"
+      << "variable mass_small equal " << mass[0] / M << "\nvariable mass_big equal " << mass[1] / M << "\n"
+      << "variable kn equal " << kn / (M / (T * T)) << "\n"
+      << "variable cn equal " << 2 * std::sqrt(kn * mass[0]) / (M / T) << "\n"  // critical damping, small-small
+      << "variable skin equal " << w.neighbours.skin / L << "\n";
   }
+}
+
+// Median particle-steps/s of `repeats` runs of `steps` steps at `threads` threads (for the script).
+void measure(int corners, int threads, long long steps, int repeats) {
+  biax::dem::World w = packing(corners);
+  w.options.threads = threads;
+  biax::bench::servo_walls(w, biax::bench::kSigma, 0.05);
+  biax::dem::step(w, 50);
+  std::vector<double> rates, cpu_rates;
+  for (int k = 0; k < repeats; ++k) {
+    const std::clock_t c0 = std::clock();
+    rates.push_back(biax::dem::step(w, steps).particle_steps_per_second);
+    const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
+    cpu_rates.push_back(double(steps) * double(w.size()) / (cpu / threads));
+  }
+  std::sort(rates.begin(), rates.end());
+  std::sort(cpu_rates.begin(), cpu_rates.end());
+  // First the wall-clock median (what the ratio uses); on stderr the rate per CPU-second of each
+  // thread, which is what a quiet machine would show when other processes share the cores.
+  std::printf("%.6g\n", rates[rates.size() / 2]);
+  std::fprintf(stderr, "cpu-time rate %.6g particle-steps/s\n", cpu_rates[cpu_rates.size() / 2]);
 }
 
 }  // namespace
@@ -101,6 +158,9 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i)
     if (std::strcmp(argv[i], "--prepare") == 0) {  // build (or load) both packings and exit
       packing(0);
+      return 0;
+    } else if (std::strcmp(argv[i], "--measure") == 0 && i + 4 < argc) {  // corners threads steps repeats
+      measure(std::atoi(argv[i + 1]), std::atoi(argv[i + 2]), std::atoll(argv[i + 3]), std::atoi(argv[i + 4]));
       return 0;
     } else if (std::strcmp(argv[i], "--export-lammps") == 0 && i + 1 < argc) {
       export_lammps(argv[i + 1]);

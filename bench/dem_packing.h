@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <random>
+#include <vector>
 
 #include "biax/dem/checkpoint.h"
 #include "biax/dem/integrator.h"
@@ -41,47 +42,40 @@ inline void servo_walls(World& w, double sigma, double max_speed) {
   w.walls[kRight].servo.target_force = sigma * b.height * w.material.thickness;
 }
 
-// Random sequential row fill at `scale` of full size, then expansion and confinement.
+// Grid start at reduced size, then gradual expansion and confinement.
 inline World make_packing(int corners, int threads, bool verbose) {
   int n_big, n_small;
   bidisperse_counts(corners, 0.2, n_big, n_small);
-  const double scale = corners ? 0.7 : 0.8;  // hexagons need room for their corners in the row fill
   // Gradual expansion at fixed walls to e = 0.5 only (a larger box), then servo walls compress to
   // 40 kPa at zero friction: expanding straight to e = 0.2 jams with large overlaps.
   const double box0 = kBox * std::sqrt(1.5 / 1.2);
+  // A square grid over the whole box, one particle per cell in random order, sized so that two big
+  // neighbours do not touch: no touching chains that expansion would have to buckle.
+  const int cells = static_cast<int>(std::ceil(std::sqrt(double(n_big + n_small))));
+  const double pitch = box0 / cells;
+  const Shape big_full = corners ? make_regular_polygon(corners, kBigRadius) : make_disk(kBigRadius);
+  const double scale = 0.95 * pitch / (2 * big_full.bounding_radius);
   WorldSetup s;
   s.options.threads = threads;
   auto shape = [&](double r) { return corners ? make_regular_polygon(corners, r * scale) : make_disk(r * scale); };
   s.shapes = {shape(kSmallRadius), shape(kBigRadius)};
   std::vector<int> kinds(static_cast<std::size_t>(n_big), 1);
-  kinds.resize(static_cast<std::size_t>(n_big + n_small), 0);
+  kinds.resize(static_cast<std::size_t>(cells * cells), -1);
+  std::fill(kinds.begin() + n_big, kinds.begin() + n_big + n_small, 0);
   std::mt19937 rng(2026);
   std::shuffle(kinds.begin(), kinds.end(), rng);
   std::uniform_real_distribution<double> u(0, 1);
-  double x = 0, y = 0, row = 0;
-  for (int k : kinds) {
-    const double b = s.shapes[static_cast<std::size_t>(k)].bounding_radius * 1.01;
-    if (x + 2 * b > box0) {
-      x = 0;
-      y += row;
-      row = 0;
-    }
+  for (int c = 0; c < cells * cells; ++c) {
+    if (kinds[static_cast<std::size_t>(c)] < 0) continue;
     ParticleSpec p;
-    p.shape = k;
-    p.size_class = k;
-    p.position = {x + b, y + b};
+    p.shape = p.size_class = kinds[static_cast<std::size_t>(c)];
+    p.position = {pitch * (c % cells + 0.5), pitch * (c / cells + 0.5)};
     p.angle = 2 * M_PI * u(rng);
     s.particles.push_back(p);
-    x += 2 * b;
-    row = std::max(row, 2 * b);
-  }
-  if (y + row > box0) {
-    std::fprintf(stderr, "row fill overflow\n");
-    std::exit(1);
   }
   for (const Wall& wall : make_box_walls(0, 0, box0, box0)) s.walls.push_back(wall);
   World w = make_world(s);
-  // Expansion at zero friction with the walls fixed: 1/scale in 40 stages.
+  // Expansion at zero friction with the walls fixed: 1/scale in 2000 small stages of 5 steps.
   set_friction(w, 0, 0);
   const int stages = 2000;
   const double f = std::pow(1 / scale, 1.0 / stages);
@@ -96,8 +90,8 @@ inline World make_packing(int corners, int threads, bool verbose) {
     if (verbose) std::fprintf(stderr, "compress %d: %s\n", k, st.brief_report().c_str());
   }
   set_friction(w, 0.2, 0.2);
-  for (int k = 0; k < 10; ++k) {
-    servo_walls(w, kSigma, 0.05);
+  for (int k = 0; k < 15; ++k) {
+    servo_walls(w, kSigma, 0.1);
     const StepSummary st = step(w, 1000);
     if (verbose && k % 3 == 2) {
       const BoxMeasure b = measure_box(w);

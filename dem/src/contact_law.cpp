@@ -11,6 +11,7 @@ HertzMindlin make_hertz_mindlin(const Material& m) {
   law.normal_factor = 4.0 / 3.0 * g / (1.0 - nu);
   // ks = 2 (3 (1 - nu) G^2 Rt)^(1/3) / (2 - nu) Fn^(1/3), Rt = 2 R*.
   law.tangential_factor = 2.0 * std::cbrt(6.0 * (1.0 - nu) * g * g) / (2.0 - nu);
+  law.tangential_root_factor = law.tangential_factor * std::cbrt(law.normal_factor);
   return law;
 }
 

@@ -56,7 +56,7 @@ inline LawResult apply_law(const HertzMindlin& law, double r_eff, double overlap
                            double mu) {
   const double root = std::sqrt(r_eff * overlap);
   const double fn = law.normal_factor * root * overlap;
-  const double ks = law.tangential_factor * std::cbrt(r_eff * fn);
+  const double ks = law.tangential_root_factor * root;  // = tangential_factor (R* fn)^(1/3)
   double fs = shear - ks * vt * dt;
   const double cap = mu * fn;
   fs = std::clamp(fs, -cap, cap);
@@ -117,7 +117,9 @@ void pair_kernel(World& w, bool commit, double& max_ratio) {
         man.points[0].point = Vec2{x[i], y[i]} + (rad[i] - 0.5 * man.points[0].overlap) * man.normal;
       }
     } else {
-      man = collide_pair(w, i, j);
+      // Bounding circles apart: no contact (most neighbour pairs of a dense packing).
+      const double dx = x[j] - x[i], dy = y[j] - y[i], reach = w.bounding_radius[i] + w.bounding_radius[j];
+      if (dx * dx + dy * dy < reach * reach) man = collide_pair(w, i, j);
     }
     if (man.count == 0) {
       if (commit) c.shear[p] = 0;

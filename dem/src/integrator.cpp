@@ -60,14 +60,15 @@ void integrate_kernel(World& w, IntegrateStats& stats) {
     if (!w.all_disks) detail::outline_one(w, i);
     const double v2 = vx * vx + vy * vy;
     local.kinetic += 0.5 * (w.mass[i] * v2 + w.inertia[i] * om * om);
-    const double ratio = std::sqrt(v2) * dt / w.radius[i];
-    if (!(ratio <= local.max_disp_ratio)) {  // also catches NaN
-      local.max_disp_ratio = std::isnan(ratio) ? INFINITY : ratio;
+    const double ratio2 = v2 * dt * dt / (w.radius[i] * w.radius[i]);  // (|v| dt / r)^2
+    if (!(ratio2 <= local.max_disp_ratio)) {  // also catches NaN
+      local.max_disp_ratio = std::isnan(ratio2) ? INFINITY : ratio2;
       local.worst = ii;
     }
     const double ddx = w.x[i] - w.neighbours.reference_x[i], ddy = w.y[i] - w.neighbours.reference_y[i];
     local.max_drift2 = std::max(local.max_drift2, ddx * ddx + ddy * ddy);
   }
+  local.max_disp_ratio = std::sqrt(local.max_disp_ratio);
 #pragma omp critical(biax_dem_integrate_stats)
   {
     stats.kinetic += local.kinetic;
@@ -144,7 +145,7 @@ StepSummary step(World& w, long long steps) {
       } else if (max_ratio > w.options.max_overlap_ratio) {
         why << "step " << w.step << ": an overlap reached " << max_ratio
             << " x the smaller radius (limit dem.max_overlap_ratio = " << w.options.max_overlap_ratio
-            << "); the time step " << w.dt << " s is probably too large";
+            << "): the time step " << w.dt << " s is too large, or particles were pushed together too fast";
       } else {
         why << "step " << w.step << ": particle " << stats.worst << " moved " << stats.max_disp_ratio
             << " x its radius in one step (limit dem.max_step_displacement_ratio = "

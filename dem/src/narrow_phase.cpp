@@ -13,12 +13,33 @@ struct Separation {
 
 // Largest separation of B from the faces of A: max over faces i of min over vertices j of
 // n_i . (b_j - a_i) (Box2D b2FindMaxSeparation). Positive: a separating axis exists.
-Separation max_separation(const PolygonView& a, const PolygonView& b) {
+// Only faces of A that face B's centroid (n_i . d > 0, d = c_B - c_A) are tried: a face turned
+// away from B has B's vertices deep on its inner side, so its separation is about minus A's
+// width and never the largest while the overlap is shallower than the inscribed radius.
+Separation max_separation(const PolygonView& a, const PolygonView& b, Vec2 d) {
+  // B's vertices as two flat coordinate arrays (the inner loop then vectorises); polygons with
+  // more corners than the buffer take the same loop over the views.
+  constexpr int kBuffer = 32;
+  double bx[kBuffer], by[kBuffer];
+  const int nb = b.count;
+  const bool buffered = nb <= kBuffer;
+  if (buffered)
+    for (int j = 0; j < nb; ++j) {
+      bx[j] = b.vertices[j].x;
+      by[j] = b.vertices[j].y;
+    }
   Separation best{-DBL_MAX, 0};
   for (int i = 0; i < a.count; ++i) {
-    const Vec2 n = a.normals[i], v = a.vertices[i];
+    const Vec2 n = a.normals[i];
+    if (n.x * d.x + n.y * d.y <= 0) continue;
+    const double offset = dot(n, a.vertices[i]);
     double s = DBL_MAX;
-    for (int j = 0; j < b.count; ++j) s = std::min(s, dot(n, b.vertices[j] - v));
+    if (buffered) {
+      for (int j = 0; j < nb; ++j) s = std::min(s, n.x * bx[j] + n.y * by[j]);
+    } else {
+      for (int j = 0; j < nb; ++j) s = std::min(s, dot(n, b.vertices[j]));
+    }
+    s -= offset;
     if (s > best.distance) best = {s, i};
     if (s > 0) return best;  // separating axis found: no contact
   }
@@ -91,10 +112,11 @@ Manifold collide_disk_polygon(Vec2 c, double r, const PolygonView& b) {
 
 Manifold collide_polygons(const PolygonView& a, const PolygonView& b, double tolerance) {
   Manifold m;
-  const Separation sa = max_separation(a, b);
-  if (sa.distance > 0) return m;
-  const Separation sb = max_separation(b, a);
-  if (sb.distance > 0) return m;
+  const Vec2 d = b.centroid - a.centroid;
+  const Separation sa = max_separation(a, b, d);
+  if (sa.distance > 0 || sa.distance == -DBL_MAX) return m;
+  const Separation sb = max_separation(b, a, -d);
+  if (sb.distance > 0 || sb.distance == -DBL_MAX) return m;
   const bool flip = sb.distance > sa.distance + tolerance;
   const PolygonView& ref = flip ? b : a;
   const PolygonView& inc = flip ? a : b;

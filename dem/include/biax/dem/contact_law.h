@@ -35,6 +35,9 @@ namespace biax::dem {
 struct HertzMindlin {
   double normal_factor = 0;      // K / sqrt(R*) = (4/3) G / (1 - nu)
   double tangential_factor = 0;  // ks / (R* Fn)^(1/3) = 2 (6 (1 - nu) G^2)^(1/3) / (2 - nu)
+  // With Fn = K delta^1.5, (R* Fn)^(1/3) = normal_factor^(1/3) sqrt(R* delta): ks from the same
+  // square root as Fn, without a cube root in the hot loop.
+  double tangential_root_factor = 0;  // tangential_factor * normal_factor^(1/3)
 };
 
 HertzMindlin make_hertz_mindlin(const Material& material);
