@@ -56,7 +56,10 @@ BENCHMARK(BM_Hexagons)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTi
 // the problem (length 1e-4 m, mass 1e-6 kg, time 1e-6 s; force unit 100 N, stiffness unit
 // 1e6 N/m), because body/rounded/polygon compares distances with an absolute 1e-3; the vertices
 // are inset by the rounding radius so that the rounded outline is our hexagon.
+double kLammpsInsetRatio = 0.01;
+
 void export_lammps(const std::filesystem::path& dir) {
+  if (const char* e = std::getenv("BIAX_LAMMPS_INSET")) kLammpsInsetRatio = std::atof(e);
   std::filesystem::create_directories(dir);
   for (int corners : {0, 6}) {
     biax::dem::World w = packing(corners);
@@ -95,7 +98,11 @@ void export_lammps(const std::filesystem::path& dir) {
       for (std::size_t i = 0; i < w.size(); ++i) {
         const biax::dem::Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
         const int n = s.corners;
-        const double rounding = 0.02 * s.inscribed_radius, inset = (s.inscribed_radius - rounding) / s.inscribed_radius;
+        // Inset by the rounding radius plus 1 % of the radius: body/rounded/polygon keeps a fixed
+        // small number of contact points per pair and aborts ("stack smashing") on the packing's
+        // overlaps; 1 % opens most of them, so the peer computes fewer contacts than we do.
+        const double rounding = 0.02 * s.inscribed_radius,
+                     inset = (s.inscribed_radius - rounding - kLammpsInsetRatio * s.inscribed_radius) / s.inscribed_radius;
         o << i + 1 << " 1 " << 6 + 3 * n + 1 << "\n" << n << "\n";
         const double I = w.inertia[i] / (M * L * L);
         o << 0.5 * I << " " << 0.5 * I << " " << I << " 0 0 0\n";

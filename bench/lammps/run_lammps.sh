@@ -16,6 +16,13 @@ LMP=${LMP:-lmp}
 HERE=$(cd "$(dirname "$0")" && pwd)
 export BIAX_BENCH_CACHE=${BIAX_BENCH_CACHE:-$BUILD/bench/dem_bench_cache}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# OpenMP threads spin at a barrier before sleeping; on a machine shared with other work the spin
+# keeps a core from the thread being waited for and 2-thread runs collapse (measured: 5x slower
+# at load 10). On a busy machine run with GOMP_SPINCOUNT=0; the figures are then still noisy.
+load=$(cut -d' ' -f1 /proc/loadavg)
+if awk -v l="$load" -v n="$(nproc)" 'BEGIN { exit !(l > 0.5 * n) }'; then
+  echo "warning: load average $load on $(nproc) cores: the machine is busy, rates are unreliable" >&2
+fi
 OUT=$(mktemp -d /tmp/biax_lammps.XXXXXX)
 "$BUILD/bench/dem_bench" --export-lammps "$OUT" >/dev/null
 

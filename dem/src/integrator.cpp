@@ -32,7 +32,9 @@ void integrate_kernel(World& w, IntegrateStats& stats) {
   const long long n = static_cast<long long>(w.size());
   const double dt = w.dt, alpha = w.material.damping;
   IntegrateStats local;
-#pragma omp for schedule(static) nowait
+  // Dynamic chunks: a thread that the OS has descheduled (a loaded machine) does not hold up the
+  // step; every particle is independent, so the state is the same whatever thread did the work.
+#pragma omp for schedule(dynamic, 256) nowait
   for (long long ii = 0; ii < n; ++ii) {
     const std::size_t i = static_cast<std::size_t>(ii);
     detail::gather_one(w, i);

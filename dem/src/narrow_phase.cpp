@@ -16,7 +16,7 @@ struct Separation {
 // Only faces of A that face B's centroid (n_i . d > 0, d = c_B - c_A) are tried: a face turned
 // away from B has B's vertices deep on its inner side, so its separation is about minus A's
 // width and never the largest while the overlap is shallower than the inscribed radius.
-Separation max_separation(const PolygonView& a, const PolygonView& b, Vec2 d) {
+[[gnu::always_inline]] inline Separation max_separation(const PolygonView& a, const PolygonView& b, Vec2 d) {
   // B's vertices as two flat coordinate arrays (the inner loop then vectorises); polygons with
   // more corners than the buffer take the same loop over the views.
   constexpr int kBuffer = 32;
@@ -47,7 +47,7 @@ Separation max_separation(const PolygonView& a, const PolygonView& b, Vec2 d) {
 }
 
 // Clips segment (p[0], p[1]) to the half-plane dot(dir, p) <= offset (Sutherland–Hodgman).
-void clip(Vec2 p[2], Vec2 dir, double offset) {
+[[gnu::always_inline]] inline void clip(Vec2 p[2], Vec2 dir, double offset) {
   const double d0 = dot(dir, p[0]) - offset, d1 = dot(dir, p[1]) - offset;
   if (d0 > 0 && d1 <= 0) p[0] = p[0] + (d0 / (d0 - d1)) * (p[1] - p[0]);
   else if (d1 > 0 && d0 <= 0) p[1] = p[1] + (d1 / (d1 - d0)) * (p[0] - p[1]);
