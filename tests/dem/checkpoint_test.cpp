@@ -33,7 +33,7 @@ World sheared_mixture(int threads) {
   World w = make_world(s);
   servo_box(w, 40e3, 0.2, 3000);
   w.walls[kTop].mode = WallMode::Velocity;  // shear: top wall down at constant speed
-  w.walls[kTop].velocity = 0.01;
+  w.walls[kTop].velocity = 0.1;  // fast enough to force neighbour rebuilds within the test
   return w;
 }
 
@@ -50,7 +50,7 @@ TEST(Checkpoint, ResumedRunIsBitIdenticalToAnUninterruptedOne) {
   for (int threads : {1, 2}) {
     World straight = sheared_mixture(threads);
     World first = straight;
-    const long long n = 1500;
+    const long long n = 500;
     ASSERT_EQ(step(straight, 2 * n).status, StepStatus::Ok);
     ASSERT_EQ(step(first, n).status, StepStatus::Ok);
     const fs::path path = scratch("resume.ckpt");
@@ -71,8 +71,8 @@ TEST(Checkpoint, ResumedRunIsBitIdenticalToAnUninterruptedOne) {
 TEST(Checkpoint, ResultsDoNotDependOnTheThreadCount) {
   // The force reduction is a gather in a fixed order, so 1 and 2 threads agree to the bit.
   World a = sheared_mixture(1), b = sheared_mixture(2);
-  step(a, 500);
-  step(b, 500);
+  step(a, 300);
+  step(b, 300);
   EXPECT_TRUE(same_bits(a.x, b.x));
   EXPECT_TRUE(same_bits(a.omega, b.omega));
 }
