@@ -90,9 +90,14 @@ inline World make_packing(int corners, int threads, bool verbose) {
     if (verbose) std::fprintf(stderr, "compress %d: %s\n", k, st.brief_report().c_str());
   }
   set_friction(w, 0.2, 0.2);
-  for (int k = 0; k < 15; ++k) {
+  // Confinement with friction until the servo walls hold 40 kPa within 2 % and the packing is
+  // quiet (unbalanced-force ratio below 1 %), at most 40 000 steps.
+  for (int k = 0; k < 40; ++k) {
     servo_walls(w, kSigma, 0.1);
     const StepSummary st = step(w, 1000);
+    const BoxMeasure now = measure_box(w);
+    const bool held = std::abs(now.sigma_top / kSigma - 1) < 0.02 && std::abs(now.sigma_right / kSigma - 1) < 0.02;
+    if (held && unbalanced_force_ratio(w) < 0.01) break;
     if (verbose && k % 3 == 2) {
       const BoxMeasure b = measure_box(w);
       std::fprintf(stderr, "confine: box %.4f x %.4f m, e %.3f, sxx %.0f syy %.0f Pa, unbalanced %.2g; %s\n", b.width,

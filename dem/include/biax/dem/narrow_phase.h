@@ -15,8 +15,10 @@
 
 namespace biax::dem {
 
-// Relative tolerance (x inscribed radius) preferring A's face as the reference face.
-inline constexpr double kReferenceFaceTolerance = 1e-6;
+// Relative tolerance (x the smaller inscribed radius, 3 um for 3 mm particles, below typical
+// overlaps of 10 um) by which B's face must separate more than A's to become the reference: nearly
+// parallel faces then keep one reference face instead of swapping it with every rounding change.
+inline constexpr double kReferenceFaceTolerance = 1e-3;
 
 struct PolygonView {
   const Vec2* vertices;  // world coordinates, counter-clockwise
