@@ -16,7 +16,8 @@ constexpr std::size_t kParticlesPerThread = 256;
 
 PolygonView polygon_view(const World& w, std::size_t i) {
   const int off = w.vertex_offset[i];
-  return {w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, {w.x[i], w.y[i]}};
+  return {w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, {w.x[i], w.y[i]},
+          w.radius[i]};
 }
 
 Manifold collide_pair(const World& w, std::size_t i, std::size_t j) {
@@ -177,7 +178,8 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
       Manifold man;
       if (w.vertex_offset[i + 1] > w.vertex_offset[i]) {
         const int off = w.vertex_offset[i];
-        const PolygonView view{w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, c};
+        const PolygonView view{w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, c,
+                               w.radius[i]};
         man = collide_polygon_wall(view, wall);
       } else {
         man = collide_disk_wall(c, w.radius[i], wall);

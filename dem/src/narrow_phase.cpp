@@ -16,33 +16,43 @@ struct Separation {
 // Only faces of A that face B's centroid (n_i . d > 0, d = c_B - c_A) are tried: a face turned
 // away from B has B's vertices deep on its inner side, so its separation is about minus A's
 // width and never the largest while the overlap is shallower than the inscribed radius.
+// The separation of B from A's face i is s_i = n_i.d - h_i - support_B(-n_i), with d = c_B - c_A,
+// h_i the distance of the face from A's centroid and support_B >= r_B (B's inscribed radius about
+// its centroid). So U_i = n_i.d - h_i - r_B bounds s_i from above at the cost of one dot product.
+// The face of largest U is evaluated exactly first, then only faces whose U exceeds the best exact
+// separation so far: the exact maximum, usually after one face (in a face-face
+// contact of a dense packing the neighbouring faces' bounds are ~ -(r_A + r_B) / 2, far below).
+// Faces turned away from B (n_i.d <= 0) are skipped: their separation is about minus A's width.
 [[gnu::always_inline]] inline Separation max_separation(const PolygonView& a, const PolygonView& b, Vec2 d) {
-  // B's vertices as two flat coordinate arrays (the inner loop then vectorises); polygons with
-  // more corners than the buffer take the same loop over the views.
-  constexpr int kBuffer = 32;
-  double bx[kBuffer], by[kBuffer];
-  const int nb = b.count;
-  const bool buffered = nb <= kBuffer;
-  if (buffered)
-    for (int j = 0; j < nb; ++j) {
-      bx[j] = b.vertices[j].x;
-      by[j] = b.vertices[j].y;
-    }
-  Separation best{-DBL_MAX, 0};
+  constexpr int kBuffer = 256;  // make_world allows at most 255 corners
+  double bound[kBuffer], offset[kBuffer];
+  int face[kBuffer];
+  int nf = 0, top = 0;
   for (int i = 0; i < a.count; ++i) {
     const Vec2 n = a.normals[i];
-    if (n.x * d.x + n.y * d.y <= 0) continue;
-    const double offset = dot(n, a.vertices[i]);
-    double s = DBL_MAX;
-    if (buffered) {
-      for (int j = 0; j < nb; ++j) s = std::min(s, n.x * bx[j] + n.y * by[j]);
-    } else {
-      for (int j = 0; j < nb; ++j) s = std::min(s, dot(n, b.vertices[j]));
-    }
-    s -= offset;
-    if (s > best.distance) best = {s, i};
-    if (s > 0) return best;  // separating axis found: no contact
+    const double nd = n.x * d.x + n.y * d.y;
+    if (nd <= 0) continue;
+    const double off = n.x * a.vertices[i].x + n.y * a.vertices[i].y;
+    offset[nf] = off;
+    bound[nf] = nd - (off - dot(n, a.centroid)) - b.inscribed_radius;
+    if (nf == 0 || bound[nf] > bound[top]) top = nf;
+    face[nf++] = i;
   }
+  Separation best{-DBL_MAX, 0};
+  auto evaluate = [&](int k) {
+    const Vec2 n = a.normals[face[k]];
+    double sep = DBL_MAX;
+    for (int j = 0; j < b.count; ++j) sep = std::min(sep, n.x * b.vertices[j].x + n.y * b.vertices[j].y);
+    sep -= offset[k];
+    if (sep > best.distance) best = {sep, face[k]};
+    return sep > 0;  // separating axis found: no contact
+  };
+  if (nf == 0) return best;
+  // The face with the largest bound first (usually the answer), then any other whose bound can
+  // still beat the best exact separation.
+  if (evaluate(top)) return best;
+  for (int k = 0; k < nf; ++k)
+    if (k != top && bound[k] > best.distance && evaluate(k)) return best;
   return best;
 }
 

@@ -91,7 +91,7 @@ TEST(PolygonContacts, ClippedManifoldOfOffsetFaces) {
       v.push_back(c + sq.vertices[k]);
       n.push_back(sq.normals[k]);
     }
-    return PolygonView{v.data(), n.data(), 4, c};
+    return PolygonView{v.data(), n.data(), 4, c, 0.5};
   };
   std::vector<Vec2> va, na, vb, nb;
   const PolygonView a = view({0, 0}, va, na), b = view({0.99, 0.5}, vb, nb);

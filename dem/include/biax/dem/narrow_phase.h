@@ -25,6 +25,7 @@ struct PolygonView {
   const Vec2* normals;   // world-frame outward normals of the faces
   int count;
   Vec2 centroid;
+  double inscribed_radius;  // smallest centroid-to-face distance (bounds the SAT search)
 };
 
 Manifold collide_disks(Vec2 ca, double ra, Vec2 cb, double rb);
