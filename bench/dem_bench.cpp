@@ -149,7 +149,7 @@ void measure(int corners, int threads, long long steps, int repeats) {
     const std::clock_t c0 = std::clock();
     rates.push_back(biax::dem::step(w, steps).particle_steps_per_second);
     const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
-    cpu_rates.push_back(double(steps) * double(w.size()) / (cpu / threads));
+    cpu_rates.push_back(double(steps) * double(w.size()) / (cpu / std::max(1, threads)));
   }
   std::sort(rates.begin(), rates.end());
   std::sort(cpu_rates.begin(), cpu_rates.end());

@@ -23,7 +23,9 @@ struct SimulationOptions {
   Vec2 gravity;                       // m/s^2 (default none: the biaxial box is horizontal)
 
   double neighbour_skin = 0;          // m; 0 = automatic: 0.3 x the smallest inscribed radius
-  int threads = 0;                    // OpenMP threads; 0 = OpenMP's default (1 below 512 particles)
+  // OpenMP threads; 0 = automatic: OpenMP's default, but 1 below 512 particles and 1 while the
+  // machine is oversubscribed (load average above the core count). Results never depend on it.
+  int threads = 0;
 
   // Instability detection: a step fails when a value is not finite, when some overlap exceeds
   // max_overlap_ratio x the smaller inscribed radius, or when a particle moves more than
