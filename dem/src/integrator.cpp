@@ -28,52 +28,60 @@ struct IntegrateStats {
 
 // Gather of the pair forces (detail::gather_one), damping, leapfrog update and the new polygon
 // outline, particle by particle: one pass, so a step needs only the barrier after the pair loop.
-void integrate_kernel(World& w, IntegrateStats& stats) {
+constexpr long long kIntegrateChunk = 256;
+
+void integrate_kernel(World& w, IntegrateStats& stats, std::vector<double>& chunk_kinetic_energy) {
   const long long n = static_cast<long long>(w.size());
   const double dt = w.dt, alpha = w.material.damping;
   IntegrateStats local;
   // Dynamic chunks: a thread that the OS has descheduled (a loaded machine) does not hold up the
   // step; every particle is independent, so the state is the same whatever thread did the work.
-#pragma omp for schedule(dynamic, 256) nowait
-  for (long long ii = 0; ii < n; ++ii) {
-    const std::size_t i = static_cast<std::size_t>(ii);
-    detail::gather_one(w, i);
-    const std::uint8_t frozen = w.frozen[i];
-    double vx = w.vx[i], vy = w.vy[i], om = w.omega[i];
-    if (frozen & kFrozenTranslation) {
-      vx = vy = 0;
-    } else {
-      const double inv_m = 1.0 / w.mass[i];
-      vx += damped(w.fx[i], vx, alpha) * inv_m * dt;
-      vy += damped(w.fy[i], vy, alpha) * inv_m * dt;
-      w.x[i] += vx * dt;
-      w.y[i] += vy * dt;
+  // The kinetic energy is summed per chunk into a fixed slot and the slots added in order after
+  // the loop, so it too is bit-identical for any thread count (it goes into histories).
+  const long long chunks = (n + kIntegrateChunk - 1) / kIntegrateChunk;
+#pragma omp for schedule(dynamic, 1) nowait
+  for (long long c = 0; c < chunks; ++c) {
+    double chunk_kinetic = 0;
+    for (long long ii = c * kIntegrateChunk; ii < std::min(n, (c + 1) * kIntegrateChunk); ++ii) {
+      const std::size_t i = static_cast<std::size_t>(ii);
+      detail::gather_one(w, i);
+      const std::uint8_t frozen = w.frozen[i];
+      double vx = w.vx[i], vy = w.vy[i], om = w.omega[i];
+      if (frozen & kFrozenTranslation) {
+        vx = vy = 0;
+      } else {
+        const double inv_m = 1.0 / w.mass[i];
+        vx += damped(w.fx[i], vx, alpha) * inv_m * dt;
+        vy += damped(w.fy[i], vy, alpha) * inv_m * dt;
+        w.x[i] += vx * dt;
+        w.y[i] += vy * dt;
+      }
+      if (frozen & kFrozenRotation) {
+        om = 0;
+      } else {
+        om += damped(w.torque[i], om, alpha) / w.inertia[i] * dt;
+        w.angle[i] += om * dt;
+        w.rotation[i] += om * dt;
+      }
+      w.vx[i] = vx;
+      w.vy[i] = vy;
+      w.omega[i] = om;
+      if (!w.all_disks) detail::outline_one(w, i);
+      const double v2 = vx * vx + vy * vy;
+      chunk_kinetic += 0.5 * (w.mass[i] * v2 + w.inertia[i] * om * om);
+      const double ratio2 = v2 * dt * dt / (w.radius[i] * w.radius[i]);  // (|v| dt / r)^2
+      if (!(ratio2 <= local.max_disp_ratio)) {  // also catches NaN
+        local.max_disp_ratio = std::isnan(ratio2) ? INFINITY : ratio2;
+        local.worst = ii;
+      }
+      const double ddx = w.x[i] - w.neighbours.reference_x[i], ddy = w.y[i] - w.neighbours.reference_y[i];
+      local.max_drift2 = std::max(local.max_drift2, ddx * ddx + ddy * ddy);
     }
-    if (frozen & kFrozenRotation) {
-      om = 0;
-    } else {
-      om += damped(w.torque[i], om, alpha) / w.inertia[i] * dt;
-      w.angle[i] += om * dt;
-      w.rotation[i] += om * dt;
-    }
-    w.vx[i] = vx;
-    w.vy[i] = vy;
-    w.omega[i] = om;
-    if (!w.all_disks) detail::outline_one(w, i);
-    const double v2 = vx * vx + vy * vy;
-    local.kinetic += 0.5 * (w.mass[i] * v2 + w.inertia[i] * om * om);
-    const double ratio2 = v2 * dt * dt / (w.radius[i] * w.radius[i]);  // (|v| dt / r)^2
-    if (!(ratio2 <= local.max_disp_ratio)) {  // also catches NaN
-      local.max_disp_ratio = std::isnan(ratio2) ? INFINITY : ratio2;
-      local.worst = ii;
-    }
-    const double ddx = w.x[i] - w.neighbours.reference_x[i], ddy = w.y[i] - w.neighbours.reference_y[i];
-    local.max_drift2 = std::max(local.max_drift2, ddx * ddx + ddy * ddy);
+    chunk_kinetic_energy[static_cast<std::size_t>(c)] = chunk_kinetic;
   }
   local.max_disp_ratio = std::sqrt(local.max_disp_ratio);
 #pragma omp critical(biax_dem_integrate_stats)
   {
-    stats.kinetic += local.kinetic;
     if (local.max_disp_ratio > stats.max_disp_ratio || (local.max_disp_ratio == stats.max_disp_ratio && local.worst >= 0 &&
                                                          (stats.worst < 0 || local.worst < stats.worst))) {
       stats.max_disp_ratio = local.max_disp_ratio;
@@ -115,6 +123,7 @@ StepSummary step(World& w, long long steps) {
   const int threads = detail::thread_count(w);
   double max_ratio = 0;
   IntegrateStats stats;
+  std::vector<double> chunk_kinetic((w.size() + kIntegrateChunk - 1) / kIntegrateChunk, 0.0);  // once per call
   detail::outlines_kernel(w);  // the integrate pass keeps them current from here on
   for (long long k = 0; k < steps; ++k) {
     if (w.options.time_step == 0 && w.step > 0 && w.step % w.options.time_step_update_interval == 0)
@@ -129,8 +138,9 @@ StepSummary step(World& w, long long steps) {
 #pragma omp single nowait
       detail::wall_contacts(w, true, max_ratio);
       detail::pair_kernel(w, true, max_ratio);
-      integrate_kernel(w, stats);
+      integrate_kernel(w, stats, chunk_kinetic);
     }
+    for (double e : chunk_kinetic) stats.kinetic += e;
     move_walls(w);
     w.max_overlap_ratio = max_ratio;
     w.time += w.dt;

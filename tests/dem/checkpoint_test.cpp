@@ -71,9 +71,9 @@ TEST(Checkpoint, ResumedRunIsBitIdenticalToAnUninterruptedOne) {
 TEST(Checkpoint, ResultsDoNotDependOnTheThreadCount) {
   // The force reduction is a gather in a fixed order, so 1 and 2 threads agree to the bit.
   World a = sheared_mixture(1), b = sheared_mixture(2);
-  step(a, 300);
-  step(b, 300);
+  const StepSummary sa = step(a, 300), sb = step(b, 300);
   EXPECT_TRUE(same_bits(a.x, b.x));
+  EXPECT_EQ(std::memcmp(&sa.kinetic_energy, &sb.kinetic_energy, sizeof(double)), 0);  // summed in fixed chunks
   EXPECT_TRUE(same_bits(a.omega, b.omega));
 }
 
