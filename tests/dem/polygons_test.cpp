@@ -139,6 +139,40 @@ TEST(Friction, DiskOnInclineSticksBelowAndSlidesAboveTheFrictionAngle) {
   }
 }
 
+TEST(Friction, ParticleParticleFrictionHoldsAndSlidesWithEitherPairOrder) {
+  // A non-rotating disk on the flat top face of a frozen large square, gravity tilted by theta:
+  // particle-particle Coulomb friction mu_p holds it below atan(mu_p) and lets it slide with
+  // a = g (sin - mu_p cos) above. Both index orders, since the pair's normal runs from the lower
+  // index to the higher one and the shear sign must not depend on it.
+  const double r = 0.004, big = 0.05, mu = 0.3;
+  for (bool disk_first : {true, false})
+    for (double theta_deg : {12.0, 25.0}) {
+      const double th = theta_deg * M_PI / 180;
+      WorldSetup s;
+      s.material = bare_material();
+      s.material.friction_particle = mu;
+      s.options.gravity = {kG * std::sin(th), -kG * std::cos(th)};
+      s.shapes = {make_disk(r), make_regular_polygon(4, big)};
+      const double m = s.material.density * s.material.thickness * M_PI * r * r;
+      const double d0 = rest_overlap(s.material, r * big / (r + big), m * kG * std::cos(th));
+      const ParticleSpec disk = at(0, 0, big + r - d0), block = at(1, 0, 0, face_down_angle(4, 3));
+      s.particles = disk_first ? std::vector<ParticleSpec>{disk, block} : std::vector<ParticleSpec>{block, disk};
+      World w = make_world(s);
+      const std::size_t id = disk_first ? 0 : 1, ib = 1 - id;
+      w.frozen[ib] = kFrozenTranslation | kFrozenRotation;
+      w.frozen[id] = kFrozenRotation;
+      ASSERT_EQ(step(w, static_cast<long long>(0.05 / w.dt)).status, StepStatus::Ok);
+      const double t = w.time;
+      if (std::tan(th) < mu) {
+        EXPECT_LT(std::abs(w.x[id]), 1e-6) << disk_first << " " << theta_deg;
+      } else {
+        const double a = kG * (std::sin(th) - mu * std::cos(th));
+        EXPECT_NEAR(w.vx[id] / (a * t), 1.0, 0.01) << disk_first << " " << theta_deg;
+      }
+      EXPECT_EQ(w.x[ib], 0.0);  // the frozen block did not move
+    }
+}
+
 TEST(Friction, SquareBlockSlidingOnAWallStopsAtTheCoulombDistance) {
   // A square block launched at v0 along a frictional floor decelerates at mu g and stops after
   // v0^2 / (2 mu g), while its two-point face contact keeps it from rocking over.
