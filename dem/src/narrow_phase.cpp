@@ -13,20 +13,51 @@ struct Separation {
 
 // Largest separation of B from the faces of A: max over faces i of min over vertices j of
 // n_i . (b_j - a_i) (Box2D b2FindMaxSeparation). Positive: a separating axis exists.
-Separation max_separation(const PolygonView& a, const PolygonView& b) {
-  Separation best{-DBL_MAX, 0};
+// Only faces of A that face B's centroid (n_i . d > 0, d = c_B - c_A) are tried: a face turned
+// away from B has B's vertices deep on its inner side, so its separation is about minus A's
+// width and never the largest while the overlap is shallower than the inscribed radius.
+// The separation of B from A's face i is s_i = n_i.d - h_i - support_B(-n_i), with d = c_B - c_A,
+// h_i the distance of the face from A's centroid and support_B >= r_B (B's inscribed radius about
+// its centroid). So U_i = n_i.d - h_i - r_B bounds s_i from above at the cost of one dot product.
+// The face of largest U is evaluated exactly first, then only faces whose U exceeds the best exact
+// separation so far: the exact maximum, usually after one face (in a face-face
+// contact of a dense packing the neighbouring faces' bounds are ~ -(r_A + r_B) / 2, far below).
+// Faces turned away from B (n_i.d <= 0) are skipped: their separation is about minus A's width.
+[[gnu::always_inline]] inline Separation max_separation(const PolygonView& a, const PolygonView& b, Vec2 d) {
+  constexpr int kBuffer = 256;  // make_world allows at most 255 corners
+  double bound[kBuffer], offset[kBuffer];
+  int face[kBuffer];
+  int nf = 0, top = 0;
   for (int i = 0; i < a.count; ++i) {
-    const Vec2 n = a.normals[i], v = a.vertices[i];
-    double s = DBL_MAX;
-    for (int j = 0; j < b.count; ++j) s = std::min(s, dot(n, b.vertices[j] - v));
-    if (s > best.distance) best = {s, i};
-    if (s > 0) return best;  // separating axis found: no contact
+    const Vec2 n = a.normals[i];
+    const double nd = n.x * d.x + n.y * d.y;
+    if (nd <= 0) continue;
+    const double off = n.x * a.vertices[i].x + n.y * a.vertices[i].y;
+    offset[nf] = off;
+    bound[nf] = nd - (off - dot(n, a.centroid)) - b.inscribed_radius;
+    if (nf == 0 || bound[nf] > bound[top]) top = nf;
+    face[nf++] = i;
   }
+  Separation best{-DBL_MAX, 0};
+  auto evaluate = [&](int k) {
+    const Vec2 n = a.normals[face[k]];
+    double sep = DBL_MAX;
+    for (int j = 0; j < b.count; ++j) sep = std::min(sep, n.x * b.vertices[j].x + n.y * b.vertices[j].y);
+    sep -= offset[k];
+    if (sep > best.distance) best = {sep, face[k]};
+    return sep > 0;  // separating axis found: no contact
+  };
+  if (nf == 0) return best;
+  // The face with the largest bound first (usually the answer), then any other whose bound can
+  // still beat the best exact separation.
+  if (evaluate(top)) return best;
+  for (int k = 0; k < nf; ++k)
+    if (k != top && bound[k] > best.distance && evaluate(k)) return best;
   return best;
 }
 
 // Clips segment (p[0], p[1]) to the half-plane dot(dir, p) <= offset (Sutherland–Hodgman).
-void clip(Vec2 p[2], Vec2 dir, double offset) {
+[[gnu::always_inline]] inline void clip(Vec2 p[2], Vec2 dir, double offset) {
   const double d0 = dot(dir, p[0]) - offset, d1 = dot(dir, p[1]) - offset;
   if (d0 > 0 && d1 <= 0) p[0] = p[0] + (d0 / (d0 - d1)) * (p[1] - p[0]);
   else if (d1 > 0 && d0 <= 0) p[1] = p[1] + (d1 / (d1 - d0)) * (p[0] - p[1]);
@@ -91,10 +122,11 @@ Manifold collide_disk_polygon(Vec2 c, double r, const PolygonView& b) {
 
 Manifold collide_polygons(const PolygonView& a, const PolygonView& b, double tolerance) {
   Manifold m;
-  const Separation sa = max_separation(a, b);
-  if (sa.distance > 0) return m;
-  const Separation sb = max_separation(b, a);
-  if (sb.distance > 0) return m;
+  const Vec2 d = b.centroid - a.centroid;
+  const Separation sa = max_separation(a, b, d);
+  if (sa.distance > 0 || sa.distance == -DBL_MAX) return m;
+  const Separation sb = max_separation(b, a, -d);
+  if (sb.distance > 0 || sb.distance == -DBL_MAX) return m;
   const bool flip = sb.distance > sa.distance + tolerance;
   const PolygonView& ref = flip ? b : a;
   const PolygonView& inc = flip ? a : b;
