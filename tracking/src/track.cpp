@@ -181,6 +181,7 @@ nlohmann::json TrackSummary::to_json() const {
   nlohmann::json j;
   j["frames_spec"] = frames_spec;
   j["frames"] = frames;
+  j["frame_size_px"] = {frame_size.width, frame_size.height};
   j["features"] = features;
   j["frame_numbers"] = frame_numbers;
   j["features_per_frame"] = features_per_frame;
@@ -229,7 +230,30 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
 
   const DetectOptions detect = options.detect;
   const DotOptions dots = options.dots;
-  FrameProcessor processor = [geometry_future, detect, dots](const DecodedFrame& frame) {
+  // Frames to keep for the overlays: known up front for image sequences; for a video the first
+  // and whichever is the last (the highest index seen so far is kept).
+  std::set<long long> keep;
+  if (options.write_overlays) {
+    for (double f : options.overlay_frames) keep.insert(static_cast<long long>(f));
+    if (options.overlay_frames.empty()) {
+      keep.insert(frames.frame_number(0));
+      if (frames.random_access()) keep.insert(frames.frame_number(frames.size() - 1));
+    }
+  }
+  const bool keep_last_seen = options.write_overlays && !frames.random_access() && options.overlay_frames.empty();
+  std::mutex keep_mutex;
+  long long last_seen_index = -1, last_seen_frame = 0;
+  FrameProcessor processor = [&, geometry_future, detect, dots](const DecodedFrame& frame) {
+    if (keep.count(frame.frame) || keep_last_seen) {
+      std::lock_guard<std::mutex> lock(keep_mutex);
+      if (keep.count(frame.frame)) result.kept_frames[frame.frame] = frame.image;
+      if (keep_last_seen && static_cast<long long>(frame.index) > last_seen_index) {
+        if (last_seen_index >= 0 && !keep.count(last_seen_frame)) result.kept_frames.erase(last_seen_frame);
+        last_seen_index = static_cast<long long>(frame.index);
+        last_seen_frame = frame.frame;
+        result.kept_frames[frame.frame] = frame.image;
+      }
+    }
     const StickerGeometry& geometry = geometry_future.get();  // rethrows an estimation error
     FrameOutput out;
     const auto t0 = Clock::now();
@@ -259,6 +283,7 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
   summary.seconds.frames_wall = per_frame.wall_seconds;
   summary.frames = static_cast<long long>(per_frame.frames.size());
   summary.frame_numbers = per_frame.frames;
+  summary.frame_size = frames.frame_size();
   if (summary.frames == 0) throw Error(frames.spec() + ": expected frames, none could be read");
 
   for (std::size_t k = 0; k < per_frame.frames.size(); ++k) {
@@ -347,6 +372,7 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
   std::set<long long> wanted;
   std::unique_ptr<FrameSource> source;
   if (options.write_overlays && !summary.frame_numbers.empty()) {
+    const cv::Size frame_size = summary.frame_size;
     ensure_directory(overlay_dir);
     if (options.overlay_frames.empty()) {
       wanted = {summary.frame_numbers.front(), summary.frame_numbers.back()};
@@ -359,26 +385,42 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
         spdlog::warn("{}", w);
         summary.warnings.push_back(w);
       }
-    source = std::make_unique<FrameSource>(summary.frames_spec);
     auto annotate = [&, overlay_dir](const DecodedFrame& frame) {
       write_image_atomic(overlay_dir / ("frame_" + std::to_string(frame.frame) + "_annotated.jpg"),
                          draw_annotated_frame(frame.image, result.trajectories, frame.frame, options.overlay));
     };
-    if (source->random_access()) {
-      for (std::size_t i = 0; i < summary.frame_numbers.size(); ++i)
-        if (wanted.count(summary.frame_numbers[i])) jobs.push_back([&, annotate, i] { annotate(source->read(i)); });
-    } else {
-      jobs.push_back([&, annotate] {
+    std::set<long long> to_decode;
+    for (long long f : wanted) {
+      auto kept = result.kept_frames.find(f);
+      if (kept == result.kept_frames.end()) {
+        to_decode.insert(f);
+        continue;
+      }
+      jobs.push_back([&, annotate, f] {
         DecodedFrame frame;
-        std::size_t seen = 0;
-        while (seen < wanted.size() && source->next(frame))
-          if (wanted.count(frame.frame)) annotate(frame), ++seen;
+        frame.frame = f;
+        frame.image = result.kept_frames.at(f);
+        annotate(frame);
       });
     }
-    jobs.push_back([&, overlay_dir] {
+    if (!to_decode.empty()) source = std::make_unique<FrameSource>(summary.frames_spec);
+    if (to_decode.empty()) {
+      // every overlay frame was kept
+    } else if (source->random_access()) {
+      for (std::size_t i = 0; i < summary.frame_numbers.size(); ++i)
+        if (to_decode.count(summary.frame_numbers[i])) jobs.push_back([&source, annotate, i] { annotate(source->read(i)); });
+    } else {
+      jobs.push_back([&source, annotate, to_decode] {  // by value: the jobs run after this block
+        DecodedFrame frame;
+        std::size_t seen = 0;
+        while (seen < to_decode.size() && source->next(frame))
+          if (to_decode.count(frame.frame)) annotate(frame), ++seen;
+      });
+    }
+    jobs.push_back([&, overlay_dir, frame_size] {
       const long long last = summary.frame_numbers.back();
       write_image_atomic(overlay_dir / ("rotation_map_frame_" + std::to_string(last) + ".png"),
-                         draw_rotation_map(source->frame_size(), result.trajectories, last, options.overlay));
+                         draw_rotation_map(frame_size, result.trajectories, last, options.overlay));
     });
     jobs.push_back([&, overlay_dir] {
       // r_m against eps_s when the load log has it for every tracked frame, else against frame.

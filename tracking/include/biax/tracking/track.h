@@ -17,6 +17,7 @@
 // frame number is listed in the summary); a sequence in which no frame has a sticker is an error.
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -79,6 +80,7 @@ struct TrackSummary {
   long long frames = 0;
   long long features = 0;
   std::vector<long long> frame_numbers;
+  cv::Size frame_size;
   std::vector<long long> features_per_frame;
   std::vector<long long> frames_without_stickers;
   long long features_with_angle = 0;
@@ -103,6 +105,9 @@ struct TrackResult {
   std::vector<TrackedFeature> trajectories;  // same rows with particle and theta
   std::vector<FrameKinematics> kinematics;
   TrackSummary summary;
+  // Decoded frames kept for the overlays (the wanted frames; for a video, the last one seen),
+  // so writing the overlays does not decode them again. Shared buffers, no copies.
+  std::map<long long, cv::Mat> kept_frames;
 };
 
 using TrackProgress = std::function<void(std::size_t done, std::size_t total)>;
