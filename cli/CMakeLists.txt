@@ -4,3 +4,4 @@ file(GLOB BIAX_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_c
 add_executable(biax main.cpp ${BIAX_COMMAND_SOURCES})
 target_link_libraries(biax PRIVATE biax_common biax_tracking biax_dem biax_calibrate CLI11::CLI11 OpenMP::OpenMP_CXX)
 set_target_properties(biax PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_compile_definitions(biax PRIVATE BIAX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # biax demo finds sample_frames/

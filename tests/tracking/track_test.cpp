@@ -175,6 +175,33 @@ TEST_F(TrackEndToEnd, TrajectoriesMatchTheTruth) {
   EXPECT_EQ(read_trajectories_csv(out / "trajectories.csv").size(), result.trajectories.size());
 }
 
+TEST_F(TrackEndToEnd, AFrameWithoutStickersIsAWarningAndMemoryBridgesIt) {
+  // Frame 13 replaced by a blank (uniform grey) frame of the same size: every rod is missing
+  // for one frame. With link.memory = 2 each rod keeps its id across the gap.
+  const fs::path frames = dir_ / "with_blank";
+  fs::create_directories(frames);
+  for (const auto& e : fs::directory_iterator(dir_ / "frames"))
+    if (e.path().extension() == ".png") fs::copy_file(e.path(), frames / e.path().filename(), fs::copy_options::overwrite_existing);
+  const cv::Mat first = cv::imread((frames / "frame_00010.png").string());
+  cv::imwrite((frames / "frame_00013.png").string(), cv::Mat(first.size(), CV_8UC3, cv::Scalar(120, 120, 120)));
+  FrameSource source(frames.string());
+  TrackOptions options;
+  options.write_overlays = false;
+  const TrackResult result = track_frames(source, options);
+  ASSERT_EQ(result.summary.frames_without_stickers, std::vector<long long>{13});
+  EXPECT_FALSE(result.summary.warnings.empty());
+  const auto truth = read_trajectories_csv(dir_ / "groundtruth.csv");
+  std::set<long long> rods;
+  for (const auto& t : truth) rods.insert(t.particle);
+  EXPECT_EQ(result.summary.tracks, static_cast<long long>(rods.size()));
+  EXPECT_GT(result.summary.link.memory_links, 0);
+  // The kinematics list the empty frame with no tracked rows.
+  ASSERT_EQ(result.kinematics.size(), 6u);
+  EXPECT_EQ(result.kinematics[3].frame, 13);
+  EXPECT_EQ(result.kinematics[3].tracked, 0);
+  EXPECT_GT(result.kinematics[4].tracked, 0);
+}
+
 // ---------- CLI on bad input ----------
 
 struct RunResult {
