@@ -351,6 +351,32 @@ TEST(Link, BootstrapLinksALargeStrainInTheFirstStep) {
   EXPECT_GT(s.tracks, n * n);  // without it the edge rows of the first step do not link
 }
 
+TEST(Link, BootstrapFindsADriftLargerThanTheSearchRange) {
+  // A random packing (jittered lattice, spacing 20 px) shifted rigidly by (14, -9) px per frame:
+  // 16.6 px > the 6 px search range, so zero motion links nothing. The drift estimate (mode of
+  // the displacements) finds the shift.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> jitter(-5, 5);
+  const int n = 15;
+  std::vector<double> x(n * n), y(n * n);
+  for (int i = 0; i < n * n; ++i) x[i] = 20.0 * (i % n) + jitter(rng), y[i] = 20.0 * (i / n) + jitter(rng);
+  std::vector<LinkPoint> pts;
+  std::vector<int> truth;
+  for (int f = 0; f < 4; ++f)
+    for (int i = 0; i < n * n; ++i) {
+      pts.push_back({f, x[i] + 14.0 * f, y[i] - 9.0 * f});
+      truth.push_back(i);
+    }
+  LinkOptions o;
+  o.search_range_px = 6;
+  LinkSummary s;
+  expect_ids_match_truth(link_positions(pts, o, &s), truth);
+  EXPECT_EQ(s.tracks, n * n);
+  o.bootstrap = false;  // zero motion: only chance links to a neighbour's new position
+  link_positions(pts, o, &s);
+  EXPECT_GT(s.tracks, 2 * n * n);
+}
+
 TEST(Link, FatalInputs) {
   std::vector<LinkPoint> pts = {{0, 0, 0}, {1, 0.5, 0}};
   LinkOptions o;

@@ -97,6 +97,44 @@ struct DisjointSets {
 
 constexpr int kMaxBootstrapPasses = 8;
 
+// Mode of the displacements from the live tracks' last positions to this frame's points within
+// `window` px: a 2D histogram with bins of search_range / 2, then the mean of the displacements
+// within search_range / 2 of the winning bin's centre. False when there are no pairs. (Per frame
+// number: the displacement is divided by the frame gap of each track.)
+bool estimate_drift(const std::vector<Track>& tracks, const std::vector<int>& live,
+                    const std::vector<double>& px, const std::vector<double>& py, double window,
+                    double search_range, long long frame, double* vx, double* vy) {
+  const double bin = 0.5 * search_range;
+  const int half = static_cast<int>(std::ceil(window / bin));
+  const int side = 2 * half + 1;
+  std::vector<int> votes(static_cast<std::size_t>(side) * side, 0);
+  const PointGrid grid(px, py, window);
+  std::vector<std::pair<double, double>> pairs;
+  for (int t : live) {
+    const Track& tr = tracks[t];
+    if (tr.has_velocity) continue;
+    const double dt = static_cast<double>(frame - tr.last_frame);
+    grid.for_each_near(tr.x, tr.y, [&](int j) {
+      const double dx = px[j] - tr.x, dy = py[j] - tr.y;
+      if (dx * dx + dy * dy > window * window) return;
+      pairs.push_back({dx / dt, dy / dt});
+      const int i = static_cast<int>(std::lround(dx / bin)) + half, k = static_cast<int>(std::lround(dy / bin)) + half;
+      if (i >= 0 && i < side && k >= 0 && k < side) ++votes[static_cast<std::size_t>(k) * side + i];
+    });
+  }
+  if (pairs.empty()) return false;
+  const auto best = std::max_element(votes.begin(), votes.end()) - votes.begin();
+  const double cx = (best % side - half) * bin, cy = (best / side - half) * bin;
+  double sx = 0, sy = 0;
+  int n = 0;
+  for (const auto& [dx, dy] : pairs)
+    if (std::abs(dx - cx) <= bin && std::abs(dy - cy) <= bin) sx += dx, sy += dy, ++n;
+  if (n == 0) return false;
+  *vx = sx / n;
+  *vy = sy / n;
+  return true;
+}
+
 // One frame step: candidate bonds from the predictions (tx, ty) to the points (px, py), split
 // into subnetworks, each solved for the least total squared displacement. Returns the matched
 // point per track (-1: none). Subnet counts go to `stats`, and the number of bonds to
@@ -342,6 +380,33 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
         return std::count_if(m.begin(), m.end(), [](int j) { return j >= 0; });
       };
       long long best_links = count_links(match);
+      // Few links: maybe a common drift larger than the search range. Estimate it as the mode
+      // of all track -> point displacements within neighbour_radius (a sharp peak: every track
+      // votes for the same vector, while neighbour offsets spread over all directions), then
+      // re-link the velocity-less tracks with it.
+      if (best_links * 2 < n_tracks - with_own_velocity && n_points > 0) {
+        double drift_x = 0, drift_y = 0;
+        if (estimate_drift(tracks, live, px, py, neighbour_radius, R, frame, &drift_x, &drift_y)) {
+          std::vector<double> sx = tx, sy = ty;
+          for (int k = 0; k < n_tracks; ++k) {
+            const Track& tr = tracks[live[k]];
+            if (tr.has_velocity) continue;
+            tx[k] = tr.x + drift_x;
+            ty[k] = tr.y + drift_y;
+          }
+          LinkSummary stats;
+          std::vector<int> again = solve_step(tx, ty, px, py, options, frame, &stats);
+          if (count_links(again) > best_links) {
+            best_links = count_links(again);
+            match = std::move(again);
+            pass_stats = stats;
+            ++summary.bootstrap_passes;
+          } else {
+            tx = sx;
+            ty = sy;
+          }
+        }
+      }
       for (int pass = 0; pass < kMaxBootstrapPasses; ++pass) {
         std::vector<char> provisional = known;
         for (int k = 0; k < n_tracks; ++k) {

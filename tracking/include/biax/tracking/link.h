@@ -26,7 +26,10 @@
 // just got; repeated (at most 8 passes) while more tracks link. In a smooth deformation field
 // this grows the linked region outwards from where displacements are small, so even the first
 // step may have displacements several times the search range away from the "still" region, as
-// long as neighbours within neighbour_radius_px move alike to within the search range.
+// long as neighbours within neighbour_radius_px move alike to within the search range. If the
+// first pass links fewer than half of those tracks, a common drift is estimated first (the mode
+// of all track-to-point displacements within neighbour_radius_px) and tried as the prediction,
+// so a rigid shift of the whole picture up to neighbour_radius_px links too.
 //
 // Frames and memory: the linker steps through the frame numbers present (in `points`, or the
 // caller's list of all frames, which may include frames with no points); numbering may start
