@@ -104,8 +104,10 @@ TEST(Kinematics, MeansRatioAndLoadJoin) {
   const auto dir = std::filesystem::temp_directory_path() / "biax_rotation_test";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  std::ofstream(dir / "loads.csv") << "frame,eps_1,eps_s\n1,0.01,0.02\n0,0,0\n";
+  // Rows with frame -1 are load-log entries between photographs: skipped, even repeated.
+  std::ofstream(dir / "loads.csv") << "frame,eps_1,eps_s\n-1,0.005,0.01\n1,0.01,0.02\n0,0,0\n-1,0.015,0.03\n";
   const LoadLog log = read_load_log(dir / "loads.csv");
+  EXPECT_EQ(log.frames, (std::vector<long long>{0, 1}));
   write_rotation_csv(dir / "rotation.csv", k, &log);
   const CsvTable t = read_csv(dir / "rotation.csv");
   ASSERT_EQ(t.size(), 3u);

@@ -72,6 +72,7 @@ LoadLog read_load_log(const std::filesystem::path& path) {
     }
   std::vector<std::pair<long long, std::vector<double>>> rows;
   for (std::size_t i = 0; i < t.size(); ++i) {
+    if (t.integer(i, c_frame) < 0) continue;  // a load-log entry between photographs
     std::vector<double> v;
     for (std::size_t j : cols) v.push_back(t.number(i, j));
     rows.push_back({t.integer(i, c_frame), std::move(v)});

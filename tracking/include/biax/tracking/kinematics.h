@@ -39,7 +39,9 @@ struct LoadLog {
   int column(const std::string& name) const;
 };
 
-// Reads a load log: a `frame` integer column (no duplicates) and numeric columns.
+// Reads a load log: a `frame` integer column (no duplicates among frames >= 0) and numeric
+// columns. Rows with frame < 0 (-1: load-log entries between photographs, as calibrate's
+// experiment folders have) have no image to join and are skipped.
 LoadLog read_load_log(const std::filesystem::path& path);
 
 // rotation.csv: frame, features, tracked, tracked_small, tracked_big, r_m, r_m_small, r_m_big,
