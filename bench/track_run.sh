@@ -3,7 +3,7 @@
 # on the same number of workers. Prints the median of RUNS runs of each, frames/s and the ratio
 # (issue 2 asks: whole run <= 2 x decode-only, >= 10 frames/s on 2048 x 2048 JPEG frames).
 #
-#   bench/track_run.sh [FRAMES ...]      default: sample_frames/circles sample_frames/hexagons
+#   bench/track_run.sh [FRAMES ...]      default: every sequence in sample_frames/ (disks, hexagons)
 #   env: BIAX (binary, default build/biax), RUNS (3), THREADS (2), OUT (scratch dir)
 #
 # The whole run includes decoding, detection, dots, linking, rotations and writing every output
@@ -15,7 +15,7 @@ BIAX="${BIAX:-$root/build/biax}"
 RUNS="${RUNS:-3}"
 THREADS="${THREADS:-2}"
 OUT="${OUT:-$(mktemp -d /tmp/biax_track_run.XXXXXX)}"
-if [ "$#" -eq 0 ]; then set -- "$root/sample_frames/circles" "$root/sample_frames/hexagons"; fi
+if [ "$#" -eq 0 ]; then set -- $(find "$root/sample_frames" -mindepth 1 -maxdepth 1 -type d | sort); fi
 
 now() { date +%s.%N; }
 median() { sort -g | awk '{ v[NR] = $1 } END { if (NR % 2) print v[(NR + 1) / 2]; else print (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
