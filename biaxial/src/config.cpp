@@ -51,6 +51,8 @@ void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
   s.add("numerics.time_step_safety", &c.time_step_safety, "-", "fraction of the stable time step used")
       .range(0, 1, false, true);
   s.add("numerics.threads", &c.threads, "-", "OpenMP threads; 0 = all cores").non_negative();
+  s.add("numerics.max_overlap_ratio", &c.max_overlap_ratio, "-",
+        "overlap / smaller inscribed radius at which the run stops as unstable").range(0, 1, false, true);
 
   s.add("output.history_interval", &c.history_interval, "-", "eps_s between rows of history.csv").positive();
   s.add("output.snapshot_strains", &c.snapshot_strains, "-", "eps_s values of the snapshots (VTK and state files)")

@@ -109,6 +109,7 @@ dem::World make_loose_sample(const BiaxialConfig& c, SampleInfo& info) {
   setup.options.time_step = c.time_step;
   setup.options.time_step_safety = c.time_step_safety;
   setup.options.threads = c.threads;
+  setup.options.max_overlap_ratio = c.max_overlap_ratio;
   return dem::make_world(setup);
 }
 

@@ -50,6 +50,10 @@ struct BiaxialConfig {
   double time_step = 0;              // s; 0: automatic from the Hertz stiffness
   double time_step_safety = 0.8;     // fraction of the stable time step used
   int threads = 0;                   // 0: all cores
+  // Overlap / smaller inscribed radius at which a run is stopped as unstable. Hexagon force
+  // chains along the fixed walls reach 10 % at 200 kPa with G = 18 GPa (a real, if large,
+  // Hertz overlap), so the limit sits well above that and catches only genuine blow-ups.
+  double max_overlap_ratio = 0.3;
 
   // [output]
   double history_interval = 0.001;   // eps_s between history rows
