@@ -305,13 +305,15 @@ class Calibrator {
   Eigen::VectorXd solve_surrogate(const Eigen::VectorXd& around, IterationRecord& record) {
     // Bandwidth: wide enough that the quadratic's basis (p points) carries weight >= ~0.8, so
     // the fit is local around the estimate and far runs of the first design stop biasing it;
-    // never below 5 % in the parameter, so close confirming runs do not make it interpolate noise.
+    // but never below half the first design's step: DEM runs a few percent apart in G differ
+    // mostly by their chaotic noise, and a quadratic through close runs interpolates that noise
+    // into a curvature (and a sigma) that mean nothing.
     const int p = basis_size(n_, 2);
     std::vector<double> distances;
     for (const auto& d : design_) distances.push_back((d.u - around).norm());
     std::sort(distances.begin(), distances.end());
     const std::size_t k = std::min<std::size_t>(distances.size() - 1, static_cast<std::size_t>(p - 1));
-    const double bandwidth = std::max(0.05, 1.5 * distances[k]);
+    const double bandwidth = std::max(0.5 * std::log(o_.initial_spread), 1.5 * distances[k]);
     std::vector<Eigen::VectorXd> us, rs;
     for (const auto& d : design_) {
       us.push_back(d.u);
@@ -351,7 +353,14 @@ class Calibrator {
 
     // Covariance of u on the surrogate (J^T J)^-1, scaled by the residual variance and the
     // residuals' correlation along the grid.
-    const Eigen::VectorXd r = surrogate_.evaluate(u);
+    // The residual variance: the surrogate's residuals at u* average the runs' noise away, so
+    // the real run nearest u* (its own noise included) sets the scale when it is larger; the
+    // correlation factor is taken from the same residuals.
+    Eigen::VectorXd r = surrogate_.evaluate(u);
+    const DesignPoint* nearest = &design_.front();
+    for (const auto& d : design_)
+      if ((d.u - u).norm() < (nearest->u - u).norm()) nearest = &d;
+    if (nearest->residuals.squaredNorm() > r.squaredNorm()) r = nearest->residuals;
     const double dof = std::max(1, m - n_);
     const double variance_factor = std::max(r.squaredNorm() / dof, 1e-12) * correlation_factor(r);
     summary_.residual_scale = std::sqrt(variance_factor);
