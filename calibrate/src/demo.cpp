@@ -185,6 +185,10 @@ DemoSummary run_demo(const DemoOptions& o) {
   schema.apply_override("sample.seed=" + std::to_string(o.experiment_seed + (o.other_packing_seed ? 100 : 0)));
   schema.apply_override("calibration.max_runs=" + std::to_string(o.max_runs));
   schema.apply_override("output.frame_interval=0");
+  // G acts on the contraction and the mobilisation of strength (the first ~10 % of eps_s); past
+  // the peak the curves of a few hundred rods are dominated by the sample's chaotic fluctuations,
+  // which would only add noise to the fit. The validation compares the whole curves.
+  schema.apply_override("calibration.grid_end=0.10");
   schema.validate("demo");
   finish_calibration_setup(request.setup, "demo");
   request.experiments = {circles};

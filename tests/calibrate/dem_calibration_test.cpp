@@ -1,0 +1,81 @@
+// A real, reduced-size calibration: a DEM "experiment" (~220 disks, shear to eps_s = 8 %) at a
+// hidden G, turned into an experiment folder with the DEM's true rotations, then calibrated with
+// the same packing seed. The early part of the test (contraction, mobilisation of q/p) carries G;
+// what limits the recovery is the chaotic run-to-run noise of a 220-particle sample.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include <unistd.h>
+
+#include "biax/biaxial/protocol.h"
+#include "biax/calibrate/experiment.h"
+#include "biax/calibrate/setup.h"
+#include "biax/calibrate/workflow.h"
+#include "biax/common/atomic_file.h"
+
+namespace biax::calibrate {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::vector<std::string> kModel{"sample.box_width=0.1", "sample.box_height=0.1", "sample.seed=7",
+                                      "sample.generation_shear_modulus=26e9", "loading.final_shear_strain=0.08",
+                                      "output.cs_window_start=0.05", "output.cs_window_end=0.08",
+                                      "output.snapshot_strains=[]", "output.vtk=false", "output.figures=false"};
+constexpr double kHiddenG = 18e9;
+
+TEST(DemCalibration, RecoversHiddenShearModulusOnTheSamePacking) {
+  const fs::path root = fs::temp_directory_path() / ("biax_dem_calibration_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  // The laboratory.
+  biaxial::BiaxialConfig lab;
+  ConfigSchema lab_schema;
+  biaxial::bind_biaxial_config(lab_schema, lab);
+  for (const auto& s : kModel) lab_schema.apply_override(s);
+  lab_schema.apply_override("material.shear_modulus=18e9");
+  lab_schema.apply_override("output.frame_interval=0.005");
+  biaxial::RunOptions run;
+  run.out_dir = root / "lab";
+  run.progress = false;
+  run.config_toml = lab_schema.to_toml();
+  run.config_json = lab_schema.to_json();
+  (void)biaxial::run_biaxial(lab, run);
+  write_experiment_from_simulation(run.out_dir, root / "experiment", "quick_disks");
+
+  // The calibration, told nothing of G but its bounds.
+  CalibrateRequest request;
+  ConfigSchema schema;
+  bind_calibration_setup(schema, request.setup);
+  for (const auto& s : kModel) schema.apply_override(s);
+  schema.apply_override("output.frame_interval=0");
+  schema.apply_override("calibration.grid_end=0.08");
+  schema.apply_override("validation.cs_window_start=0.05");
+  schema.apply_override("validation.cs_window_end=0.08");
+  finish_calibration_setup(request.setup, "test");
+  request.experiments = {root / "experiment"};
+  request.setup_toml = schema.to_toml();
+  request.setup_json = schema.to_json();
+  request.out_dir = root / "calibration";
+  request.true_value = kHiddenG;
+  const CalibrationSummary summary = run_calibrate(request);
+  SCOPED_TRACE(summary.FullReport());
+  EXPECT_LE(summary.runs.size(), 12u);
+  const double G = summary.estimate.front(), sigma = summary.sigma.front();
+  std::printf("hidden G %.4g, calibrated %.4g +/- %.3g (%+.2f %%), %zu runs\n", kHiddenG, G, sigma,
+              100 * (G / kHiddenG - 1), summary.runs.size());
+  // Started a factor 1.8 away (10 GPa): it must close in on the truth, and say how well it knows it.
+  EXPECT_LT(std::abs(G / kHiddenG - 1), 0.10);
+  EXPECT_LT(std::abs(G - kHiddenG), 3 * sigma);
+  EXPECT_TRUE(fs::exists(request.out_dir / "report.html"));
+  EXPECT_TRUE(fs::exists(request.out_dir / "calibration.json"));
+
+  // Run again: every run comes from the store, nothing is recomputed.
+  const CalibrationSummary again = run_calibrate(request);
+  for (const auto& r : again.runs) EXPECT_TRUE(r.reused);
+  EXPECT_DOUBLE_EQ(again.estimate.front(), G);
+}
+
+}  // namespace
+}  // namespace biax::calibrate
