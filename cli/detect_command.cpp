@@ -151,6 +151,7 @@ biax::cli::CommandRegistration reg(15, [](CLI::App& app) {
   s.add("dots.min_separation_fraction", &o.min_separation_fraction, "-", "Smallest accepted dot separation / sticker radius").non_negative();
   s.add("dots.max_separation_fraction", &o.max_separation_fraction, "-", "Largest accepted dot separation / sticker radius").positive();
   s.add("dots.max_midpoint_offset_fraction", &o.max_midpoint_offset_fraction, "-", "Largest offset of the dots' midpoint from the centre / radius").positive();
+  s.add("dots.luma_centroid", &o.luma_centroid, "-", "Final dot position from luma (full resolution in JPEG) rather than chroma");
   s.add("dots.min_confidence", &o.min_confidence, "-", "Below this the angle is flagged (NaN)").range(0, 1);
   auto* sub = app.add_subcommand("detect",
                                  "Detect stickers and their dots in frames (no linking): a feature table with frame, x, y, r "

@@ -65,6 +65,43 @@ DotEstimate centroid(const cv::Mat& img, int colour, double cx, double cy, doubl
   return e;
 }
 
+// Luma (Rec. 601 weights, what JPEG stores at full resolution) centroid of the bright blob in
+// the disk (cx, cy, radius): both dots are brighter than the black sticker in luma (red ~89,
+// green ~123 vs ~26 here), and luma is not subsampled, unlike the chroma that tells the dots
+// apart. Weights: luma - (lo + fraction * (hi - lo)) with lo, hi the window's extremes.
+bool luma_centroid(const cv::Mat& img, double cx, double cy, double radius, const DotOptions& o, double& x_out,
+                   double& y_out) {
+  const Window w = window(img, cx, cy, radius);
+  const double r2 = radius * radius;
+  int lo = 1 << 30, hi = 0;
+  auto luma = [](const uchar* p) { return 114 * p[0] + 587 * p[1] + 299 * p[2]; };  // x1000
+  for (int y = w.y0; y <= w.y1; ++y) {
+    const uchar* row = img.ptr<uchar>(y);
+    const double dy2 = (y - cy) * (y - cy);
+    for (int x = w.x0; x <= w.x1; ++x) {
+      if ((x - cx) * (x - cx) + dy2 > r2) continue;
+      const int v = luma(row + 3 * x);
+      lo = std::min(lo, v), hi = std::max(hi, v);
+    }
+  }
+  if (hi - lo < 1000 * o.min_peak_chroma) return false;
+  const double t = lo + o.weight_threshold_fraction * (hi - lo);
+  double sw = 0, sx = 0, sy = 0;
+  for (int y = w.y0; y <= w.y1; ++y) {
+    const uchar* row = img.ptr<uchar>(y);
+    const double dy2 = (y - cy) * (y - cy);
+    for (int x = w.x0; x <= w.x1; ++x) {
+      if ((x - cx) * (x - cx) + dy2 > r2) continue;
+      const double v = luma(row + 3 * x) - t;
+      if (v <= 0) continue;
+      sw += v, sx += v * x, sy += v * y;
+    }
+  }
+  if (sw <= 0) return false;
+  x_out = sx / sw, y_out = sy / sw;
+  return true;
+}
+
 // Both dots of one sticker: one sweep over the sticker finds each colour's peak, the same
 // weights give a first centroid; then one pass in a window around each first estimate (the
 // sweep over the whole sticker can be pulled by stray chroma, noise or JPEG ringing).
@@ -105,6 +142,13 @@ void locate_dots(const cv::Mat& img, const Feature& f, const DotOptions& o, DotE
   if (green.found) {
     const DotEstimate e = centroid(img, 1, green.x, green.y, win, peak_g, o);
     if (e.found) green = e;
+  }
+  if (o.luma_centroid) {
+    // Final position from luma around the chroma estimate; a failure keeps the chroma one.
+    for (DotEstimate* d : {&red, &green}) {
+      double x, y;
+      if (d->found && luma_centroid(img, d->x, d->y, win, o, x, y) && std::hypot(x - d->x, y - d->y) < 0.15 * f.r) d->x = x, d->y = y;
+    }
   }
 }
 

@@ -34,8 +34,13 @@ struct DotOptions {
   double max_separation_fraction = 1.40;
   // The dots' midpoint may lie at most this fraction of the sticker radius from its centre.
   double max_midpoint_offset_fraction = 0.30;
-  // Below this confidence the angle is not reported (NaN, confidence 0).
-  double min_confidence = 0.2;
+  // Locate each dot finally by its luma centroid (full resolution in JPEG) in the window around
+  // the chroma estimate (4:2:0 JPEG halves the chroma resolution). false: chroma only.
+  bool luma_centroid = true;
+  // Below this confidence the angle is not reported (NaN, confidence 0). Measured on JPEG 70 +
+  // noise 5: the 0.25 % of stickers with confidence 0.05..0.2 (weak chroma after 4:2:0) had the
+  // same angle errors as the rest, so the default only drops clearly doubtful pairs.
+  double min_confidence = 0.05;
 
   void validate() const;  // throws biax::Error "dots.<field>: expected ..."
 };
