@@ -53,10 +53,11 @@ TEST(Dots, OrientationOnACleanRender) {
   int flagged;
   angle_errors(f, s.truth, rms, max, flagged);
   EXPECT_EQ(flagged, 0);
-  // Dot centroids from ~25-80 px of chroma each with 2-level noise: ~0.02 px each; over the
-  // 6-10 px separation that is ~0.2 deg; the clean target is 0.5 deg RMS.
-  EXPECT_LT(rms, 0.5);
-  EXPECT_LT(max, 1.5);
+  // Dot centroids from ~25-70 px each with 2-level noise: ~0.01 px each; over the 12-21 px
+  // separation that is ~0.05 deg (0.05 deg RMS measured on 2048 px frames); the clean
+  // target is 0.5 deg RMS.
+  EXPECT_LT(rms, 0.3);
+  EXPECT_LT(max, 1.0);
 }
 
 TEST(Dots, OrientationOnNoisyJpeg) {
@@ -69,10 +70,12 @@ TEST(Dots, OrientationOnNoisyJpeg) {
   double rms, max;
   int flagged;
   angle_errors(f, s.truth, rms, max, flagged);
-  EXPECT_LE(flagged, 1);
-  // 4:2:0 chroma subsampling halves the chroma resolution of 3-5 px dots; JPEG 70 quantises it:
-  // ~0.1-0.2 px per centroid, 1-2 deg; the target is 2 deg RMS.
-  EXPECT_LT(rms, 2.0);
+  EXPECT_EQ(flagged, 0);
+  // 4:2:0 chroma subsampling halves the chroma resolution of the 3-5 px dots, but the final
+  // centroid is taken in luma, stored at full resolution: noise 5 over a 60-100 level dot of
+  // 25-70 px gives ~0.03 px, i.e. ~0.2-0.3 deg (0.22 deg RMS measured on 2048 px frames); 0.8 deg
+  // leaves room for the scatter over 49 stickers; the target is 2 deg.
+  EXPECT_LT(rms, 0.8);
 }
 
 TEST(Dots, MissingDotIsFlaggedNotGuessed) {

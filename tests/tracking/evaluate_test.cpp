@@ -2,8 +2,14 @@
 #include "biax/tracking/evaluate.h"
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+#include <unistd.h>
 
 #include <gtest/gtest.h>
+
+#include "biax/common/atomic_file.h"
 
 namespace biax::tracking {
 namespace {
@@ -75,6 +81,23 @@ TEST(Evaluate, FeatureTableWithoutIds) {
   EXPECT_TRUE(std::isnan(r.orientation_rms_deg));
   EXPECT_TRUE(std::isnan(r.rm_last_deg));
   EXPECT_NE(r.brief_report().find("recall"), std::string::npos);
+}
+
+TEST(Evaluate, CliReportsAndRejectsBadInput) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("biax_evaluate_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  write_file_atomic(dir / "truth.csv", kTruth);
+  const std::string ok = std::string(BIAX_BINARY) + " evaluate " + (dir / "truth.csv").string() + " " +
+                         (dir / "truth.csv").string() + " --out " + (dir / "r.json").string() + " > /dev/null";
+  EXPECT_EQ(std::system(ok.c_str()), 0);
+  EXPECT_NE(read_file(dir / "r.json").find("\"recall\": 1.0"), std::string::npos);
+  write_file_atomic(dir / "bad.csv", "frame,y\n0,1\n");  // no x column
+  const std::string bad = std::string(BIAX_BINARY) + " evaluate " + (dir / "bad.csv").string() + " " +
+                          (dir / "truth.csv").string() + " --out " + (dir / "bad.json").string() + " 2> /dev/null";
+  EXPECT_NE(std::system(bad.c_str()), 0);
+  EXPECT_FALSE(fs::exists(dir / "bad.json"));
+  fs::remove_all(dir);
 }
 
 }  // namespace
