@@ -144,6 +144,10 @@ TEST(Detect, BadOptionsNameTheField) {
   EXPECT_NE(message(o).find("detect.candidates"), std::string::npos);
   StickerGeometry g{10, 5, 0};
   EXPECT_THROW(g.validate(), Error);
+  const StickerGeometry mm = geometry_from_mm(2048 / 350.0, 4.8, 8.0);
+  EXPECT_NEAR(mm.small_radius_px, sample_geometry().small_radius_px, 1e-9);
+  EXPECT_NEAR(mm.big_radius_px, sample_geometry().big_radius_px, 1e-9);
+  EXPECT_THROW(geometry_from_mm(0, 4.8, 8), Error);
   EXPECT_THROW(detect_stickers(cv::Mat(), 0, sample_geometry(), DetectOptions{}), Error);
 }
 

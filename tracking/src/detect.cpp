@@ -51,6 +51,17 @@ void StickerGeometry::validate() const {
   if (!(px_per_mm >= 0)) bad("geometry.px_per_mm", "a scale >= 0 (0 = unknown)");
 }
 
+StickerGeometry geometry_from_mm(double px_per_mm, double small_diameter_mm, double big_diameter_mm) {
+  if (!(px_per_mm > 0)) bad("geometry.px_per_mm", "a positive scale in px/mm");
+  if (!(small_diameter_mm > 0)) bad("geometry.small_sticker_diameter_mm", "a positive diameter in mm");
+  if (!(big_diameter_mm >= small_diameter_mm)) bad("geometry.big_sticker_diameter_mm", "a diameter >= the small one in mm");
+  StickerGeometry g;
+  g.small_radius_px = 0.5 * small_diameter_mm * px_per_mm;
+  g.big_radius_px = 0.5 * big_diameter_mm * px_per_mm;
+  g.px_per_mm = px_per_mm;
+  return g;
+}
+
 void sticker_gray(const cv::Mat& frame, cv::Mat& gray) {
   if (frame.empty()) throw Error("frame: expected a non-empty image");
   if (frame.depth() != CV_8U) throw Error("frame: expected an 8-bit image");

@@ -71,31 +71,33 @@ DotEstimate centroid(const cv::Mat& img, int colour, double cx, double cy, doubl
 // apart. Weights: luma - (lo + fraction * (hi - lo)) with lo, hi the window's extremes.
 bool luma_centroid(const cv::Mat& img, double cx, double cy, double radius, const DotOptions& o, double& x_out,
                    double& y_out) {
+  // One sweep stores the window's luma; the threshold is known after it, the weights follow.
+  thread_local std::vector<int> value, xs, ys;
+  value.clear(), xs.clear(), ys.clear();
   const Window w = window(img, cx, cy, radius);
   const double r2 = radius * radius;
   int lo = 1 << 30, hi = 0;
-  auto luma = [](const uchar* p) { return 114 * p[0] + 587 * p[1] + 299 * p[2]; };  // x1000
   for (int y = w.y0; y <= w.y1; ++y) {
     const uchar* row = img.ptr<uchar>(y);
     const double dy2 = (y - cy) * (y - cy);
-    for (int x = w.x0; x <= w.x1; ++x) {
-      if ((x - cx) * (x - cx) + dy2 > r2) continue;
-      const int v = luma(row + 3 * x);
+    if (dy2 > r2) continue;
+    const double half = std::sqrt(r2 - dy2);
+    const int xa = std::max(w.x0, static_cast<int>(std::ceil(cx - half)));
+    const int xb = std::min(w.x1, static_cast<int>(std::floor(cx + half)));
+    for (int x = xa; x <= xb; ++x) {
+      const uchar* p = row + 3 * x;
+      const int v = 114 * p[0] + 587 * p[1] + 299 * p[2];  // x1000
       lo = std::min(lo, v), hi = std::max(hi, v);
+      value.push_back(v), xs.push_back(x), ys.push_back(y);
     }
   }
   if (hi - lo < 1000 * o.min_peak_chroma) return false;
   const double t = lo + o.weight_threshold_fraction * (hi - lo);
   double sw = 0, sx = 0, sy = 0;
-  for (int y = w.y0; y <= w.y1; ++y) {
-    const uchar* row = img.ptr<uchar>(y);
-    const double dy2 = (y - cy) * (y - cy);
-    for (int x = w.x0; x <= w.x1; ++x) {
-      if ((x - cx) * (x - cx) + dy2 > r2) continue;
-      const double v = luma(row + 3 * x) - t;
-      if (v <= 0) continue;
-      sw += v, sx += v * x, sy += v * y;
-    }
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    const double v = value[i] - t;
+    if (v <= 0) continue;
+    sw += v, sx += v * xs[i], sy += v * ys[i];
   }
   if (sw <= 0) return false;
   x_out = sx / sw, y_out = sy / sw;
@@ -135,15 +137,18 @@ void locate_dots(const cv::Mat& img, const Feature& f, const DotOptions& o, DotE
   const double win = o.window_radius_fraction * f.r;
   red = centroid(img, 0, rx, ry, win, peak_r, o);
   green = centroid(img, 1, gx, gy, win, peak_g, o);
-  if (red.found) {
-    const DotEstimate e = centroid(img, 0, red.x, red.y, win, peak_r, o);
-    if (e.found) red = e;
-  }
-  if (green.found) {
-    const DotEstimate e = centroid(img, 1, green.x, green.y, win, peak_g, o);
-    if (e.found) green = e;
-  }
-  if (o.luma_centroid) {
+  // A second chroma pass re-centres the window on the dot; with the luma pass below it adds
+  // nothing measurable, so it runs only for chroma-only positions.
+  if (!o.luma_centroid) {
+    if (red.found) {
+      const DotEstimate e = centroid(img, 0, red.x, red.y, win, peak_r, o);
+      if (e.found) red = e;
+    }
+    if (green.found) {
+      const DotEstimate e = centroid(img, 1, green.x, green.y, win, peak_g, o);
+      if (e.found) green = e;
+    }
+  } else {
     // Final position from luma around the chroma estimate; a failure keeps the chroma one.
     for (DotEstimate* d : {&red, &green}) {
       double x, y;

@@ -227,7 +227,11 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
     if (m < need) return out;
     double fx, fy, fr;
     if (!fit_circle_algebraic(ex.data(), ey.data(), m, fx, fy, fr)) return out;
-    if (!fit_circle_geometric(ex.data(), ey.data(), m, fx, fy, fr)) return out;
+    // Kasa's fit of a full circle of edge points is within a few hundredths of a pixel of the
+    // geometric one, and Gauss-Newton converges quadratically from there: two iterations in the
+    // fine pass, none in the coarse one (it only places the next band).
+    const int gn = iter == 0 ? 0 : 2;
+    if (gn > 0 && !fit_circle_geometric(ex.data(), ey.data(), m, fx, fy, fr, gn)) return out;
     // Robust trim: drop edge points beyond 3 robust sigmas (a neighbour's corner, a scratch).
     std::array<double, kMaxRays> res;
     for (int i = 0; i < m; ++i)
@@ -246,7 +250,7 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
     }
     // The ray count was checked before trimming; trimming may drop a minority more.
     if (2 * kept < m) return out;
-    if (kept < m && !fit_circle_geometric(ex.data(), ey.data(), kept, fx, fy, fr)) return out;
+    if (kept < m && !fit_circle_geometric(ex.data(), ey.data(), kept, fx, fy, fr, std::max(gn, 1))) return out;
     double ss = 0;
     for (int i = 0; i < kept; ++i) {
       const double e = dist(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr;

@@ -54,7 +54,7 @@ struct DetectOptions {
   double max_radius_px = 150.0;
 
   // --- refinement (refine.h) ---
-  int refine_rays = 48;          // radial profiles per sticker
+  int refine_rays = 32;          // radial profiles per sticker (48: centre RMS 0.011 vs 0.013 px clean, 1.4x the time)
   int refine_iterations = 1;     // fine passes after the coarse one (2: +0.2 ms per 100 stickers, no gain measured)
   double refine_step_px = 0.5;   // sampling step along a ray
   // A refined circle is rejected when the RMS distance of its edge points to the circle
@@ -86,6 +86,9 @@ struct StickerGeometry {
   double split_radius_px() const;
   void validate() const;  // throws biax::Error naming the bad field
 };
+
+// Geometry from a known scale and the sticker diameters (mm), e.g. from a calibration target.
+StickerGeometry geometry_from_mm(double px_per_mm, double small_diameter_mm, double big_diameter_mm);
 
 // One-channel image in which each sticker is a uniform dark disk: per pixel min(B, G, R), so
 // the red and green dots (dark in two channels) vanish into the black sticker while the
