@@ -3,8 +3,10 @@
 # sample_frames: renders each case with `biax render`, runs `biax detect` and `biax evaluate`.
 # Usage: bench/tracking_accuracy.sh [build dir (default build)] [frames per case (default 6)]
 # Writes <build>/accuracy/<case>/{frames, groundtruth.csv, features.csv, report.json} and prints
-# one summary line per case. (Trajectory-level figures — identity switches, r_m, rotation ratio —
-# come from `biax track` + `biax evaluate` on the same folders.)
+# one summary line per case. When the biax binary has `track` (the merged tool), each case is
+# also tracked and its trajectories evaluated (identity switches, r_m, rotation ratio):
+# <case>/track/ and <case>/track_report.json.
+# BIAX=path/to/biax overrides the binary.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$here/build}"
@@ -19,6 +21,15 @@ run_case() {
   "$biax" -q detect "$out/$name" --out "$out/$name/features.csv"
   printf '%-26s ' "$name"
   "$biax" evaluate "$out/$name/features.csv" "$out/$name/groundtruth.csv" --out "$out/$name/report.json" | cut -c1-260
+  track_case "$out/$name" "$name"
+}
+track_case() {
+  local dir="$1" name="$2"
+  if "$biax" track --help > /dev/null 2>&1; then
+    "$biax" -q track "$dir" --out "$dir/track" > /dev/null 2>&1 || { echo "$name: biax track failed"; return; }
+    printf '%-26s ' "$name (track)"
+    "$biax" evaluate "$dir/track/trajectories.csv" "$dir/groundtruth.csv" --out "$dir/track_report.json" | sed 's/^.*identity switches/identity switches/'
+  fi
 }
 hard=(--set render.jpeg_quality=70 --set render.noise_sigma=5 --set render.flicker=0.08)
 edges=(--set camera.fov_width_mm=300 --set scenario.drift_x_m_per_frame=0.002)
@@ -32,4 +43,10 @@ for d in disks hexagons; do
   "$biax" -q detect "$here/sample_frames/$d" --out "$out/sample_$d.csv"
   printf '%-26s ' "sample_frames/$d"
   "$biax" evaluate "$out/sample_$d.csv" "$here/sample_frames/$d/groundtruth.csv" --out "$out/sample_$d.json" | cut -c1-260
+  if "$biax" track --help > /dev/null 2>&1; then
+    "$biax" -q track "$here/sample_frames/$d" --out "$out/sample_${d}_track" > /dev/null 2>&1 || echo "sample $d: biax track failed"
+    printf '%-26s ' "sample_frames/$d (track)"
+    "$biax" evaluate "$out/sample_${d}_track/trajectories.csv" "$here/sample_frames/$d/groundtruth.csv" \
+      --out "$out/sample_${d}_track.json" | sed 's/^.*identity switches/identity switches/'
+  fi
 done

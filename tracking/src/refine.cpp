@@ -152,7 +152,9 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
   // fine passes on a narrow band around the current circle with all rays.
   const int passes = 1 + std::max(1, options.refine_iterations);
   for (int iter = 0; iter < passes; ++iter) {
-    const int ray_stride = iter == 0 ? (initial_error_px > 0 ? 3 : 2) : 1;
+    // The coarse pass uses every second ray (>= 16 rays: with fewer, one ray that catches a
+    // neighbour's edge can drag the circle before the trimming can tell it from the rest).
+    const int ray_stride = iter == 0 && rays >= 32 ? 2 : 1;
     // The coarse pass samples every pixel: it only has to land within a pixel of the edge.
     const double step = iter == 0 ? std::max(1.0, fine_step) : fine_step;
     const double need = iter == 0 ? 0.5 * rays / ray_stride : options.min_valid_ray_fraction * rays;
