@@ -16,6 +16,8 @@ namespace {
   throw Error(field + ": expected " + expected);
 }
 
+constexpr std::size_t kEstimateStickersPerFrame = 600;
+
 }  // namespace
 
 void DetectOptions::validate() const {
@@ -102,11 +104,17 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
       if (fill < 0.85 || fill > 1.15) continue;
       candidates.push_back({centroids.at<double>(i, 0), centroids.at<double>(i, 1), r_eq});
     }
+    // A few hundred stickers per frame fix the two radii to ~0.01 px; refine an even sample.
+    const std::size_t stride = std::max<std::size_t>(1, candidates.size() / kEstimateStickersPerFrame);
+    std::vector<cv::Vec3d> sample;
+    for (std::size_t i = 0; i < candidates.size(); i += stride) sample.push_back(candidates[i]);
+    candidates.swap(sample);
     std::vector<double> found(candidates.size(), 0.0);
 #pragma omp parallel for schedule(dynamic, 16)
     for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
       const auto& c = candidates[static_cast<std::size_t>(i)];
-      const RefineResult rr = refine_sticker(gray, c[0], c[1], c[2], options);
+      // A full-resolution blob: centroid and equivalent radius good to ~1 px.
+      const RefineResult rr = refine_sticker(gray, c[0], c[1], c[2], options, 3.0);
       if (rr.ok && rr.edge_residual <= options.max_edge_residual_px) found[static_cast<std::size_t>(i)] = rr.r;
     }
     for (double r : found)
