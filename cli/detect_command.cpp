@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
 
+#include "biax/common/atomic_file.h"
 #include "biax/common/config.h"
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
@@ -65,7 +66,21 @@ std::vector<fs::path> list_frames(const std::vector<std::string>& inputs) {
 }
 
 cv::Mat read_frame(const fs::path& p) {
-  cv::Mat m = cv::imread(p.string(), cv::IMREAD_COLOR);
+  const std::string bytes = biax::read_file(p);
+  // libjpeg and libpng decode a truncated file into a partly grey image without an error, so
+  // check the end markers: JPEG EOI (FF D9, possibly followed by padding), PNG IEND chunk.
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  if (ext == ".jpg" || ext == ".jpeg") {
+    const std::size_t end = bytes.find_last_not_of('\0');
+    if (end == std::string::npos || end < 1 || static_cast<unsigned char>(bytes[end - 1]) != 0xFF ||
+        static_cast<unsigned char>(bytes[end]) != 0xD9)
+      throw biax::Error(p.string() + ": expected a complete JPEG (no end-of-image marker: truncated?)");
+  } else if (ext == ".png") {
+    if (bytes.size() < 12 || bytes.compare(bytes.size() - 8, 4, "IEND") != 0)
+      throw biax::Error(p.string() + ": expected a complete PNG (no IEND chunk: truncated?)");
+  }
+  cv::Mat m = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
   if (m.empty()) throw biax::Error(p.string() + ": expected a readable image (png, jpg, tif, bmp)");
   return m;
 }

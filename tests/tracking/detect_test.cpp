@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "biax/common/csv.h"
 #include "biax/common/error.h"
 #include "synthetic_scene.h"
 
@@ -161,6 +162,42 @@ TEST(Detect, EstimatesTheTwoStickerRadii) {
   EXPECT_NEAR(g.big_radius_px, want.big_radius_px, 0.3);
   cv::Mat empty(200, 200, CV_8UC3, cv::Scalar(180, 180, 180));
   EXPECT_THROW(estimate_sticker_geometry({empty}, DetectOptions{}), Error);
+}
+
+}  // namespace
+}  // namespace biax::tracking::testing
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
+namespace biax::tracking::testing {
+namespace {
+
+TEST(DetectCli, WritesFeaturesAndRejectsTruncatedFrames) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("biax_detect_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "frames");
+  RenderOptions o;
+  const Scene s = make_scene(o, 0, 51);
+  std::vector<uchar> jpg;
+  cv::imencode(".jpg", s.image, jpg, {cv::IMWRITE_JPEG_QUALITY, 90});
+  std::ofstream(dir / "frames" / "f_7.jpg", std::ios::binary).write(reinterpret_cast<const char*>(jpg.data()), static_cast<std::streamsize>(jpg.size()));
+  const std::string base = std::string(BIAX_BINARY) + " -q detect ";
+  const std::string ok = base + (dir / "frames").string() + " --out " + (dir / "f.csv").string();
+  ASSERT_EQ(std::system(ok.c_str()), 0);
+  const CsvTable t = read_csv(dir / "f.csv");
+  EXPECT_EQ(t.size(), 49u);
+  EXPECT_EQ(t.integer(0, t.column("frame")), 7);  // the number in the file name
+  // Truncated: the decoder would hand back a partly grey frame; the command must refuse it.
+  std::ofstream(dir / "frames" / "f_8.jpg", std::ios::binary).write(reinterpret_cast<const char*>(jpg.data()), static_cast<std::streamsize>(jpg.size() / 2));
+  const std::string bad = base + (dir / "frames").string() + " --out " + (dir / "g.csv").string() + " 2> /dev/null";
+  EXPECT_NE(std::system(bad.c_str()), 0);
+  EXPECT_FALSE(fs::exists(dir / "g.csv"));
+  fs::remove_all(dir);
 }
 
 }  // namespace
