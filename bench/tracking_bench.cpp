@@ -104,6 +104,12 @@ void BM_MeasureDots(benchmark::State& s) {
     benchmark::DoNotOptimize(f.data());
   }
 }
+void BM_EstimateGeometry(benchmark::State& s) {
+  StickerGeometry g;
+  for (auto _ : s) g = estimate_sticker_geometry({frame()}, DetectOptions{});
+  s.counters["small_px"] = g.small_radius_px;
+  s.counters["big_px"] = g.big_radius_px;
+}
 // Everything the image half does to one JPEG frame: decode, detect, dots.
 void BM_DecodeDetectDots(benchmark::State& s) {
   for (auto _ : s) {
@@ -125,6 +131,7 @@ BENCHMARK_CAPTURE(BM_Candidates, hough_gradient_alt, "hough", "gradient_alt")->U
 BENCHMARK(BM_Refine)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DetectStickers)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_MeasureDots)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_EstimateGeometry)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DecodeDetectDots)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -87,23 +87,38 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
   options.validate();
   std::vector<double> radii;
   for (const cv::Mat& frame : first_frames_bgr) {
-    cv::Mat gray, mask, labels, stats, centroids;
+    thread_local cv::Mat tl_gray;
+    cv::Mat& gray = tl_gray;  // shared by the OpenMP threads below
     sticker_gray(frame, gray);
     // Otsu splits dark (sticker, background) from bright (silver face). Stickers are dark
     // components isolated by the silver ring around them; voids between rods are irregular.
-    cv::threshold(gray, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
-    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    // Components are found at half resolution on large frames (4x less to label); if that finds
+    // too few round blobs (stickers too small for it), at full resolution.
+    auto round_blobs = [&](double f) {
+      thread_local cv::Mat tl_small, mask, labels, stats, centroids;  // reused (no OpenMP here)
+      cv::Mat small = gray;
+      if (f > 1) {
+        cv::resize(gray, tl_small, cv::Size(), 1 / f, 1 / f, cv::INTER_AREA);
+        small = tl_small;
+      }
+      cv::threshold(small, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+      const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+      std::vector<cv::Vec3d> found;
+      for (int i = 1; i < n; ++i) {
+        const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+        const double area = stats.at<int>(i, cv::CC_STAT_AREA);
+        const double r_eq = std::sqrt(area / M_PI) * f;
+        if (r_eq < options.min_radius_px || r_eq > options.max_radius_px) continue;
+        if (std::abs(w - h) > 0.15 * std::max(w, h) + 2) continue;
+        const double fill = area / (M_PI * w * h / 4);
+        if (fill < 0.85 || fill > 1.15) continue;
+        found.push_back({(centroids.at<double>(i, 0) + 0.5) * f - 0.5, (centroids.at<double>(i, 1) + 0.5) * f - 0.5, r_eq});
+      }
+      return found;
+    };
     std::vector<cv::Vec3d> candidates;
-    for (int i = 1; i < n; ++i) {
-      const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
-      const double area = stats.at<int>(i, cv::CC_STAT_AREA);
-      const double r_eq = std::sqrt(area / M_PI);
-      if (r_eq < options.min_radius_px || r_eq > options.max_radius_px) continue;
-      if (std::abs(w - h) > 0.15 * std::max(w, h) + 2) continue;
-      const double fill = area / (M_PI * w * h / 4);
-      if (fill < 0.85 || fill > 1.15) continue;
-      candidates.push_back({centroids.at<double>(i, 0), centroids.at<double>(i, 1), r_eq});
-    }
+    if (std::min(gray.cols, gray.rows) >= 1024) candidates = round_blobs(2.0);
+    if (candidates.size() < 20) candidates = round_blobs(1.0);
     // A few hundred stickers per frame fix the two radii to ~0.01 px; refine an even sample.
     const std::size_t stride = std::max<std::size_t>(1, candidates.size() / kEstimateStickersPerFrame);
     std::vector<cv::Vec3d> sample;
@@ -188,11 +203,18 @@ void hough(const cv::Mat& img, double rs, double rb, const DetectOptions& option
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
                                      const DetectOptions& options, std::vector<double>* error_px) {
   const double f = options.hough_downscale;
+  // Per-thread work images, reused frame after frame: a fresh 4 MB allocation per frame costs
+  // page faults that, on a virtual machine, weigh as much as the labelling itself.
+  // (References, so the OpenMP threads below see this thread's buffers, not their own.)
+  thread_local cv::Mat tl_small, tl_mask, tl_labels, tl_stats, tl_centroids;
+  cv::Mat &mask = tl_mask, &labels = tl_labels, &stats = tl_stats, &centroids = tl_centroids;
   cv::Mat small;
-  if (f > 1.0)
-    cv::resize(gray, small, cv::Size(), 1.0 / f, 1.0 / f, cv::INTER_AREA);
-  else
+  if (f > 1.0) {
+    cv::resize(gray, tl_small, cv::Size(), 1.0 / f, 1.0 / f, cv::INTER_AREA);
+    small = tl_small;
+  } else {
     small = gray;
+  }
   const double rs = geometry.small_radius_px / f, rb = geometry.big_radius_px / f;
   std::vector<cv::Vec3f> circles;
   std::size_t blob_count = 0;  // the first blob_count circles are round blobs
@@ -202,7 +224,6 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     // Dark components: Otsu splits the dark levels (sticker, background) from the silver faces,
     // whatever the exposure of the frame; a sticker is a round component of its own because the
     // silver ring of its face surrounds it.
-    cv::Mat mask, labels, stats, centroids;
     cv::threshold(small, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
     const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
     const double a_min = M_PI * std::pow(options.min_radius_factor * rs, 2);
@@ -282,7 +303,8 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
                                      const StickerGeometry& geometry, const DetectOptions& options) {
   options.validate();
   geometry.validate();
-  cv::Mat gray;
+  thread_local cv::Mat tl_gray;  // reused across frames (see find_candidates)
+  cv::Mat& gray = tl_gray;       // a reference: the OpenMP threads below share this thread's image
   sticker_gray(frame_bgr, gray);
   std::vector<double> error_px;
   std::vector<Feature> candidates = find_candidates(gray, geometry, options, &error_px);
