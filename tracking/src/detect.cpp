@@ -169,10 +169,12 @@ constexpr double kFallbackInscribedFraction = 0.9;
 // band. A single wide band [small, big] lets the face's own outer edge (1.25 x the sticker radius
 // for a sticker of 0.8 of the face) and the neighbours' edges win the radius vote: measured on a
 // 2048 px disk render, candidate recall 0.58 with one wide band, 1.00 with two narrow ones.
-// Method: HOUGH_GRADIENT (default) vs HOUGH_GRADIENT_ALT measured on the same frame (2645
-// stickers, downscale 2): GRADIENT 100 % of stickers among the candidates in ~270 ms, ALT 61 %
-// after refinement in ~5 s (its Scharr + contour-arc voting is slow on thousands of touching
-// rings, and it rejects the stickers whose ring is interrupted by a contact). Hence GRADIENT.
+// Method: HOUGH_GRADIENT (default) vs HOUGH_GRADIENT_ALT, measured whole-frame at downscale 2:
+// on a 2645-sticker disk frame GRADIENT puts 100 % of the stickers among its candidates in
+// 33 ms CPU (87-270 ms real on the loaded VM), ALT 64 % in ~1 s CPU (~3 s real); after
+// refinement on 3 JPEG-90 hexagon frames recall 0.9997 vs 0.68, precision 1.0 for both. ALT's
+// Scharr + contour-arc voting is slow on thousands of touching rings and rejects stickers
+// whose edge arc is broken by a contact. Hence GRADIENT, also for the fallback crops.
 // inscribed > 0: only the size class whose radius band holds it (a crop around one blob).
 void hough(const cv::Mat& img, double rs, double rb, const DetectOptions& options, std::vector<cv::Vec3f>& circles,
            double inscribed = 0) {

@@ -24,9 +24,11 @@ struct DetectOptions {
   // sticker is isolated from the dark background by its silver ring), with cv::HoughCircles run
   // only on the crops of components that are not one round blob (stickers merged with a dark gap
   // or with each other). "hough": cv::HoughCircles over the whole frame, one pass per size class.
-  // Measured on the 2048 px sample frames (2645 stickers, 2 cores, loaded machine): "hough"
-  // takes 180-280 ms per frame for 97-100 % candidate recall (HOUGH_GRADIENT_ALT: ~5 s), "blobs"
-  // ~10 ms for 100 %; see bench/tracking_bench.cpp and the report.
+  // Measured (bench/tracking_bench.cpp, 2048 px disk frame, 2645 stickers, loaded 2-core VM,
+  // CPU of the calling thread): "blobs" 7.5 ms (4.9 ms without the Hough fallback), "hough" with
+  // HOUGH_GRADIENT 33 ms (real 87-270 ms), with HOUGH_GRADIENT_ALT ~1 s (real ~3 s). After
+  // refinement, on 3 JPEG-90 hexagon frames (7143 stickers): blobs recall 1.0, GRADIENT 0.9997,
+  // ALT 0.68; precision 1.0 for all three.
   std::string candidates = "blobs";
   // With "blobs": run Hough on components that are not one round blob but hold a sticker-sized
   // disk (false: such components are skipped, which loses stickers merged with dark gaps).
