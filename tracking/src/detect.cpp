@@ -16,6 +16,8 @@ namespace {
   throw Error(field + ": expected " + expected);
 }
 
+constexpr std::size_t kEstimateStickersPerFrame = 600;
+
 }  // namespace
 
 void DetectOptions::validate() const {
@@ -51,6 +53,17 @@ void StickerGeometry::validate() const {
   if (!(px_per_mm >= 0)) bad("geometry.px_per_mm", "a scale >= 0 (0 = unknown)");
 }
 
+StickerGeometry geometry_from_mm(double px_per_mm, double small_diameter_mm, double big_diameter_mm) {
+  if (!(px_per_mm > 0)) bad("geometry.px_per_mm", "a positive scale in px/mm");
+  if (!(small_diameter_mm > 0)) bad("geometry.small_sticker_diameter_mm", "a positive diameter in mm");
+  if (!(big_diameter_mm >= small_diameter_mm)) bad("geometry.big_sticker_diameter_mm", "a diameter >= the small one in mm");
+  StickerGeometry g;
+  g.small_radius_px = 0.5 * small_diameter_mm * px_per_mm;
+  g.big_radius_px = 0.5 * big_diameter_mm * px_per_mm;
+  g.px_per_mm = px_per_mm;
+  return g;
+}
+
 void sticker_gray(const cv::Mat& frame, cv::Mat& gray) {
   if (frame.empty()) throw Error("frame: expected a non-empty image");
   if (frame.depth() != CV_8U) throw Error("frame: expected an 8-bit image");
@@ -74,28 +87,49 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
   options.validate();
   std::vector<double> radii;
   for (const cv::Mat& frame : first_frames_bgr) {
-    cv::Mat gray, mask, labels, stats, centroids;
+    thread_local cv::Mat tl_gray;
+    cv::Mat& gray = tl_gray;  // shared by the OpenMP threads below
     sticker_gray(frame, gray);
     // Otsu splits dark (sticker, background) from bright (silver face). Stickers are dark
     // components isolated by the silver ring around them; voids between rods are irregular.
-    cv::threshold(gray, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
-    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    // Components are found at half resolution on large frames (4x less to label); if that finds
+    // too few round blobs (stickers too small for it), at full resolution.
+    auto round_blobs = [&](double f) {
+      thread_local cv::Mat tl_small, mask, labels, stats, centroids;  // reused (no OpenMP here)
+      cv::Mat small = gray;
+      if (f > 1) {
+        cv::resize(gray, tl_small, cv::Size(), 1 / f, 1 / f, cv::INTER_AREA);
+        small = tl_small;
+      }
+      cv::threshold(small, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+      const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+      std::vector<cv::Vec3d> found;
+      for (int i = 1; i < n; ++i) {
+        const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+        const double area = stats.at<int>(i, cv::CC_STAT_AREA);
+        const double r_eq = std::sqrt(area / M_PI) * f;
+        if (r_eq < options.min_radius_px || r_eq > options.max_radius_px) continue;
+        if (std::abs(w - h) > 0.15 * std::max(w, h) + 2) continue;
+        const double fill = area / (M_PI * w * h / 4);
+        if (fill < 0.85 || fill > 1.15) continue;
+        found.push_back({(centroids.at<double>(i, 0) + 0.5) * f - 0.5, (centroids.at<double>(i, 1) + 0.5) * f - 0.5, r_eq});
+      }
+      return found;
+    };
     std::vector<cv::Vec3d> candidates;
-    for (int i = 1; i < n; ++i) {
-      const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
-      const double area = stats.at<int>(i, cv::CC_STAT_AREA);
-      const double r_eq = std::sqrt(area / M_PI);
-      if (r_eq < options.min_radius_px || r_eq > options.max_radius_px) continue;
-      if (std::abs(w - h) > 0.15 * std::max(w, h) + 2) continue;
-      const double fill = area / (M_PI * w * h / 4);
-      if (fill < 0.85 || fill > 1.15) continue;
-      candidates.push_back({centroids.at<double>(i, 0), centroids.at<double>(i, 1), r_eq});
-    }
+    if (std::min(gray.cols, gray.rows) >= 1024) candidates = round_blobs(2.0);
+    if (candidates.size() < 20) candidates = round_blobs(1.0);
+    // A few hundred stickers per frame fix the two radii to ~0.01 px; refine an even sample.
+    const std::size_t stride = std::max<std::size_t>(1, candidates.size() / kEstimateStickersPerFrame);
+    std::vector<cv::Vec3d> sample;
+    for (std::size_t i = 0; i < candidates.size(); i += stride) sample.push_back(candidates[i]);
+    candidates.swap(sample);
     std::vector<double> found(candidates.size(), 0.0);
 #pragma omp parallel for schedule(dynamic, 16)
     for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
       const auto& c = candidates[static_cast<std::size_t>(i)];
-      const RefineResult rr = refine_sticker(gray, c[0], c[1], c[2], options);
+      // A full-resolution blob: centroid and equivalent radius good to ~1 px.
+      const RefineResult rr = refine_sticker(gray, c[0], c[1], c[2], options, 3.0);
       if (rr.ok && rr.edge_residual <= options.max_edge_residual_px) found[static_cast<std::size_t>(i)] = rr.r;
     }
     for (double r : found)
@@ -135,10 +169,12 @@ constexpr double kFallbackInscribedFraction = 0.9;
 // band. A single wide band [small, big] lets the face's own outer edge (1.25 x the sticker radius
 // for a sticker of 0.8 of the face) and the neighbours' edges win the radius vote: measured on a
 // 2048 px disk render, candidate recall 0.58 with one wide band, 1.00 with two narrow ones.
-// Method: HOUGH_GRADIENT (default) vs HOUGH_GRADIENT_ALT measured on the same frame (2645
-// stickers, downscale 2): GRADIENT 100 % of stickers among the candidates in ~270 ms, ALT 61 %
-// after refinement in ~5 s (its Scharr + contour-arc voting is slow on thousands of touching
-// rings, and it rejects the stickers whose ring is interrupted by a contact). Hence GRADIENT.
+// Method: HOUGH_GRADIENT (default) vs HOUGH_GRADIENT_ALT, measured whole-frame at downscale 2:
+// on a 2645-sticker disk frame GRADIENT puts 100 % of the stickers among its candidates in
+// 33 ms CPU (87-270 ms real on the loaded VM), ALT 64 % in ~1 s CPU (~3 s real); after
+// refinement on 3 JPEG-90 hexagon frames recall 0.9997 vs 0.68, precision 1.0 for both. ALT's
+// Scharr + contour-arc voting is slow on thousands of touching rings and rejects stickers
+// whose edge arc is broken by a contact. Hence GRADIENT, also for the fallback crops.
 // inscribed > 0: only the size class whose radius band holds it (a crop around one blob).
 void hough(const cv::Mat& img, double rs, double rb, const DetectOptions& options, std::vector<cv::Vec3f>& circles,
            double inscribed = 0) {
@@ -169,11 +205,18 @@ void hough(const cv::Mat& img, double rs, double rb, const DetectOptions& option
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
                                      const DetectOptions& options, std::vector<double>* error_px) {
   const double f = options.hough_downscale;
+  // Per-thread work images, reused frame after frame: a fresh 4 MB allocation per frame costs
+  // page faults that, on a virtual machine, weigh as much as the labelling itself.
+  // (References, so the OpenMP threads below see this thread's buffers, not their own.)
+  thread_local cv::Mat tl_small, tl_mask, tl_labels, tl_stats, tl_centroids;
+  cv::Mat &mask = tl_mask, &labels = tl_labels, &stats = tl_stats, &centroids = tl_centroids;
   cv::Mat small;
-  if (f > 1.0)
-    cv::resize(gray, small, cv::Size(), 1.0 / f, 1.0 / f, cv::INTER_AREA);
-  else
+  if (f > 1.0) {
+    cv::resize(gray, tl_small, cv::Size(), 1.0 / f, 1.0 / f, cv::INTER_AREA);
+    small = tl_small;
+  } else {
     small = gray;
+  }
   const double rs = geometry.small_radius_px / f, rb = geometry.big_radius_px / f;
   std::vector<cv::Vec3f> circles;
   std::size_t blob_count = 0;  // the first blob_count circles are round blobs
@@ -183,7 +226,6 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     // Dark components: Otsu splits the dark levels (sticker, background) from the silver faces,
     // whatever the exposure of the frame; a sticker is a round component of its own because the
     // silver ring of its face surrounds it.
-    cv::Mat mask, labels, stats, centroids;
     cv::threshold(small, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
     const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
     const double a_min = M_PI * std::pow(options.min_radius_factor * rs, 2);
@@ -263,7 +305,8 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
                                      const StickerGeometry& geometry, const DetectOptions& options) {
   options.validate();
   geometry.validate();
-  cv::Mat gray;
+  thread_local cv::Mat tl_gray;  // reused across frames (see find_candidates)
+  cv::Mat& gray = tl_gray;       // a reference: the OpenMP threads below share this thread's image
   sticker_gray(frame_bgr, gray);
   std::vector<double> error_px;
   std::vector<Feature> candidates = find_candidates(gray, geometry, options, &error_px);
