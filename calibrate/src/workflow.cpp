@@ -64,6 +64,16 @@ Curves load_run_curves(const fs::path& folder) {
   return curves_from_history(biaxial::read_history(folder / "history.csv"));
 }
 
+// A key name as literal text in gnuplot's enhanced mode (where _ starts a subscript).
+std::string gnuplot_literal(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '_' || c == '^' || c == '@' || c == '&' || c == '{' || c == '}') out += "\\";
+    out += c;
+  }
+  return out;
+}
+
 std::string configuration_section(const std::string& toml) { return toml; }
 
 }  // namespace
@@ -153,7 +163,7 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   PlotSpec conv;
   conv.title = "calibration convergence";
   conv.xlabel = "iteration";
-  conv.ylabel = model.parameter_keys.front();
+  conv.ylabel = gnuplot_literal(model.parameter_keys.front());
   PlotSeries est, lo, hi;
   est.title = "estimate";
   est.style = "linespoints lw 2 pt 7";
@@ -182,7 +192,7 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   report.figure(write_figure(figures, "convergence", conv).svg, "estimate per iteration with its 1-sigma band");
   PlotSpec costs;
   costs.title = "cost of every model run";
-  costs.xlabel = model.parameter_keys.front();
+  costs.xlabel = gnuplot_literal(model.parameter_keys.front());
   costs.ylabel = "cost (chi^2 / 2)";
   costs.log_x = true;
   costs.log_y = true;
