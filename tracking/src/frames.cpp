@@ -191,6 +191,7 @@ FrameSource::FrameSource(const std::string& spec) : spec_(spec) {
       if (!video_->read(image) || image.empty())
         throw Error(spec + ": expected a video with frames, the first frame does not decode");
       first_ = {0, 0, spec + "#0", to_bgr8(image.clone())};
+      first_image_ = first_.image;
       first_pending_ = true;
       frame_size_ = first_.image.size();
       return;
@@ -222,6 +223,7 @@ FrameSource::FrameSource(const std::string& spec) : spec_(spec) {
   first_.frame = frame_numbers_[0];
   first_.name = files_[0].filename().string();
   frame_size_ = first_.image.size();
+  first_image_ = first_.image;
   first_pending_ = true;
 }
 

@@ -44,14 +44,28 @@ StickerGeometry choose_geometry(FrameSource& frames, const TrackOptions& o, std:
     std::vector<cv::Mat> first;
     const std::size_t n = static_cast<std::size_t>(std::max(o.estimate_frames, 1));
     if (frames.random_access()) {
-      for (std::size_t i = 0; i < std::min(n, frames.size()); ++i) first.push_back(frames.read(i).image);
+      first.push_back(frames.first_image());  // already decoded: no copy
+      for (std::size_t i = 1; i < std::min(n, frames.size()); ++i) first.push_back(frames.read(i).image);
     } else {
-      FrameSource again(frames.spec());  // do not consume the caller's video
-      DecodedFrame f;
-      while (first.size() < n && again.next(f)) first.push_back(f.image);
+      first.push_back(frames.first_image());
+      if (n > 1) {
+        FrameSource again(frames.spec());  // do not consume the caller's video
+        DecodedFrame f;
+        again.next(f);
+        while (first.size() < n && again.next(f)) first.push_back(f.image);
+      }
     }
+    // The central crop: a 1024 px square of a packing holds hundreds of stickers of each size,
+    // enough for the two radii, at a quarter of the cost of a 2048 px frame.
+    if (o.estimate_crop_px > 0)
+      for (cv::Mat& m : first) {
+        const int w = std::min(m.cols, o.estimate_crop_px), h = std::min(m.rows, o.estimate_crop_px);
+        m = m(cv::Rect((m.cols - w) / 2, (m.rows - h) / 2, w, h));
+      }
+    const auto t_est = Clock::now();
     try {
       g = estimate_sticker_geometry(first, o.detect);
+      spdlog::debug("geometry estimate: {:.3f} s on {} x {} px", since(t_est), first[0].cols, first[0].rows);
     } catch (const Error& e) {
       throw Error(frames.spec() + ": " + e.what());
     }
@@ -102,6 +116,9 @@ void TrackOptions::validate(const std::string& source) const {
   if (small_sticker_diameter_mm > big_sticker_diameter_mm)
     throw_input_error(source, "geometry.small_sticker_diameter_mm", "at most the big sticker diameter");
   if (estimate_frames < 1) throw_input_error(source, "geometry.estimate_frames", "an integer >= 1");
+  if (estimate_crop_px < 0) throw_input_error(source, "geometry.estimate_crop_px", "px >= 0 (0: whole frames)");
+  if (estimate_crop_px > 0 && estimate_crop_px < 64)
+    throw_input_error(source, "geometry.estimate_crop_px", "at least 64 px (or 0: whole frames)");
   if (!(link_search_range_factor > 0)) throw_input_error(source, "link.search_range_factor", "a number > 0");
   for (double f : overlay_frames)
     if (!std::isfinite(f) || f != std::floor(f))
@@ -114,6 +131,7 @@ void add_track_config(ConfigSchema& s, TrackOptions& o) {
   s.add("geometry.small_sticker_diameter_mm", &o.small_sticker_diameter_mm, "mm", "Small sticker diameter (0: estimate from the first frames)").non_negative();
   s.add("geometry.big_sticker_diameter_mm", &o.big_sticker_diameter_mm, "mm", "Big sticker diameter (0: estimate)").non_negative();
   s.add("geometry.estimate_frames", &o.estimate_frames, "frames", "Frames used to estimate the sticker radii").range(1, 100);
+  s.add("geometry.estimate_crop_px", &o.estimate_crop_px, "px", "Estimate the radii on the central square of this side (0: whole frames)").range(0, 1e6);
 
   auto& d = o.detect;
   s.add("detect.hough_method", &d.hough_method, "-", "cv::HoughCircles method: gradient or gradient_alt").choices({"gradient", "gradient_alt"});
@@ -221,6 +239,9 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
   auto t = Clock::now();
   std::shared_future<StickerGeometry> geometry_future =
       std::async(std::launch::async, [&frames, &options, &summary, t] {
+        // One thread: the two workers are decoding on the cores meanwhile, and an OpenMP team
+        // here would spin against them.
+        omp_set_num_threads(1);
         StickerGeometry g = choose_geometry(frames, options, &summary.geometry_source);
         summary.seconds.geometry = since(t);
         spdlog::info("sticker radii {:.2f} px (small) and {:.2f} px (big), {}", g.small_radius_px,

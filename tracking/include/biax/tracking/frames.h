@@ -62,6 +62,8 @@ class FrameSource {
   const std::vector<std::filesystem::path>& files() const { return files_; }
   long long frame_number(std::size_t index) const;
 
+  // The first frame, decoded when the source was opened (shared buffer: do not modify).
+  const cv::Mat& first_image() const { return first_image_; }
   // Image sequences only: decodes frame `index`. Thread-safe.
   DecodedFrame read(std::size_t index) const;
   // Any source: the next frame in order; false at the end. Not thread-safe (one reader).
@@ -77,6 +79,7 @@ class FrameSource {
   std::size_t cursor_ = 0;
   cv::Size frame_size_;
   DecodedFrame first_;  // kept so next() does not decode the first frame twice
+  cv::Mat first_image_;
   bool first_pending_ = false;
 };
 

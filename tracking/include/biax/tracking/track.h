@@ -52,6 +52,7 @@ struct TrackOptions {
   double small_sticker_diameter_mm = 0;
   double big_sticker_diameter_mm = 0;
   int estimate_frames = 1;  // one frame of a packing holds thousands of stickers
+  int estimate_crop_px = 1024;  // estimate on the central square of this side (0: whole frame)
   double link_search_range_factor = 0.75;
 
   // Outputs.
