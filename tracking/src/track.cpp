@@ -475,6 +475,8 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
     });
   }
 
+  // Longest first (the figure starts gnuplot, an outside process, so it goes first of all).
+  std::reverse(jobs.begin(), jobs.end());
   std::exception_ptr error;
   std::mutex error_mutex;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(worker_count(options))
