@@ -243,6 +243,17 @@ TEST_F(TrackEndToEnd, CliBadInput) {
   expect_clean_failure(run_biax("track " + (work / "trunc").string() + " --out " + out.string(), work),
                        "frame_00013.png", out);
 
+  // Mixed frame sizes: the odd frame is named.
+  fs::create_directories(work / "mixed");
+  for (const auto& e : fs::directory_iterator(dir_ / "frames")) fs::copy_file(e.path(), work / "mixed" / e.path().filename());
+  cv::imwrite((work / "mixed" / "frame_00014.png").string(), cv::Mat(500, 512, CV_8UC3, cv::Scalar(128, 128, 128)));
+  expect_clean_failure(run_biax("track " + (work / "mixed").string() + " --out " + out.string(), work),
+                       "frame_00014.png", out);
+  // A search range that cannot link (below every displacement): fatal, see link.h.
+  expect_clean_failure(run_biax("track " + (dir_ / "frames").string() + " --out " + out.string() +
+                                    " --search-range 0.001 --set link.bootstrap=false", work),
+                       "no point linked", out);
+
   // Frames without any sticker (uniform grey): an error, not an empty result.
   fs::create_directories(work / "blank");
   for (int k = 0; k < 3; ++k)
