@@ -23,7 +23,7 @@ cv::Point fixed(double x, double y) {
 
 int line_width(const cv::Size& s, const OverlayOptions& o) {
   return o.line_width_px > 0 ? static_cast<int>(std::lround(o.line_width_px))
-                             : std::max(1, static_cast<int>(std::lround(s.width / 1000.0)));
+                             : std::max(1, static_cast<int>(std::lround(s.width / 2500.0)));
 }
 
 // 1, 2, 5 x 10^k at or above v.
@@ -41,7 +41,7 @@ cv::Mat draw_annotated_frame(const cv::Mat& frame_bgr, const std::vector<Tracked
                              long long frame, const OverlayOptions& options) {
   cv::Mat out = frame_bgr.clone();
   const int lw = line_width(out.size(), options);
-  const double font = std::max(0.35, out.cols / 4000.0);
+  const double font = std::max(0.3, out.cols / 5500.0);
   for (const auto& t : rows) {
     const Feature& f = t.feature;
     if (frame >= 0 && f.frame != frame) continue;

@@ -16,7 +16,7 @@
 namespace biax::tracking {
 
 struct OverlayOptions {
-  double line_width_px = 0;        // 0: from the image size (about 1/1000 of its width, >= 1)
+  double line_width_px = 0;        // 0: from the image size (about 1/2500 of its width, >= 1)
   bool draw_ids = true;
   double theta_limit_deg = 0;      // rotation-map colour range; 0: automatic
   int map_max_width_px = 1024;     // the rotation map is scaled down to at most this width
