@@ -2,7 +2,10 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "biax/dem/narrow_phase.h"
 #include "world_internal.h"
@@ -16,7 +19,8 @@ constexpr std::size_t kParticlesPerThread = 256;
 
 PolygonView polygon_view(const World& w, std::size_t i) {
   const int off = w.vertex_offset[i];
-  return {w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, {w.x[i], w.y[i]}};
+  return {w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, {w.x[i], w.y[i]},
+          w.radius[i]};
 }
 
 Manifold collide_pair(const World& w, std::size_t i, std::size_t j) {
@@ -56,7 +60,7 @@ inline LawResult apply_law(const HertzMindlin& law, double r_eff, double overlap
                            double mu) {
   const double root = std::sqrt(r_eff * overlap);
   const double fn = law.normal_factor * root * overlap;
-  const double ks = law.tangential_factor * std::cbrt(r_eff * fn);
+  const double ks = law.tangential_root_factor * root;  // = tangential_factor (R* fn)^(1/3)
   double fs = shear - ks * vt * dt;
   const double cap = mu * fn;
   fs = std::clamp(fs, -cap, cap);
@@ -65,29 +69,54 @@ inline LawResult apply_law(const HertzMindlin& law, double r_eff, double overlap
 
 }  // namespace
 
+// True while the machine is oversubscribed: 1-minute load average above the number of cores
+// (entering) or above cores - 1 (staying), read from /proc/loadavg at most every two seconds.
+// An OpenMP barrier whose partner thread is waiting for a core costs a scheduler time slice, and
+// a step has two: measured here, 2 threads ran 20x slower than 1 at load 4 on 2 cores.
+bool machine_oversubscribed() {
+  static std::atomic<long long> checked_ms{-1000000};
+  static std::atomic<bool> busy{false};
+  const long long now = std::chrono::duration_cast<std::chrono::milliseconds>(
+                            std::chrono::steady_clock::now().time_since_epoch()).count();
+  if (now - checked_ms.load(std::memory_order_relaxed) < 2000) return busy.load(std::memory_order_relaxed);
+  checked_ms.store(now, std::memory_order_relaxed);
+  double load = 0;
+  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &load) != 1) load = 0;
+    std::fclose(f);
+  }
+  const double cores = omp_get_num_procs();
+  const bool was = busy.load(std::memory_order_relaxed);
+  busy.store(was ? load > cores - 1 : load > cores, std::memory_order_relaxed);
+  return busy.load(std::memory_order_relaxed);
+}
+
 int thread_count(const World& w) {
-  // Small worlds run serially: a parallel region costs more than their whole step. The results do
-  // not depend on the thread count, so this changes nothing but speed.
-  const int wanted = w.options.threads > 0 ? w.options.threads : omp_get_max_threads();
-  return std::max(1, std::min<int>(wanted, static_cast<int>(w.size() / kParticlesPerThread)));
+  // Automatic: small worlds run serially, a parallel region costs more than their whole step, and
+  // so does everything on an oversubscribed machine. The results do not depend on the thread
+  // count, so this changes nothing but speed (and a resumed run stays bit-identical).
+  if (w.options.threads > 0) return w.options.threads;
+  if (machine_oversubscribed()) return 1;
+  return std::max(1, std::min<int>(omp_get_max_threads(), static_cast<int>(w.size() / kParticlesPerThread)));
+}
+
+void outline_one(World& w, std::size_t i) {
+  const int off = w.vertex_offset[i], cnt = w.vertex_offset[i + 1] - off;
+  if (!cnt) return;
+  const Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
+  const double c = std::cos(w.angle[i]), sn = std::sin(w.angle[i]);
+  const Vec2 x{w.x[i], w.y[i]};
+  for (int k = 0; k < cnt; ++k) {
+    w.world_vertices[static_cast<std::size_t>(off + k)] = x + rotate(s.vertices[static_cast<std::size_t>(k)], c, sn);
+    w.world_normals[static_cast<std::size_t>(off + k)] = rotate(s.normals[static_cast<std::size_t>(k)], c, sn);
+  }
 }
 
 void outlines_kernel(World& w) {
   if (w.all_disks) return;
   const long long n = static_cast<long long>(w.size());
 #pragma omp for schedule(static)
-  for (long long ii = 0; ii < n; ++ii) {
-    const std::size_t i = static_cast<std::size_t>(ii);
-    const int off = w.vertex_offset[i], cnt = w.vertex_offset[i + 1] - off;
-    if (!cnt) continue;
-    const Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
-    const double c = std::cos(w.angle[i]), sn = std::sin(w.angle[i]);
-    const Vec2 x{w.x[i], w.y[i]};
-    for (int k = 0; k < cnt; ++k) {
-      w.world_vertices[static_cast<std::size_t>(off + k)] = x + rotate(s.vertices[static_cast<std::size_t>(k)], c, sn);
-      w.world_normals[static_cast<std::size_t>(off + k)] = rotate(s.normals[static_cast<std::size_t>(k)], c, sn);
-    }
-  }
+  for (long long ii = 0; ii < n; ++ii) outline_one(w, static_cast<std::size_t>(ii));
 }
 
 void pair_kernel(World& w, bool commit, double& max_ratio) {
@@ -100,7 +129,7 @@ void pair_kernel(World& w, bool commit, double& max_ratio) {
   const double *x = w.x.data(), *y = w.y.data(), *vx = w.vx.data(), *vy = w.vy.data(), *om = w.omega.data(),
                *rad = w.radius.data();
   double local_max = 0;
-#pragma omp for schedule(static) nowait
+#pragma omp for schedule(dynamic, 512) nowait
   for (long long p = 0; p < m; ++p) {
     const std::size_t i = first[p], j = second[p];
     Manifold man;
@@ -116,7 +145,9 @@ void pair_kernel(World& w, bool commit, double& max_ratio) {
         man.points[0].point = Vec2{x[i], y[i]} + (rad[i] - 0.5 * man.points[0].overlap) * man.normal;
       }
     } else {
-      man = collide_pair(w, i, j);
+      // Bounding circles apart: no contact (most neighbour pairs of a dense packing).
+      const double dx = x[j] - x[i], dy = y[j] - y[i], reach = w.bounding_radius[i] + w.bounding_radius[j];
+      if (dx * dx + dy * dy < reach * reach) man = collide_pair(w, i, j);
     }
     if (man.count == 0) {
       if (commit) c.shear[p] = 0;
@@ -162,6 +193,7 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
       w.wall_contact_count[i] = 0;
     }
   const double dt = w.dt, mu = w.material.friction_wall;
+  double local_max = 0;
   for (std::size_t k = 0; k < w.walls.size(); ++k) {
     Wall& wall = w.walls[k];
     wall.force = {};
@@ -173,7 +205,8 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
       Manifold man;
       if (w.vertex_offset[i + 1] > w.vertex_offset[i]) {
         const int off = w.vertex_offset[i];
-        const PolygonView view{w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, c};
+        const PolygonView view{w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, c,
+                               w.radius[i]};
         man = collide_polygon_wall(view, wall);
       } else {
         man = collide_disk_wall(c, w.radius[i], wall);
@@ -206,40 +239,42 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
       wall.normal_force += f.fn;
       wall.contact_stiffness += f.kn;
       ++wall.contact_count;
-      max_ratio = std::max(max_ratio, overlap / w.radius[i]);
+      local_max = std::max(local_max, overlap / w.radius[i]);
     }
   }
+#pragma omp critical(biax_dem_max_overlap)
+  max_ratio = std::max(max_ratio, local_max);
+}
+
+void gather_one(World& w, std::size_t i) {
+  const PairContacts& c = w.pairs;
+  double fx = 0, fy = 0, tq = 0;
+  int count = 0;
+  for (int k = w.incidence_offset[i]; k < w.incidence_offset[i + 1]; ++k) {
+    const std::int32_t e = w.incidence[static_cast<std::size_t>(k)];
+    if (e >= 0) {
+      fx -= c.fx[static_cast<std::size_t>(e)];
+      fy -= c.fy[static_cast<std::size_t>(e)];
+      tq += c.torque_first[static_cast<std::size_t>(e)];
+      count += c.points[static_cast<std::size_t>(e)] != 0;
+    } else {
+      const std::size_t p = static_cast<std::size_t>(-e - 1);
+      fx += c.fx[p];
+      fy += c.fy[p];
+      tq += c.torque_second[p];
+      count += c.points[p] != 0;
+    }
+  }
+  w.fx[i] = fx + w.wall_fx[i] + w.mass[i] * w.options.gravity.x + w.external_fx[i];
+  w.fy[i] = fy + w.wall_fy[i] + w.mass[i] * w.options.gravity.y + w.external_fy[i];
+  w.torque[i] = tq + w.wall_torque[i] + w.external_torque[i];
+  w.contact_count[i] = count;
 }
 
 void gather_kernel(World& w) {
   const long long n = static_cast<long long>(w.size());
-  const PairContacts& c = w.pairs;
-  const double gx = w.options.gravity.x, gy = w.options.gravity.y;
 #pragma omp for schedule(static)
-  for (long long ii = 0; ii < n; ++ii) {
-    const std::size_t i = static_cast<std::size_t>(ii);
-    double fx = 0, fy = 0, tq = 0;
-    int count = 0;
-    for (int k = w.incidence_offset[i]; k < w.incidence_offset[i + 1]; ++k) {
-      const std::int32_t e = w.incidence[static_cast<std::size_t>(k)];
-      if (e >= 0) {
-        fx -= c.fx[static_cast<std::size_t>(e)];
-        fy -= c.fy[static_cast<std::size_t>(e)];
-        tq += c.torque_first[static_cast<std::size_t>(e)];
-        count += c.points[static_cast<std::size_t>(e)] != 0;
-      } else {
-        const std::size_t p = static_cast<std::size_t>(-e - 1);
-        fx += c.fx[p];
-        fy += c.fy[p];
-        tq += c.torque_second[p];
-        count += c.points[p] != 0;
-      }
-    }
-    w.fx[i] = fx + w.wall_fx[i] + w.mass[i] * gx + w.external_fx[i];
-    w.fy[i] = fy + w.wall_fy[i] + w.mass[i] * gy + w.external_fy[i];
-    w.torque[i] = tq + w.wall_torque[i] + w.external_torque[i];
-    w.contact_count[i] = count;
-  }
+  for (long long ii = 0; ii < n; ++ii) gather_one(w, static_cast<std::size_t>(ii));
 }
 
 }  // namespace biax::dem::detail
