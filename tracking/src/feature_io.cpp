@@ -1,6 +1,8 @@
 #include "biax/tracking/feature_io.h"
 
 #include <algorithm>
+#include <charconv>
+#include <string>
 #include <cmath>
 #include <numeric>
 #include <optional>
@@ -32,15 +34,61 @@ Feature read_feature_row(const CsvTable& t, std::size_t i, std::size_t c_frame, 
   return f;
 }
 
+// The big tables (tens of thousands of rows per sequence) are formatted with std::to_chars into
+// one buffer: the same text as CsvWriter's "%.10g" (and "nan"), a few times faster than
+// snprintf per cell, and written in one go through AtomicFile.
+class FastRows {
+ public:
+  explicit FastRows(std::size_t rows) { text_.reserve(rows * 96); }
+  FastRows& header(const char* line) {
+    text_ += line;
+    text_ += '\n';
+    return *this;
+  }
+  FastRows& operator<<(double v) {
+    separator();
+    if (std::isnan(v)) {
+      text_ += "nan";
+      return *this;
+    }
+    char buf[40];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 10);
+    text_.append(buf, r.ptr);
+    return *this;
+  }
+  FastRows& operator<<(long long v) {
+    separator();
+    char buf[24];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);
+    text_.append(buf, r.ptr);
+    return *this;
+  }
+  FastRows& operator<<(int v) { return *this << static_cast<long long>(v); }
+  void end_row() {
+    text_ += '\n';
+    first_ = true;
+  }
+  void write(const std::filesystem::path& path) const { write_file_atomic(path, text_); }
+
+ private:
+  void separator() {
+    if (!first_) text_ += ',';
+    first_ = false;
+  }
+  std::string text_;
+  bool first_ = true;
+};
+
 }  // namespace
 
 void write_features_csv(const std::filesystem::path& path, const std::vector<Feature>& features) {
-  CsvWriter w(path, {"frame", "x", "y", "r", "size", "edge_residual", "angle", "dot_confidence"});
+  FastRows w(features.size());
+  w.header("frame,x,y,r,size,edge_residual,angle,dot_confidence");
   for (const Feature& f : features) {
     w << f.frame << f.x << f.y << f.r << f.size << f.edge_residual << f.angle << f.dot_confidence;
     w.end_row();
   }
-  w.commit();
+  w.write(path);
 }
 
 std::vector<Feature> read_features_csv(const std::filesystem::path& path) {
@@ -64,8 +112,8 @@ void write_trajectories_csv(const std::filesystem::path& path, const std::vector
     return fa.feature.frame != fb.feature.frame ? fa.feature.frame < fb.feature.frame
                                                 : fa.particle < fb.particle;
   });
-  CsvWriter w(path, {"frame", "particle", "x", "y", "r", "size", "angle", "theta", "edge_residual",
-                     "dot_confidence"});
+  FastRows w(rows.size());
+  w.header("frame,particle,x,y,r,size,angle,theta,edge_residual,dot_confidence");
   for (std::size_t k : order) {
     const TrackedFeature& t = rows[k];
     const Feature& f = t.feature;
@@ -73,7 +121,7 @@ void write_trajectories_csv(const std::filesystem::path& path, const std::vector
       << f.edge_residual << f.dot_confidence;
     w.end_row();
   }
-  w.commit();
+  w.write(path);
 }
 
 std::vector<TrackedFeature> read_trajectories_csv(const std::filesystem::path& path) {
