@@ -202,6 +202,120 @@ TEST_F(TrackEndToEnd, AFrameWithoutStickersIsAWarningAndMemoryBridgesIt) {
   EXPECT_GT(result.kinematics[4].tracked, 0);
 }
 
+// The identity and rotation checks of TrajectoriesMatchTheTruth as one function, for other renders.
+struct TruthComparison {
+  std::size_t matched = 0, unmatched = 0;
+  std::set<const TrackedFeature*> matched_truth;
+  long long switches = 0, unexplained_splits = 0;
+  double theta_rms = 0, theta_max = 0, rm_ratio = 0;
+};
+
+TruthComparison compare_to_truth(const std::vector<TrackedFeature>& tracked, const std::vector<TrackedFeature>& truth,
+                                 int memory, long long last_frame) {
+  TruthComparison c;
+  std::map<long long, std::vector<const TrackedFeature*>> by_frame;
+  double min_r = 1e9;
+  for (const auto& t : truth) by_frame[t.feature.frame].push_back(&t), min_r = std::min(min_r, t.feature.r);
+  std::vector<Match> matches;
+  for (const auto& t : tracked) {
+    const TrackedFeature* best = nullptr;
+    double best_d2 = 0.25 * min_r * min_r;
+    for (const auto* g : by_frame[t.feature.frame]) {
+      const double d2 = std::pow(g->feature.x - t.feature.x, 2) + std::pow(g->feature.y - t.feature.y, 2);
+      if (d2 < best_d2) best_d2 = d2, best = g;
+    }
+    if (best) matches.push_back({&t, best}), c.matched_truth.insert(best);
+    else ++c.unmatched;
+  }
+  c.matched = matches.size();
+  std::map<long long, std::set<long long>> truth_of_track;
+  std::map<long long, std::vector<std::pair<long long, long long>>> rows_of_truth;
+  std::map<long long, const Match*> first_of_track;
+  for (const auto& m : matches) {
+    truth_of_track[m.tracked->particle].insert(m.truth->particle);
+    rows_of_truth[m.truth->particle].push_back({m.tracked->feature.frame, m.tracked->particle});
+    if (std::isfinite(m.tracked->theta)) {
+      auto& f = first_of_track[m.tracked->particle];
+      if (!f || m.tracked->feature.frame < f->tracked->feature.frame) f = &m;
+    }
+  }
+  for (const auto& [track, ids] : truth_of_track) c.switches += static_cast<long long>(ids.size()) - 1;
+  for (auto& [p, rows] : rows_of_truth) {
+    std::sort(rows.begin(), rows.end());
+    for (std::size_t k = 1; k < rows.size(); ++k)
+      if (rows[k].second != rows[k - 1].second && rows[k].first - rows[k - 1].first <= memory + 1) ++c.unexplained_splits;
+  }
+  double se = 0, truth_sum = 0, tracked_sum = 0;
+  long long n = 0;
+  for (const auto& m : matches) {
+    if (!std::isfinite(m.tracked->theta)) continue;
+    const Match* f = first_of_track[m.tracked->particle];
+    const double a = m.tracked->theta - f->tracked->theta, b = m.truth->theta - f->truth->theta;
+    se += (a - b) * (a - b);
+    c.theta_max = std::max(c.theta_max, std::abs(a - b));
+    ++n;
+    if (m.tracked->feature.frame == last_frame) truth_sum += std::abs(b), tracked_sum += std::abs(a);
+  }
+  c.theta_rms = n ? std::sqrt(se / n) : 0;
+  c.rm_ratio = truth_sum > 0 ? tracked_sum / truth_sum : 0;
+  return c;
+}
+
+TEST(TrackHarder, JpegDriftAndRodsCrossingTheEdge) {
+  // 640 x 640 px of a larger box (rods leave and enter at the image edges), a rigid drift of
+  // 1.2 mm (11 px) per frame on top of a 1 % strain per frame, JPEG quality 70, noise 3 levels,
+  // 10 % of the rods turning 10-25 deg per frame.
+  const fs::path dir = fs::temp_directory_path() / ("biax_track_hard_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  ScenarioOptions s;
+  s.box_width_m = s.box_height_m = 0.09;
+  s.frames = 8;
+  s.seed = 21;
+  s.drift_x_m_per_frame = 0.0012;
+  s.axial_strain_per_frame = 0.01;
+  s.large_rotation_fraction = 0.1;
+  CameraModel cam;
+  cam.width_px = cam.height_px = 640;
+  cam.px_per_m = 640 / 0.07;  // a 70 mm view of the 90 mm box
+  cam.left_m = 0.01;
+  cam.top_m = 0.08;
+  RenderOptions r;
+  r.seed = 21;
+  r.jpeg_quality = 70;
+  r.noise_sigma = 3;
+  render_sequence(make_scenario(s), cam, r, dir);
+  FrameSource source(dir.string());
+  TrackOptions options;
+  options.write_overlays = false;
+  const TrackResult result = track_frames(source, options);
+  const auto truth = read_trajectories_csv(dir / "groundtruth.csv");
+  const TruthComparison c = compare_to_truth(result.trajectories, truth, options.link.memory, 7);
+  std::printf("hard e2e: %zu of %zu matched (%zu unmatched), switches %lld, theta increment RMS %.3f deg (max %.3f), "
+              "r_m(last) tracked/truth %.5f, %lld tracks\n",
+              c.matched, truth.size(), c.unmatched, c.switches, c.theta_rms, c.theta_max, c.rm_ratio, result.summary.tracks);
+  // Recall over the stickers the detector must find: those not within kTruthBorderBandPx of the
+  // image border (render.h: in that band either answer is right).
+  const CsvTable truth_table = read_csv(dir / "groundtruth.csv");
+  const auto c_border = truth_table.column("border_px");
+  std::size_t required = 0, required_found = 0;
+  for (std::size_t i = 0; i < truth.size(); ++i)
+    if (truth_table.number(i, c_border) >= kTruthBorderBandPx) {
+      ++required;
+      required_found += c.matched_truth.count(&truth[i]);
+    }
+  std::printf("hard e2e: required %zu, found %zu\n", required, required_found);
+  EXPECT_GE(static_cast<double>(required_found), 0.999 * required);
+  EXPECT_EQ(c.unmatched, 0u);  // precision
+  EXPECT_EQ(c.switches, 0);
+  EXPECT_EQ(c.unexplained_splits, 0);
+  // JPEG frames: the orientation budget is 2 deg RMS, so 2 x sqrt(2) for an increment.
+  EXPECT_LT(c.theta_rms, 2.8);
+  EXPECT_LT(c.theta_max, 20.0);  // no unwrapping error (those are ~360 deg)
+  EXPECT_NEAR(c.rm_ratio, 1.0, 0.02);  // the 2 % on hard frames
+  fs::remove_all(dir);
+}
+
 // ---------- CLI on bad input ----------
 
 struct RunResult {
