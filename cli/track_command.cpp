@@ -2,12 +2,14 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <cstdio>
 #include <memory>
 #include <mutex>
 
 #include <spdlog/spdlog.h>
 
+#include "biax/common/atomic_file.h"
 #include "biax/common/config.h"
 #include "biax/common/error.h"
 #include "biax/common/progress.h"
@@ -44,6 +46,13 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
   a.options.validate(a.config.empty() ? "biax track" : a.config);
 
   biax::tracking::FrameSource source(a.frames);
+  // Fail now, not after the whole sequence, if the output folder cannot be created or written
+  // (an empty folder does not look like a complete output).
+  if (!a.decode_only) {
+    biax::ensure_directory(a.out);
+    biax::write_file_atomic(std::filesystem::path(a.out) / ".biax_write_test", "");
+    std::filesystem::remove(std::filesystem::path(a.out) / ".biax_write_test");
+  }
   if (a.decode_only) {
     const auto summary = biax::tracking::decode_frames_only(source, a.options);
     std::printf("%s\n", summary.brief_report().c_str());
