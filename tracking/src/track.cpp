@@ -16,6 +16,7 @@
 #include "biax/common/error.h"
 #include "biax/common/figure.h"
 #include "biax/common/run_info.h"
+#include "biax/tracking/detect_config.h"
 #include "biax/tracking/feature_io.h"
 #include "biax/tracking/frame_pipeline.h"
 #include "biax/tracking/rotation.h"
@@ -44,14 +45,28 @@ StickerGeometry choose_geometry(FrameSource& frames, const TrackOptions& o, std:
     std::vector<cv::Mat> first;
     const std::size_t n = static_cast<std::size_t>(std::max(o.estimate_frames, 1));
     if (frames.random_access()) {
-      for (std::size_t i = 0; i < std::min(n, frames.size()); ++i) first.push_back(frames.read(i).image);
+      first.push_back(frames.first_image());  // already decoded: no copy
+      for (std::size_t i = 1; i < std::min(n, frames.size()); ++i) first.push_back(frames.read(i).image);
     } else {
-      FrameSource again(frames.spec());  // do not consume the caller's video
-      DecodedFrame f;
-      while (first.size() < n && again.next(f)) first.push_back(f.image);
+      first.push_back(frames.first_image());
+      if (n > 1) {
+        FrameSource again(frames.spec());  // do not consume the caller's video
+        DecodedFrame f;
+        again.next(f);
+        while (first.size() < n && again.next(f)) first.push_back(f.image);
+      }
     }
+    // The central crop: a 1024 px square of a packing holds hundreds of stickers of each size,
+    // enough for the two radii, at a quarter of the cost of a 2048 px frame.
+    if (o.estimate_crop_px > 0)
+      for (cv::Mat& m : first) {
+        const int w = std::min(m.cols, o.estimate_crop_px), h = std::min(m.rows, o.estimate_crop_px);
+        m = m(cv::Rect((m.cols - w) / 2, (m.rows - h) / 2, w, h));
+      }
+    const auto t_est = Clock::now();
     try {
       g = estimate_sticker_geometry(first, o.detect);
+      spdlog::debug("geometry estimate: {:.3f} s on {} x {} px", since(t_est), first[0].cols, first[0].rows);
     } catch (const Error& e) {
       throw Error(frames.spec() + ": " + e.what());
     }
@@ -102,6 +117,9 @@ void TrackOptions::validate(const std::string& source) const {
   if (small_sticker_diameter_mm > big_sticker_diameter_mm)
     throw_input_error(source, "geometry.small_sticker_diameter_mm", "at most the big sticker diameter");
   if (estimate_frames < 1) throw_input_error(source, "geometry.estimate_frames", "an integer >= 1");
+  if (estimate_crop_px < 0) throw_input_error(source, "geometry.estimate_crop_px", "px >= 0 (0: whole frames)");
+  if (estimate_crop_px > 0 && estimate_crop_px < 64)
+    throw_input_error(source, "geometry.estimate_crop_px", "at least 64 px (or 0: whole frames)");
   if (!(link_search_range_factor > 0)) throw_input_error(source, "link.search_range_factor", "a number > 0");
   for (double f : overlay_frames)
     if (!std::isfinite(f) || f != std::floor(f))
@@ -114,36 +132,9 @@ void add_track_config(ConfigSchema& s, TrackOptions& o) {
   s.add("geometry.small_sticker_diameter_mm", &o.small_sticker_diameter_mm, "mm", "Small sticker diameter (0: estimate from the first frames)").non_negative();
   s.add("geometry.big_sticker_diameter_mm", &o.big_sticker_diameter_mm, "mm", "Big sticker diameter (0: estimate)").non_negative();
   s.add("geometry.estimate_frames", &o.estimate_frames, "frames", "Frames used to estimate the sticker radii").range(1, 100);
+  s.add("geometry.estimate_crop_px", &o.estimate_crop_px, "px", "Estimate the radii on the central square of this side (0: whole frames)").range(0, 1e6);
 
-  auto& d = o.detect;
-  s.add("detect.hough_method", &d.hough_method, "-", "cv::HoughCircles method: gradient or gradient_alt").choices({"gradient", "gradient_alt"});
-  s.add("detect.hough_downscale", &d.hough_downscale, "-", "Hough runs on the image shrunk by this factor").range(1, 8);
-  s.add("detect.hough_canny_threshold", &d.hough_canny_threshold, "8-bit levels", "Canny upper threshold (param1)").positive();
-  s.add("detect.hough_accumulator_threshold", &d.hough_accumulator_threshold, "votes", "HOUGH_GRADIENT accumulator threshold (param2)").positive();
-  s.add("detect.hough_alt_circularity", &d.hough_alt_circularity, "-", "HOUGH_GRADIENT_ALT circle perfectness (param2)").range(0, 1, false);
-  s.add("detect.small_radius_px", &d.small_radius_px, "px", "Small sticker radius (0 = estimate from the first frames)").non_negative();
-  s.add("detect.big_radius_px", &d.big_radius_px, "px", "Big sticker radius (0 = estimate)").non_negative();
-  s.add("detect.min_radius_px", &d.min_radius_px, "px", "Smallest sticker radius considered when estimating").positive();
-  s.add("detect.max_radius_px", &d.max_radius_px, "px", "Largest sticker radius considered when estimating").positive();
-  s.add("detect.refine_rays", &d.refine_rays, "-", "Radial edge profiles per sticker").range(8, 256);
-  s.add("detect.refine_iterations", &d.refine_iterations, "-", "Refinement passes").range(1, 10);
-  s.add("detect.refine_step_px", &d.refine_step_px, "px", "Sampling step along a ray").range(0.05, 2, false);
-  s.add("detect.max_edge_residual_px", &d.max_edge_residual_px, "px", "Reject circles whose edge fits worse (RMS)").positive();
-  s.add("detect.min_edge_contrast", &d.min_edge_contrast, "8-bit levels", "Minimum sticker-to-face brightness step on a ray").non_negative();
-  s.add("detect.min_valid_ray_fraction", &d.min_valid_ray_fraction, "-", "Fraction of rays that must see the edge").range(0, 1, false);
-  s.add("detect.min_radius_factor", &d.min_radius_factor, "-", "Reject radii below this x the small radius").range(0, 1, false);
-  s.add("detect.max_radius_factor", &d.max_radius_factor, "-", "Reject radii above this x the big radius").range(1, 10);
-  s.add("detect.border_margin_px", &d.border_margin_px, "px", "Keep stickers inside the image by this margin").non_negative();
-
-  auto& t = o.dots;
-  s.add("dots.min_peak_chroma", &t.min_peak_chroma, "8-bit levels", "A dot's peak chroma must reach this").range(0, 255, false, false);
-  s.add("dots.weight_threshold_fraction", &t.weight_threshold_fraction, "-", "Centroid weights above this fraction of the peak").range(0, 1, true, false);
-  s.add("dots.search_radius_fraction", &t.search_radius_fraction, "-", "Dots searched within this x the sticker radius").range(0, 1.2, false);
-  s.add("dots.window_radius_fraction", &t.window_radius_fraction, "-", "Refinement window radius / sticker radius").range(0, 1, false);
-  s.add("dots.min_separation_fraction", &t.min_separation_fraction, "-", "Smallest accepted dot separation / sticker radius").non_negative();
-  s.add("dots.max_separation_fraction", &t.max_separation_fraction, "-", "Largest accepted dot separation / sticker radius").positive();
-  s.add("dots.max_midpoint_offset_fraction", &t.max_midpoint_offset_fraction, "-", "Largest offset of the dots' midpoint from the centre / radius").positive();
-  s.add("dots.min_confidence", &t.min_confidence, "-", "Below this the angle is flagged (NaN)").range(0, 1);
+  add_detect_config(s, o.detect, o.dots);
 
   auto& l = o.link;
   s.add("link.search_range_px", &l.search_range_px, "px", "Largest distance between a predicted and a found position (0: search_range_factor x small sticker radius)").non_negative();
@@ -221,6 +212,9 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
   auto t = Clock::now();
   std::shared_future<StickerGeometry> geometry_future =
       std::async(std::launch::async, [&frames, &options, &summary, t] {
+        // One thread: the two workers are decoding on the cores meanwhile, and an OpenMP team
+        // here would spin against them.
+        omp_set_num_threads(1);
         StickerGeometry g = choose_geometry(frames, options, &summary.geometry_source);
         summary.seconds.geometry = since(t);
         spdlog::info("sticker radii {:.2f} px (small) and {:.2f} px (big), {}", g.small_radius_px,
@@ -454,6 +448,8 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
     });
   }
 
+  // Longest first (the figure starts gnuplot, an outside process, so it goes first of all).
+  std::reverse(jobs.begin(), jobs.end());
   std::exception_ptr error;
   std::mutex error_mutex;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(worker_count(options))
