@@ -15,6 +15,7 @@
 #include "biax/common/error.h"
 #include "biax/tracking/detect.h"
 #include "biax/tracking/dots.h"
+#include "biax/tracking/detect_config.h"
 #include "command.h"
 
 namespace {
@@ -136,38 +137,8 @@ void run(DetectArgs& a, biax::ConfigSchema& schema) {
 biax::cli::CommandRegistration reg(15, [](CLI::App& app) {
   auto a = std::make_shared<DetectArgs>();
   auto schema = std::make_shared<biax::ConfigSchema>();
-  auto& d = a->detect;
-  auto& s = *schema;
-  s.add("detect.candidates", &d.candidates, "-", "Candidate finder: blobs (Otsu components, Hough on ambiguous ones) or hough (whole frame)").choices({"blobs", "hough"});
-  s.add("detect.hough_fallback", &d.hough_fallback, "-", "blobs: run Hough on components that hold a sticker-sized disk but are not round");
-  s.add("detect.hough_method", &d.hough_method, "-", "cv::HoughCircles method: gradient or gradient_alt").choices({"gradient", "gradient_alt"});
-  s.add("detect.hough_downscale", &d.hough_downscale, "-", "Hough runs on the image shrunk by this factor").range(1, 8);
-  s.add("detect.hough_canny_threshold", &d.hough_canny_threshold, "8-bit levels", "Canny upper threshold (param1)").positive();
-  s.add("detect.hough_accumulator_threshold", &d.hough_accumulator_threshold, "votes", "HOUGH_GRADIENT accumulator threshold (param2)").positive();
-  s.add("detect.hough_alt_circularity", &d.hough_alt_circularity, "-", "HOUGH_GRADIENT_ALT circle perfectness (param2)").range(0, 1, false);
-  s.add("detect.small_radius_px", &d.small_radius_px, "px", "Small sticker radius (0 = estimate from the first frames)").non_negative();
-  s.add("detect.big_radius_px", &d.big_radius_px, "px", "Big sticker radius (0 = estimate)").non_negative();
-  s.add("detect.min_radius_px", &d.min_radius_px, "px", "Smallest sticker radius considered when estimating").positive();
-  s.add("detect.max_radius_px", &d.max_radius_px, "px", "Largest sticker radius considered when estimating").positive();
-  s.add("detect.refine_rays", &d.refine_rays, "-", "Radial edge profiles per sticker").range(8, 256);
-  s.add("detect.refine_iterations", &d.refine_iterations, "-", "Refinement passes").range(1, 10);
-  s.add("detect.refine_step_px", &d.refine_step_px, "px", "Sampling step along a ray").range(0.05, 2, false);
-  s.add("detect.max_edge_residual_px", &d.max_edge_residual_px, "px", "Reject circles whose edge fits worse (RMS)").positive();
-  s.add("detect.min_edge_contrast", &d.min_edge_contrast, "8-bit levels", "Minimum sticker-to-face brightness step on a ray").non_negative();
-  s.add("detect.min_valid_ray_fraction", &d.min_valid_ray_fraction, "-", "Fraction of rays that must see the edge").range(0, 1, false);
-  s.add("detect.min_radius_factor", &d.min_radius_factor, "-", "Reject radii below this x the small radius").range(0, 1, false);
-  s.add("detect.max_radius_factor", &d.max_radius_factor, "-", "Reject radii above this x the big radius").range(1, 10);
-  s.add("detect.border_margin_px", &d.border_margin_px, "px", "Keep stickers inside the image by this margin").non_negative();
-  auto& o = a->dots;
-  s.add("dots.min_peak_chroma", &o.min_peak_chroma, "8-bit levels", "A dot's peak chroma must reach this").range(0, 255, false, false);
-  s.add("dots.weight_threshold_fraction", &o.weight_threshold_fraction, "-", "Centroid weights above this fraction of the peak").range(0, 1, true, false);
-  s.add("dots.search_radius_fraction", &o.search_radius_fraction, "-", "Dots searched within this x the sticker radius").range(0, 1.2, false);
-  s.add("dots.window_radius_fraction", &o.window_radius_fraction, "-", "Refinement window radius / sticker radius").range(0, 1, false);
-  s.add("dots.min_separation_fraction", &o.min_separation_fraction, "-", "Smallest accepted dot separation / sticker radius").non_negative();
-  s.add("dots.max_separation_fraction", &o.max_separation_fraction, "-", "Largest accepted dot separation / sticker radius").positive();
-  s.add("dots.max_midpoint_offset_fraction", &o.max_midpoint_offset_fraction, "-", "Largest offset of the dots' midpoint from the centre / radius").positive();
-  s.add("dots.luma_centroid", &o.luma_centroid, "-", "Final dot position from luma (full resolution in JPEG) rather than chroma");
-  s.add("dots.min_confidence", &o.min_confidence, "-", "Below this the angle is flagged (NaN)").range(0, 1);
+  // The same detect.* and dots.* keys as biax track (one definition in tracking/detect_config).
+  biax::tracking::add_detect_config(*schema, a->detect, a->dots);
   auto* sub = app.add_subcommand("detect",
                                  "Detect stickers and their dots in frames (no linking): a feature table with frame, x, y, r "
                                  "(px), size, edge_residual (px), angle (deg, red->green, CCW in image), dot_confidence");
