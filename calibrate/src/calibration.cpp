@@ -116,7 +116,25 @@ class Calibrator {
     }
   }
 
+  // The confirming run at the surrogate's optimum and, when a second run fits in the parallel
+  // slots and the budget, a stencil run one local scale beside it (alternating sides and cycling
+  // through the parameters), so each iteration adds slope information near the optimum, not
+  // just one more noisy point on it.
+  std::vector<Eigen::VectorXd> confirmation_points(const Eigen::VectorXd& optimum, int iteration) const {
+    std::vector<Eigen::VectorXd> points{optimum};
+    const int remaining = o_.max_runs - static_cast<int>(summary_.runs.size());
+    if (o_.parallel_runs >= 2 && remaining >= 2) {
+      Eigen::VectorXd side = optimum;
+      const int axis = (iteration - 1) % n_;
+      const double sign = (iteration % 2 == 1) ? 1.0 : -1.0;
+      side[axis] = std::clamp(side[axis] + sign * local_scale_, lower_[axis], upper_[axis]);
+      if ((side - optimum).norm() > 1e-12) points.push_back(side);
+    }
+    return points;
+  }
+
   CalibrationSummary run() {
+    local_scale_ = 0.5 * std::log(o_.initial_spread);
     for (const auto& p : o_.parameters) summary_.names.push_back(p.name);
     Eigen::VectorXd estimate(n_);
     for (int i = 0; i < n_; ++i) estimate[i] = std::log(o_.parameters[static_cast<std::size_t>(i)].initial);
@@ -161,7 +179,10 @@ class Calibrator {
                                "); raise calibration.max_runs — finished runs are reused";
         break;
       }
-      evaluate({optimum}, iteration);
+      evaluate(confirmation_points(optimum, iteration), iteration);
+      // The next surrogate may be more local: the stencil halves each iteration, down to a few
+      // times the tolerance (below that, runs differ by their noise only).
+      local_scale_ = std::max(0.5 * local_scale_, 4.0 * std::log1p(o_.tolerance));
     }
     for (int i = 0; i < n_; ++i) {
       const double margin = 1e-3;
@@ -302,6 +323,45 @@ class Calibrator {
     }
   }
 
+  // Weights 1/sqrt(1 + v_k) of the residual components, v_k the model's own run-to-run scatter
+  // at component k (in units of the measurement variance): the kernel-weighted lack of fit of
+  // the surrogate over the design runs, corrected for the fitted coefficients, and smoothed over
+  // neighbouring grid points of the same curve (a few runs cannot estimate it point by point).
+  // A DEM run's curves are smooth in G while the packing deforms affinely and turn chaotic past
+  // the peak; without this the chaotic points, whose differences between runs carry no
+  // information on G, would dominate the fit. With no more runs than coefficients the scatter is
+  // not estimable and every weight is 1.
+  Eigen::VectorXd noise_weights(const std::vector<Eigen::VectorXd>& us, const std::vector<Eigen::VectorXd>& rs,
+                                const Eigen::VectorXd& around, double bandwidth) const {
+    const int m = surrogate_.residual_count();
+    Eigen::VectorXd weights = Eigen::VectorXd::Ones(m);
+    const int points = static_cast<int>(us.size());
+    const int p = basis_size(n_, surrogate_.degree);
+    if (points <= p) return weights;
+    Eigen::VectorXd lack = Eigen::VectorXd::Zero(m);
+    double weight_sum = 0;
+    for (int i = 0; i < points; ++i) {
+      const double w = std::exp(-0.5 * (us[static_cast<std::size_t>(i)] - around).squaredNorm() / (bandwidth * bandwidth));
+      const Eigen::VectorXd e = rs[static_cast<std::size_t>(i)] - surrogate_.evaluate(us[static_cast<std::size_t>(i)]);
+      lack += w * e.cwiseProduct(e);
+      weight_sum += w;
+    }
+    if (weight_sum <= 0) return weights;
+    const Eigen::VectorXd v = lack / weight_sum * (static_cast<double>(points) / (points - p));
+    // Smooth within each curve: blocks of the grid length, a window of +/- 4 points.
+    const int block = experiments_.empty() ? m : static_cast<int>(experiments_.front().eps_s.size());
+    constexpr int kHalfWindow = 4;
+    for (int k = 0; k < m; ++k) {
+      const int start = block > 0 && m % block == 0 ? (k / block) * block : 0;
+      const int end = block > 0 && m % block == 0 ? start + block : m;
+      double sum = 0;
+      int count = 0;
+      for (int j = std::max(start, k - kHalfWindow); j < std::min(end, k + kHalfWindow + 1); ++j, ++count) sum += v[j];
+      weights[k] = 1.0 / std::sqrt(1.0 + sum / std::max(count, 1));
+    }
+    return weights;
+  }
+
   Eigen::VectorXd solve_surrogate(const Eigen::VectorXd& around, IterationRecord& record) {
     // Bandwidth: wide enough that the quadratic's basis (p points) carries weight >= ~0.8, so
     // the fit is local around the estimate and far runs of the first design stop biasing it;
@@ -313,7 +373,7 @@ class Calibrator {
     for (const auto& d : design_) distances.push_back((d.u - around).norm());
     std::sort(distances.begin(), distances.end());
     const std::size_t k = std::min<std::size_t>(distances.size() - 1, static_cast<std::size_t>(p - 1));
-    const double bandwidth = std::max(0.5 * std::log(o_.initial_spread), 1.5 * distances[k]);
+    const double bandwidth = std::max(local_scale_, 1.5 * distances[k]);
     std::vector<Eigen::VectorXd> us, rs;
     for (const auto& d : design_) {
       us.push_back(d.u);
@@ -321,6 +381,9 @@ class Calibrator {
     }
     surrogate_ = fit_surrogate(us, rs, around, bandwidth);
     record.surrogate_degree = surrogate_.degree;
+    const Eigen::VectorXd weights = noise_weights(us, rs, around, bandwidth);
+    // Residual k becomes r_k / sqrt(1 + v_k): the surrogate is linear in its coefficients.
+    for (int c = 0; c < surrogate_.residual_count(); ++c) surrogate_.coefficients.col(c) *= weights[c];
 
     // Trust region: the design's span plus one initial step, within the user's bounds.
     const double step = std::log(o_.initial_spread);
@@ -360,7 +423,8 @@ class Calibrator {
     const DesignPoint* nearest = &design_.front();
     for (const auto& d : design_)
       if ((d.u - u).norm() < (nearest->u - u).norm()) nearest = &d;
-    if (nearest->residuals.squaredNorm() > r.squaredNorm()) r = nearest->residuals;
+    const Eigen::VectorXd nearest_weighted = nearest->residuals.cwiseProduct(weights);
+    if (nearest_weighted.squaredNorm() > r.squaredNorm()) r = nearest_weighted;
     const double dof = std::max(1, m - n_);
     const double variance_factor = std::max(r.squaredNorm() / dof, 1e-12) * correlation_factor(r);
     summary_.residual_scale = std::sqrt(variance_factor);
@@ -391,6 +455,9 @@ class Calibrator {
   Eigen::VectorXd lower_, upper_;
   std::vector<DesignPoint> design_;
   Surrogate surrogate_;
+  // Scale (in u) of the current local design: the kernel's smallest bandwidth and the offset of
+  // the stencil run beside each confirming run. Starts at half the first design's step.
+  double local_scale_ = 0;
   CalibrationSummary summary_;
 };
 
