@@ -426,7 +426,11 @@ class Calibrator {
     const Eigen::VectorXd nearest_weighted = nearest->residuals.cwiseProduct(weights);
     if (nearest_weighted.squaredNorm() > r.squaredNorm()) r = nearest_weighted;
     const double dof = std::max(1, m - n_);
-    const double variance_factor = std::max(r.squaredNorm() / dof, 1e-12) * correlation_factor(r);
+    // Scaled up when the residuals exceed the stated measurement uncertainties (a Birge ratio
+    // above 1: the model or the sample differs from the experiment by more than the noise), never
+    // down: residuals below the stated uncertainty mean the fit is as good as the data can tell,
+    // not that the data are more precise than the user said.
+    const double variance_factor = std::max(r.squaredNorm() / dof, 1.0) * correlation_factor(r);
     summary_.residual_scale = std::sqrt(variance_factor);
     summary_.residual_count = m;
     std::vector<double> sigma_u(static_cast<std::size_t>(n_), std::numeric_limits<double>::quiet_NaN());
