@@ -1,6 +1,7 @@
 #include "biax/tracking/dots.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "biax/common/error.h"
@@ -11,6 +12,8 @@ namespace {
 [[noreturn]] void bad(const std::string& field, const std::string& expected) {
   throw Error(field + ": expected " + expected);
 }
+
+constexpr int kPrefetchAhead = 2;
 
 struct DotEstimate {
   bool found = false;
@@ -42,21 +45,28 @@ DotEstimate centroid(const cv::Mat& img, int colour, double cx, double cy, doubl
   e.peak = peak;
   const Window w = window(img, cx, cy, radius);
   const double r2 = radius * radius, t = o.weight_threshold_fraction * peak, half = 0.5 * peak;
+  // The colour's own channel and the two others (B, G, R order): chroma = own - max(others).
+  const int own = colour == 0 ? 2 : 1, other = colour == 0 ? 1 : 2;
   double sw = 0, sx = 0, sy = 0;
   int above_half = 0;
   for (int y = w.y0; y <= w.y1; ++y) {
-    const uchar* row = img.ptr<uchar>(y);
     const double dy2 = (y - cy) * (y - cy);
-    for (int x = w.x0; x <= w.x1; ++x) {
-      if ((x - cx) * (x - cx) + dy2 > r2) continue;
-      int red, green;
-      chroma(row + 3 * x, red, green);
-      const double v = colour == 0 ? red : green;
-      if (v <= t) continue;
-      const double wt = v - t;
-      sw += wt, sx += wt * x, sy += wt * y;
+    if (dy2 > r2) continue;
+    // The disk's span on this row, so the inner loop has no test.
+    const double span = std::sqrt(r2 - dy2);
+    const int xa = std::max(w.x0, static_cast<int>(std::ceil(cx - span)));
+    const int xb = std::min(w.x1, static_cast<int>(std::floor(cx + span)));
+    const uchar* row = img.ptr<uchar>(y);
+    double rsw = 0, rsx = 0;  // this row's sums (sy follows from rsw)
+    for (int x = xa; x <= xb; ++x) {
+      const uchar* p = row + 3 * x;
+      const double v = static_cast<int>(p[own]) - std::max<int>(p[0], p[other]);
+      // Branch-free: most pixels of the window are below the threshold, unpredictably.
+      const double wt = std::max(v - t, 0.0);
+      rsw += wt, rsx += wt * x;
       above_half += v >= half;
     }
+    sw += rsw, sx += rsx, sy += rsw * y;
   }
   if (sw <= 0) return e;
   e.found = true;
@@ -71,33 +81,43 @@ DotEstimate centroid(const cv::Mat& img, int colour, double cx, double cy, doubl
 // apart. Weights: luma - (lo + fraction * (hi - lo)) with lo, hi the window's extremes.
 bool luma_centroid(const cv::Mat& img, double cx, double cy, double radius, const DotOptions& o, double& x_out,
                    double& y_out) {
-  // One sweep stores the window's luma; the threshold is known after it, the weights follow.
-  thread_local std::vector<int> value, xs, ys;
-  value.clear(), xs.clear(), ys.clear();
+  // Two sweeps over the window: the extremes (hence the threshold), then the weights. Luma is
+  // recomputed in the second (cheaper than storing each pixel's value and position).
   const Window w = window(img, cx, cy, radius);
   const double r2 = radius * radius;
+  struct Span {
+    int y, xa, xb;
+  };
+  std::array<Span, 512> spans;
+  int rows = 0;
   int lo = 1 << 30, hi = 0;
-  for (int y = w.y0; y <= w.y1; ++y) {
-    const uchar* row = img.ptr<uchar>(y);
+  for (int y = w.y0; y <= w.y1 && rows < static_cast<int>(spans.size()); ++y) {
     const double dy2 = (y - cy) * (y - cy);
     if (dy2 > r2) continue;
     const double half = std::sqrt(r2 - dy2);
     const int xa = std::max(w.x0, static_cast<int>(std::ceil(cx - half)));
     const int xb = std::min(w.x1, static_cast<int>(std::floor(cx + half)));
+    if (xa > xb) continue;
+    spans[static_cast<std::size_t>(rows++)] = {y, xa, xb};
+    const uchar* row = img.ptr<uchar>(y);
     for (int x = xa; x <= xb; ++x) {
       const uchar* p = row + 3 * x;
       const int v = 114 * p[0] + 587 * p[1] + 299 * p[2];  // x1000
       lo = std::min(lo, v), hi = std::max(hi, v);
-      value.push_back(v), xs.push_back(x), ys.push_back(y);
     }
   }
   if (hi - lo < 1000 * o.min_peak_chroma) return false;
   const double t = lo + o.weight_threshold_fraction * (hi - lo);
   double sw = 0, sx = 0, sy = 0;
-  for (std::size_t i = 0; i < value.size(); ++i) {
-    const double v = value[i] - t;
-    if (v <= 0) continue;
-    sw += v, sx += v * xs[i], sy += v * ys[i];
+  for (int k = 0; k < rows; ++k) {
+    const Span& sp = spans[static_cast<std::size_t>(k)];
+    const uchar* row = img.ptr<uchar>(sp.y);
+    for (int x = sp.xa; x <= sp.xb; ++x) {
+      const uchar* p = row + 3 * x;
+      const double v = (114 * p[0] + 587 * p[1] + 299 * p[2]) - t;
+      if (v <= 0) continue;
+      sw += v, sx += v * x, sy += v * sp.y;
+    }
   }
   if (sw <= 0) return false;
   x_out = sx / sw, y_out = sy / sw;
@@ -179,6 +199,20 @@ void measure_dots(const cv::Mat& frame_bgr, std::vector<Feature>& features, cons
     f.angle = kNaN;
     f.dot_confidence = 0;
     if (!(f.r > 0) || f.x < 0 || f.y < 0 || f.x > frame_bgr.cols - 1 || f.y > frame_bgr.rows - 1) continue;
+    // The sweeps are bound by memory latency (a sticker's rows are a frame row, 6 KB, apart):
+    // prefetch the rows of a sticker a few ahead (features come sorted by y, then x).
+    if (i + kPrefetchAhead < static_cast<int>(features.size())) {
+      const Feature& g = features[static_cast<std::size_t>(i + kPrefetchAhead)];
+      const double reach = options.search_radius_fraction * g.r;
+      const int ya = std::max(0, static_cast<int>(g.y - reach)), yb = std::min(frame_bgr.rows - 1, static_cast<int>(g.y + reach) + 1);
+      const int xa = std::max(0, static_cast<int>(g.x - reach)), xb = std::min(frame_bgr.cols - 1, static_cast<int>(g.x + reach) + 1);
+      if (g.r > 0 && ya <= yb && xa <= xb)
+        for (int y = ya; y <= yb; ++y) {
+          const uchar* row = frame_bgr.ptr<uchar>(y);
+          for (int b = 3 * xa; b <= 3 * xb + 2; b += 64) __builtin_prefetch(row + b);
+          __builtin_prefetch(row + 3 * xb + 2);
+        }
+    }
     DotEstimate red, green;
     locate_dots(frame_bgr, f, options, red, green);
     if (!red.found || !green.found) continue;
