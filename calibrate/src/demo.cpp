@@ -76,7 +76,7 @@ fs::path render_frames(const DemoOptions& o, const fs::path& run_dir, const std:
   }
   tracking::CameraModel camera;
   camera.px_per_m = o.px_per_mm * 1000;
-  const double margin = 0.004;  // m
+  const double margin = 0.004;  // m of background around the box, so no rod touches the image edge
   camera.left_m = -margin;
   camera.top_m = y_max + margin;
   camera.width_px = static_cast<int>(std::ceil((x_max + 2 * margin) * camera.px_per_m));
@@ -101,9 +101,12 @@ fs::path track_images(const DemoOptions& o, const fs::path& images, const std::s
   ConfigSchema schema;
   tracking::add_track_config(schema, options);
   options.px_per_mm = o.px_per_mm;
-  // Sticker diameters as rendered: 0.8 of the inscribed face diameters (render.h).
-  options.small_sticker_diameter_mm = 0.8 * 6.0;
-  options.big_sticker_diameter_mm = 0.8 * 10.0;
+  // Sticker diameters as rendered: sticker_fraction of the inscribed face diameters of the
+  // demo's rods (render.h; the demo keeps the SPEC sizes of BiaxialConfig).
+  const double fraction = tracking::RenderOptions{}.sticker_fraction;
+  const biaxial::BiaxialConfig sizes;
+  options.small_sticker_diameter_mm = fraction * sizes.small_diameter * 1000;
+  options.big_sticker_diameter_mm = fraction * sizes.big_diameter * 1000;
   options.validate();
   spdlog::info("demo: tracking {}", images.string());
   tracking::FrameSource source(images.string());
