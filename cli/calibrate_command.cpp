@@ -31,10 +31,7 @@ void run_calibrate(const CalibrateArgs& a) {
   }
   if (a.experiments.empty()) throw biax::Error("calibrate: expected one or more EXPERIMENT folders");
   if (a.out_dir.empty()) throw biax::Error("calibrate: expected --out DIR");
-  if (!a.config_path.empty()) schema.load_file(a.config_path);
-  for (const auto& o : a.overrides) schema.apply_override(o);
-  const std::string source = a.config_path.empty() ? "configuration" : a.config_path;
-  schema.validate(source);
+  const std::string source = schema.load(a.config_path, a.overrides);
   finish_calibration_setup(request.setup, source);
   for (const auto& e : a.experiments) request.experiments.emplace_back(e);
   request.setup_toml = schema.to_toml();

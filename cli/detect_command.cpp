@@ -87,9 +87,7 @@ cv::Mat read_frame(const fs::path& p) {
 }
 
 void run(DetectArgs& a, biax::ConfigSchema& schema) {
-  if (!a.config.empty()) schema.load_file(a.config);
-  for (const auto& s : a.sets) schema.apply_override(s);
-  schema.validate();
+  schema.load(a.config, a.sets);
   if (a.print_config) {
     std::printf("%s", schema.describe().c_str());
     return;

@@ -33,10 +33,7 @@ void run(const SimulateArgs& a) {
   if (out.empty()) throw biax::Error("simulate: expected --out DIR (or --resume DIR)");
   std::string config_path = a.config_path;
   if (!a.resume_dir.empty() && config_path.empty()) config_path = out + "/config.toml";
-  if (!config_path.empty()) schema.load_file(config_path);
-  for (const auto& o : a.overrides) schema.apply_override(o);
-  schema.validate(config_path.empty() ? "configuration" : config_path);
-  config.validate(config_path.empty() ? "configuration" : config_path);
+  config.validate(schema.load(config_path, a.overrides));
 
   RunOptions options;
   options.out_dir = out;

@@ -82,10 +82,7 @@ BiaxialConfig load_biaxial_config(const std::string& toml_path, const std::vecto
   BiaxialConfig config;
   ConfigSchema schema;
   bind_biaxial_config(schema, config);
-  if (!toml_path.empty()) schema.load_file(toml_path);
-  for (const auto& o : overrides) schema.apply_override(o);
-  schema.validate(toml_path.empty() ? "configuration" : toml_path);
-  config.validate(toml_path.empty() ? "configuration" : toml_path);
+  config.validate(schema.load(toml_path, overrides));
   return config;
 }
 

@@ -234,6 +234,14 @@ void ConfigSchema::apply_override(const std::string& assignment, const std::stri
   check_key(*key, source);
 }
 
+std::string ConfigSchema::load(const std::string& path, const std::vector<std::string>& overrides) {
+  if (!path.empty()) load_file(path);
+  for (const auto& o : overrides) apply_override(o);
+  const std::string source = path.empty() ? "configuration" : path;
+  validate(source);
+  return source;
+}
+
 void ConfigSchema::validate(const std::string& source) const {
   for (const auto& k : keys_) check_key(*k, source);
 }

@@ -407,7 +407,9 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
           }
         }
       }
-      for (int pass = 0; pass < kMaxBootstrapPasses; ++pass) {
+      // Velocities of tracks without one, provisionally from the current matching, then the
+      // predictions they give.
+      auto predict_from_matching = [&] {
         std::vector<char> provisional = known;
         for (int k = 0; k < n_tracks; ++k) {
           const Track& tr = tracks[live[k]];
@@ -418,6 +420,9 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
           provisional[k] = 1;
         }
         predict(provisional);
+      };
+      for (int pass = 0; pass < kMaxBootstrapPasses; ++pass) {
+        predict_from_matching();
         LinkSummary stats;
         std::vector<int> again = solve_step(tx, ty, px, py, options, frame, &stats);
         const long long links = count_links(again);
@@ -428,16 +433,7 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
         ++summary.bootstrap_passes;
       }
       // Leave the predictions of the accepted pass in tx, ty for the statistics below.
-      std::vector<char> provisional = known;
-      for (int k = 0; k < n_tracks; ++k) {
-        const Track& tr = tracks[live[k]];
-        if (tr.has_velocity || match[k] < 0) continue;
-        const double dt = static_cast<double>(frame - tr.last_frame);
-        vx[k] = (px[match[k]] - tr.x) / dt;
-        vy[k] = (py[match[k]] - tr.y) / dt;
-        provisional[k] = 1;
-      }
-      predict(provisional);
+      predict_from_matching();
     }
     summary.subnets += pass_stats.subnets;
     summary.trivial_subnets += pass_stats.trivial_subnets;

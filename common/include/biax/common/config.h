@@ -57,6 +57,10 @@ class ConfigSchema {
   // Applies "key=value"; the value is read as TOML (1e3, true, "text", [1,2]) or else as a bare
   // string. Throws biax::Error naming the key.
   void apply_override(const std::string& assignment, const std::string& source = "--set");
+  // The usual command-line sequence: the TOML file (if `path` is not empty), then every
+  // "key=value" override, then validate(). Returns the source name used in messages (the path,
+  // or "configuration").
+  std::string load(const std::string& path, const std::vector<std::string>& overrides);
   // Checks every key's range and choices (defaults included).
   void validate(const std::string& source = "configuration") const;
 
