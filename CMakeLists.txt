@@ -33,6 +33,7 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 set(BIAX_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 
 add_subdirectory(common)
+add_subdirectory(imageio)
 add_subdirectory(tracking)
 add_subdirectory(dem)
 add_subdirectory(biaxial)

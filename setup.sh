@@ -10,7 +10,7 @@ SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
 packages=(
   build-essential cmake ninja-build pkg-config
-  libopencv-dev libeigen3-dev libceres-dev libcgal-dev
+  libopencv-dev libjpeg-dev libpng-dev libeigen3-dev libceres-dev libcgal-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   gnuplot-nox chromium

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <memory>
 
-#include <opencv2/imgcodecs.hpp>
+#include "biax/imageio/image_io.h"
 #include <spdlog/spdlog.h>
 
 #include "biax/common/atomic_file.h"
@@ -81,9 +81,7 @@ cv::Mat read_frame(const fs::path& p) {
     if (bytes.size() < 12 || bytes.compare(bytes.size() - 8, 4, "IEND") != 0)
       throw biax::Error(p.string() + ": expected a complete PNG (no IEND chunk: truncated?)");
   }
-  cv::Mat m = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
-  if (m.empty()) throw biax::Error(p.string() + ": expected a readable image (png, jpg, tif, bmp)");
-  return m;
+  return biax::imageio::decode_bgr8(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), p.string());
 }
 
 void run(DetectArgs& a, biax::ConfigSchema& schema) {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include <opencv2/imgcodecs.hpp>
+#include "biax/imageio/image_io.h"
 #include <opencv2/imgproc.hpp>
 
 #include "biax/common/atomic_file.h"
@@ -35,8 +35,7 @@ cv::Scalar rotation_colour(double t) {
 }
 
 void write_png(const std::filesystem::path& path, const cv::Mat& image) {
-  std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", image, bytes)) throw Error(path.string() + ": PNG encoding failed");
+  const std::vector<unsigned char> bytes = imageio::encode(image, ".png");
   write_file_atomic(path, std::string(bytes.begin(), bytes.end()), true);
 }
 

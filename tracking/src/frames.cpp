@@ -11,10 +11,8 @@
 #include <fstream>
 #include <optional>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "biax/common/error.h"
 
@@ -97,16 +95,15 @@ class StderrSilencer {
   cv::utils::logging::LogLevel level_;
 };
 
-cv::Mat to_bgr8(cv::Mat image) {
-  if (image.depth() != CV_8U) {
-    double lo, hi;
-    cv::minMaxLoc(image.reshape(1), &lo, &hi);
-    const double scale = image.depth() == CV_16U ? 1.0 / 257.0 : (hi > 0 ? 255.0 / hi : 1.0);
-    image.convertTo(image, CV_8U, scale);
-  }
-  if (image.channels() == 1) cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
-  else if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
-  return image;
+// Video frames as 8-bit BGR. Always a fresh buffer: VideoCapture may hand out its internal one,
+// overwritten by the next read, while frames are processed on other threads.
+cv::Mat to_bgr8(const cv::Mat& image) {
+  cv::Mat out;
+  if (image.depth() != CV_8U) image.convertTo(out, CV_8U, image.depth() == CV_16U ? 1.0 / 257.0 : 1.0);
+  else out = image.clone();
+  if (out.channels() == 1) cv::cvtColor(out, out, cv::COLOR_GRAY2BGR);
+  else if (out.channels() == 4) cv::cvtColor(out, out, cv::COLOR_BGRA2BGR);
+  return out;
 }
 
 }  // namespace
@@ -143,15 +140,7 @@ cv::Mat read_image_checked(const fs::path& path) {
   if (!in) throw Error(path.string() + ": cannot open the image file");
   std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   check_not_truncated(bytes, path);
-  cv::Mat image;
-  try {
-    image = cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
-  } catch (const cv::Exception& e) {
-    throw Error(path.string() + ": expected a readable image, OpenCV failed to decode it");
-  }
-  if (image.empty())
-    throw Error(path.string() + ": expected a readable image (png, jpg, tif, bmp), it does not decode");
-  return to_bgr8(image);
+  return imageio::decode_bgr8(bytes.data(), bytes.size(), path.string());
 }
 
 FrameSource::FrameSource(const std::string& spec) : spec_(spec) {
@@ -172,25 +161,18 @@ FrameSource::FrameSource(const std::string& spec) : spec_(spec) {
     if (has_image_extension(spec)) {
       files_.emplace_back(spec);  // a single image is a one-frame sequence
     } else {
-      video_ = std::make_unique<cv::VideoCapture>();
-      bool opened = false;
       {
         // FFmpeg and GStreamer print their own multi-line complaints about a bad file on
         // stderr; the user gets our one-line error instead.
         StderrSilencer quiet;
-        try {
-          opened = video_->open(spec);
-        } catch (const cv::Exception&) {
-          opened = false;
-        }
+        video_ = std::make_unique<imageio::VideoReader>(spec);
       }
-      if (!opened) throw Error(spec + ": expected a video OpenCV can open (or a folder of images), it does not open");
-      const double count = video_->get(cv::CAP_PROP_FRAME_COUNT);
+      const double count = video_->frame_count();
       video_frames_ = count > 0 ? static_cast<std::size_t>(count) : 0;
       cv::Mat image;
       if (!video_->read(image) || image.empty())
         throw Error(spec + ": expected a video with frames, the first frame does not decode");
-      first_ = {0, 0, spec + "#0", to_bgr8(image.clone())};
+      first_ = {0, 0, spec + "#0", to_bgr8(image)};
       first_image_ = first_.image;
       first_pending_ = true;
       frame_size_ = first_.image.size();
@@ -265,7 +247,7 @@ bool FrameSource::next(DecodedFrame& out) {
     if (!video_->read(image) || image.empty()) return false;
     // VideoCapture may hand out its internal buffer, overwritten by the next read: own a copy,
     // since frames are processed on other threads while the next one is decoded.
-    out = {cursor_, static_cast<long long>(cursor_), spec_ + "#" + std::to_string(cursor_), to_bgr8(image.clone())};
+    out = {cursor_, static_cast<long long>(cursor_), spec_ + "#" + std::to_string(cursor_), to_bgr8(image)};
     check_size(out.image, out.name);
     ++cursor_;
     return true;

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include <opencv2/imgcodecs.hpp>
+#include "biax/imageio/image_io.h"
 #include <opencv2/imgproc.hpp>
 
 #include "biax/common/atomic_file.h"
@@ -131,14 +131,14 @@ cv::Mat draw_rotation_map(cv::Size frame_size, const std::vector<TrackedFeature>
 }
 
 void write_image_atomic(const std::filesystem::path& path, const cv::Mat& image) {
-  std::vector<unsigned char> bytes;
   // Fast settings: a 2048 x 2048 PNG at the default level takes ~0.3 s to compress.
-  std::vector<int> params;
+  imageio::EncodeOptions encode;
+  encode.png_compression = 1;
+  encode.jpeg_quality = 92;
   const std::string ext = path.extension().string();
-  if (ext == ".png") params = {cv::IMWRITE_PNG_COMPRESSION, 1};
-  if (ext == ".jpg" || ext == ".jpeg") params = {cv::IMWRITE_JPEG_QUALITY, 92};
-  if (!cv::imencode(ext, image, bytes, params))
+  if (ext != ".png" && ext != ".jpg" && ext != ".jpeg")
     throw Error(path.string() + ": cannot encode the image (expected a .png or .jpg name)");
+  const std::vector<unsigned char> bytes = imageio::encode(image, ext, encode);
   write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), true);
 }
 

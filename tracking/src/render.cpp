@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include <opencv2/imgcodecs.hpp>
+#include "biax/imageio/image_io.h"
 #include <opencv2/imgproc.hpp>
 
 #include "biax/common/atomic_file.h"
@@ -256,14 +256,11 @@ std::vector<GroundTruthRow> ground_truth(const std::vector<ParticleState>& state
 }
 
 void write_frame(const std::string& path, const cv::Mat& image, const RenderOptions& options) {
-  std::vector<uchar> buffer;
-  std::vector<int> params;
-  const std::string ext = options.jpeg_quality > 0 ? ".jpg" : ".png";
-  if (options.jpeg_quality > 0)
-    params = {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality, cv::IMWRITE_JPEG_OPTIMIZE, 1};  // baseline (fast decode), Huffman-optimised (~4 % smaller)
-  else
-    params = {cv::IMWRITE_PNG_COMPRESSION, 3};
-  if (!cv::imencode(ext, image, buffer, params)) throw Error(path + ": could not encode the frame");
+  imageio::EncodeOptions encode;
+  encode.jpeg_quality = options.jpeg_quality;
+  encode.jpeg_optimize = true;  // baseline (fast decode), Huffman-optimised (~4 % smaller)
+  encode.png_compression = 3;
+  const std::vector<unsigned char> buffer = imageio::encode(image, options.jpeg_quality > 0 ? ".jpg" : ".png", encode);
   write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(buffer.data()), buffer.size()), true);
 }
 

@@ -4,7 +4,7 @@
 //   folder  every file with an image extension (png, jpg, jpeg, tif, tiff, bmp; any case) in
 //           NATURAL order (frame2 before frame10: digit runs compare as numbers);
 //   glob    a pattern with * ? or [ (POSIX glob), matches in natural order;
-//   video   any other regular file, opened with cv::VideoCapture (read sequentially).
+//   video   any other regular file, opened with OpenCV's videoio through biax::imageio::VideoReader (read sequentially).
 //
 // Frame numbers: for images, the last integer in each file name when every name has one and
 // they increase strictly in natural order (frame_0007.png is frame 7); otherwise 0, 1, 2, ... in
@@ -24,9 +24,7 @@
 
 #include <opencv2/core.hpp>
 
-namespace cv {
-class VideoCapture;
-}
+#include "biax/imageio/image_io.h"
 
 namespace biax::tracking {
 
@@ -74,7 +72,7 @@ class FrameSource {
   std::string spec_;
   std::vector<std::filesystem::path> files_;
   std::vector<long long> frame_numbers_;
-  std::unique_ptr<cv::VideoCapture> video_;
+  std::unique_ptr<imageio::VideoReader> video_;
   std::size_t video_frames_ = 0;
   std::size_t cursor_ = 0;
   cv::Size frame_size_;

@@ -1,0 +1,66 @@
+#pragma once
+// Image and video codecs for biax, without OpenCV's imgcodecs/videoio in the executable.
+//
+// JPEG and PNG, the formats of nearly every frame, overlay and map, are decoded and encoded
+// directly by libjpeg-turbo and libpng: the libraries OpenCV's own codecs call, with the same
+// settings, so the pixels are identical (tests/imageio checks it). TIFF, BMP and every other
+// format, and videos, go through OpenCV's imgcodecs/videoio, loaded from the plugin
+// libbiax_opencv_io.so the first time one is needed.
+//
+// Why: Debian's imgcodecs and videoio link about 240 shared libraries (GDAL, GDCM, PROJ, FFmpeg,
+// GStreamer, ...). Loading them and running their initialisers cost ~0.25 s at every start of
+// `biax` and ~0.1 s more at the first imdecode (GDAL registering its drivers): a third of a
+// 10-frame tracking run, and a pause before every `--help`.
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace biax::imageio {
+
+// Decodes an image file's bytes into its stored depth and channel count: 8 or 16 bit; 1, 3 or 4
+// channels in BGR(A) order (as cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR). `name` is the file
+// named in errors. Throws biax::Error on undecodable, corrupt or truncated data.
+cv::Mat decode(const unsigned char* data, std::size_t size, const std::string& name);
+
+// decode() converted to 8-bit BGR: grey expanded, alpha dropped, 16 bit scaled by 1/257.
+cv::Mat decode_bgr8(const unsigned char* data, std::size_t size, const std::string& name);
+
+// Reads and decodes a file (decode()); errors name the path.
+cv::Mat read(const std::string& path);
+
+struct EncodeOptions {
+  int jpeg_quality = 95;        // 1..100
+  bool jpeg_optimize = false;   // Huffman tables optimised for the image (~4 % smaller, slower)
+  int png_compression = 3;      // zlib level 0..9
+};
+
+// Encodes an 8-bit (PNG also 16-bit) 1-, 3- or 4-channel BGR(A) image by extension: ".jpg",
+// ".jpeg" and ".png" natively, any other extension OpenCV knows through the plugin.
+std::vector<unsigned char> encode(const cv::Mat& image, const std::string& extension,
+                                  const EncodeOptions& options = {});
+
+// True when the OpenCV I/O plugin can be loaded (TIFF, BMP, video); `why` says why not.
+bool opencv_plugin_available(std::string* why = nullptr);
+
+// A video file read frame by frame through OpenCV's videoio (in the plugin).
+class VideoReader {
+ public:
+  // Throws biax::Error naming the path when the video does not open.
+  explicit VideoReader(const std::string& path);
+  ~VideoReader();
+  VideoReader(const VideoReader&) = delete;
+  VideoReader& operator=(const VideoReader&) = delete;
+
+  // The next frame, as the codec gives it (usually 8-bit BGR). False at the end.
+  bool read(cv::Mat& frame);
+  // The container's frame count; 0 when it does not say.
+  double frame_count() const;
+
+ private:
+  void* handle_ = nullptr;
+};
+
+}  // namespace biax::imageio
