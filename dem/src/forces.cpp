@@ -20,10 +20,10 @@ constexpr std::size_t kParticlesPerThread = 256;
 PolygonView polygon_view(const World& w, std::size_t i) {
   const int off = w.vertex_offset[i];
   return {w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, {w.x[i], w.y[i]},
-          w.radius[i]};
+          w.radius[i], w.bounding_radius[i]};
 }
 
-Manifold collide_pair(const World& w, std::size_t i, std::size_t j) {
+Manifold collide_pair(World& w, std::size_t p, std::size_t i, std::size_t j) {
   const bool pi = w.vertex_offset[i + 1] > w.vertex_offset[i], pj = w.vertex_offset[j + 1] > w.vertex_offset[j];
   const Vec2 ci{w.x[i], w.y[i]}, cj{w.x[j], w.y[j]};
   if (!pi && !pj) return collide_disks(ci, w.radius[i], cj, w.radius[j]);
@@ -34,7 +34,7 @@ Manifold collide_pair(const World& w, std::size_t i, std::size_t j) {
     return m;
   }
   const double tol = kReferenceFaceTolerance * std::min(w.radius[i], w.radius[j]);
-  return collide_polygons(polygon_view(w, i), polygon_view(w, j), tol);
+  return collide_polygons(polygon_view(w, i), w.angle[i], polygon_view(w, j), w.angle[j], tol, w.pairs.polygon_cache[p]);
 }
 
 // The pair's single contact from its manifold (contact_law.h): deepest overlap and the force
@@ -100,6 +100,11 @@ int thread_count(const World& w) {
   return std::max(1, std::min<int>(omp_get_max_threads(), static_cast<int>(w.size() / kParticlesPerThread)));
 }
 
+void ensure_polygon_cache(World& w) {
+  if (!w.all_disks && w.pairs.polygon_cache.size() != w.neighbours.first.size())
+    w.pairs.polygon_cache.assign(w.neighbours.first.size(), {});
+}
+
 void outline_one(World& w, std::size_t i) {
   const int off = w.vertex_offset[i], cnt = w.vertex_offset[i + 1] - off;
   if (!cnt) return;
@@ -129,7 +134,8 @@ void pair_kernel(World& w, bool commit, double& max_ratio) {
   const double *x = w.x.data(), *y = w.y.data(), *vx = w.vx.data(), *vy = w.vy.data(), *om = w.omega.data(),
                *rad = w.radius.data();
   double local_max = 0;
-#pragma omp for schedule(dynamic, 512) nowait
+// Static: the same pairs on the same thread every step (cache locality; see integrate_kernel).
+#pragma omp for schedule(static) nowait
   for (long long p = 0; p < m; ++p) {
     const std::size_t i = first[p], j = second[p];
     Manifold man;
@@ -147,7 +153,7 @@ void pair_kernel(World& w, bool commit, double& max_ratio) {
     } else {
       // Bounding circles apart: no contact (most neighbour pairs of a dense packing).
       const double dx = x[j] - x[i], dy = y[j] - y[i], reach = w.bounding_radius[i] + w.bounding_radius[j];
-      if (dx * dx + dy * dy < reach * reach) man = collide_pair(w, i, j);
+      if (dx * dx + dy * dy < reach * reach) man = collide_pair(w, static_cast<std::size_t>(p), i, j);
     }
     if (man.count == 0) {
       if (commit) c.shear[p] = 0;

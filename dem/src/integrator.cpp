@@ -34,12 +34,15 @@ void integrate_kernel(World& w, IntegrateStats& stats, std::vector<double>& chun
   const long long n = static_cast<long long>(w.size());
   const double dt = w.dt, alpha = w.material.damping;
   IntegrateStats local;
-  // Dynamic chunks: a thread that the OS has descheduled (a loaded machine) does not hold up the
-  // step; every particle is independent, so the state is the same whatever thread did the work.
+  // Static chunks: each thread integrates the same particles every step, so their state stays in
+  // its core's cache. Dynamic chunks (robust to a descheduled thread) moved the data between cores
+  // every step: measured 2.0x slower for disks and 1.9x for hexagons at 2 threads (dem_bench
+  // --measure); an oversubscribed machine runs on one thread anyway (thread_count). Every
+  // particle is independent, so the state is the same whatever thread did the work.
   // The kinetic energy is summed per chunk into a fixed slot and the slots added in order after
   // the loop, so it too is bit-identical for any thread count (it goes into histories).
   const long long chunks = (n + kIntegrateChunk - 1) / kIntegrateChunk;
-#pragma omp for schedule(dynamic, 1) nowait
+#pragma omp for schedule(static) nowait
   for (long long c = 0; c < chunks; ++c) {
     double chunk_kinetic = 0;
     for (long long ii = c * kIntegrateChunk; ii < std::min(n, (c + 1) * kIntegrateChunk); ++ii) {
@@ -108,6 +111,7 @@ void move_walls(World& w) {
 
 void compute_forces(World& w) {
   if (w.neighbours_stale) detail::rebuild_contacts(w);
+  detail::ensure_polygon_cache(w);
   double max_ratio = 0;
   detail::outlines_kernel(w);
   detail::pair_kernel(w, false, max_ratio);
@@ -129,6 +133,7 @@ StepSummary step(World& w, long long steps) {
     if (w.options.time_step == 0 && w.step > 0 && w.step % w.options.time_step_update_interval == 0)
       refresh_time_step(w);
     if (w.neighbours_stale) detail::rebuild_contacts(w);
+    detail::ensure_polygon_cache(w);
     max_ratio = 0;
     stats = IntegrateStats{};
 #pragma omp parallel num_threads(threads)

@@ -1,6 +1,7 @@
 #include "biax/dem/narrow_phase.h"
 
 #include <cfloat>
+#include <algorithm>
 #include <cmath>
 
 namespace biax::dem {
@@ -9,20 +10,20 @@ namespace {
 struct Separation {
   double distance;
   int face;
+  double runner_up = -DBL_MAX;  // upper bound on the separation of every other face (exact search only)
 };
 
 // Largest separation of B from the faces of A: max over faces i of min over vertices j of
-// n_i . (b_j - a_i) (Box2D b2FindMaxSeparation). Positive: a separating axis exists.
-// Only faces of A that face B's centroid (n_i . d > 0, d = c_B - c_A) are tried: a face turned
-// away from B has B's vertices deep on its inner side, so its separation is about minus A's
-// width and never the largest while the overlap is shallower than the inscribed radius.
+// n_i . (b_j - a_i) (Box2D b2FindMaxSeparation). Positive: a separating axis exists, and the
+// search stops at the first one found (runner_up is then not meaningful).
 // The separation of B from A's face i is s_i = n_i.d - h_i - support_B(-n_i), with d = c_B - c_A,
 // h_i the distance of the face from A's centroid and support_B >= r_B (B's inscribed radius about
 // its centroid). So U_i = n_i.d - h_i - r_B bounds s_i from above at the cost of one dot product.
 // The face of largest U is evaluated exactly first, then only faces whose U exceeds the best exact
 // separation so far: the exact maximum, usually after one face (in a face-face
 // contact of a dense packing the neighbouring faces' bounds are ~ -(r_A + r_B) / 2, far below).
-// Faces turned away from B (n_i.d <= 0) are skipped: their separation is about minus A's width.
+// Faces turned away from B (n_i.d <= 0) are skipped: their U is at most -(r_A + r_B), never the
+// largest while the overlap is shallower than the inscribed radii.
 [[gnu::always_inline]] inline Separation max_separation(const PolygonView& a, const PolygonView& b, Vec2 d) {
   constexpr int kBuffer = 256;  // make_world allows at most 255 corners
   double bound[kBuffer], offset[kBuffer];
@@ -39,20 +40,26 @@ struct Separation {
     face[nf++] = i;
   }
   Separation best{-DBL_MAX, 0};
+  if (nf == 0) return best;
+  int best_k = -1;
   auto evaluate = [&](int k) {
     const Vec2 n = a.normals[face[k]];
     double sep = DBL_MAX;
     for (int j = 0; j < b.count; ++j) sep = std::min(sep, n.x * b.vertices[j].x + n.y * b.vertices[j].y);
     sep -= offset[k];
-    if (sep > best.distance) best = {sep, face[k]};
+    bound[k] = sep;  // exact now: the tightest bound for the runner-up below
+    if (sep > best.distance) best = {sep, face[k]}, best_k = k;
     return sep > 0;  // separating axis found: no contact
   };
-  if (nf == 0) return best;
   // The face with the largest bound first (usually the answer), then any other whose bound can
   // still beat the best exact separation.
   if (evaluate(top)) return best;
   for (int k = 0; k < nf; ++k)
     if (k != top && bound[k] > best.distance && evaluate(k)) return best;
+  double runner = nf < a.count ? -a.inscribed_radius - b.inscribed_radius : -DBL_MAX;
+  for (int k = 0; k < nf; ++k)
+    if (k != best_k) runner = std::max(runner, bound[k]);
+  best.runner_up = runner;
   return best;
 }
 
@@ -120,29 +127,32 @@ Manifold collide_disk_polygon(Vec2 c, double r, const PolygonView& b) {
   return m;
 }
 
-Manifold collide_polygons(const PolygonView& a, const PolygonView& b, double tolerance) {
-  Manifold m;
-  const Vec2 d = b.centroid - a.centroid;
-  const Separation sa = max_separation(a, b, d);
-  if (sa.distance > 0 || sa.distance == -DBL_MAX) return m;
-  const Separation sb = max_separation(b, a, -d);
-  if (sb.distance > 0 || sb.distance == -DBL_MAX) return m;
-  const bool flip = sb.distance > sa.distance + tolerance;
-  const PolygonView& ref = flip ? b : a;
-  const PolygonView& inc = flip ? a : b;
-  const int rf = flip ? sb.face : sa.face;
-  const Vec2 nref = ref.normals[rf];
-  const Vec2 v1 = ref.vertices[rf], v2 = ref.vertices[(rf + 1) % ref.count];
-  // Incident face: the face of the other polygon most anti-parallel to the reference normal.
-  int inc_face = 0;
-  double most = DBL_MAX;
+namespace {
+
+// The incident face: the face of `inc` most anti-parallel to the reference normal; `margin` gets
+// the gap to the next one.
+inline int incident_face(const PolygonView& inc, Vec2 nref, double& margin) {
+  int face = 0;
+  double most = DBL_MAX, second = DBL_MAX;
   for (int k = 0; k < inc.count; ++k) {
     const double d = dot(nref, inc.normals[k]);
     if (d < most) {
+      second = most;
       most = d;
-      inc_face = k;
+      face = k;
+    } else if (d < second) {
+      second = d;
     }
   }
+  margin = second - most;
+  return face;
+}
+
+// The incident face clipped against the side planes of the reference face; points behind it.
+inline Manifold clip_faces(const PolygonView& ref, const PolygonView& inc, int rf, int inc_face, bool flip) {
+  Manifold m;
+  const Vec2 nref = ref.normals[rf];
+  const Vec2 v1 = ref.vertices[rf], v2 = ref.vertices[(rf + 1) % ref.count];
   const int i1 = inc_face, i2 = (inc_face + 1) % inc.count;
   Vec2 p[2] = {inc.vertices[i1], inc.vertices[i2]};
   // Side planes of the reference face: keep t.p >= t.v1 and t.p <= t.v2.
@@ -160,6 +170,74 @@ Manifold collide_polygons(const PolygonView& a, const PolygonView& b, double tol
   }
   m.normal = flip ? -nref : nref;
   return m;
+}
+
+// The full test; fills `cache` (state, faces, margins) when given.
+Manifold collide_polygons_full(const PolygonView& a, const PolygonView& b, double tolerance, PolygonPairCache* cache) {
+  const Vec2 d = b.centroid - a.centroid;
+  if (cache) cache->state = PolygonPairCache::kEmpty;
+  const Separation sa = max_separation(a, b, d);
+  if (sa.distance == -DBL_MAX) return {};
+  if (sa.distance > 0) {
+    if (cache) cache->state = PolygonPairCache::kSeparated, cache->face_margin = sa.distance;
+    return {};
+  }
+  const Separation sb = max_separation(b, a, -d);
+  if (sb.distance == -DBL_MAX) return {};
+  if (sb.distance > 0) {
+    if (cache) cache->state = PolygonPairCache::kSeparated, cache->face_margin = sb.distance;
+    return {};
+  }
+  const bool flip = sb.distance > sa.distance + tolerance;
+  const PolygonView& ref = flip ? b : a;
+  const PolygonView& inc = flip ? a : b;
+  const int rf = flip ? sb.face : sa.face;
+  double normal_margin;
+  const int inc_face = incident_face(inc, ref.normals[rf], normal_margin);
+  if (cache) {
+    cache->state = PolygonPairCache::kTouching;
+    cache->flip = flip;
+    cache->ref_face = static_cast<std::uint8_t>(rf);
+    cache->inc_face = static_cast<std::uint8_t>(inc_face);
+    // Every decision the full test took: each polygon's best face, which of them is the reference,
+    // and that neither separates (either would make the full test return no contact, while the
+    // clipped incident face can still reach behind a reference face of a disjoint pair).
+    cache->face_margin = std::min({sa.distance - sa.runner_up, sb.distance - sb.runner_up,
+                                   std::abs(sb.distance - (sa.distance + tolerance)), -sa.distance, -sb.distance});
+    cache->normal_margin = normal_margin;
+  }
+  return clip_faces(ref, inc, rf, inc_face, flip);
+}
+
+}  // namespace
+
+Manifold collide_polygons(const PolygonView& a, const PolygonView& b, double tolerance) {
+  return collide_polygons_full(a, b, tolerance, nullptr);
+}
+
+Manifold collide_polygons(const PolygonView& a, double angle_a, const PolygonView& b, double angle_b, double tolerance,
+                          PolygonPairCache& cache) {
+  const Vec2 d = b.centroid - a.centroid;
+  if (cache.state != PolygonPairCache::kEmpty) {
+    // The motion bound D of narrow_phase.h, with 1-norms (>= 2-norms) to spare square roots. The
+    // slack covers rounding in the separations themselves (~1e-16 of the sizes).
+    const double ddx = d.x - cache.d.x, ddy = d.y - cache.d.y;
+    const double turn = std::abs(angle_a - cache.angle_a) + std::abs(angle_b - cache.angle_b);
+    const double size = a.bounding_radius + b.bounding_radius;
+    const double lever = std::abs(cache.d.x) + std::abs(cache.d.y) + size;
+    const double moved = std::abs(ddx) + std::abs(ddy) + turn * lever;
+    const double slack = 1e-9 * size;
+    if (cache.state == PolygonPairCache::kSeparated) {
+      if (cache.face_margin - moved > slack) return {};
+    } else if (2 * moved + slack < cache.face_margin && 2 * turn + 1e-12 < cache.normal_margin) {
+      return cache.flip ? clip_faces(b, a, cache.ref_face, cache.inc_face, true)
+                        : clip_faces(a, b, cache.ref_face, cache.inc_face, false);
+    }
+  }
+  cache.d = d;
+  cache.angle_a = angle_a;
+  cache.angle_b = angle_b;
+  return collide_polygons_full(a, b, tolerance, &cache);
 }
 
 Manifold collide_disk_wall(Vec2 c, double r, const Wall& wall) {

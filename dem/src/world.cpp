@@ -141,6 +141,8 @@ void scale_particles(World& w, double factor) {
   double bmax = 0;
   for (const Shape& s : w.shapes) bmax = std::max(bmax, s.bounding_radius);
   for (Shape& s : w.shapes) s = scaled(s, factor);
+  // The SAT caches bound motion, not growth: every decision is taken afresh at the new size.
+  std::fill(w.pairs.polygon_cache.begin(), w.pairs.polygon_cache.end(), PolygonPairCache{});
   for (std::size_t i = 0; i < w.size(); ++i) set_particle_shape_data(w, i);
   // Grown bounding radii eat into the skin: the list stays valid while growth + drift < skin / 2,
   // so a gradual expansion (a small factor every few steps) does not rebuild every time.
@@ -171,6 +173,7 @@ void rebuild_contacts(World& w) {
   auto resize = [m](auto&... v) { (v.assign(m, {}), ...); };
   resize(c.shear, c.normal_force, c.nx, c.ny, c.cx, c.cy, c.overlap, c.stiffness, c.points, c.fx, c.fy, c.torque_first,
          c.torque_second);
+  c.polygon_cache.clear();  // refilled empty by ensure_polygon_cache
   std::size_t q = 0;
   for (std::size_t p = 0; p < m && q < old_first.size(); ++p) {
     const std::uint64_t key = (std::uint64_t(w.neighbours.first[p]) << 32) | w.neighbours.second[p];

@@ -9,6 +9,9 @@ namespace biax::dem::detail {
 
 // Neighbour list, history transfer, CSR incidence, wall candidates (serial).
 void rebuild_contacts(World& world);
+// Sizes the polygon pairs' SAT caches to the neighbour list (empty ones) if they are not: after a
+// checkpoint load, which does not store them (serial).
+void ensure_polygon_cache(World& world);
 // Polygon outlines in world coordinates.
 void outlines_kernel(World& world);
 // Particle-particle contacts; commit = store the updated shear history. Returns (via the

@@ -281,3 +281,103 @@ TEST(Invariance, RotatedSystemGivesTheRotatedResult) {
   }
   EXPECT_GT(moved, 0.01);
 }
+
+// The SAT cache (narrow_phase.h) must be exact: along random walks of two polygons that come into
+// contact, slide, turn and part, the cached call returns bit for bit the manifold of the full test,
+// while reusing its decision on most steps. Shapes: triangles to 20-gons, equal and unequal sizes.
+TEST(PolygonContacts, CachedSeparatingAxisGivesTheFullTestsManifoldExactly) {
+  std::mt19937_64 rng(20261213);
+  std::uniform_real_distribution<double> u(-1, 1);
+  long long calls = 0, contacts = 0, reused = 0;
+  for (int corners : {3, 4, 5, 6, 7, 11, 20}) {
+    const Shape sa = make_regular_polygon(corners, 0.005), sb = make_regular_polygon(corners == 3 ? 6 : corners, 0.003);
+    auto outline = [](const Shape& s, Vec2 c, double angle, std::vector<Vec2>& v, std::vector<Vec2>& n) {
+      v.resize(s.vertices.size());
+      n.resize(s.vertices.size());
+      for (std::size_t k = 0; k < v.size(); ++k) {
+        v[k] = c + rotate(s.vertices[k], std::cos(angle), std::sin(angle));
+        n[k] = rotate(s.normals[k], std::cos(angle), std::sin(angle));
+      }
+      return PolygonView{v.data(), n.data(), static_cast<int>(v.size()), c, s.inscribed_radius, s.bounding_radius};
+    };
+    std::vector<Vec2> va, na, vb, nb;
+    for (int walk = 0; walk < 20; ++walk) {
+      // B approaches A from a random direction to first touch, then oscillates about that distance
+      // by a few overlaps (contacts form and break, the sign decisions flip), random-walks
+      // sideways, turns, and sometimes jumps (as a teleport would).
+      const double dir = M_PI * u(rng);
+      const Vec2 e{std::cos(dir), std::sin(dir)};
+      double angle_a = M_PI * u(rng), angle_b = M_PI * u(rng);
+      double touch = 0.01;
+      while (touch > 0 && collide_polygons(outline(sa, {0, 0}, angle_a, va, na), outline(sb, touch * e, angle_b, vb, nb), 1e-9).count == 0)
+        touch -= 1e-6;
+      const double tol = kReferenceFaceTolerance * 0.003;
+      PolygonPairCache cache;
+      Vec2 side{0, 0};
+      for (int step = 0; step < 3000; ++step) {
+        side = side + Vec2{2e-7 * u(rng), 2e-7 * u(rng)};
+        if (step % 997 == 996) side = side + Vec2{1e-3 * u(rng), 1e-3 * u(rng)};
+        const Vec2 cb = (touch + 4e-6 * std::sin(2 * M_PI * step / 400.0)) * e + side;
+        angle_a += 1e-4 * u(rng);
+        angle_b += 1e-4 * u(rng);
+        const PolygonView a = outline(sa, {0, 0}, angle_a, va, na), b = outline(sb, cb, angle_b, vb, nb);
+        const PolygonPairCache before = cache;
+        const Manifold cached = collide_polygons(a, angle_a, b, angle_b, tol, cache);
+        const Manifold full = collide_polygons(a, b, tol);
+        ++calls;
+        contacts += full.count > 0;
+        reused += before.state != PolygonPairCache::kEmpty && cache.d.x == before.d.x && cache.d.y == before.d.y;
+        ASSERT_EQ(cached.count, full.count) << corners << " corners, walk " << walk << ", step " << step;
+        if (full.count == 0) continue;
+        ASSERT_EQ(cached.normal.x, full.normal.x);
+        ASSERT_EQ(cached.normal.y, full.normal.y);
+        for (int k = 0; k < full.count; ++k) {
+          ASSERT_EQ(cached.points[k].id, full.points[k].id);
+          ASSERT_EQ(cached.points[k].overlap, full.points[k].overlap);
+          ASSERT_EQ(cached.points[k].point.x, full.points[k].point.x);
+          ASSERT_EQ(cached.points[k].point.y, full.points[k].point.y);
+        }
+      }
+    }
+  }
+  // The walks must exercise both paths: contacts happen, and the cache answers most calls.
+  EXPECT_GT(contacts, calls / 10);
+  EXPECT_GT(reused, calls / 2) << "reused " << reused << " of " << calls;
+}
+
+// The corner case of the cache: a square's corner and a diamond's corner, the diamond's just past
+// the square's right face line but sliding up past its top corner. The full test switches from
+// contact to "separated by the diamond's face" while the square's right face stays the best one;
+// the cache must see the sign change, not only the face choices.
+TEST(PolygonContacts, CachedSeparatingAxisFollowsACornerLeavingAlongAFace) {
+  const Shape sq = make_regular_polygon(4, 0.5);
+  auto outline = [&](Vec2 c, double angle, std::vector<Vec2>& v, std::vector<Vec2>& n) {
+    v.resize(4);
+    n.resize(4);
+    for (std::size_t k = 0; k < 4; ++k) {
+      v[k] = c + rotate(sq.vertices[k], std::cos(angle), std::sin(angle));
+      n[k] = rotate(sq.normals[k], std::cos(angle), std::sin(angle));
+    }
+    return PolygonView{v.data(), n.data(), 4, c, sq.inscribed_radius, sq.bounding_radius};
+  };
+  std::vector<Vec2> va, na, vb, nb;
+  PolygonPairCache cache;
+  int touching = 0, apart = 0;
+  for (int k = 0; k <= 600; ++k) {
+    const double y = 0.5 - 3e-6 + 1e-8 * k;
+    // Tilted off 45 degrees so that one diamond face is clearly the incident one.
+    const double tilt = M_PI / 4 + 0.1;
+    outline({0, 0}, tilt, vb, nb);
+    Vec2 left = vb[0];
+    for (const Vec2& v : vb)
+      if (v.x < left.x) left = v;
+    const PolygonView a = outline({0, 0}, 0, va, na), b = outline(Vec2{0.5 - 1e-7, y} - left, tilt, vb, nb);
+    const Manifold full = collide_polygons(a, b, 5e-4);
+    const Manifold cached = collide_polygons(a, 0, b, tilt, 5e-4, cache);
+    ASSERT_EQ(cached.count, full.count) << "step " << k;
+    for (int p = 0; p < full.count; ++p) ASSERT_EQ(cached.points[p].overlap, full.points[p].overlap);
+    (full.count ? touching : apart)++;
+  }
+  EXPECT_GT(touching, 0);
+  EXPECT_GT(apart, 0);
+}

@@ -10,6 +10,8 @@
 // on a face gives two points, a corner on a face one: both the common cases of dense packings.
 // The reference face is A's unless B's face separates more by more than kReferenceFaceTolerance
 // times the pair's size, so that near-parallel faces do not swap roles from step to step.
+#include <cstdint>
+
 #include "biax/dem/manifold.h"
 #include "biax/dem/walls.h"
 
@@ -26,11 +28,41 @@ struct PolygonView {
   int count;
   Vec2 centroid;
   double inscribed_radius;  // smallest centroid-to-face distance (bounds the SAT search)
+  double bounding_radius = 0;  // largest centroid-to-vertex distance (bounds motion, see below)
+};
+
+// What the last full separating-axis test of a polygon pair decided, and how far each decision
+// was from changing, so that later steps reuse it while the bodies have provably not moved enough
+// to change it (temporal coherence, as in Box2D's b2SimplexCache or Bullet's cached separating
+// axis). Reuse is exact: while the bounds below hold, the full test would pick the same faces, and
+// the manifold is then computed by the same arithmetic from them, so results are bit-identical with
+// or without the cache (a resumed run starts with empty caches and stays bit-identical).
+//
+// Bound: a face's separation s = min_j n.(b_j - a) moves by at most
+//   D = |dd| + (|dtheta_A| + |dtheta_B|) (|d| + R_A + R_B)
+// when the centre offset d = c_B - c_A changes by dd and the bodies turn by dtheta (R: bounding
+// radii; derived in A's body frame, where B's vertices move by at most that much). A winner/
+// runner-up gap therefore shrinks by at most 2 D, and the dot product of two face normals by at
+// most |dtheta_A| + |dtheta_B|.
+struct PolygonPairCache {
+  enum State : std::uint8_t { kEmpty = 0, kSeparated = 1, kTouching = 2 };
+  std::uint8_t state = kEmpty;
+  std::uint8_t flip = 0;      // 1: the reference face is B's
+  std::uint8_t ref_face = 0;  // face of the reference polygon
+  std::uint8_t inc_face = 0;  // face of the incident polygon
+  Vec2 d;                     // c_B - c_A at the full test
+  double angle_a = 0, angle_b = 0;  // rad, at the full test
+  double face_margin = 0;     // m: kTouching, smallest gap of the face choices; kSeparated, the separation
+  double normal_margin = 0;   // kTouching: gap between the two most anti-parallel incident normals
 };
 
 Manifold collide_disks(Vec2 ca, double ra, Vec2 cb, double rb);
 Manifold collide_disk_polygon(Vec2 ca, double ra, const PolygonView& b);
 Manifold collide_polygons(const PolygonView& a, const PolygonView& b, double reference_tolerance);
+// The same manifold, reusing `cache` when the bounds above allow and refreshing it otherwise.
+// angle_a, angle_b: the bodies' orientations (rad, continuous: not wrapped).
+Manifold collide_polygons(const PolygonView& a, double angle_a, const PolygonView& b, double angle_b,
+                          double reference_tolerance, PolygonPairCache& cache);
 
 // Against a wall: A is the particle, B the wall; the normal points from the particle into the
 // wall (minus the wall's inward normal).

@@ -10,6 +10,7 @@
 #include "biax/dem/broad_phase.h"
 #include "biax/dem/contact_law.h"
 #include "biax/dem/material.h"
+#include "biax/dem/narrow_phase.h"
 #include "biax/dem/options.h"
 #include "biax/dem/shape.h"
 #include "biax/dem/walls.h"
@@ -46,6 +47,9 @@ struct PairContacts {
   std::vector<double> stiffness;      // N/m, tangent normal stiffness
   std::vector<std::uint8_t> points;   // manifold point count, 0 = not in contact
   std::vector<double> fx, fy, torque_first, torque_second;  // resultant on second; torques
+  // Polygon pairs: the last separating-axis decision (narrow_phase.h). An acceleration structure
+  // only: emptied at every neighbour rebuild, not checkpointed, never changes a result.
+  std::vector<PolygonPairCache> polygon_cache;
 };
 
 struct WallContacts {                  // per (wall, particle): index w * N + i
