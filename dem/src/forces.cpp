@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "biax/dem/narrow_phase.h"
+#include "biax/dem/trig.h"
 #include "world_internal.h"
 
 namespace biax::dem::detail {
@@ -109,7 +110,8 @@ void outline_one(World& w, std::size_t i) {
   const int off = w.vertex_offset[i], cnt = w.vertex_offset[i + 1] - off;
   if (!cnt) return;
   const Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
-  const double c = std::cos(w.angle[i]), sn = std::sin(w.angle[i]);
+  double c, sn;
+  sin_cos(w.angle[i], sn, c);
   const Vec2 x{w.x[i], w.y[i]};
   for (int k = 0; k < cnt; ++k) {
     w.world_vertices[static_cast<std::size_t>(off + k)] = x + rotate(s.vertices[static_cast<std::size_t>(k)], c, sn);
