@@ -158,6 +158,8 @@ void pair_kernel(World& w, bool commit, double& max_ratio) {
       if (dx * dx + dy * dy < reach * reach) man = collide_pair(w, static_cast<std::size_t>(p), i, j);
     }
     if (man.count == 0) {
+      // Still apart: its slots were cleared when it parted (most pairs of a list): no writes.
+      if (c.points[p] == 0 && (!commit || c.shear[p] == 0)) continue;
       if (commit) c.shear[p] = 0;
       c.points[p] = 0;
       c.normal_force[p] = c.fx[p] = c.fy[p] = c.torque_first[p] = c.torque_second[p] = c.stiffness[p] = c.overlap[p] = 0;
@@ -189,7 +191,6 @@ void pair_kernel(World& w, bool commit, double& max_ratio) {
   }
 #pragma omp critical(biax_dem_max_overlap)
   max_ratio = std::max(max_ratio, local_max);
-#pragma omp barrier
 }
 
 void wall_contacts(World& w, bool commit, double& max_ratio) {

@@ -28,7 +28,7 @@ struct IntegrateStats {
 
 // Gather of the pair forces (detail::gather_one), damping, leapfrog update and the new polygon
 // outline, particle by particle: one pass, so a step needs only the barrier after the pair loop.
-constexpr long long kIntegrateChunk = 256;
+constexpr long long kIntegrateChunk = 64;  // small: the static split between threads stays even
 
 void integrate_kernel(World& w, IntegrateStats& stats, std::vector<double>& chunk_kinetic_energy) {
   const long long n = static_cast<long long>(w.size());
@@ -138,11 +138,11 @@ StepSummary step(World& w, long long steps) {
     stats = IntegrateStats{};
 #pragma omp parallel num_threads(threads)
     {
-      // One thread takes the few wall contacts while the others start on the pairs (dynamic
-      // schedule); the pair loop's closing barrier makes both complete before the gather.
-#pragma omp single nowait
-      detail::wall_contacts(w, true, max_ratio);
+      // The pairs split evenly (static), then the first thread done takes the few wall contacts
+      // while the others finish; the single's closing barrier completes both before the gather.
       detail::pair_kernel(w, true, max_ratio);
+#pragma omp single
+      detail::wall_contacts(w, true, max_ratio);
       integrate_kernel(w, stats, chunk_kinetic);
     }
     for (double e : chunk_kinetic) stats.kinetic += e;

@@ -14,7 +14,8 @@ void rebuild_contacts(World& world);
 void ensure_polygon_cache(World& world);
 // Polygon outlines in world coordinates.
 void outlines_kernel(World& world);
-// Particle-particle contacts; commit = store the updated shear history. Returns (via the
+// Particle-particle contacts; commit = store the updated shear history. No closing barrier: the
+// caller syncs before the gather. Returns (via the
 // reduction variable) the largest overlap / smaller inscribed radius.
 void pair_kernel(World& world, bool commit, double& max_overlap_ratio);
 // Wall contacts (serial; must not run concurrently with gather): per-particle wall forces and
