@@ -106,8 +106,10 @@ struct DesignPoint {
 class Calibrator {
  public:
   Calibrator(const std::vector<GridCurves>& experiments, const ModelRun& model, const CalibrationOptions& options,
-             const RunStore* store)
-      : experiments_(experiments), model_(model), o_(options), store_(store), n_(static_cast<int>(options.parameters.size())) {
+             const RunStore* store, const ReplicateRun* replicates)
+      : experiments_(experiments), model_(model), o_(options), store_(store), replicates_(replicates),
+        n_(static_cast<int>(options.parameters.size())) {
+    design_budget_ = o_.max_runs - (replicates_ ? o_.packing_replicates : 0);
     lower_.resize(n_);
     upper_.resize(n_);
     for (int i = 0; i < n_; ++i) {
@@ -122,7 +124,7 @@ class Calibrator {
   // just one more noisy point on it.
   std::vector<Eigen::VectorXd> confirmation_points(const Eigen::VectorXd& optimum, int iteration) const {
     std::vector<Eigen::VectorXd> points{optimum};
-    const int remaining = o_.max_runs - static_cast<int>(summary_.runs.size());
+    const int remaining = design_budget_ - static_cast<int>(summary_.runs.size());
     if (o_.parallel_runs >= 2 && remaining >= 2) {
       Eigen::VectorXd side = optimum;
       const int axis = (iteration - 1) % n_;
@@ -173,8 +175,8 @@ class Calibrator {
         summary_.termination = "converged: the surrogate optimum coincides with a run already in the design";
         break;
       }
-      if (static_cast<int>(summary_.runs.size()) >= o_.max_runs) {
-        summary_.termination = "run budget of " + std::to_string(o_.max_runs) +
+      if (static_cast<int>(summary_.runs.size()) >= design_budget_) {
+        summary_.termination = "run budget of " + std::to_string(design_budget_) +
                                " spent before convergence (last step " + format_percent(relative_step) +
                                "); raise calibration.max_runs — finished runs are reused";
         break;
@@ -191,6 +193,8 @@ class Calibrator {
         summary_.at_bound = true;
     }
     if (summary_.at_bound) summary_.termination += " (an estimate sits at its bound: widen the bounds)";
+    summary_.sigma_fit = summary_.sigma;
+    if (replicates_ && o_.packing_replicates > 0) packing_spread();
     return summary_;
   }
 
@@ -249,6 +253,113 @@ class Calibrator {
     for (const auto& d : design_)
       if (d.cost < best->cost) best = &d;
     return best->u;
+  }
+
+  // The replicate packings at the estimate and the spread of u* they imply (calibration.h).
+  void packing_spread() {
+    const int m = surrogate_.residual_count();
+    Eigen::VectorXd u(n_);
+    for (int i = 0; i < n_; ++i) u[i] = std::log(summary_.estimate[static_cast<std::size_t>(i)]);
+    // The weighted surrogate (solve_surrogate applied the noise weights) and its Jacobian; the
+    // surrogate is a quadratic, so a central difference is exact up to rounding.
+    const Eigen::VectorXd r0 = surrogate_.evaluate(u);
+    Eigen::MatrixXd jacobian(m, n_);
+    const double h = 1e-4;
+    for (int i = 0; i < n_; ++i) {
+      Eigen::VectorXd up = u, down = u;
+      up[i] += h;
+      down[i] -= h;
+      jacobian.col(i) = (surrogate_.evaluate(up) - surrogate_.evaluate(down)) / (2 * h);
+    }
+    const auto qr = jacobian.colPivHouseholderQr();
+    struct Job {
+      int replicate;
+      std::size_t experiment;
+      GridCurves curves;
+      std::string error;
+      double seconds = 0;
+      bool reused = false;
+    };
+    std::vector<Job> jobs;
+    for (int k = 1; k <= o_.packing_replicates; ++k)
+      for (std::size_t e = 0; e < experiments_.size(); ++e) jobs.push_back({k, e, {}, {}, 0, false});
+    const std::vector<double> parameters = summary_.estimate;
+    std::atomic<std::size_t> next{0};
+    auto worker = [&] {
+      for (std::size_t j; (j = next.fetch_add(1)) < jobs.size();) {
+        Job& job = jobs[j];
+        const auto start = std::chrono::steady_clock::now();
+        try {
+          if (store_) {
+            if (auto stored = store_->load(parameters, job.experiment, job.replicate)) {
+              job.curves = std::move(*stored);
+              job.reused = true;
+              continue;
+            }
+          }
+          job.curves = (*replicates_)(parameters, job.experiment, job.replicate);
+          job.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          if (store_) store_->save(parameters, job.experiment, job.curves, job.seconds, job.replicate);
+        } catch (const std::exception& e) {
+          job.error = e.what();
+        }
+      }
+    };
+    const int threads = std::max(1, std::min<int>(o_.parallel_runs, static_cast<int>(jobs.size())));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& t : pool) t.join();
+
+    Eigen::VectorXd sum_sq = Eigen::VectorXd::Zero(n_);
+    int used = 0;
+    const int iteration = summary_.iterations.empty() ? 0 : summary_.iterations.back().iteration;
+    for (int k = 1; k <= o_.packing_replicates; ++k) {
+      RunRecord record;
+      record.index = static_cast<int>(summary_.runs.size());
+      record.iteration = iteration;
+      record.parameters = parameters;
+      record.replicate = k;
+      record.reused = true;
+      std::vector<double> residuals;
+      for (const Job& job : jobs) {
+        if (job.replicate != k) continue;
+        record.seconds += job.seconds;
+        record.reused = record.reused && job.reused;
+        if (!job.error.empty()) {
+          record.status = "failed: " + job.error;
+          continue;
+        }
+        const auto r = residual_vector(job.curves, experiments_[job.experiment], o_.residual);
+        residuals.insert(residuals.end(), r.begin(), r.end());
+      }
+      if (record.status == "ok" && static_cast<int>(residuals.size()) == m) {
+        const Eigen::VectorXd rk =
+            Eigen::Map<const Eigen::VectorXd>(residuals.data(), m).cwiseProduct(weights_);
+        record.cost = 0.5 * rk.squaredNorm();
+        // One Gauss-Newton step from u* for this packing: J du = -(r_k - r_0).
+        const Eigen::VectorXd shift = qr.solve(-(rk - r0));
+        sum_sq += shift.cwiseProduct(shift);
+        ++used;
+        std::vector<double> implied(static_cast<std::size_t>(n_));
+        for (int i = 0; i < n_; ++i) implied[static_cast<std::size_t>(i)] = std::exp(u[i] + shift[i]);
+        summary_.replicate_estimates.push_back(implied);
+        spdlog::info("packing replicate {}: implies {} = {}", k, summary_.names.front(), format_parameters(implied));
+      } else if (record.status == "ok") {
+        record.status = "failed: residuals of a different length";
+      }
+      if (record.status != "ok") spdlog::warn("packing replicate {} {}", k, record.status);
+      summary_.runs.push_back(record);
+    }
+    if (used == 0) return;
+    summary_.sigma_packing.resize(static_cast<std::size_t>(n_));
+    for (int i = 0; i < n_; ++i) {
+      const auto I = static_cast<std::size_t>(i);
+      const double packing_u = std::sqrt(sum_sq[i] / used);
+      const double fit_u = summary_.sigma_fit[I] / summary_.estimate[I];
+      summary_.sigma_packing[I] = summary_.estimate[I] * packing_u;
+      summary_.sigma[I] = summary_.estimate[I] * std::sqrt(fit_u * fit_u + packing_u * packing_u);
+    }
   }
 
   // Runs every point for every experiment, `parallel_runs` at a time, reusing stored runs.
@@ -382,6 +493,7 @@ class Calibrator {
     surrogate_ = fit_surrogate(us, rs, around, bandwidth);
     record.surrogate_degree = surrogate_.degree;
     const Eigen::VectorXd weights = noise_weights(us, rs, around, bandwidth);
+    weights_ = weights;
     // Residual k becomes r_k / sqrt(1 + v_k): the surrogate is linear in its coefficients.
     for (int c = 0; c < surrogate_.residual_count(); ++c) surrogate_.coefficients.col(c) *= weights[c];
 
@@ -455,7 +567,10 @@ class Calibrator {
   const ModelRun& model_;
   const CalibrationOptions& o_;
   const RunStore* store_;
+  const ReplicateRun* replicates_;
   int n_;
+  int design_budget_ = 0;  // max_runs less the replicate runs
+  Eigen::VectorXd weights_;  // the last surrogate's residual weights
   Eigen::VectorXd lower_, upper_;
   std::vector<DesignPoint> design_;
   Surrogate surrogate_;
@@ -478,6 +593,7 @@ void CalibrationOptions::validate() const {
   }
   if (initial_design_runs < 2) throw Error("calibration: initial_design_runs: expected at least 2");
   if (!(initial_spread > 1)) throw Error("calibration: initial_spread: expected a factor > 1");
+  if (packing_replicates < 0) throw Error("calibration: packing_replicates: expected 0 or more");
   if (max_runs < initial_design_runs)
     throw Error("calibration: max_runs: expected at least initial_design_runs (" + std::to_string(initial_design_runs) + ")");
   if (!(tolerance > 0)) throw Error("calibration: tolerance: expected a positive fraction");
@@ -489,10 +605,13 @@ void CalibrationOptions::validate() const {
 }
 
 CalibrationSummary calibrate(const std::vector<GridCurves>& experiments, const ModelRun& model,
-                             const CalibrationOptions& options, const RunStore* store) {
+                             const CalibrationOptions& options, const RunStore* store, const ReplicateRun* replicates) {
   options.validate();
   if (experiments.empty()) throw Error("calibration: expected at least one experiment");
-  Calibrator calibrator(experiments, model, options, store);
+  if (replicates && options.max_runs - options.packing_replicates < options.initial_design_runs)
+    throw Error("calibration: max_runs: expected at least initial_design_runs + packing_replicates (" +
+                std::to_string(options.initial_design_runs + options.packing_replicates) + ")");
+  Calibrator calibrator(experiments, model, options, store, replicates);
   return calibrator.run();
 }
 
@@ -504,6 +623,10 @@ std::string CalibrationSummary::BriefReport() const {
   for (std::size_t i = 0; i < estimate.size(); ++i) {
     std::snprintf(buf, sizeof buf, " %s = %.4g +/- %.2g", names[i].c_str(), estimate[i], sigma[i]);
     out << buf;
+    if (i < sigma_packing.size()) {
+      std::snprintf(buf, sizeof buf, " (fit %.2g, packing %.2g)", sigma_fit[i], sigma_packing[i]);
+      out << buf;
+    }
   }
   out << " (" << termination << ")";
   return out.str();
@@ -516,7 +639,8 @@ std::string CalibrationSummary::FullReport() const {
   for (const auto& r : runs) {
     std::snprintf(buf, sizeof buf, "%3d  %4d  %-6s  %10.4g  %-3s  %8.1f  ", r.index, r.iteration,
                   r.status == "ok" ? "ok" : "failed", r.cost, r.reused ? "yes" : "no", r.seconds);
-    out << buf << format_parameters(r.parameters) << "\n";
+    out << buf << format_parameters(r.parameters) << (r.replicate ? "  (packing replicate " + std::to_string(r.replicate) + ")" : "")
+        << "\n";
   }
   out << "\nIterations\n  iter  runs  degree  surrogate_cost  step_%  estimate +/- sigma\n";
   for (const auto& it : iterations) {
@@ -536,11 +660,16 @@ nlohmann::json CalibrationSummary::to_json() const {
   j["termination"] = termination;
   j["residual_scale"] = residual_scale;
   j["parameters"] = nlohmann::json::object();
-  for (std::size_t i = 0; i < names.size(); ++i) j["parameters"][names[i]] = {{"value", estimate[i]}, {"sigma", sigma[i]}};
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    j["parameters"][names[i]] = {{"value", estimate[i]}, {"sigma", sigma[i]}};
+    if (i < sigma_fit.size()) j["parameters"][names[i]]["sigma_fit"] = sigma_fit[i];
+    if (i < sigma_packing.size()) j["parameters"][names[i]]["sigma_packing"] = sigma_packing[i];
+  }
+  j["replicate_estimates"] = replicate_estimates;
   j["runs"] = nlohmann::json::array();
   for (const auto& r : runs)
     j["runs"].push_back({{"index", r.index}, {"iteration", r.iteration}, {"parameters", r.parameters}, {"cost", r.cost},
-                         {"reused", r.reused}, {"seconds", r.seconds}, {"status", r.status}});
+                         {"reused", r.reused}, {"seconds", r.seconds}, {"status", r.status}, {"replicate", r.replicate}});
   j["iterations"] = nlohmann::json::array();
   for (const auto& it : iterations)
     j["iterations"].push_back({{"iteration", it.iteration}, {"estimate", it.estimate}, {"sigma", it.sigma},

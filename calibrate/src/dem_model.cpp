@@ -20,7 +20,8 @@ Curves curves_from_history(const std::vector<biaxial::HistoryRow>& rows) {
   return c;
 }
 
-std::filesystem::path run_folder(const DemModel& m, const std::vector<double>& parameters, std::size_t experiment) {
+std::filesystem::path run_folder(const DemModel& m, const std::vector<double>& parameters, std::size_t experiment,
+                                 int replicate) {
   std::string label;
   char buf[48];
   for (std::size_t i = 0; i < parameters.size(); ++i) {
@@ -29,17 +30,22 @@ std::filesystem::path run_folder(const DemModel& m, const std::vector<double>& p
     std::snprintf(buf, sizeof buf, "%.6g", parameters[i]);
     label += (label.empty() ? "" : "_") + leaf + "_" + buf;
   }
+  if (replicate > 0) label += "_packing_" + std::to_string(replicate);
   return m.runs_dir / m.experiments[experiment].meta.name / label;
 }
 
-GridCurves run_dem(const DemModel& m, const std::vector<double>& parameters, std::size_t experiment) {
+GridCurves run_dem(const DemModel& m, const std::vector<double>& parameters, std::size_t experiment, int replicate) {
   const Experiment& e = m.experiments[experiment];
   // Model runs need only the history: no figures, VTK, snapshots or frames.
-  const ModelConfig mc = model_config(m.model_toml, e.meta, m.parameter_keys, parameters,
-                                      {"numerics.threads=" + std::to_string(m.threads_per_run), "output.figures=false",
-                                       "output.vtk=false", "output.frame_interval=0", "output.snapshot_strains=[]"});
+  std::vector<std::string> overrides{"numerics.threads=" + std::to_string(m.threads_per_run), "output.figures=false",
+                                     "output.vtk=false", "output.frame_interval=0", "output.snapshot_strains=[]"};
+  ModelConfig mc = model_config(m.model_toml, e.meta, m.parameter_keys, parameters, overrides);
+  if (replicate > 0) {
+    overrides.push_back("sample.seed=" + std::to_string(mc.config.seed + kReplicateSeedStep * replicate));
+    mc = model_config(m.model_toml, e.meta, m.parameter_keys, parameters, overrides);
+  }
   biaxial::RunOptions options;
-  options.out_dir = run_folder(m, parameters, experiment);
+  options.out_dir = run_folder(m, parameters, experiment, replicate);
   options.progress = false;
   options.config_toml = mc.toml;
   options.config_json = mc.json;
@@ -57,6 +63,12 @@ GridCurves run_dem(const DemModel& m, const std::vector<double>& parameters, std
 ModelRun make_dem_model_run(const DemModel& model) {
   return [&model](const std::vector<double>& parameters, std::size_t experiment) {
     return run_dem(model, parameters, experiment);
+  };
+}
+
+ReplicateRun make_dem_replicate_run(const DemModel& model) {
+  return [&model](const std::vector<double>& parameters, std::size_t experiment, int replicate) {
+    return run_dem(model, parameters, experiment, replicate);
   };
 }
 

@@ -224,6 +224,8 @@ DemoSummary run_demo(const DemoOptions& o) {
                       {"G", summary.shear_modulus},
                       {"G_sigma", summary.shear_modulus_sigma},
                       {"G_error_relative", summary.shear_modulus / summary.true_shear_modulus - 1},
+                      {"G_true_within_1sigma",
+                       std::abs(summary.shear_modulus - summary.true_shear_modulus) <= summary.shear_modulus_sigma},
                       {"calibration_runs", summary.calibration_runs},
                       {"calibration_converged", summary.calibration_converged},
                       {"validation_pass", summary.validation_pass},

@@ -23,8 +23,10 @@ std::string hash_hex(const std::string& text) {
   return buf;
 }
 
-std::string key_text(const std::vector<double>& parameters, std::size_t experiment, const std::string& context) {
+std::string key_text(const std::vector<double>& parameters, std::size_t experiment, const std::string& context,
+                     int replicate) {
   std::string text = context + "|" + std::to_string(experiment);
+  if (replicate > 0) text += "|replicate " + std::to_string(replicate);
   char buf[40];
   for (double p : parameters) {
     std::snprintf(buf, sizeof buf, "|%.9g", p);
@@ -40,16 +42,16 @@ RunStore::RunStore(std::filesystem::path dir, std::string context)
   ensure_directory(dir_);
 }
 
-std::filesystem::path RunStore::path_for(const std::vector<double>& parameters, std::size_t experiment) const {
-  return dir_ / ("run_" + hash_hex(key_text(parameters, experiment, context_)) + ".json");
+std::filesystem::path RunStore::path_for(const std::vector<double>& parameters, std::size_t experiment, int replicate) const {
+  return dir_ / ("run_" + hash_hex(key_text(parameters, experiment, context_, replicate)) + ".json");
 }
 
-std::optional<GridCurves> RunStore::load(const std::vector<double>& parameters, std::size_t experiment) const {
-  const auto path = path_for(parameters, experiment);
+std::optional<GridCurves> RunStore::load(const std::vector<double>& parameters, std::size_t experiment, int replicate) const {
+  const auto path = path_for(parameters, experiment, replicate);
   if (!std::filesystem::exists(path)) return std::nullopt;
   try {
     const nlohmann::json j = nlohmann::json::parse(read_file(path));
-    if (j.at("key").get<std::string>() != key_text(parameters, experiment, context_)) return std::nullopt;
+    if (j.at("key").get<std::string>() != key_text(parameters, experiment, context_, replicate)) return std::nullopt;
     GridCurves g;
     g.eps_s = j.at("eps_s").get<std::vector<double>>();
     g.q_over_p = j.at("q_over_p").get<std::vector<double>>();
@@ -62,16 +64,17 @@ std::optional<GridCurves> RunStore::load(const std::vector<double>& parameters, 
 }
 
 void RunStore::save(const std::vector<double>& parameters, std::size_t experiment, const GridCurves& g,
-                    double seconds) const {
-  const nlohmann::json j = {{"key", key_text(parameters, experiment, context_)},
+                    double seconds, int replicate) const {
+  const nlohmann::json j = {{"key", key_text(parameters, experiment, context_, replicate)},
                             {"parameters", parameters},
                             {"experiment", experiment},
+                            {"replicate", replicate},
                             {"seconds", seconds},
                             {"eps_s", g.eps_s},
                             {"q_over_p", g.q_over_p},
                             {"eps_v", g.eps_v},
                             {"r_m_deg", g.r_m_deg}};
-  write_file_atomic(path_for(parameters, experiment), j.dump(1));
+  write_file_atomic(path_for(parameters, experiment, replicate), j.dump(1));
 }
 
 }  // namespace biax::calibrate

@@ -108,13 +108,17 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   const RunStore store(r.out_dir / "store", context);
   spdlog::info("calibrating {} against {} experiment(s); runs in {}", r.setup.parameter_keys, experiments.size(),
                model.runs_dir.string());
-  const CalibrationSummary summary = calibrate(experiments, make_dem_model_run(model), r.setup.calibration, &store);
+  const ReplicateRun replicates = make_dem_replicate_run(model);
+  const CalibrationSummary summary =
+      calibrate(experiments, make_dem_model_run(model), r.setup.calibration, &store, &replicates);
 
   // calibration.json: the result for scripts.
   nlohmann::json j = summary.to_json();
   const double G = summary.estimate.front(), G_sigma = summary.sigma.front();
   j["G"] = G;
   j["G_sigma"] = G_sigma;
+  j["G_sigma_fit"] = summary.sigma_fit.front();
+  if (!summary.sigma_packing.empty()) j["G_sigma_packing"] = summary.sigma_packing.front();
   j["parameter_keys"] = model.parameter_keys;
   j["experiments"] = nlohmann::json::array();
   for (const auto& f : r.experiments) j["experiments"].push_back(fs::absolute(f).string());

@@ -230,3 +230,61 @@ TEST(Curves, ResampleChecksCoverage) {
 
 }  // namespace
 }  // namespace biax::calibrate
+
+namespace biax::calibrate {
+namespace {
+
+// The stand-in on replicate packings: packing seed 7 + 7919 k, as the DEM model's replicates.
+ReplicateRun stand_in_replicates(const std::vector<double>& grid, unsigned packing_seed, std::atomic<int>* calls = nullptr) {
+  return [grid, packing_seed, calls](const std::vector<double>& p, std::size_t, int k) {
+    if (calls) ++*calls;
+    return stand_in(p[0], grid, packing_seed + 7919u * static_cast<unsigned>(k), 1.0, jitter_seed_of(p[0]), 0.03);
+  };
+}
+
+TEST(Calibration, PackingReplicatesCarryTheSampleSpreadIntoSigma) {
+  // Other packings than the experiment's, as in any real calibration: without replicates the
+  // interval is the fit's alone; with two replicate packings it includes the spread a change of
+  // packing causes, and covers the truth about as often as a 1-sigma interval should. The design
+  // keeps the rest of the budget (12 runs in all) and the estimate stays the calibration packing's.
+  const auto grid = make_grid(0.005, 0.30, 60);
+  int covered = 0, trials = 0;
+  double packing_share = 0;
+  for (unsigned seed = 300; seed < 320; ++seed, ++trials) {
+    const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, seed, 1.0)};
+    std::atomic<int> calls{0}, replicate_calls{0};
+    const ReplicateRun replicates = stand_in_replicates(grid, 7u, &replicate_calls);
+    const CalibrationSummary s = calibrate(experiment, stand_in_model(grid, 7u, &calls), CalibrationOptions{}, nullptr, &replicates);
+    SCOPED_TRACE(s.FullReport());
+    EXPECT_LE(static_cast<int>(s.runs.size()), 12);
+    EXPECT_EQ(replicate_calls.load(), 2);
+    ASSERT_EQ(s.sigma_packing.size(), 1u);
+    ASSERT_EQ(s.replicate_estimates.size(), 2u);
+    EXPECT_EQ(s.runs.back().replicate, 2);
+    EXPECT_NEAR(s.sigma[0] * s.sigma[0], s.sigma_fit[0] * s.sigma_fit[0] + s.sigma_packing[0] * s.sigma_packing[0],
+                1e-9 * s.sigma[0] * s.sigma[0]);
+    covered += std::abs(s.estimate[0] - kTrueG) < s.sigma[0];
+    packing_share += s.sigma_packing[0] / s.sigma[0] / 20;
+  }
+  std::printf("replicates: 1 sigma covers %d of %d; packing share of sigma %.2f\n", covered, trials, packing_share);
+  EXPECT_GE(covered, 11) << covered << " of " << trials;  // ~68 % expected; < 11 of 20: p < 0.05
+  EXPECT_GT(packing_share, 0.2);  // the stand-in's samples differ: the replicates must see it
+}
+
+TEST(Calibration, ReplicatesMustFitTheBudget) {
+  const auto grid = make_grid(0.005, 0.30, 60);
+  const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, 1u, 1.0)};
+  CalibrationOptions options;
+  options.max_runs = 4;
+  options.packing_replicates = 2;  // leaves 2 for a design of 3
+  const ReplicateRun replicates = stand_in_replicates(grid, 7u);
+  try {
+    calibrate(experiment, stand_in_model(grid, 7u), options, nullptr, &replicates);
+    FAIL() << "accepted a budget smaller than the design plus the replicates";
+  } catch (const biax::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("packing_replicates"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace biax::calibrate

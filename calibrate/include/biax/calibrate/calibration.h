@@ -11,6 +11,13 @@
 // The uncertainty is Ceres' covariance of u* on the surrogate, scaled by the residual variance
 // and by the residuals' correlation along the strain grid (neighbouring grid points of a curve
 // are not independent measurements), then mapped to the parameter: sigma_G = G * sigma_u.
+// That is the fit's uncertainty for the calibration's own packing. An experiment is another
+// packing, and packings differ by more than a run's noise: so the last packing_replicates runs go
+// to other packings (sample seeds) at u*. Each replicate's residual difference from the surrogate
+// at u*, through the surrogate's Jacobian (one Gauss-Newton step), gives the shift of u* that
+// packing would have caused; their RMS is the packing uncertainty, added in quadrature. The
+// estimate itself stays the calibration packing's: the replicates measure the spread, they do not
+// average it away (the experiment's own packing deviation is what they stand for).
 #include <functional>
 #include <string>
 #include <vector>
@@ -40,6 +47,7 @@ struct CalibrationOptions {
   std::string loss = "huber";      // "none", "huber", "cauchy", "soft_l1"
   double loss_scale = 3.0;         // residual size (in sigmas) where the robust loss sets in
   ResidualOptions residual;
+  int packing_replicates = 2;      // runs (within max_runs) at the final estimate on other packings
   // Throws biax::Error naming the bad field.
   void validate() const;
 };
@@ -52,6 +60,7 @@ struct RunRecord {
   bool reused = false;            // loaded from the run store instead of recomputed
   double seconds = 0;
   std::string status = "ok";      // "ok" or "failed: <message>"
+  int replicate = 0;              // 0: the calibration's packing; k > 0: replicate packing k
 };
 
 struct IterationRecord {
@@ -72,6 +81,10 @@ struct CalibrationSummary {
   bool converged = false;
   bool at_bound = false;
   std::string termination;              // why it stopped, in words
+  // Components of sigma (natural units): the fit's, and the packing spread from the replicates
+  // (empty without replicates); the estimate each replicate packing implies.
+  std::vector<double> sigma_fit, sigma_packing;
+  std::vector<std::vector<double>> replicate_estimates;
   double residual_scale = 1;            // sqrt of the variance factor applied to the covariance
   int residual_count = 0;
 
@@ -84,11 +97,17 @@ struct CalibrationSummary {
 // curves on the experiment's grid. Called from several threads at once; throws biax::Error when
 // a run fails (diverges).
 using ModelRun = std::function<GridCurves(const std::vector<double>& parameters, std::size_t experiment)>;
+// The same model on replicate packing `replicate` (1, 2, ...): another sample seed.
+using ReplicateRun =
+    std::function<GridCurves(const std::vector<double>& parameters, std::size_t experiment, int replicate)>;
 
 // Calibrates against `experiments` (already on their grids). `store` may be null (no reuse).
 // Throws biax::Error if too few runs succeed to fit the surrogate; a budget spent before
 // convergence is not an exception: summary.converged is false and termination says so.
+// With `replicates` (may be null: no packing spread), options.packing_replicates runs of the budget
+// go to other packings at the final estimate.
 CalibrationSummary calibrate(const std::vector<GridCurves>& experiments, const ModelRun& model,
-                             const CalibrationOptions& options, const RunStore* store);
+                             const CalibrationOptions& options, const RunStore* store,
+                             const ReplicateRun* replicates = nullptr);
 
 }  // namespace biax::calibrate

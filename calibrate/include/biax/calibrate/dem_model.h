@@ -25,12 +25,20 @@ struct DemModel {
 Curves curves_from_history(const std::vector<biaxial::HistoryRow>& rows);
 
 // Folder of one run: <runs_dir>/<experiment name>/<key leaf>_<value>[_...].
-std::filesystem::path run_folder(const DemModel& model, const std::vector<double>& parameters, std::size_t experiment);
+// Replicate k > 0 (another packing: sample.seed + 7919 k) adds "_packing_<k>".
+std::filesystem::path run_folder(const DemModel& model, const std::vector<double>& parameters, std::size_t experiment,
+                                 int replicate = 0);
 
 // Runs (or resumes) the simulation and returns its curves on the grid. Throws biax::Error with
 // the experiment, the parameters and the engine's diagnostic when the run fails.
-GridCurves run_dem(const DemModel& model, const std::vector<double>& parameters, std::size_t experiment);
+GridCurves run_dem(const DemModel& model, const std::vector<double>& parameters, std::size_t experiment,
+                   int replicate = 0);
 
 ModelRun make_dem_model_run(const DemModel& model);
+ReplicateRun make_dem_replicate_run(const DemModel& model);
+
+// The seed step between replicate packings (a prime, so replicate seeds of nearby base seeds
+// do not collide).
+inline constexpr long long kReplicateSeedStep = 7919;
 
 }  // namespace biax::calibrate
