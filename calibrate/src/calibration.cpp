@@ -260,96 +260,40 @@ class Calibrator {
     const int m = surrogate_.residual_count();
     Eigen::VectorXd u(n_);
     for (int i = 0; i < n_; ++i) u[i] = std::log(summary_.estimate[static_cast<std::size_t>(i)]);
-    // The weighted surrogate (solve_surrogate applied the noise weights) and its Jacobian; the
-    // surrogate is a quadratic, so a central difference is exact up to rounding.
+    // The weighted surrogate (solve_surrogate applied the noise weights) at u*.
     const Eigen::VectorXd r0 = surrogate_.evaluate(u);
-    Eigen::MatrixXd jacobian(m, n_);
-    const double h = 1e-4;
-    for (int i = 0; i < n_; ++i) {
-      Eigen::VectorXd up = u, down = u;
-      up[i] += h;
-      down[i] -= h;
-      jacobian.col(i) = (surrogate_.evaluate(up) - surrogate_.evaluate(down)) / (2 * h);
-    }
-    const auto qr = jacobian.colPivHouseholderQr();
-    struct Job {
-      int replicate;
-      std::size_t experiment;
-      GridCurves curves;
-      std::string error;
-      double seconds = 0;
-      bool reused = false;
-    };
-    std::vector<Job> jobs;
-    for (int k = 1; k <= o_.packing_replicates; ++k)
-      for (std::size_t e = 0; e < experiments_.size(); ++e) jobs.push_back({k, e, {}, {}, 0, false});
-    const std::vector<double> parameters = summary_.estimate;
-    std::atomic<std::size_t> next{0};
-    auto worker = [&] {
-      for (std::size_t j; (j = next.fetch_add(1)) < jobs.size();) {
-        Job& job = jobs[j];
-        const auto start = std::chrono::steady_clock::now();
-        try {
-          if (store_) {
-            if (auto stored = store_->load(parameters, job.experiment, job.replicate)) {
-              job.curves = std::move(*stored);
-              job.reused = true;
-              continue;
-            }
-          }
-          job.curves = (*replicates_)(parameters, job.experiment, job.replicate);
-          job.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-          if (store_) store_->save(parameters, job.experiment, job.curves, job.seconds, job.replicate);
-        } catch (const std::exception& e) {
-          job.error = e.what();
-        }
-      }
-    };
-    const int threads = std::max(1, std::min<int>(o_.parallel_runs, static_cast<int>(jobs.size())));
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-    worker();
-    for (auto& t : pool) t.join();
-
+    std::vector<Request> requests;
+    for (int k = 1; k <= o_.packing_replicates; ++k) requests.push_back({u, k});
+    const int iteration = summary_.iterations.empty() ? 0 : summary_.iterations.back().iteration;
     Eigen::VectorXd sum_sq = Eigen::VectorXd::Zero(n_);
     int used = 0;
-    const int iteration = summary_.iterations.empty() ? 0 : summary_.iterations.back().iteration;
-    for (int k = 1; k <= o_.packing_replicates; ++k) {
-      RunRecord record;
-      record.index = static_cast<int>(summary_.runs.size());
-      record.iteration = iteration;
-      record.parameters = parameters;
-      record.replicate = k;
-      record.reused = true;
-      std::vector<double> residuals;
-      for (const Job& job : jobs) {
-        if (job.replicate != k) continue;
-        record.seconds += job.seconds;
-        record.reused = record.reused && job.reused;
-        if (!job.error.empty()) {
-          record.status = "failed: " + job.error;
-          continue;
-        }
-        const auto r = residual_vector(job.curves, experiments_[job.experiment], o_.residual);
-        residuals.insert(residuals.end(), r.begin(), r.end());
-      }
-      if (record.status == "ok" && static_cast<int>(residuals.size()) == m) {
-        const Eigen::VectorXd rk =
-            Eigen::Map<const Eigen::VectorXd>(residuals.data(), m).cwiseProduct(weights_);
-        record.cost = 0.5 * rk.squaredNorm();
-        // One Gauss-Newton step from u* for this packing: J du = -(r_k - r_0).
-        const Eigen::VectorXd shift = qr.solve(-(rk - r0));
+    for (PointResult& p : run_points(requests, iteration)) {
+      if (p.record.status == "ok" && static_cast<int>(p.residuals.size()) != m)
+        p.record.status = "failed: residuals of a different length";
+      if (p.record.status == "ok") {
+        const Eigen::VectorXd rk = Eigen::Map<const Eigen::VectorXd>(p.residuals.data(), m).cwiseProduct(weights_);
+        p.record.cost = 0.5 * rk.squaredNorm();
+        // This packing's residuals as the surrogate's plus its offset r_k - r_0 (the packing moves
+        // the curves, G moves them the same way on every packing): the optimum of that surrogate,
+        // with the robust loss and the trust region of the fit itself.
+        Surrogate offset = surrogate_;
+        offset.coefficients.row(0) += (rk - r0).transpose();  // basis function 0 is the constant 1
+        Eigen::VectorXd uk = u;
+        ceres::Problem problem(problem_options());
+        double cost = 0;
+        minimise(offset, problem, uk, cost);
+        const Eigen::VectorXd shift = uk - u;
         sum_sq += shift.cwiseProduct(shift);
         ++used;
         std::vector<double> implied(static_cast<std::size_t>(n_));
         for (int i = 0; i < n_; ++i) implied[static_cast<std::size_t>(i)] = std::exp(u[i] + shift[i]);
         summary_.replicate_estimates.push_back(implied);
-        spdlog::info("packing replicate {}: implies {} = {}", k, summary_.names.front(), format_parameters(implied));
-      } else if (record.status == "ok") {
-        record.status = "failed: residuals of a different length";
+        spdlog::info("packing replicate {}: implies {} = {}", p.record.replicate, summary_.names.front(),
+                     format_parameters(implied));
+      } else {
+        spdlog::warn("packing replicate {} {}", p.record.replicate, p.record.status);
       }
-      if (record.status != "ok") spdlog::warn("packing replicate {} {}", k, record.status);
-      summary_.runs.push_back(record);
+      summary_.runs.push_back(p.record);
     }
     if (used == 0) return;
     summary_.sigma_packing.resize(static_cast<std::size_t>(n_));
@@ -362,8 +306,17 @@ class Calibrator {
     }
   }
 
-  // Runs every point for every experiment, `parallel_runs` at a time, reusing stored runs.
-  void evaluate(const std::vector<Eigen::VectorXd>& points, int iteration) {
+  struct Request {
+    Eigen::VectorXd u;
+    int replicate = 0;  // 0: the calibration's packing
+  };
+  struct PointResult {
+    RunRecord record;               // index, iteration, parameters, replicate, reused, seconds, status
+    std::vector<double> residuals;  // all experiments, in order (when status is ok)
+  };
+
+  // Runs every request for every experiment, `parallel_runs` at a time, reusing stored runs.
+  std::vector<PointResult> run_points(const std::vector<Request>& requests, int iteration) {
     struct Job {
       std::size_t point, experiment;
       GridCurves curves;
@@ -372,25 +325,27 @@ class Calibrator {
       double seconds = 0;
     };
     std::vector<Job> jobs;
-    for (std::size_t p = 0; p < points.size(); ++p)
+    for (std::size_t p = 0; p < requests.size(); ++p)
       for (std::size_t e = 0; e < experiments_.size(); ++e) jobs.push_back({p, e, {}, {}, false, 0});
     std::atomic<std::size_t> next{0};
     auto worker = [&] {
       for (std::size_t j; (j = next.fetch_add(1)) < jobs.size();) {
         Job& job = jobs[j];
-        const std::vector<double> parameters = natural(points[job.point]);
+        const int replicate = requests[job.point].replicate;
+        const std::vector<double> parameters = natural(requests[job.point].u);
         const auto start = std::chrono::steady_clock::now();
         try {
           if (store_) {
-            if (auto stored = store_->load(parameters, job.experiment)) {
+            if (auto stored = store_->load(parameters, job.experiment, replicate)) {
               job.curves = std::move(*stored);
               job.reused = true;
               continue;
             }
           }
-          job.curves = model_(parameters, job.experiment);
+          job.curves = replicate == 0 ? model_(parameters, job.experiment)
+                                      : (*replicates_)(parameters, job.experiment, replicate);
           job.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-          if (store_) store_->save(parameters, job.experiment, job.curves, job.seconds);
+          if (store_) store_->save(parameters, job.experiment, job.curves, job.seconds, replicate);
         } catch (const std::exception& e) {
           job.error = e.what();
         }
@@ -402,13 +357,14 @@ class Calibrator {
     worker();
     for (auto& t : pool) t.join();
 
-    for (std::size_t p = 0; p < points.size(); ++p) {
-      RunRecord record;
-      record.index = static_cast<int>(summary_.runs.size());
+    std::vector<PointResult> results(requests.size());
+    for (std::size_t p = 0; p < requests.size(); ++p) {
+      RunRecord& record = results[p].record;
+      record.index = static_cast<int>(summary_.runs.size() + p);
       record.iteration = iteration;
-      record.parameters = natural(points[p]);
+      record.parameters = natural(requests[p].u);
+      record.replicate = requests[p].replicate;
       record.reused = true;
-      std::vector<double> residuals;
       for (const Job& job : jobs) {
         if (job.point != p) continue;
         record.seconds += job.seconds;
@@ -418,19 +374,30 @@ class Calibrator {
           continue;
         }
         const auto r = residual_vector(job.curves, experiments_[job.experiment], o_.residual);
-        residuals.insert(residuals.end(), r.begin(), r.end());
+        results[p].residuals.insert(results[p].residuals.end(), r.begin(), r.end());
       }
-      if (record.status == "ok") {
+    }
+    return results;
+  }
+
+  // Runs every point on the calibration's packing and adds the successful ones to the design.
+  void evaluate(const std::vector<Eigen::VectorXd>& points, int iteration) {
+    std::vector<Request> requests;
+    for (const auto& u : points) requests.push_back({u, 0});
+    std::vector<PointResult> results = run_points(requests, iteration);
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      PointResult& p = results[i];
+      if (p.record.status == "ok") {
         DesignPoint d;
-        d.u = points[p];
-        d.residuals = Eigen::Map<const Eigen::VectorXd>(residuals.data(), static_cast<Eigen::Index>(residuals.size()));
+        d.u = requests[i].u;
+        d.residuals = Eigen::Map<const Eigen::VectorXd>(p.residuals.data(), static_cast<Eigen::Index>(p.residuals.size()));
         d.cost = 0.5 * d.residuals.squaredNorm();
-        record.cost = d.cost;
+        p.record.cost = d.cost;
         design_.push_back(std::move(d));
       } else {
-        spdlog::warn("calibration run {} at {} {}", record.index, format_parameters(record.parameters), record.status);
+        spdlog::warn("calibration run {} at {} {}", p.record.index, format_parameters(p.record.parameters), p.record.status);
       }
-      summary_.runs.push_back(record);
+      summary_.runs.push_back(p.record);
     }
   }
 
@@ -473,6 +440,32 @@ class Calibrator {
     return weights;
   }
 
+  static ceres::Problem::Options problem_options() {
+    ceres::Problem::Options o;
+    o.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+    o.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    return o;
+  }
+
+  // Ceres on the robust cost of `surrogate` from u (in place), within the trust region.
+  void minimise(const Surrogate& surrogate, ceres::Problem& problem, Eigen::VectorXd& u, double& final_cost) const {
+    for (int c = 0; c < surrogate.residual_count(); ++c)
+      problem.AddResidualBlock(new SurrogateComponent(&surrogate, c), make_loss(o_.loss, o_.loss_scale), u.data());
+    for (int i = 0; i < n_; ++i) {
+      problem.SetParameterLowerBound(u.data(), i, trust_lo_[i]);
+      problem.SetParameterUpperBound(u.data(), i, trust_hi_[i]);
+    }
+    ceres::Solver::Options solver_options;
+    solver_options.linear_solver_type = ceres::DENSE_QR;
+    solver_options.max_num_iterations = 200;
+    solver_options.function_tolerance = 1e-12;
+    solver_options.parameter_tolerance = 1e-12;
+    solver_options.logging_type = ceres::SILENT;
+    ceres::Solver::Summary solver_summary;
+    ceres::Solve(solver_options, &problem, &solver_summary);
+    final_cost = solver_summary.final_cost;
+  }
+
   Eigen::VectorXd solve_surrogate(const Eigen::VectorXd& around, IterationRecord& record) {
     // Bandwidth: wide enough that the quadratic's basis (p points) carries weight >= ~0.8, so
     // the fit is local around the estimate and far runs of the first design stop biasing it;
@@ -505,26 +498,15 @@ class Calibrator {
       hi = hi.cwiseMax(u);
     }
     Eigen::VectorXd u = around;
-    ceres::Problem::Options problem_options;
-    problem_options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
-    problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-    ceres::Problem problem(problem_options);
-    const int m = surrogate_.residual_count();
-    for (int c = 0; c < m; ++c)
-      problem.AddResidualBlock(new SurrogateComponent(&surrogate_, c), make_loss(o_.loss, o_.loss_scale), u.data());
+    trust_lo_.resize(n_);
+    trust_hi_.resize(n_);
     for (int i = 0; i < n_; ++i) {
-      problem.SetParameterLowerBound(u.data(), i, std::max(lower_[i], lo[i] - step));
-      problem.SetParameterUpperBound(u.data(), i, std::min(upper_[i], hi[i] + step));
+      trust_lo_[i] = std::max(lower_[i], lo[i] - step);
+      trust_hi_[i] = std::min(upper_[i], hi[i] + step);
     }
-    ceres::Solver::Options solver_options;
-    solver_options.linear_solver_type = ceres::DENSE_QR;
-    solver_options.max_num_iterations = 200;
-    solver_options.function_tolerance = 1e-12;
-    solver_options.parameter_tolerance = 1e-12;
-    solver_options.logging_type = ceres::SILENT;
-    ceres::Solver::Summary solver_summary;
-    ceres::Solve(solver_options, &problem, &solver_summary);
-    record.surrogate_cost = solver_summary.final_cost;
+    ceres::Problem problem(problem_options());
+    const int m = surrogate_.residual_count();
+    minimise(surrogate_, problem, u, record.surrogate_cost);
 
     // Covariance of u on the surrogate (J^T J)^-1, scaled by the residual variance and the
     // residuals' correlation along the grid.
@@ -571,6 +553,7 @@ class Calibrator {
   int n_;
   int design_budget_ = 0;  // max_runs less the replicate runs
   Eigen::VectorXd weights_;  // the last surrogate's residual weights
+  Eigen::VectorXd trust_lo_, trust_hi_;  // the last surrogate solve's trust region (u)
   Eigen::VectorXd lower_, upper_;
   std::vector<DesignPoint> design_;
   Surrogate surrogate_;

@@ -13,11 +13,13 @@
 // are not independent measurements), then mapped to the parameter: sigma_G = G * sigma_u.
 // That is the fit's uncertainty for the calibration's own packing. An experiment is another
 // packing, and packings differ by more than a run's noise: so the last packing_replicates runs go
-// to other packings (sample seeds) at u*. Each replicate's residual difference from the surrogate
-// at u*, through the surrogate's Jacobian (one Gauss-Newton step), gives the shift of u* that
-// packing would have caused; their RMS is the packing uncertainty, added in quadrature. The
-// estimate itself stays the calibration packing's: the replicates measure the spread, they do not
-// average it away (the experiment's own packing deviation is what they stand for).
+// to other packings (sample seeds) at u*. Each replicate's residuals are taken as the surrogate's
+// plus a constant offset (r_k - r_0 at u*); the optimum of that shifted surrogate (same robust
+// loss, same trust region) is where that packing would have put u*; the RMS of the shifts is the
+// packing uncertainty, added in quadrature. The estimate itself stays the calibration packing's.
+// Limitation, measured: the offset model misses that each packing also answers to G differently
+// (full re-calibrations of one experiment on three packings gave 21.9, 20.5 and 18.4 GPa, while
+// the replicates of the first implied 21.7 and 21.1), so this part is a lower bound.
 #include <functional>
 #include <string>
 #include <vector>
