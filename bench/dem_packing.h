@@ -10,6 +10,7 @@
 #include <random>
 #include <vector>
 
+#include "biax/common/error.h"
 #include "biax/dem/checkpoint.h"
 #include "biax/dem/integrator.h"
 #include "biax/dem/measure.h"
@@ -110,7 +111,13 @@ inline World make_packing(int corners, int threads, bool verbose) {
 
 inline World cached_packing(int corners, const std::filesystem::path& dir, bool verbose = true) {
   const std::filesystem::path path = dir / (corners ? "packing_hexagons.ckpt" : "packing_disks.ckpt");
-  if (std::filesystem::exists(path)) return load_checkpoint(path);
+  if (std::filesystem::exists(path)) {
+    try {
+      return load_checkpoint(path);
+    } catch (const biax::Error& e) {  // an older checkpoint format: make the packing again
+      if (verbose) std::fprintf(stderr, "%s; regenerating\n", e.what());
+    }
+  }
   std::filesystem::create_directories(dir);
   World w = make_packing(corners, 0, verbose);
   save_checkpoint(w, path);

@@ -20,8 +20,15 @@ constexpr std::size_t kParticlesPerThread = 256;
 
 PolygonView polygon_view(const World& w, std::size_t i) {
   const int off = w.vertex_offset[i];
-  return {w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, {w.x[i], w.y[i]},
-          w.radius[i], w.bounding_radius[i]};
+  const Vec2 o = w.orientation[i];
+  return {w.world_vertices.data() + off,
+          w.shapes[static_cast<std::size_t>(w.shape_index[i])].normals.data(),
+          w.vertex_offset[i + 1] - off,
+          {w.x[i], w.y[i]},
+          w.radius[i],
+          w.bounding_radius[i],
+          o.x,
+          o.y};
 }
 
 Manifold collide_pair(World& w, std::size_t p, std::size_t i, std::size_t j) {
@@ -112,10 +119,10 @@ void outline_one(World& w, std::size_t i) {
   const Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
   double c, sn;
   sin_cos(w.angle[i], sn, c);
+  w.orientation[i] = {c, sn};
   const Vec2 x{w.x[i], w.y[i]};
   for (int k = 0; k < cnt; ++k) {
     w.world_vertices[static_cast<std::size_t>(off + k)] = x + rotate(s.vertices[static_cast<std::size_t>(k)], c, sn);
-    w.world_normals[static_cast<std::size_t>(off + k)] = rotate(s.normals[static_cast<std::size_t>(k)], c, sn);
   }
 }
 
@@ -213,10 +220,7 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
       const Vec2 c{w.x[i], w.y[i]};
       Manifold man;
       if (w.vertex_offset[i + 1] > w.vertex_offset[i]) {
-        const int off = w.vertex_offset[i];
-        const PolygonView view{w.world_vertices.data() + off, w.world_normals.data() + off, w.vertex_offset[i + 1] - off, c,
-                               w.radius[i]};
-        man = collide_polygon_wall(view, wall);
+        man = collide_polygon_wall(polygon_view(w, i), wall);
       } else {
         man = collide_disk_wall(c, w.radius[i], wall);
       }

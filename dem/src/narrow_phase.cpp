@@ -30,7 +30,7 @@ struct Separation {
   int face[kBuffer];
   int nf = 0, top = 0;
   for (int i = 0; i < a.count; ++i) {
-    const Vec2 n = a.normals[i];
+    const Vec2 n = a.normal(i);
     const double nd = n.x * d.x + n.y * d.y;
     if (nd <= 0) continue;
     const double off = n.x * a.vertices[i].x + n.y * a.vertices[i].y;
@@ -43,7 +43,7 @@ struct Separation {
   if (nf == 0) return best;
   int best_k = -1;
   auto evaluate = [&](int k) {
-    const Vec2 n = a.normals[face[k]];
+    const Vec2 n = a.normal(face[k]);
     double sep = DBL_MAX;
     for (int j = 0; j < b.count; ++j) sep = std::min(sep, n.x * b.vertices[j].x + n.y * b.vertices[j].y);
     sep -= offset[k];
@@ -92,7 +92,7 @@ Manifold collide_disk_polygon(Vec2 c, double r, const PolygonView& b) {
   int face = 0;
   double sep = -DBL_MAX;
   for (int i = 0; i < b.count; ++i) {
-    const double s = dot(b.normals[i], c - b.vertices[i]);
+    const double s = dot(b.normal(i), c - b.vertices[i]);
     if (s > sep) {
       sep = s;
       face = i;
@@ -100,7 +100,7 @@ Manifold collide_disk_polygon(Vec2 c, double r, const PolygonView& b) {
   }
   if (sep >= r) return m;
   const Vec2 v1 = b.vertices[face], v2 = b.vertices[(face + 1) % b.count];
-  Vec2 normal_b = b.normals[face];  // from B towards the disk
+  Vec2 normal_b = b.normal(face);  // from B towards the disk
   double dist = sep;
   std::uint16_t id = static_cast<std::uint16_t>(face << 8);
   if (sep > 0) {
@@ -135,7 +135,7 @@ inline int incident_face(const PolygonView& inc, Vec2 nref, double& margin) {
   int face = 0;
   double most = DBL_MAX, second = DBL_MAX;
   for (int k = 0; k < inc.count; ++k) {
-    const double d = dot(nref, inc.normals[k]);
+    const double d = dot(nref, inc.normal(k));
     if (d < most) {
       second = most;
       most = d;
@@ -151,7 +151,7 @@ inline int incident_face(const PolygonView& inc, Vec2 nref, double& margin) {
 // The incident face clipped against the side planes of the reference face; points behind it.
 inline Manifold clip_faces(const PolygonView& ref, const PolygonView& inc, int rf, int inc_face, bool flip) {
   Manifold m;
-  const Vec2 nref = ref.normals[rf];
+  const Vec2 nref = ref.normal(rf);
   const Vec2 v1 = ref.vertices[rf], v2 = ref.vertices[(rf + 1) % ref.count];
   const int i1 = inc_face, i2 = (inc_face + 1) % inc.count;
   Vec2 p[2] = {inc.vertices[i1], inc.vertices[i2]};
@@ -193,7 +193,7 @@ Manifold collide_polygons_full(const PolygonView& a, const PolygonView& b, doubl
   const PolygonView& inc = flip ? a : b;
   const int rf = flip ? sb.face : sa.face;
   double normal_margin;
-  const int inc_face = incident_face(inc, ref.normals[rf], normal_margin);
+  const int inc_face = incident_face(inc, ref.normal(rf), normal_margin);
   if (cache) {
     cache->state = PolygonPairCache::kTouching;
     cache->flip = flip;

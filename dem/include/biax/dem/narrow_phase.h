@@ -24,11 +24,15 @@ inline constexpr double kReferenceFaceTolerance = 1e-3;
 
 struct PolygonView {
   const Vec2* vertices;  // world coordinates, counter-clockwise
-  const Vec2* normals;   // world-frame outward normals of the faces
+  const Vec2* normals;   // outward normals of the faces, in the frame rotated by (cos_angle, sin_angle)
   int count;
   Vec2 centroid;
   double inscribed_radius;  // smallest centroid-to-face distance (bounds the SAT search)
   double bounding_radius = 0;  // largest centroid-to-vertex distance (bounds motion, see below)
+  // Rotation from the normals' frame to the world: the body's angle when `normals` are the
+  // shape's own (as the world passes them), identity when they are world normals already.
+  double cos_angle = 1, sin_angle = 0;
+  Vec2 normal(int k) const { return rotate(normals[k], cos_angle, sin_angle); }
 };
 
 // What the last full separating-axis test of a polygon pair decided, and how far each decision

@@ -80,9 +80,12 @@ struct World {
   std::vector<double> external_fx, external_fy, external_torque;
   std::vector<std::uint8_t> frozen;
 
-  // Polygon outlines in world coordinates, updated every step (vertex_offset[i] .. [i+1]).
+  // Polygon outlines in world coordinates, updated every step (vertex_offset[i] .. [i+1]), and
+  // each particle's (cos, sin) of its angle: face normals are rotated from the shape's when the
+  // narrow phase needs one (PolygonView::normal), which with the SAT cache is a few per step.
   std::vector<int> vertex_offset;
-  std::vector<Vec2> world_vertices, world_normals;
+  std::vector<Vec2> world_vertices;
+  std::vector<Vec2> orientation;
 
   std::vector<Wall> walls;
 
