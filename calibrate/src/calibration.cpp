@@ -193,6 +193,7 @@ class Calibrator {
         summary_.at_bound = true;
     }
     if (summary_.at_bound) summary_.termination += " (an estimate sits at its bound: widen the bounds)";
+    jackknife(best_estimate_u());
     summary_.sigma_fit = summary_.sigma;
     if (replicates_ && o_.packing_replicates > 0) packing_spread();
     return summary_;
@@ -253,6 +254,52 @@ class Calibrator {
     for (const auto& d : design_)
       if (d.cost < best->cost) best = &d;
     return best->u;
+  }
+
+  Eigen::VectorXd best_estimate_u() const {
+    Eigen::VectorXd u(n_);
+    for (int i = 0; i < n_; ++i) u[i] = std::log(summary_.estimate[static_cast<std::size_t>(i)]);
+    return u;
+  }
+
+  // Leave-one-out (jackknife) spread of the surrogate's optimum over the design runs: how much
+  // the estimate rests on the chaotic noise of single runs near it, which the covariance on the
+  // surrogate (a smooth fit through them) does not see. The fit's sigma becomes the larger of the
+  // two (both estimate the same noise; the jackknife also sees the surrogate's own error).
+  void jackknife(const Eigen::VectorXd& estimate) {
+    const std::vector<DesignPoint> all = design_;
+    const int points = static_cast<int>(all.size());
+    if (points <= basis_size(n_, 2) + 1) return;  // too few runs to leave one out
+    // solve_surrogate replaces these: keep the full design's.
+    const Surrogate surrogate = surrogate_;
+    const Eigen::VectorXd weights = weights_, lo = trust_lo_, hi = trust_hi_;
+    const double scale = summary_.residual_scale;
+    const int count = summary_.residual_count;
+    std::vector<Eigen::VectorXd> optima;
+    for (int i = 0; i < points; ++i) {
+      design_.clear();
+      for (int j = 0; j < points; ++j)
+        if (j != i) design_.push_back(all[static_cast<std::size_t>(j)]);
+      IterationRecord scratch;
+      optima.push_back(solve_surrogate(estimate, scratch));
+    }
+    design_ = all;
+    surrogate_ = surrogate;
+    weights_ = weights, trust_lo_ = lo, trust_hi_ = hi;
+    summary_.residual_scale = scale;
+    summary_.residual_count = count;
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(n_);
+    for (const auto& o : optima) mean += o;
+    mean /= points;
+    Eigen::VectorXd var = Eigen::VectorXd::Zero(n_);
+    for (const auto& o : optima) var += (o - mean).cwiseAbs2();
+    var *= (points - 1.0) / points;
+    summary_.sigma_jackknife.resize(static_cast<std::size_t>(n_));
+    for (int i = 0; i < n_; ++i) {
+      const auto I = static_cast<std::size_t>(i);
+      summary_.sigma_jackknife[I] = summary_.estimate[I] * std::sqrt(var[i]);
+      summary_.sigma[I] = std::max(summary_.sigma[I], summary_.sigma_jackknife[I]);
+    }
   }
 
   // The replicate packings at the estimate and the spread of u* they imply (calibration.h).
@@ -649,6 +696,8 @@ nlohmann::json CalibrationSummary::to_json() const {
     if (i < sigma_packing.size()) j["parameters"][names[i]]["sigma_packing"] = sigma_packing[i];
   }
   j["replicate_estimates"] = replicate_estimates;
+  for (std::size_t i = 0; i < names.size() && i < sigma_jackknife.size(); ++i)
+    j["parameters"][names[i]]["sigma_jackknife"] = sigma_jackknife[i];
   j["runs"] = nlohmann::json::array();
   for (const auto& r : runs)
     j["runs"].push_back({{"index", r.index}, {"iteration", r.iteration}, {"parameters", r.parameters}, {"cost", r.cost},

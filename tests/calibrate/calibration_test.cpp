@@ -91,6 +91,10 @@ TEST(Calibration, SamePackingSeedRecoversWithinTwoPercent) {
     // Same packing: only the run jitter separates model and experiment.
     EXPECT_LT(std::abs(summary.estimate[0] / kTrueG - 1), 0.02) << "seed " << seed;
     EXPECT_LT(std::abs(summary.estimate[0] - kTrueG), 3 * summary.sigma[0]) << "seed " << seed;
+    // The leave-one-out spread is measured and the reported sigma is at least it.
+    ASSERT_EQ(summary.sigma_jackknife.size(), 1u);
+    EXPECT_GT(summary.sigma_jackknife[0], 0);
+    EXPECT_GE(summary.sigma[0], summary.sigma_jackknife[0]);
   }
 }
 

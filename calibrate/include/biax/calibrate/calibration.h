@@ -11,6 +11,8 @@
 // The uncertainty is Ceres' covariance of u* on the surrogate, scaled by the residual variance
 // and by the residuals' correlation along the strain grid (neighbouring grid points of a curve
 // are not independent measurements), then mapped to the parameter: sigma_G = G * sigma_u.
+// The fit's sigma is the larger of that and the leave-one-out (jackknife) spread of the optimum
+// over the design runs, which also sees the surrogate's error near the optimum.
 // That is the fit's uncertainty for the calibration's own packing. An experiment is another
 // packing, and packings differ by more than a run's noise: so the last packing_replicates runs go
 // to other packings (sample seeds) at u*. Each replicate's residuals are taken as the surrogate's
@@ -86,6 +88,7 @@ struct CalibrationSummary {
   // Components of sigma (natural units): the fit's, and the packing spread from the replicates
   // (empty without replicates); the estimate each replicate packing implies.
   std::vector<double> sigma_fit, sigma_packing;
+  std::vector<double> sigma_jackknife;  // leave-one-out spread over the design runs (in sigma_fit)
   std::vector<std::vector<double>> replicate_estimates;
   double residual_scale = 1;            // sqrt of the variance factor applied to the covariance
   int residual_count = 0;
