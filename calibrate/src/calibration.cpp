@@ -109,7 +109,7 @@ class Calibrator {
              const RunStore* store, const ReplicateRun* replicates)
       : experiments_(experiments), model_(model), o_(options), store_(store), replicates_(replicates),
         n_(static_cast<int>(options.parameters.size())) {
-    design_budget_ = o_.max_runs - (replicates_ ? o_.packing_replicates : 0);
+    design_budget_ = o_.max_runs - (use_replicates() ? o_.packing_replicates : 0);
     lower_.resize(n_);
     upper_.resize(n_);
     for (int i = 0; i < n_; ++i) {
@@ -195,7 +195,7 @@ class Calibrator {
     if (summary_.at_bound) summary_.termination += " (an estimate sits at its bound: widen the bounds)";
     jackknife(best_estimate_u());
     summary_.sigma_fit = summary_.sigma;
-    if (replicates_ && o_.packing_replicates > 0) packing_spread();
+    if (use_replicates()) packing_spread();
     return summary_;
   }
 
@@ -255,6 +255,8 @@ class Calibrator {
       if (d.cost < best->cost) best = &d;
     return best->u;
   }
+
+  bool use_replicates() const { return replicates_ && o_.packings == 1 && o_.packing_replicates > 0; }
 
   Eigen::VectorXd best_estimate_u() const {
     Eigen::VectorXd u(n_);
@@ -430,7 +432,8 @@ class Calibrator {
   // Runs every point on the calibration's packing and adds the successful ones to the design.
   void evaluate(const std::vector<Eigen::VectorXd>& points, int iteration) {
     std::vector<Request> requests;
-    for (const auto& u : points) requests.push_back({u, 0});
+    // Design runs cycle through the packings (0: the calibration's own), in the order requested.
+    for (const auto& u : points) requests.push_back({u, (design_requests_++) % std::max(1, o_.packings)});
     std::vector<PointResult> results = run_points(requests, iteration);
     for (std::size_t i = 0; i < results.size(); ++i) {
       PointResult& p = results[i];
@@ -599,6 +602,7 @@ class Calibrator {
   const ReplicateRun* replicates_;
   int n_;
   int design_budget_ = 0;  // max_runs less the replicate runs
+  int design_requests_ = 0;  // design runs requested so far (their packing cycles)
   Eigen::VectorXd weights_;  // the last surrogate's residual weights
   Eigen::VectorXd trust_lo_, trust_hi_;  // the last surrogate solve's trust region (u)
   Eigen::VectorXd lower_, upper_;
@@ -624,6 +628,7 @@ void CalibrationOptions::validate() const {
   if (initial_design_runs < 2) throw Error("calibration: initial_design_runs: expected at least 2");
   if (!(initial_spread > 1)) throw Error("calibration: initial_spread: expected a factor > 1");
   if (packing_replicates < 0) throw Error("calibration: packing_replicates: expected 0 or more");
+  if (packings < 1) throw Error("calibration: packings: expected 1 or more");
   if (max_runs < initial_design_runs)
     throw Error("calibration: max_runs: expected at least initial_design_runs (" + std::to_string(initial_design_runs) + ")");
   if (!(tolerance > 0)) throw Error("calibration: tolerance: expected a positive fraction");
@@ -638,7 +643,9 @@ CalibrationSummary calibrate(const std::vector<GridCurves>& experiments, const M
                              const CalibrationOptions& options, const RunStore* store, const ReplicateRun* replicates) {
   options.validate();
   if (experiments.empty()) throw Error("calibration: expected at least one experiment");
-  if (replicates && options.max_runs - options.packing_replicates < options.initial_design_runs)
+  if (options.packings > 1 && !replicates)
+    throw Error("calibration: packings: more than 1 needs a model that can run other packings");
+  if (replicates && options.packings == 1 && options.max_runs - options.packing_replicates < options.initial_design_runs)
     throw Error("calibration: max_runs: expected at least initial_design_runs + packing_replicates (" +
                 std::to_string(options.initial_design_runs + options.packing_replicates) + ")");
   Calibrator calibrator(experiments, model, options, store, replicates);
@@ -669,7 +676,7 @@ std::string CalibrationSummary::FullReport() const {
   for (const auto& r : runs) {
     std::snprintf(buf, sizeof buf, "%3d  %4d  %-6s  %10.4g  %-3s  %8.1f  ", r.index, r.iteration,
                   r.status == "ok" ? "ok" : "failed", r.cost, r.reused ? "yes" : "no", r.seconds);
-    out << buf << format_parameters(r.parameters) << (r.replicate ? "  (packing replicate " + std::to_string(r.replicate) + ")" : "")
+    out << buf << format_parameters(r.parameters) << (r.replicate ? "  (packing " + std::to_string(r.replicate) + ")" : "")
         << "\n";
   }
   out << "\nIterations\n  iter  runs  degree  surrogate_cost  step_%  estimate +/- sigma\n";

@@ -187,6 +187,11 @@ DemoSummary run_demo(const DemoOptions& o) {
   for (const auto& s : model_overrides(o)) schema.apply_override(s);
   schema.apply_override("sample.seed=" + std::to_string(o.experiment_seed + (o.other_packing_seed ? 100 : 0)));
   schema.apply_override("calibration.max_runs=" + std::to_string(o.max_runs));
+  // On another packing than the experiment's, as with real data, the design cycles through three
+  // packings so that the estimate is the typical packing's and their spread is in G_sigma. On the
+  // experiment's own packing (the check that the fit itself is unbiased) one packing, plus the
+  // replicates.
+  schema.apply_override(std::string("calibration.packings=") + (o.other_packing_seed ? "3" : "1"));
   schema.apply_override("output.frame_interval=0");
   // G acts on the contraction and the mobilisation of strength (the first ~10 % of eps_s); past
   // the peak the curves of a few hundred rods are dominated by the sample's chaotic fluctuations,

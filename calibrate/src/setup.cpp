@@ -21,6 +21,8 @@ void bind_calibration_setup(ConfigSchema& s, CalibrationSetup& c) {
   s.add("calibration.parallel_runs", &o.parallel_runs, "-", "model runs at once").range(1, 64);
   s.add("calibration.packing_replicates", &o.packing_replicates, "-",
         "runs (within max_runs) at the estimate on other packing seeds; their spread joins G_sigma").range(0, 50);
+  s.add("calibration.packings", &o.packings, "-",
+        "packings (sample seeds) the design runs cycle through; > 1 fits the typical packing, not one").range(1, 50);
   s.add("calibration.threads_per_run", &c.threads_per_run, "-", "OpenMP threads of each run; 0 = cores / parallel_runs")
       .non_negative();
   s.add("calibration.loss", &o.loss, "-", "robust loss on each residual").choices({"none", "huber", "cauchy", "soft_l1"});

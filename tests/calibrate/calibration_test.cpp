@@ -292,3 +292,37 @@ TEST(Calibration, ReplicatesMustFitTheBudget) {
 
 }  // namespace
 }  // namespace biax::calibrate
+
+namespace biax::calibrate {
+namespace {
+
+TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
+  // calibration.packings = 3: design runs on packings 0, 1, 2, 0, ... (the model's own and two
+  // replicate seeds), no replicate runs after, and the estimate is the typical packing's: on
+  // samples that agree closely (a quarter of the full stand-in noise) within 10 % of the truth.
+  const auto grid = make_grid(0.005, 0.30, 60);
+  for (unsigned seed = 400; seed < 405; ++seed) {
+    const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, seed, 0.25)};
+    std::atomic<int> calls{0}, replicate_calls{0};
+    const ReplicateRun replicates = [&](const std::vector<double>& p, std::size_t, int k) {
+      ++replicate_calls;
+      return stand_in(p[0], grid, 7u + 7919u * static_cast<unsigned>(k), 0.25, jitter_seed_of(p[0]), 0.03);
+    };
+    CalibrationOptions options;
+    options.packings = 3;
+    const CalibrationSummary s = calibrate(experiment, stand_in_model(grid, 7u, &calls, 0.25), options, nullptr, &replicates);
+    SCOPED_TRACE(s.FullReport());
+    EXPECT_LE(static_cast<int>(s.runs.size()), 12);
+    for (std::size_t i = 0; i < s.runs.size(); ++i) EXPECT_EQ(s.runs[i].replicate, static_cast<int>(i % 3)) << i;
+    EXPECT_EQ(calls.load() + replicate_calls.load(), static_cast<int>(s.runs.size()));
+    EXPECT_TRUE(s.sigma_packing.empty()) << "no replicate runs with an ensemble design";
+    EXPECT_LT(std::abs(s.estimate[0] / kTrueG - 1), 0.10) << "seed " << seed;
+  }
+  // An ensemble needs a model that can run other packings.
+  CalibrationOptions options;
+  options.packings = 2;
+  EXPECT_THROW(calibrate({stand_in(kTrueG, grid, 1u, 0.25)}, stand_in_model(grid, 7u), options, nullptr), biax::Error);
+}
+
+}  // namespace
+}  // namespace biax::calibrate

@@ -52,6 +52,11 @@ struct CalibrationOptions {
   double loss_scale = 3.0;         // residual size (in sigmas) where the robust loss sets in
   ResidualOptions residual;
   int packing_replicates = 2;      // runs (within max_runs) at the final estimate on other packings
+  // Packings the design runs cycle through (1: all on the calibration's own packing). With more,
+  // the surrogate fits the ensemble: its estimate is the typical packing's, not one packing's, and
+  // the packings' spread enters the noise weights, the covariance and the jackknife; the
+  // replicates are then not run.
+  int packings = 1;
   // Throws biax::Error naming the bad field.
   void validate() const;
 };
@@ -64,7 +69,7 @@ struct RunRecord {
   bool reused = false;            // loaded from the run store instead of recomputed
   double seconds = 0;
   std::string status = "ok";      // "ok" or "failed: <message>"
-  int replicate = 0;              // 0: the calibration's packing; k > 0: replicate packing k
+  int replicate = 0;              // packing: 0 the calibration's own; k > 0 seed + 7919 k (ensemble design or replicate)
 };
 
 struct IterationRecord {
