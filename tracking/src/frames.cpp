@@ -136,9 +136,14 @@ bool natural_less(const std::string& a, const std::string& b) {
 }
 
 cv::Mat read_image_checked(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw Error(path.string() + ": cannot open the image file");
-  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // One read of the whole file (an istreambuf_iterator copy goes byte by byte: ~1 ms a frame).
+  const std::streamoff size = in.tellg();
+  std::vector<unsigned char> bytes(size > 0 ? static_cast<std::size_t>(size) : 0);
+  in.seekg(0);
+  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), size))
+    throw Error(path.string() + ": cannot read the image file");
   check_not_truncated(bytes, path);
   return imageio::decode_bgr8(bytes.data(), bytes.size(), path.string());
 }
