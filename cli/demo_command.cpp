@@ -27,6 +27,7 @@ struct DemoArgs {
   bool full = false, other_seed = false, skip_samples = false, samples_only = false;
   double true_G = 18e9;
   long long particles = 700;
+  long long experiment_seed = 11;
 };
 
 // sample_frames/ next to the sources: the compile-time source dir, else beside the executable's
@@ -90,6 +91,7 @@ void run(const DemoArgs& a) {
   options.other_packing_seed = a.other_seed;
   options.true_shear_modulus = a.true_G;
   options.reduced_particles = a.particles;
+  options.experiment_seed = a.experiment_seed;
   const auto s = biax::calibrate::run_demo(options);
   std::printf("\nDemo: hidden G = %.4g Pa, calibrated G = %.4g +/- %.2g Pa (error %+.2f %%, %d DEM runs, %s); "
               "validation on hexagons: %s; %s\n",
@@ -113,6 +115,9 @@ biax::cli::CommandRegistration reg(100, [](CLI::App& app) {
   sub->add_flag("--other-seed", a->other_seed, "Calibrate with a packing seed the experiment did not use");
   sub->add_option("--true-G", a->true_G, "Hidden shear modulus of the synthetic experiments (Pa)")->check(CLI::PositiveNumber);
   sub->add_option("--particles", a->particles, "Particles of the reduced-size samples")->check(CLI::Range(50, 100000));
+  sub->add_option("--experiment-seed", a->experiment_seed,
+                  "Packing seed of the circular-rod experiment (hexagons: +1; --other-seed calibrates on +100)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--samples", a->samples, "The sample_frames folder (default: the one beside the sources)");
   sub->add_flag("--skip-samples", a->skip_samples, "Do not track the sample_frames sequences");
   sub->add_flag("--samples-only", a->samples_only, "Only track the sample_frames sequences");

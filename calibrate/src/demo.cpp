@@ -236,6 +236,7 @@ DemoSummary run_demo(const DemoOptions& o) {
                       {"validation_pass", summary.validation_pass},
                       {"full_size", o.full_size},
                       {"other_packing_seed", o.other_packing_seed},
+                      {"experiment_seed", o.experiment_seed},
                       {"seconds", summary.seconds},
                       {"calibration_report", summary.calibration_report.string()},
                       {"validation_report", summary.validation_report.string()},
