@@ -101,6 +101,7 @@ struct DesignPoint {
   Eigen::VectorXd u;
   Eigen::VectorXd residuals;
   double cost = 0;
+  int packing = 0;  // 0: the calibration's own; k: seed + 7919 k (ensemble design)
 };
 
 class Calibrator {
@@ -195,6 +196,7 @@ class Calibrator {
     if (summary_.at_bound) summary_.termination += " (an estimate sits at its bound: widen the bounds)";
     jackknife(best_estimate_u());
     summary_.sigma_fit = summary_.sigma;
+    if (o_.packings > 1) ensemble_spread(best_estimate_u());
     if (use_replicates()) packing_spread();
     return summary_;
   }
@@ -301,6 +303,53 @@ class Calibrator {
       const auto I = static_cast<std::size_t>(i);
       summary_.sigma_jackknife[I] = summary_.estimate[I] * std::sqrt(var[i]);
       summary_.sigma[I] = std::max(summary_.sigma[I], summary_.sigma_jackknife[I]);
+    }
+  }
+
+  // Ensemble design: each packing's own optimum, from a surrogate of its runs alone, and their
+  // spread. The experiment is one more packing, so its deviation from the typical packing is of
+  // that size: added in quadrature as the packing part of sigma (unlike the replicates' offset
+  // model this sees that each packing also answers to G differently).
+  void ensemble_spread(const Eigen::VectorXd& estimate) {
+    const std::vector<DesignPoint> all = design_;
+    const Surrogate surrogate = surrogate_;
+    const Eigen::VectorXd weights = weights_, lo = trust_lo_, hi = trust_hi_;
+    const double scale = summary_.residual_scale, local = local_scale_;
+    const int count = summary_.residual_count;
+    std::vector<Eigen::VectorXd> optima;
+    for (int k = 0; k < o_.packings; ++k) {
+      design_.clear();
+      for (const auto& d : all)
+        if (d.packing == k) design_.push_back(d);
+      if (static_cast<int>(design_.size()) < basis_size(n_, 2)) continue;  // too few runs for its own quadratic
+      // Wide kernel: a packing has few runs, spread over the whole design.
+      local_scale_ = std::log(o_.initial_spread);
+      IterationRecord scratch;
+      optima.push_back(solve_surrogate(estimate, scratch));
+      std::vector<double> implied = natural(optima.back());
+      summary_.replicate_estimates.push_back(implied);
+      spdlog::info("packing {} alone: {} = {}", k, summary_.names.front(), format_parameters(implied));
+    }
+    design_ = all;
+    surrogate_ = surrogate;
+    weights_ = weights, trust_lo_ = lo, trust_hi_ = hi;
+    local_scale_ = local;
+    summary_.residual_scale = scale;
+    summary_.residual_count = count;
+    if (optima.size() < 2) return;
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(n_);
+    for (const auto& o : optima) mean += o;
+    mean /= static_cast<double>(optima.size());
+    Eigen::VectorXd var = Eigen::VectorXd::Zero(n_);
+    for (const auto& o : optima) var += (o - mean).cwiseAbs2();
+    var /= static_cast<double>(optima.size() - 1);  // sample variance: a few packings
+    summary_.sigma_packing.resize(static_cast<std::size_t>(n_));
+    for (int i = 0; i < n_; ++i) {
+      const auto I = static_cast<std::size_t>(i);
+      const double packing_u = std::sqrt(var[i]);
+      const double fit_u = summary_.sigma_fit[I] / summary_.estimate[I];
+      summary_.sigma_packing[I] = summary_.estimate[I] * packing_u;
+      summary_.sigma[I] = summary_.estimate[I] * std::sqrt(fit_u * fit_u + packing_u * packing_u);
     }
   }
 
@@ -440,6 +489,7 @@ class Calibrator {
       if (p.record.status == "ok") {
         DesignPoint d;
         d.u = requests[i].u;
+        d.packing = requests[i].replicate;
         d.residuals = Eigen::Map<const Eigen::VectorXd>(p.residuals.data(), static_cast<Eigen::Index>(p.residuals.size()));
         d.cost = 0.5 * d.residuals.squaredNorm();
         p.record.cost = d.cost;

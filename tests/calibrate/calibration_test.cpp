@@ -315,7 +315,12 @@ TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
     EXPECT_LE(static_cast<int>(s.runs.size()), 12);
     for (std::size_t i = 0; i < s.runs.size(); ++i) EXPECT_EQ(s.runs[i].replicate, static_cast<int>(i % 3)) << i;
     EXPECT_EQ(calls.load() + replicate_calls.load(), static_cast<int>(s.runs.size()));
-    EXPECT_TRUE(s.sigma_packing.empty()) << "no replicate runs with an ensemble design";
+    // No replicate runs: the packing part of sigma is the spread of the packings' own optima.
+    EXPECT_EQ(calls.load() + replicate_calls.load(), static_cast<int>(s.runs.size()));
+    ASSERT_EQ(s.sigma_packing.size(), 1u);
+    EXPECT_GE(s.replicate_estimates.size(), 2u);
+    EXPECT_NEAR(s.sigma[0] * s.sigma[0], s.sigma_fit[0] * s.sigma_fit[0] + s.sigma_packing[0] * s.sigma_packing[0],
+                1e-9 * s.sigma[0] * s.sigma[0]);
     EXPECT_LT(std::abs(s.estimate[0] / kTrueG - 1), 0.10) << "seed " << seed;
   }
   // An ensemble needs a model that can run other packings.

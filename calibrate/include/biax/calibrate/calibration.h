@@ -54,8 +54,10 @@ struct CalibrationOptions {
   int packing_replicates = 2;      // runs (within max_runs) at the final estimate on other packings
   // Packings the design runs cycle through (1: all on the calibration's own packing). With more,
   // the surrogate fits the ensemble: its estimate is the typical packing's, not one packing's, and
-  // the packings' spread enters the noise weights, the covariance and the jackknife; the
-  // replicates are then not run.
+  // the packings' spread enters the noise weights, the covariance and the jackknife; the packing
+  // part of sigma is the spread of each packing's own optimum (a surrogate of its runs alone). The
+  // replicates are then not run. Measured limitation: with 12 runs a packing has 3-4 of them, and
+  // the spread still comes out 2-3x below the errors seen across experiment packings.
   int packings = 1;
   // Throws biax::Error naming the bad field.
   void validate() const;
