@@ -133,7 +133,7 @@ void outlines_kernel(World& w) {
   for (long long ii = 0; ii < n; ++ii) outline_one(w, static_cast<std::size_t>(ii));
 }
 
-void pair_kernel(World& w, bool commit, double& max_ratio) {
+void pair_kernel(World& w, bool commit, bool details, double& max_ratio) {
   const long long m = static_cast<long long>(w.neighbours.first.size());
   const double dt = w.dt, mu = w.material.friction_particle;
   const HertzMindlin law = w.law;
@@ -183,13 +183,15 @@ void pair_kernel(World& w, bool commit, double& max_ratio) {
     const Vec2 force = f.fn * n + f.fs * t;  // on j
     if (commit) c.shear[p] = f.fs;
     c.points[p] = static_cast<std::uint8_t>(man.count);
-    c.normal_force[p] = f.fn;
-    c.stiffness[p] = f.kn;
-    c.overlap[p] = overlap;
-    c.nx[p] = n.x;
-    c.ny[p] = n.y;
-    c.cx[p] = cp.x;
-    c.cy[p] = cp.y;
+    if (details) {
+      c.normal_force[p] = f.fn;
+      c.stiffness[p] = f.kn;
+      c.overlap[p] = overlap;
+      c.nx[p] = n.x;
+      c.ny[p] = n.y;
+      c.cx[p] = cp.x;
+      c.cy[p] = cp.y;
+    }
     c.fx[p] = force.x;
     c.fy[p] = force.y;
     c.torque_first[p] = -cross(ra, force);

@@ -114,7 +114,7 @@ void compute_forces(World& w) {
   detail::ensure_polygon_cache(w);
   double max_ratio = 0;
   detail::outlines_kernel(w);
-  detail::pair_kernel(w, false, max_ratio);
+  detail::pair_kernel(w, false, true, max_ratio);
   detail::wall_contacts(w, false, max_ratio);
   detail::gather_kernel(w);
   w.max_overlap_ratio = max_ratio;
@@ -140,7 +140,9 @@ StepSummary step(World& w, long long steps) {
     {
       // The pairs split evenly (static), then the first thread done takes the few wall contacts
       // while the others finish; the single's closing barrier completes both before the gather.
-      detail::pair_kernel(w, true, max_ratio);
+      // The measurement-only arrays are written on the last step of the call, the state that
+      // callers measure (writing them every step cost ~10 % of a hexagon step).
+      detail::pair_kernel(w, true, k + 1 == steps, max_ratio);
 #pragma omp single
       detail::wall_contacts(w, true, max_ratio);
       integrate_kernel(w, stats, chunk_kinetic);

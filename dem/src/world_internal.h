@@ -17,7 +17,9 @@ void outlines_kernel(World& world);
 // Particle-particle contacts; commit = store the updated shear history. No closing barrier: the
 // caller syncs before the gather. Returns (via the
 // reduction variable) the largest overlap / smaller inscribed radius.
-void pair_kernel(World& world, bool commit, double& max_overlap_ratio);
+// details = also store what only measurements read (normal force, stiffness, overlap, normal,
+// contact point): the integration needs only the forces, torques, point counts and history.
+void pair_kernel(World& world, bool commit, bool details, double& max_overlap_ratio);
 // Wall contacts (serial; must not run concurrently with gather): per-particle wall forces and
 // the walls' measured force and stiffness. max_overlap_ratio is updated under a critical section.
 void wall_contacts(World& world, bool commit, double& max_overlap_ratio);

@@ -38,6 +38,9 @@ struct WorldSetup {
 enum FrozenDof : std::uint8_t { kFreeDofs = 0, kFrozenTranslation = 1, kFrozenRotation = 2 };
 
 // Contact state of the neighbour pairs (index p parallel to neighbours.first/second).
+// Per neighbour pair. normal_force, nx, ny, cx, cy, overlap and stiffness are for measurements:
+// step() stores them on the last step of each call (and compute_forces() always), so they describe
+// the state a caller sees between calls; the rest is current at every step.
 struct PairContacts {
   std::vector<double> shear;          // N, tangential force on `second` along t = perp(n) (history)
   std::vector<double> normal_force;   // N, >= 0
