@@ -93,6 +93,14 @@ dem::World make_loose_sample(const BiaxialConfig& c, SampleInfo& info) {
                                  " particles in the box; check sample.box_width, box_height and particle_count");
   }
   info.initial_scale = scale;
+  // Particle ids in spatial order (rows of one big diameter, bottom to top, left to right within a
+  // row): the engine splits particles and pairs between threads by index, so each thread then owns
+  // one region of the box and few pairs cross between cores' caches.
+  const double row = final_shapes[1].bounding_radius * 2 * scale;
+  std::stable_sort(particles.begin(), particles.end(), [row](const dem::ParticleSpec& a, const dem::ParticleSpec& b) {
+    const long ra = static_cast<long>(a.position.y / row), rb = static_cast<long>(b.position.y / row);
+    return ra != rb ? ra < rb : a.position.x < b.position.x;
+  });
 
   dem::WorldSetup setup;
   for (const auto& s : final_shapes) setup.shapes.push_back(dem::scaled(s, scale));
