@@ -48,6 +48,9 @@ void bind_calibration_setup(ConfigSchema& s, CalibrationSetup& c) {
   s.add("validation.tolerance_rms_q_over_p", &v.tolerance_rms_q_over_p, "-", "RMS tolerance on the q/p curve").positive();
   s.add("validation.tolerance_rms_eps_v", &v.tolerance_rms_eps_v, "-", "RMS tolerance on the eps_v curve").positive();
   s.add("validation.tolerance_rms_r_m_deg", &v.tolerance_rms_r_m_deg, "deg", "RMS tolerance on the r_m curve").positive();
+  s.add("validation.curve_smoothing", &v.curve_smoothing, "-",
+        "eps_s window of the moving average on both curves before the RMS comparisons (stick-slip of one packing is not the other's)")
+      .non_negative();
 }
 
 std::vector<std::string> split_keys(const std::string& keys) {

@@ -17,7 +17,27 @@ void ValidationOptions::validate() const {
                              {tolerance_rms_eps_v, "tolerance_rms_eps_v"},
                              {tolerance_rms_r_m_deg, "tolerance_rms_r_m_deg"}})
     if (!(value > 0)) throw Error(std::string("validation: ") + name + ": expected a positive tolerance");
+  if (!(curve_smoothing >= 0 && curve_smoothing < 0.5))
+    throw Error("validation: curve_smoothing: expected an eps_s window in [0, 0.5)");
 }
+
+namespace {
+
+// Centred moving average over an eps_s window (the grid's own points within +- width / 2).
+std::vector<double> smoothed(const std::vector<double>& eps_s, const std::vector<double>& v, double width) {
+  if (width <= 0) return v;
+  std::vector<double> out(v.size());
+  std::size_t lo = 0, hi = 0;
+  double sum = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    while (hi < v.size() && eps_s[hi] <= eps_s[i] + 0.5 * width) sum += v[hi++];
+    while (eps_s[lo] < eps_s[i] - 0.5 * width) sum -= v[lo++];
+    out[i] = sum / static_cast<double>(hi - lo);
+  }
+  return out;
+}
+
+}  // namespace
 
 CurveMetrics curve_metrics(const Curves& c, const ValidationOptions& o, const std::string& source) {
   if (c.eps_s.size() < 2) throw Error(source + ": expected a shear curve with at least two points");
@@ -62,7 +82,9 @@ ValidationResult compare_curves(const Curves& exp, const Curves& sim, const Vali
   const double last = std::min(exp.eps_s.back(), sim.eps_s.back());
   const auto grid = make_grid(first, last, 100);
   const GridCurves ge = resample(exp, grid, "experiment"), gs = resample(sim, grid, "simulation");
-  auto rms = [](const std::vector<double>& a, const std::vector<double>& b) {
+  auto rms = [&](std::vector<double> a, std::vector<double> b) {
+    a = smoothed(grid, a, o.curve_smoothing);
+    b = smoothed(grid, b, o.curve_smoothing);
     double s = 0;
     for (std::size_t i = 0; i < a.size(); ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
     return std::sqrt(s / static_cast<double>(a.size()));

@@ -40,6 +40,24 @@ TEST(Validation, PassesWithinAndFailsBeyondTolerance) {
   EXPECT_TRUE(r.metrics[1].pass);
 }
 
+TEST(Validation, CurveRmsComparesTheTrendNotTheStickSlip) {
+  // Same trend, independent stick-slip (+-0.07 in q/p, alternating every 0.5 % of strain, out of
+  // phase between the two): point by point the RMS is the noise's; smoothed over 1 % it is ~0.
+  Curves a = curve(0.5, 0.1, 40), b = curve(0.5, 0.1, 40);
+  for (std::size_t i = 0; i < a.eps_s.size(); ++i) {
+    a.q_over_p[i] += (i % 2 ? 0.07 : -0.07);
+    b.q_over_p[i] += (i % 2 ? -0.07 : 0.07);
+  }
+  ValidationOptions o;
+  o.curve_smoothing = 0;
+  EXPECT_FALSE(compare_curves(a, b, o).metrics[3].pass);
+  o.curve_smoothing = 0.01;
+  const ValidationResult r = compare_curves(a, b, o);
+  EXPECT_TRUE(r.metrics[3].pass) << r.metrics[3].difference;
+  // A real offset still fails: smoothing does not hide a trend 0.1 away.
+  EXPECT_FALSE(compare_curves(curve(0.5, 0.1, 40), curve(0.6, 0.1, 40), o).metrics[3].pass);
+}
+
 TEST(Validation, ShortCurveIsAnError) {
   Curves c = curve(0.5, 0.1, 40);
   c.eps_s.resize(30);

@@ -25,6 +25,12 @@ struct ValidationOptions {
   double tolerance_rms_q_over_p = 0.05;  // absolute RMS over the grid
   double tolerance_rms_eps_v = 0.01;     // absolute RMS over the grid
   double tolerance_rms_r_m_deg = 3.0;    // deg, RMS over the grid
+  // eps_s width of the moving average applied to both curves before the RMS comparisons (0: none).
+  // The experiment and the model are different packings, and the stick-slip drops of one are not
+  // the other's: point by point they add an RMS of their own (measured ~0.05 in q/p between two
+  // 2400-hexagon packings) that says nothing about the model. The critical-state means are
+  // averages already.
+  double curve_smoothing = 0.01;
   void validate() const;
 };
 
