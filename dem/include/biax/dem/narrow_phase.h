@@ -2,7 +2,8 @@
 // Narrow phase: pure functions, one per shape pair, that return the contact manifold of shape A at
 // (position, cos, sin of angle) against shape B or against a wall (after Box2D's manifold.c).
 // Polygon vertices are passed already in world coordinates (the world computes them once per
-// step); faces are counter-clockwise with outward normals.
+// step); faces are counter-clockwise with outward normals, which a view rotates on demand from the
+// shape's own (PolygonView::normal: with the SAT cache most steps need one or two of them).
 //
 // Polygon-polygon: separating-axis test over the faces of both polygons, then the incident face of
 // the other polygon is clipped against the side planes of the reference face (Sutherland–Hodgman
