@@ -133,7 +133,7 @@ void outlines_kernel(World& w) {
   for (long long ii = 0; ii < n; ++ii) outline_one(w, static_cast<std::size_t>(ii));
 }
 
-void pair_kernel(World& w, bool commit, bool details, double& max_ratio) {
+void pair_kernel(World& w, bool commit, bool details, double wall_work, double& max_ratio) {
   const long long m = static_cast<long long>(w.neighbours.first.size());
   const double dt = w.dt, mu = w.material.friction_particle;
   const HertzMindlin law = w.law;
@@ -143,9 +143,18 @@ void pair_kernel(World& w, bool commit, bool details, double& max_ratio) {
   const double *x = w.x.data(), *y = w.y.data(), *vx = w.vx.data(), *vy = w.vy.data(), *om = w.omega.data(),
                *rad = w.radius.data();
   double local_max = 0;
-// Static: the same pairs on the same thread every step (cache locality; see integrate_kernel).
-#pragma omp for schedule(static) nowait
-  for (long long p = 0; p < m; ++p) {
+  // Static: the same pairs on the same thread every step (cache locality; see integrate_kernel).
+  // Contiguous ranges of equal work, thread 0's shorter by `wall_work` pairs' worth: it takes the
+  // wall contacts after its pairs. (Outside a parallel region: one thread, every pair.)
+  const int threads = omp_get_num_threads(), t = omp_get_thread_num();
+  const double share = (static_cast<double>(m) + wall_work) / threads;
+  auto bound = [&](int k) {
+    if (k <= 0) return 0LL;
+    if (k >= threads) return m;
+    return std::clamp(static_cast<long long>(std::llround(share * k - wall_work)), 0LL, m);
+  };
+  const long long p_begin = bound(t), p_end = bound(t + 1);
+  for (long long p = p_begin; p < p_end; ++p) {
     const std::size_t i = first[p], j = second[p];
     Manifold man;
     if (w.all_disks) {

@@ -114,7 +114,7 @@ void compute_forces(World& w) {
   detail::ensure_polygon_cache(w);
   double max_ratio = 0;
   detail::outlines_kernel(w);
-  detail::pair_kernel(w, false, true, max_ratio);
+  detail::pair_kernel(w, false, true, 0.0, max_ratio);
   detail::wall_contacts(w, false, max_ratio);
   detail::gather_kernel(w);
   w.max_overlap_ratio = max_ratio;
@@ -136,15 +136,16 @@ StepSummary step(World& w, long long steps) {
     detail::ensure_polygon_cache(w);
     max_ratio = 0;
     stats = IntegrateStats{};
+    // Wall contacts cost about one pair each: thread 0 takes them after a shorter share of pairs.
+    double wall_work = 0;
+    for (const auto& candidates : w.wall_contacts.candidates) wall_work += static_cast<double>(candidates.size());
 #pragma omp parallel num_threads(threads)
     {
-      // The pairs split evenly (static), then the first thread done takes the few wall contacts
-      // while the others finish; the single's closing barrier completes both before the gather.
       // The measurement-only arrays are written on the last step of the call, the state that
       // callers measure (writing them every step cost ~10 % of a hexagon step).
-      detail::pair_kernel(w, true, k + 1 == steps, max_ratio);
-#pragma omp single
-      detail::wall_contacts(w, true, max_ratio);
+      detail::pair_kernel(w, true, k + 1 == steps, wall_work, max_ratio);
+      if (omp_get_thread_num() == 0) detail::wall_contacts(w, true, max_ratio);
+#pragma omp barrier
       integrate_kernel(w, stats, chunk_kinetic);
     }
     for (double e : chunk_kinetic) stats.kinetic += e;

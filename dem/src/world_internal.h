@@ -19,7 +19,9 @@ void outlines_kernel(World& world);
 // reduction variable) the largest overlap / smaller inscribed radius.
 // details = also store what only measurements read (normal force, stiffness, overlap, normal,
 // contact point): the integration needs only the forces, torques, point counts and history.
-void pair_kernel(World& world, bool commit, bool details, double& max_overlap_ratio);
+// Each thread of the team takes one contiguous range of pairs (no barrier); thread 0's is shorter
+// by wall_work pairs, for the wall contacts it does next.
+void pair_kernel(World& world, bool commit, bool details, double wall_work, double& max_overlap_ratio);
 // Wall contacts (serial; must not run concurrently with gather): per-particle wall forces and
 // the walls' measured force and stiffness. max_overlap_ratio is updated under a critical section.
 void wall_contacts(World& world, bool commit, double& max_overlap_ratio);
