@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <memory>
 
-#include "biax/imageio/image_io.h"
 #include <spdlog/spdlog.h>
 
 #include "biax/common/atomic_file.h"
@@ -15,6 +14,7 @@
 #include "biax/common/error.h"
 #include "biax/tracking/detect.h"
 #include "biax/tracking/dots.h"
+#include "biax/tracking/frames.h"
 #include "biax/tracking/detect_config.h"
 #include "command.h"
 
@@ -66,24 +66,6 @@ std::vector<fs::path> list_frames(const std::vector<std::string>& inputs) {
   return files;
 }
 
-cv::Mat read_frame(const fs::path& p) {
-  const std::string bytes = biax::read_file(p);
-  // libjpeg and libpng decode a truncated file into a partly grey image without an error, so
-  // check the end markers: JPEG EOI (FF D9, possibly followed by padding), PNG IEND chunk.
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-  if (ext == ".jpg" || ext == ".jpeg") {
-    const std::size_t end = bytes.find_last_not_of('\0');
-    if (end == std::string::npos || end < 1 || static_cast<unsigned char>(bytes[end - 1]) != 0xFF ||
-        static_cast<unsigned char>(bytes[end]) != 0xD9)
-      throw biax::Error(p.string() + ": expected a complete JPEG (no end-of-image marker: truncated?)");
-  } else if (ext == ".png") {
-    if (bytes.size() < 12 || bytes.compare(bytes.size() - 8, 4, "IEND") != 0)
-      throw biax::Error(p.string() + ": expected a complete PNG (no IEND chunk: truncated?)");
-  }
-  return biax::imageio::decode_bgr8(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), p.string());
-}
-
 void run(DetectArgs& a, biax::ConfigSchema& schema) {
   schema.load(a.config, a.sets);
   if (a.print_config) {
@@ -100,7 +82,7 @@ void run(DetectArgs& a, biax::ConfigSchema& schema) {
     g.big_radius_px = a.detect.big_radius_px > 0 ? a.detect.big_radius_px : a.detect.small_radius_px;
   } else {
     std::vector<cv::Mat> first;
-    for (std::size_t i = 0; i < files.size() && static_cast<int>(i) < a.estimate_frames; ++i) first.push_back(read_frame(files[i]));
+    for (std::size_t i = 0; i < files.size() && static_cast<int>(i) < a.estimate_frames; ++i) first.push_back(biax::tracking::read_image_checked(files[i]));
     g = biax::tracking::estimate_sticker_geometry(first, a.detect);
     spdlog::info("estimated sticker radii: small {:.3f} px, big {:.3f} px", g.small_radius_px, g.big_radius_px);
   }
@@ -109,7 +91,7 @@ void run(DetectArgs& a, biax::ConfigSchema& schema) {
   cv::Size size;
   long long total = 0;
   for (std::size_t i = 0; i < files.size(); ++i) {
-    const cv::Mat img = read_frame(files[i]);
+    const cv::Mat img = biax::tracking::read_image_checked(files[i]);
     if (i == 0) size = img.size();
     else if (img.size() != size)
       throw biax::Error(files[i].string() + ": expected " + std::to_string(size.width) + "x" + std::to_string(size.height) +

@@ -266,37 +266,80 @@ class Calibrator {
     return u;
   }
 
+  // Keeps the full design's surrogate state (what solve_surrogate replaces) while refits on parts
+  // of the design run, and puts it back when it goes out of scope.
+  class SurrogateSnapshot {
+   public:
+    explicit SurrogateSnapshot(Calibrator& c)
+        : c_(c), design_(c.design_), surrogate_(c.surrogate_), weights_(c.weights_), lo_(c.trust_lo_), hi_(c.trust_hi_),
+          local_scale_(c.local_scale_), residual_scale_(c.summary_.residual_scale),
+          residual_count_(c.summary_.residual_count) {}
+    ~SurrogateSnapshot() {
+      c_.design_ = design_;
+      c_.surrogate_ = surrogate_;
+      c_.weights_ = weights_, c_.trust_lo_ = lo_, c_.trust_hi_ = hi_;
+      c_.local_scale_ = local_scale_;
+      c_.summary_.residual_scale = residual_scale_;
+      c_.summary_.residual_count = residual_count_;
+    }
+    const std::vector<DesignPoint>& design() const { return design_; }
+
+   private:
+    Calibrator& c_;
+    const std::vector<DesignPoint> design_;
+    const Surrogate surrogate_;
+    const Eigen::VectorXd weights_, lo_, hi_;
+    const double local_scale_, residual_scale_;
+    const int residual_count_;
+  };
+
+  // The surrogate optimum from `estimate` with only `runs` in the design (inside a snapshot).
+  Eigen::VectorXd optimum_of(std::vector<DesignPoint> runs, const Eigen::VectorXd& estimate) {
+    design_ = std::move(runs);
+    IterationRecord scratch;
+    return solve_surrogate(estimate, scratch);
+  }
+
+  // Sum over the optima of the squared deviations from their mean, per parameter.
+  Eigen::VectorXd squared_deviations(const std::vector<Eigen::VectorXd>& optima) const {
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(n_);
+    for (const auto& o : optima) mean += o;
+    mean /= static_cast<double>(optima.size());
+    Eigen::VectorXd sum = Eigen::VectorXd::Zero(n_);
+    for (const auto& o : optima) sum += (o - mean).cwiseAbs2();
+    return sum;
+  }
+
+  // The packing part of sigma from its standard deviation in u, added in quadrature to the fit's.
+  void add_packing_sigma(const Eigen::VectorXd& packing_sd_u) {
+    summary_.sigma_packing.resize(static_cast<std::size_t>(n_));
+    for (int i = 0; i < n_; ++i) {
+      const auto I = static_cast<std::size_t>(i);
+      const double packing_u = packing_sd_u[i];
+      const double fit_u = summary_.sigma_fit[I] / summary_.estimate[I];
+      summary_.sigma_packing[I] = summary_.estimate[I] * packing_u;
+      summary_.sigma[I] = summary_.estimate[I] * std::sqrt(fit_u * fit_u + packing_u * packing_u);
+    }
+  }
+
   // Leave-one-out (jackknife) spread of the surrogate's optimum over the design runs: how much
   // the estimate rests on the chaotic noise of single runs near it, which the covariance on the
   // surrogate (a smooth fit through them) does not see. The fit's sigma becomes the larger of the
   // two (both estimate the same noise; the jackknife also sees the surrogate's own error).
   void jackknife(const Eigen::VectorXd& estimate) {
-    const std::vector<DesignPoint> all = design_;
-    const int points = static_cast<int>(all.size());
+    const int points = static_cast<int>(design_.size());
     if (points <= basis_size(n_, 2) + 1) return;  // too few runs to leave one out
-    // solve_surrogate replaces these: keep the full design's.
-    const Surrogate surrogate = surrogate_;
-    const Eigen::VectorXd weights = weights_, lo = trust_lo_, hi = trust_hi_;
-    const double scale = summary_.residual_scale;
-    const int count = summary_.residual_count;
     std::vector<Eigen::VectorXd> optima;
-    for (int i = 0; i < points; ++i) {
-      design_.clear();
-      for (int j = 0; j < points; ++j)
-        if (j != i) design_.push_back(all[static_cast<std::size_t>(j)]);
-      IterationRecord scratch;
-      optima.push_back(solve_surrogate(estimate, scratch));
+    {
+      const SurrogateSnapshot full(*this);
+      for (int i = 0; i < points; ++i) {
+        std::vector<DesignPoint> others;
+        for (int j = 0; j < points; ++j)
+          if (j != i) others.push_back(full.design()[static_cast<std::size_t>(j)]);
+        optima.push_back(optimum_of(std::move(others), estimate));
+      }
     }
-    design_ = all;
-    surrogate_ = surrogate;
-    weights_ = weights, trust_lo_ = lo, trust_hi_ = hi;
-    summary_.residual_scale = scale;
-    summary_.residual_count = count;
-    Eigen::VectorXd mean = Eigen::VectorXd::Zero(n_);
-    for (const auto& o : optima) mean += o;
-    mean /= points;
-    Eigen::VectorXd var = Eigen::VectorXd::Zero(n_);
-    for (const auto& o : optima) var += (o - mean).cwiseAbs2();
+    Eigen::VectorXd var = squared_deviations(optima);
     var *= (points - 1.0) / points;
     summary_.sigma_jackknife.resize(static_cast<std::size_t>(n_));
     for (int i = 0; i < n_; ++i) {
@@ -311,53 +354,32 @@ class Calibrator {
   // that size: added in quadrature as the packing part of sigma (unlike the replicates' offset
   // model this sees that each packing also answers to G differently).
   void ensemble_spread(const Eigen::VectorXd& estimate) {
-    const std::vector<DesignPoint> all = design_;
-    const Surrogate surrogate = surrogate_;
-    const Eigen::VectorXd weights = weights_, lo = trust_lo_, hi = trust_hi_;
-    const double scale = summary_.residual_scale, local = local_scale_;
-    const int count = summary_.residual_count;
     std::vector<Eigen::VectorXd> optima;
-    for (int k = 0; k < o_.packings; ++k) {
-      design_.clear();
-      for (const auto& d : all)
-        if (d.packing == k) design_.push_back(d);
-      if (static_cast<int>(design_.size()) < basis_size(n_, 2)) continue;  // too few runs for its own quadratic
-      // Wide kernel: a packing has few runs, spread over the whole design.
-      local_scale_ = std::log(o_.initial_spread);
-      IterationRecord scratch;
-      optima.push_back(solve_surrogate(estimate, scratch));
-      std::vector<double> implied = natural(optima.back());
-      summary_.replicate_estimates.push_back(implied);
-      spdlog::info("packing {} alone: {} = {}", k, summary_.names.front(), format_parameters(implied));
+    {
+      const SurrogateSnapshot full(*this);
+      for (int k = 0; k < o_.packings; ++k) {
+        std::vector<DesignPoint> own;
+        for (const auto& d : full.design())
+          if (d.packing == k) own.push_back(d);
+        if (static_cast<int>(own.size()) < basis_size(n_, 2)) continue;  // too few runs for its own quadratic
+        // Wide kernel: a packing has few runs, spread over the whole design.
+        local_scale_ = std::log(o_.initial_spread);
+        optima.push_back(optimum_of(std::move(own), estimate));
+        std::vector<double> implied = natural(optima.back());
+        summary_.replicate_estimates.push_back(implied);
+        spdlog::info("packing {} alone: {} = {}", k, summary_.names.front(), format_parameters(implied));
+      }
     }
-    design_ = all;
-    surrogate_ = surrogate;
-    weights_ = weights, trust_lo_ = lo, trust_hi_ = hi;
-    local_scale_ = local;
-    summary_.residual_scale = scale;
-    summary_.residual_count = count;
     if (optima.size() < 2) return;
-    Eigen::VectorXd mean = Eigen::VectorXd::Zero(n_);
-    for (const auto& o : optima) mean += o;
-    mean /= static_cast<double>(optima.size());
-    Eigen::VectorXd var = Eigen::VectorXd::Zero(n_);
-    for (const auto& o : optima) var += (o - mean).cwiseAbs2();
+    Eigen::VectorXd var = squared_deviations(optima);
     var /= static_cast<double>(optima.size() - 1);  // sample variance: a few packings
-    summary_.sigma_packing.resize(static_cast<std::size_t>(n_));
-    for (int i = 0; i < n_; ++i) {
-      const auto I = static_cast<std::size_t>(i);
-      const double packing_u = std::sqrt(var[i]);
-      const double fit_u = summary_.sigma_fit[I] / summary_.estimate[I];
-      summary_.sigma_packing[I] = summary_.estimate[I] * packing_u;
-      summary_.sigma[I] = summary_.estimate[I] * std::sqrt(fit_u * fit_u + packing_u * packing_u);
-    }
+    add_packing_sigma(var.cwiseSqrt());
   }
 
   // The replicate packings at the estimate and the spread of u* they imply (calibration.h).
   void packing_spread() {
     const int m = surrogate_.residual_count();
-    Eigen::VectorXd u(n_);
-    for (int i = 0; i < n_; ++i) u[i] = std::log(summary_.estimate[static_cast<std::size_t>(i)]);
+    const Eigen::VectorXd u = best_estimate_u();
     // The weighted surrogate (solve_surrogate applied the noise weights) at u*.
     const Eigen::VectorXd r0 = surrogate_.evaluate(u);
     std::vector<Request> requests;
@@ -394,14 +416,7 @@ class Calibrator {
       summary_.runs.push_back(p.record);
     }
     if (used == 0) return;
-    summary_.sigma_packing.resize(static_cast<std::size_t>(n_));
-    for (int i = 0; i < n_; ++i) {
-      const auto I = static_cast<std::size_t>(i);
-      const double packing_u = std::sqrt(sum_sq[i] / used);
-      const double fit_u = summary_.sigma_fit[I] / summary_.estimate[I];
-      summary_.sigma_packing[I] = summary_.estimate[I] * packing_u;
-      summary_.sigma[I] = summary_.estimate[I] * std::sqrt(fit_u * fit_u + packing_u * packing_u);
-    }
+    add_packing_sigma((sum_sq / used).cwiseSqrt());
   }
 
   struct Request {

@@ -51,11 +51,14 @@ void ensure_directory(const std::filesystem::path& dir) {
 }
 
 std::string read_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw Error(path.string() + ": cannot open for reading");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
+  // One read of the whole file into its final buffer (frames are ~1 MB each, read per frame).
+  const std::streamoff size = in.tellg();
+  std::string bytes(size > 0 ? static_cast<std::size_t>(size) : 0, '\0');
+  in.seekg(0);
+  if (size > 0 && !in.read(bytes.data(), size)) throw Error(path.string() + ": cannot read the file");
+  return bytes;
 }
 
 }  // namespace biax

@@ -142,7 +142,7 @@ StepSummary step(World& w, long long steps) {
 #pragma omp parallel num_threads(threads)
     {
       // The measurement-only arrays are written on the last step of the call, the state that
-      // callers measure (writing them every step cost ~10 % of a hexagon step).
+      // callers measure (writing them every step cost 3-5 % of a hexagon step, dem_bench --measure 6 2).
       detail::pair_kernel(w, true, k + 1 == steps, wall_work, max_ratio);
       if (omp_get_thread_num() == 0) detail::wall_contacts(w, true, max_ratio);
 #pragma omp barrier

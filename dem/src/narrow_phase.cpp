@@ -1,7 +1,7 @@
 #include "biax/dem/narrow_phase.h"
 
-#include <cfloat>
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 
 namespace biax::dem {

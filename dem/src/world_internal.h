@@ -14,13 +14,12 @@ void rebuild_contacts(World& world);
 void ensure_polygon_cache(World& world);
 // Polygon outlines in world coordinates.
 void outlines_kernel(World& world);
-// Particle-particle contacts; commit = store the updated shear history. No closing barrier: the
-// caller syncs before the gather. Returns (via the
-// reduction variable) the largest overlap / smaller inscribed radius.
-// details = also store what only measurements read (normal force, stiffness, overlap, normal,
-// contact point): the integration needs only the forces, torques, point counts and history.
-// Each thread of the team takes one contiguous range of pairs (no barrier); thread 0's is shorter
-// by wall_work pairs, for the wall contacts it does next.
+// Particle-particle contacts. commit = store the updated shear history; details = also store what
+// only measurements read (normal force, stiffness, overlap, normal, contact point), the
+// integration needs only forces, torques, point counts and history. Each thread of the team takes
+// one contiguous range of pairs, thread 0's shorter by wall_work pairs for the wall contacts it
+// does next; no closing barrier (the caller syncs before the gather). Returns (via the reduction
+// variable) the largest overlap / smaller inscribed radius.
 void pair_kernel(World& world, bool commit, bool details, double wall_work, double& max_overlap_ratio);
 // Wall contacts (serial; must not run concurrently with gather): per-particle wall forces and
 // the walls' measured force and stiffness. max_overlap_ratio is updated under a critical section.

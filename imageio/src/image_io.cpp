@@ -1,8 +1,6 @@
 #include "biax/imageio/image_io.h"
 
 #include <cctype>
-#include <fstream>
-#include <iterator>
 
 #include <opencv2/imgproc.hpp>
 
@@ -42,7 +40,10 @@ cv::Mat decode(const unsigned char* data, std::size_t size, const std::string& n
 }
 
 cv::Mat decode_bgr8(const unsigned char* data, std::size_t size, const std::string& name) {
-  cv::Mat image = decode(data, size, name);
+  return to_bgr8(decode(data, size, name));
+}
+
+cv::Mat to_bgr8(cv::Mat image) {
   if (image.depth() != CV_8U) {
     double lo, hi;
     cv::minMaxLoc(image.reshape(1), &lo, &hi);
@@ -52,13 +53,6 @@ cv::Mat decode_bgr8(const unsigned char* data, std::size_t size, const std::stri
   if (image.channels() == 1) cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
   else if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
   return image;
-}
-
-cv::Mat read(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot open the image file");
-  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return decode(bytes.data(), bytes.size(), path);
 }
 
 std::vector<unsigned char> encode(const cv::Mat& image, const std::string& extension, const EncodeOptions& options) {

@@ -10,10 +10,12 @@
 #include <cctype>
 #include <fstream>
 #include <optional>
+#include <string_view>
 
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
 
 namespace biax::tracking {
@@ -46,9 +48,10 @@ std::optional<long long> last_integer(const fs::path& p) {
 }
 
 // Structural truncation checks on the raw bytes (see frames.h).
-void check_not_truncated(const std::vector<unsigned char>& bytes, const fs::path& path) {
+void check_not_truncated(std::string_view bytes_text, const fs::path& path) {
+  const auto* bytes = reinterpret_cast<const unsigned char*>(bytes_text.data());
   const std::string ext = lower(path.extension().string());
-  const std::size_t n = bytes.size();
+  const std::size_t n = bytes_text.size();
   auto fail = [&](const std::string& what) {
     throw Error(path.string() + ": expected a complete image file, " + what);
   };
@@ -61,7 +64,7 @@ void check_not_truncated(const std::vector<unsigned char>& bytes, const fs::path
     if (bytes[end - 2] != 0xFF || bytes[end - 1] != 0xD9) fail("the JPEG ends without its EOI marker (truncated)");
   } else if (ext == ".png") {
     static const unsigned char iend[8] = {'I', 'E', 'N', 'D', 0xAE, 0x42, 0x60, 0x82};
-    if (n < 20 || !std::equal(iend, iend + 8, bytes.end() - 8)) fail("the PNG ends without its IEND chunk (truncated)");
+    if (n < 20 || !std::equal(iend, iend + 8, bytes + n - 8)) fail("the PNG ends without its IEND chunk (truncated)");
   } else if (ext == ".bmp") {
     if (n < 14 || bytes[0] != 'B' || bytes[1] != 'M') fail("it has no BMP header");
     const std::size_t declared = bytes[2] | (bytes[3] << 8) | (bytes[4] << 16) | (static_cast<std::size_t>(bytes[5]) << 24);
@@ -95,17 +98,6 @@ class StderrSilencer {
   cv::utils::logging::LogLevel level_;
 };
 
-// Video frames as 8-bit BGR. Always a fresh buffer: VideoCapture may hand out its internal one,
-// overwritten by the next read, while frames are processed on other threads.
-cv::Mat to_bgr8(const cv::Mat& image) {
-  cv::Mat out;
-  if (image.depth() != CV_8U) image.convertTo(out, CV_8U, image.depth() == CV_16U ? 1.0 / 257.0 : 1.0);
-  else out = image.clone();
-  if (out.channels() == 1) cv::cvtColor(out, out, cv::COLOR_GRAY2BGR);
-  else if (out.channels() == 4) cv::cvtColor(out, out, cv::COLOR_BGRA2BGR);
-  return out;
-}
-
 }  // namespace
 
 bool natural_less(const std::string& a, const std::string& b) {
@@ -136,16 +128,9 @@ bool natural_less(const std::string& a, const std::string& b) {
 }
 
 cv::Mat read_image_checked(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw Error(path.string() + ": cannot open the image file");
-  // One read of the whole file (an istreambuf_iterator copy goes byte by byte: ~1 ms a frame).
-  const std::streamoff size = in.tellg();
-  std::vector<unsigned char> bytes(size > 0 ? static_cast<std::size_t>(size) : 0);
-  in.seekg(0);
-  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), size))
-    throw Error(path.string() + ": cannot read the image file");
+  const std::string bytes = read_file(path);
   check_not_truncated(bytes, path);
-  return imageio::decode_bgr8(bytes.data(), bytes.size(), path.string());
+  return imageio::decode_bgr8(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), path.string());
 }
 
 FrameSource::FrameSource(const std::string& spec) : spec_(spec) {
@@ -177,7 +162,7 @@ FrameSource::FrameSource(const std::string& spec) : spec_(spec) {
       cv::Mat image;
       if (!video_->read(image) || image.empty())
         throw Error(spec + ": expected a video with frames, the first frame does not decode");
-      first_ = {0, 0, spec + "#0", to_bgr8(image)};
+      first_ = {0, 0, spec + "#0", imageio::to_bgr8(image.clone())};
       first_image_ = first_.image;
       first_pending_ = true;
       frame_size_ = first_.image.size();
@@ -252,7 +237,7 @@ bool FrameSource::next(DecodedFrame& out) {
     if (!video_->read(image) || image.empty()) return false;
     // VideoCapture may hand out its internal buffer, overwritten by the next read: own a copy,
     // since frames are processed on other threads while the next one is decoded.
-    out = {cursor_, static_cast<long long>(cursor_), spec_ + "#" + std::to_string(cursor_), to_bgr8(image)};
+    out = {cursor_, static_cast<long long>(cursor_), spec_ + "#" + std::to_string(cursor_), imageio::to_bgr8(image.clone())};
     check_size(out.image, out.name);
     ++cursor_;
     return true;

@@ -37,8 +37,7 @@ struct WorldSetup {
 // Degrees of freedom a particle may have frozen (tests, boundary particles).
 enum FrozenDof : std::uint8_t { kFreeDofs = 0, kFrozenTranslation = 1, kFrozenRotation = 2 };
 
-// Contact state of the neighbour pairs (index p parallel to neighbours.first/second).
-// Per neighbour pair. normal_force, nx, ny, cx, cy, overlap and stiffness are for measurements:
+// Contact state of the neighbour pairs (index p parallel to neighbours.first/second). normal_force, nx, ny, cx, cy, overlap and stiffness are for measurements:
 // step() stores them on the last step of each call (and compute_forces() always), so they describe
 // the state a caller sees between calls; the rest is current at every step.
 struct PairContacts {

@@ -25,11 +25,12 @@ namespace biax::imageio {
 // named in errors. Throws biax::Error on undecodable, corrupt or truncated data.
 cv::Mat decode(const unsigned char* data, std::size_t size, const std::string& name);
 
-// decode() converted to 8-bit BGR: grey expanded, alpha dropped, 16 bit scaled by 1/257.
-cv::Mat decode_bgr8(const unsigned char* data, std::size_t size, const std::string& name);
+// An image of any depth and 1, 3 or 4 channels as 8-bit BGR: grey expanded, alpha dropped, 16 bit
+// scaled by 1/257, other depths by 255 / their maximum. Already 8-bit BGR: returned as is (shared).
+cv::Mat to_bgr8(cv::Mat image);
 
-// Reads and decodes a file (decode()); errors name the path.
-cv::Mat read(const std::string& path);
+// decode() converted by to_bgr8.
+cv::Mat decode_bgr8(const unsigned char* data, std::size_t size, const std::string& name);
 
 struct EncodeOptions {
   int jpeg_quality = 95;        // 1..100
