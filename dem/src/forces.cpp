@@ -133,8 +133,45 @@ void outlines_kernel(World& w) {
   for (long long ii = 0; ii < n; ++ii) outline_one(w, static_cast<std::size_t>(ii));
 }
 
-void pair_kernel(World& w, bool commit, bool details, double wall_work, double& max_ratio) {
+void prepare_pair_split(World& w, int threads, double wall_work) {
+  PairSplit& split = w.pair_split;
   const long long m = static_cast<long long>(w.neighbours.first.size());
+  if (split.bounds.size() == static_cast<std::size_t>(threads) + 1 && split.bounds.back() == m) return;
+  // First step of this neighbour list (or thread count): pairs of equal cost, one wall contact
+  // costing about one pair. rebalance_pair_split corrects this from measured times.
+  split.bounds.assign(static_cast<std::size_t>(threads) + 1, m);
+  split.seconds.assign(static_cast<std::size_t>(threads), 0.0);
+  const double share = (static_cast<double>(m) + wall_work) / threads;
+  split.bounds[0] = 0;
+  for (int k = 1; k < threads; ++k)
+    split.bounds[static_cast<std::size_t>(k)] = std::clamp(static_cast<long long>(std::llround(share * k - wall_work)), 0LL, m);
+}
+
+void rebalance_pair_split(World& w) {
+  // Each thread's range is resized towards the share its measured speed (pairs per second, the
+  // wall contacts counted in thread 0's time) would finish in the same time as the others',
+  // halfway at each step: one step's hiccup (a thread descheduled) moves the split only half as
+  // far, and a steady imbalance is gone in a few steps. The fixed point is equal times.
+  PairSplit& split = w.pair_split;
+  const std::size_t threads = split.seconds.size();
+  if (threads < 2) return;
+  const double m = static_cast<double>(split.bounds.back());
+  std::vector<double> rate(threads);
+  double total_rate = 0;
+  for (std::size_t t = 0; t < threads; ++t) {
+    const double n = std::max(1.0, static_cast<double>(split.bounds[t + 1] - split.bounds[t]));
+    rate[t] = n / std::max(split.seconds[t], 1e-9);
+    total_rate += rate[t];
+  }
+  double edge = 0;
+  for (std::size_t t = 0; t + 1 < threads; ++t) {
+    const double now = static_cast<double>(split.bounds[t + 1] - split.bounds[t]);
+    edge += 0.5 * now + 0.5 * m * rate[t] / total_rate;
+    split.bounds[t + 1] = std::clamp(static_cast<long long>(std::llround(edge)), split.bounds[t], split.bounds.back());
+  }
+}
+
+void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool details, double& max_ratio) {
   const double dt = w.dt, mu = w.material.friction_particle;
   const HertzMindlin law = w.law;
   PairContacts& c = w.pairs;
@@ -143,17 +180,6 @@ void pair_kernel(World& w, bool commit, bool details, double wall_work, double& 
   const double *x = w.x.data(), *y = w.y.data(), *vx = w.vx.data(), *vy = w.vy.data(), *om = w.omega.data(),
                *rad = w.radius.data();
   double local_max = 0;
-  // Static: the same pairs on the same thread every step (cache locality; see integrate_kernel).
-  // Contiguous ranges of equal work, thread 0's shorter by `wall_work` pairs' worth: it takes the
-  // wall contacts after its pairs. (Outside a parallel region: one thread, every pair.)
-  const int threads = omp_get_num_threads(), t = omp_get_thread_num();
-  const double share = (static_cast<double>(m) + wall_work) / threads;
-  auto bound = [&](int k) {
-    if (k <= 0) return 0LL;
-    if (k >= threads) return m;
-    return std::clamp(static_cast<long long>(std::llround(share * k - wall_work)), 0LL, m);
-  };
-  const long long p_begin = bound(t), p_end = bound(t + 1);
   for (long long p = p_begin; p < p_end; ++p) {
     const std::size_t i = first[p], j = second[p];
     Manifold man;

@@ -114,7 +114,7 @@ void compute_forces(World& w) {
   detail::ensure_polygon_cache(w);
   double max_ratio = 0;
   detail::outlines_kernel(w);
-  detail::pair_kernel(w, false, true, 0.0, max_ratio);
+  detail::pair_kernel(w, 0, static_cast<long long>(w.neighbours.first.size()), false, true, max_ratio);
   detail::wall_contacts(w, false, max_ratio);
   detail::gather_kernel(w);
   w.max_overlap_ratio = max_ratio;
@@ -136,18 +136,27 @@ StepSummary step(World& w, long long steps) {
     detail::ensure_polygon_cache(w);
     max_ratio = 0;
     stats = IntegrateStats{};
-    // Wall contacts cost about one pair each: thread 0 takes them after a shorter share of pairs.
-    double wall_work = 0;
+    double wall_work = 0;  // wall contacts, in pairs (about one each): thread 0 takes them
     for (const auto& candidates : w.wall_contacts.candidates) wall_work += static_cast<double>(candidates.size());
+    detail::prepare_pair_split(w, threads, wall_work);
+    const PairSplit& split = w.pair_split;
 #pragma omp parallel num_threads(threads)
     {
+      const int t = omp_get_thread_num(), team = omp_get_num_threads();
+      const double t0 = omp_get_wtime();
+      // A team smaller than asked for (OMP_DYNAMIC, nesting): the first `team` ranges and the rest
+      // to the last member.
+      const long long p_begin = split.bounds[static_cast<std::size_t>(t)];
+      const long long p_end = t + 1 == team ? split.bounds.back() : split.bounds[static_cast<std::size_t>(t) + 1];
       // The measurement-only arrays are written on the last step of the call, the state that
       // callers measure (writing them every step cost 3-5 % of a hexagon step, dem_bench --measure 6 2).
-      detail::pair_kernel(w, true, k + 1 == steps, wall_work, max_ratio);
-      if (omp_get_thread_num() == 0) detail::wall_contacts(w, true, max_ratio);
+      detail::pair_kernel(w, p_begin, p_end, true, k + 1 == steps, max_ratio);
+      if (t == 0) detail::wall_contacts(w, true, max_ratio);
+      w.pair_split.seconds[static_cast<std::size_t>(t)] = omp_get_wtime() - t0;
 #pragma omp barrier
       integrate_kernel(w, stats, chunk_kinetic);
     }
+    detail::rebalance_pair_split(w);
     for (double e : chunk_kinetic) stats.kinetic += e;
     move_walls(w);
     w.max_overlap_ratio = max_ratio;

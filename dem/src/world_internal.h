@@ -14,13 +14,18 @@ void rebuild_contacts(World& world);
 void ensure_polygon_cache(World& world);
 // Polygon outlines in world coordinates.
 void outlines_kernel(World& world);
-// Particle-particle contacts. commit = store the updated shear history; details = also store what
-// only measurements read (normal force, stiffness, overlap, normal, contact point), the
-// integration needs only forces, torques, point counts and history. Each thread of the team takes
-// one contiguous range of pairs, thread 0's shorter by wall_work pairs for the wall contacts it
-// does next; no closing barrier (the caller syncs before the gather). Returns (via the reduction
-// variable) the largest overlap / smaller inscribed radius.
-void pair_kernel(World& world, bool commit, bool details, double wall_work, double& max_overlap_ratio);
+// Particle-particle contacts of pairs [pair_begin, pair_end). commit = store the updated shear
+// history; details = also store what only measurements read (normal force, stiffness, overlap,
+// normal, contact point), the integration needs only forces, torques, point counts and history.
+// Any split of the pairs between threads gives the same result (each pair has its own slots); no
+// barrier. Returns (via the reduction variable, under a critical section) the largest overlap /
+// smaller inscribed radius.
+void pair_kernel(World& world, long long pair_begin, long long pair_end, bool commit, bool details,
+                 double& max_overlap_ratio);
+// PairSplit: bounds for `threads` (kept if the thread and pair counts are unchanged, else equal
+// work with thread 0's range shorter by wall_work pairs), and the rebalance after a step.
+void prepare_pair_split(World& world, int threads, double wall_work);
+void rebalance_pair_split(World& world);
 // Wall contacts (serial; must not run concurrently with gather): per-particle wall forces and
 // the walls' measured force and stiffness. max_overlap_ratio is updated under a critical section.
 void wall_contacts(World& world, bool commit, double& max_overlap_ratio);

@@ -61,6 +61,16 @@ struct WallContacts {                  // per (wall, particle): index w * N + i
   std::vector<double> wall_offset_at_build;            // per wall
 };
 
+// How step() splits the pair loop between its threads: contiguous ranges [bounds[t], bounds[t+1]),
+// resized each step from the time every thread took on its range in the step before (seconds),
+// so the threads reach the barrier together although pair costs differ (touching polygon pairs
+// cost several times a distant pair, and thread 0 also does the wall contacts). Scheduling only:
+// every pair writes its own slots, so no result depends on it; not checkpointed.
+struct PairSplit {
+  std::vector<long long> bounds;  // threads + 1 entries, bounds[0] = 0, back() = pair count
+  std::vector<double> seconds;    // per thread, last step: its pairs (and thread 0's wall contacts)
+};
+
 struct World {
   Material material;
   HertzMindlin law;
@@ -96,6 +106,7 @@ struct World {
   std::vector<int> incidence_offset;          // CSR: pairs touching each particle
   std::vector<std::int32_t> incidence;        // pair index, negated-minus-one when particle is `second`
   WallContacts wall_contacts;
+  PairSplit pair_split;
   std::vector<double> wall_fx, wall_fy, wall_torque;  // per particle, from the walls this step
   bool neighbours_stale = true;
 
