@@ -110,7 +110,7 @@ void visit(A& a, World& w) {
   PairContacts& c = w.pairs;
   a(c.shear), a(c.normal_force), a(c.nx), a(c.ny), a(c.cx), a(c.cy), a(c.overlap), a(c.stiffness), a(c.points);
   a(c.fx), a(c.fy), a(c.torque_first), a(c.torque_second);
-  a(w.incidence_offset), a(w.incidence);
+  a(w.second_pair_offset), a(w.second_pairs), a(w.first_pair_offset);
   WallContacts& wc = w.wall_contacts;
   a(wc.shear), a(wc.normal_force), a(wc.tangential_force), a(wc.cx), a(wc.cy), a(wc.points), a(wc.candidates);
   a(wc.wall_offset_at_build);

@@ -300,20 +300,21 @@ void gather_one(World& w, std::size_t i) {
   const PairContacts& c = w.pairs;
   double fx = 0, fy = 0, tq = 0;
   int count = 0;
-  for (int k = w.incidence_offset[i]; k < w.incidence_offset[i + 1]; ++k) {
-    const std::int32_t e = w.incidence[static_cast<std::size_t>(k)];
-    if (e >= 0) {
-      fx -= c.fx[static_cast<std::size_t>(e)];
-      fy -= c.fy[static_cast<std::size_t>(e)];
-      tq += c.torque_first[static_cast<std::size_t>(e)];
-      count += c.points[static_cast<std::size_t>(e)] != 0;
-    } else {
-      const std::size_t p = static_cast<std::size_t>(-e - 1);
-      fx += c.fx[p];
-      fy += c.fy[p];
-      tq += c.torque_second[p];
-      count += c.points[p] != 0;
-    }
+  // Pair order as the list's (the pairs where i is second have the lower indices), so the sums
+  // are the same whichever way the pairs are stored.
+  for (int k = w.second_pair_offset[i]; k < w.second_pair_offset[i + 1]; ++k) {
+    const std::size_t p = w.second_pairs[static_cast<std::size_t>(k)];
+    fx += c.fx[p];
+    fy += c.fy[p];
+    tq += c.torque_second[p];
+    count += c.points[p] != 0;
+  }
+  for (int p = w.first_pair_offset[i]; p < w.first_pair_offset[i + 1]; ++p) {
+    const std::size_t q = static_cast<std::size_t>(p);
+    fx -= c.fx[q];
+    fy -= c.fy[q];
+    tq += c.torque_first[q];
+    count += c.points[q] != 0;
   }
   w.fx[i] = fx + w.wall_fx[i] + w.mass[i] * w.options.gravity.x + w.external_fx[i];
   w.fy[i] = fy + w.wall_fy[i] + w.mass[i] * w.options.gravity.y + w.external_fy[i];

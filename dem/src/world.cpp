@@ -180,19 +180,21 @@ void rebuild_contacts(World& w) {
     while (q < old_first.size() && ((std::uint64_t(old_first[q]) << 32) | old_second[q]) < key) ++q;
     if (q < old_first.size() && ((std::uint64_t(old_first[q]) << 32) | old_second[q]) == key) c.shear[p] = old_shear[q];
   }
-  // CSR incidence, each particle's pairs in increasing pair order.
-  w.incidence_offset.assign(n + 1, 0);
+  // Each particle's pairs (world.h): the `first` ranges of the sorted list and a CSR of the rest.
+  w.first_pair_offset.assign(n + 1, 0);
+  w.second_pair_offset.assign(n + 1, 0);
   for (std::size_t p = 0; p < m; ++p) {
-    ++w.incidence_offset[w.neighbours.first[p] + 1];
-    ++w.incidence_offset[w.neighbours.second[p] + 1];
+    ++w.first_pair_offset[w.neighbours.first[p] + 1];
+    ++w.second_pair_offset[w.neighbours.second[p] + 1];
   }
-  for (std::size_t i = 0; i < n; ++i) w.incidence_offset[i + 1] += w.incidence_offset[i];
-  w.incidence.assign(2 * m, 0);
-  std::vector<int> fill(w.incidence_offset.begin(), w.incidence_offset.end() - 1);
-  for (std::size_t p = 0; p < m; ++p) {
-    w.incidence[static_cast<std::size_t>(fill[w.neighbours.first[p]]++)] = static_cast<std::int32_t>(p);
-    w.incidence[static_cast<std::size_t>(fill[w.neighbours.second[p]]++)] = -static_cast<std::int32_t>(p) - 1;
+  for (std::size_t i = 0; i < n; ++i) {
+    w.first_pair_offset[i + 1] += w.first_pair_offset[i];
+    w.second_pair_offset[i + 1] += w.second_pair_offset[i];
   }
+  w.second_pairs.assign(m, 0);
+  std::vector<int> fill(w.second_pair_offset.begin(), w.second_pair_offset.end() - 1);
+  for (std::size_t p = 0; p < m; ++p)
+    w.second_pairs[static_cast<std::size_t>(fill[w.neighbours.second[p]]++)] = static_cast<std::uint32_t>(p);
   // Wall candidates: particles whose bounding circle is within the skin of the wall.
   WallContacts& wc = w.wall_contacts;
   const std::size_t nw = w.walls.size();

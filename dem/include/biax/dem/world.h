@@ -103,8 +103,13 @@ struct World {
 
   NeighbourList neighbours;
   PairContacts pairs;
-  std::vector<int> incidence_offset;          // CSR: pairs touching each particle
-  std::vector<std::int32_t> incidence;        // pair index, negated-minus-one when particle is `second`
+  // Pairs touching each particle, in increasing pair order: those where it is `second` (CSR:
+  // second_pairs[second_pair_offset[i] .. [i+1]]), then those where it is `first`, which in the
+  // sorted list are the range first_pair_offset[i] .. [i+1]. (Two loops without a branch on
+  // the side: the gather's sign test mispredicted half the time.)
+  std::vector<int> second_pair_offset;
+  std::vector<std::uint32_t> second_pairs;
+  std::vector<int> first_pair_offset;
   WallContacts wall_contacts;
   PairSplit pair_split;
   std::vector<double> wall_fx, wall_fy, wall_torque;  // per particle, from the walls this step
