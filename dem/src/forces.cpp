@@ -133,31 +133,28 @@ void outlines_kernel(World& w) {
   for (long long ii = 0; ii < n; ++ii) outline_one(w, static_cast<std::size_t>(ii));
 }
 
-void prepare_pair_split(World& w, int threads, double wall_work) {
-  PairSplit& split = w.pair_split;
-  const long long m = static_cast<long long>(w.neighbours.first.size());
-  if (split.bounds.size() == static_cast<std::size_t>(threads) + 1 && split.bounds.back() == m) return;
-  // First step of this neighbour list (or thread count): pairs of equal cost, one wall contact
-  // costing about one pair. rebalance_pair_split corrects this from measured times.
-  split.bounds.assign(static_cast<std::size_t>(threads) + 1, m);
+void prepare_split(WorkSplit& split, int threads, long long items, double head_start) {
+  if (split.bounds.size() == static_cast<std::size_t>(threads) + 1 && split.bounds.back() == items) return;
+  // First step of this neighbour list (or thread count): items of equal cost.
+  split.bounds.assign(static_cast<std::size_t>(threads) + 1, items);
   split.seconds.assign(static_cast<std::size_t>(threads), 0.0);
-  const double share = (static_cast<double>(m) + wall_work) / threads;
+  const double share = (static_cast<double>(items) + head_start) / threads;
   split.bounds[0] = 0;
   for (int k = 1; k < threads; ++k)
-    split.bounds[static_cast<std::size_t>(k)] = std::clamp(static_cast<long long>(std::llround(share * k - wall_work)), 0LL, m);
+    split.bounds[static_cast<std::size_t>(k)] =
+        std::clamp(static_cast<long long>(std::llround(share * k - head_start)), 0LL, items);
 }
 
-void rebalance_pair_split(World& w) {
-  // Each thread's range is resized towards the share its measured speed (pairs per second, the
-  // wall contacts counted in thread 0's time) would finish in the same time as the others',
-  // halfway at each step: one step's hiccup (a thread descheduled) moves the split only half as
-  // far, and a steady imbalance is gone in a few steps. The fixed point is equal times.
-  PairSplit& split = w.pair_split;
+void rebalance_split(WorkSplit& split) {
+  // Each thread's range is resized towards the share its measured speed (items per second)
+  // would finish in the same time as the others', halfway at each step: one step's hiccup (a
+  // thread descheduled) moves the split only half as far, and a steady imbalance is gone in a
+  // few steps. The fixed point is equal times.
   const std::size_t threads = split.seconds.size();
-  if (threads < 2) return;
-  const double m = static_cast<double>(split.bounds.back());
-  std::vector<double> rate(threads);
-  double total_rate = 0;
+  constexpr std::size_t kMaxThreads = 256;  // beyond: the first split is kept
+  if (threads < 2 || threads > kMaxThreads) return;
+  const double items = static_cast<double>(split.bounds.back());
+  double rate[kMaxThreads], total_rate = 0;
   for (std::size_t t = 0; t < threads; ++t) {
     const double n = std::max(1.0, static_cast<double>(split.bounds[t + 1] - split.bounds[t]));
     rate[t] = n / std::max(split.seconds[t], 1e-9);
@@ -166,7 +163,7 @@ void rebalance_pair_split(World& w) {
   double edge = 0;
   for (std::size_t t = 0; t + 1 < threads; ++t) {
     const double now = static_cast<double>(split.bounds[t + 1] - split.bounds[t]);
-    edge += 0.5 * now + 0.5 * m * rate[t] / total_rate;
+    edge += 0.5 * now + 0.5 * items * rate[t] / total_rate;
     split.bounds[t + 1] = std::clamp(static_cast<long long>(std::llround(edge)), split.bounds[t], split.bounds.back());
   }
 }

@@ -28,22 +28,25 @@ struct IntegrateStats {
 
 // Gather of the pair forces (detail::gather_one), damping, leapfrog update and the new polygon
 // outline, particle by particle: one pass, so a step needs only the barrier after the pair loop.
-constexpr long long kIntegrateChunk = 64;  // small: the static split between threads stays even
+// Chunks of particles are the unit of the split between threads (world.h WorkSplit) and of the
+// kinetic energy sums; small, so the split can be even.
+constexpr long long kIntegrateChunk = 16;
 
-void integrate_kernel(World& w, IntegrateStats& stats, std::vector<double>& chunk_kinetic_energy) {
+// Chunks [chunk_begin, chunk_end); no barrier.
+void integrate_kernel(World& w, long long chunk_begin, long long chunk_end, IntegrateStats& stats,
+                      std::vector<double>& chunk_kinetic_energy) {
   const long long n = static_cast<long long>(w.size());
   const double dt = w.dt, alpha = w.material.damping;
   IntegrateStats local;
-  // Static chunks: each thread integrates the same particles every step, so their state stays in
+  // Contiguous ranges of chunks, the same on each thread from step to step but for the small
+  // rebalancing: each thread integrates the same particles every step, so their state stays in
   // its core's cache. Dynamic chunks (robust to a descheduled thread) moved the data between cores
   // every step: measured 2.0x slower for disks and 1.9x for hexagons at 2 threads (dem_bench
   // --measure); an oversubscribed machine runs on one thread anyway (thread_count). Every
   // particle is independent, so the state is the same whatever thread did the work.
   // The kinetic energy is summed per chunk into a fixed slot and the slots added in order after
   // the loop, so it too is bit-identical for any thread count (it goes into histories).
-  const long long chunks = (n + kIntegrateChunk - 1) / kIntegrateChunk;
-#pragma omp for schedule(static) nowait
-  for (long long c = 0; c < chunks; ++c) {
+  for (long long c = chunk_begin; c < chunk_end; ++c) {
     double chunk_kinetic = 0;
     for (long long ii = c * kIntegrateChunk; ii < std::min(n, (c + 1) * kIntegrateChunk); ++ii) {
       const std::size_t i = static_cast<std::size_t>(ii);
@@ -138,25 +141,31 @@ StepSummary step(World& w, long long steps) {
     stats = IntegrateStats{};
     double wall_work = 0;  // wall contacts, in pairs (about one each): thread 0 takes them
     for (const auto& candidates : w.wall_contacts.candidates) wall_work += static_cast<double>(candidates.size());
-    detail::prepare_pair_split(w, threads, wall_work);
-    const PairSplit& split = w.pair_split;
+    detail::prepare_split(w.pair_split, threads, static_cast<long long>(w.neighbours.first.size()), wall_work);
+    detail::prepare_split(w.integrate_split, threads, static_cast<long long>(chunk_kinetic.size()), 0.0);
 #pragma omp parallel num_threads(threads)
     {
-      const int t = omp_get_thread_num(), team = omp_get_num_threads();
-      const double t0 = omp_get_wtime();
-      // A team smaller than asked for (OMP_DYNAMIC, nesting): the first `team` ranges and the rest
-      // to the last member.
-      const long long p_begin = split.bounds[static_cast<std::size_t>(t)];
-      const long long p_end = t + 1 == team ? split.bounds.back() : split.bounds[static_cast<std::size_t>(t) + 1];
+      const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+      const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+      // A team smaller than asked for (OMP_DYNAMIC, nesting): the last member takes the rest.
+      auto range = [&](const WorkSplit& split) {
+        return std::pair<long long, long long>{split.bounds[t], t + 1 == team ? split.bounds.back() : split.bounds[t + 1]};
+      };
+      double t0 = omp_get_wtime();
+      const auto [p_begin, p_end] = range(w.pair_split);
       // The measurement-only arrays are written on the last step of the call, the state that
       // callers measure (writing them every step cost 3-5 % of a hexagon step, dem_bench --measure 6 2).
       detail::pair_kernel(w, p_begin, p_end, true, k + 1 == steps, max_ratio);
       if (t == 0) detail::wall_contacts(w, true, max_ratio);
-      w.pair_split.seconds[static_cast<std::size_t>(t)] = omp_get_wtime() - t0;
+      w.pair_split.seconds[t] = omp_get_wtime() - t0;
 #pragma omp barrier
-      integrate_kernel(w, stats, chunk_kinetic);
+      t0 = omp_get_wtime();
+      const auto [c_begin, c_end] = range(w.integrate_split);
+      integrate_kernel(w, c_begin, c_end, stats, chunk_kinetic);
+      w.integrate_split.seconds[t] = omp_get_wtime() - t0;
     }
-    detail::rebalance_pair_split(w);
+    detail::rebalance_split(w.pair_split);
+    detail::rebalance_split(w.integrate_split);
     for (double e : chunk_kinetic) stats.kinetic += e;
     move_walls(w);
     w.max_overlap_ratio = max_ratio;

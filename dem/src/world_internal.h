@@ -22,10 +22,11 @@ void outlines_kernel(World& world);
 // smaller inscribed radius.
 void pair_kernel(World& world, long long pair_begin, long long pair_end, bool commit, bool details,
                  double& max_overlap_ratio);
-// PairSplit: bounds for `threads` (kept if the thread and pair counts are unchanged, else equal
-// work with thread 0's range shorter by wall_work pairs), and the rebalance after a step.
-void prepare_pair_split(World& world, int threads, double wall_work);
-void rebalance_pair_split(World& world);
+// WorkSplit (world.h) of `items` between `threads`: kept if the thread and item counts are
+// unchanged, else equal shares with thread 0's shorter by head_start items (work it does first
+// or after, e.g. the wall contacts); rebalanced from the measured seconds after a step.
+void prepare_split(WorkSplit& split, int threads, long long items, double head_start);
+void rebalance_split(WorkSplit& split);
 // Wall contacts (serial; must not run concurrently with gather): per-particle wall forces and
 // the walls' measured force and stiffness. max_overlap_ratio is updated under a critical section.
 void wall_contacts(World& world, bool commit, double& max_overlap_ratio);

@@ -61,14 +61,15 @@ struct WallContacts {                  // per (wall, particle): index w * N + i
   std::vector<double> wall_offset_at_build;            // per wall
 };
 
-// How step() splits the pair loop between its threads: contiguous ranges [bounds[t], bounds[t+1]),
+// How step() splits a loop between its threads: contiguous ranges [bounds[t], bounds[t+1]),
 // resized each step from the time every thread took on its range in the step before (seconds),
-// so the threads reach the barrier together although pair costs differ (touching polygon pairs
-// cost several times a distant pair, and thread 0 also does the wall contacts). Scheduling only:
-// every pair writes its own slots, so no result depends on it; not checkpointed.
-struct PairSplit {
-  std::vector<long long> bounds;  // threads + 1 entries, bounds[0] = 0, back() = pair count
-  std::vector<double> seconds;    // per thread, last step: its pairs (and thread 0's wall contacts)
+// so the threads reach the barrier together although costs differ (touching polygon pairs cost
+// several times a distant pair, thread 0 also does the wall contacts, and a virtual machine's
+// cores do not run at one speed). Scheduling only: every item writes its own slots, so no result
+// depends on it; not checkpointed.
+struct WorkSplit {
+  std::vector<long long> bounds;  // threads + 1 entries, bounds[0] = 0, back() = item count
+  std::vector<double> seconds;    // per thread, last step
 };
 
 struct World {
@@ -111,7 +112,8 @@ struct World {
   std::vector<std::uint32_t> second_pairs;
   std::vector<int> first_pair_offset;
   WallContacts wall_contacts;
-  PairSplit pair_split;
+  WorkSplit pair_split;       // the pair loop (thread 0's time includes the wall contacts)
+  WorkSplit integrate_split;  // the integration, in chunks of particles
   std::vector<double> wall_fx, wall_fy, wall_torque;  // per particle, from the walls this step
   bool neighbours_stale = true;
 
