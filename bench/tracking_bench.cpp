@@ -64,11 +64,11 @@ void BM_StickerGray(benchmark::State& s) {
   cv::Mat g;
   for (auto _ : s) sticker_gray(frame(), g);
 }
-void BM_Candidates(benchmark::State& s, const char* method, const char* hough, bool fallback = true) {
+void BM_Candidates(benchmark::State& s, const char* method, const char* hough, const char* fallback = "distance") {
   cv::Mat g;
   sticker_gray(frame(), g);
   DetectOptions o;
-  o.hough_fallback = fallback;
+  o.fallback = fallback;
   o.candidates = method;
   o.hough_method = hough;
   std::vector<Feature> c;
@@ -125,7 +125,8 @@ BENCHMARK(BM_DecodePng)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PlainHoughCircles)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_StickerGray)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_Candidates, blobs, "blobs", "gradient")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Candidates, blobs_no_fallback, "blobs", "gradient", false)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Candidates, blobs_hough_fallback, "blobs", "gradient", "hough")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Candidates, blobs_no_fallback, "blobs", "gradient", "none")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_Candidates, hough_gradient, "hough", "gradient")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK_CAPTURE(BM_Candidates, hough_gradient_alt, "hough", "gradient_alt")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK(BM_Refine)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
@@ -119,6 +120,40 @@ TEST(Detect, StickersCutByTheBorderAreDropped) {
   for (const auto& row : s.truth) required += row.border_px >= kTruthBorderBandPx;
   EXPECT_EQ(compare(found, s.truth).matched, static_cast<int>(found.size()));
   EXPECT_GE(static_cast<int>(found.size()), required);
+}
+
+TEST(Detect, StickerMergedWithADarkGapIsFoundByTheFallback) {
+  // A sticker whose silver ring is broken: a dark gap between rods runs into it, so its dark
+  // component is not round. Only the fallback for such components finds it.
+  cv::Mat intact(240, 240, CV_8UC3, cv::Scalar(190, 190, 190));
+  const double cx = 100.3, cy = 99.6, r = sample_geometry().small_radius_px;
+  constexpr int kShift = 4, kScale = 1 << kShift;  // sub-pixel drawing
+  cv::circle(intact, {static_cast<int>(cx * kScale), static_cast<int>(cy * kScale)}, static_cast<int>(r * kScale),
+             cv::Scalar(40, 40, 40), cv::FILLED, cv::LINE_AA, kShift);
+  cv::Mat frame = intact.clone();
+  cv::rectangle(frame, cv::Rect(108, 96, 90, 8), cv::Scalar(30, 30, 30), cv::FILLED);  // the gap
+  cv::GaussianBlur(frame, frame, cv::Size(0, 0), 0.7);
+  cv::GaussianBlur(intact, intact, cv::Size(0, 0), 0.7);
+  // OpenCV's anti-aliased disk is ~0.5 px wider than its nominal radius: the intact sticker, a
+  // round blob, gives the radius to compare with.
+  const auto alone = detect_stickers(intact, 0, sample_geometry(), DetectOptions{});
+  ASSERT_EQ(alone.size(), 1u);
+  auto found_with = [&](const std::string& fallback) {
+    DetectOptions o;
+    o.fallback = fallback;
+    return detect_stickers(frame, 0, sample_geometry(), o);
+  };
+  EXPECT_TRUE(found_with("none").empty());
+  for (const std::string fallback : {"distance", "hough"}) {
+    const auto found = found_with(fallback);
+    ASSERT_EQ(found.size(), 1u) << fallback;
+    // The rays that run along the gap see no edge and are dropped; the other ~29 of 32 fit the
+    // circle as on an intact sticker: the clean-frame tolerance (0.05 px centre, 0.2 px radius).
+    EXPECT_NEAR(found[0].x, cx, 0.05) << fallback;
+    EXPECT_NEAR(found[0].y, cy, 0.05) << fallback;
+    EXPECT_NEAR(found[0].r, alone[0].r, 0.2) << fallback;
+    EXPECT_EQ(found[0].size, 0) << fallback;
+  }
 }
 
 TEST(Detect, BadOptionsNameTheField) {

@@ -22,6 +22,8 @@ constexpr std::size_t kEstimateStickersPerFrame = 600;
 }  // namespace
 
 void DetectOptions::validate() const {
+  if (fallback != "distance" && fallback != "hough" && fallback != "none")
+    bad("detect.fallback", "\"distance\", \"hough\" or \"none\", got \"" + fallback + "\"");
   if (candidates != "blobs" && candidates != "hough")
     bad("detect.candidates", "\"blobs\" or \"hough\", got \"" + candidates + "\"");
   if (hough_method != "gradient" && hough_method != "gradient_alt")
@@ -232,7 +234,8 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
   }
   const double rs = geometry.small_radius_px / f, rb = geometry.big_radius_px / f;
   std::vector<cv::Vec3f> circles;
-  std::size_t blob_count = 0;  // the first blob_count circles are round blobs
+  std::size_t blob_count = 0;      // the first blob_count circles are round blobs,
+  std::size_t distance_count = 0;  // the next distance_count distance-transform peaks
   if (options.candidates == "hough") {
     hough(small, rs, rb, options, circles);
   } else {
@@ -260,7 +263,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
       // sticker through a broken ring). Voids between rods are far more common and are thin
       // (concave triangles): only a component whose largest inscribed disk (distance transform)
       // is of sticker size goes to Hough, on a box around that disk.
-      if (!options.hough_fallback || std::max(w, h) > 10 * rb) continue;
+      if (options.fallback == "none" || std::max(w, h) > 10 * rb) continue;
       // Dark margins of the frame (outside the box) touch its border; a sticker touching the
       // border is cut and dropped anyway.
       if (x0 == 0 || y0 == 0 || x0 + w >= small.cols || y0 + h >= small.rows) continue;
@@ -268,32 +271,65 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     }
     blob_count = circles.size();
     std::vector<std::vector<cv::Vec3f>> extra(ambiguous.size());
-#pragma omp parallel for schedule(dynamic, 1)
+    const bool use_hough = options.fallback == "hough";
+#pragma omp parallel for schedule(dynamic, 4)
     for (int k = 0; k < static_cast<int>(ambiguous.size()); ++k) {
       const int i = ambiguous[static_cast<std::size_t>(k)];
       const cv::Rect own(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
                          stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
-      cv::Mat only, dist;
-      cv::compare(labels(own), i, only, cv::CMP_EQ);
-      cv::copyMakeBorder(only, only, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+      // The component alone with a 1 px dark border, in per-thread buffers viewed at its size
+      // (~400 such components per 2048 px frame). One transform of the whole mask instead costs
+      // more than all of these together (9 vs 3 ms), as the components cover a fifth of it.
+      thread_local cv::Mat tl_only, tl_dist;
+      const cv::Size padded(own.width + 2, own.height + 2);
+      if (tl_only.rows < padded.height || tl_only.cols < padded.width) {
+        tl_only.create(std::max(tl_only.rows, padded.height), std::max(tl_only.cols, padded.width), CV_8UC1);
+        tl_dist.create(tl_only.size(), CV_32FC1);
+      }
+      cv::Mat only = tl_only(cv::Rect({0, 0}, padded)), dist = tl_dist(cv::Rect({0, 0}, padded));
+      only.setTo(0);
+      cv::Mat inner = only(cv::Rect(1, 1, own.width, own.height));
+      cv::compare(labels(own), i, inner, cv::CMP_EQ);
       cv::distanceTransform(only, dist, cv::DIST_L2, 3);
-      double dist_max = 0;
-      cv::Point at;
-      cv::minMaxLoc(dist, nullptr, &dist_max, nullptr, &at);
-      // The mask holds a sticker out to its half-level edge, so a sticker inside the component
+      // The mask holds a sticker out to its Otsu-level edge, so a sticker inside the component
       // gives an inscribed radius of ~r (>= 0.9 r with the 3x3 distance approximation).
-      if (dist_max < kFallbackInscribedFraction * rs) continue;
-      const int half = static_cast<int>(std::ceil(1.3 * std::max(dist_max, rs))) + 3;
-      const int cx = own.x + at.x - 1, cy = own.y + at.y - 1;
-      const cv::Rect box = cv::Rect(cx - half, cy - half, 2 * half + 1, 2 * half + 1) & cv::Rect(0, 0, small.cols, small.rows);
-      std::vector<cv::Vec3f> found;
-      hough(small(box), rs, rb, options, found, dist_max);
-      for (auto c : found) {
-        c[0] += box.x, c[1] += box.y;
-        if (own.contains(cv::Point(static_cast<int>(c[0]), static_cast<int>(c[1])))) extra[static_cast<std::size_t>(k)].push_back(c);
+      // "distance": every such peak is a candidate (two stickers joined by a gap give two), the
+      // next searched outside the disks of 1.8 x the radius around those found.
+      std::vector<cv::Vec3f>& found_here = extra[static_cast<std::size_t>(k)];
+      for (int peak = 0; peak < (use_hough ? 1 : 8); ++peak) {
+        float dist_max = 0;
+        cv::Point at;  // in the padded crop
+        for (int y = 0; y < dist.rows; ++y) {
+          const float* d = dist.ptr<float>(y);
+          for (int x = 0; x < dist.cols; ++x) {
+            if (d[x] <= dist_max) continue;
+            bool taken = false;
+            for (const cv::Vec3f& c : found_here) {
+              const float dx = x + own.x - 1 - c[0], dy = y + own.y - 1 - c[1], reach = 1.8f * c[2];
+              taken = taken || dx * dx + dy * dy < reach * reach;
+            }
+            if (!taken) dist_max = d[x], at = {x, y};
+          }
+        }
+        at += cv::Point(own.x - 1, own.y - 1);  // in the downscaled frame
+        if (dist_max < kFallbackInscribedFraction * rs) break;
+        if (!use_hough) {
+          found_here.push_back({static_cast<float>(at.x), static_cast<float>(at.y), dist_max});
+          continue;
+        }
+        const int half = static_cast<int>(std::ceil(1.3 * std::max<double>(dist_max, rs))) + 3;
+        const cv::Rect box = cv::Rect(at.x - half, at.y - half, 2 * half + 1, 2 * half + 1) & cv::Rect(0, 0, small.cols, small.rows);
+        std::vector<cv::Vec3f> found;
+        hough(small(box), rs, rb, options, found, dist_max);
+        for (auto c : found) {
+          c[0] += box.x, c[1] += box.y;
+          if (own.contains(cv::Point(static_cast<int>(c[0]), static_cast<int>(c[1])))) found_here.push_back(c);
+        }
       }
     }
     for (const auto& e : extra) circles.insert(circles.end(), e.begin(), e.end());
+    distance_count = circles.size() - blob_count;
+    if (use_hough) distance_count = 0;
   }
   std::vector<Feature> out;
   out.reserve(circles.size());
@@ -310,6 +346,10 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     // radius (area at the Otsu level, not the half level) to about one: 1.5 downscaled px + 1.
     error_px->assign(out.size(), 0.0);
     for (std::size_t i = 0; i < blob_count; ++i) (*error_px)[i] = 1.5 * f + 1.0;
+    // A distance peak sits within a (downscaled) pixel or two of the sticker's centre (the gap it
+    // merged with is thin) and its value is the radius at the Otsu level, less the 3x3 metric's
+    // ~5 %: 2 downscaled px + 2.
+    for (std::size_t i = blob_count; i < blob_count + distance_count; ++i) (*error_px)[i] = 2.0 * f + 2.0;
   }
   return out;
 }

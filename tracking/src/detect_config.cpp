@@ -3,8 +3,8 @@
 namespace biax::tracking {
 
 void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
-  s.add("detect.candidates", &d.candidates, "-", "Candidate finder: blobs (Otsu components, Hough on ambiguous ones) or hough (whole frame)").choices({"blobs", "hough"});
-  s.add("detect.hough_fallback", &d.hough_fallback, "-", "blobs: run Hough on components that hold a sticker-sized disk but are not round");
+  s.add("detect.candidates", &d.candidates, "-", "Candidate finder: blobs (Otsu components, detect.fallback on ambiguous ones) or hough (whole frame)").choices({"blobs", "hough"});
+  s.add("detect.fallback", &d.fallback, "-", "blobs: components that are not round but hold a sticker-sized disk: distance (transform maxima), hough (crops) or none").choices({"distance", "hough", "none"});
   s.add("detect.hough_method", &d.hough_method, "-", "cv::HoughCircles method: gradient or gradient_alt").choices({"gradient", "gradient_alt"});
   s.add("detect.hough_downscale", &d.hough_downscale, "-", "Hough runs on the image shrunk by this factor").range(1, 8);
   s.add("detect.hough_canny_threshold", &d.hough_canny_threshold, "8-bit levels", "Canny upper threshold (param1)").positive();

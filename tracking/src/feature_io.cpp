@@ -51,9 +51,27 @@ class FastRows {
       text_ += "nan";
       return *this;
     }
+    // Fixed point with 6 decimals (1e-6 px or degree, far below any measurement's error), written
+    // with integer conversions: 5x faster than to_chars(general, 10), which formatted most of a
+    // 40-frame run's write stage. Outside the range where that is exact, general notation.
     char buf[40];
-    const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 10);
-    text_.append(buf, r.ptr);
+    char* end = buf;
+    if (std::abs(v) < 1e12) {
+      long long q = std::llround(v * 1e6);
+      if (q < 0) *end++ = '-', q = -q;
+      end = std::to_chars(end, buf + sizeof buf, q / 1000000).ptr;
+      long long frac = q % 1000000;
+      if (frac) {
+        *end++ = '.';
+        int digits = 6;
+        while (frac % 10 == 0) frac /= 10, --digits;
+        for (int k = digits - 1; k >= 0; --k, frac /= 10) end[k] = static_cast<char>('0' + frac % 10);
+        end += digits;
+      }
+    } else {
+      end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 10).ptr;
+    }
+    text_.append(buf, end);
     return *this;
   }
   FastRows& operator<<(long long v) {

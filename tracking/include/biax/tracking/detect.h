@@ -25,14 +25,21 @@ struct DetectOptions {
   // only on the crops of components that are not one round blob (stickers merged with a dark gap
   // or with each other). "hough": cv::HoughCircles over the whole frame, one pass per size class.
   // Measured (bench/tracking_bench.cpp, 2048 px disk frame, 2645 stickers, loaded 2-core VM,
-  // CPU of the calling thread): "blobs" 7.5 ms (4.9 ms without the Hough fallback), "hough" with
+  // CPU of the calling thread): "blobs" 7.5 ms (4.9 ms without a fallback), "hough" with
   // HOUGH_GRADIENT 33 ms (real 87-270 ms), with HOUGH_GRADIENT_ALT ~1 s (real ~3 s). After
   // refinement, on 3 JPEG-90 hexagon frames (7143 stickers): blobs recall 1.0, GRADIENT 0.9997,
   // ALT 0.68; precision 1.0 for all three.
   std::string candidates = "blobs";
-  // With "blobs": run Hough on components that are not one round blob but hold a sticker-sized
-  // disk (false: such components are skipped, which loses stickers merged with dark gaps).
-  bool hough_fallback = true;
+  // With "blobs", components that are not one round blob but hold a sticker-sized disk (a
+  // sticker merged with a dark gap through a broken ring, or with a neighbour's sticker):
+  // "distance" takes the maxima of the component's distance transform as candidates (each peak
+  // of an inscribed radius of sticker size, the refinement then keeps only real stickers);
+  // "hough" runs cv::HoughCircles on a crop around each; "none" skips them (and loses the
+  // stickers merged with gaps; the sample frames have none, tests/tracking/detect_test.cpp
+  // makes one). Measured on the 2048 px disk frame (~400 such components, ~16 crops to Hough,
+  // tracking_bench BM_Candidates, one thread): on top of the 5.1 ms of the blobs, distance
+  // +2.9 ms, hough +4.8 ms; the same detections on bench/tracking_accuracy.sh.
+  std::string fallback = "distance";
   // "gradient" (cv::HOUGH_GRADIENT) or "gradient_alt" (cv::HOUGH_GRADIENT_ALT). Chosen by
   // measurement on the sample sequences; see the comment in detect.cpp for the figures.
   std::string hough_method = "gradient";
