@@ -310,6 +310,16 @@ class Calibrator {
     return sum;
   }
 
+  // Student's t quantile at p = 0.841345 (the normal distribution's 1 sigma) for `dof` degrees of
+  // freedom: exact values (tables; dof 1 and 2 in closed form), then 1 + 1/(2 dof) + ..., within
+  // 0.1 % beyond 10.
+  static double student_t_one_sigma(int dof) {
+    static constexpr double kTable[] = {1.8373, 1.3213, 1.1969, 1.1417, 1.1105, 1.0906, 1.0767, 1.0665, 1.0587, 1.0526};
+    if (dof < 1) return kTable[0];
+    if (dof <= 10) return kTable[dof - 1];
+    return 1 + 0.5 / dof + 0.3 / (static_cast<double>(dof) * dof);
+  }
+
   // The packing part of sigma from its standard deviation in u, added in quadrature to the fit's.
   void add_packing_sigma(const Eigen::VectorXd& packing_sd_u) {
     summary_.sigma_packing.resize(static_cast<std::size_t>(n_));
@@ -372,8 +382,12 @@ class Calibrator {
     }
     if (optima.size() < 2) return;
     Eigen::VectorXd var = squared_deviations(optima);
-    var /= static_cast<double>(optima.size() - 1);  // sample variance: a few packings
-    add_packing_sigma(var.cwiseSqrt());
+    const double k = static_cast<double>(optima.size());
+    var /= k - 1;  // sample variance: a few packings
+    // The experiment is a new packing: the 1-sigma prediction interval for one more draw from K,
+    // s * sqrt(1 + 1/K) * t, with t Student's quantile for K - 1 degrees of freedom at the
+    // probability of a normal 1 sigma (0.8413): a spread from 3-4 packings is itself uncertain.
+    add_packing_sigma(var.cwiseSqrt() * (std::sqrt(1 + 1 / k) * student_t_one_sigma(static_cast<int>(k) - 1)));
   }
 
   // The replicate packings at the estimate and the spread of u* they imply (calibration.h).

@@ -31,8 +31,10 @@ namespace {
 constexpr double kGenerationShearModulus = 26e9;
 
 std::vector<std::string> model_overrides(const DemoOptions& o) {
+  // Loads logged every 0.01 % of eps_s (a load cell samples far more often than the camera):
+  // the elastic start of the test, where G acts, is the first ~0.2 %.
   std::vector<std::string> v{"sample.generation_shear_modulus=" + std::to_string(kGenerationShearModulus),
-                             "loading.final_shear_strain=0.30"};
+                             "loading.final_shear_strain=0.30", "output.history_interval=0.0001"};
   if (!o.full_size) v.push_back("sample.particle_count=" + std::to_string(o.reduced_particles));
   return v;
 }
@@ -187,16 +189,26 @@ DemoSummary run_demo(const DemoOptions& o) {
   for (const auto& s : model_overrides(o)) schema.apply_override(s);
   schema.apply_override("sample.seed=" + std::to_string(o.experiment_seed + (o.other_packing_seed ? 100 : 0)));
   schema.apply_override("calibration.max_runs=" + std::to_string(o.max_runs));
-  // On another packing than the experiment's, as with real data, the design cycles through three
+  // On another packing than the experiment's, as with real data, the design cycles through four
   // packings so that the estimate is the typical packing's and their spread is in G_sigma. On the
   // experiment's own packing (the check that the fit itself is unbiased) one packing, plus the
   // replicates.
-  schema.apply_override(std::string("calibration.packings=") + (o.other_packing_seed ? "3" : "1"));
+  schema.apply_override(std::string("calibration.packings=") + (o.other_packing_seed ? "4" : "1"));
   schema.apply_override("output.frame_interval=0");
-  // G acts on the contraction and the mobilisation of strength (the first ~10 % of eps_s); past
-  // the peak the curves of a few hundred rods are dominated by the sample's chaotic fluctuations,
-  // which would only add noise to the fit. The validation compares the whole curves.
-  schema.apply_override("calibration.grid_end=0.10");
+  // The fit uses the elastic start of shear, eps_s = 0.02 to 0.2 %, where q/p rises with G
+  // smoothly and packings differ least. Measured on 6 packings x 3 G of the full-size test
+  // (2686 disks; a packing's curves against the mean of 5 others): the spread between packings,
+  // in G-equivalent per grid point, is 5-15 % for q/p below 0.2 %, 20-60 % at 0.3-1 % and 100 %+
+  // past 2 % (where slips make the curves chaotic in G too); eps_v is at best 15 % (at 1.5-3 %),
+  // r_m 6-10 % at 0.2-0.4 %, but the camera sees r_m only every 1 %. Calibrations of each
+  // packing against the 5-packing mean: RMS error 8.6 % with this grid (q/p and eps_v), 25 %
+  // with the former 0.2-10 % grid of all three curves. r_m is left out (weight 0): its frames
+  // are 1 % apart, outside the grid. The validation compares the whole curves.
+  schema.apply_override("calibration.grid_start=0.0002");
+  schema.apply_override("calibration.grid_end=0.002");
+  schema.apply_override("calibration.grid_points=19");
+  schema.apply_override("calibration.grid_spacing=sqrt");
+  schema.apply_override("residual.weight_r_m=0");
   schema.validate("demo");
   finish_calibration_setup(request.setup, "demo");
   request.experiments = {circles};

@@ -55,7 +55,8 @@ struct CalibrationOptions {
   // Packings the design runs cycle through (1: all on the calibration's own packing). With more,
   // the surrogate fits the ensemble: its estimate is the typical packing's, not one packing's, and
   // the packings' spread enters the noise weights, the covariance and the jackknife; the packing
-  // part of sigma is the spread of each packing's own optimum (a surrogate of its runs alone). The
+  // part of sigma is the spread of each packing's own optimum (a surrogate of its runs alone), as
+  // the 1-sigma prediction interval of one more packing (s sqrt(1 + 1/K) t, Student's t). The
   // replicates are then not run. Measured limitation: with 12 runs a packing has 3-4 of them, and
   // the spread still comes out 2-3x below the errors seen across experiment packings.
   int packings = 1;
