@@ -165,13 +165,18 @@ class Calibrator {
                    format_parameters(record.estimate), 100 * relative_step, record.runs_so_far);
       previous = optimum;
       estimate = optimum;
-      if (iteration > 1 && relative_step < o_.tolerance && inside_design(optimum)) {
+      // An ensemble design is not done before each packing has the runs of its own optimum
+      // (ensemble_spread): until then its estimate rests on one or two runs of some packings, and
+      // the packing part of sigma would be missing (measured: converged after 5 runs on 4
+      // packings, sigma without its packing part).
+      const bool ensemble_complete = o_.packings <= 1 || min_runs_per_packing() >= basis_size(n_, 2);
+      if (iteration > 1 && relative_step < o_.tolerance && inside_design(optimum) && ensemble_complete) {
         summary_.converged = true;
         summary_.termination = "converged: the estimate moved by " + format_percent(relative_step) +
                                " < tolerance " + format_percent(o_.tolerance);
         break;
       }
-      if (already_in_design(optimum)) {
+      if (already_in_design(optimum) && ensemble_complete) {
         summary_.converged = true;
         summary_.termination = "converged: the surrogate optimum coincides with a run already in the design";
         break;
@@ -202,6 +207,13 @@ class Calibrator {
   }
 
  private:
+  int min_runs_per_packing() const {
+    std::vector<int> count(static_cast<std::size_t>(std::max(1, o_.packings)), 0);
+    for (const auto& d : design_)
+      if (d.packing >= 0 && d.packing < o_.packings) ++count[static_cast<std::size_t>(d.packing)];
+    return *std::min_element(count.begin(), count.end());
+  }
+
   static std::string format_percent(double fraction) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.3g %%", 100 * fraction);

@@ -318,10 +318,28 @@ TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
     // No replicate runs: the packing part of sigma is the spread of the packings' own optima.
     EXPECT_EQ(calls.load() + replicate_calls.load(), static_cast<int>(s.runs.size()));
     ASSERT_EQ(s.sigma_packing.size(), 1u);
-    EXPECT_GE(s.replicate_estimates.size(), 2u);
+    // It does not stop before every packing has the 3 runs of its own quadratic, hence its own
+    // optimum in the spread.
+    EXPECT_GE(static_cast<int>(s.runs.size()), 9);
+    EXPECT_EQ(s.replicate_estimates.size(), 3u);
     EXPECT_NEAR(s.sigma[0] * s.sigma[0], s.sigma_fit[0] * s.sigma_fit[0] + s.sigma_packing[0] * s.sigma_packing[0],
                 1e-9 * s.sigma[0] * s.sigma[0]);
     EXPECT_LT(std::abs(s.estimate[0] / kTrueG - 1), 0.10) << "seed " << seed;
+  }
+  // Smooth, noise-free packings converge within a few runs; the ensemble still waits for every
+  // packing's own optimum (3 runs each) before it stops.
+  {
+    const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, 7u, 0.0)};
+    const ReplicateRun smooth = [&](const std::vector<double>& p, std::size_t, int k) {
+      return stand_in(p[0], grid, 7u + 7919u * static_cast<unsigned>(k), 0.0);
+    };
+    CalibrationOptions options;
+    options.packings = 3;
+    const CalibrationSummary s = calibrate(experiment, stand_in_model(grid, 7u, nullptr, 0.0), options, nullptr, &smooth);
+    SCOPED_TRACE(s.FullReport());
+    EXPECT_GE(static_cast<int>(s.runs.size()), 9);
+    EXPECT_EQ(s.replicate_estimates.size(), 3u);
+    EXPECT_EQ(s.sigma_packing.size(), 1u);
   }
   // An ensemble needs a model that can run other packings.
   CalibrationOptions options;
