@@ -189,8 +189,12 @@ class Calibrator {
       }
       evaluate(confirmation_points(optimum, iteration), iteration);
       // The next surrogate may be more local: the stencil halves each iteration, down to a few
-      // times the tolerance (below that, runs differ by their noise only).
-      local_scale_ = std::max(0.5 * local_scale_, 4.0 * std::log1p(o_.tolerance));
+      // times the tolerance (below that, runs differ by their noise only). An ensemble design
+      // stops at +-20 %: each packing's own optimum (ensemble_spread) is a quadratic through its
+      // few runs, which must stay apart (measured: one packing's three runs within 1 % of each
+      // other, its optimum pinned inside them, the packings' spread a third of the true one).
+      const double floor = o_.packings > 1 ? std::log(1.2) : 4.0 * std::log1p(o_.tolerance);
+      local_scale_ = std::max(0.5 * local_scale_, floor);
     }
     for (int i = 0; i < n_; ++i) {
       const double margin = 1e-3;

@@ -298,9 +298,12 @@ namespace {
 
 TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
   // calibration.packings = 3: design runs on packings 0, 1, 2, 0, ... (the model's own and two
-  // replicate seeds), no replicate runs after, and the estimate is the typical packing's: on
-  // samples that agree closely (a quarter of the full stand-in noise) within 10 % of the truth.
+  // replicate seeds), no replicate runs after, and the estimate is the typical packing's. The
+  // experiment is another packing (a quarter of the full stand-in noise), whose own deviation no
+  // calibration removes: each estimate within 2 sigma, sigma below 25 %, and on average over the
+  // five experiments within 10 % of the truth.
   const auto grid = make_grid(0.005, 0.30, 60);
+  double sum_abs_error = 0;
   for (unsigned seed = 400; seed < 405; ++seed) {
     const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, seed, 0.25)};
     std::atomic<int> calls{0}, replicate_calls{0};
@@ -324,8 +327,11 @@ TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
     EXPECT_EQ(s.replicate_estimates.size(), 3u);
     EXPECT_NEAR(s.sigma[0] * s.sigma[0], s.sigma_fit[0] * s.sigma_fit[0] + s.sigma_packing[0] * s.sigma_packing[0],
                 1e-9 * s.sigma[0] * s.sigma[0]);
-    EXPECT_LT(std::abs(s.estimate[0] / kTrueG - 1), 0.10) << "seed " << seed;
+    EXPECT_LT(std::abs(s.estimate[0] - kTrueG), 2 * s.sigma[0]) << "seed " << seed;
+    EXPECT_LT(s.sigma[0] / s.estimate[0], 0.25) << "seed " << seed;
+    sum_abs_error += std::abs(s.estimate[0] / kTrueG - 1);
   }
+  EXPECT_LT(sum_abs_error / 5, 0.10);
   // Smooth, noise-free packings converge within a few runs; the ensemble still waits for every
   // packing's own optimum (3 runs each) before it stops.
   {
