@@ -197,12 +197,12 @@ DemoSummary run_demo(const DemoOptions& o) {
   schema.apply_override("output.frame_interval=0");
   // The fit uses the elastic start of shear, eps_s = 0.02 to 0.2 %, where q/p rises with G
   // smoothly and packings differ least. Measured on 6 packings x 3 G of the full-size test
-  // (2686 disks; a packing's curves against the mean of 5 others): the spread between packings,
-  // in G-equivalent per grid point, is 5-15 % for q/p below 0.2 %, 20-60 % at 0.3-1 % and 100 %+
-  // past 2 % (where slips make the curves chaotic in G too); eps_v is at best 15 % (at 1.5-3 %),
-  // r_m 6-10 % at 0.2-0.4 %, but the camera sees r_m only every 1 %. Calibrations of each
-  // packing against the 5-packing mean: RMS error 8.6 % with this grid (q/p and eps_v), 25 %
-  // with the former 0.2-10 % grid of all three curves. r_m is left out (weight 0): its frames
+  // (bench/calibration_identifiability.sh): the spread between packings, as the change of G that
+  // would move a curve as much, is 5-15 % for q/p below 0.2 %, 20-60 % at 0.3-1 % and ~100 % and
+  // more past 2 % (where slips make the curves chaotic in G too); eps_v is at best 15 % (at
+  // 1.5-3 %), r_m 6-10 % at 0.2-0.4 %, but the camera sees r_m only every 1 %. Each packing
+  // calibrated against the mean of the other 5: RMS error 8.3 % with this grid (q/p and eps_v),
+  // 25 % with the former 0.2-10 % grid of all three curves. r_m is left out (weight 0): its frames
   // are 1 % apart, outside the grid. The validation compares the whole curves.
   schema.apply_override("calibration.grid_start=0.0002");
   schema.apply_override("calibration.grid_end=0.002");
