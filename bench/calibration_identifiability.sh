@@ -11,7 +11,8 @@
 #      runs per packing): the RMS and largest error, as the calibrator would see them.
 #
 #   bench/calibration_identifiability.sh [OUT]      (after a build; ~2.5 min for 6 packings here)
-#   env: BIAX (default build/biax), PACKINGS (sample seeds, default "21 121 11 8040 31 41")
+#   env: BIAX (default build/biax), PACKINGS (sample seeds, default "21 121 11 8040 31 41"),
+#        EXTRA (more --set overrides, e.g. "--set sample.particle_count=700" for the reduced demo)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(dirname "$here")"
@@ -27,7 +28,7 @@ for seed in $PACKINGS; do
       --set sample.seed="$seed" --set sample.generation_shear_modulus=26e9 --set material.shear_modulus="$G" \
       --set loading.final_shear_strain=0.1 --set output.cs_window_start=0.05 --set output.cs_window_end=0.1 \
       --set output.history_interval=0.0002 --set "output.snapshot_strains=[]" --set output.vtk=false \
-      --set output.figures=false > "$d.log" 2>&1 || { echo "simulation failed: $d.log" >&2; exit 1; }
+      --set output.figures=false ${EXTRA:-} > "$d.log" 2>&1 || { echo "simulation failed: $d.log" >&2; exit 1; }
   done
 done
 OUT="$OUT" PACKINGS="$PACKINGS" python3 - <<'EOF'

@@ -204,11 +204,19 @@ DemoSummary run_demo(const DemoOptions& o) {
   // calibrated against the mean of the other 5: RMS error 8.3 % with this grid (q/p and eps_v),
   // 25 % with the former 0.2-10 % grid of all three curves. r_m is left out (weight 0): its frames
   // are 1 % apart, outside the grid. The validation compares the whole curves.
-  schema.apply_override("calibration.grid_start=0.0002");
-  schema.apply_override("calibration.grid_end=0.002");
-  schema.apply_override("calibration.grid_points=19");
-  schema.apply_override("calibration.grid_spacing=sqrt");
-  schema.apply_override("residual.weight_r_m=0");
+  // The reduced demo (700 rods) keeps the former grid: at that size one experiment pins G to
+  // ~21-25 % on any grid (same study with EXTRA="--set sample.particle_count=700"), and on its own
+  // packing the elastic start of 700 rods is a few force chains (q/p jumps to 0.28 within
+  // 0.01 % and plateaus), where the fit wandered to -18.5 % (+2.3 % on the former grid).
+  if (o.full_size) {
+    schema.apply_override("calibration.grid_start=0.0002");
+    schema.apply_override("calibration.grid_end=0.002");
+    schema.apply_override("calibration.grid_points=19");
+    schema.apply_override("calibration.grid_spacing=sqrt");
+    schema.apply_override("residual.weight_r_m=0");
+  } else {
+    schema.apply_override("calibration.grid_end=0.10");
+  }
   schema.validate("demo");
   finish_calibration_setup(request.setup, "demo");
   request.experiments = {circles};
