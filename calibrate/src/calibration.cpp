@@ -330,21 +330,24 @@ class Calibrator {
   // freedom: exact values (tables; dof 1 and 2 in closed form), then 1 + 1/(2 dof) + ..., within
   // 0.1 % beyond 10.
   static double student_t_one_sigma(int dof) {
-    static constexpr double kTable[] = {1.8373, 1.3213, 1.1969, 1.1417, 1.1105, 1.0906, 1.0767, 1.0665, 1.0587, 1.0526};
+    static constexpr double kTable[] = {1.8373, 1.3213, 1.1969, 1.1416, 1.1105, 1.0906, 1.0767, 1.0665, 1.0587, 1.0526};
     if (dof < 1) return kTable[0];
     if (dof <= 10) return kTable[dof - 1];
     return 1 + 0.5 / dof + 0.3 / (static_cast<double>(dof) * dof);
   }
 
-  // The packing part of sigma from its standard deviation in u, added in quadrature to the fit's.
-  void add_packing_sigma(const Eigen::VectorXd& packing_sd_u) {
+  // The packing part of sigma from its standard deviation in u, added in quadrature to the fit's
+  // (replicates), or in place of it (ensemble: each packing's optimum carries its runs' noise,
+  // and the fit's covariance, scaled by residuals that hold the packings' scatter, would count
+  // that scatter a second time; measured on the stand-in: fit 19-30 %, errors within 5.4 %).
+  void add_packing_sigma(const Eigen::VectorXd& packing_sd_u, bool replaces_fit = false) {
     summary_.sigma_packing.resize(static_cast<std::size_t>(n_));
     for (int i = 0; i < n_; ++i) {
       const auto I = static_cast<std::size_t>(i);
       const double packing_u = packing_sd_u[i];
       const double fit_u = summary_.sigma_fit[I] / summary_.estimate[I];
       summary_.sigma_packing[I] = summary_.estimate[I] * packing_u;
-      summary_.sigma[I] = summary_.estimate[I] * std::sqrt(fit_u * fit_u + packing_u * packing_u);
+      summary_.sigma[I] = summary_.estimate[I] * (replaces_fit ? packing_u : std::sqrt(fit_u * fit_u + packing_u * packing_u));
     }
   }
 
@@ -403,7 +406,7 @@ class Calibrator {
     // The experiment is a new packing: the 1-sigma prediction interval for one more draw from K,
     // s * sqrt(1 + 1/K) * t, with t Student's quantile for K - 1 degrees of freedom at the
     // probability of a normal 1 sigma (0.8413): a spread from 3-4 packings is itself uncertain.
-    add_packing_sigma(var.cwiseSqrt() * (std::sqrt(1 + 1 / k) * student_t_one_sigma(static_cast<int>(k) - 1)));
+    add_packing_sigma(var.cwiseSqrt() * (std::sqrt(1 + 1 / k) * student_t_one_sigma(static_cast<int>(k) - 1)), true);
   }
 
   // The replicate packings at the estimate and the spread of u* they imply (calibration.h).
@@ -526,8 +529,8 @@ class Calibrator {
   // Runs every point on the calibration's packing and adds the successful ones to the design.
   void evaluate(const std::vector<Eigen::VectorXd>& points, int iteration) {
     std::vector<Request> requests;
-    // Design runs cycle through the packings (0: the calibration's own), in the order requested.
-    for (const auto& u : points) requests.push_back({u, (design_requests_++) % std::max(1, o_.packings)});
+    const std::vector<int> packing = assign_packings(points);
+    for (std::size_t i = 0; i < points.size(); ++i) requests.push_back({points[i], packing[i]});
     std::vector<PointResult> results = run_points(requests, iteration);
     for (std::size_t i = 0; i < results.size(); ++i) {
       PointResult& p = results[i];
@@ -697,7 +700,52 @@ class Calibrator {
   const ReplicateRun* replicates_;
   int n_;
   int design_budget_ = 0;  // max_runs less the replicate runs
-  int design_requests_ = 0;  // design runs requested so far (their packing cycles)
+  // Per packing, the points of the design runs requested on it (failed ones included).
+  std::vector<std::vector<Eigen::VectorXd>> requested_by_packing_;
+
+  // The packings of a batch of design runs (0: the calibration's own). Runs are handed out one at
+  // a time to the packings with the fewest so far (so every packing gets its share), each to the
+  // packing whose span of runs in u it widens most (then: whose runs lie farthest from it), so
+  // that every packing's runs spread over G and its own quadratic (ensemble_spread) is
+  // determined. (Plain cycling gave, with 4 packings and runs requested in pairs, one packing
+  // only optima, which converge onto each other.) Deterministic, so a resumed calibration
+  // requests the same runs.
+  std::vector<int> assign_packings(const std::vector<Eigen::VectorXd>& points) {
+    const std::size_t count = static_cast<std::size_t>(std::max(1, o_.packings));
+    if (requested_by_packing_.size() != count) requested_by_packing_.assign(count, {});
+    std::vector<int> out(points.size(), 0);
+    std::vector<char> done(points.size(), 0);
+    for (std::size_t assigned = 0; assigned < points.size(); ++assigned) {
+      std::size_t fewest = SIZE_MAX;
+      for (const auto& runs : requested_by_packing_) fewest = std::min(fewest, runs.size());
+      std::size_t best_point = 0, best_packing = 0;
+      double best_gain = -1, best_distance = -1;
+      for (std::size_t k = 0; k < count; ++k) {
+        const auto& runs = requested_by_packing_[k];
+        if (runs.size() != fewest) continue;
+        for (std::size_t i = 0; i < points.size(); ++i) {
+          if (done[i]) continue;
+          double gain = std::numeric_limits<double>::infinity(), distance = gain;
+          if (!runs.empty()) {
+            gain = 0;
+            for (int d = 0; d < n_; ++d) {
+              double lo = runs.front()[d], hi = lo;
+              for (const auto& v : runs) lo = std::min(lo, v[d]), hi = std::max(hi, v[d]);
+              gain += std::max(0.0, points[i][d] - hi) + std::max(0.0, lo - points[i][d]);
+            }
+            for (const auto& v : runs) distance = std::min(distance, (v - points[i]).norm());
+          }
+          if (gain > best_gain || (gain == best_gain && distance > best_distance)) {
+            best_gain = gain, best_distance = distance, best_point = i, best_packing = k;
+          }
+        }
+      }
+      done[best_point] = 1;
+      out[best_point] = static_cast<int>(best_packing);
+      requested_by_packing_[best_packing].push_back(points[best_point]);
+    }
+    return out;
+  }
   Eigen::VectorXd weights_;  // the last surrogate's residual weights
   Eigen::VectorXd trust_lo_, trust_hi_;  // the last surrogate solve's trust region (u)
   Eigen::VectorXd lower_, upper_;
@@ -724,6 +772,12 @@ void CalibrationOptions::validate() const {
   if (!(initial_spread > 1)) throw Error("calibration: initial_spread: expected a factor > 1");
   if (packing_replicates < 0) throw Error("calibration: packing_replicates: expected 0 or more");
   if (packings < 1) throw Error("calibration: packings: expected 1 or more");
+  // Each packing's own optimum is a quadratic through its runs: (n + 1)(n + 2) / 2 of them.
+  const int per_packing = static_cast<int>((parameters.size() + 1) * (parameters.size() + 2) / 2);
+  if (packings > 1 && max_runs < packings * per_packing)
+    throw Error("calibration: max_runs: expected at least " + std::to_string(packings * per_packing) + " (" +
+                std::to_string(per_packing) + " runs for each of calibration.packings = " + std::to_string(packings) +
+                ": each packing's own optimum needs them)");
   if (max_runs < initial_design_runs)
     throw Error("calibration: max_runs: expected at least initial_design_runs (" + std::to_string(initial_design_runs) + ")");
   if (!(tolerance > 0)) throw Error("calibration: tolerance: expected a positive fraction");

@@ -23,36 +23,59 @@ void ValidationOptions::validate() const {
 
 namespace {
 
-// Centred moving average over an eps_s window (the grid's own points within +- width / 2).
+// Centred moving average over an eps_s window (the curve's own samples within +- width / 2;
+// NaN samples are left out of the averages and stay NaN themselves).
 std::vector<double> smoothed(const std::vector<double>& eps_s, const std::vector<double>& v, double width) {
   if (width <= 0) return v;
   std::vector<double> out(v.size());
   std::size_t lo = 0, hi = 0;
   double sum = 0;
+  long long count = 0;
   for (std::size_t i = 0; i < v.size(); ++i) {
-    while (hi < v.size() && eps_s[hi] <= eps_s[i] + 0.5 * width) sum += v[hi++];
-    while (eps_s[lo] < eps_s[i] - 0.5 * width) sum -= v[lo++];
-    out[i] = sum / static_cast<double>(hi - lo);
+    while (hi < v.size() && eps_s[hi] <= eps_s[i] + 0.5 * width) {
+      if (std::isfinite(v[hi])) sum += v[hi], ++count;
+      ++hi;
+    }
+    while (eps_s[lo] < eps_s[i] - 0.5 * width) {
+      if (std::isfinite(v[lo])) sum -= v[lo], --count;
+      ++lo;
+    }
+    out[i] = std::isfinite(v[i]) && count > 0 ? sum / static_cast<double>(count) : v[i];
   }
   return out;
 }
 
-// Each quantity of `c` smoothed over its own samples, before the resampling onto the comparison
-// grid: a load log sampled every 0.01 % of eps_s is then averaged, not aliased by the grid's 100
-// points. (On the full-size hexagon validation the RMS of q/p is the same either way, 0.063: the
-// difference is the other packing's, not sampling.)
-Curves smoothed(const Curves& c, double width) {
-  Curves out = c;
-  out.q_over_p = smoothed(c.eps_s, c.q_over_p, width);
-  out.eps_v = smoothed(c.eps_s, c.eps_v, width);
-  out.r_m_deg = smoothed(c.eps_s, c.r_m_deg, width);
-  return out;
+// The samples of `c` within [first, last], each quantity smoothed over them, before the
+// resampling onto the comparison grid: a load log sampled every 0.01 % of eps_s is then averaged,
+// not aliased by the grid's 100 points; both curves are cut to the common range first, so their
+// windows end alike at its ends. (On the full-size hexagon validation the RMS of q/p is the same
+// either way, 0.063: the difference is the other packing's, not sampling.)
+Curves smoothed_within(const Curves& c, double first, double last, double width) {
+  // From the last sample at or before `first` to the first at or after `last`, so the cut curve
+  // still covers the range.
+  std::size_t begin = 0, end = c.eps_s.size();
+  while (begin + 1 < c.eps_s.size() && c.eps_s[begin + 1] <= first) ++begin;
+  while (end > begin + 1 && c.eps_s[end - 2] >= last) --end;
+  Curves cut;
+  for (std::size_t i = begin; i < end; ++i) {
+    cut.eps_s.push_back(c.eps_s[i]);
+    cut.q_over_p.push_back(c.q_over_p[i]);
+    cut.eps_v.push_back(c.eps_v[i]);
+    cut.r_m_deg.push_back(c.r_m_deg[i]);
+  }
+  if (cut.eps_s.size() < 2) return c;  // too few inside: resample the raw curve
+  cut.q_over_p = smoothed(cut.eps_s, cut.q_over_p, width);
+  cut.eps_v = smoothed(cut.eps_s, cut.eps_v, width);
+  cut.r_m_deg = smoothed(cut.eps_s, cut.r_m_deg, width);
+  return cut;
 }
 
 }  // namespace
 
 CurveMetrics curve_metrics(const Curves& c, const ValidationOptions& o, const std::string& source) {
   if (c.eps_s.size() < 2) throw Error(source + ": expected a shear curve with at least two points");
+  if (c.q_over_p.size() != c.eps_s.size() || c.eps_v.size() != c.eps_s.size() || c.r_m_deg.size() != c.eps_s.size())
+    throw Error(source + ": expected q/p, eps_v and r_m at every eps_s of the curve");
   if (c.eps_s.back() < o.cs_window_end - 1e-9)
     throw Error(source + ": eps_s: expected the test to reach the end of the critical-state window (" +
                 std::to_string(o.cs_window_end) + "), it ends at " + std::to_string(c.eps_s.back()));
@@ -93,8 +116,8 @@ ValidationResult compare_curves(const Curves& exp, const Curves& sim, const Vali
   const double first = std::max(exp.eps_s.front(), sim.eps_s.front());
   const double last = std::min(exp.eps_s.back(), sim.eps_s.back());
   const auto grid = make_grid(first, last, 100);
-  const GridCurves ge = resample(smoothed(exp, o.curve_smoothing), grid, "experiment");
-  const GridCurves gs = resample(smoothed(sim, o.curve_smoothing), grid, "simulation");
+  const GridCurves ge = resample(smoothed_within(exp, first, last, o.curve_smoothing), grid, "experiment");
+  const GridCurves gs = resample(smoothed_within(sim, first, last, o.curve_smoothing), grid, "simulation");
   auto rms = [&](const std::vector<double>& a, const std::vector<double>& b) {
     double s = 0;
     for (std::size_t i = 0; i < a.size(); ++i) s += (a[i] - b[i]) * (a[i] - b[i]);

@@ -134,8 +134,17 @@ void outlines_kernel(World& w) {
 }
 
 void prepare_split(WorkSplit& split, int threads, long long items, double head_start) {
-  if (split.bounds.size() == static_cast<std::size_t>(threads) + 1 && split.bounds.back() == items) return;
-  // First step of this neighbour list (or thread count): items of equal cost.
+  const std::size_t size = static_cast<std::size_t>(threads) + 1;
+  if (split.bounds.size() == size && split.bounds.back() == items) return;
+  if (split.bounds.size() == size && split.bounds.back() > 0) {
+    // A new neighbour list (a few pairs more or fewer): the learned shares, scaled.
+    const double scale = static_cast<double>(items) / static_cast<double>(split.bounds.back());
+    for (std::size_t k = 1; k + 1 < size; ++k)
+      split.bounds[k] = std::clamp(static_cast<long long>(std::llround(split.bounds[k] * scale)), split.bounds[k - 1], items);
+    split.bounds.back() = items;
+    return;
+  }
+  // First step (or a new thread count): items of equal cost.
   split.bounds.assign(static_cast<std::size_t>(threads) + 1, items);
   split.seconds.assign(static_cast<std::size_t>(threads), 0.0);
   const double share = (static_cast<double>(items) + head_start) / threads;
@@ -160,9 +169,10 @@ void rebalance_split(WorkSplit& split) {
     rate[t] = n / std::max(split.seconds[t], 1e-9);
     total_rate += rate[t];
   }
+  const std::vector<long long> old = split.bounds;  // the shares measured, not the ones being set
   double edge = 0;
   for (std::size_t t = 0; t + 1 < threads; ++t) {
-    const double now = static_cast<double>(split.bounds[t + 1] - split.bounds[t]);
+    const double now = static_cast<double>(old[t + 1] - old[t]);
     edge += 0.5 * now + 0.5 * items * rate[t] / total_rate;
     split.bounds[t + 1] = std::clamp(static_cast<long long>(std::llround(edge)), split.bounds[t], split.bounds.back());
   }

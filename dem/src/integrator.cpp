@@ -45,7 +45,7 @@ void integrate_kernel(World& w, long long chunk_begin, long long chunk_end, Inte
   // --measure); an oversubscribed machine runs on one thread anyway (thread_count). Every
   // particle is independent, so the state is the same whatever thread did the work.
   // The kinetic energy is summed per chunk into a fixed slot and the slots added in order after
-  // the loop, so it too is bit-identical for any thread count (it goes into histories).
+  // the loop, so it too is bit-identical for any thread count (StepSummary::kinetic_energy).
   for (long long c = chunk_begin; c < chunk_end; ++c) {
     double chunk_kinetic = 0;
     for (long long ii = c * kIntegrateChunk; ii < std::min(n, (c + 1) * kIntegrateChunk); ++ii) {

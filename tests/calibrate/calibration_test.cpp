@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -316,7 +317,19 @@ TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
     const CalibrationSummary s = calibrate(experiment, stand_in_model(grid, 7u, &calls, 0.25), options, nullptr, &replicates);
     SCOPED_TRACE(s.FullReport());
     EXPECT_LE(static_cast<int>(s.runs.size()), 12);
-    for (std::size_t i = 0; i < s.runs.size(); ++i) EXPECT_EQ(s.runs[i].replicate, static_cast<int>(i % 3)) << i;
+    // Every packing gets its share of the runs (within one), spread over G: at least a factor
+    // 1.2 between its lowest and highest (its own quadratic needs runs apart).
+    std::vector<std::vector<double>> by_packing(3);
+    for (const auto& r : s.runs) {
+      ASSERT_GE(r.replicate, 0);
+      ASSERT_LT(r.replicate, 3);
+      by_packing[static_cast<std::size_t>(r.replicate)].push_back(r.parameters[0]);
+    }
+    for (const auto& g : by_packing) {
+      EXPECT_LE(s.runs.size() / 3, g.size());
+      EXPECT_LE(g.size(), s.runs.size() / 3 + 1);
+      EXPECT_GE(*std::max_element(g.begin(), g.end()) / *std::min_element(g.begin(), g.end()), 1.2);
+    }
     EXPECT_EQ(calls.load() + replicate_calls.load(), static_cast<int>(s.runs.size()));
     // No replicate runs: the packing part of sigma is the spread of the packings' own optima.
     EXPECT_EQ(calls.load() + replicate_calls.load(), static_cast<int>(s.runs.size()));
@@ -325,8 +338,8 @@ TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
     // optimum in the spread.
     EXPECT_GE(static_cast<int>(s.runs.size()), 9);
     EXPECT_EQ(s.replicate_estimates.size(), 3u);
-    EXPECT_NEAR(s.sigma[0] * s.sigma[0], s.sigma_fit[0] * s.sigma_fit[0] + s.sigma_packing[0] * s.sigma_packing[0],
-                1e-9 * s.sigma[0] * s.sigma[0]);
+    // The ensemble's sigma is the packings' prediction interval (their optima carry the fit's noise).
+    EXPECT_DOUBLE_EQ(s.sigma[0], s.sigma_packing[0]);
     EXPECT_LT(std::abs(s.estimate[0] - kTrueG), 2 * s.sigma[0]) << "seed " << seed;
     EXPECT_LT(s.sigma[0] / s.estimate[0], 0.25) << "seed " << seed;
     sum_abs_error += std::abs(s.estimate[0] / kTrueG - 1);
@@ -346,6 +359,17 @@ TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
     EXPECT_GE(static_cast<int>(s.runs.size()), 9);
     EXPECT_EQ(s.replicate_estimates.size(), 3u);
     EXPECT_EQ(s.sigma_packing.size(), 1u);
+  }
+  // A budget too small for every packing's own quadratic is refused up front.
+  {
+    CalibrationOptions small;
+    small.packings = 5;  // 15 runs needed, 12 allowed
+    try {
+      small.validate();
+      ADD_FAILURE() << "expected an error";
+    } catch (const biax::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("calibration: max_runs: expected at least 15"), std::string::npos) << e.what();
+    }
   }
   // An ensemble needs a model that can run other packings.
   CalibrationOptions options;

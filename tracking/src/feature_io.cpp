@@ -34,9 +34,9 @@ Feature read_feature_row(const CsvTable& t, std::size_t i, std::size_t c_frame, 
   return f;
 }
 
-// The big tables (tens of thousands of rows per sequence) are formatted with std::to_chars into
-// one buffer: the same text as CsvWriter's "%.10g" (and "nan"), a few times faster than
-// snprintf per cell, and written in one go through AtomicFile.
+// The big tables (tens of thousands of rows per sequence) are formatted into one buffer with
+// integer conversions (numbers in fixed point, 6 decimals, trailing zeros dropped; "nan"), many
+// times faster than snprintf per cell, and written in one go through AtomicFile.
 class FastRows {
  public:
   explicit FastRows(std::size_t rows) { text_.reserve(rows * 96); }
@@ -53,7 +53,8 @@ class FastRows {
     }
     // Fixed point with 6 decimals (1e-6 px or degree, far below any measurement's error), written
     // with integer conversions: 5x faster than to_chars(general, 10), which formatted most of a
-    // 40-frame run's write stage. Outside the range where that is exact, general notation.
+    // 40-frame run's write stage. Exact to the 6th decimal below 2^53 / 1e6 (~9e9); beyond 1e12
+    // (never a pixel or a degree), general notation.
     char buf[40];
     char* end = buf;
     if (std::abs(v) < 1e12) {

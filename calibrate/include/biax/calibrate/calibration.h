@@ -52,13 +52,15 @@ struct CalibrationOptions {
   double loss_scale = 3.0;         // residual size (in sigmas) where the robust loss sets in
   ResidualOptions residual;
   int packing_replicates = 2;      // runs (within max_runs) at the final estimate on other packings
-  // Packings the design runs cycle through (1: all on the calibration's own packing). With more,
-  // the surrogate fits the ensemble: its estimate is the typical packing's, not one packing's, and
-  // the packings' spread enters the noise weights, the covariance and the jackknife; the packing
-  // part of sigma is the spread of each packing's own optimum (a surrogate of its runs alone), as
-  // the 1-sigma prediction interval of one more packing (s sqrt(1 + 1/K) t, Student's t). The
-  // replicates are then not run. Measured limitation: with 12 runs a packing has 3-4 of them, and
-  // the spread still comes out 2-3x below the errors seen across experiment packings.
+  // Packings the design runs are shared between (1: all on the calibration's own packing). With
+  // more, the surrogate fits the ensemble: its estimate is the typical packing's, not one
+  // packing's. Each run goes to a packing with the fewest runs so far, the one whose runs it
+  // spreads most in G, and the calibration does not stop before every packing has the runs of
+  // its own quadratic (max_runs must allow them). sigma is then the spread of each packing's own
+  // optimum (a surrogate of its runs alone) as the 1-sigma prediction interval of one more
+  // packing, s sqrt(1 + 1/K) t with Student's t for K - 1 degrees of freedom: the experiment is
+  // one more packing. (That spread holds the fit's noise too; sigma_fit is reported beside it.)
+  // The replicates are then not run.
   int packings = 1;
   // Throws biax::Error naming the bad field.
   void validate() const;
