@@ -337,17 +337,20 @@ class Calibrator {
   }
 
   // The packing part of sigma from its standard deviation in u, added in quadrature to the fit's
-  // (replicates), or in place of it (ensemble: each packing's optimum carries its runs' noise,
-  // and the fit's covariance, scaled by residuals that hold the packings' scatter, would count
-  // that scatter a second time; measured on the stand-in: fit 19-30 %, errors within 5.4 %).
-  void add_packing_sigma(const Eigen::VectorXd& packing_sd_u, bool replaces_fit = false) {
+  // (replicates), or the larger of the two (ensemble). In an ensemble each packing's optimum
+  // carries its runs' noise, and the fit's covariance, scaled by residuals that hold the
+  // packings' scatter, sees that scatter too: adding them counts it twice (stand-in: fit 19-30 %
+  // for errors within 5.4 %). But a spread from 4 packings can come out small by chance (full
+  // demo, experiment seed 11: 4 optima within 5 %, prediction sigma 2.8 %, error 5.1 %, fit
+  // sigma 7.7 %), so the fit's sigma stays as a floor.
+  void add_packing_sigma(const Eigen::VectorXd& packing_sd_u, bool ensemble = false) {
     summary_.sigma_packing.resize(static_cast<std::size_t>(n_));
     for (int i = 0; i < n_; ++i) {
       const auto I = static_cast<std::size_t>(i);
       const double packing_u = packing_sd_u[i];
       const double fit_u = summary_.sigma_fit[I] / summary_.estimate[I];
       summary_.sigma_packing[I] = summary_.estimate[I] * packing_u;
-      summary_.sigma[I] = summary_.estimate[I] * (replaces_fit ? packing_u : std::sqrt(fit_u * fit_u + packing_u * packing_u));
+      summary_.sigma[I] = summary_.estimate[I] * (ensemble ? std::max(fit_u, packing_u) : std::sqrt(fit_u * fit_u + packing_u * packing_u));
     }
   }
 

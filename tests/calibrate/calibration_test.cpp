@@ -301,8 +301,9 @@ TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
   // calibration.packings = 3: design runs on packings 0, 1, 2, 0, ... (the model's own and two
   // replicate seeds), no replicate runs after, and the estimate is the typical packing's. The
   // experiment is another packing (a quarter of the full stand-in noise), whose own deviation no
-  // calibration removes: each estimate within 2 sigma, sigma below 25 %, and on average over the
-  // five experiments within 10 % of the truth.
+  // calibration removes: each estimate within 2 sigma, sigma below 35 % (the fit's, which floors
+  // it, is conservative on this stand-in: 19-30 % for errors within 5.4 %), and on average over
+  // the five experiments within 10 % of the truth.
   const auto grid = make_grid(0.005, 0.30, 60);
   double sum_abs_error = 0;
   for (unsigned seed = 400; seed < 405; ++seed) {
@@ -338,10 +339,10 @@ TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
     // optimum in the spread.
     EXPECT_GE(static_cast<int>(s.runs.size()), 9);
     EXPECT_EQ(s.replicate_estimates.size(), 3u);
-    // The ensemble's sigma is the packings' prediction interval (their optima carry the fit's noise).
-    EXPECT_DOUBLE_EQ(s.sigma[0], s.sigma_packing[0]);
+    // The ensemble's sigma: the larger of the packings' prediction interval and the fit's.
+    EXPECT_DOUBLE_EQ(s.sigma[0], std::max(s.sigma_packing[0], s.sigma_fit[0]));
     EXPECT_LT(std::abs(s.estimate[0] - kTrueG), 2 * s.sigma[0]) << "seed " << seed;
-    EXPECT_LT(s.sigma[0] / s.estimate[0], 0.25) << "seed " << seed;
+    EXPECT_LT(s.sigma[0] / s.estimate[0], 0.35) << "seed " << seed;
     sum_abs_error += std::abs(s.estimate[0] / kTrueG - 1);
   }
   EXPECT_LT(sum_abs_error / 5, 0.10);

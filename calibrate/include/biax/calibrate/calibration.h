@@ -59,7 +59,8 @@ struct CalibrationOptions {
   // its own quadratic (max_runs must allow them). sigma is then the spread of each packing's own
   // optimum (a surrogate of its runs alone) as the 1-sigma prediction interval of one more
   // packing, s sqrt(1 + 1/K) t with Student's t for K - 1 degrees of freedom: the experiment is
-  // one more packing. (That spread holds the fit's noise too; sigma_fit is reported beside it.)
+  // one more packing, or the fit's sigma if larger (that spread holds the fit's noise too, but
+  // from 4 packings it can come out small by chance).
   // The replicates are then not run.
   int packings = 1;
   // Throws biax::Error naming the bad field.
