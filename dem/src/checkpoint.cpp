@@ -96,7 +96,7 @@ void visit(A& a, World& w) {
   a(w.shape_index), a(w.size_class), a(w.x), a(w.y), a(w.angle), a(w.vx), a(w.vy), a(w.omega);
   a(w.radius), a(w.bounding_radius), a(w.mass), a(w.inertia), a(w.fx), a(w.fy), a(w.torque), a(w.rotation);
   a(w.contact_count), a(w.wall_contact_count), a(w.external_fx), a(w.external_fy), a(w.external_torque), a(w.frozen);
-  a(w.vertex_offset), a(w.world_vertices), a(w.orientation);
+  a(w.vertex_offset), a(w.orientation);
   std::uint64_t nwalls = w.walls.size();
   a(nwalls);
   w.walls.resize(nwalls);

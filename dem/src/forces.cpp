@@ -19,16 +19,17 @@ constexpr std::size_t kParticlesPerThread = 256;
 
 
 PolygonView polygon_view(const World& w, std::size_t i) {
-  const int off = w.vertex_offset[i];
+  const Shape& shape = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
   const Vec2 o = w.orientation[i];
-  return {w.world_vertices.data() + off,
-          w.shapes[static_cast<std::size_t>(w.shape_index[i])].normals.data(),
-          w.vertex_offset[i + 1] - off,
+  return {shape.vertices.data(),
+          shape.normals.data(),
+          w.vertex_offset[i + 1] - w.vertex_offset[i],
           {w.x[i], w.y[i]},
           w.radius[i],
           w.bounding_radius[i],
           o.x,
-          o.y};
+          o.y,
+          {w.x[i], w.y[i]}};
 }
 
 Manifold collide_pair(World& w, std::size_t p, std::size_t i, std::size_t j) {
@@ -114,16 +115,11 @@ void ensure_polygon_cache(World& w) {
 }
 
 void outline_one(World& w, std::size_t i) {
-  const int off = w.vertex_offset[i], cnt = w.vertex_offset[i + 1] - off;
-  if (!cnt) return;
-  const Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
+  // The orientation only: polygon views place the shape's vertices on demand (narrow_phase.h).
+  if (w.vertex_offset[i + 1] == w.vertex_offset[i]) return;
   double c, sn;
   sin_cos(w.angle[i], sn, c);
   w.orientation[i] = {c, sn};
-  const Vec2 x{w.x[i], w.y[i]};
-  for (int k = 0; k < cnt; ++k) {
-    w.world_vertices[static_cast<std::size_t>(off + k)] = x + rotate(s.vertices[static_cast<std::size_t>(k)], c, sn);
-  }
 }
 
 void outlines_kernel(World& w) {

@@ -33,7 +33,8 @@ struct Separation {
     const Vec2 n = a.normal(i);
     const double nd = n.x * d.x + n.y * d.y;
     if (nd <= 0) continue;
-    const double off = n.x * a.vertices[i].x + n.y * a.vertices[i].y;
+    const Vec2 v = a.vertex(i);
+    const double off = n.x * v.x + n.y * v.y;
     offset[nf] = off;
     bound[nf] = nd - (off - dot(n, a.centroid)) - b.inscribed_radius;
     if (nf == 0 || bound[nf] > bound[top]) top = nf;
@@ -45,7 +46,10 @@ struct Separation {
   auto evaluate = [&](int k) {
     const Vec2 n = a.normal(face[k]);
     double sep = DBL_MAX;
-    for (int j = 0; j < b.count; ++j) sep = std::min(sep, n.x * b.vertices[j].x + n.y * b.vertices[j].y);
+    for (int j = 0; j < b.count; ++j) {
+      const Vec2 v = b.vertex(j);
+      sep = std::min(sep, n.x * v.x + n.y * v.y);
+    }
     sep -= offset[k];
     bound[k] = sep;  // exact now: the tightest bound for the runner-up below
     if (sep > best.distance) best = {sep, face[k]}, best_k = k;
@@ -92,14 +96,14 @@ Manifold collide_disk_polygon(Vec2 c, double r, const PolygonView& b) {
   int face = 0;
   double sep = -DBL_MAX;
   for (int i = 0; i < b.count; ++i) {
-    const double s = dot(b.normal(i), c - b.vertices[i]);
+    const double s = dot(b.normal(i), c - b.vertex(i));
     if (s > sep) {
       sep = s;
       face = i;
     }
   }
   if (sep >= r) return m;
-  const Vec2 v1 = b.vertices[face], v2 = b.vertices[(face + 1) % b.count];
+  const Vec2 v1 = b.vertex(face), v2 = b.vertex((face + 1) % b.count);
   Vec2 normal_b = b.normal(face);  // from B towards the disk
   double dist = sep;
   std::uint16_t id = static_cast<std::uint16_t>(face << 8);
@@ -152,9 +156,9 @@ inline int incident_face(const PolygonView& inc, Vec2 nref, double& margin) {
 inline Manifold clip_faces(const PolygonView& ref, const PolygonView& inc, int rf, int inc_face, bool flip) {
   Manifold m;
   const Vec2 nref = ref.normal(rf);
-  const Vec2 v1 = ref.vertices[rf], v2 = ref.vertices[(rf + 1) % ref.count];
+  const Vec2 v1 = ref.vertex(rf), v2 = ref.vertex((rf + 1) % ref.count);
   const int i1 = inc_face, i2 = (inc_face + 1) % inc.count;
-  Vec2 p[2] = {inc.vertices[i1], inc.vertices[i2]};
+  Vec2 p[2] = {inc.vertex(i1), inc.vertex(i2)};
   // Side planes of the reference face: keep t.p >= t.v1 and t.p <= t.v2.
   const Vec2 t = perp(nref);  // along v1 -> v2: a CCW face with outward normal n runs along perp(n)
   clip(p, -t, -dot(t, v1));
@@ -256,7 +260,7 @@ Manifold collide_polygon_wall(const PolygonView& a, const Wall& wall) {
   int deepest = 0;
   double smin = DBL_MAX;
   for (int k = 0; k < a.count; ++k) {
-    const double s = wall_distance(wall, a.vertices[k]);
+    const double s = wall_distance(wall, a.vertex(k));
     if (s < smin) {
       smin = s;
       deepest = k;
@@ -264,14 +268,14 @@ Manifold collide_polygon_wall(const PolygonView& a, const Wall& wall) {
   }
   if (smin >= 0) return m;
   const int prev = (deepest + a.count - 1) % a.count, next = (deepest + 1) % a.count;
-  const double sp = wall_distance(wall, a.vertices[prev]), sn = wall_distance(wall, a.vertices[next]);
+  const double sp = wall_distance(wall, a.vertex(prev)), sn = wall_distance(wall, a.vertex(next));
   const int other = sp < sn ? prev : next;
   const double so = std::min(sp, sn);
   m.normal = -wall.normal;
   auto add = [&](int k, double s) {
     ManifoldPoint& mp = m.points[m.count++];
     mp.overlap = -s;
-    mp.point = a.vertices[k] - (0.5 * s) * wall.normal;
+    mp.point = a.vertex(k) - (0.5 * s) * wall.normal;
     mp.id = static_cast<std::uint16_t>(k);
   };
   add(deepest, smin);

@@ -31,7 +31,6 @@ void layout_outlines(World& w) {
     const Shape& s = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
     w.vertex_offset[i + 1] = w.vertex_offset[i] + (s.kind == ShapeKind::Polygon ? s.corners : 0);
   }
-  w.world_vertices.assign(static_cast<std::size_t>(w.vertex_offset[n]), Vec2{});
   w.orientation.assign(n, Vec2{1, 0});
 }
 

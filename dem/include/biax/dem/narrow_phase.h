@@ -1,9 +1,10 @@
 #pragma once
 // Narrow phase: pure functions, one per shape pair, that return the contact manifold of shape A at
 // (position, cos, sin of angle) against shape B or against a wall (after Box2D's manifold.c).
-// Polygon vertices are passed already in world coordinates (the world computes them once per
-// step); faces are counter-clockwise with outward normals, which a view rotates on demand from the
-// shape's own (PolygonView::normal: with the SAT cache most steps need one or two of them).
+// A polygon is seen through a view of its shape's own vertices and face normals, rotated and
+// placed on demand (PolygonView::vertex, ::normal): with the SAT cache most steps need four
+// vertices and one normal of a pair, so the world keeps no outline of its own. Faces are
+// counter-clockwise with outward normals.
 //
 // Polygon-polygon: separating-axis test over the faces of both polygons, then the incident face of
 // the other polygon is clipped against the side planes of the reference face (Sutherland–Hodgman
@@ -24,16 +25,18 @@ namespace biax::dem {
 inline constexpr double kReferenceFaceTolerance = 1e-3;
 
 struct PolygonView {
-  const Vec2* vertices;  // world coordinates, counter-clockwise
-  const Vec2* normals;   // outward normals of the faces, in the frame rotated by (cos_angle, sin_angle)
+  const Vec2* vertices;  // counter-clockwise, in the frame rotated by (cos_angle, sin_angle) and placed at origin
+  const Vec2* normals;   // outward normals of the faces, in the same frame
   int count;
   Vec2 centroid;
   double inscribed_radius;  // smallest centroid-to-face distance (bounds the SAT search)
   double bounding_radius = 0;  // largest centroid-to-vertex distance (bounds motion, see below)
-  // Rotation from the normals' frame to the world: the body's angle when `normals` are the
-  // shape's own (as the world passes them), identity when they are world normals already.
+  // From the vertices' frame to the world: the body's angle and position when they are the
+  // shape's own (as the world passes them); identity and zero when they are world ones already.
   double cos_angle = 1, sin_angle = 0;
+  Vec2 origin{0, 0};
   Vec2 normal(int k) const { return rotate(normals[k], cos_angle, sin_angle); }
+  Vec2 vertex(int k) const { return origin + rotate(vertices[k], cos_angle, sin_angle); }
 };
 
 // What the last full separating-axis test of a polygon pair decided, and how far each decision

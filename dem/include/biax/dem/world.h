@@ -93,11 +93,12 @@ struct World {
   std::vector<double> external_fx, external_fy, external_torque;
   std::vector<std::uint8_t> frozen;
 
-  // Polygon outlines in world coordinates, updated every step (vertex_offset[i] .. [i+1]), and
-  // each particle's (cos, sin) of its angle: face normals are rotated from the shape's when the
-  // narrow phase needs one (PolygonView::normal), which with the SAT cache is a few per step.
+  // Each particle's corner count as offsets (vertex_offset[i + 1] - vertex_offset[i], 0 for a
+  // disk) and the (cos, sin) of its angle, updated every step: the narrow phase rotates and places
+  // the shape's vertices and normals when it needs them (PolygonView::vertex, ::normal), which
+  // with the SAT cache is a few per pair and step. (Keeping world outlines cost 5-15 % of a
+  // hexagon step in their writes and reads.)
   std::vector<int> vertex_offset;
-  std::vector<Vec2> world_vertices;
   std::vector<Vec2> orientation;
 
   std::vector<Wall> walls;
