@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <vector>
+
 #include <cmath>
 #include <random>
 
@@ -35,6 +38,24 @@ TEST(Trig, SinCosWithinTwoUlpOfTheCLibrary) {
       worst = std::max({worst, ulp_error(s, std::sin(x)), ulp_error(c, std::cos(x))});
     }
   EXPECT_LE(worst, 2.0);
+}
+
+TEST(Trig, ManyAtOnceGivesTheSameBitsAsOneByOne) {
+  // The integration computes a chunk's orientations with sin_cos_many (vectorised) and a world's
+  // first ones with sin_cos: a resumed run is bit-identical only if both agree to the bit.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1e4, 1e4);
+  std::vector<double> x(1001);
+  for (double& v : x) v = u(rng);
+  for (int k = -8; k <= 8; ++k) x[static_cast<std::size_t>(500 + k)] = k * M_PI / 2;  // quadrant edges
+  std::vector<double> s(x.size()), c(x.size());
+  biax::dem::sin_cos_many(x.data(), s.data(), c.data(), static_cast<int>(x.size()));  // odd count: a scalar tail
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    double s1, c1;
+    biax::dem::sin_cos(x[i], s1, c1);
+    ASSERT_EQ(std::memcmp(&s1, &s[i], sizeof s1), 0) << x[i];
+    ASSERT_EQ(std::memcmp(&c1, &c[i], sizeof c1), 0) << x[i];
+  }
 }
 
 }  // namespace
