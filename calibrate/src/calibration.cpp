@@ -383,8 +383,8 @@ class Calibrator {
 
   // Ensemble design: each packing's own optimum, from a surrogate of its runs alone, and their
   // spread. The experiment is one more packing, so its deviation from the typical packing is of
-  // that size: added in quadrature as the packing part of sigma (unlike the replicates' offset
-  // model this sees that each packing also answers to G differently).
+  // that size: the packing part of sigma (add_packing_sigma; unlike the replicates' offset model
+  // this sees that each packing also answers to G differently).
   void ensemble_spread(const Eigen::VectorXd& estimate) {
     std::vector<Eigen::VectorXd> optima;
     {
@@ -529,7 +529,8 @@ class Calibrator {
     return results;
   }
 
-  // Runs every point on the calibration's packing and adds the successful ones to the design.
+  // Runs every point on the packing assign_packings gives it and adds the successful ones to the
+  // design.
   void evaluate(const std::vector<Eigen::VectorXd>& points, int iteration) {
     std::vector<Request> requests;
     const std::vector<int> packing = assign_packings(points);
@@ -775,8 +776,8 @@ void CalibrationOptions::validate() const {
   if (!(initial_spread > 1)) throw Error("calibration: initial_spread: expected a factor > 1");
   if (packing_replicates < 0) throw Error("calibration: packing_replicates: expected 0 or more");
   if (packings < 1) throw Error("calibration: packings: expected 1 or more");
-  // Each packing's own optimum is a quadratic through its runs: (n + 1)(n + 2) / 2 of them.
-  const int per_packing = static_cast<int>((parameters.size() + 1) * (parameters.size() + 2) / 2);
+  // Each packing's own optimum is a quadratic through its runs.
+  const int per_packing = basis_size(static_cast<int>(parameters.size()), 2);
   if (packings > 1 && max_runs < packings * per_packing)
     throw Error("calibration: max_runs: expected at least " + std::to_string(packings * per_packing) + " (" +
                 std::to_string(per_packing) + " runs for each of calibration.packings = " + std::to_string(packings) +

@@ -114,19 +114,19 @@ void ensure_polygon_cache(World& w) {
     w.pairs.polygon_cache.assign(w.neighbours.first.size(), {});
 }
 
-void outline_one(World& w, std::size_t i) {
-  // The orientation only: polygon views place the shape's vertices on demand (narrow_phase.h).
+void orientation_one(World& w, std::size_t i) {
+  // Polygon views place the shape's vertices and normals on demand from it (narrow_phase.h).
   if (w.vertex_offset[i + 1] == w.vertex_offset[i]) return;
   double c, sn;
   sin_cos(w.angle[i], sn, c);
   w.orientation[i] = {c, sn};
 }
 
-void outlines_kernel(World& w) {
+void orientations_kernel(World& w) {
   if (w.all_disks) return;
   const long long n = static_cast<long long>(w.size());
 #pragma omp for schedule(static)
-  for (long long ii = 0; ii < n; ++ii) outline_one(w, static_cast<std::size_t>(ii));
+  for (long long ii = 0; ii < n; ++ii) orientation_one(w, static_cast<std::size_t>(ii));
 }
 
 void prepare_split(WorkSplit& split, int threads, long long items, double head_start) {
@@ -141,7 +141,7 @@ void prepare_split(WorkSplit& split, int threads, long long items, double head_s
     return;
   }
   // First step (or a new thread count): items of equal cost.
-  split.bounds.assign(static_cast<std::size_t>(threads) + 1, items);
+  split.bounds.assign(size, items);
   split.seconds.assign(static_cast<std::size_t>(threads), 0.0);
   const double share = (static_cast<double>(items) + head_start) / threads;
   split.bounds[0] = 0;
@@ -165,7 +165,8 @@ void rebalance_split(WorkSplit& split) {
     rate[t] = n / std::max(split.seconds[t], 1e-9);
     total_rate += rate[t];
   }
-  const std::vector<long long> old = split.bounds;  // the shares measured, not the ones being set
+  long long old[kMaxThreads + 1];  // the shares measured, not the ones being set
+  std::copy(split.bounds.begin(), split.bounds.end(), old);
   double edge = 0;
   for (std::size_t t = 0; t + 1 < threads; ++t) {
     const double now = static_cast<double>(old[t + 1] - old[t]);

@@ -27,8 +27,8 @@ struct IntegrateStats {
   long long worst = -1;        // particle with the largest step displacement
 };
 
-// Gather of the pair forces (detail::gather_one), damping, leapfrog update and the new polygon
-// outline, particle by particle: one pass, so a step needs only the barrier after the pair loop.
+// Gather of the pair forces (detail::gather_one), damping, leapfrog update and the new
+// orientations, chunk by chunk: one pass, so a step needs only the barrier after the pair loop.
 // Chunks of particles are the unit of the split between threads (world.h WorkSplit) and of the
 // kinetic energy sums; small, so the split can be even.
 constexpr long long kIntegrateChunk = 16;
@@ -124,7 +124,7 @@ void compute_forces(World& w) {
   if (w.neighbours_stale) detail::rebuild_contacts(w);
   detail::ensure_polygon_cache(w);
   double max_ratio = 0;
-  detail::outlines_kernel(w);
+  detail::orientations_kernel(w);
   detail::pair_kernel(w, 0, static_cast<long long>(w.neighbours.first.size()), false, true, max_ratio);
   detail::wall_contacts(w, false, max_ratio);
   detail::gather_kernel(w);
@@ -139,7 +139,7 @@ StepSummary step(World& w, long long steps) {
   double max_ratio = 0;
   IntegrateStats stats;
   std::vector<double> chunk_kinetic((w.size() + kIntegrateChunk - 1) / kIntegrateChunk, 0.0);  // once per call
-  detail::outlines_kernel(w);  // the integrate pass keeps them current from here on
+  detail::orientations_kernel(w);  // the integrate pass keeps them current from here on
   for (long long k = 0; k < steps; ++k) {
     if (w.options.time_step == 0 && w.step > 0 && w.step % w.options.time_step_update_interval == 0)
       refresh_time_step(w);

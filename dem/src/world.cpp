@@ -24,7 +24,7 @@ void set_particle_shape_data(World& w, std::size_t i) {
   w.inertia[i] = w.material.density * w.material.thickness * s.polar_moment;
 }
 
-void layout_outlines(World& w) {
+void layout_polygons(World& w) {
   const std::size_t n = w.size();
   w.vertex_offset.assign(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
@@ -96,7 +96,7 @@ World make_world(const WorldSetup& setup) {
   double rmin = INFINITY;
   for (double r : w.radius) rmin = std::min(rmin, r);
   w.neighbours.skin = w.options.neighbour_skin > 0 ? w.options.neighbour_skin : 0.3 * (n ? rmin : 1.0);
-  layout_outlines(w);
+  layout_polygons(w);
   w.neighbours_stale = true;
   compute_forces(w);
 
@@ -147,7 +147,7 @@ void scale_particles(World& w, double factor) {
   // so a gradual expansion (a small factor every few steps) does not rebuild every time.
   w.neighbours.growth += std::max(0.0, (factor - 1) * bmax);
   if (factor < 1 || w.neighbours.growth > 0.25 * w.neighbours.skin) w.neighbours_stale = true;
-  if (!w.all_disks) detail::outlines_kernel(w);
+  if (!w.all_disks) detail::orientations_kernel(w);
 }
 
 void set_friction(World& w, double particle_particle, double particle_wall) {

@@ -12,8 +12,8 @@ void rebuild_contacts(World& world);
 // Sizes the polygon pairs' SAT caches to the neighbour list (empty ones) if they are not: after a
 // checkpoint load, which does not store them (serial).
 void ensure_polygon_cache(World& world);
-// Polygon outlines in world coordinates.
-void outlines_kernel(World& world);
+// Each polygon's (cos, sin) of its angle (World::orientation).
+void orientations_kernel(World& world);
 // Particle-particle contacts of pairs [pair_begin, pair_end). commit = store the updated shear
 // history; details = also store what only measurements read (normal force, stiffness, overlap,
 // normal, contact point), the integration needs only forces, torques, point counts and history.
@@ -33,8 +33,8 @@ void wall_contacts(World& world, bool commit, double& max_overlap_ratio);
 // Net force per particle: gathered pair forces + wall forces + gravity + external, contact counts.
 void gather_kernel(World& world);
 int thread_count(const World& world);
-// One particle's share of gather_kernel / outlines_kernel.
+// One particle's share of gather_kernel / orientations_kernel.
 void gather_one(World& world, std::size_t i);
-void outline_one(World& world, std::size_t i);
+void orientation_one(World& world, std::size_t i);
 
 }  // namespace biax::dem::detail

@@ -328,8 +328,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
       }
     }
     for (const auto& e : extra) circles.insert(circles.end(), e.begin(), e.end());
-    distance_count = circles.size() - blob_count;
-    if (use_hough) distance_count = 0;
+    distance_count = use_hough ? 0 : circles.size() - blob_count;
   }
   std::vector<Feature> out;
   out.reserve(circles.size());

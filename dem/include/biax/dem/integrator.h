@@ -3,9 +3,10 @@
 // rotation, with Cundall's local damping on every force and moment component
 //     F_damped = F - alpha |F| sign(v)      (PFC "local damping"; v the current half-step velocity),
 // and the walls moved after the particles (servo velocities from this step's wall forces).
-// Each step: broad phase if stale -> polygon outlines -> pair contacts (parallel, one slot per pair)
+// Each step: broad phase if stale -> pair contacts (parallel, one slot per pair)
 // -> wall contacts -> per-particle gather in the fixed CSR order (parallel, deterministic: results
-// do not depend on the thread count) -> integrate -> walls -> instability checks.
+// do not depend on the thread count) -> integrate and new orientations -> walls -> instability
+// checks.
 #include <string>
 
 #include "biax/dem/world.h"

@@ -1,5 +1,5 @@
 #pragma once
-// sin and cos of one angle together, for the polygon outlines every step (glibc's sincos was 12-16 %
+// sin and cos of one angle together, for the polygons' orientations every step (glibc's sincos was 12-16 %
 // of a hexagon step). Cody-Waite reduction by pi/2 and fdlibm's minimax kernels on [-pi/4, pi/4]:
 // within 2 ulp of the exact values for |x| < 2^20 rad (tests/dem/trig_test.cpp; the reduction
 // holds to |x| < 2^31 pi/2), branch-free, and the same bits on every x86-64 machine (plain IEEE
@@ -11,9 +11,9 @@ namespace biax::dem {
 
 namespace trig_detail {
 
-// One lane of sin_cos: the reduced angle's kernels and the quadrant from the rounding's bits
-// (the low two bits of the mantissa of x * 2/pi + 1.5 * 2^52 are k mod 4). Written without
-// branches or libm calls so that a loop over it vectorises (sin_cos_many).
+// One lane of sin_cos: the reduced angle's kernels and the quadrant k mod 4. Written without
+// branches or libm calls (the int32 conversion has a packed SSE2 form, int64 has not) so that a
+// loop over it vectorises (sin_cos_many).
 inline void sin_cos_lane(double x, double& sin_x, double& cos_x) {
   constexpr double kTwoOverPi = 6.36619772367581382433e-01;
   constexpr double kPiOver2Hi = 1.57079632673412561417e+00;  // first 33 bits of pi/2
