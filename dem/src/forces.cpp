@@ -183,11 +183,20 @@ void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool
   const std::uint32_t* second = w.neighbours.second.data();
   const double *x = w.x.data(), *y = w.y.data(), *vx = w.vx.data(), *vy = w.vy.data(), *om = w.omega.data(),
                *rad = w.radius.data();
+  // The pair arrays as raw pointers, taken once: through `c` the compiler reloads each vector's
+  // data pointer after every store (a double store may alias it); measured 5-10 % of a disk step.
+  std::uint8_t* points = c.points.data();
+  double *shear = c.shear.data(), *pair_fx = c.fx.data(), *pair_fy = c.fy.data();
+  double *torque_first = c.torque_first.data(), *torque_second = c.torque_second.data();
+  double *normal_force = c.normal_force.data(), *stiffness = c.stiffness.data(), *pair_overlap = c.overlap.data();
+  double *pair_nx = c.nx.data(), *pair_ny = c.ny.data(), *pair_cx = c.cx.data(), *pair_cy = c.cy.data();
+  const double* bounding = w.bounding_radius.data();
+  const bool all_disks = w.all_disks;
   double local_max = 0;
   for (long long p = p_begin; p < p_end; ++p) {
     const std::size_t i = first[p], j = second[p];
     Manifold man;
-    if (w.all_disks) {
+    if (all_disks) {
       // Disk fast path: the manifold of collide_disks inline, rejecting distant pairs early.
       const double dx = x[j] - x[i], dy = y[j] - y[i], reach = rad[i] + rad[j];
       const double d2 = dx * dx + dy * dy;
@@ -200,15 +209,15 @@ void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool
       }
     } else {
       // Bounding circles apart: no contact (most neighbour pairs of a dense packing).
-      const double dx = x[j] - x[i], dy = y[j] - y[i], reach = w.bounding_radius[i] + w.bounding_radius[j];
+      const double dx = x[j] - x[i], dy = y[j] - y[i], reach = bounding[i] + bounding[j];
       if (dx * dx + dy * dy < reach * reach) man = collide_pair(w, static_cast<std::size_t>(p), i, j);
     }
     if (man.count == 0) {
       // Still apart: its slots were cleared when it parted (most pairs of a list): no writes.
-      if (c.points[p] == 0 && (!commit || c.shear[p] == 0)) continue;
-      if (commit) c.shear[p] = 0;
-      c.points[p] = 0;
-      c.normal_force[p] = c.fx[p] = c.fy[p] = c.torque_first[p] = c.torque_second[p] = c.stiffness[p] = c.overlap[p] = 0;
+      if (points[p] == 0 && (!commit || shear[p] == 0)) continue;
+      if (commit) shear[p] = 0;
+      points[p] = 0;
+      normal_force[p] = pair_fx[p] = pair_fy[p] = torque_first[p] = torque_second[p] = stiffness[p] = pair_overlap[p] = 0;
       continue;
     }
     double overlap;
@@ -218,24 +227,27 @@ void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool
     const Vec2 ra{cp.x - x[i], cp.y - y[i]}, rb{cp.x - x[j], cp.y - y[j]};
     const Vec2 vrel = Vec2{vx[j], vy[j]} + cross(om[j], rb) - Vec2{vx[i], vy[i]} - cross(om[i], ra);
     const double r_eff = rad[i] * rad[j] / (rad[i] + rad[j]);
-    const LawResult f = apply_law(law, r_eff, overlap, c.shear[p], dot(vrel, t), dt, mu);
+    const LawResult f = apply_law(law, r_eff, overlap, shear[p], dot(vrel, t), dt, mu);
     const Vec2 force = f.fn * n + f.fs * t;  // on j
-    if (commit) c.shear[p] = f.fs;
-    c.points[p] = static_cast<std::uint8_t>(man.count);
+    if (commit) shear[p] = f.fs;
+    points[p] = static_cast<std::uint8_t>(man.count);
     if (details) {
-      c.normal_force[p] = f.fn;
-      c.stiffness[p] = f.kn;
-      c.overlap[p] = overlap;
-      c.nx[p] = n.x;
-      c.ny[p] = n.y;
-      c.cx[p] = cp.x;
-      c.cy[p] = cp.y;
+      normal_force[p] = f.fn;
+      stiffness[p] = f.kn;
+      pair_overlap[p] = overlap;
+      pair_nx[p] = n.x;
+      pair_ny[p] = n.y;
+      pair_cx[p] = cp.x;
+      pair_cy[p] = cp.y;
     }
-    c.fx[p] = force.x;
-    c.fy[p] = force.y;
-    c.torque_first[p] = -cross(ra, force);
-    c.torque_second[p] = cross(rb, force);
-    local_max = std::max(local_max, overlap / std::min(rad[i], rad[j]));
+    pair_fx[p] = force.x;
+    pair_fy[p] = force.y;
+    torque_first[p] = -cross(ra, force);
+    torque_second[p] = cross(rb, force);
+    // The ratio is divided out only when it may be a new largest (rarely): the same maximum, bit
+    // for bit, without a division per contact. The margin covers the rounding of the product.
+    const double r_min = std::min(rad[i], rad[j]);
+    if (overlap > local_max * r_min * (1 - 1e-12)) local_max = std::max(local_max, overlap / r_min);
   }
 #pragma omp critical(biax_dem_max_overlap)
   max_ratio = std::max(max_ratio, local_max);
@@ -300,36 +312,20 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
   max_ratio = std::max(max_ratio, local_max);
 }
 
-void gather_one(World& w, std::size_t i) {
+GatherView gather_view(World& w) {
   const PairContacts& c = w.pairs;
-  double fx = 0, fy = 0, tq = 0;
-  int count = 0;
-  // Pair order as the list's (the pairs where i is second have the lower indices), so the sums
-  // are the same whichever way the pairs are stored.
-  for (int k = w.second_pair_offset[i]; k < w.second_pair_offset[i + 1]; ++k) {
-    const std::size_t p = w.second_pairs[static_cast<std::size_t>(k)];
-    fx += c.fx[p];
-    fy += c.fy[p];
-    tq += c.torque_second[p];
-    count += c.points[p] != 0;
-  }
-  for (int p = w.first_pair_offset[i]; p < w.first_pair_offset[i + 1]; ++p) {
-    const std::size_t q = static_cast<std::size_t>(p);
-    fx -= c.fx[q];
-    fy -= c.fy[q];
-    tq += c.torque_first[q];
-    count += c.points[q] != 0;
-  }
-  w.fx[i] = fx + w.wall_fx[i] + w.mass[i] * w.options.gravity.x + w.external_fx[i];
-  w.fy[i] = fy + w.wall_fy[i] + w.mass[i] * w.options.gravity.y + w.external_fy[i];
-  w.torque[i] = tq + w.wall_torque[i] + w.external_torque[i];
-  w.contact_count[i] = count;
+  return {w.second_pair_offset.data(), w.first_pair_offset.data(), w.second_pairs.data(),
+          c.fx.data(), c.fy.data(), c.torque_first.data(), c.torque_second.data(), c.points.data(),
+          w.wall_fx.data(), w.wall_fy.data(), w.wall_torque.data(), w.external_fx.data(),
+          w.external_fy.data(), w.external_torque.data(), w.mass.data(), w.options.gravity,
+          w.fx.data(), w.fy.data(), w.torque.data(), w.contact_count.data()};
 }
 
 void gather_kernel(World& w) {
   const long long n = static_cast<long long>(w.size());
+  const GatherView g = gather_view(w);
 #pragma omp for schedule(static)
-  for (long long ii = 0; ii < n; ++ii) gather_one(w, static_cast<std::size_t>(ii));
+  for (long long ii = 0; ii < n; ++ii) gather_one(g, static_cast<std::size_t>(ii));
 }
 
 }  // namespace biax::dem::detail

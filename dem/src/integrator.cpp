@@ -47,40 +47,48 @@ void integrate_kernel(World& w, long long chunk_begin, long long chunk_end, Inte
   // particle is independent, so the state is the same whatever thread did the work.
   // The kinetic energy is summed per chunk into a fixed slot and the slots added in order after
   // the loop, so it too is bit-identical for any thread count (StepSummary::kinetic_energy).
+  // Raw pointers taken once (detail::GatherView says why): same arithmetic, in registers.
+  const detail::GatherView g = detail::gather_view(w);
+  const std::uint8_t* frozen_flags = w.frozen.data();
+  const double *mass = w.mass.data(), *inertia = w.inertia.data(), *radius = w.radius.data();
+  const double *fx = w.fx.data(), *fy = w.fy.data(), *torque = w.torque.data();
+  const double *ref_x = w.neighbours.reference_x.data(), *ref_y = w.neighbours.reference_y.data();
+  double *x = w.x.data(), *y = w.y.data(), *angle = w.angle.data(), *rotation = w.rotation.data();
+  double *vel_x = w.vx.data(), *vel_y = w.vy.data(), *omega = w.omega.data();
   for (long long c = chunk_begin; c < chunk_end; ++c) {
     double chunk_kinetic = 0;
     for (long long ii = c * kIntegrateChunk; ii < std::min(n, (c + 1) * kIntegrateChunk); ++ii) {
       const std::size_t i = static_cast<std::size_t>(ii);
-      detail::gather_one(w, i);
-      const std::uint8_t frozen = w.frozen[i];
-      double vx = w.vx[i], vy = w.vy[i], om = w.omega[i];
+      detail::gather_one(g, i);
+      const std::uint8_t frozen = frozen_flags[i];
+      double vx = vel_x[i], vy = vel_y[i], om = omega[i];
       if (frozen & kFrozenTranslation) {
         vx = vy = 0;
       } else {
-        const double inv_m = 1.0 / w.mass[i];
-        vx += damped(w.fx[i], vx, alpha) * inv_m * dt;
-        vy += damped(w.fy[i], vy, alpha) * inv_m * dt;
-        w.x[i] += vx * dt;
-        w.y[i] += vy * dt;
+        const double inv_m = 1.0 / mass[i];
+        vx += damped(fx[i], vx, alpha) * inv_m * dt;
+        vy += damped(fy[i], vy, alpha) * inv_m * dt;
+        x[i] += vx * dt;
+        y[i] += vy * dt;
       }
       if (frozen & kFrozenRotation) {
         om = 0;
       } else {
-        om += damped(w.torque[i], om, alpha) / w.inertia[i] * dt;
-        w.angle[i] += om * dt;
-        w.rotation[i] += om * dt;
+        om += damped(torque[i], om, alpha) / inertia[i] * dt;
+        angle[i] += om * dt;
+        rotation[i] += om * dt;
       }
-      w.vx[i] = vx;
-      w.vy[i] = vy;
-      w.omega[i] = om;
+      vel_x[i] = vx;
+      vel_y[i] = vy;
+      omega[i] = om;
       const double v2 = vx * vx + vy * vy;
-      chunk_kinetic += 0.5 * (w.mass[i] * v2 + w.inertia[i] * om * om);
-      const double ratio2 = v2 * dt * dt / (w.radius[i] * w.radius[i]);  // (|v| dt / r)^2
+      chunk_kinetic += 0.5 * (mass[i] * v2 + inertia[i] * om * om);
+      const double ratio2 = v2 * dt * dt / (radius[i] * radius[i]);  // (|v| dt / r)^2
       if (!(ratio2 <= local.max_disp_ratio)) {  // also catches NaN
         local.max_disp_ratio = std::isnan(ratio2) ? INFINITY : ratio2;
         local.worst = ii;
       }
-      const double ddx = w.x[i] - w.neighbours.reference_x[i], ddy = w.y[i] - w.neighbours.reference_y[i];
+      const double ddx = x[i] - ref_x[i], ddy = y[i] - ref_y[i];
       local.max_drift2 = std::max(local.max_drift2, ddx * ddx + ddy * ddy);
     }
     if (!w.all_disks) {
@@ -88,7 +96,7 @@ void integrate_kernel(World& w, long long chunk_begin, long long chunk_end, Inte
       // the same bits). Disks get one too, unused.
       const long long first = c * kIntegrateChunk, count = std::min(n, (c + 1) * kIntegrateChunk) - first;
       double sines[kIntegrateChunk], cosines[kIntegrateChunk];
-      sin_cos_many(w.angle.data() + first, sines, cosines, static_cast<int>(count));
+      sin_cos_many(angle + first, sines, cosines, static_cast<int>(count));
       for (long long k = 0; k < count; ++k) w.orientation[static_cast<std::size_t>(first + k)] = {cosines[k], sines[k]};
     }
     chunk_kinetic_energy[static_cast<std::size_t>(c)] = chunk_kinetic;

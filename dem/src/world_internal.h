@@ -33,8 +33,48 @@ void wall_contacts(World& world, bool commit, double& max_overlap_ratio);
 // Net force per particle: gathered pair forces + wall forces + gravity + external, contact counts.
 void gather_kernel(World& world);
 int thread_count(const World& world);
-// One particle's share of gather_kernel / orientations_kernel.
-void gather_one(World& world, std::size_t i);
+// One particle's share of orientations_kernel.
 void orientation_one(World& world, std::size_t i);
+
+// What gather_one reads and writes, as raw pointers taken once per pass: through the World the
+// compiler must reload every vector's data pointer after each store (a double store may alias
+// them), which made the integration pass cost as much as the pair kernel for disks.
+struct GatherView {
+  const int *second_offset, *first_offset;
+  const std::uint32_t* second_pairs;
+  const double *pair_fx, *pair_fy, *torque_first, *torque_second;
+  const std::uint8_t* points;
+  const double *wall_fx, *wall_fy, *wall_torque, *external_fx, *external_fy, *external_torque, *mass;
+  Vec2 gravity;
+  double *fx, *fy, *torque;
+  int* contact_count;
+};
+GatherView gather_view(World& world);
+
+// One particle's share of gather_kernel: the net force, torque and contact count of particle i.
+inline void gather_one(const GatherView& g, std::size_t i) {
+  double fx = 0, fy = 0, tq = 0;
+  int count = 0;
+  // Pair order as the list's (the pairs where i is second have the lower indices), so the sums
+  // are the same whichever way the pairs are stored.
+  for (int k = g.second_offset[i]; k < g.second_offset[i + 1]; ++k) {
+    const std::size_t p = g.second_pairs[static_cast<std::size_t>(k)];
+    fx += g.pair_fx[p];
+    fy += g.pair_fy[p];
+    tq += g.torque_second[p];
+    count += g.points[p] != 0;
+  }
+  for (int p = g.first_offset[i]; p < g.first_offset[i + 1]; ++p) {
+    const std::size_t q = static_cast<std::size_t>(p);
+    fx -= g.pair_fx[q];
+    fy -= g.pair_fy[q];
+    tq += g.torque_first[q];
+    count += g.points[q] != 0;
+  }
+  g.fx[i] = fx + g.wall_fx[i] + g.mass[i] * g.gravity.x + g.external_fx[i];
+  g.fy[i] = fy + g.wall_fy[i] + g.mass[i] * g.gravity.y + g.external_fy[i];
+  g.torque[i] = tq + g.wall_torque[i] + g.external_torque[i];
+  g.contact_count[i] = count;
+}
 
 }  // namespace biax::dem::detail
