@@ -23,4 +23,10 @@ struct RegisteredCommand {
 };
 std::vector<RegisteredCommand>& registered_commands();
 
+// Process-wide malloc policy for the image commands (track, detect): freed memory stays in the
+// process for the next frame instead of going back to the kernel. Measured: a tracking run of
+// sample_frames 10-16 % faster. Not for every command: the same policy made `biax demo` (mostly
+// DEM runs and their outputs) 8-10 % slower, for reasons not pinned down.
+void keep_freed_memory();
+
 }  // namespace biax::cli

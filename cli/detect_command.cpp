@@ -126,7 +126,10 @@ biax::cli::CommandRegistration reg(15, [](CLI::App& app) {
   sub->add_option("--set", a->sets, "Override a key, e.g. --set detect.hough_method=gradient_alt (repeatable)");
   sub->add_option("--estimate-frames", a->estimate_frames, "Frames used to estimate the sticker radii when not given")->capture_default_str();
   sub->add_flag("--print-config", a->print_config, "Print every key with its default and unit, then exit");
-  sub->callback([a, schema] { run(*a, *schema); });
+  sub->callback([a, schema] {
+    biax::cli::keep_freed_memory();
+    run(*a, *schema);
+  });
 });
 
 }  // namespace

@@ -23,17 +23,19 @@ CommandRegistration::CommandRegistration(int order, CommandSetup setup) {
   registered_commands().push_back({order, std::move(setup)});
 }
 
-}  // namespace biax::cli
-
-int main(int argc, char** argv) {
-  // Freed memory stays in the process for the next frame or step instead of going back to the
-  // kernel: each 2048 x 2048 frame (12 MB decoded, plus its work images) was otherwise mapped,
-  // page-faulted in and unmapped again, and on a virtual machine the faults and the TLB
-  // shootdowns of the other core cost more than a sixth of a tracking run (perf). One arena:
-  // the threads' few large buffers are then reused whichever thread frees them.
+void keep_freed_memory() {
+  // Each 2048 x 2048 frame (12 MB decoded, plus its work images) was otherwise mapped,
+  // page-faulted in and unmapped again, frame after frame; on a virtual machine the faults and the
+  // TLB shootdowns of the other core cost more than a sixth of a tracking run (perf). One arena:
+  // the workers' few large buffers are reused whichever thread frees them.
   mallopt(M_MMAP_THRESHOLD, 32 << 20);  // the largest glibc accepts; larger blocks are mmapped
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   mallopt(M_ARENA_MAX, 1);
+}
+
+}  // namespace biax::cli
+
+int main(int argc, char** argv) {
   biax::set_command_line(argc, argv);
   CLI::App app{
       "biax — biaxial shear tests on rod assemblies: track rod ends in photo sequences, run a 2D "

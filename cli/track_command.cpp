@@ -92,7 +92,10 @@ biax::cli::CommandRegistration reg(20, [](CLI::App& app) {
   sub->add_option("--memory", a->memory, "Frames a sticker may be missing and keep its id [frames] (default 2)");
   sub->add_flag("--print-config", a->print_config, "Print every key with its default and unit, then exit");
   sub->add_flag("--decode-only", a->decode_only, "Only decode the frames (the throughput floor) and report the time");
-  sub->callback([a, schema] { run(*a, *schema); });
+  sub->callback([a, schema] {
+    biax::cli::keep_freed_memory();
+    run(*a, *schema);
+  });
 });
 
 }  // namespace
