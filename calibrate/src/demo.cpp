@@ -216,6 +216,13 @@ DemoSummary run_demo(const DemoOptions& o) {
     schema.apply_override("residual.weight_r_m=0");
   } else {
     schema.apply_override("calibration.grid_end=0.10");
+    // Validation tolerances at the packing-noise floor of 700 rods, where the defaults (set for
+    // the SPEC size) fail a correct model: 9 reduced demos (experiment seeds 11-51, same and other
+    // packing; G within 3 % of the truth in 7) differed from their experiment by up to
+    // 12.8 % in CS q/p, 0.0116 in final eps_v, 0.141 in q/p curve RMS (the largest x 1.25 here).
+    schema.apply_override("validation.tolerance_cs_q_over_p=0.16");
+    schema.apply_override("validation.tolerance_final_eps_v=0.015");
+    schema.apply_override("validation.tolerance_rms_q_over_p=0.18");
   }
   schema.validate("demo");
   finish_calibration_setup(request.setup, "demo");

@@ -49,6 +49,7 @@ TEST(Validation, CurveRmsComparesTheTrendNotTheStickSlip) {
     b.q_over_p[i] += (i % 2 ? -0.07 : 0.07);
   }
   ValidationOptions o;
+  o.tolerance_rms_q_over_p = 0.05;  // the scale of this test's noise and offset, not the default
   o.curve_smoothing = 0;
   EXPECT_FALSE(compare_curves(a, b, o).metrics[3].pass);
   o.curve_smoothing = 0.01;
