@@ -393,6 +393,10 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
       throw Error(protocol.string() + ": the configuration differs from the interrupted run's (see " +
                   (out / "config.toml").string() + "); resume with the same configuration");
     st = state_from_json(j);
+    // Checked before anything is written: resuming a finished run would append to its history.
+    if (st.phase == "done")
+      throw Error(out.string() + ": expected an interrupted run to resume, this one is complete (see " +
+                  (out / "summary.json").string() + ")");
     world = dem::load_checkpoint(checkpoint_dir / j.at("world_file").get<std::string>());
     resumed = true;
     spdlog::info("resuming {} at step {} (phase {})", out.string(), world.step, st.phase);

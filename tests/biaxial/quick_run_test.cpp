@@ -12,6 +12,7 @@
 #include "biax/biaxial/protocol.h"
 #include "biax/common/atomic_file.h"
 #include "biax/common/config.h"
+#include "biax/common/error.h"
 
 namespace biax::biaxial {
 namespace {
@@ -125,6 +126,17 @@ TEST(QuickRunResume, InterruptedAndResumedRunEqualsUninterrupted) {
   // so compare the text).
   EXPECT_EQ(read_file(whole.options.out_dir / "history.csv"), read_file(parts.options.out_dir / "history.csv"));
   EXPECT_EQ(read_file(whole.options.out_dir / "frames/states.csv"), read_file(parts.options.out_dir / "frames/states.csv"));
+
+  // Resuming the finished run again is an error that names the folder and leaves it as it was
+  // (it used to append a copy of the last row to history.csv before failing).
+  const std::string history = read_file(parts.options.out_dir / "history.csv");
+  try {
+    (void)run_biaxial(parts.config, parts.options);
+    ADD_FAILURE() << "resumed a finished run";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("complete"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(history, read_file(parts.options.out_dir / "history.csv"));
 }
 
 }  // namespace
