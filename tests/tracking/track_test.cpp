@@ -316,6 +316,43 @@ TEST(TrackHarder, JpegDriftAndRodsCrossingTheEdge) {
   fs::remove_all(dir);
 }
 
+TEST(TrackGeometry, ASampleOffTheCentreOfTheViewKeepsBothSizes) {
+  // The 55 mm box in the bottom-left quarter of a 1024 px view and a 400 px estimation crop: the
+  // central crop sees only a corner of the sample (a handful of stickers, maybe of one size).
+  // The radii must then come from the whole frames; with one size estimated, the other size's
+  // stickers were rejected as too large, silently (a `biax render --states` view of a small box).
+  const fs::path dir = fs::temp_directory_path() / ("biax_track_offcentre_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  ScenarioOptions s;
+  s.box_width_m = s.box_height_m = 0.055;
+  s.frames = 2;
+  s.seed = 8;
+  CameraModel cam;
+  cam.width_px = cam.height_px = 1024;
+  cam.px_per_m = 512 / 0.055;
+  cam.left_m = 0;
+  cam.top_m = 0.11;  // the box's top edge at the middle of the view
+  RenderOptions r;
+  r.seed = 8;
+  render_sequence(make_scenario(s), cam, r, dir);
+  FrameSource source(dir.string());
+  TrackOptions options;
+  options.write_overlays = false;
+  options.estimate_crop_px = 400;
+  const TrackResult result = track_frames(source, options);
+  const auto truth = read_trajectories_csv(dir / "groundtruth.csv");
+  std::size_t truth_big = 0, found_big = 0;
+  for (const auto& t : truth) truth_big += t.feature.size == 1;
+  for (const auto& f : result.features) found_big += f.size == 1;
+  ASSERT_GT(truth_big, 10u);
+  EXPECT_GT(result.summary.geometry.big_radius_px, 1.3 * result.summary.geometry.small_radius_px);
+  EXPECT_EQ(found_big, truth_big);
+  EXPECT_EQ(result.features.size(), truth.size());
+  EXPECT_TRUE(result.summary.warnings.empty());
+  fs::remove_all(dir);
+}
+
 // ---------- CLI on bad input ----------
 
 struct RunResult {

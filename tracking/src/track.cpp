@@ -57,19 +57,36 @@ StickerGeometry choose_geometry(FrameSource& frames, const TrackOptions& o, std:
       }
     }
     // The central crop: a 1024 px square of a packing holds hundreds of stickers of each size,
-    // enough for the two radii, at a quarter of the cost of a 2048 px frame.
-    if (o.estimate_crop_px > 0)
-      for (cv::Mat& m : first) {
+    // enough for the two radii, at a quarter of the cost of a 2048 px frame. A sample that does
+    // not fill the view may leave the crop with a few stickers of one size (or none): then the
+    // whole frames decide, or the other size would be dropped as too large or too small.
+    std::vector<cv::Mat> cropped = first;
+    const bool crop = o.estimate_crop_px > 0 && (first[0].cols > o.estimate_crop_px || first[0].rows > o.estimate_crop_px);
+    if (crop)
+      for (cv::Mat& m : cropped) {
         const int w = std::min(m.cols, o.estimate_crop_px), h = std::min(m.rows, o.estimate_crop_px);
         m = m(cv::Rect((m.cols - w) / 2, (m.rows - h) / 2, w, h));
       }
     const auto t_est = Clock::now();
-    try {
-      g = estimate_sticker_geometry(first, o.detect);
-      spdlog::debug("geometry estimate: {:.3f} s on {} x {} px", since(t_est), first[0].cols, first[0].rows);
-    } catch (const Error& e) {
-      throw Error(frames.spec() + ": " + e.what());
+    auto estimate = [&](const std::vector<cv::Mat>& images) {
+      try {
+        const StickerGeometry e = estimate_sticker_geometry(images, o.detect);
+        spdlog::debug("geometry estimate: {:.3f} s on {} x {} px", since(t_est), images[0].cols, images[0].rows);
+        return e;
+      } catch (const Error& e) {
+        throw Error(frames.spec() + ": " + e.what());
+      }
+    };
+    bool whole = !crop;
+    if (crop) {
+      try {
+        g = estimate(cropped);
+      } catch (const Error&) {
+        whole = true;  // no sticker in the crop
+      }
+      if (!whole && g.small_radius_px == g.big_radius_px) whole = true;
     }
+    if (whole) g = estimate(first);
     if (o.px_per_mm > 0) g.px_per_mm = o.px_per_mm;
     *source = "estimated from " + std::to_string(first.size()) + " frames";
   }
@@ -267,6 +284,14 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
   }
   const StickerGeometry geometry = geometry_future.get();
   summary.geometry = geometry;
+  if (summary.geometry_source.rfind("estimated", 0) == 0 && geometry.small_radius_px == geometry.big_radius_px) {
+    // Stickers of another size are rejected as too large or too small: say so, never silently.
+    const std::string w = "one sticker size estimated (radius " + std::to_string(geometry.small_radius_px) +
+                          " px): stickers of another size are not detected; if the rods have two sizes, give "
+                          "detect.small_radius_px and detect.big_radius_px (or geometry.*_sticker_diameter_mm)";
+    spdlog::warn("{}", w);
+    summary.warnings.push_back(w);
+  }
   LinkOptions link = options.link;
   if (link.search_range_px == 0) link.search_range_px = options.link_search_range_factor * geometry.small_radius_px;
   summary.search_range_px = link.search_range_px;
