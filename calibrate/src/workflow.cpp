@@ -212,7 +212,10 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   report.figure(write_figure(figures, "run_costs", costs).svg, "cost against the parameter, every run of the design");
 
   // Experiment against the run nearest the estimate, per experiment.
+  // The run's own packing: the runs nearest the estimate are often packing replicates, whose
+  // folders are not the calibration packing's (the section was empty then).
   std::vector<double> nearest = summary.runs.front().parameters;
+  int nearest_replicate = summary.runs.front().replicate;
   double best_distance = 1e300;
   for (const auto& run : summary.runs) {
     if (run.status != "ok") continue;
@@ -221,14 +224,17 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
     if (d < best_distance) {
       best_distance = d;
       nearest = run.parameters;
+      nearest_replicate = run.replicate;
     }
   }
   report.heading("Experiment against the calibrated model");
   for (std::size_t e = 0; e < model.experiments.size(); ++e) {
-    const fs::path folder = run_folder(model, nearest, e);
+    const fs::path folder = run_folder(model, nearest, e, nearest_replicate);
     if (!fs::exists(folder / "history.csv")) continue;
     curve_figures(report, figures, "fit_" + model.experiments[e].meta.name, model.experiments[e].meta.name,
-                  model.experiments[e].curves, load_run_curves(folder), "model at " + fmt(nearest.front()));
+                  model.experiments[e].curves, load_run_curves(folder),
+                  "model at " + fmt(nearest.front()) +
+                      (nearest_replicate > 0 ? " (packing " + std::to_string(nearest_replicate) + ")" : std::string()));
   }
   for (const auto& [title, html] : r.extra_sections) {
     report.heading(title);

@@ -70,6 +70,9 @@ TEST(DemCalibration, RecoversHiddenShearModulusOnTheSamePacking) {
   EXPECT_LT(std::abs(G - kHiddenG), 3 * sigma);
   EXPECT_TRUE(fs::exists(request.out_dir / "report.html"));
   EXPECT_TRUE(fs::exists(request.out_dir / "calibration.json"));
+  // The report's experiment-against-model figures, from the run nearest the estimate, whichever
+  // packing it ran on (they were missing when that run was a packing replicate).
+  EXPECT_TRUE(fs::exists(request.out_dir / "figures" / "fit_quick_disks_q_over_p.svg"));
 
   // Run again: every run comes from the store, nothing is recomputed.
   const CalibrationSummary again = run_calibrate(request);
