@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "biax/common/atomic_file.h"
+#include "biax/common/error.h"
 
 namespace biax::tracking {
 namespace {
@@ -81,6 +82,13 @@ TEST(Evaluate, FeatureTableWithoutIds) {
   EXPECT_TRUE(std::isnan(r.orientation_rms_deg));
   EXPECT_TRUE(std::isnan(r.rm_last_deg));
   EXPECT_NE(r.brief_report().find("recall"), std::string::npos);
+  // The other way round (a feature table given as the truth) is an error naming the file and column.
+  try {
+    (void)evaluate_tracking(truth, features);
+    ADD_FAILURE() << "accepted a truth table without ids";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("f.csv: column 'particle'"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Evaluate, CliReportsAndRejectsBadInput) {

@@ -79,6 +79,11 @@ void EvaluateOptions::validate() const {
 
 EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& truth_table, const EvaluateOptions& options) {
   options.validate();
+  // The truth is a render's groundtruth.csv: ids and cumulative rotations. A feature table in its
+  // place would give identity switches -1 and NaN rotations with exit 0.
+  for (const char* column : {"particle", "theta"})
+    if (!truth_table.has_column(column))
+      throw Error(truth_table.source + ": column '" + column + "': expected a groundtruth.csv of biax render (frame, particle, x, y, r, size, angle, theta)");
   const std::vector<Row> tracked = load(tracked_table), truth = load(truth_table);
   EvaluateReport rep;
   // Truth stickers within kTruthBorderBandPx of the image border (either side) are optional:
