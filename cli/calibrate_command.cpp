@@ -74,7 +74,8 @@ biax::cli::CommandRegistration calibrate_registration(50, [](CLI::App& app) {
       "Fit the DEM's shear modulus G (or other model keys) to experiments: a sequential design of DEM runs, a "
       "quadratic surrogate of the q/p, eps_v and r_m residuals, Ceres on the surrogate. Writes calibration.json "
       "(G, G_sigma, runs), report.html and every run under runs/ (reused when run again).");
-  sub->add_option("experiments", args->experiments, "Experiment folders (meta.toml, loads.csv, rotation.csv)")->required();
+  // Not ->required(): --print-config needs none (the callback says so in one line otherwise).
+  sub->add_option("experiments", args->experiments, "Experiment folders (meta.toml, loads.csv, rotation.csv)");
   sub->add_option("--config", args->config_path, "TOML configuration (keys: biax calibrate --print-config)");
   sub->add_option("--set", args->overrides, "Override a key, e.g. --set calibration.max_runs=8 (repeatable)")
       ->type_name("KEY=VALUE");

@@ -80,7 +80,6 @@ std::string configuration_section(const std::string& toml) { return toml; }
 
 CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   if (r.experiments.empty()) throw Error("calibrate: expected at least one experiment folder");
-  ensure_directory(r.out_dir);
   DemModel model;
   model.parameter_keys = split_keys(r.setup.parameter_keys);
   model.grid = strain_grid(r.setup);
@@ -100,6 +99,7 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
     model.experiments.push_back(load_experiment(folder));
     experiments.push_back(resample(model.experiments.back().curves, model.grid, (folder / "loads.csv").string()));
   }
+  ensure_directory(r.out_dir);  // after the inputs are read: a bad experiment leaves no folder behind
   write_file_atomic(r.out_dir / "calibration.toml", "# biax calibrate: the configuration of this calibration\n" + r.setup_toml);
 
   // The store key covers the model configuration and grid, so a changed setup never reuses runs.
@@ -260,7 +260,6 @@ ValidateOutcome run_validate(const ValidateRequest& r) {
   schema.load_file(cal_toml);
   for (const auto& o : r.overrides) schema.apply_override(o);
   finish_calibration_setup(setup, cal_toml.string());
-  ensure_directory(r.out_dir);
 
   DemModel model;
   model.parameter_keys = cal.at("parameter_keys").get<std::vector<std::string>>();
@@ -276,6 +275,9 @@ ValidateOutcome run_validate(const ValidateRequest& r) {
   const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   model.threads_per_run = cores;
   for (const auto& folder : r.experiments) model.experiments.push_back(load_experiment(folder));
+  ensure_directory(r.out_dir);  // after the inputs are read: a bad experiment leaves no folder behind
+  // The configuration in force (the calibration's, with this command's overrides), beside the result.
+  write_file_atomic(r.out_dir / "validation.toml", "# biax validate: the configuration of this validation\n" + schema.to_toml());
   model.grid = make_grid(setup.validation.cs_window_start, setup.validation.cs_window_end, 2);  // unused by metrics
 
   HtmlReport report("biax validation with the calibrated model, untouched");
@@ -311,9 +313,10 @@ ValidateOutcome run_validate(const ValidateRequest& r) {
                       m.relative ? fmt(100 * m.difference, "%.2f") + " %" : fmt(m.difference),
                       m.relative ? fmt(100 * m.tolerance, "%.1f") + " %" : fmt(m.tolerance), m.pass ? "pass" : "FAIL"});
       status.push_back(m.pass ? "pass" : "fail");
-      metrics.push_back({{"name", m.name}, {"unit", m.unit}, {"experiment", m.experiment}, {"simulation", m.simulation},
-                         {"difference", m.difference}, {"relative", m.relative}, {"tolerance", m.tolerance},
-                         {"pass", m.pass}});
+      nlohmann::json metric = {{"name", m.name}, {"unit", m.unit}, {"difference", m.difference},
+                               {"relative", m.relative}, {"tolerance", m.tolerance}, {"pass", m.pass}};
+      if (!is_rms) metric["experiment"] = m.experiment, metric["simulation"] = m.simulation;  // a curve has no one value
+      metrics.push_back(metric);
     }
     report.table({"metric", "experiment", "simulation", "difference", "tolerance", "result"}, rows, status);
     curve_figures(report, figures, "validation_" + exp.meta.name, exp.meta.name, exp.curves, simulated, "calibrated model");
@@ -321,6 +324,8 @@ ValidateOutcome run_validate(const ValidateRequest& r) {
                                        {"pass", result.pass}, {"metrics", metrics}});
   }
   out_json["pass"] = outcome.pass;
+  out_json["configuration"] = schema.to_json();
+  out_json["seed"] = setup.model.seed;
   out_json["run"] = run_metadata();
   report.heading("Configuration");
   report.preformatted(schema.to_toml());
