@@ -43,6 +43,10 @@ int main(int argc, char** argv) {
       "command's options."};
   app.set_version_flag("--version", biax::biax_version());
   app.require_subcommand(1);
+  // Command-line errors in one line, like every other error of biax (CLI11 adds a second one).
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("biax: ") + e.what() + " (see biax COMMAND --help)\n";
+  });
   bool verbose = false, quiet = false;
   int threads = 0;
   app.add_flag("-v,--verbose", verbose, "Log debug detail");

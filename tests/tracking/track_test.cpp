@@ -386,6 +386,9 @@ TEST_F(TrackEndToEnd, CliBadInput) {
   const fs::path out = work / "out";
 
   expect_clean_failure(run_biax("track " + (work / "empty").string() + " --out " + out.string(), work), "has none", out);
+  // Command-line errors too are one line (CLI11's own message had a second).
+  expect_clean_failure(run_biax("track " + (dir_ / "frames").string() + " --out " + out.string() + " --no-such-option", work),
+                       "--no-such-option", out);
 
   // A truncated frame among good ones: the error names it.
   fs::create_directories(work / "trunc");
