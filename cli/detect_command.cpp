@@ -62,7 +62,12 @@ std::vector<fs::path> list_frames(const std::vector<std::string>& inputs) {
     const long long na = trailing_number(a), nb = trailing_number(b);
     return na != nb ? na < nb : a < b;
   });
-  if (files.empty()) throw biax::Error("frames: expected at least one png, jpg, tif or bmp image");
+  if (files.empty()) {
+    std::string named;
+    for (const auto& in : inputs) named += (named.empty() ? "" : ", ") + in;
+    throw biax::Error((named.empty() ? std::string("frames") : named) +
+                      ": expected at least one png, jpg, tif or bmp image, found none");
+  }
   return files;
 }
 

@@ -47,8 +47,12 @@ void run(const SimulateArgs& a) {
     return;
   }
   for (const auto& w : summary.warnings) spdlog::warn("{}", w);
-  std::printf("%s\nresults in %s (history.csv, summary.json, snapshots/, figures/)\n", summary.brief_report().c_str(),
-              out.c_str());
+  std::string written = "history.csv, summary.json, config.toml";
+  if (!config.snapshot_strains.empty()) written += ", snapshots/";
+  if (config.frame_interval > 0) written += ", frames/";
+  if (config.figures) written += ", figures/";
+  written += ", checkpoint/";
+  std::printf("%s\nresults in %s (%s)\n", summary.brief_report().c_str(), out.c_str(), written.c_str());
 }
 
 biax::cli::CommandRegistration registration(40, [](CLI::App& app) {

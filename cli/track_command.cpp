@@ -68,8 +68,11 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
   bar.finish();
   spdlog::info("{}", result.summary.link.brief_report());
   biax::tracking::write_track_outputs(a.out, result, a.options, schema.to_toml());
-  std::printf("%s\nwrote %s/{trajectories.csv, rotation.csv, features.csv, overlays/, summary.json}\n",
-              result.summary.brief_report().c_str(), a.out.c_str());
+  std::string written = "trajectories.csv, rotation.csv";
+  if (a.options.write_features) written += ", features.csv";
+  if (a.options.write_overlays) written += ", overlays/";
+  written += ", track_config.toml, summary.json";
+  std::printf("%s\nwrote %s/{%s}\n", result.summary.brief_report().c_str(), a.out.c_str(), written.c_str());
 }
 
 biax::cli::CommandRegistration reg(20, [](CLI::App& app) {
