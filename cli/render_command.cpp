@@ -154,8 +154,8 @@ biax::cli::CommandRegistration reg(10, [](CLI::App& app) {
   bind(*schema, *args);
   auto* sub = app.add_subcommand("render",
                                  "Synthetic camera: render a particle state file or the built-in kinematic scenario "
-                                 "(dense bidisperse packing under pure shear) into frames with groundtruth.csv, "
-                                 "loads.csv and meta.json");
+                                 "(dense bidisperse packing under pure shear) into frames with groundtruth.csv and "
+                                 "meta.json (and, for the scenario, a synthetic loads.csv)");
   sub->add_option("--out", args->out, "Output directory (frames, groundtruth.csv, meta.json)");
   sub->add_option("--states", args->states, "Particle state file (CSV, SI units, y up; see common/particle_state.h) "
                                             "instead of the built-in scenario");
