@@ -1,5 +1,6 @@
 // biax render: the synthetic camera. Renders a state file or the built-in kinematic scenario
 // into frames with ground truth (see tracking/render.h, tracking/scenario.h).
+#include <cmath>
 #include <memory>
 
 #include <nlohmann/json.hpp>
@@ -36,7 +37,7 @@ void bind(biax::ConfigSchema& s, RenderArgs& a) {
   s.add("seed", &a.seed, "-", "Seed of every random choice (packing, rotations, dot offsets, flicker, noise)");
   s.add("camera.width_px", &a.width_px, "px", "Frame width").range(8, 32768);
   s.add("camera.height_px", &a.height_px, "px", "Frame height").range(8, 32768);
-  s.add("camera.fov_width_mm", &a.fov_width_mm, "mm", "Field of view across the frame width (0 = the box width; smaller: rods cross the image edge)").non_negative();
+  s.add("camera.fov_width_mm", &a.fov_width_mm, "mm", "Field of view across the frame width (0 = the whole box: the scenario's, or the extent of a state file's particles; smaller: rods cross the image edge)").non_negative();
   s.add("camera.center_x_mm", &a.center_x_mm, "mm", "Physical point at the image centre, x (< 0 = box centre)");
   s.add("camera.center_y_mm", &a.center_y_mm, "mm", "Physical point at the image centre, y up (< 0 = box centre)");
   s.add("render.sticker_fraction", &r.sticker_fraction, "-", "Sticker diameter / inscribed face diameter").range(0, 1, false, false);
@@ -85,10 +86,20 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   std::vector<biax::ParticleState> states;
   nlohmann::json meta;
   double box_w = a.scenario_options.box_width_m, box_h = a.scenario_options.box_height_m;
+  double box_x0 = 0, box_y0 = 0;  // the view's default: this box, whole
   if (!a.states.empty()) {
     states = biax::read_particle_states(a.states);
     if (states.empty()) throw biax::Error(a.states + ": expected at least one particle state row");
     meta["source"] = {{"state_file", a.states}};
+    // The default view is the particles' extent over all frames (a state file does not carry its
+    // box; the scenario's 350 mm would show a small sample in a corner of the frame).
+    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    for (const auto& p : states) {
+      const double reach = p.corners >= 3 ? p.inscribed_radius / std::cos(M_PI / p.corners) : p.inscribed_radius;
+      x0 = std::min(x0, p.x - reach), x1 = std::max(x1, p.x + reach);
+      y0 = std::min(y0, p.y - reach), y1 = std::max(y1, p.y + reach);
+    }
+    box_x0 = x0, box_y0 = y0, box_w = x1 - x0, box_h = y1 - y0;
   } else {
     if (a.scenario == "hexagon") a.scenario_options.corners = 6;
     else if (a.scenario != "disk") throw biax::Error("--scenario: expected disk or hexagon, got '" + a.scenario + "'");
@@ -105,10 +116,12 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   }
   biax::tracking::CameraModel cam;
   cam.width_px = a.width_px, cam.height_px = a.height_px;
-  const double fov = a.fov_width_mm > 0 ? a.fov_width_mm * 1e-3 : box_w;
+  // By default the whole box fits the frame, whichever side is the longer.
+  const double fov = a.fov_width_mm > 0 ? a.fov_width_mm * 1e-3
+                                        : std::max(box_w, box_h * static_cast<double>(cam.width_px) / cam.height_px);
   cam.px_per_m = cam.width_px / fov;
-  const double cx = a.center_x_mm >= 0 ? a.center_x_mm * 1e-3 : 0.5 * box_w;
-  const double cy = a.center_y_mm >= 0 ? a.center_y_mm * 1e-3 : 0.5 * box_h;
+  const double cx = a.center_x_mm >= 0 ? a.center_x_mm * 1e-3 : box_x0 + 0.5 * box_w;
+  const double cy = a.center_y_mm >= 0 ? a.center_y_mm * 1e-3 : box_y0 + 0.5 * box_h;
   cam.left_m = cx - 0.5 * cam.width_px / cam.px_per_m;
   cam.top_m = cy + 0.5 * cam.height_px / cam.px_per_m;
   cam.validate();

@@ -145,6 +145,22 @@ TEST(Render, StateFileThroughTheCli) {
     EXPECT_NEAR(t.number(i, cx) - t.number(i - 49, cx), 0.0001 * 2048 / 0.35, 1e-4);
     EXPECT_NEAR(t.number(i, ct), 0.1 * 180 / M_PI, 1e-4);
   }
+  // Without camera settings the view is the particles' extent: the sample fills the frame (it
+  // used to sit in a corner of the scenario's 350 mm box).
+  const std::string fit = std::string(BIAX_BINARY) + " -q render --states " + (dir / "states.csv").string() + " --out " +
+                          (dir / "fit").string() + " --set camera.width_px=512 --set camera.height_px=512";
+  ASSERT_EQ(std::system(fit.c_str()), 0) << fit;
+  const CsvTable f = read_csv(dir / "fit" / "groundtruth.csv");
+  double x_lo = 1e300, x_hi = -1e300, r_max = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    x_lo = std::min(x_lo, f.number(i, f.column("x"))), x_hi = std::max(x_hi, f.number(i, f.column("x")));
+    r_max = std::max(r_max, f.number(i, f.column("r")));
+  }
+  // Sticker centres span the frame but for a rod's reach at each side (sticker 0.8 of the face).
+  EXPECT_GT(x_lo, 0.0);
+  EXPECT_LT(x_hi, 511.0);
+  EXPECT_GT(x_hi - x_lo, 511.0 - 2 * (r_max / 0.8) - 2);
+
   // A broken state file is a one-line error naming it, exit 1, no output.
   write_file_atomic(dir / "bad.csv", "frame,particle,x,y,angle,corners,inscribed_radius,size\n0,1,0.1,0.1,0,0,-1,0\n");
   const std::string bad = std::string(BIAX_BINARY) + " -q render --states " + (dir / "bad.csv").string() + " --out " +
