@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 
 struct DemoArgs {
   std::string out = "demo_out", samples;
-  bool full = false, other_seed = false, skip_samples = false, samples_only = false;
+  bool full = false, other_seed = false, skip_samples = false, samples_only = false, three_pressures = false;
   double true_G = 18e9;
   long long particles = 700;
   long long experiment_seed = 11;
@@ -92,6 +92,7 @@ void run(const DemoArgs& a) {
   options.true_shear_modulus = a.true_G;
   options.reduced_particles = a.particles;
   options.experiment_seed = a.experiment_seed;
+  options.three_pressures = a.three_pressures;
   const auto s = biax::calibrate::run_demo(options);
   std::printf("\nDemo: hidden G = %.4g Pa, calibrated G = %.4g +/- %.2g Pa (error %+.2f %%, %d DEM runs, %s); "
               "validation on hexagons: %s; %s\n",
@@ -109,10 +110,13 @@ biax::cli::CommandRegistration reg(100, [](CLI::App& app) {
       "demo",
       "End-to-end demo on synthetic frames: DEM experiments at a hidden G (circles, hexagons) -> render -> track -> "
       "calibrate G on the circles -> validate on the hexagons; also tracks sample_frames/. Reduced size by default "
-      "(a few minutes); --full for the SPEC box");
+      "(about a minute); --full for the SPEC box");
   sub->add_option("--out", a->out, "Output folder (default demo_out)");
   sub->add_flag("--full", a->full, "Full-size samples (~2700 disks, ~2400 hexagons) instead of reduced ones");
   sub->add_flag("--other-seed", a->other_seed, "Calibrate with a packing seed the experiment did not use");
+  sub->add_flag("--three-pressures", a->three_pressures,
+                "Circular-rod experiments at 19.6, 39.2 and 58.8 kPa (SPEC), one packing each (seeds +0, +10, +20), "
+                "calibrated together (else one at 39.2 kPa)");
   sub->add_option("--true-G", a->true_G, "Hidden shear modulus of the synthetic experiments (Pa)")->check(CLI::PositiveNumber);
   sub->add_option("--particles", a->particles, "Particles of the reduced-size samples")->check(CLI::Range(50, 100000));
   sub->add_option("--experiment-seed", a->experiment_seed,

@@ -40,7 +40,8 @@ std::vector<std::string> model_overrides(const DemoOptions& o) {
 }
 
 // Simulates one synthetic experiment (the "laboratory"), with camera frames every 1 % of eps_s.
-fs::path simulate_experiment(const DemoOptions& o, const std::string& name, const std::string& shape, long long seed) {
+fs::path simulate_experiment(const DemoOptions& o, const std::string& name, const std::string& shape, long long seed,
+                             double sigma3 = 39.2e3) {
   biaxial::BiaxialConfig c;
   ConfigSchema schema;
   biaxial::bind_biaxial_config(schema, c);
@@ -49,6 +50,7 @@ fs::path simulate_experiment(const DemoOptions& o, const std::string& name, cons
   schema.apply_override("sample.corners=6");
   schema.apply_override("sample.seed=" + std::to_string(seed));
   schema.apply_override("material.shear_modulus=" + std::to_string(o.true_shear_modulus));
+  schema.apply_override("loading.sigma3=" + std::to_string(sigma3));
   schema.apply_override("output.frame_interval=0.01");
   schema.apply_override("output.vtk=false");
   c.validate();
@@ -170,16 +172,24 @@ DemoSummary run_demo(const DemoOptions& o) {
   DemoSummary summary;
   summary.true_shear_modulus = o.true_shear_modulus;
 
-  // 1-3: the laboratory: two experiments, photographed and tracked.
-  const fs::path circles_run = simulate_experiment(o, "circles", "disk", o.experiment_seed);
+  // 1-3: the laboratory: the experiments, photographed and tracked. The circles at 39.2 kPa come
+  // first (the report's kinematics section shows them); with three pressures, one refilled
+  // packing per pressure, as in the laboratory.
+  std::vector<std::pair<std::string, double>> circle_tests{{"circles", 39.2e3}};
+  if (o.three_pressures) circle_tests = {{"circles", 39.2e3}, {"circles_19.6kPa", 19.6e3}, {"circles_58.8kPa", 58.8e3}};
+  std::vector<fs::path> circle_runs, circle_experiments, circle_tracks;
+  for (std::size_t k = 0; k < circle_tests.size(); ++k) {
+    const auto& [name, sigma3] = circle_tests[k];
+    circle_runs.push_back(simulate_experiment(o, name, "disk", o.experiment_seed + 10 * static_cast<long long>(k), sigma3));
+    circle_tracks.push_back(track_images(o, render_frames(o, circle_runs.back(), name), name));
+    circle_experiments.push_back(o.out_dir / "experiments" / name);
+    write_experiment_from_simulation(circle_runs.back(), circle_experiments.back(), name, circle_tracks.back() / "rotation.csv");
+  }
+  const fs::path circles_run = circle_runs.front(), circles_tracked = circle_tracks.front();
   const fs::path hexagons_run = simulate_experiment(o, "hexagons", "polygon", o.experiment_seed + 1);
-  const fs::path circles_images = render_frames(o, circles_run, "circles");
   const fs::path hexagons_images = render_frames(o, hexagons_run, "hexagons");
-  const fs::path circles_tracked = track_images(o, circles_images, "circles");
   const fs::path hexagons_tracked = track_images(o, hexagons_images, "hexagons");
-  const fs::path circles = o.out_dir / "experiments" / "circles";
   const fs::path hexagons = o.out_dir / "experiments" / "hexagons";
-  write_experiment_from_simulation(circles_run, circles, "circles", circles_tracked / "rotation.csv");
   write_experiment_from_simulation(hexagons_run, hexagons, "hexagons", hexagons_tracked / "rotation.csv");
 
   // 4: calibration on the circles, told nothing of the hidden G.
@@ -226,7 +236,7 @@ DemoSummary run_demo(const DemoOptions& o) {
   }
   schema.validate("demo");
   finish_calibration_setup(request.setup, "demo");
-  request.experiments = {circles};
+  request.experiments = circle_experiments;
   request.setup_toml = schema.to_toml();
   request.setup_json = schema.to_json();
   request.out_dir = o.out_dir / "calibration";
@@ -262,6 +272,7 @@ DemoSummary run_demo(const DemoOptions& o) {
                       {"calibration_converged", summary.calibration_converged},
                       {"validation_pass", summary.validation_pass},
                       {"full_size", o.full_size},
+                      {"three_pressures", o.three_pressures},
                       {"other_packing_seed", o.other_packing_seed},
                       {"experiment_seed", o.experiment_seed},
                       {"seconds", summary.seconds},

@@ -21,6 +21,9 @@ struct DemoOptions {
   long long reduced_particles = 700;  // particles of the reduced-size samples
   double px_per_mm = 6.0;             // camera resolution (the study's camera: ~5.9 px/mm)
   int max_runs = 12;                  // calibration budget
+  // Circular-rod experiments at the three confining pressures of SPEC (19.6, 39.2, 58.8 kPa), each
+  // its own packing (seeds experiment_seed, +10, +20), calibrated together; else one at 39.2 kPa.
+  bool three_pressures = false;
 };
 
 struct DemoSummary {
