@@ -327,8 +327,8 @@ class Calibrator {
   }
 
   // Student's t quantile at p = 0.841345 (the normal distribution's 1 sigma) for `dof` degrees of
-  // freedom: exact values (tables; dof 1 and 2 in closed form), then 1 + 1/(2 dof) + ..., within
-  // 0.1 % beyond 10.
+  // freedom: tabulated to 1e-4 up to 10 (dof 1 is tan(pi (p - 1/2)) = 1.8373), then
+  // 1 + 1/(2 dof) + 0.3/dof^2, within 0.1 % beyond 10.
   static double student_t_one_sigma(int dof) {
     static constexpr double kTable[] = {1.8373, 1.3213, 1.1969, 1.1416, 1.1105, 1.0906, 1.0767, 1.0665, 1.0587, 1.0526};
     if (dof < 1) return kTable[0];

@@ -184,7 +184,7 @@ void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool
   const double *x = w.x.data(), *y = w.y.data(), *vx = w.vx.data(), *vy = w.vy.data(), *om = w.omega.data(),
                *rad = w.radius.data();
   // The pair arrays as raw pointers, taken once: through `c` the compiler reloads each vector's
-  // data pointer after every store (a double store may alias it); measured 5-10 % of a disk step.
+  // data pointer after every store (a double store may alias it); measured 2-7 % of a disk step.
   std::uint8_t* points = c.points.data();
   double *shear = c.shear.data(), *pair_fx = c.fx.data(), *pair_fy = c.fy.data();
   double *torque_first = c.torque_first.data(), *torque_second = c.torque_second.data();
@@ -244,10 +244,7 @@ void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool
     pair_fy[p] = force.y;
     torque_first[p] = -cross(ra, force);
     torque_second[p] = cross(rb, force);
-    // The ratio is divided out only when it may be a new largest (rarely): the same maximum, bit
-    // for bit, without a division per contact. The margin covers the rounding of the product.
-    const double r_min = std::min(rad[i], rad[j]);
-    if (overlap > local_max * r_min * (1 - 1e-12)) local_max = std::max(local_max, overlap / r_min);
+    local_max = std::max(local_max, overlap / std::min(rad[i], rad[j]));
   }
 #pragma omp critical(biax_dem_max_overlap)
   max_ratio = std::max(max_ratio, local_max);

@@ -7,6 +7,7 @@
 #include <future>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -77,16 +78,15 @@ StickerGeometry choose_geometry(FrameSource& frames, const TrackOptions& o, std:
         throw Error(frames.spec() + ": " + e.what());
       }
     };
-    bool whole = !crop;
+    std::optional<StickerGeometry> from_crop;
     if (crop) {
       try {
-        g = estimate(cropped);
+        from_crop = estimate(cropped);
       } catch (const Error&) {
-        whole = true;  // no sticker in the crop
+        // no sticker in the crop: the whole frames decide
       }
-      if (!whole && g.small_radius_px == g.big_radius_px) whole = true;
     }
-    if (whole) g = estimate(first);
+    g = from_crop && from_crop->small_radius_px != from_crop->big_radius_px ? *from_crop : estimate(first);
     if (o.px_per_mm > 0) g.px_per_mm = o.px_per_mm;
     *source = "estimated from " + std::to_string(first.size()) + " frames";
   }
