@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core/hal/intrin.hpp>
 
 #include "biax/common/error.h"
 
@@ -22,52 +26,109 @@ struct DotEstimate {
   double area = 0;      // px, pixels above half the peak
 };
 
-// Chroma of a BGR pixel: redness R - max(G, B), greenness G - max(R, B).
-inline void chroma(const uchar* p, int& red, int& green) {
-  const int b = p[0], g = p[1], r = p[2];
-  red = r - std::max(g, b);
-  green = g - std::max(r, b);
-}
-
-struct Window {
-  int x0, x1, y0, y1;
+// One sticker's neighbourhood in planar form: redness R - max(G, B) and greenness G - max(R, B)
+// saturated at 0 (only positive chroma is ever weighted or a peak), and luma, converted once
+// from the interleaved BGR pixels with SIMD. Every sweep after (peaks, centroids, luma extremes)
+// then reads contiguous arrays that the compiler vectorises; before, each sweep re-decoded BGR
+// triples in scalar code (3.3 us per sticker on the sample frames, most of it conversion).
+// Luma is (29 B + 150 G + 77 R) / 256, the 8-bit fixed-point Rec. 601 weights (what JPEG stores at
+// full resolution), kept x256 in 16 bits.
+struct Patch {
+  int x0 = 0, y0 = 0, cols = 0, rows = 0;  // image position of element (0, 0); size
+  std::vector<uchar> red, green;
+  std::vector<std::uint16_t> luma;
+  int at(int x, int y) const { return (y - y0) * cols + (x - x0); }
 };
-Window window(const cv::Mat& img, double cx, double cy, double radius) {
-  return {std::max(0, static_cast<int>(cx - radius)), std::min(img.cols - 1, static_cast<int>(cx + radius) + 1),
-          std::max(0, static_cast<int>(cy - radius)), std::min(img.rows - 1, static_cast<int>(cy + radius) + 1)};
+
+void fill_patch(const cv::Mat& img, int x0, int y0, int x1, int y1, Patch& p) {
+  p.x0 = x0, p.y0 = y0, p.cols = x1 - x0 + 1, p.rows = y1 - y0 + 1;
+  const std::size_t n = static_cast<std::size_t>(p.cols) * p.rows;
+  if (p.red.size() < n) p.red.resize(n), p.green.resize(n), p.luma.resize(n);
+  for (int y = y0; y <= y1; ++y) {
+    const uchar* src = img.ptr<uchar>(y) + 3 * x0;
+    uchar* red = p.red.data() + static_cast<std::size_t>(y - y0) * p.cols;
+    uchar* green = p.green.data() + static_cast<std::size_t>(y - y0) * p.cols;
+    std::uint16_t* luma = p.luma.data() + static_cast<std::size_t>(y - y0) * p.cols;
+    int x = 0;
+#if CV_SIMD128
+    const cv::v_uint16x8 wb = cv::v_setall_u16(29), wg = cv::v_setall_u16(150), wr = cv::v_setall_u16(77);
+    // The last block overlaps the one before it when the width is not a multiple of 16
+    // (recomputing a few elements): a patch is ~30-50 px wide, a scalar tail would be a third.
+    for (; x < p.cols && p.cols >= 16; x += 16) {
+      x = std::min(x, p.cols - 16);
+      cv::v_uint8x16 b, g, r;
+      cv::v_load_deinterleave(src + 3 * x, b, g, r);
+      // Saturating u8 arithmetic: max(0, R - max(G, B)).
+      cv::v_store(red + x, r - cv::v_max(g, b));
+      cv::v_store(green + x, g - cv::v_max(r, b));
+      cv::v_uint16x8 b0, b1, g0, g1, r0, r1;
+      cv::v_expand(b, b0, b1), cv::v_expand(g, g0, g1), cv::v_expand(r, r0, r1);
+      cv::v_store(luma + x, cv::v_mul_wrap(b0, wb) + cv::v_mul_wrap(g0, wg) + cv::v_mul_wrap(r0, wr));
+      cv::v_store(luma + x + 8, cv::v_mul_wrap(b1, wb) + cv::v_mul_wrap(g1, wg) + cv::v_mul_wrap(r1, wr));
+    }
+#endif
+    for (; x < p.cols; ++x) {
+      const int b = src[3 * x], g = src[3 * x + 1], r = src[3 * x + 2];
+      red[x] = static_cast<uchar>(std::max(0, r - std::max(g, b)));
+      green[x] = static_cast<uchar>(std::max(0, g - std::max(r, b)));
+      luma[x] = static_cast<std::uint16_t>(29 * b + 150 * g + 77 * r);
+    }
+  }
 }
 
-// Weighted centroid of one colour's chroma (channel: 0 red, 1 green) in the disk (cx, cy,
-// radius) with weights chroma - t, t = fraction * peak (the peak found over the sticker).
-DotEstimate centroid(const cv::Mat& img, int colour, double cx, double cy, double radius, double peak,
-                     const DotOptions& o) {
+// A discrete disk around a pixel: the pixels whose centres lie within `radius` of it, as a
+// half-width per row offset. Built once per sticker for each radius in use, so the sweeps below
+// do no per-row square root (with sub-pixel centres and std::ceil / std::floor, which are
+// library calls on the x86-64 baseline, the row spans took a fifth of the dots' time).
+// Windows are centred on the pixel nearest the estimate: they only have to hold the dot, whose
+// weights fall to zero well inside their edge.
+struct Disk {
+  int rows = 0;                // row offsets -rows .. rows
+  std::array<int, 256> half;  // half-width at |row offset| (0 .. rows filled)
+  explicit Disk(double radius) {
+    rows = std::min(static_cast<int>(half.size()) - 1, static_cast<int>(radius));
+    for (int dy = 0; dy <= rows; ++dy) half[static_cast<std::size_t>(dy)] = static_cast<int>(std::sqrt(radius * radius - dy * dy));
+  }
+};
+
+inline int nearest(double v) { return static_cast<int>(v + 0.5); }  // v >= 0 here
+
+// The rows of the disk around pixel (cx, cy) inside the patch, each as a span [xa, xb] of image
+// columns, visited in order.
+template <class F>
+void for_disk_rows(const Patch& p, const Disk& d, int cx, int cy, F&& row) {
+  const int ya = std::max(p.y0, cy - d.rows), yb = std::min(p.y0 + p.rows - 1, cy + d.rows);
+  for (int y = ya; y <= yb; ++y) {
+    const int h = d.half[static_cast<std::size_t>(std::abs(y - cy))];
+    const int xa = std::max(p.x0, cx - h), xb = std::min(p.x0 + p.cols - 1, cx + h);
+    if (xa <= xb) row(y, xa, xb);
+  }
+}
+
+// Weighted centroid of one chroma plane in the window disk around (cx, cy) with weights
+// chroma - t, t = fraction * peak (the peak found over the sticker).
+DotEstimate centroid(const Patch& p, const std::vector<uchar>& plane, const Disk& window, double cx, double cy,
+                     double peak, const DotOptions& o) {
   DotEstimate e;
   e.peak = peak;
-  const Window w = window(img, cx, cy, radius);
-  const double r2 = radius * radius, t = o.weight_threshold_fraction * peak, half = 0.5 * peak;
-  // The colour's own channel and the two others (B, G, R order): chroma = own - max(others).
-  const int own = colour == 0 ? 2 : 1, other = colour == 0 ? 1 : 2;
+  // Integer weights in 1/16 levels (the threshold rounded to 1/16 level), so the row sums
+  // vectorise (a float sum would need reassociation).
+  const int t16 = static_cast<int>(std::lround(16 * o.weight_threshold_fraction * peak));
+  const int half = static_cast<int>(std::ceil(0.5 * peak));  // v >= peak / 2 for an integer v
   double sw = 0, sx = 0, sy = 0;
   int above_half = 0;
-  for (int y = w.y0; y <= w.y1; ++y) {
-    const double dy2 = (y - cy) * (y - cy);
-    if (dy2 > r2) continue;
-    // The disk's span on this row, so the inner loop has no test.
-    const double span = std::sqrt(r2 - dy2);
-    const int xa = std::max(w.x0, static_cast<int>(std::ceil(cx - span)));
-    const int xb = std::min(w.x1, static_cast<int>(std::floor(cx + span)));
-    const uchar* row = img.ptr<uchar>(y);
-    double rsw = 0, rsx = 0;  // this row's sums (sy follows from rsw)
-    for (int x = xa; x <= xb; ++x) {
-      const uchar* p = row + 3 * x;
-      const double v = static_cast<int>(p[own]) - std::max<int>(p[0], p[other]);
-      // Branch-free: most pixels of the window are below the threshold, unpredictably.
-      const double wt = std::max(v - t, 0.0);
-      rsw += wt, rsx += wt * x;
-      above_half += v >= half;
+  for_disk_rows(p, window, nearest(cx), nearest(cy), [&](int y, int xa, int xb) {
+    const uchar* v = plane.data() + p.at(xa, y);
+    const int n = xb - xa + 1;
+    int rsw = 0, rsx = 0, row_above = 0;  // this row's sums, x relative to xa (sy follows from rsw)
+    for (int i = 0; i < n; ++i) {
+      const int wt = std::max(16 * v[i] - t16, 0);  // branch-free
+      rsw += wt, rsx += wt * i;
+      row_above += v[i] >= half;
     }
-    sw += rsw, sx += rsx, sy += rsw * y;
-  }
+    sw += rsw, sx += rsx + static_cast<double>(rsw) * xa, sy += static_cast<double>(rsw) * y;
+    above_half += row_above;
+  });
   if (sw <= 0) return e;
   e.found = true;
   e.x = sx / sw, e.y = sy / sw;
@@ -75,104 +136,93 @@ DotEstimate centroid(const cv::Mat& img, int colour, double cx, double cy, doubl
   return e;
 }
 
-// Luma (Rec. 601 weights, what JPEG stores at full resolution) centroid of the bright blob in
-// the disk (cx, cy, radius): both dots are brighter than the black sticker in luma (red ~89,
-// green ~123 vs ~26 here), and luma is not subsampled, unlike the chroma that tells the dots
-// apart. Weights: luma - (lo + fraction * (hi - lo)) with lo, hi the window's extremes.
-bool luma_centroid(const cv::Mat& img, double cx, double cy, double radius, const DotOptions& o, double& x_out,
+// Luma centroid of the bright blob in the window disk around (cx, cy): both dots are brighter than the
+// black sticker in luma (red ~89, green ~123 vs ~26 here), and luma is not subsampled, unlike
+// the chroma that tells the dots apart. Weights: luma - (lo + fraction * (hi - lo)) with lo, hi
+// the window's extremes.
+bool luma_centroid(const Patch& p, const Disk& window, double cx, double cy, const DotOptions& o, double& x_out,
                    double& y_out) {
-  // Two sweeps over the window: the extremes (hence the threshold), then the weights. Luma is
-  // recomputed in the second (cheaper than storing each pixel's value and position).
-  const Window w = window(img, cx, cy, radius);
-  const double r2 = radius * radius;
-  struct Span {
-    int y, xa, xb;
-  };
-  std::array<Span, 512> spans;
-  int rows = 0;
+  const int ix = nearest(cx), iy = nearest(cy);
   int lo = 1 << 30, hi = 0;
-  for (int y = w.y0; y <= w.y1 && rows < static_cast<int>(spans.size()); ++y) {
-    const double dy2 = (y - cy) * (y - cy);
-    if (dy2 > r2) continue;
-    const double half = std::sqrt(r2 - dy2);
-    const int xa = std::max(w.x0, static_cast<int>(std::ceil(cx - half)));
-    const int xb = std::min(w.x1, static_cast<int>(std::floor(cx + half)));
-    if (xa > xb) continue;
-    spans[static_cast<std::size_t>(rows++)] = {y, xa, xb};
-    const uchar* row = img.ptr<uchar>(y);
-    for (int x = xa; x <= xb; ++x) {
-      const uchar* p = row + 3 * x;
-      const int v = 114 * p[0] + 587 * p[1] + 299 * p[2];  // x1000
-      lo = std::min(lo, v), hi = std::max(hi, v);
-    }
-  }
-  if (hi - lo < 1000 * o.min_peak_chroma) return false;
-  const double t = lo + o.weight_threshold_fraction * (hi - lo);
+  for_disk_rows(p, window, ix, iy, [&](int y, int xa, int xb) {
+    const std::uint16_t* v = p.luma.data() + p.at(xa, y);
+    std::uint16_t rlo = 0xffff, rhi = 0;
+    for (int i = 0; i <= xb - xa; ++i) rlo = std::min(rlo, v[i]), rhi = std::max(rhi, v[i]);
+    lo = std::min<int>(lo, rlo), hi = std::max<int>(hi, rhi);
+  });
+  if (hi - lo < 256 * o.min_peak_chroma) return false;
+  const int t = static_cast<int>(std::lround(lo + o.weight_threshold_fraction * (hi - lo)));
   double sw = 0, sx = 0, sy = 0;
-  for (int k = 0; k < rows; ++k) {
-    const Span& sp = spans[static_cast<std::size_t>(k)];
-    const uchar* row = img.ptr<uchar>(sp.y);
-    for (int x = sp.xa; x <= sp.xb; ++x) {
-      const uchar* p = row + 3 * x;
-      const double v = (114 * p[0] + 587 * p[1] + 299 * p[2]) - t;
-      if (v <= 0) continue;
-      sw += v, sx += v * x, sy += v * sp.y;
+  for_disk_rows(p, window, ix, iy, [&](int y, int xa, int xb) {
+    const std::uint16_t* v = p.luma.data() + p.at(xa, y);
+    int rsw = 0, rsx = 0;  // < 2^31: a row is at most ~100 px of weights < 2^16
+    for (int i = 0; i <= xb - xa; ++i) {
+      const int wt = std::max(static_cast<int>(v[i]) - t, 0);
+      rsw += wt, rsx += wt * i;
     }
-  }
+    sw += rsw, sx += rsx + static_cast<double>(rsw) * xa, sy += static_cast<double>(rsw) * y;
+  });
   if (sw <= 0) return false;
   x_out = sx / sw, y_out = sy / sw;
   return true;
 }
 
-// Both dots of one sticker: one sweep over the sticker finds each colour's peak, the same
-// weights give a first centroid; then one pass in a window around each first estimate (the
-// sweep over the whole sticker can be pulled by stray chroma, noise or JPEG ringing).
+// Half-size of a sticker's patch: the search disk, and the window around a peak in it as far as
+// a dot reaches (dots sit at ~0.45 r with radius ~0.2 r, so their windows end near 1.05 r; a
+// window around a stray peak farther out is clipped to the patch).
+double patch_reach(const DotOptions& o, double r) {
+  const double radius = o.search_radius_fraction * r;
+  return std::min(radius + o.window_radius_fraction * r, std::max(radius, 1.05 * r));
+}
+
+// Both dots of one sticker: the peak of each colour over the sticker, a chroma centroid in a
+// window around it (the sweep over the whole sticker can be pulled by stray chroma, noise or
+// JPEG ringing), then the luma centroid around that.
 void locate_dots(const cv::Mat& img, const Feature& f, const DotOptions& o, DotEstimate& red, DotEstimate& green) {
-  const double radius = o.search_radius_fraction * f.r, r2 = radius * radius;
-  const Window w = window(img, f.x, f.y, radius);
-  // The sweep for the peaks visits every second pixel of every second row: a dot (radius
-  // 0.2 r >= 2.8 px for the small stickers here) always holds grid pixels near its centre, and
-  // the peaks (and hence the thresholds) are re-measured in the windows below.
-  int peak_r = 0, peak_g = 0, rx = 0, ry = 0, gx = 0, gy = 0;
-  for (int y = w.y0; y <= w.y1; y += 2) {
-    const uchar* row = img.ptr<uchar>(y);
-    const double dy2 = (y - f.y) * (y - f.y);
-    if (dy2 > r2) continue;
-    // The disk's span on this row, so the inner loop has no test.
-    const double half = std::sqrt(r2 - dy2);
-    const int xa = std::max(w.x0, static_cast<int>(std::ceil(f.x - half)));
-    const int xb = std::min(w.x1, static_cast<int>(std::floor(f.x + half)));
-    for (int x = xa; x <= xb; x += 2) {
-      int rr, gg;
-      chroma(row + 3 * x, rr, gg);
-      if (rr > peak_r) peak_r = rr, rx = x, ry = y;
-      if (gg > peak_g) peak_g = gg, gx = x, gy = y;
-    }
-  }
+  thread_local Patch patch;
+  const double radius = o.search_radius_fraction * f.r, win = o.window_radius_fraction * f.r;
+  const double reach = patch_reach(o, f.r);
+  const int x0 = std::max(0, static_cast<int>(std::floor(f.x - reach)));
+  const int x1 = std::min(img.cols - 1, static_cast<int>(std::ceil(f.x + reach)));
+  const int y0 = std::max(0, static_cast<int>(std::floor(f.y - reach)));
+  const int y1 = std::min(img.rows - 1, static_cast<int>(std::ceil(f.y + reach)));
   red = DotEstimate{}, green = DotEstimate{};
+  if (x0 > x1 || y0 > y1) return;
+  fill_patch(img, x0, y0, x1, y1, patch);
+  int peak_r = 0, peak_g = 0, rx = 0, ry = 0, gx = 0, gy = 0;
+  const Disk search(radius), window(win);
+  for_disk_rows(patch, search, nearest(f.x), nearest(f.y), [&](int y, int xa, int xb) {
+    const uchar* vr = patch.red.data() + patch.at(xa, y);
+    const uchar* vg = patch.green.data() + patch.at(xa, y);
+    const int n = xb - xa + 1;
+    // The row's maxima first (vectorised), their position only when one is a new peak.
+    uchar mr = 0, mg = 0;
+    for (int i = 0; i < n; ++i) mr = std::max(mr, vr[i]), mg = std::max(mg, vg[i]);
+    if (mr > peak_r) peak_r = mr, rx = xa + static_cast<int>(std::find(vr, vr + n, mr) - vr), ry = y;
+    if (mg > peak_g) peak_g = mg, gx = xa + static_cast<int>(std::find(vg, vg + n, mg) - vg), gy = y;
+  });
   red.peak = peak_r, green.peak = peak_g;
   if (peak_r < o.min_peak_chroma || peak_g < o.min_peak_chroma) return;
   // Two centroid passes in a window around the peak pixel, then around the first centroid: the
   // peak lies inside its dot, the window (0.38 r) holds the whole dot (0.2 r) after one pass.
-  const double win = o.window_radius_fraction * f.r;
-  red = centroid(img, 0, rx, ry, win, peak_r, o);
-  green = centroid(img, 1, gx, gy, win, peak_g, o);
+  red = centroid(patch, patch.red, window, rx, ry, peak_r, o);
+  green = centroid(patch, patch.green, window, gx, gy, peak_g, o);
   // A second chroma pass re-centres the window on the dot; with the luma pass below it adds
   // nothing measurable, so it runs only for chroma-only positions.
   if (!o.luma_centroid) {
     if (red.found) {
-      const DotEstimate e = centroid(img, 0, red.x, red.y, win, peak_r, o);
+      const DotEstimate e = centroid(patch, patch.red, window, red.x, red.y, peak_r, o);
       if (e.found) red = e;
     }
     if (green.found) {
-      const DotEstimate e = centroid(img, 1, green.x, green.y, win, peak_g, o);
+      const DotEstimate e = centroid(patch, patch.green, window, green.x, green.y, peak_g, o);
       if (e.found) green = e;
     }
   } else {
     // Final position from luma around the chroma estimate; a failure keeps the chroma one.
     for (DotEstimate* d : {&red, &green}) {
       double x, y;
-      if (d->found && luma_centroid(img, d->x, d->y, win, o, x, y) && std::hypot(x - d->x, y - d->y) < 0.15 * f.r) d->x = x, d->y = y;
+      if (d->found && luma_centroid(patch, window, d->x, d->y, o, x, y) && std::hypot(x - d->x, y - d->y) < 0.15 * f.r) d->x = x, d->y = y;
     }
   }
 }
@@ -203,7 +253,7 @@ void measure_dots(const cv::Mat& frame_bgr, std::vector<Feature>& features, cons
     // prefetch the rows of a sticker a few ahead (features come sorted by y, then x).
     if (i + kPrefetchAhead < static_cast<int>(features.size())) {
       const Feature& g = features[static_cast<std::size_t>(i + kPrefetchAhead)];
-      const double reach = options.search_radius_fraction * g.r;
+      const double reach = patch_reach(options, g.r);
       const int ya = std::max(0, static_cast<int>(g.y - reach)), yb = std::min(frame_bgr.rows - 1, static_cast<int>(g.y + reach) + 1);
       const int xa = std::max(0, static_cast<int>(g.x - reach)), xb = std::min(frame_bgr.cols - 1, static_cast<int>(g.x + reach) + 1);
       if (g.r > 0 && ya <= yb && xa <= xb)

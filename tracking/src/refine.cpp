@@ -194,8 +194,11 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
       int imax = 0;
       float gmax = -1e9f;
       for (int i = 0; i + 1 < n; ++i) {
+        // Branch-free (selects, not jumps): which step is the steepest is unpredictable.
         const float g = prof[static_cast<std::size_t>(i + 1)] - prof[static_cast<std::size_t>(i)];
-        if (g > gmax) gmax = g, imax = i;
+        const bool steeper = g > gmax;
+        gmax = steeper ? g : gmax;
+        imax = steeper ? i : imax;
       }
       // Plateau levels on both sides, the same distance from the guess.
       double lo = 0, hi = 0;
@@ -226,7 +229,7 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
       ++m;
     }
     out.valid_rays = m;
-    if (m < need) return out;
+    if (m < 3 || m < need) return out;  // (a circle needs 3 points; the fit checks it too)
     double fx, fy, fr;
     if (!fit_circle_algebraic(ex.data(), ey.data(), m, fx, fy, fr)) return out;
     // Kasa's fit of a full circle of edge points is within a few hundredths of a pixel of the
@@ -238,9 +241,11 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
     std::array<double, kMaxRays> res;
     for (int i = 0; i < m; ++i)
       res[static_cast<std::size_t>(i)] = std::abs(dist(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr);
-    std::array<double, kMaxRays> sorted = res;
+    std::array<double, kMaxRays> sorted;  // the first m copied (not all 256: 2 KB per pass)
+    std::copy(res.begin(), res.begin() + m, sorted.begin());
     std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
-    const double cut = std::max(kMinTrimPx, 3.0 * 1.4826 * sorted[static_cast<std::size_t>(m / 2)]);
+    const double median_residual = sorted[static_cast<std::size_t>(m / 2)];
+    const double cut = std::max(kMinTrimPx, 3.0 * 1.4826 * median_residual);
     int kept = 0;
     for (int i = 0; i < m; ++i) {
       if (res[static_cast<std::size_t>(i)] <= cut) {
@@ -253,17 +258,21 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
     // The ray count was checked before trimming; trimming may drop a minority more.
     if (2 * kept < m) return out;
     if (kept < m && !fit_circle_geometric(ex.data(), ey.data(), kept, fx, fy, fr, std::max(gn, 1))) return out;
-    double ss = 0;
-    for (int i = 0; i < kept; ++i) {
-      const double e = dist(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr;
-      ss += e * e;
-    }
-    std::nth_element(contrast.begin(), contrast.begin() + kept / 2, contrast.begin() + kept);
-    out.contrast = contrast[static_cast<std::size_t>(kept / 2)];
-    out.edge_residual = std::sqrt(ss / kept);
     out.valid_rays = kept;
+    if (iter == passes - 1) {
+      // The quality figures of the final circle only (a coarse pass's are overwritten; the
+      // median of the contrasts cost a tenth of the refinement when taken every pass).
+      double ss = 0;
+      for (int i = 0; i < kept; ++i) {
+        const double e = dist(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr;
+        ss += e * e;
+      }
+      std::nth_element(contrast.begin(), contrast.begin() + kept / 2, contrast.begin() + kept);
+      out.contrast = contrast[static_cast<std::size_t>(kept / 2)];
+      out.edge_residual = std::sqrt(ss / kept);
+    }
     // A wild jump means the rays did not see this sticker's edge.
-    if (std::hypot(fx - x0, fy - y0) > 0.5 * r0 || fr < 0.5 * r0 || fr > 1.6 * r0) return out;
+    if (dist(fx - x0, fy - y0) > 0.5 * r0 || fr < 0.5 * r0 || fr > 1.6 * r0) return out;
     cx = fx, cy = fy, r = fr;
   }
   out.ok = true;
