@@ -241,11 +241,19 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
     std::array<double, kMaxRays> res;
     for (int i = 0; i < m; ++i)
       res[static_cast<std::size_t>(i)] = std::abs(dist(ex[static_cast<std::size_t>(i)] - fx, ey[static_cast<std::size_t>(i)] - fy) - fr);
-    std::array<double, kMaxRays> sorted;  // the first m copied (not all 256: 2 KB per pass)
-    std::copy(res.begin(), res.begin() + m, sorted.begin());
-    std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
-    const double median_residual = sorted[static_cast<std::size_t>(m / 2)];
-    const double cut = std::max(kMinTrimPx, 3.0 * 1.4826 * median_residual);
+    // cut = max(kMinTrimPx, 3 robust sigmas). The median is needed only when it may exceed
+    // kMinTrimPx / (3 x 1.4826): when more than half the residuals are below that, the floor
+    // decides (nearly every sticker; the selection took an eighth of the refinement).
+    constexpr double kMedianThatMatters = kMinTrimPx / (3.0 * 1.4826);
+    int below = 0;
+    for (int i = 0; i < m; ++i) below += res[static_cast<std::size_t>(i)] <= kMedianThatMatters;
+    double cut = kMinTrimPx;
+    if (below <= m / 2) {  // the element of rank m / 2 (0-based) may lie above
+      std::array<double, kMaxRays> sorted;  // the first m copied (not all 256: 2 KB per pass)
+      std::copy(res.begin(), res.begin() + m, sorted.begin());
+      std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
+      cut = std::max(kMinTrimPx, 3.0 * 1.4826 * sorted[static_cast<std::size_t>(m / 2)]);
+    }
     int kept = 0;
     for (int i = 0; i < m; ++i) {
       if (res[static_cast<std::size_t>(i)] <= cut) {
