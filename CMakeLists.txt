@@ -38,6 +38,7 @@ add_subdirectory(tracking)
 add_subdirectory(dem)
 add_subdirectory(biaxial)
 add_subdirectory(calibrate)
+add_subdirectory(analysis)
 add_subdirectory(cli)
 
 if(BIAX_BUILD_TESTS)

@@ -1,0 +1,88 @@
+#include "biax/analysis/strain_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <opencv2/imgproc.hpp>
+
+namespace biax::analysis {
+namespace {
+
+constexpr int kShift = 4;  // sub-pixel drawing: coordinates with 4 fractional bits
+constexpr double kScale = 1 << kShift;
+
+cv::Scalar strain_colour(double eps_s, double threshold, double limit) {
+  // Below the band threshold light grey; above it light orange (threshold) to dark red (limit
+  // and above), BGR: the band is what is coloured.
+  if (!std::isfinite(eps_s)) return {150, 150, 150};
+  if (eps_s <= threshold) return {228, 228, 228};
+  const double s = std::clamp((eps_s - threshold) / std::max(limit - threshold, 1e-300), 0.0, 1.0);
+  const cv::Vec3d light(150, 205, 255), orange(30, 130, 245), red(20, 20, 130);
+  const cv::Vec3d c = s < 0.5 ? light + (orange - light) * (2 * s) : orange + (red - orange) * (2 * s - 1);
+  return {c[0], c[1], c[2]};
+}
+
+}  // namespace
+
+cv::Mat draw_strain_map(const MatchedStates& states, const LocalStrainResult& strains,
+                        const LocalStrainOptions& options, const StrainMapOptions& map) {
+  const auto& ps = strains.particles;
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  std::vector<double> values;
+  for (const auto& p : ps) {
+    x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
+    if (std::isfinite(p.eps_s)) values.push_back(p.eps_s);
+  }
+  double limit = map.eps_s_limit;
+  if (!(limit > 0)) {
+    limit = 2 * options.band_threshold;
+    if (!values.empty()) {
+      const std::size_t k = std::min(values.size() - 1, static_cast<std::size_t>(0.98 * values.size()));
+      std::nth_element(values.begin(), values.begin() + k, values.end());
+      limit = std::max(limit, values[k]);
+    }
+  }
+  // A particle's drawn radius: its own, or 0.45 x the median centre spacing.
+  const double fallback_radius = 0.45 * strains.median_edge;
+  const double margin = 1.2 * strains.median_edge;
+  x0 -= margin, x1 += margin, y0 -= margin, y1 += margin;
+  const double scale = map.max_width_px / std::max(x1 - x0, 1e-300);
+  const int width = map.max_width_px, height = std::max(1, static_cast<int>(std::lround((y1 - y0) * scale)));
+  const int bar_w = std::max(170, width / 6);
+  cv::Mat out(height, width + bar_w, CV_8UC3, cv::Scalar(255, 255, 255));
+  const auto to_px = [&](double x, double y) {
+    const double u = (x - x0) * scale, v = states.y_up ? (y1 - y) * scale : (y - y0) * scale;
+    return cv::Point(static_cast<int>(std::lround(u * kScale)), static_cast<int>(std::lround(v * kScale)));
+  };
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    const double r = i < states.radius.size() && std::isfinite(states.radius[i]) ? states.radius[i] : fallback_radius;
+    const int r_px = std::max(1, static_cast<int>(std::lround(r * scale * kScale)));
+    cv::circle(out, to_px(ps[i].x, ps[i].y), r_px, strain_colour(ps[i].eps_s, options.band_threshold, limit), cv::FILLED,
+               cv::LINE_AA, kShift);
+    cv::circle(out, to_px(ps[i].x, ps[i].y), r_px, cv::Scalar(120, 120, 120), 1, cv::LINE_AA, kShift);
+  }
+  // Colour bar: top = limit, bottom = 0, with the band threshold marked.
+  const int top = height / 10, bottom = height - height / 10;
+  const int bx0 = width + bar_w / 6, bx1 = width + bar_w / 2;
+  for (int y = top; y <= bottom; ++y)
+    cv::line(out, {bx0, y}, {bx1, y},
+             strain_colour(limit * (bottom - y) / std::max(1, bottom - top), options.band_threshold, limit));
+  cv::rectangle(out, {bx0, top}, {bx1, bottom}, cv::Scalar(0, 0, 0), 1);
+  const double font = std::max(0.35, width / 3000.0);
+  char text[48];
+  const auto label = [&](double v, const char* fmt) {
+    const int y = static_cast<int>(bottom - (bottom - top) * std::min(v / limit, 1.0));
+    std::snprintf(text, sizeof text, fmt, v);
+    cv::putText(out, text, {bx1 + 3, y + 4}, cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  };
+  label(limit, "%.3g");
+  label(0, "0");
+  const int yt = static_cast<int>(bottom - (bottom - top) * std::min(options.band_threshold / limit, 1.0));
+  cv::line(out, {bx0 - 4, yt}, {bx1 + 2, yt}, cv::Scalar(0, 0, 0), 1);
+  label(options.band_threshold, "%.3g (band)");
+  cv::putText(out, "local eps_s", {bx0 - 8, top - 10}, cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  return out;
+}
+
+}  // namespace biax::analysis

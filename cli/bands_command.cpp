@@ -1,0 +1,183 @@
+// biax bands TABLE --out DIR: local strains between two states (Delaunay triangulation of the
+// centres), shear-band membership (SPEC: eps_s above 0.05) and how much more the band's
+// particles rotate. TABLE is a particle state file (`biax simulate`'s frames/states.csv) or a
+// trajectory table (`biax track`'s trajectories.csv).
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "biax/analysis/local_strain.h"
+#include "biax/analysis/state_pairs.h"
+#include "biax/analysis/strain_map.h"
+#include "biax/common/atomic_file.h"
+#include "biax/common/csv.h"
+#include "biax/common/error.h"
+#include "biax/common/run_info.h"
+#include "biax/imageio/image_io.h"
+#include "command.h"
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct BandsArgs {
+  std::string table, loads, out;
+  long long from = -1, to = -1;
+  double from_eps_s = kNaN, to_eps_s = kNaN;
+  biax::analysis::LocalStrainOptions options;
+};
+
+struct RotationMeans {
+  double in_band = kNaN, outside = kNaN;
+  int in_band_count = 0, outside_count = 0;
+};
+
+RotationMeans rotation_means(const biax::analysis::MatchedStates& m, const biax::analysis::LocalStrainResult& r) {
+  RotationMeans out;
+  double sum_in = 0, sum_out = 0;
+  for (std::size_t i = 0; i < r.particles.size(); ++i) {
+    const double turn = m.rotation_deg[i];
+    if (!std::isfinite(turn) || !std::isfinite(r.particles[i].eps_s)) continue;
+    if (r.particles[i].in_band)
+      sum_in += std::abs(turn), ++out.in_band_count;
+    else
+      sum_out += std::abs(turn), ++out.outside_count;
+  }
+  if (out.in_band_count) out.in_band = sum_in / out.in_band_count;
+  if (out.outside_count) out.outside = sum_out / out.outside_count;
+  return out;
+}
+
+nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+void run(BandsArgs& a) {
+  a.options.validate("biax bands");
+  const bool by_frame = a.from >= 0 || a.to >= 0, by_strain = !std::isnan(a.from_eps_s) || !std::isnan(a.to_eps_s);
+  if (by_frame && by_strain) throw biax::Error("biax bands: --from/--to and --from-eps-s/--to-eps-s: expected one pair, not both");
+  if (by_frame && (a.from < 0 || a.to < 0)) throw biax::Error("biax bands: --from and --to: expected both frame numbers");
+  if (by_strain && a.loads.empty()) throw biax::Error("biax bands: --loads: expected a load log (frame, eps_s) to pick frames by strain");
+
+  const biax::CsvTable table = biax::read_csv(a.table);
+  const std::vector<long long> frames = biax::analysis::table_frames(table);
+  if (frames.empty()) throw biax::Error(a.table + ": expected rows of two frames, the table is empty");
+  std::optional<biax::CsvTable> loads;
+  if (!a.loads.empty()) loads = biax::read_csv(a.loads);
+  long long from = frames.front(), to = frames.back();
+  if (by_frame) {
+    from = a.from, to = a.to;
+  } else if (loads) {
+    // SPEC: two states near the end of shear, e.g. eps_s = 24 % and 30 %.
+    const double e0 = std::isnan(a.from_eps_s) ? 0.24 : a.from_eps_s, e1 = std::isnan(a.to_eps_s) ? 0.30 : a.to_eps_s;
+    from = biax::analysis::frame_nearest_strain(*loads, frames, e0);
+    to = biax::analysis::frame_nearest_strain(*loads, frames, e1);
+  }
+  if (from == to) {
+    std::string why = "biax bands: expected two different frames, both are " + std::to_string(from);
+    if (!by_frame && loads) why += " (the frames nearest the two eps_s in " + a.loads + "; give --from/--to or other --from-eps-s/--to-eps-s)";
+    throw biax::Error(why);
+  }
+  const auto states = biax::analysis::match_states(table, from, to);
+  const auto strains = biax::analysis::local_strains(states.ids, states.before, states.after, a.options);
+  const RotationMeans turn = rotation_means(states, strains);
+
+  std::vector<double> local;
+  for (const auto& p : strains.particles)
+    if (std::isfinite(p.eps_s)) local.push_back(p.eps_s);
+  double mean_eps_s = kNaN, median_eps_s = kNaN, p90_eps_s = kNaN;
+  if (!local.empty()) {
+    mean_eps_s = 0;
+    for (double v : local) mean_eps_s += v;
+    mean_eps_s /= static_cast<double>(local.size());
+    std::sort(local.begin(), local.end());
+    median_eps_s = local[local.size() / 2];
+    p90_eps_s = local[std::min(local.size() - 1, static_cast<std::size_t>(0.9 * local.size()))];
+  }
+  const auto strain_of = [&](long long f) {
+    if (!loads || !loads->has_column("eps_s")) return kNaN;
+    const std::size_t fc = loads->column("frame"), ec = loads->column("eps_s");
+    for (std::size_t i = 0; i < loads->size(); ++i)
+      if (loads->integer(i, fc) == f) return loads->number(i, ec);
+    return kNaN;
+  };
+
+  // Outputs only after every input was read and the strains computed.
+  const std::filesystem::path out(a.out);
+  biax::ensure_directory(out);
+  {
+    biax::CsvWriter w(out / "bands.csv", {"particle", "x", "y", "eps_s", "eps_v", "triangles", "in_band", "rotation_deg"});
+    for (std::size_t i = 0; i < strains.particles.size(); ++i) {
+      const auto& p = strains.particles[i];
+      w << p.particle << p.x << p.y << p.eps_s << p.eps_v << p.triangles << (p.in_band ? 1 : 0) << states.rotation_deg[i];
+      w.end_row();
+    }
+    w.commit();
+  }
+  biax::imageio::EncodeOptions encode;
+  encode.png_compression = 1;
+  const std::vector<unsigned char> png =
+      biax::imageio::encode(biax::analysis::draw_strain_map(states, strains, a.options), ".png", encode);
+  biax::write_file_atomic(out / "strain_map.png", std::string_view(reinterpret_cast<const char*>(png.data()), png.size()), true);
+
+  nlohmann::json j;
+  j["input"] = {{"table", a.table}, {"kind", states.kind}, {"unit", states.unit}, {"loads", a.loads}};
+  j["frames"] = {{"from", from}, {"to", to}, {"eps_s_from", number_or_null(strain_of(from))}, {"eps_s_to", number_or_null(strain_of(to))}};
+  j["configuration"] = {{"threshold", a.options.band_threshold},
+                        {"max_edge_factor", a.options.max_edge_factor},
+                        {"min_triangle_quality", a.options.min_triangle_quality}};
+  j["particles"] = {{"paired", strains.particles.size()},
+                    {"only_in_one_frame", states.only_in_one},
+                    {"without_triangle", strains.particles_without_triangle},
+                    {"in_band", strains.particles_in_band},
+                    {"band_fraction", strains.band_fraction()}};
+  j["triangles"] = {{"used", strains.triangles_used}, {"dropped", strains.triangles_dropped}, {"median_edge", strains.median_edge}};
+  // The sample's own increment, for scale: a uniform deformation gives every particle about it,
+  // so a threshold below it puts most of the sample in the band.
+  j["eps_s_increment"] = number_or_null(strain_of(to) - strain_of(from));
+  j["local_eps_s"] = {{"mean", number_or_null(mean_eps_s)}, {"median", number_or_null(median_eps_s)}, {"p90", number_or_null(p90_eps_s)}};
+  j["rotation_deg"] = {{"known", states.has_rotation},
+                       {"mean_abs_in_band", number_or_null(turn.in_band)},
+                       {"mean_abs_outside", number_or_null(turn.outside)},
+                       {"ratio_in_band_to_outside", number_or_null(turn.in_band / turn.outside)}};
+  j["run"] = biax::run_metadata();
+  biax::write_file_atomic(out / "summary.json", j.dump(2) + "\n");
+
+  std::printf("frames %lld -> %lld: %zu particles, %d in the band (%.1f %%, eps_s > %g), mean local eps_s %.4f",
+              from, to, strains.particles.size(), strains.particles_in_band, 100 * strains.band_fraction(),
+              a.options.band_threshold, mean_eps_s);
+  if (std::isfinite(turn.in_band) && std::isfinite(turn.outside))
+    std::printf("; mean |rotation| %.2f deg in the band, %.2f deg outside", turn.in_band, turn.outside);
+  std::printf("\nwrote %s/{bands.csv, strain_map.png, summary.json}\n", a.out.c_str());
+}
+
+biax::cli::CommandRegistration reg(45, [](CLI::App& app) {
+  auto a = std::make_shared<BandsArgs>();
+  auto* sub = app.add_subcommand(
+      "bands",
+      "Shear bands between two states: local nominal strains from a Delaunay triangulation of the "
+      "particle centres, each particle in the band when its deviatoric strain exceeds the threshold, "
+      "and the band's rotations against the rest. Writes bands.csv, strain_map.png and summary.json");
+  sub->add_option("TABLE", a->table,
+                  "A particle state file (biax simulate's frames/states.csv: x, y [m], angle [rad]) or a "
+                  "trajectory table (biax track's trajectories.csv: x, y [px], theta [deg])")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--out", a->out, "Output folder (created)")->required();
+  sub->add_option("--from", a->from, "First frame (default: the table's first, or by strain with --loads)");
+  sub->add_option("--to", a->to, "Second frame (default: the table's last, or by strain with --loads)");
+  sub->add_option("--loads", a->loads, "Load log (frame, eps_s, ...) to pick the frames nearest --from-eps-s/--to-eps-s (default 0.24 and 0.30)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--from-eps-s", a->from_eps_s, "Deviatoric strain of the first state [-] (with --loads; default 0.24)");
+  sub->add_option("--to-eps-s", a->to_eps_s, "Deviatoric strain of the second state [-] (with --loads; default 0.30)");
+  sub->add_option("--threshold", a->options.band_threshold, "Local eps_s above which a particle is in the band [-] (default 0.05)");
+  sub->add_option("--max-edge-factor", a->options.max_edge_factor,
+                  "Drop triangles with an edge longer than this x the median Delaunay edge [-] (default 2.5)");
+  sub->add_option("--min-quality", a->options.min_triangle_quality,
+                  "Drop triangles of lower quality 4 sqrt(3) area / sum of squared edges [-] (default 0.25)");
+  sub->callback([a] { run(*a); });
+});
+
+}  // namespace
