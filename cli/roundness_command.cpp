@@ -1,0 +1,180 @@
+// biax roundness [IMAGES...] --out DIR: Wadell roundness (SPEC; Zheng & Hryciw 2015) of the
+// roundness study's shapes drawn at 600 dpi, or of binary particle images.
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+#include <spdlog/spdlog.h>
+
+#include "biax/analysis/roundness.h"
+#include "biax/common/atomic_file.h"
+#include "biax/common/csv.h"
+#include "biax/common/error.h"
+#include "biax/common/figure.h"
+#include "biax/common/run_info.h"
+#include "biax/imageio/image_io.h"
+#include "command.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RoundnessArgs {
+  std::vector<std::string> images;
+  std::string out;
+  std::vector<int> shapes = {5, 6, 7, 11, 13, 15, 20, 0};  // the study's, 0 = disk
+  double dpi = 600, inscribed_diameter_mm = 10;
+  int orientations = 8;
+  biax::analysis::RoundnessOptions options;
+};
+
+struct Measured {
+  std::string name;
+  int corners = -1;  // -1: a user image
+  double mean = 0, sd = 0, min = 0, max = 0;  // R over the orientations (an image: its R)
+  biax::analysis::RoundnessResult result;     // a drawn shape: at angle 0
+  cv::Mat image;
+};
+
+void write_png(const fs::path& path, const cv::Mat& image) {
+  biax::imageio::EncodeOptions e;
+  e.png_compression = 3;
+  const auto bytes = biax::imageio::encode(image, ".png", e);
+  biax::write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), true);
+}
+
+void run(RoundnessArgs& a) {
+  a.options.validate("biax roundness");
+  if (!(a.dpi > 0)) throw biax::Error("biax roundness: --dpi: expected a resolution > 0");
+  if (!(a.inscribed_diameter_mm > 0)) throw biax::Error("biax roundness: --inscribed-diameter-mm: expected a diameter > 0");
+  std::vector<Measured> measured;
+  if (a.images.empty()) {
+    const double d_px = a.inscribed_diameter_mm / 25.4 * a.dpi;
+    for (int c : a.shapes) {
+      Measured m;
+      m.corners = c;
+      m.name = c == 0 ? "disk" : "polygon_" + std::string(c < 10 ? "0" : "") + std::to_string(c);
+      try {
+        auto p = biax::analysis::polygon_roundness(c, d_px, a.orientations, a.options);
+        m.mean = p.mean, m.sd = p.sd, m.min = p.min, m.max = p.max;
+        m.result = std::move(p.first);
+        m.image = p.first_image;
+      } catch (const biax::Error& e) {
+        throw biax::Error(m.name + ": " + e.what());
+      }
+      measured.push_back(std::move(m));
+    }
+  } else {
+    for (const auto& path : a.images) {
+      const std::string bytes = biax::read_file(path);
+      cv::Mat img = biax::imageio::decode(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), path);
+      if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
+      if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2GRAY);
+      if (img.depth() != CV_8U) img.convertTo(img, CV_8U, img.depth() == CV_16U ? 1.0 / 257 : 1.0);
+      // A binary image: particle white on black, or the reverse. The background is the colour of
+      // most of the image's border (a particle image has a margin around the particle).
+      cv::Mat bin = img > 127;
+      const int border = 2 * (bin.rows + bin.cols) - 4;
+      const int white_border = cv::countNonZero(bin.row(0)) + cv::countNonZero(bin.row(bin.rows - 1)) +
+                               cv::countNonZero(bin.col(0)) + cv::countNonZero(bin.col(bin.cols - 1));
+      if (2 * white_border > border) bin = ~bin;
+      Measured m;
+      m.name = fs::path(path).stem().string();
+      m.image = bin;
+      try {
+        m.result = biax::analysis::wadell_roundness(bin, a.options);
+        m.mean = m.min = m.max = m.result.roundness;
+      } catch (const biax::Error& e) {
+        throw biax::Error(path + ": " + e.what());
+      }
+      measured.push_back(std::move(m));
+    }
+  }
+
+  const fs::path out(a.out);
+  biax::ensure_directory(out);
+  // roundness: the mean over the orientations (a drawn shape) or the image's; the radii and
+  // counts are those of the check image (angle 0).
+  biax::CsvWriter w(out / "roundness.csv", {"name", "corners", "roundness", "roundness_sd", "roundness_min", "roundness_max",
+                                            "inscribed_radius_px", "mean_corner_radius_px", "corner_circles", "convex_key_points"});
+  biax::PlotSeries series{"R, mean over the orientations (Zheng and Hryciw)", {}, {}, "linespoints lw 2 pt 7"};
+  for (const auto& m : measured) {
+    w << m.name << m.corners << m.mean << m.sd << m.min << m.max << m.result.inscribed_radius_px << m.result.mean_corner_radius_px
+      << static_cast<long long>(m.result.corners.size()) << m.result.convex_key_points;
+    w.end_row();
+    write_png(out / (m.name + "_roundness.png"), biax::analysis::draw_roundness(m.image, m.result));
+    if (m.corners > 0) series.x.push_back(m.corners), series.y.push_back(m.mean);
+    if (m.corners >= 0)
+      std::printf("%-14s R = %.3f +- %.3f (%.3f .. %.3f over %d orientations)\n", m.name.c_str(), m.mean, m.sd, m.min, m.max,
+                  a.orientations);
+    else
+      std::printf("%-14s R = %.3f  (%zu corner circles, mean radius %.2f px, inscribed radius %.2f px)\n", m.name.c_str(),
+                  m.mean, m.result.corners.size(), m.result.mean_corner_radius_px, m.result.inscribed_radius_px);
+  }
+  w.commit();
+  if (series.x.size() >= 2) {
+    biax::PlotSpec spec;
+    spec.title = "Wadell roundness of regular polygons";
+    spec.xlabel = "corners N_c";
+    spec.ylabel = "R";
+    spec.series = {series};
+    for (const auto& m : measured)
+      if (m.corners == 0) {
+        std::ostringstream line;
+        line << "set arrow from graph 0, first " << m.mean << " to graph 1, first " << m.mean
+             << " nohead dt 2 lw 1.5 lc rgb '#555555'";
+        spec.extra_commands.push_back(line.str());
+        spec.extra_commands.push_back("set label 'disk' at graph 0.02, first " + std::to_string(m.mean) + " offset 0, 0.7");
+      }
+    biax::write_figure(out, "roundness", spec);
+  }
+  nlohmann::json j;
+  j["configuration"] = {{"loess_span", a.options.loess_span},
+                        {"line_tolerance_px", a.options.line_tolerance_px},
+                        {"circle_factor", a.options.circle_factor},
+                        {"orientations", a.images.empty() ? nlohmann::json(a.orientations) : nlohmann::json(nullptr)},
+                        {"dpi", a.images.empty() ? nlohmann::json(a.dpi) : nlohmann::json(nullptr)},
+                        {"inscribed_diameter_mm", a.images.empty() ? nlohmann::json(a.inscribed_diameter_mm) : nlohmann::json(nullptr)}};
+  for (const auto& m : measured)
+    j["particles"].push_back({{"name", m.name},
+                              {"corners", m.corners},
+                              {"roundness", m.mean},
+                              {"roundness_sd", m.sd},
+                              {"inscribed_radius_px", m.result.inscribed_radius_px},
+                              {"corner_radii_px", [&] {
+                                 std::vector<double> r;
+                                 for (const auto& c : m.result.corners) r.push_back(c.r);
+                                 return r;
+                               }()}});
+  j["run"] = biax::run_metadata();
+  biax::write_file_atomic(out / "summary.json", j.dump(2) + "\n");
+  std::printf("wrote %s/{roundness.csv, <name>_roundness.png, %ssummary.json}\n", a.out.c_str(),
+              series.x.size() >= 2 ? "roundness.{dat,gp,svg,png}, " : "");
+}
+
+biax::cli::CommandRegistration reg(47, [](CLI::App& app) {
+  auto a = std::make_shared<RoundnessArgs>();
+  auto* sub = app.add_subcommand(
+      "roundness",
+      "Wadell roundness R = mean corner radius / largest inscribed radius, by computational geometry "
+      "(Zheng & Hryciw 2015): of the roundness study's regular polygons and disk drawn as binary images "
+      "(default), or of binary particle images. Writes roundness.csv, a check image per particle, a "
+      "figure of R against the corners, and summary.json");
+  sub->add_option("IMAGES", a->images, "Binary particle images (png, jpg, ...; the largest particle of each)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--out", a->out, "Output folder (created)")->required();
+  sub->add_option("--shapes", a->shapes, "Corners of the shapes to draw (0: disk) [-] (default 5 6 7 11 13 15 20 0)")
+      ->delimiter(',');
+  sub->add_option("--dpi", a->dpi, "Resolution the shapes are drawn at [dots per inch] (default 600, SPEC)");
+  sub->add_option("--inscribed-diameter-mm", a->inscribed_diameter_mm, "Inscribed diameter of the drawn shapes [mm] (default 10)");
+  sub->add_option("--orientations", a->orientations, "Angles each drawn shape is measured at, over its symmetry angle [-] (default 8)")
+      ->check(CLI::Range(1, 360));
+  sub->add_option("--span", a->options.loess_span, "LOESS span: fraction of the boundary in each local fit [-] (default 0.07)");
+  sub->add_option("--tolerance", a->options.line_tolerance_px, "Largest boundary deviation from its straight segments [px] (default 0.3)");
+  sub->add_option("--factor", a->options.circle_factor, "Corner circles hold no key point nearer than this x their radius [-] (default 0.98)");
+  sub->callback([a] { run(*a); });
+});
+
+}  // namespace
