@@ -14,6 +14,7 @@
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
 #include "biax/common/particle_state.h"
+#include "../cli_run.h"
 
 namespace biax::analysis {
 namespace {
@@ -99,19 +100,8 @@ TEST(StatePairs, FrameNearestAStrain) {
   EXPECT_THROW(frame_nearest_strain(loads, {7, 8}, 0.24), Error);
 }
 
-struct RunResult {
-  int exit_code;
-  std::string stderr_text;
-};
-
-RunResult run_biax(const std::string& args, const fs::path& dir) {
-  const fs::path err = dir / "stderr.txt";
-  const std::string cmd = std::string(BIAX_BINARY) + " -q " + args + " >/dev/null 2>" + err.string();
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(err);
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
-}
+using biax::testing::RunResult;
+using biax::testing::run_biax;
 
 TEST(BandsCli, FindsTheShearLayerAndItsRotations) {
   const fs::path dir = scratch("cli");
@@ -159,12 +149,7 @@ TEST(BandsCli, BadInputIsOneLineAndWritesNothing) {
   write_particle_states(dir / "states.csv", sheared_states());
   const fs::path out = dir / "out";
   auto expect_failure = [&](const std::string& args, const std::string& needle) {
-    const RunResult r = run_biax("bands " + args + " --out " + out.string(), dir);
-    EXPECT_NE(r.exit_code, 0);
-    std::string msg = r.stderr_text;
-    while (!msg.empty() && msg.back() == '\n') msg.pop_back();
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    EXPECT_NE(msg.find(needle), std::string::npos) << "expected '" << needle << "' in: " << msg;
+    biax::testing::expect_one_line_error(run_biax("bands " + args + " --out " + out.string(), dir), needle);
     EXPECT_FALSE(fs::exists(out)) << args;
   };
   expect_failure((dir / "states.csv").string() + " --from 3 --to 5", "frame 5");

@@ -15,6 +15,7 @@
 
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
+#include "../cli_run.h"
 
 namespace biax::analysis {
 namespace {
@@ -110,9 +111,8 @@ TEST(RoundnessCli, MeasuresAnImageAndRejectsAnEmptyOne) {
   const cv::Mat hexagon = polygon_image(6, kStudyDiameterPx, 0.2);
   cv::imwrite((dir / "hexagon.png").string(), ~hexagon);
   const fs::path out = dir / "out";
-  const std::string cmd = std::string(BIAX_BINARY) + " -q roundness " + (dir / "hexagon.png").string() + " --out " + out.string() +
-                          " > /dev/null 2> " + (dir / "err.txt").string();
-  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const biax::testing::RunResult ok = biax::testing::run_biax("roundness " + (dir / "hexagon.png").string() + " --out " + out.string(), dir);
+  ASSERT_EQ(ok.exit_code, 0) << ok.stderr_text;
   const CsvTable t = read_csv(out / "roundness.csv");
   ASSERT_EQ(t.size(), 1u);
   EXPECT_NEAR(t.number(0, t.column("roundness")), wadell_roundness(hexagon).roundness, 1e-9);
@@ -121,14 +121,8 @@ TEST(RoundnessCli, MeasuresAnImageAndRejectsAnEmptyOne) {
 
   cv::imwrite((dir / "empty.png").string(), cv::Mat(40, 40, CV_8UC1, cv::Scalar(0)));
   const fs::path out2 = dir / "out2";
-  const std::string bad = std::string(BIAX_BINARY) + " -q roundness " + (dir / "empty.png").string() + " --out " + out2.string() +
-                          " > /dev/null 2> " + (dir / "err2.txt").string();
-  EXPECT_NE(std::system(bad.c_str()), 0);
-  std::ifstream in(dir / "err2.txt");
-  std::string msg((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  while (!msg.empty() && msg.back() == '\n') msg.pop_back();
-  EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-  EXPECT_NE(msg.find("empty.png"), std::string::npos) << msg;
+  biax::testing::expect_one_line_error(
+      biax::testing::run_biax("roundness " + (dir / "empty.png").string() + " --out " + out2.string(), dir), "empty.png");
   EXPECT_FALSE(fs::exists(out2));
 }
 

@@ -18,6 +18,7 @@
 #include "biax/tracking/rotation.h"
 #include "biax/tracking/scenario.h"
 #include "biax/tracking/track.h"
+#include "../cli_run.h"
 
 namespace biax::tracking {
 namespace {
@@ -355,27 +356,11 @@ TEST(TrackGeometry, ASampleOffTheCentreOfTheViewKeepsBothSizes) {
 
 // ---------- CLI on bad input ----------
 
-struct RunResult {
-  int exit_code;
-  std::string stderr_text;
-};
-
-RunResult run_biax(const std::string& args, const fs::path& dir) {
-  const fs::path err = dir / "stderr.txt";
-  const std::string cmd = std::string(BIAX_BINARY) + " -q " + args + " >/dev/null 2>" + err.string();
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(err);
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
-}
+using biax::testing::RunResult;
+using biax::testing::run_biax;
 
 void expect_clean_failure(const RunResult& r, const std::string& needle, const fs::path& out) {
-  EXPECT_NE(r.exit_code, 0);
-  std::string msg = r.stderr_text;
-  while (!msg.empty() && msg.back() == '\n') msg.pop_back();
-  EXPECT_EQ(msg.find('\n'), std::string::npos) << "expected one line, got: " << r.stderr_text;
-  EXPECT_EQ(msg.rfind("biax: ", 0), 0u) << msg;
-  EXPECT_NE(msg.find(needle), std::string::npos) << "expected '" << needle << "' in: " << msg;
+  biax::testing::expect_one_line_error(r, needle);
   EXPECT_FALSE(fs::exists(out / "trajectories.csv"));
   EXPECT_FALSE(fs::exists(out / "summary.json"));
 }

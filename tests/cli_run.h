@@ -1,0 +1,42 @@
+#pragma once
+// Running the `biax` binary from a test: its exit code and what it wrote to stderr, and the
+// project's rule for bad input (one line starting "biax: ", naming what was wrong, non-zero
+// exit). BIAX_BINARY comes from tests/CMakeLists.txt.
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace biax::testing {
+
+struct RunResult {
+  int exit_code;
+  std::string stderr_text;
+};
+
+// Runs `biax -q ARGS` with stdout discarded and stderr kept in DIR/stderr.txt.
+inline RunResult run_biax(const std::string& args, const std::filesystem::path& dir) {
+  const std::filesystem::path err = dir / "stderr.txt";
+  const std::string cmd = std::string(BIAX_BINARY) + " -q " + args + " >/dev/null 2>" + err.string();
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(err);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
+}
+
+// A failure as the project wants it: non-zero exit, one line "biax: ...", holding `needle`.
+inline void expect_one_line_error(const RunResult& r, const std::string& needle) {
+  EXPECT_NE(r.exit_code, 0);
+  std::string msg = r.stderr_text;
+  while (!msg.empty() && msg.back() == '\n') msg.pop_back();
+  EXPECT_EQ(msg.find('\n'), std::string::npos) << "expected one line, got: " << r.stderr_text;
+  EXPECT_EQ(msg.rfind("biax: ", 0), 0u) << msg;
+  EXPECT_NE(msg.find(needle), std::string::npos) << "expected '" << needle << "' in: " << msg;
+}
+
+}  // namespace biax::testing
