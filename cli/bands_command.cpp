@@ -96,15 +96,22 @@ void run(BandsArgs& a) {
     median_eps_s = local[local.size() / 2];
     p90_eps_s = local[std::min(local.size() - 1, static_cast<std::size_t>(0.9 * local.size()))];
   }
+  // The load log's strains of the two frames (its frame and eps_s columns are checked here,
+  // before any output).
   const auto strain_of = [&](long long f) {
-    if (!loads || !loads->has_column("eps_s")) return kNaN;
+    if (!loads) return kNaN;
     const std::size_t fc = loads->column("frame"), ec = loads->column("eps_s");
     for (std::size_t i = 0; i < loads->size(); ++i)
       if (loads->integer(i, fc) == f) return loads->number(i, ec);
     return kNaN;
   };
+  const double eps_s_from = strain_of(from), eps_s_to = strain_of(to);
+  biax::imageio::EncodeOptions encode;
+  encode.png_compression = 1;
+  const std::vector<unsigned char> png =
+      biax::imageio::encode(biax::analysis::draw_strain_map(states, strains, a.options), ".png", encode);
 
-  // Outputs only after every input was read and the strains computed.
+  // Outputs only after every input was read, the strains computed and the map drawn.
   const std::filesystem::path out(a.out);
   biax::ensure_directory(out);
   {
@@ -116,15 +123,11 @@ void run(BandsArgs& a) {
     }
     w.commit();
   }
-  biax::imageio::EncodeOptions encode;
-  encode.png_compression = 1;
-  const std::vector<unsigned char> png =
-      biax::imageio::encode(biax::analysis::draw_strain_map(states, strains, a.options), ".png", encode);
   biax::write_file_atomic(out / "strain_map.png", std::string_view(reinterpret_cast<const char*>(png.data()), png.size()), true);
 
   nlohmann::json j;
   j["input"] = {{"table", a.table}, {"kind", states.kind}, {"unit", states.unit}, {"loads", a.loads}};
-  j["frames"] = {{"from", from}, {"to", to}, {"eps_s_from", number_or_null(strain_of(from))}, {"eps_s_to", number_or_null(strain_of(to))}};
+  j["frames"] = {{"from", from}, {"to", to}, {"eps_s_from", number_or_null(eps_s_from)}, {"eps_s_to", number_or_null(eps_s_to)}};
   j["configuration"] = {{"threshold", a.options.band_threshold},
                         {"max_edge_factor", a.options.max_edge_factor},
                         {"min_triangle_quality", a.options.min_triangle_quality}};
@@ -136,7 +139,7 @@ void run(BandsArgs& a) {
   j["triangles"] = {{"used", strains.triangles_used}, {"dropped", strains.triangles_dropped}, {"median_edge", strains.median_edge}};
   // The sample's own increment, for scale: a uniform deformation gives every particle about it,
   // so a threshold below it puts most of the sample in the band.
-  j["eps_s_increment"] = number_or_null(strain_of(to) - strain_of(from));
+  j["eps_s_increment"] = number_or_null(eps_s_to - eps_s_from);
   j["local_eps_s"] = {{"mean", number_or_null(mean_eps_s)}, {"median", number_or_null(median_eps_s)}, {"p90", number_or_null(p90_eps_s)}};
   j["rotation_deg"] = {{"known", states.has_rotation},
                        {"mean_abs_in_band", number_or_null(turn.in_band)},

@@ -47,8 +47,17 @@ void write_png(const fs::path& path, const cv::Mat& image) {
 
 void run(RoundnessArgs& a) {
   a.options.validate("biax roundness");
-  if (!(a.dpi > 0)) throw biax::Error("biax roundness: --dpi: expected a resolution > 0");
-  if (!(a.inscribed_diameter_mm > 0)) throw biax::Error("biax roundness: --inscribed-diameter-mm: expected a diameter > 0");
+  if (!(a.dpi > 0 && std::isfinite(a.dpi))) throw biax::Error("biax roundness: --dpi: expected a finite resolution > 0");
+  if (!(a.inscribed_diameter_mm > 0 && std::isfinite(a.inscribed_diameter_mm)))
+    throw biax::Error("biax roundness: --inscribed-diameter-mm: expected a finite diameter > 0");
+  const double drawn_px = a.inscribed_diameter_mm / 25.4 * a.dpi;
+  if (a.images.empty() && !(drawn_px >= 8 && drawn_px <= 4000))
+    throw biax::Error("biax roundness: --dpi, --inscribed-diameter-mm: expected a drawn diameter of 8 to 4000 px, got " +
+                      std::to_string(drawn_px));
+  if (a.images.empty() && a.shapes.empty()) throw biax::Error("biax roundness: --shapes: expected at least one shape (or images)");
+  for (std::size_t i = 0; i < a.shapes.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (a.shapes[i] == a.shapes[j]) throw biax::Error("biax roundness: --shapes: expected each shape once, " + std::to_string(a.shapes[i]) + " is twice");
   std::vector<Measured> measured;
   if (a.images.empty()) {
     const double d_px = a.inscribed_diameter_mm / 25.4 * a.dpi;
@@ -82,6 +91,10 @@ void run(RoundnessArgs& a) {
       if (2 * white_border > border) bin = ~bin;
       Measured m;
       m.name = fs::path(path).stem().string();
+      for (const auto& other : measured)
+        if (other.name == m.name)
+          throw biax::Error(path + ": expected image names that differ (their outputs are named after them), " + m.name +
+                            " is twice");
       m.image = bin;
       try {
         m.result = biax::analysis::wadell_roundness(bin, a.options);
@@ -173,7 +186,7 @@ biax::cli::CommandRegistration reg(47, [](CLI::App& app) {
       ->check(CLI::Range(1, 360));
   sub->add_option("--span", a->options.loess_span, "LOESS span: fraction of the boundary in each local fit [-] (default 0.07)");
   sub->add_option("--tolerance", a->options.line_tolerance_px, "Largest boundary deviation from its straight segments [px] (default 0.3)");
-  sub->add_option("--factor", a->options.circle_factor, "Corner circles hold no key point nearer than this x their radius [-] (default 0.98)");
+  sub->add_option("--factor", a->options.circle_factor, "Corner circles hold no boundary point nearer than this x their radius, less --tolerance [-] (default 0.98)");
   sub->callback([a] { run(*a); });
 });
 

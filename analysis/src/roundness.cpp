@@ -133,7 +133,20 @@ RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& 
   int best = 1;
   for (int i = 2; i < count; ++i)
     if (stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(best, cv::CC_STAT_AREA)) best = i;
-  const cv::Mat mask = labels == best;
+  const int bx = stats.at<int>(best, cv::CC_STAT_LEFT), by = stats.at<int>(best, cv::CC_STAT_TOP);
+  if (bx <= 1 || by <= 1 || bx + stats.at<int>(best, cv::CC_STAT_WIDTH) >= padded.cols - 1 ||
+      by + stats.at<int>(best, cv::CC_STAT_HEIGHT) >= padded.rows - 1)
+    throw Error("roundness: expected the particle inside the image, it touches the image edge (cut particles have false corners)");
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(labels == best, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  const auto largest = std::max_element(contours.begin(), contours.end(),
+                                        [](const auto& a, const auto& b) { return a.size() < b.size(); });
+  if (largest == contours.end() || largest->size() < 12)
+    throw Error("roundness: expected a particle of at least a few pixels across, the largest has a boundary of " +
+                std::to_string(largest == contours.end() ? 0 : largest->size()) + " pixels");
+  // The particle without its holes (a hole would shrink the inscribed circle).
+  cv::Mat mask(padded.size(), CV_8UC1, cv::Scalar(0));
+  cv::drawContours(mask, contours, static_cast<int>(largest - contours.begin()), cv::Scalar(255), cv::FILLED);
   cv::Mat dist;
   cv::distanceTransform(mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   double r_max = 0;
@@ -147,16 +160,25 @@ RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& 
   out.inscribed_radius_px = r_max;
   out.inscribed_x = at.x - 1, out.inscribed_y = at.y - 1;
 
-  std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
-  const auto largest = std::max_element(contours.begin(), contours.end(),
-                                        [](const auto& a, const auto& b) { return a.size() < b.size(); });
-  if (largest == contours.end() || largest->size() < 12)
-    throw Error("roundness: expected a particle of at least a few pixels across, the largest has a boundary of " +
-                std::to_string(largest == contours.end() ? 0 : largest->size()) + " pixels");
   std::vector<cv::Point> contour = *largest;
   for (auto& p : contour) p -= cv::Point(1, 1);
   const double cx = centroids.at<double>(best, 0) - 1, cy = centroids.at<double>(best, 1) - 1;
+  // The smoothing works on the radius as a function of the angle about the centroid, so each ray
+  // from the centroid must cross the boundary once: along the contour the angle may not turn
+  // back by more than the pixel staircase does (a notch, an L, a crescent would be scrambled).
+  {
+    double forward = 0, backward = 0;
+    for (std::size_t i = 0; i < contour.size(); ++i) {
+      const cv::Point& a = contour[i];
+      const cv::Point& b = contour[(i + 1) % contour.size()];
+      const double step = std::remainder(std::atan2(b.y - cy, b.x - cx) - std::atan2(a.y - cy, a.x - cx), 2 * kPi);
+      (step > 0 ? forward : backward) += std::abs(step);
+    }
+    if (std::min(forward, backward) > 0.02 * (forward + backward))
+      throw Error("roundness: expected a particle star-shaped about its centroid (every ray from the centroid crossing its "
+                  "boundary once); this one's boundary turns back by " +
+                  std::to_string(static_cast<int>(std::lround(180 / kPi * std::min(forward, backward)))) + " degrees");
+  }
   out.boundary = smooth_boundary(contour, cx, cy, options.loess_span);
   out.key_points = key_points(out.boundary, options.line_tolerance_px);
   const int n = static_cast<int>(out.key_points.size());
@@ -198,8 +220,13 @@ RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& 
       // Inside the particle: no point of the (smoothed) boundary inside the circle, up to the
       // factor. Key points alone would not do: a straight side has them only at its ends, and a
       // circle through three corners would cross it.
+      // The allowance is (1 - factor) r plus the segment tolerance: the circle is fitted through
+      // key points, and between them the boundary may stray from its chords by that tolerance,
+      // so a small corner circle could not pass the 2 % test alone (a triangle's corners did
+      // not).
+      const double allowed = (1 - options.circle_factor) * c.r + options.line_tolerance_px;
       bool clear = true;
-      for (const Point2& q : out.boundary) clear = clear && distance(q, {c.x, c.y}) > options.circle_factor * c.r;
+      for (const Point2& q : out.boundary) clear = clear && distance(q, {c.x, c.y}) > c.r - allowed;
       if (!clear) continue;
       out.corners.push_back(c);
       first = last - 1;  // the next circle starts after this one's last point

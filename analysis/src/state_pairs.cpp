@@ -53,6 +53,8 @@ MatchedStates match_states(const CsvTable& table, long long from, long long to) 
     if (f != from && f != to) continue;
     Row r;
     r.p = {table.number(i, x), table.number(i, y)};
+    if (!std::isfinite(r.p.x) || !std::isfinite(r.p.y))
+      throw Error(table.source + ": line " + std::to_string(table.line_numbers[i]) + ": x, y: expected finite numbers");
     if (rotation) r.rotation = table.number(i, *rotation);
     if (radius) r.radius = table.number(i, *radius);
     const long long id = table.integer(i, particle);

@@ -47,9 +47,11 @@ cv::Mat draw_strain_map(const MatchedStates& states, const LocalStrainResult& st
   const double fallback_radius = 0.45 * strains.median_edge;
   const double margin = 1.2 * strains.median_edge;
   x0 -= margin, x1 += margin, y0 -= margin, y1 += margin;
-  const double scale = map.max_width_px / std::max(x1 - x0, 1e-300);
-  const int width = map.max_width_px, height = std::max(1, static_cast<int>(std::lround((y1 - y0) * scale)));
-  const int bar_w = std::max(170, width / 6);
+  // The longer side of the sample gets max_width_px (a tall, narrow sample stays that size too).
+  const double scale = map.max_width_px / std::max({x1 - x0, y1 - y0, 1e-300});
+  const int width = std::max(1, static_cast<int>(std::lround((x1 - x0) * scale)));
+  const int height = std::max(1, static_cast<int>(std::lround((y1 - y0) * scale)));
+  const int bar_w = std::max(170, map.max_width_px / 6);
   cv::Mat out(height, width + bar_w, CV_8UC3, cv::Scalar(255, 255, 255));
   const auto to_px = [&](double x, double y) {
     const double u = (x - x0) * scale, v = states.y_up ? (y1 - y) * scale : (y - y0) * scale;
@@ -63,13 +65,14 @@ cv::Mat draw_strain_map(const MatchedStates& states, const LocalStrainResult& st
     cv::circle(out, to_px(ps[i].x, ps[i].y), r_px, cv::Scalar(120, 120, 120), 1, cv::LINE_AA, kShift);
   }
   // Colour bar: top = limit, bottom = 0, with the band threshold marked.
-  const int top = height / 10, bottom = height - height / 10;
+  if (height < 200) cv::copyMakeBorder(out, out, 0, 200 - height, 0, 0, cv::BORDER_CONSTANT, cv::Scalar(255, 255, 255));
+  const int top = std::max(height, 200) / 10, bottom = std::max(height, 200) - std::max(height, 200) / 10;
   const int bx0 = width + bar_w / 6, bx1 = width + bar_w / 2;
   for (int y = top; y <= bottom; ++y)
     cv::line(out, {bx0, y}, {bx1, y},
              strain_colour(limit * (bottom - y) / std::max(1, bottom - top), options.band_threshold, limit));
   cv::rectangle(out, {bx0, top}, {bx1, bottom}, cv::Scalar(0, 0, 0), 1);
-  const double font = std::max(0.35, width / 3000.0);
+  const double font = std::max(0.35, map.max_width_px / 3000.0);
   char text[48];
   const auto label = [&](double v, const char* fmt) {
     const int y = static_cast<int>(bottom - (bottom - top) * std::min(v / limit, 1.0));

@@ -79,6 +79,7 @@ TEST(StatePairs, StateFilePairsByIdAndWrapsTheAngle) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("frame 5"), std::string::npos) << e.what();
   }
+  fs::remove_all(dir);
 }
 
 TEST(StatePairs, TrajectoriesUseCumulativeTheta) {
@@ -142,6 +143,7 @@ TEST(BandsCli, FindsTheShearLayerAndItsRotations) {
   EXPECT_LT(j["rotation_deg"]["mean_abs_outside"].get<double>(), 2.0);
   EXPECT_TRUE(j.contains("configuration"));
   EXPECT_TRUE(j["run"].contains("biax_version"));
+  fs::remove_all(dir);
 }
 
 TEST(BandsCli, BadInputIsOneLineAndWritesNothing) {
@@ -166,6 +168,18 @@ TEST(BandsCli, BadInputIsOneLineAndWritesNothing) {
     f << "frame,particle,x,y\n0,1,1,1\n0,2,2,1\n0,3,1,2\n";
   }
   expect_failure((dir / "one_frame.csv").string(), "two different frames");
+  // A load log without a frame column, with frames given: checked before any output.
+  {
+    std::ofstream f(dir / "loads_noframe.csv");
+    f << "eps_s\n0.1\n0.2\n";
+  }
+  expect_failure((dir / "states.csv").string() + " --from 3 --to 8 --loads " + (dir / "loads_noframe.csv").string(), "frame");
+  {
+    std::ofstream f(dir / "inf.csv");
+    f << "frame,particle,x,y\n0,1,0,0\n0,2,1,0\n0,3,inf,1\n1,1,0,0\n1,2,1,0\n1,3,0,1\n";
+  }
+  expect_failure((dir / "inf.csv").string(), "finite");
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -84,6 +84,24 @@ TEST(Roundness, RisesWithTheCornersOfTheStudyShapes) {
   EXPECT_GT(previous, 0.95);  // the disk
 }
 
+TEST(Roundness, SharpCornersHolesAndCutOrConcaveParticles) {
+  // A triangle's sharp corners still get circles (the allowance for the key points' chords),
+  // though not always all three (measured: 2 at this angle).
+  const RoundnessResult triangle = wadell_roundness(polygon_image(3, kStudyDiameterPx));
+  EXPECT_GE(triangle.corners.size(), 2u);
+  EXPECT_LT(triangle.roundness, wadell_roundness(polygon_image(5, kStudyDiameterPx)).roundness);
+  // A hole does not shrink the inscribed circle.
+  cv::Mat holed = polygon_image(0, 140);
+  cv::circle(holed, {holed.cols / 2 + 10, holed.rows / 2}, 3, cv::Scalar(0), cv::FILLED);
+  EXPECT_NEAR(wadell_roundness(holed).inscribed_radius_px, 70, 1.0);
+  // A particle cut by the image edge, and one whose boundary turns back (a notch), are refused.
+  const cv::Mat disk = polygon_image(0, 140, 0, 0);
+  EXPECT_THROW(wadell_roundness(disk(cv::Rect(20, 0, disk.cols - 20, disk.rows))), Error);
+  cv::Mat notch = polygon_image(0, 140);
+  cv::rectangle(notch, {notch.cols / 2 - 4, notch.rows / 2 + 5}, {notch.cols / 2 + 4, notch.rows}, cv::Scalar(0), cv::FILLED);
+  EXPECT_THROW(wadell_roundness(notch), Error);
+}
+
 TEST(Roundness, BadInputIsAnError) {
   EXPECT_THROW(wadell_roundness(cv::Mat(50, 50, CV_8UC1, cv::Scalar(0))), Error);
   cv::Mat speck(50, 50, CV_8UC1, cv::Scalar(0));
@@ -124,6 +142,7 @@ TEST(RoundnessCli, MeasuresAnImageAndRejectsAnEmptyOne) {
   biax::testing::expect_one_line_error(
       biax::testing::run_biax("roundness " + (dir / "empty.png").string() + " --out " + out2.string(), dir), "empty.png");
   EXPECT_FALSE(fs::exists(out2));
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -11,8 +11,8 @@
 //   3. key points classified convex or concave by the turn of the boundary there;
 //   4. along each run of consecutive convex key points, circles fitted greedily (the longest
 //      run from the current point whose least-squares circle lies inside the particle (no point
-//      of the smoothed boundary inside it, up to a factor) and is smaller than the largest
-//      inscribed circle);
+//      of the smoothed boundary inside it by more than (1 - factor) r plus the segment
+//      tolerance) and is smaller than the largest inscribed circle);
 //   5. R = mean corner circle radius / largest inscribed circle radius (distance transform).
 // A disk gives R ~ 1; sharp corners give small R, set by the pixels and the smoothing. R is a
 // property of the image as much as of the shape: compare particles imaged alike (the SPEC fixes
@@ -50,8 +50,10 @@ struct RoundnessResult {
   int convex_key_points = 0;
 };
 
-// The largest connected component of `binary` (8-bit, particle non-zero). Throws biax::Error
-// when the image holds no particle or one too small to have corners (fewer than 3 key points).
+// The largest connected component of `binary` (8-bit, particle non-zero), its holes filled.
+// Throws biax::Error when the image holds no particle, one too small to have corners, one that
+// touches the image edge, or one not star-shaped about its centroid (the boundary is smoothed
+// as a radius against the angle).
 RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& options = {});
 
 // A binary image (particle 255) of a regular polygon of `corners` sides (0: a disk) with the

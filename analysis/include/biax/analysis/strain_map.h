@@ -11,7 +11,7 @@
 namespace biax::analysis {
 
 struct StrainMapOptions {
-  int max_width_px = 1024;  // the map is scaled to at most this width
+  int max_width_px = 1024;  // the sample's longer side is drawn this long
   double eps_s_limit = 0;   // top of the colour bar (0: max(2 x threshold, 98th percentile))
 };
 
