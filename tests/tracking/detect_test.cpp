@@ -86,6 +86,33 @@ TEST(Detect, HexagonalFacesAndJpeg) {
   EXPECT_LT(e.radius_rms, 0.2);
 }
 
+TEST(Detect, MomentsRefinementOnCleanAndJpegRenders) {
+  // detect.refine_method = "moments": the darkness centroid of a blurred disk is its centre, its
+  // area gives the radius without the half-level contour's bias. Measured on 2048 px renders
+  // (bench/tracking_accuracy.sh): centre RMS 0.012-0.014 px clean, 0.034-0.036 px on JPEG 70 +
+  // noise 5 (rays: 0.010-0.014 and 0.025-0.026), radius RMS 0.018 px clean (rays 0.06-0.09).
+  DetectOptions d;
+  d.refine_method = "moments";
+  RenderOptions o;
+  o.noise_sigma = 2.0;
+  const Scene s = make_scene(o);
+  const auto found = detect_stickers(s.image, 0, sample_geometry(), d);
+  ASSERT_EQ(found.size(), 49u);
+  const Errors e = compare(found, s.truth);
+  EXPECT_EQ(e.matched, 49);
+  EXPECT_EQ(e.wrong_size, 0);
+  EXPECT_LT(e.centre_rms, 0.05);   // the clean target
+  EXPECT_LT(e.radius_rms, 0.05);   // well below the rays' ~0.1 px bias
+  o.noise_sigma = 3.0;
+  const Scene h = make_scene(o, 6, 5);
+  const auto jpeg_found = detect_stickers(jpeg_round_trip(h.image, 80), 0, sample_geometry(), d);
+  EXPECT_EQ(jpeg_found.size(), h.truth.size());
+  const Errors j = compare(jpeg_found, h.truth);
+  EXPECT_EQ(j.matched, static_cast<int>(h.truth.size()));
+  EXPECT_LT(j.centre_rms, 0.15);  // the JPEG target
+  EXPECT_LT(j.radius_rms, 0.2);
+}
+
 TEST(Detect, WholeFrameHoughFindsTheSame) {
   RenderOptions o;
   const Scene s = make_scene(o, 0, 9);

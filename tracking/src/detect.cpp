@@ -26,6 +26,8 @@ void DetectOptions::validate() const {
     bad("detect.fallback", "\"distance\", \"hough\" or \"none\", got \"" + fallback + "\"");
   if (candidates != "blobs" && candidates != "hough")
     bad("detect.candidates", "\"blobs\" or \"hough\", got \"" + candidates + "\"");
+  if (refine_method != "rays" && refine_method != "moments")
+    bad("detect.refine_method", "\"rays\" or \"moments\", got \"" + refine_method + "\"");
   if (hough_method != "gradient" && hough_method != "gradient_alt")
     bad("detect.hough_method", "\"gradient\" or \"gradient_alt\", got \"" + hough_method + "\"");
   if (!(hough_downscale >= 1.0 && hough_downscale <= 8.0)) bad("detect.hough_downscale", "a factor in [1, 8]");
@@ -179,6 +181,7 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
 namespace {
 
 constexpr double kFallbackInscribedFraction = 0.9;
+constexpr double kMomentsMaxAnisotropyPx = 0.4;
 
 // cv::HoughCircles over `img` (already downscaled), one pass per size class with a narrow radius
 // band. A single wide band [small, big] lets the face's own outer edge (1.25 x the sticker radius
@@ -363,10 +366,23 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
   std::vector<double> error_px;
   std::vector<Feature> candidates = find_candidates(gray, geometry, options, &error_px);
   std::vector<char> ok(candidates.size(), 0);
+  const bool moments = options.refine_method == "moments";
 #pragma omp parallel for schedule(dynamic, 32)
   for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
     Feature& ft = candidates[static_cast<std::size_t>(i)];
-    RefineResult rr = refine_sticker(gray, ft.x, ft.y, ft.r, options, error_px[static_cast<std::size_t>(i)]);
+    RefineResult rr;
+    const bool blob = error_px[static_cast<std::size_t>(i)] > 0 && error_px[static_cast<std::size_t>(i)] <= 1.5 * options.hough_downscale + 1.0;
+    if (moments && blob) {
+      // Start from the class's nominal radius (the blob's is at the Otsu level, ~1-2 px off).
+      const double r0 = std::abs(ft.r - geometry.small_radius_px) < std::abs(ft.r - geometry.big_radius_px)
+                            ? geometry.small_radius_px : geometry.big_radius_px;
+      rr = refine_sticker_moments(gray, ft.x, ft.y, r0, options);
+      // A neighbour's dark gap or sticker in the window skews the moments (measured on the hard
+      // hexagon render: the stickers off by more than 0.3 px had anisotropies of 0.4-0.8 px, the
+      // rest 0.17 median, 0.40 at the 99.9th percentile): those go to the rays.
+      if (rr.ok && rr.edge_residual > kMomentsMaxAnisotropyPx) rr.ok = false;
+    }
+    if (!rr.ok) rr = refine_sticker(gray, ft.x, ft.y, ft.r, options, error_px[static_cast<std::size_t>(i)]);
     // Hough's radius vote can lock onto the face's outer edge or a neighbour: retry from the
     // nominal radii of both classes before giving up.
     for (double r_try : {geometry.small_radius_px, geometry.big_radius_px}) {

@@ -14,6 +14,7 @@ void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
   s.add("detect.big_radius_px", &d.big_radius_px, "px", "Big sticker radius (0 = estimate)").non_negative();
   s.add("detect.min_radius_px", &d.min_radius_px, "px", "Smallest sticker radius considered when estimating").positive();
   s.add("detect.max_radius_px", &d.max_radius_px, "px", "Largest sticker radius considered when estimating").positive();
+  s.add("detect.refine_method", &d.refine_method, "-", "Sub-pixel refinement: rays (edge profiles, robust to shading) or moments (faster; round blobs only)").choices({"rays", "moments"});
   s.add("detect.refine_rays", &d.refine_rays, "-", "Radial edge profiles per sticker").range(8, 256);
   s.add("detect.refine_iterations", &d.refine_iterations, "-", "Refinement passes").range(1, 10);
   s.add("detect.refine_step_px", &d.refine_step_px, "px", "Sampling step along a ray").range(0.05, 2, false);

@@ -63,6 +63,10 @@ struct DetectOptions {
   double max_radius_px = 150.0;
 
   // --- refinement (refine.h) ---
+  // "rays" (default): sub-pixel edges on radial profiles, circle fit. "moments": centroid and
+  // area of the sticker's darkness, for round-blob candidates inside the frame (others use rays);
+  // faster, less robust to shading (refine.h).
+  std::string refine_method = "rays";
   int refine_rays = 32;          // radial profiles per sticker (48: centre RMS 0.011 vs 0.013 px clean, 1.4x the time)
   int refine_iterations = 1;     // fine passes after the coarse one (2: +0.2 ms per 100 stickers, no gain measured)
   double refine_step_px = 0.5;   // sampling step along a ray

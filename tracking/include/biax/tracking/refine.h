@@ -31,6 +31,16 @@ struct RefineResult {
 RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0,
                             const DetectOptions& options, double initial_error_px = 0);
 
+// The same from intensity moments instead of edge rays (detect.refine_method = "moments"): the
+// centroid and area of the darkness (face level - I) / (face level - sticker level) over a disk
+// that holds the blurred edge, the inner part counted as 1 without reading it (the dots lie
+// there). Two passes from a start within ~1 px (a round blob's centroid and its class's nominal
+// radius). About 3 x cheaper than the rays, but the levels are one pair per sticker: a lighting
+// gradient across a sticker biases the centre, which the per-ray mid-levels do not.
+// edge_residual is the second moments' anisotropy as a length (0 for a disk).
+RefineResult refine_sticker_moments(const cv::Mat& gray, double x0, double y0, double r0,
+                                    const DetectOptions& options);
+
 // Circle fits over point sets (exposed for tests). Return false if degenerate.
 bool fit_circle_algebraic(const double* xs, const double* ys, int n, double& cx, double& cy, double& r);
 bool fit_circle_geometric(const double* xs, const double* ys, int n, double& cx, double& cy, double& r,
