@@ -15,6 +15,7 @@
 #include "biax/common/figure.h"
 #include "biax/common/run_info.h"
 #include "biax/imageio/image_io.h"
+#include "biax/tracking/overlay.h"
 #include "command.h"
 
 namespace {
@@ -37,13 +38,6 @@ struct Measured {
   biax::analysis::RoundnessResult result;     // a drawn shape: at angle 0
   cv::Mat image;
 };
-
-void write_png(const fs::path& path, const cv::Mat& image) {
-  biax::imageio::EncodeOptions e;
-  e.png_compression = 3;
-  const auto bytes = biax::imageio::encode(image, ".png", e);
-  biax::write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), true);
-}
 
 void run(RoundnessArgs& a) {
   a.options.validate("biax roundness");
@@ -117,7 +111,7 @@ void run(RoundnessArgs& a) {
     w << m.name << m.corners << m.mean << m.sd << m.min << m.max << m.result.inscribed_radius_px << m.result.mean_corner_radius_px
       << static_cast<long long>(m.result.corners.size()) << m.result.convex_key_points;
     w.end_row();
-    write_png(out / (m.name + "_roundness.png"), biax::analysis::draw_roundness(m.image, m.result));
+    biax::tracking::write_image_atomic(out / (m.name + "_roundness.png"), biax::analysis::draw_roundness(m.image, m.result));
     if (m.corners > 0) series.x.push_back(m.corners), series.y.push_back(m.mean);
     if (m.corners >= 0)
       std::printf("%-14s R = %.3f +- %.3f (%.3f .. %.3f over %d orientations)\n", m.name.c_str(), m.mean, m.sd, m.min, m.max,

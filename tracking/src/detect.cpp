@@ -181,6 +181,10 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
 namespace {
 
 constexpr double kFallbackInscribedFraction = 0.9;
+
+// A round blob's centroid is good to a fraction of a (downscaled) pixel and its equivalent radius
+// (area at the Otsu level, not the half level) to about one: its edge error bound in full-res px.
+double blob_error_px(double downscale) { return 1.5 * downscale + 1.0; }
 constexpr double kMomentsMaxAnisotropyPx = 0.4;
 
 // cv::HoughCircles over `img` (already downscaled), one pass per size class with a narrow radius
@@ -344,10 +348,8 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     out.push_back(ft);
   }
   if (error_px) {
-    // A round blob's centroid is good to a fraction of a (downscaled) pixel and its equivalent
-    // radius (area at the Otsu level, not the half level) to about one: 1.5 downscaled px + 1.
     error_px->assign(out.size(), 0.0);
-    for (std::size_t i = 0; i < blob_count; ++i) (*error_px)[i] = 1.5 * f + 1.0;
+    for (std::size_t i = 0; i < blob_count; ++i) (*error_px)[i] = blob_error_px(f);
     // A distance peak sits within a (downscaled) pixel or two of the sticker's centre (the gap it
     // merged with is thin) and its value is the radius at the Otsu level, less the 3x3 metric's
     // ~5 %: 2 downscaled px + 2.
@@ -371,7 +373,7 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
   for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
     Feature& ft = candidates[static_cast<std::size_t>(i)];
     RefineResult rr;
-    const bool blob = error_px[static_cast<std::size_t>(i)] > 0 && error_px[static_cast<std::size_t>(i)] <= 1.5 * options.hough_downscale + 1.0;
+    const bool blob = error_px[static_cast<std::size_t>(i)] == blob_error_px(options.hough_downscale);
     if (moments && blob) {
       // Start from the class's nominal radius (the blob's is at the Otsu level, ~1-2 px off).
       const double r0 = std::abs(ft.r - geometry.small_radius_px) < std::abs(ft.r - geometry.big_radius_px)

@@ -1,7 +1,6 @@
 #include "biax/tracking/dots.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -9,6 +8,7 @@
 #include <opencv2/core/hal/intrin.hpp>
 
 #include "biax/common/error.h"
+#include "disk_spans.h"
 
 namespace biax::tracking {
 namespace {
@@ -76,20 +76,9 @@ void fill_patch(const cv::Mat& img, int x0, int y0, int x1, int y1, Patch& p) {
   }
 }
 
-// A discrete disk around a pixel: the pixels whose centres lie within `radius` of it, as a
-// half-width per row offset. Built once per sticker for each radius in use, so the sweeps below
-// do no per-row square root (with sub-pixel centres and std::ceil / std::floor, which are
-// library calls on the x86-64 baseline, the row spans took a fifth of the dots' time).
 // Windows are centred on the pixel nearest the estimate: they only have to hold the dot, whose
 // weights fall to zero well inside their edge.
-struct Disk {
-  int rows = 0;                // row offsets -rows .. rows
-  std::array<int, 256> half;  // half-width at |row offset| (0 .. rows filled)
-  explicit Disk(double radius) {
-    rows = std::min(static_cast<int>(half.size()) - 1, static_cast<int>(radius));
-    for (int dy = 0; dy <= rows; ++dy) half[static_cast<std::size_t>(dy)] = static_cast<int>(std::sqrt(radius * radius - dy * dy));
-  }
-};
+using detail::Disk;
 
 inline int nearest(double v) { return static_cast<int>(v + 0.5); }  // v >= 0 here
 
@@ -99,7 +88,7 @@ template <class F>
 void for_disk_rows(const Patch& p, const Disk& d, int cx, int cy, F&& row) {
   const int ya = std::max(p.y0, cy - d.rows), yb = std::min(p.y0 + p.rows - 1, cy + d.rows);
   for (int y = ya; y <= yb; ++y) {
-    const int h = d.half[static_cast<std::size_t>(std::abs(y - cy))];
+    const int h = d.half_width(y - cy);
     const int xa = std::max(p.x0, cx - h), xb = std::min(p.x0 + p.cols - 1, cx + h);
     if (xa <= xb) row(y, xa, xb);
   }

@@ -1,25 +1,12 @@
 #include <algorithm>
-#include <array>
 #include <cmath>
 
 #include "biax/tracking/detect.h"
 #include "biax/tracking/refine.h"
+#include "disk_spans.h"
 
 namespace biax::tracking {
-namespace {
-
-// A discrete disk around a pixel as half-widths per row offset (see dots.cpp).
-struct Disk {
-  int rows = 0;
-  std::array<int, 512> half;
-  explicit Disk(double radius) {
-    rows = std::clamp(static_cast<int>(radius), -1, static_cast<int>(half.size()) - 1);
-    for (int dy = 0; dy <= rows; ++dy) half[static_cast<std::size_t>(dy)] = static_cast<int>(std::sqrt(radius * radius - dy * dy));
-  }
-  int half_width(int dy) const { return dy < 0 ? half[static_cast<std::size_t>(-dy)] : half[static_cast<std::size_t>(dy)]; }
-};
-
-}  // namespace
+using detail::Disk;
 
 RefineResult refine_sticker_moments(const cv::Mat& gray, double x0, double y0, double r0, const DetectOptions& options) {
   RefineResult out;
@@ -82,7 +69,6 @@ RefineResult refine_sticker_moments(const cv::Mat& gray, double x0, double y0, d
   }
   out.ok = true;
   out.x = cx, out.y = cy, out.r = r;
-  out.valid_rays = 0;
   return out;
 }
 
