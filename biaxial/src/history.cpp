@@ -9,16 +9,9 @@
 #include "biax/common/figure.h"
 
 namespace biax::biaxial {
-namespace {
-
-struct Column {
-  const char* name;
-  double HistoryRow::*member;
-};
-
 // step is written separately (an integer).
-const std::vector<Column>& numeric_columns() {
-  static const std::vector<Column> columns{
+const std::vector<HistoryColumn>& history_numeric_columns() {
+  static const std::vector<HistoryColumn> columns{
       {"time", &HistoryRow::time},
       {"eps_1", &HistoryRow::eps_1},
       {"eps_3", &HistoryRow::eps_3},
@@ -39,16 +32,24 @@ const std::vector<Column>& numeric_columns() {
       {"lw_sigma_xx", &HistoryRow::lw_sigma_xx},
       {"lw_sigma_yy", &HistoryRow::lw_sigma_yy},
       {"lw_sigma_xy", &HistoryRow::lw_sigma_xy},
+      {"bottom_normal_force", &HistoryRow::bottom_normal_force},
+      {"bottom_tangential_force", &HistoryRow::bottom_tangential_force},
+      {"right_normal_force", &HistoryRow::right_normal_force},
+      {"right_tangential_force", &HistoryRow::right_tangential_force},
+      {"top_normal_force", &HistoryRow::top_normal_force},
+      {"top_tangential_force", &HistoryRow::top_tangential_force},
+      {"left_normal_force", &HistoryRow::left_normal_force},
+      {"left_tangential_force", &HistoryRow::left_tangential_force},
+      {"damping_force_x", &HistoryRow::damping_force_x},
+      {"damping_force_y", &HistoryRow::damping_force_y},
   };
   return columns;
 }
 
-}  // namespace
-
 const std::vector<std::string>& history_columns() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> n{"step"};
-    for (const auto& c : numeric_columns()) n.emplace_back(c.name);
+    for (const auto& c : history_numeric_columns()) n.emplace_back(c.name);
     return n;
   }();
   return names;
@@ -58,7 +59,7 @@ void write_history(const std::filesystem::path& path, const std::vector<HistoryR
   CsvWriter w(path, history_columns(), 10);
   for (const auto& r : rows) {
     w << r.step;
-    for (const auto& c : numeric_columns()) w << r.*(c.member);
+    for (const auto& c : history_numeric_columns()) w << r.*(c.member);
     w.end_row();
   }
   w.commit();
@@ -68,11 +69,11 @@ std::vector<HistoryRow> read_history(const std::filesystem::path& path) {
   const CsvTable t = read_csv(path);
   const std::size_t c_step = t.column("step");
   std::vector<std::size_t> index;
-  for (const auto& c : numeric_columns()) index.push_back(t.column(c.name));
+  for (const auto& c : history_numeric_columns()) index.push_back(t.column(c.name));
   std::vector<HistoryRow> rows(t.size());
   for (std::size_t i = 0; i < t.size(); ++i) {
     rows[i].step = t.integer(i, c_step);
-    for (std::size_t k = 0; k < index.size(); ++k) rows[i].*(numeric_columns()[k].member) = t.number(i, index[k]);
+    for (std::size_t k = 0; k < index.size(); ++k) rows[i].*(history_numeric_columns()[k].member) = t.number(i, index[k]);
   }
   return rows;
 }

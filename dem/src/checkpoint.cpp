@@ -6,6 +6,7 @@
 
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
+#include "world_internal.h"
 
 namespace biax::dem {
 namespace {
@@ -110,11 +111,12 @@ void visit(A& a, World& w) {
   PairContacts& c = w.pairs;
   a(c.shear), a(c.normal_force), a(c.nx), a(c.ny), a(c.cx), a(c.cy), a(c.overlap), a(c.stiffness), a(c.points);
   a(c.fx), a(c.fy), a(c.torque_first), a(c.torque_second);
-  a(w.second_pair_offset), a(w.second_pairs), a(w.first_pair_offset);
+  a(w.internal->second_pair_offset), a(w.internal->second_pairs), a(w.internal->first_pair_offset);
   WallContacts& wc = w.wall_contacts;
-  a(wc.shear), a(wc.normal_force), a(wc.tangential_force), a(wc.cx), a(wc.cy), a(wc.points), a(wc.candidates);
-  a(wc.wall_offset_at_build);
+  a(wc.shear), a(wc.normal_force), a(wc.tangential_force), a(wc.cx), a(wc.cy), a(wc.points), a(w.internal->wall_candidates);
+  a(w.internal->wall_offset_at_build);
   a(w.wall_fx), a(w.wall_fy), a(w.wall_torque);
+  a(w.mean_flow);
   a(w.neighbours_stale), a(w.time), a(w.step), a(w.dt), a(w.dt_stable), a(w.max_overlap_ratio);
 }
 

@@ -2,10 +2,7 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 
 #include "biax/dem/narrow_phase.h"
 #include "biax/dem/trig.h"
@@ -13,9 +10,6 @@
 
 namespace biax::dem::detail {
 namespace {
-
-// Below this many particles per thread a step runs on fewer threads.
-constexpr std::size_t kParticlesPerThread = 256;
 
 
 PolygonView polygon_view(const World& w, std::size_t i) {
@@ -43,7 +37,7 @@ Manifold collide_pair(World& w, std::size_t p, std::size_t i, std::size_t j) {
     return m;
   }
   const double tol = kReferenceFaceTolerance * std::min(w.radius[i], w.radius[j]);
-  return collide_polygons(polygon_view(w, i), w.angle[i], polygon_view(w, j), w.angle[j], tol, w.pairs.polygon_cache[p]);
+  return collide_polygons(polygon_view(w, i), w.angle[i], polygon_view(w, j), w.angle[j], tol, w.internal->polygon_cache[p]);
 }
 
 // The pair's single contact from its manifold (contact_law.h): deepest overlap and the force
@@ -78,40 +72,9 @@ inline LawResult apply_law(const HertzMindlin& law, double r_eff, double overlap
 
 }  // namespace
 
-// True while the machine is oversubscribed: 1-minute load average above the number of cores
-// (entering) or above cores - 1 (staying), read from /proc/loadavg at most every two seconds.
-// An OpenMP barrier whose partner thread is waiting for a core costs a scheduler time slice, and
-// a step has two: measured here, 2 threads ran 20x slower than 1 at load 4 on 2 cores.
-bool machine_oversubscribed() {
-  static std::atomic<long long> checked_ms{-1000000};
-  static std::atomic<bool> busy{false};
-  const long long now = std::chrono::duration_cast<std::chrono::milliseconds>(
-                            std::chrono::steady_clock::now().time_since_epoch()).count();
-  if (now - checked_ms.load(std::memory_order_relaxed) < 2000) return busy.load(std::memory_order_relaxed);
-  checked_ms.store(now, std::memory_order_relaxed);
-  double load = 0;
-  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
-    if (std::fscanf(f, "%lf", &load) != 1) load = 0;
-    std::fclose(f);
-  }
-  const double cores = omp_get_num_procs();
-  const bool was = busy.load(std::memory_order_relaxed);
-  busy.store(was ? load > cores - 1 : load > cores, std::memory_order_relaxed);
-  return busy.load(std::memory_order_relaxed);
-}
-
-int thread_count(const World& w) {
-  // Automatic: small worlds run serially, a parallel region costs more than their whole step, and
-  // so does everything on an oversubscribed machine. The results do not depend on the thread
-  // count, so this changes nothing but speed (and a resumed run stays bit-identical).
-  if (w.options.threads > 0) return w.options.threads;
-  if (machine_oversubscribed()) return 1;
-  return std::max(1, std::min<int>(omp_get_max_threads(), static_cast<int>(w.size() / kParticlesPerThread)));
-}
-
 void ensure_polygon_cache(World& w) {
-  if (!w.all_disks && w.pairs.polygon_cache.size() != w.neighbours.first.size())
-    w.pairs.polygon_cache.assign(w.neighbours.first.size(), {});
+  if (!w.all_disks && w.internal->polygon_cache.size() != w.neighbours.first.size())
+    w.internal->polygon_cache.assign(w.neighbours.first.size(), {});
 }
 
 void orientation_one(World& w, std::size_t i) {
@@ -254,7 +217,7 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
   const std::size_t n = w.size();
   WallContacts& wc = w.wall_contacts;
   for (std::size_t k = 0; k < w.walls.size(); ++k)
-    for (std::uint32_t i : wc.candidates[k]) {
+    for (std::uint32_t i : w.internal->wall_candidates[k]) {
       w.wall_fx[i] = w.wall_fy[i] = w.wall_torque[i] = 0;
       w.wall_contact_count[i] = 0;
     }
@@ -265,7 +228,7 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
     wall.force = {};
     wall.normal_force = wall.contact_stiffness = 0;
     wall.contact_count = 0;
-    for (std::uint32_t i : wc.candidates[k]) {
+    for (std::uint32_t i : w.internal->wall_candidates[k]) {
       const std::size_t idx = k * n + i;
       const Vec2 c{w.x[i], w.y[i]};
       Manifold man;
@@ -311,7 +274,8 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
 
 GatherView gather_view(World& w) {
   const PairContacts& c = w.pairs;
-  return {w.second_pair_offset.data(), w.first_pair_offset.data(), w.second_pairs.data(),
+  const WorldInternals& in = *w.internal;
+  return {in.second_pair_offset.data(), in.first_pair_offset.data(), in.second_pairs.data(),
           c.fx.data(), c.fy.data(), c.torque_first.data(), c.torque_second.data(), c.points.data(),
           w.wall_fx.data(), w.wall_fy.data(), w.wall_torque.data(), w.external_fx.data(),
           w.external_fy.data(), w.external_torque.data(), w.mass.data(), w.options.gravity,

@@ -29,13 +29,13 @@ struct IntegrateStats {
 
 // Gather of the pair forces (detail::gather_one), damping, leapfrog update and the new
 // orientations, chunk by chunk: one pass, so a step needs only the barrier after the pair loop.
-// Chunks of particles are the unit of the split between threads (world.h WorkSplit) and of the
+// Chunks of particles are the unit of the split between threads (world_internal.h WorkSplit) and of the
 // kinetic energy sums; small, so the split can be even.
 constexpr long long kIntegrateChunk = 16;
 
 // Chunks [chunk_begin, chunk_end); no barrier.
 void integrate_kernel(World& w, long long chunk_begin, long long chunk_end, IntegrateStats& stats,
-                      std::vector<double>& chunk_kinetic_energy) {
+                      std::vector<double>& chunk_kinetic_energy, std::vector<Vec2>& chunk_damping_force) {
   const long long n = static_cast<long long>(w.size());
   const double dt = w.dt, alpha = w.material.damping;
   IntegrateStats local;
@@ -55,8 +55,10 @@ void integrate_kernel(World& w, long long chunk_begin, long long chunk_end, Inte
   const double *ref_x = w.neighbours.reference_x.data(), *ref_y = w.neighbours.reference_y.data();
   double *x = w.x.data(), *y = w.y.data(), *angle = w.angle.data(), *rotation = w.rotation.data();
   double *vel_x = w.vx.data(), *vel_y = w.vy.data(), *omega = w.omega.data();
+  const MeanFlow flow = w.mean_flow;
   for (long long c = chunk_begin; c < chunk_end; ++c) {
     double chunk_kinetic = 0;
+    Vec2 chunk_damping;
     for (long long ii = c * kIntegrateChunk; ii < std::min(n, (c + 1) * kIntegrateChunk); ++ii) {
       const std::size_t i = static_cast<std::size_t>(ii);
       detail::gather_one(g, i);
@@ -66,8 +68,11 @@ void integrate_kernel(World& w, long long chunk_begin, long long chunk_end, Inte
         vx = vy = 0;
       } else {
         const double inv_m = 1.0 / mass[i];
-        vx += damped(fx[i], vx, alpha) * inv_m * dt;
-        vy += damped(fy[i], vy, alpha) * inv_m * dt;
+        const Vec2 mean = flow.at({x[i], y[i]});
+        const double dfx = damped(fx[i], vx - mean.x, alpha), dfy = damped(fy[i], vy - mean.y, alpha);
+        chunk_damping = chunk_damping + Vec2{dfx - fx[i], dfy - fy[i]};
+        vx += dfx * inv_m * dt;
+        vy += dfy * inv_m * dt;
         x[i] += vx * dt;
         y[i] += vy * dt;
       }
@@ -100,6 +105,7 @@ void integrate_kernel(World& w, long long chunk_begin, long long chunk_end, Inte
       for (long long k = 0; k < count; ++k) w.orientation[static_cast<std::size_t>(first + k)] = {cosines[k], sines[k]};
     }
     chunk_kinetic_energy[static_cast<std::size_t>(c)] = chunk_kinetic;
+    chunk_damping_force[static_cast<std::size_t>(c)] = chunk_damping;
   }
   local.max_disp_ratio = std::sqrt(local.max_disp_ratio);
 #pragma omp critical(biax_dem_integrate_stats)
@@ -121,7 +127,7 @@ void move_walls(World& w) {
     const double d = wall.velocity * w.dt;
     wall.origin = wall.origin + d * wall.normal;
     wall.displacement += d;
-    if (std::abs(wall_offset(wall) - w.wall_contacts.wall_offset_at_build[k]) > 0.5 * w.neighbours.skin)
+    if (std::abs(wall_offset(wall) - w.internal->wall_offset_at_build[k]) > 0.5 * w.neighbours.skin)
       w.neighbours_stale = true;
   }
 }
@@ -147,6 +153,8 @@ StepSummary step(World& w, long long steps) {
   double max_ratio = 0;
   IntegrateStats stats;
   std::vector<double> chunk_kinetic((w.size() + kIntegrateChunk - 1) / kIntegrateChunk, 0.0);  // once per call
+  std::vector<Vec2> chunk_damping(chunk_kinetic.size());
+  Vec2 damping_sum;
   detail::orientations_kernel(w);  // the integrate pass keeps them current from here on
   for (long long k = 0; k < steps; ++k) {
     if (w.options.time_step == 0 && w.step > 0 && w.step % w.options.time_step_update_interval == 0)
@@ -156,33 +164,34 @@ StepSummary step(World& w, long long steps) {
     max_ratio = 0;
     stats = IntegrateStats{};
     double wall_work = 0;  // wall contacts, in pairs (about one each): thread 0 takes them
-    for (const auto& candidates : w.wall_contacts.candidates) wall_work += static_cast<double>(candidates.size());
-    detail::prepare_split(w.pair_split, threads, static_cast<long long>(w.neighbours.first.size()), wall_work);
-    detail::prepare_split(w.integrate_split, threads, static_cast<long long>(chunk_kinetic.size()), 0.0);
+    for (const auto& candidates : w.internal->wall_candidates) wall_work += static_cast<double>(candidates.size());
+    detail::prepare_split(w.internal->pair_split, threads, static_cast<long long>(w.neighbours.first.size()), wall_work);
+    detail::prepare_split(w.internal->integrate_split, threads, static_cast<long long>(chunk_kinetic.size()), 0.0);
 #pragma omp parallel num_threads(threads)
     {
       const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
       const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
       // A team smaller than asked for (OMP_DYNAMIC, nesting): the last member takes the rest.
-      auto range = [&](const WorkSplit& split) {
+      auto range = [&](const detail::WorkSplit& split) {
         return std::pair<long long, long long>{split.bounds[t], t + 1 == team ? split.bounds.back() : split.bounds[t + 1]};
       };
       double t0 = omp_get_wtime();
-      const auto [p_begin, p_end] = range(w.pair_split);
+      const auto [p_begin, p_end] = range(w.internal->pair_split);
       // The measurement-only arrays are written on the last step of the call, the state that
       // callers measure (writing them every step cost 3-5 % of a hexagon step, dem_bench --measure 6 2).
       detail::pair_kernel(w, p_begin, p_end, true, k + 1 == steps, max_ratio);
       if (t == 0) detail::wall_contacts(w, true, max_ratio);
-      w.pair_split.seconds[t] = omp_get_wtime() - t0;
+      w.internal->pair_split.seconds[t] = omp_get_wtime() - t0;
 #pragma omp barrier
       t0 = omp_get_wtime();
-      const auto [c_begin, c_end] = range(w.integrate_split);
-      integrate_kernel(w, c_begin, c_end, stats, chunk_kinetic);
-      w.integrate_split.seconds[t] = omp_get_wtime() - t0;
+      const auto [c_begin, c_end] = range(w.internal->integrate_split);
+      integrate_kernel(w, c_begin, c_end, stats, chunk_kinetic, chunk_damping);
+      w.internal->integrate_split.seconds[t] = omp_get_wtime() - t0;
     }
-    detail::rebalance_split(w.pair_split);
-    detail::rebalance_split(w.integrate_split);
+    detail::rebalance_split(w.internal->pair_split);
+    detail::rebalance_split(w.internal->integrate_split);
     for (double e : chunk_kinetic) stats.kinetic += e;
+    for (const Vec2& d : chunk_damping) damping_sum = damping_sum + d;
     move_walls(w);
     w.max_overlap_ratio = max_ratio;
     w.time += w.dt;
@@ -215,6 +224,7 @@ StepSummary step(World& w, long long steps) {
   s.dt_stable = w.dt_stable;
   s.kinetic_energy = stats.kinetic;
   s.max_overlap_ratio = max_ratio;
+  if (s.steps > 0) s.mean_damping_force = (1.0 / static_cast<double>(s.steps)) * damping_sum;
   s.neighbour_builds = w.neighbours.builds - builds0;
   s.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   s.particle_steps_per_second = s.wall_seconds > 0 ? double(s.steps) * double(w.size()) / s.wall_seconds : 0;

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "world_internal.h"
+
 namespace biax::dem {
 
 double wall_stress(const World& w, int k, double length) {
@@ -42,7 +44,7 @@ Stress2 love_weber_stress(const World& w, double area) {
   const std::size_t n = w.size();
   const WallContacts& wc = w.wall_contacts;
   for (std::size_t k = 0; k < w.walls.size(); ++k)
-    for (std::uint32_t i : wc.candidates[k]) {
+    for (std::uint32_t i : w.internal->wall_candidates[k]) {
       const std::size_t idx = k * n + i;
       if (!wc.points[idx]) continue;
       // Force of the wall on particle i from this wall alone: normal part from the stored normal
@@ -54,6 +56,29 @@ Stress2 love_weber_stress(const World& w, double area) {
       s.yy += on_wall.y * ly;
       s.xy += on_wall.x * ly;
       s.yx += on_wall.y * lx;
+    }
+  const double v = area * w.material.thickness;
+  s.xx /= v;
+  s.yy /= v;
+  s.xy /= v;
+  s.yx /= v;
+  return s;
+}
+
+Stress2 boundary_stress(const World& w, double area) {
+  Stress2 s;
+  const std::size_t n = w.size();
+  const WallContacts& wc = w.wall_contacts;
+  for (std::size_t k = 0; k < w.walls.size(); ++k)
+    for (std::uint32_t i : w.internal->wall_candidates[k]) {
+      const std::size_t idx = k * n + i;
+      if (!wc.points[idx]) continue;
+      const Vec2 nrm = -w.walls[k].normal, t = perp(nrm);  // as in love_weber_stress
+      const Vec2 on_wall = wc.normal_force[idx] * nrm + wc.tangential_force[idx] * t;
+      s.xx += on_wall.x * wc.cx[idx];
+      s.yy += on_wall.y * wc.cy[idx];
+      s.xy += on_wall.x * wc.cy[idx];
+      s.yx += on_wall.y * wc.cx[idx];
     }
   const double v = area * w.material.thickness;
   s.xx /= v;
@@ -85,7 +110,7 @@ double unbalanced_force_ratio(const World& w) {
     }
   const std::size_t n = w.size();
   for (std::size_t k = 0; k < w.walls.size(); ++k)
-    for (std::uint32_t i : w.wall_contacts.candidates[k]) {
+    for (std::uint32_t i : w.internal->wall_candidates[k]) {
       const std::size_t idx = k * n + i;
       if (!w.wall_contacts.points[idx]) continue;
       contact += std::hypot(w.wall_contacts.normal_force[idx], w.wall_contacts.tangential_force[idx]);

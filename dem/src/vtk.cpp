@@ -3,6 +3,7 @@
 #include <iomanip>
 
 #include "biax/common/atomic_file.h"
+#include "world_internal.h"
 
 namespace biax::dem {
 namespace {
@@ -75,7 +76,7 @@ void write_vtk_contacts(const World& w, const std::filesystem::path& path) {
   }
   const std::size_t n = w.size();
   for (std::size_t k = 0; k < w.walls.size(); ++k)
-    for (std::uint32_t i : w.wall_contacts.candidates[k]) {
+    for (std::uint32_t i : w.internal->wall_candidates[k]) {
       const std::size_t idx = k * n + i;
       if (!w.wall_contacts.points[idx]) continue;
       lines.push_back({{w.x[i], w.y[i]}, {w.wall_contacts.cx[idx], w.wall_contacts.cy[idx]}, w.wall_contacts.normal_force[idx],

@@ -141,7 +141,7 @@ void scale_particles(World& w, double factor) {
   for (const Shape& s : w.shapes) bmax = std::max(bmax, s.bounding_radius);
   for (Shape& s : w.shapes) s = scaled(s, factor);
   // The SAT caches bound motion, not growth: every decision is taken afresh at the new size.
-  std::fill(w.pairs.polygon_cache.begin(), w.pairs.polygon_cache.end(), PolygonPairCache{});
+  std::fill(w.internal->polygon_cache.begin(), w.internal->polygon_cache.end(), PolygonPairCache{});
   for (std::size_t i = 0; i < w.size(); ++i) set_particle_shape_data(w, i);
   // Grown bounding radii eat into the skin: the list stays valid while growth + drift < skin / 2,
   // so a gradual expansion (a small factor every few steps) does not rebuild every time.
@@ -161,8 +161,26 @@ void reset_rotation(World& w) { std::fill(w.rotation.begin(), w.rotation.end(), 
 
 namespace detail {
 
+WorldInternalsHandle::WorldInternalsHandle() : p_(std::make_unique<WorldInternals>()) {}
+WorldInternalsHandle::WorldInternalsHandle(const WorldInternalsHandle& other)
+    : p_(std::make_unique<WorldInternals>(*other.p_)) {}
+// A moved-from handle gets a fresh, empty state, so a moved-from World is still safe to assign to.
+WorldInternalsHandle::WorldInternalsHandle(WorldInternalsHandle&& other) noexcept : p_(std::move(other.p_)) {
+  other.p_ = std::make_unique<WorldInternals>();
+}
+WorldInternalsHandle& WorldInternalsHandle::operator=(const WorldInternalsHandle& other) {
+  if (this != &other) *p_ = *other.p_;
+  return *this;
+}
+WorldInternalsHandle& WorldInternalsHandle::operator=(WorldInternalsHandle&& other) noexcept {
+  std::swap(p_, other.p_);
+  return *this;
+}
+WorldInternalsHandle::~WorldInternalsHandle() = default;
+
 void rebuild_contacts(World& w) {
   const std::size_t n = w.size();
+  WorldInternals& in = *w.internal;
   // Old pair keys with their shear history, to carry over to the new list (both sorted).
   const std::vector<std::uint32_t> old_first = w.neighbours.first, old_second = w.neighbours.second;
   const std::vector<double> old_shear = w.pairs.shear;
@@ -172,7 +190,7 @@ void rebuild_contacts(World& w) {
   auto resize = [m](auto&... v) { (v.assign(m, {}), ...); };
   resize(c.shear, c.normal_force, c.nx, c.ny, c.cx, c.cy, c.overlap, c.stiffness, c.points, c.fx, c.fy, c.torque_first,
          c.torque_second);
-  c.polygon_cache.clear();  // refilled empty by ensure_polygon_cache
+  w.internal->polygon_cache.clear();  // refilled empty by ensure_polygon_cache
   std::size_t q = 0;
   for (std::size_t p = 0; p < m && q < old_first.size(); ++p) {
     const std::uint64_t key = (std::uint64_t(w.neighbours.first[p]) << 32) | w.neighbours.second[p];
@@ -180,20 +198,20 @@ void rebuild_contacts(World& w) {
     if (q < old_first.size() && ((std::uint64_t(old_first[q]) << 32) | old_second[q]) == key) c.shear[p] = old_shear[q];
   }
   // Each particle's pairs (world.h): the `first` ranges of the sorted list and a CSR of the rest.
-  w.first_pair_offset.assign(n + 1, 0);
-  w.second_pair_offset.assign(n + 1, 0);
+  in.first_pair_offset.assign(n + 1, 0);
+  in.second_pair_offset.assign(n + 1, 0);
   for (std::size_t p = 0; p < m; ++p) {
-    ++w.first_pair_offset[w.neighbours.first[p] + 1];
-    ++w.second_pair_offset[w.neighbours.second[p] + 1];
+    ++in.first_pair_offset[w.neighbours.first[p] + 1];
+    ++in.second_pair_offset[w.neighbours.second[p] + 1];
   }
   for (std::size_t i = 0; i < n; ++i) {
-    w.first_pair_offset[i + 1] += w.first_pair_offset[i];
-    w.second_pair_offset[i + 1] += w.second_pair_offset[i];
+    in.first_pair_offset[i + 1] += in.first_pair_offset[i];
+    in.second_pair_offset[i + 1] += in.second_pair_offset[i];
   }
-  w.second_pairs.assign(m, 0);
-  std::vector<int> fill(w.second_pair_offset.begin(), w.second_pair_offset.end() - 1);
+  in.second_pairs.assign(m, 0);
+  std::vector<int> fill(in.second_pair_offset.begin(), in.second_pair_offset.end() - 1);
   for (std::size_t p = 0; p < m; ++p)
-    w.second_pairs[static_cast<std::size_t>(fill[w.neighbours.second[p]]++)] = static_cast<std::uint32_t>(p);
+    in.second_pairs[static_cast<std::size_t>(fill[w.neighbours.second[p]]++)] = static_cast<std::uint32_t>(p);
   // Wall candidates: particles whose bounding circle is within the skin of the wall.
   WallContacts& wc = w.wall_contacts;
   const std::size_t nw = w.walls.size();
@@ -201,14 +219,14 @@ void rebuild_contacts(World& w) {
     auto r2 = [nw, n](auto&... v) { (v.assign(nw * n, {}), ...); };
     r2(wc.shear, wc.normal_force, wc.tangential_force, wc.cx, wc.cy, wc.points);
   }
-  wc.candidates.assign(nw, {});
-  wc.wall_offset_at_build.assign(nw, 0);
+  in.wall_candidates.assign(nw, {});
+  in.wall_offset_at_build.assign(nw, 0);
   for (std::size_t k = 0; k < nw; ++k) {
-    wc.wall_offset_at_build[k] = wall_offset(w.walls[k]);
+    in.wall_offset_at_build[k] = wall_offset(w.walls[k]);
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t idx = k * n + i;
       if (wall_distance(w.walls[k], {w.x[i], w.y[i]}) < w.bounding_radius[i] + w.neighbours.skin) {
-        wc.candidates[k].push_back(static_cast<std::uint32_t>(i));
+        in.wall_candidates[k].push_back(static_cast<std::uint32_t>(i));
       } else {
         wc.shear[idx] = wc.normal_force[idx] = wc.tangential_force[idx] = 0;
         wc.points[idx] = 0;

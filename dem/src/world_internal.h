@@ -7,6 +7,35 @@
 
 namespace biax::dem::detail {
 
+// How step() splits a loop between its threads: contiguous ranges [bounds[t], bounds[t+1]),
+// resized each step from the time every thread took on its range in the step before (seconds),
+// so the threads reach the barrier together although costs differ (touching polygon pairs cost
+// several times a distant pair, thread 0 also does the wall contacts, and a virtual machine's
+// cores do not run at one speed). Scheduling only: every item writes its own slots, so no result
+// depends on it; not checkpointed.
+struct WorkSplit {
+  std::vector<long long> bounds;  // threads + 1 entries, bounds[0] = 0, back() = item count
+  std::vector<double> seconds;    // per thread, last step
+};
+
+struct WorldInternals {
+  // Pairs touching each particle, in increasing pair order: those where it is `second` (CSR:
+  // second_pairs[second_pair_offset[i] .. [i+1]]), then those where it is `first`, which in the
+  // sorted list are the range first_pair_offset[i] .. [i+1]. (Two loops without a branch on
+  // the side: the gather's sign test mispredicted half the time.) Rebuilt with the neighbours.
+  std::vector<int> second_pair_offset;
+  std::vector<std::uint32_t> second_pairs;
+  std::vector<int> first_pair_offset;
+  // Per wall: the particles within reach at the last rebuild, and the wall's offset then.
+  std::vector<std::vector<std::uint32_t>> wall_candidates;
+  std::vector<double> wall_offset_at_build;
+  // Polygon pairs: the last separating-axis decision (narrow_phase.h). An acceleration structure
+  // only: emptied at every neighbour rebuild, not checkpointed, never changes a result.
+  std::vector<PolygonPairCache> polygon_cache;
+  WorkSplit pair_split;       // the pair loop (thread 0's time includes the wall contacts)
+  WorkSplit integrate_split;  // the integration, in chunks of particles
+};
+
 // Neighbour list, history transfer, CSR incidence, wall candidates (serial).
 void rebuild_contacts(World& world);
 // Sizes the polygon pairs' SAT caches to the neighbour list (empty ones) if they are not: after a
@@ -22,7 +51,7 @@ void orientations_kernel(World& world);
 // smaller inscribed radius.
 void pair_kernel(World& world, long long pair_begin, long long pair_end, bool commit, bool details,
                  double& max_overlap_ratio);
-// WorkSplit (world.h) of `items` between `threads`: kept if the thread and item counts are
+// WorkSplit of `items` between `threads`: kept if the thread and item counts are
 // unchanged, else equal shares with thread 0's shorter by head_start items (work it does first
 // or after, e.g. the wall contacts); rebalanced from the measured seconds after a step.
 void prepare_split(WorkSplit& split, int threads, long long items, double head_start);

@@ -24,7 +24,24 @@ struct HistoryRow {
   double unbalanced_force = 0;     // unbalanced-force ratio
   double kinetic_energy = 0;       // J
   double lw_sigma_xx = 0, lw_sigma_yy = 0, lw_sigma_xy = 0;  // Pa, Love-Weber, compression positive
+  // N, the force of the particles on each wall, averaged as sigma_1 and sigma_3 are: normal
+  // (compressive positive) and tangential (along +x on bottom and top, +y on left and right).
+  double bottom_normal_force = 0, bottom_tangential_force = 0;
+  double right_normal_force = 0, right_tangential_force = 0;
+  double top_normal_force = 0, top_tangential_force = 0;
+  double left_normal_force = 0, left_tangential_force = 0;
+  // N, the local damping's net force on the sample (dem::StepSummary::mean_damping_force), same
+  // averaging. Quasi-statically the walls balance among themselves and this is ~0.
+  double damping_force_x = 0, damping_force_y = 0;
 };
+
+// The numeric columns of history.csv after `step`, in order: the one table that the CSV writer and
+// reader and the run's checkpoint all use.
+struct HistoryColumn {
+  const char* name;
+  double HistoryRow::*member;
+};
+const std::vector<HistoryColumn>& history_numeric_columns();
 
 // Column names of history.csv, in order.
 const std::vector<std::string>& history_columns();

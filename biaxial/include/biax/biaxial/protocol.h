@@ -10,6 +10,7 @@
 // Outputs go to the run folder (history.csv, summary.json, config.toml, snapshots/, frames/,
 // figures/); a checkpoint in <out>/checkpoint/ lets --resume continue an interrupted run to the
 // same result (bit-identical with the same thread count).
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -37,6 +38,7 @@ struct BiaxialSummary {
   double void_ratio_generated = 0;   // after radius expansion
   double void_ratio_achieved = 0;    // after isotropic compression (start of shear)
   double axial_strain_rate = 0;      // 1/s
+  std::array<double, 4> shear_start_box{};  // m, x0, y0, x1, y1 of the box at the start of shear
   double max_inertial_number = 0;    // largest seen during shear
   double max_sigma3_deviation = 0;   // largest |sigma_3/sigma3 - 1| after eps_s = 1 %
   bool sigma3_held = true;           // max deviation <= 1 %

@@ -28,6 +28,13 @@ BoxMeasure measure_box(const World& world);
 // compression positive). In static equilibrium it equals the boundary stress over the same area.
 Stress2 love_weber_stress(const World& world, double area);
 
+// The average stress from the boundary tractions alone, sigma_ij = 1 / (A t) sum_w f_i x_j over
+// the wall contacts (f the particle's force on the wall, x the contact point; compression
+// positive). It counts the walls' friction as well as their normal forces, and in static
+// equilibrium equals the Love–Weber stress whatever the walls' friction (Gauss's theorem); the
+// difference is the sample's inertia and the damping's body force.
+Stress2 boundary_stress(const World& world, double area);
+
 double kinetic_energy(const World& world);  // J, translational + rotational, half-step velocities
 
 // mean |net force| over free particles / mean |contact force| over contacts (pairs and walls).

@@ -4,6 +4,7 @@
 // field; change the documented "inputs" between steps (external loads, wall modes and targets,
 // velocities); use the functions below for anything that must stay consistent (sizes, friction).
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,22 @@ struct WorldSetup {
   SimulationOptions options;
 };
 
+// The mean velocity field of the deformation that the boundaries impose,
+//     v_mean(p) = velocity + L (p - origin),   L = [[l_xx, l_xy], [l_yx, l_yy]] = dv_i / dx_j.
+// Local damping acts on each particle's velocity relative to it (the fluctuation), as YADE's
+// NewtonIntegrator does in a deforming periodic cell: a particle that moves with the imposed
+// flow is then not damped for it. With the default (all zero) the damping sees the absolute
+// velocity, as PFC's local damping does. An input: the caller sets it between steps.
+struct MeanFlow {
+  Vec2 origin;                                    // m
+  Vec2 velocity;                                  // m/s, at origin
+  double l_xx = 0, l_xy = 0, l_yx = 0, l_yy = 0;  // 1/s
+  Vec2 at(Vec2 p) const {
+    const Vec2 d = p - origin;
+    return {velocity.x + l_xx * d.x + l_xy * d.y, velocity.y + l_yx * d.x + l_yy * d.y};
+  }
+};
+
 // Degrees of freedom a particle may have frozen (tests, boundary particles).
 enum FrozenDof : std::uint8_t { kFreeDofs = 0, kFrozenTranslation = 1, kFrozenRotation = 2 };
 
@@ -49,28 +66,34 @@ struct PairContacts {
   std::vector<double> stiffness;      // N/m, tangent normal stiffness
   std::vector<std::uint8_t> points;   // manifold point count, 0 = not in contact
   std::vector<double> fx, fy, torque_first, torque_second;  // resultant on second; torques
-  // Polygon pairs: the last separating-axis decision (narrow_phase.h). An acceleration structure
-  // only: emptied at every neighbour rebuild, not checkpointed, never changes a result.
-  std::vector<PolygonPairCache> polygon_cache;
 };
 
 struct WallContacts {                  // per (wall, particle): index w * N + i
   std::vector<double> shear, normal_force, tangential_force, cx, cy;  // tangential along perp(-wall normal)
   std::vector<std::uint8_t> points;
-  std::vector<std::vector<std::uint32_t>> candidates;  // per wall, particles within reach
-  std::vector<double> wall_offset_at_build;            // per wall
 };
 
-// How step() splits a loop between its threads: contiguous ranges [bounds[t], bounds[t+1]),
-// resized each step from the time every thread took on its range in the step before (seconds),
-// so the threads reach the barrier together although costs differ (touching polygon pairs cost
-// several times a distant pair, thread 0 also does the wall contacts, and a virtual machine's
-// cores do not run at one speed). Scheduling only: every item writes its own slots, so no result
-// depends on it; not checkpointed.
-struct WorkSplit {
-  std::vector<long long> bounds;  // threads + 1 entries, bounds[0] = 0, back() = item count
-  std::vector<double> seconds;    // per thread, last step
+namespace detail {
+// The engine's own bookkeeping (world_internal.h): each particle's pair incidence, the walls'
+// candidate particles, the polygon pairs' collision caches and the threads' work splits. Held
+// behind this handle, as Box2D keeps b2World behind its id, so that the public World is the
+// state a user reads and sets; copied with the world, so a World is still a plain value.
+struct WorldInternals;
+class WorldInternalsHandle {
+ public:
+  WorldInternalsHandle();
+  WorldInternalsHandle(const WorldInternalsHandle& other);
+  WorldInternalsHandle(WorldInternalsHandle&& other) noexcept;
+  WorldInternalsHandle& operator=(const WorldInternalsHandle& other);
+  WorldInternalsHandle& operator=(WorldInternalsHandle&& other) noexcept;
+  ~WorldInternalsHandle();
+  WorldInternals* operator->() const { return p_.get(); }
+  WorldInternals& operator*() const { return *p_; }
+
+ private:
+  std::unique_ptr<WorldInternals> p_;
 };
+}  // namespace detail
 
 struct World {
   Material material;
@@ -102,21 +125,14 @@ struct World {
   std::vector<Vec2> orientation;
 
   std::vector<Wall> walls;
+  MeanFlow mean_flow;  // input, see MeanFlow
 
   NeighbourList neighbours;
   PairContacts pairs;
-  // Pairs touching each particle, in increasing pair order: those where it is `second` (CSR:
-  // second_pairs[second_pair_offset[i] .. [i+1]]), then those where it is `first`, which in the
-  // sorted list are the range first_pair_offset[i] .. [i+1]. (Two loops without a branch on
-  // the side: the gather's sign test mispredicted half the time.)
-  std::vector<int> second_pair_offset;
-  std::vector<std::uint32_t> second_pairs;
-  std::vector<int> first_pair_offset;
   WallContacts wall_contacts;
-  WorkSplit pair_split;       // the pair loop (thread 0's time includes the wall contacts)
-  WorkSplit integrate_split;  // the integration, in chunks of particles
   std::vector<double> wall_fx, wall_fy, wall_torque;  // per particle, from the walls this step
   bool neighbours_stale = true;
+  detail::WorldInternalsHandle internal;
 
   double time = 0;              // s
   long long step = 0;

@@ -1,0 +1,46 @@
+#pragma once
+// The protocol's control of the loading walls: the stresses the load cells read (top and right
+// walls), the integral action on top of the engine's proportional servo (dem/servo.h), and the
+// servo-controlled equilibration to sigma3 that the isotropic phase runs.
+#include <string>
+
+#include "biax/biaxial/config.h"
+#include "biax/common/progress.h"
+#include "biax/dem/world.h"
+
+namespace biax::biaxial::detail {
+
+// The stresses of the test are those on the two loading walls, as the experiment's load cells
+// measure them: sigma_1 on the top platen, sigma_3 on the right (servo) wall. The fixed walls
+// differ from them by the wall friction the sample mobilises as it deforms towards the moving
+// walls (the left wall carries the right wall's force plus the friction on top and bottom).
+struct LoadingStresses {
+  double sigma_1 = 0, sigma_3 = 0;  // Pa
+  double width = 0, height = 0;     // m
+};
+LoadingStresses loading_stresses(const dem::World& world, double thickness);
+
+// A servo wall is a proportional controller (servo.h): while the wall has to keep moving (the
+// sample dilating during shear), its force lags the target by v k dt / alpha. Integral action
+// on top removes that lag: the target handed to the engine is the wanted force plus the
+// accumulated error, updated once per chunk with a gain well below the proportional loop's
+// (which removes half the error per step), so the two do not fight.
+struct IntegralServo {
+  double accumulated = 0;  // N
+  static constexpr double kGain = 0.2;
+  double target(double wanted, double measured) {
+    accumulated += kGain * (wanted - measured);
+    return wanted + accumulated;
+  }
+};
+
+void configure_servo(dem::Wall& wall, const BiaxialConfig& config, double max_speed);
+
+// Servo phase to sigma3 on top and right (bottom, left fixed) until the stresses are within
+// loading.isotropic_tolerance and the unbalanced-force ratio below its tolerance on two checks in
+// a row. Returns whether it got there within kMaxEquilibriumSteps; `steps` counts what it took.
+bool equilibrate(dem::World& world, const BiaxialConfig& config, long long& steps, const std::string& label,
+                 ProgressBar* bar);
+long long max_equilibrium_steps();
+
+}  // namespace biax::biaxial::detail
