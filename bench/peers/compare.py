@@ -48,11 +48,16 @@ def left_right(r):
     return NAN
 
 
-def damping_share(r):
-    # |net damping force| / top wall force: the body force the damping puts on the sample
-    if 'damping_force_x' not in r or r.get('top_normal_force', 0) <= 0:
+def damping_share(cs):
+    # The damping's drag on the sample: its net force (x, y), averaged over the window so that
+    # what remains is systematic, against the mean top wall force.
+    if not cs or 'damping_force_x' not in cs[0]:
         return NAN
-    return math.hypot(r['damping_force_x'], r['damping_force_y']) / r['top_normal_force']
+    n = len(cs)
+    dx = sum(r['damping_force_x'] for r in cs) / n
+    dy = sum(r['damping_force_y'] for r in cs) / n
+    top = sum(r['top_normal_force'] for r in cs) / n
+    return math.hypot(dx, dy) / top if top > 0 else NAN
 
 
 def figures(folder, lo, hi):
@@ -65,7 +70,7 @@ def figures(folder, lo, hi):
         s = json.load(open(summary))
         seconds = s.get('run_seconds', s.get('seconds', NAN))
     return {'q/p walls': mean(lambda r: r['q_over_p']), 'q/p LW': mean(lw_q_over_p), 'left/right': mean(left_right),
-            'unbalanced': mean(lambda r: r['unbalanced_force']), 'damping/top': mean(damping_share),
+            'unbalanced': mean(lambda r: r['unbalanced_force']), 'damping/top': damping_share(cs),
             'eps_v end %': 100 * rows[-1]['eps_v'], 'r_m(20 %) deg': interp(rows, 0.20, 'r_m'),
             'Z^m': mean(lambda r: r.get('z_m', NAN)), 'run s': seconds}
 

@@ -9,7 +9,7 @@
 #
 # BIAX_RUN_DIR is a finished `biax simulate` run of disks (its snapshots/state_eps_s_000.0.csv
 # and summary.json). Keys: wall_friction (default: the run's), damping (the run's),
-# rate_factor (1: the run's axial strain rate), final_eps_s (the run's), threads (1).
+# rate_factor (1: the run's axial strain rate), final_eps_s (the run's). Threads: yade -j N.
 #
 # How the models are made to agree (checked by bench/peers/README.md's contact test):
 #  - biax's 2D Hertz law is PFC's, which is the Hertz sphere law: F = 4/3 G/(1-nu) sqrt(R*) d^1.5,
@@ -32,28 +32,28 @@ import time
 
 from yade import utils
 
-args = [a for a in sys.argv[1:] if not a.endswith('.py')]
-if len(args) < 2:
+peer_args = [a for a in sys.argv[1:] if not a.endswith('.py')]
+if len(peer_args) < 2:
     sys.exit("usage: yade -n -x yade_biaxial.py BIAX_RUN_DIR OUT_DIR [key=value ...]")
-run_dir, out_dir = args[0], args[1]
-opts = dict(a.split('=', 1) for a in args[2:])
+run_dir, out_dir = peer_args[0], peer_args[1]
+peer_opts = dict(a.split('=', 1) for a in peer_args[2:])
 os.makedirs(out_dir, exist_ok=True)
 
 summary = json.load(open(os.path.join(run_dir, 'summary.json')))
-conf = summary['configuration']
+nested = summary['configuration']
+conf = {section + '.' + key: value for section, keys in nested.items() for key, value in keys.items()}
 G = conf['material.shear_modulus']
 nu = conf['material.poisson_ratio']
 rho = conf['material.density']
 t = conf['material.thickness']
 mu = conf['material.friction']
-mu_wall = float(opts.get('wall_friction', conf['material.wall_friction']))
-alpha = float(opts.get('damping', conf['material.damping']))
+mu_wall = float(peer_opts.get('wall_friction', conf['material.wall_friction']))
+alpha = float(peer_opts.get('damping', conf['material.damping']))
 sigma3 = conf['loading.sigma3']
-rate = summary['axial_strain_rate'] * float(opts.get('rate_factor', 1.0))
-final_eps_s = float(opts.get('final_eps_s', conf['loading.final_shear_strain']))
+rate = summary['axial_strain_rate'] * float(peer_opts.get('rate_factor', 1.0))
+final_eps_s = float(peer_opts.get('final_eps_s', conf['loading.final_shear_strain']))
 x0, y0, x1, y1 = summary['shear_start_box_m']
 dt = summary['time_step']
-O.numThreads = int(opts.get('threads', 1))
 
 E = 2 * G * (1 + nu)
 E_wall = (1 + nu) * G / (1 / math.sqrt(2) - 0.5)
@@ -214,8 +214,8 @@ with open(os.path.join(out_dir, 'history.csv.tmp'), 'w', newline='') as f:
     w.writerow(columns)
     w.writerows(rows)
 os.replace(os.path.join(out_dir, 'history.csv.tmp'), os.path.join(out_dir, 'history.csv'))
-json.dump({'biax_run': os.path.abspath(run_dir), 'options': opts, 'wall_friction': mu_wall, 'damping': alpha,
+json.dump({'biax_run': os.path.abspath(run_dir), 'options': peer_opts, 'wall_friction': mu_wall, 'damping': alpha,
            'axial_strain_rate': rate, 'time_step': dt, 'particles': len(particles), 'steps': O.iter,
-           'seconds': time.time() - start, 'yade': version},
+           'seconds': time.time() - start},
           open(os.path.join(out_dir, 'summary.json'), 'w'), indent=2)
 print('wrote', out_dir)
