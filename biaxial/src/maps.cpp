@@ -113,9 +113,11 @@ std::vector<std::filesystem::path> write_end_of_shear_maps(const dem::World& wor
       const double f = world.pairs.normal_force[p];
       const bool strong = f > mean;
       if (strong != (pass == 1)) continue;
-      const std::size_t a = world.neighbours.first[p], b = world.neighbours.second[p];
+      const std::size_t a = world.neighbours.first[p];
       const int thickness = std::max(1, static_cast<int>(std::lround(8.0 * f / std::max(max_force, 1e-30))));
-      cv::line(chains, view.to_px({world.x[a], world.y[a]}), view.to_px({world.x[b], world.y[b]}),
+      // to the other's centre, or its image across a periodic seam
+      const dem::Vec2 from{world.x[a], world.y[a]}, to = from + dem::branch_vector(world, p);
+      cv::line(chains, view.to_px({from.x, from.y}), view.to_px({to.x, to.y}),
                strong ? cv::Scalar(30, 30, 170) : cv::Scalar(160, 160, 160), thickness, cv::LINE_AA, kShift);
     }
   out.push_back(dir / "force_chains.png");

@@ -12,32 +12,36 @@ namespace biax::dem::detail {
 namespace {
 
 
-PolygonView polygon_view(const World& w, std::size_t i) {
+// Particle i as the narrow phase sees it, at its position plus `offset` (a periodic image).
+PolygonView polygon_view(const World& w, std::size_t i, Vec2 offset = {}) {
   const Shape& shape = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
   const Vec2 o = w.orientation[i];
+  const Vec2 c{w.x[i] + offset.x, w.y[i] + offset.y};
   return {shape.vertices.data(),
           shape.normals.data(),
           w.vertex_offset[i + 1] - w.vertex_offset[i],
-          {w.x[i], w.y[i]},
+          c,
           w.radius[i],
           w.bounding_radius[i],
           o.x,
           o.y,
-          {w.x[i], w.y[i]}};
+          c};
 }
 
-Manifold collide_pair(World& w, std::size_t p, std::size_t i, std::size_t j) {
+// Pair p of particles i and j, j's image shifted by `offset_j`.
+Manifold collide_pair(World& w, std::size_t p, std::size_t i, std::size_t j, Vec2 offset_j) {
   const bool pi = w.vertex_offset[i + 1] > w.vertex_offset[i], pj = w.vertex_offset[j + 1] > w.vertex_offset[j];
-  const Vec2 ci{w.x[i], w.y[i]}, cj{w.x[j], w.y[j]};
+  const Vec2 ci{w.x[i], w.y[i]}, cj{w.x[j] + offset_j.x, w.y[j] + offset_j.y};
   if (!pi && !pj) return collide_disks(ci, w.radius[i], cj, w.radius[j]);
-  if (!pi) return collide_disk_polygon(ci, w.radius[i], polygon_view(w, j));
+  if (!pi) return collide_disk_polygon(ci, w.radius[i], polygon_view(w, j, offset_j));
   if (!pj) {
     Manifold m = collide_disk_polygon(cj, w.radius[j], polygon_view(w, i));
     m.normal = -m.normal;  // reported from j to i; the pair's normal goes from i to j
     return m;
   }
   const double tol = kReferenceFaceTolerance * std::min(w.radius[i], w.radius[j]);
-  return collide_polygons(polygon_view(w, i), w.angle[i], polygon_view(w, j), w.angle[j], tol, w.internal->polygon_cache[p]);
+  return collide_polygons(polygon_view(w, i), w.angle[i], polygon_view(w, j, offset_j), w.angle[j], tol,
+                          w.internal->polygon_cache[p]);
 }
 
 // The pair's single contact from its manifold (contact_law.h): deepest overlap and the force
@@ -138,7 +142,12 @@ void rebalance_split(WorkSplit& split) {
   }
 }
 
-void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool details, double& max_ratio) {
+namespace {
+
+// The pair loop. kPeriodic: j is seen at its image, shifted by the pair's whole cells (and moving
+// with the cell's rate); the wall-bounded world has no shifts and pays nothing for them.
+template <bool kPeriodic>
+void pair_loop(World& w, long long p_begin, long long p_end, bool commit, bool details, double& max_ratio) {
   const double dt = w.dt, mu = w.material.friction_particle;
   const HertzMindlin law = w.law;
   PairContacts& c = w.pairs;
@@ -155,13 +164,24 @@ void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool
   double *pair_nx = c.nx.data(), *pair_ny = c.ny.data(), *pair_cx = c.cx.data(), *pair_cy = c.cy.data();
   const double* bounding = w.bounding_radius.data();
   const bool all_disks = w.all_disks;
+  const std::int8_t* shift_x = w.neighbours.shift_x.data();
+  const std::int8_t* shift_y = w.neighbours.shift_y.data();
+  const double cell_w = w.cell.width, cell_h = w.cell.height;
+  const double cell_vx = w.cell.width_rate, cell_vy = w.cell.height_rate;  // m/s per cell of shift
   double local_max = 0;
   for (long long p = p_begin; p < p_end; ++p) {
     const std::size_t i = first[p], j = second[p];
+    // j's image: offset (position) and its velocity through the cell's deformation.
+    Vec2 offset{}, offset_v{};
+    if constexpr (kPeriodic) {
+      offset = {shift_x[p] * cell_w, shift_y[p] * cell_h};
+      offset_v = {shift_x[p] * cell_vx, shift_y[p] * cell_vy};
+    }
+    const double xj = kPeriodic ? x[j] + offset.x : x[j], yj = kPeriodic ? y[j] + offset.y : y[j];
     Manifold man;
     if (all_disks) {
       // Disk fast path: the manifold of collide_disks inline, rejecting distant pairs early.
-      const double dx = x[j] - x[i], dy = y[j] - y[i], reach = rad[i] + rad[j];
+      const double dx = xj - x[i], dy = yj - y[i], reach = rad[i] + rad[j];
       const double d2 = dx * dx + dy * dy;
       if (d2 < reach * reach) {
         const double dist = std::sqrt(d2);
@@ -172,8 +192,8 @@ void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool
       }
     } else {
       // Bounding circles apart: no contact (most neighbour pairs of a dense packing).
-      const double dx = x[j] - x[i], dy = y[j] - y[i], reach = bounding[i] + bounding[j];
-      if (dx * dx + dy * dy < reach * reach) man = collide_pair(w, static_cast<std::size_t>(p), i, j);
+      const double dx = xj - x[i], dy = yj - y[i], reach = bounding[i] + bounding[j];
+      if (dx * dx + dy * dy < reach * reach) man = collide_pair(w, static_cast<std::size_t>(p), i, j, offset);
     }
     if (man.count == 0) {
       // Still apart: its slots were cleared when it parted (most pairs of a list): no writes.
@@ -187,8 +207,9 @@ void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool
     Vec2 cp;
     resolve_manifold(man, overlap, cp);
     const Vec2 n = man.normal, t = perp(n);
-    const Vec2 ra{cp.x - x[i], cp.y - y[i]}, rb{cp.x - x[j], cp.y - y[j]};
-    const Vec2 vrel = Vec2{vx[j], vy[j]} + cross(om[j], rb) - Vec2{vx[i], vy[i]} - cross(om[i], ra);
+    const Vec2 ra{cp.x - x[i], cp.y - y[i]}, rb{cp.x - xj, cp.y - yj};
+    const Vec2 vj = kPeriodic ? Vec2{vx[j] + offset_v.x, vy[j] + offset_v.y} : Vec2{vx[j], vy[j]};
+    const Vec2 vrel = vj + cross(om[j], rb) - Vec2{vx[i], vy[i]} - cross(om[i], ra);
     const double r_eff = rad[i] * rad[j] / (rad[i] + rad[j]);
     const LawResult f = apply_law(law, r_eff, overlap, shear[p], dot(vrel, t), dt, mu);
     const Vec2 force = f.fn * n + f.fs * t;  // on j
@@ -211,6 +232,13 @@ void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool
   }
 #pragma omp critical(biax_dem_max_overlap)
   max_ratio = std::max(max_ratio, local_max);
+}
+
+}  // namespace
+
+void pair_kernel(World& w, long long p_begin, long long p_end, bool commit, bool details, double& max_ratio) {
+  if (w.cell.enabled) pair_loop<true>(w, p_begin, p_end, commit, details, max_ratio);
+  else pair_loop<false>(w, p_begin, p_end, commit, details, max_ratio);
 }
 
 void wall_contacts(World& w, bool commit, double& max_ratio) {

@@ -132,6 +132,15 @@ void move_walls(World& w) {
   }
 }
 
+// The periodic cell deforms at its rates; the list of pairs across the seams stays valid while
+// the cell's change since the build, added to the particles' drift, is within the skin (step()).
+void move_cell(World& w) {
+  if (!w.cell.enabled) return;
+  w.cell.width += w.cell.width_rate * w.dt;
+  w.cell.height += w.cell.height_rate * w.dt;
+  w.mean_flow = cell_mean_flow(w.cell);
+}
+
 }  // namespace
 
 void compute_forces(World& w) {
@@ -193,11 +202,17 @@ StepSummary step(World& w, long long steps) {
     for (double e : chunk_kinetic) stats.kinetic += e;
     for (const Vec2& d : chunk_damping) damping_sum = damping_sum + d;
     move_walls(w);
+    move_cell(w);
     w.max_overlap_ratio = max_ratio;
     w.time += w.dt;
     ++w.step;
     ++s.steps;
-    const double reach = 0.5 * w.neighbours.skin - w.neighbours.growth;
+    // An image across a seam moves with the cell's size: a pair's distance changes by at most
+    // both particles' drift plus the change of the cell since the build.
+    const double cell_change = w.cell.enabled ? std::max(std::abs(w.cell.width - w.neighbours.cell_width),
+                                                         std::abs(w.cell.height - w.neighbours.cell_height))
+                                              : 0.0;
+    const double reach = 0.5 * (w.neighbours.skin - cell_change) - w.neighbours.growth;
     if (reach <= 0 || stats.max_drift2 > reach * reach) w.neighbours_stale = true;
     const bool bad_value = !std::isfinite(stats.kinetic) || !std::isfinite(stats.max_disp_ratio);
     if (bad_value || max_ratio > w.options.max_overlap_ratio ||

@@ -6,6 +6,13 @@
 
 namespace biax::dem {
 
+Vec2 branch_vector(const World& w, std::size_t p) {
+  const std::size_t i = w.neighbours.first[p], j = w.neighbours.second[p];
+  Vec2 l{w.x[j] - w.x[i], w.y[j] - w.y[i]};
+  if (w.cell.enabled) l = l + Vec2{w.neighbours.shift_x[p] * w.cell.width, w.neighbours.shift_y[p] * w.cell.height};
+  return l;
+}
+
 double wall_stress(const World& w, int k, double length) {
   return w.walls[static_cast<std::size_t>(k)].normal_force / (length * w.material.thickness);
 }
@@ -33,7 +40,8 @@ Stress2 love_weber_stress(const World& w, double area) {
   for (std::size_t p = 0; p < w.neighbours.first.size(); ++p) {
     if (!c.points[p]) continue;
     const std::size_t i = w.neighbours.first[p], j = w.neighbours.second[p];
-    const double lx = w.x[j] - w.x[i], ly = w.y[j] - w.y[i];
+    const Vec2 l = branch_vector(w, static_cast<std::size_t>(p));
+    const double lx = l.x, ly = l.y;
     s.xx += c.fx[p] * lx;
     s.yy += c.fy[p] * ly;
     s.xy += c.fx[p] * ly;

@@ -11,8 +11,10 @@ std::vector<ParticleState> particle_states(const World& w, long long frame, Vec2
     ParticleState& p = out[i];
     p.frame = frame;
     p.particle = static_cast<long long>(i);
-    p.x = w.x[i] - origin.x;
-    p.y = w.y[i] - origin.y;
+    // Unwrapped in a periodic cell, so that displacements (strains, bands) run on across seams.
+    const Vec2 at = unwrapped_position(w, i);
+    p.x = at.x - origin.x;
+    p.y = at.y - origin.y;
     p.angle = w.angle[i];
     p.corners = s.kind == ShapeKind::Disk ? 0 : s.corners;
     p.inscribed_radius = s.inscribed_radius;

@@ -3,6 +3,7 @@
 #include <iomanip>
 
 #include "biax/common/atomic_file.h"
+#include "biax/dem/measure.h"
 #include "world_internal.h"
 
 namespace biax::dem {
@@ -70,9 +71,10 @@ void write_vtk_contacts(const World& w, const std::filesystem::path& path) {
   const PairContacts& c = w.pairs;
   for (std::size_t p = 0; p < w.neighbours.first.size(); ++p) {
     if (!c.points[p]) continue;
-    const std::size_t i = w.neighbours.first[p], j = w.neighbours.second[p];
+    const std::size_t i = w.neighbours.first[p];
     const Vec2 t = perp({c.nx[p], c.ny[p]});
-    lines.push_back({{w.x[i], w.y[i]}, {w.x[j], w.y[j]}, c.normal_force[p], dot({c.fx[p], c.fy[p]}, t), -1});
+    const Vec2 from{w.x[i], w.y[i]};  // to the other's centre, or its image across a periodic seam
+    lines.push_back({from, from + branch_vector(w, p), c.normal_force[p], dot({c.fx[p], c.fy[p]}, t), -1});
   }
   const std::size_t n = w.size();
   for (std::size_t k = 0; k < w.walls.size(); ++k)

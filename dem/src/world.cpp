@@ -59,7 +59,7 @@ World make_world(const WorldSetup& setup) {
   auto resize = [n](auto&... v) { (v.assign(n, {}), ...); };
   resize(w.shape_index, w.size_class, w.x, w.y, w.angle, w.vx, w.vy, w.omega, w.radius, w.bounding_radius, w.mass,
          w.inertia, w.fx, w.fy, w.torque, w.rotation, w.contact_count, w.wall_contact_count, w.external_fx,
-         w.external_fy, w.external_torque, w.frozen, w.wall_fx, w.wall_fy, w.wall_torque);
+         w.external_fy, w.external_torque, w.frozen, w.wall_fx, w.wall_fy, w.wall_torque, w.image_x, w.image_y);
   for (std::size_t i = 0; i < n; ++i) {
     const ParticleSpec& p = setup.particles[i];
     if (p.shape < 0 || static_cast<std::size_t>(p.shape) >= w.shapes.size())
@@ -96,6 +96,24 @@ World make_world(const WorldSetup& setup) {
   double rmin = INFINITY;
   for (double r : w.radius) rmin = std::min(rmin, r);
   w.neighbours.skin = w.options.neighbour_skin > 0 ? w.options.neighbour_skin : 0.3 * (n ? rmin : 1.0);
+  if (setup.cell.enabled) {
+    const PeriodicCell& cell = setup.cell;
+    if (!w.walls.empty()) throw_input_error("", "walls", "no walls with a periodic cell (cell.enabled)");
+    if (!std::isfinite(cell.origin.x) || !std::isfinite(cell.origin.y)) throw_input_error("", "cell.origin", "a finite point");
+    if (!std::isfinite(cell.width_rate) || !std::isfinite(cell.height_rate))
+      throw_input_error("", "cell.width_rate", "finite edge velocities in m/s");
+    // Three grid cells of the largest reach across: every pair then has one nearest image.
+    const double least = minimum_periodic_cell_size(w.bounding_radius, w.neighbours.skin);
+    for (auto [name, size] : {std::pair{"cell.width", cell.width}, std::pair{"cell.height", cell.height}})
+      if (!(size >= least) || !std::isfinite(size)) {
+        std::ostringstream m;
+        m << "a periodic cell at least three big particles across (3 x (2 x largest bounding radius + skin) = " << least
+          << " m), got " << size << " m";
+        throw_input_error("", name, m.str());
+      }
+    w.cell = cell;
+    w.mean_flow = cell_mean_flow(cell);
+  }
   layout_polygons(w);
   w.neighbours_stale = true;
   compute_forces(w);
@@ -143,6 +161,13 @@ void scale_particles(World& w, double factor) {
   // The SAT caches bound motion, not growth: every decision is taken afresh at the new size.
   std::fill(w.internal->polygon_cache.begin(), w.internal->polygon_cache.end(), PolygonPairCache{});
   for (std::size_t i = 0; i < w.size(); ++i) set_particle_shape_data(w, i);
+  if (w.cell.enabled) {
+    const double least = minimum_periodic_cell_size(w.bounding_radius, w.neighbours.skin);
+    if (w.cell.width < least || w.cell.height < least)
+      throw Error("scale_particles: the grown particles need a periodic cell at least " + std::to_string(least) +
+                  " m across (three big particles), the cell is " + std::to_string(w.cell.width) + " x " +
+                  std::to_string(w.cell.height) + " m");
+  }
   // Grown bounding radii eat into the skin: the list stays valid while growth + drift < skin / 2,
   // so a gradual expansion (a small factor every few steps) does not rebuild every time.
   w.neighbours.growth += std::max(0.0, (factor - 1) * bmax);
@@ -158,6 +183,35 @@ void set_friction(World& w, double particle_particle, double particle_wall) {
 }
 
 void reset_rotation(World& w) { std::fill(w.rotation.begin(), w.rotation.end(), 0.0); }
+
+MeanFlow cell_mean_flow(const PeriodicCell& cell) {
+  MeanFlow f;
+  f.origin = cell.origin;
+  f.l_xx = cell.width > 0 ? cell.width_rate / cell.width : 0;
+  f.l_yy = cell.height > 0 ? cell.height_rate / cell.height : 0;
+  return f;
+}
+
+void set_cell_rates(World& w, double width_rate, double height_rate) {
+  if (!w.cell.enabled) throw Error("set_cell_rates: the world has no periodic cell");
+  if (!std::isfinite(width_rate) || !std::isfinite(height_rate)) throw_input_error("", "cell rates", "finite edge velocities in m/s");
+  const double dxx = (width_rate - w.cell.width_rate) / w.cell.width;
+  const double dyy = (height_rate - w.cell.height_rate) / w.cell.height;
+  if (dxx != 0 || dyy != 0)
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      if (w.frozen[i] & kFrozenTranslation) continue;
+      w.vx[i] += dxx * (w.x[i] - w.cell.origin.x);
+      w.vy[i] += dyy * (w.y[i] - w.cell.origin.y);
+    }
+  w.cell.width_rate = width_rate;
+  w.cell.height_rate = height_rate;
+  w.mean_flow = cell_mean_flow(w.cell);
+}
+
+Vec2 unwrapped_position(const World& w, std::size_t i) {
+  if (!w.cell.enabled) return {w.x[i], w.y[i]};
+  return {w.x[i] + w.image_x[i] * w.cell.width, w.y[i] + w.image_y[i] * w.cell.height};
+}
 
 namespace detail {
 
@@ -184,7 +238,27 @@ void rebuild_contacts(World& w) {
   // Old pair keys with their shear history, to carry over to the new list (both sorted).
   const std::vector<std::uint32_t> old_first = w.neighbours.first, old_second = w.neighbours.second;
   const std::vector<double> old_shear = w.pairs.shear;
-  build_neighbour_list(w.neighbours, w.x, w.y, w.bounding_radius);
+  if (w.cell.enabled) {
+    // Wrap into the cell: between builds particles may stray past a seam, the pairs' image
+    // shifts (fixed until the next build) keep their contacts right meanwhile.
+    const PeriodicCell& cell = w.cell;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double kx = std::floor((w.x[i] - cell.origin.x) / cell.width);
+      const double ky = std::floor((w.y[i] - cell.origin.y) / cell.height);
+      if (kx != 0) {
+        w.x[i] -= kx * cell.width;
+        w.image_x[i] += static_cast<int>(kx);
+      }
+      if (ky != 0) {
+        w.y[i] -= ky * cell.height;
+        w.image_y[i] += static_cast<int>(ky);
+      }
+    }
+    const PeriodicBounds bounds{cell.origin, cell.width, cell.height};
+    build_neighbour_list(w.neighbours, w.x, w.y, w.bounding_radius, &bounds);
+  } else {
+    build_neighbour_list(w.neighbours, w.x, w.y, w.bounding_radius);
+  }
   const std::size_t m = w.neighbours.first.size();
   PairContacts& c = w.pairs;
   auto resize = [m](auto&... v) { (v.assign(m, {}), ...); };

@@ -9,7 +9,7 @@
 
 namespace biax::dem {
 
-inline constexpr int kCheckpointVersion = 5;  // 2: orientation instead of world normals; 3: pair lists per particle split by side; 4: no world outlines; 5: mean flow
+inline constexpr int kCheckpointVersion = 6;  // 2: orientation instead of world normals; 3: pair lists per particle split by side; 4: no world outlines; 5: mean flow; 6: periodic cell
 
 void save_checkpoint(const World& world, const std::filesystem::path& path);
 // Throws biax::Error naming the file for a missing file, wrong magic/version, truncation or a

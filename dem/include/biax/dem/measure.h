@@ -10,6 +10,9 @@ struct Stress2 {
   double xx = 0, yy = 0, xy = 0, yx = 0;  // Pa
 };
 
+// Pair p's branch vector, from first's centroid to second's (to its periodic image, in a cell).
+Vec2 branch_vector(const World& world, std::size_t pair);
+
 // Normal stress on one wall: its compressive normal force / (length x thickness).
 double wall_stress(const World& world, int wall, double length);
 

@@ -2,7 +2,8 @@
 // DEM states as rows of the particle state file (common/particle_state.h), so snapshots become
 // frames for `biax render`. corners is 0 for disks and Nc for polygons (render draws regular
 // polygons), inscribed_radius the shape's, size the size class, angle the DEM angle (the same
-// convention: face k's normal at angle + 2 pi k / Nc).
+// convention: face k's normal at angle + 2 pi k / Nc). In a periodic cell the positions are
+// unwrapped (world.h unwrapped_position).
 #include <filesystem>
 #include <vector>
 

@@ -18,23 +18,6 @@
 
 namespace biax::dem {
 
-struct ParticleSpec {
-  int shape = 0;               // index into WorldSetup::shapes
-  Vec2 position;               // m, centroid
-  double angle = 0;            // rad, CCW (regular polygons: face 0's normal direction)
-  int size_class = 0;          // 0 small, 1 big (any small integer the caller likes)
-  Vec2 velocity;               // m/s
-  double angular_velocity = 0; // rad/s
-};
-
-struct WorldSetup {
-  std::vector<Shape> shapes;   // shared by the particles (e.g. one per size class)
-  std::vector<ParticleSpec> particles;
-  Material material;
-  std::vector<Wall> walls;     // e.g. make_box_walls(...); any number of lines
-  SimulationOptions options;
-};
-
 // The mean velocity field of the deformation that the boundaries impose,
 //     v_mean(p) = velocity + L (p - origin),   L = [[l_xx, l_xy], [l_yx, l_yy]] = dv_i / dx_j.
 // Local damping acts on each particle's velocity relative to it (the fluctuation), as YADE's
@@ -49,6 +32,39 @@ struct MeanFlow {
     const Vec2 d = p - origin;
     return {velocity.x + l_xx * d.x + l_xy * d.y, velocity.y + l_yx * d.x + l_yy * d.y};
   }
+};
+
+// A rectangular periodic cell [origin.x, origin.x + width) x [origin.y, origin.y + height) that
+// deforms biaxially, in place of walls (SPEC "Boundary variants"): the corner `origin` stays put,
+// the far edges move at width_rate = dW/dt and height_rate = dH/dt, as the box's right and top
+// walls do. A particle interacts with the images of the others shifted by whole cells; across a
+// seam the relative velocity includes the cell's (the image of j moves with v_j + (s_x dW/dt,
+// s_y dH/dt)), as in deforming-cell DEM. The mean flow (local damping's reference) is the cell's
+// affine field, kept current by every step. Positions are wrapped into the cell at each neighbour
+// rebuild; World::image_x / image_y count the wraps, so the unwrapped position is x + image_x W.
+struct PeriodicCell {
+  bool enabled = false;
+  Vec2 origin;                            // m
+  double width = 0, height = 0;           // m
+  double width_rate = 0, height_rate = 0; // m/s; change them through set_cell_rates
+};
+
+struct ParticleSpec {
+  int shape = 0;               // index into WorldSetup::shapes
+  Vec2 position;               // m, centroid
+  double angle = 0;            // rad, CCW (regular polygons: face 0's normal direction)
+  int size_class = 0;          // 0 small, 1 big (any small integer the caller likes)
+  Vec2 velocity;               // m/s
+  double angular_velocity = 0; // rad/s
+};
+
+struct WorldSetup {
+  std::vector<Shape> shapes;   // shared by the particles (e.g. one per size class)
+  std::vector<ParticleSpec> particles;
+  Material material;
+  std::vector<Wall> walls;     // e.g. make_box_walls(...); any number of lines (none with a cell)
+  PeriodicCell cell;           // enabled: a periodic cell instead of walls
+  SimulationOptions options;
 };
 
 // Degrees of freedom a particle may have frozen (tests, boundary particles).
@@ -125,6 +141,8 @@ struct World {
   std::vector<Vec2> orientation;
 
   std::vector<Wall> walls;
+  PeriodicCell cell;
+  std::vector<int> image_x, image_y;  // per particle: cells it was wrapped by (periodic cell)
   MeanFlow mean_flow;  // input, see MeanFlow
 
   NeighbourList neighbours;
@@ -154,6 +172,16 @@ void scale_particles(World& world, double factor);
 void set_friction(World& world, double particle_particle, double particle_wall);
 // Zeroes the cumulative rotations (start of shear).
 void reset_rotation(World& world);
+// Sets a periodic cell's edge velocities (m/s). Every particle's velocity changes by the change of
+// the mean flow at its position, (d width_rate (x - x0) / W, d height_rate (y - y0) / H), as
+// YADE's homothetic cell does: the particles follow the new deformation at once instead of being
+// reached by it from the seams. The world's mean flow becomes the cell's.
+void set_cell_rates(World& world, double width_rate, double height_rate);
+// The periodic cell's affine velocity field (zero at its fixed corner).
+MeanFlow cell_mean_flow(const PeriodicCell& cell);
+// A particle's position with its periodic wraps undone (x + image_x W, y + image_y H); the
+// position itself without a cell.
+Vec2 unwrapped_position(const World& world, std::size_t i);
 // Computes the contact forces at the current state without moving anything (fills pairs,
 // wall forces, fx/fy/torque, contact counts). step() calls it; measurements after make_world or
 // after a change to the state can call it directly.
