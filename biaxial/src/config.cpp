@@ -8,6 +8,9 @@ namespace biax::biaxial {
 
 void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
   s.add("sample.shape", &c.shape, "-", "rod cross-section").choices({"disk", "polygon"});
+  s.add("sample.boundary", &c.boundary, "-",
+        "walls (the rigid box) or periodic (a deforming periodic cell, stresses from the contacts)")
+      .choices({"walls", "periodic"});
   s.add("sample.corners", &c.corners, "-", "corners of the regular polygons (shape = polygon)").range(3, 200);
   s.add("sample.big_diameter", &c.big_diameter, "m", "inscribed diameter of the big rods").positive();
   s.add("sample.small_diameter", &c.small_diameter, "m", "inscribed diameter of the small rods").positive();
@@ -79,6 +82,16 @@ void BiaxialConfig::validate(const std::string& source) const {
     throw Error(source + ": key 'output.cs_window_start': expected below loading.final_shear_strain");
   if (big_diameter > 0.25 * std::min(box_width, box_height))
     throw Error(source + ": key 'sample.big_diameter': expected at most a quarter of the box size");
+  if (boundary == "periodic") {
+    // The engine needs three grid cells of the largest reach across (dem PeriodicCell): the big
+    // particles' bounding diameter plus the neighbour skin (0.3 small radius), three times over.
+    const double bounding = shape == "disk" ? big_diameter : big_diameter / std::cos(M_PI / corners);
+    const double least = 3 * (bounding + 0.15 * small_diameter);
+    const auto [width, height] = sample_box(*this);
+    if (std::min(width, height) < least)
+      throw Error(source + ": key 'sample.box_width': expected a periodic cell at least three big particles across (" +
+                  std::to_string(least) + " m), got " + std::to_string(std::min(width, height)) + " m");
+  }
 }
 
 BiaxialConfig load_biaxial_config(const std::string& toml_path, const std::vector<std::string>& overrides) {

@@ -47,7 +47,7 @@ constexpr double kLateralRateSteps = 200;
 // The box's mean flow (dem::MeanFlow): the affine field that is zero at the fixed bottom-left
 // corner and moves with the top wall (its imposed velocity) and the right wall (the smoothed
 // lateral rate).
-dem::MeanFlow box_mean_flow(const dem::World& world, const dem::BoxMeasure& box, double lateral_rate) {
+dem::MeanFlow box_mean_flow(const dem::World& world, const detail::SampleFrame& box, double lateral_rate) {
   dem::MeanFlow f;
   f.origin = {box.x0, box.y0};
   f.l_xx = lateral_rate;
@@ -79,8 +79,7 @@ double mean_abs_rotation_deg(const dem::World& world, int size_class) {
 }
 
 HistoryRow measure_row(const dem::World& world, const ProtocolState& st, const BiaxialConfig& c) {
-
-  const dem::BoxMeasure box = dem::measure_box(world);
+  const detail::SampleFrame box = detail::sample_frame(world);
   HistoryRow r;
   r.step = world.step - st.shear_start_step;
   r.time = world.time - st.shear_start_time;
@@ -140,6 +139,7 @@ struct Run {
   ProtocolState st;
   dem::World world;
   bool resumed = false;
+  double servo_speed = 0;  // m/s, the lateral servo's speed cap during shear (begin_shear)
   Clock::time_point start = Clock::now();
 
   Run(const BiaxialConfig& config, const RunOptions& options)
@@ -186,7 +186,7 @@ void isotropic(Run& run) {
                           " steps");
   iso.finish("isotropic compression done");
 
-  const dem::BoxMeasure box = dem::measure_box(world);
+  const detail::SampleFrame box = detail::sample_frame(world);
   st.h0 = box.height;
   st.w0 = box.width;
   st.void_ratio_achieved = dem::void_ratio(world, box.width * box.height);
@@ -204,20 +204,25 @@ void isotropic(Run& run) {
   run.checkpointer.save(world, st, run.seconds_now());
 }
 
-// Phase 3 setup, also after a resume: top wall at constant velocity, right wall servo to sigma3.
+// Phase 3 setup, also after a resume: top wall at constant velocity, right wall servo to sigma3;
+// in a periodic cell its top edge at that velocity (the lateral servo is shear_step's).
 void begin_shear(Run& run) {
   dem::World& world = run.world;
+  run.servo_speed =
+      std::max(4.0 * run.st.rate * run.st.h0, 0.002 * 0.5 * run.c.small_diameter / std::max(world.dt, 1e-9));
+  if (world.cell.enabled) {
+    dem::set_cell_rates(world, world.cell.width_rate, -run.st.rate * run.st.h0);
+    return;
+  }
   world.walls[dem::kTop].mode = dem::WallMode::Velocity;
   world.walls[dem::kTop].velocity = run.st.rate * run.st.h0;
-  const double servo_speed =
-      std::max(4.0 * run.st.rate * run.st.h0, 0.002 * 0.5 * run.c.small_diameter / std::max(world.dt, 1e-9));
-  detail::configure_servo(world.walls[dem::kRight], run.c, servo_speed);
+  detail::configure_servo(world.walls[dem::kRight], run.c, run.servo_speed);
   world.walls[dem::kBottom].mode = dem::WallMode::Fixed;
   world.walls[dem::kLeft].mode = dem::WallMode::Fixed;
 }
 
 double shear_strain(const Run& run) {
-  const dem::BoxMeasure box = dem::measure_box(run.world);
+  const detail::SampleFrame box = detail::sample_frame(run.world);
   return (run.st.h0 - box.height) / run.st.h0 - (run.st.w0 - box.width) / run.st.w0;
 }
 
@@ -252,13 +257,15 @@ void record(Run& run, double eps_s, bool finished, const std::vector<double>& sn
   }
   if (c.frame_interval > 0 && eps_s >= st.next_frame - 1e-12) {
     const HistoryRow& r = measured_row();
-    const dem::BoxMeasure box = dem::measure_box(world);
+    const detail::SampleFrame box = detail::sample_frame(world);
     ensure_directory(run.out / "frames");
     write_particle_states(run.out / "frames" / ("state_" + std::to_string(st.frame_index) + ".csv"),
                           dem::particle_states(world, st.frame_index, {0, 0}));
     st.frame_loads.push_back({static_cast<double>(st.frame_index), r.eps_1, r.eps_3, r.eps_v, r.eps_s, r.sigma_1,
                               r.sigma_3, st.h0 - box.height, st.w0 - box.width,
-                              world.walls[dem::kTop].normal_force, world.walls[dem::kRight].normal_force,
+                              // the loading walls' forces now; a periodic cell's stresses as forces
+                              world.cell.enabled ? r.sigma_1 * box.width * c.thickness : world.walls[dem::kTop].normal_force,
+                              world.cell.enabled ? r.sigma_3 * box.height * c.thickness : world.walls[dem::kRight].normal_force,
                               // the DEM's true rotations at this frame (frames/rotation_truth.csv)
                               r.r_m, mean_abs_rotation_deg(world, 0), mean_abs_rotation_deg(world, 1), r.rotation_ratio});
     ++st.frame_index;
@@ -271,13 +278,23 @@ void record(Run& run, double eps_s, bool finished, const std::vector<double>& sn
 void shear_step(Run& run, double eps_s) {
   const BiaxialConfig& c = run.c;
   dem::World& world = run.world;
-  const dem::BoxMeasure box = dem::measure_box(world);
-  world.walls[dem::kRight].servo.target_force =
-      run.st.right_servo.target(c.sigma3 * box.height * c.thickness, world.walls[dem::kRight].normal_force);
-  if (c.damping_velocity == "fluctuation") world.mean_flow = box_mean_flow(world, box, run.st.lateral_rate);
+  const detail::SampleFrame box = detail::sample_frame(world);
+  if (world.cell.enabled) {
+    // The lateral edge on a servo to sigma3 (the cell's own Love-Weber sigma_xx), with the same
+    // integral action as the box's right wall (here in Pa); the cell sets the damping's mean flow.
+    const double sigma_3 = detail::loading_stresses(world, c.thickness).sigma_3;
+    const double target = run.st.right_servo.target(c.sigma3, sigma_3);
+    const double width_rate =
+        detail::cell_servo_rate(world, 0, sigma_3 - target, kShearChunk, c.servo_relaxation, run.servo_speed);
+    dem::set_cell_rates(world, width_rate, world.cell.height_rate);
+  } else {
+    world.walls[dem::kRight].servo.target_force =
+        run.st.right_servo.target(c.sigma3 * box.height * c.thickness, world.walls[dem::kRight].normal_force);
+    if (c.damping_velocity == "fluctuation") world.mean_flow = box_mean_flow(world, box, run.st.lateral_rate);
+  }
   const double t0 = world.time;
   const dem::StepSummary s = dem::step(world, kShearChunk);
-  const dem::BoxMeasure after = dem::measure_box(world);
+  const detail::SampleFrame after = detail::sample_frame(world);
   if (world.time > t0) {
     // The lateral rate of this chunk into the smoothed rate, over ~kLateralRateSteps steps.
     const double chunk_rate = (after.width - box.width) / (world.time - t0) / box.width;
@@ -332,8 +349,10 @@ BiaxialSummary finish(Run& run, double shear_seconds, long long shear_steps_befo
   summary.void_ratio_generated = st.sample.void_ratio_generated;
   summary.void_ratio_achieved = st.void_ratio_achieved;
   summary.axial_strain_rate = st.rate;
-  // The bottom and left walls stay where they were from the start: the box then was theirs + w0, h0.
-  const double x0 = world.walls[dem::kLeft].origin.x, y0 = world.walls[dem::kBottom].origin.y;
+  // The bottom and left walls (the cell's corner) stay where they were from the start: the box
+  // then was theirs + w0, h0.
+  const detail::SampleFrame frame = detail::sample_frame(world);
+  const double x0 = frame.x0, y0 = frame.y0;
   summary.shear_start_box = {x0, y0, x0 + st.w0, y0 + st.h0};
   summary.max_inertial_number = st.max_inertial;
   summary.max_sigma3_deviation = st.max_sigma3_deviation;

@@ -76,6 +76,7 @@ BoundarySample boundary_sample(const dem::World& world, double thickness, dem::V
   s.sigma_1 = loads.sigma_1;
   s.sigma_3 = loads.sigma_3;
   for (int k : {dem::kBottom, dem::kRight, dem::kTop, dem::kLeft}) {
+    if (world.walls.empty()) break;  // a periodic cell: no walls, zero forces
     const dem::Wall& wall = world.walls[static_cast<std::size_t>(k)];
     const bool horizontal = k == dem::kBottom || k == dem::kTop;
     s.normal_force[static_cast<std::size_t>(k)] = wall.normal_force;

@@ -46,7 +46,7 @@ struct ProtocolState {
   long long frame_index = 0;
   long long shear_start_step = 0;
   double shear_start_time = 0;
-  IntegralServo right_servo;  // the shear servo's integral term
+  IntegralServo right_servo;  // the shear servo's integral term (N on the right wall; Pa in a cell)
   BoundaryAverage average;    // the boundary average under way
   // 1/s, the lateral strain rate dW/dt / W of the box, smoothed over the last few hundred steps
   // (the servo wall's velocity jitters step by step): the mean flow that local damping is

@@ -112,8 +112,16 @@ dem::World make_loose_sample(const BiaxialConfig& c, SampleInfo& info) {
   setup.material.friction_wall = c.generation_friction;
   setup.material.damping = c.damping;
   setup.material.thickness = c.thickness;
-  const auto walls = dem::make_box_walls(0, 0, width, height);
-  setup.walls.assign(walls.begin(), walls.end());
+  if (c.boundary == "periodic") {
+    // The same box as a periodic cell: the placement keeps every bounding circle inside it, so no
+    // pair overlaps across a seam either.
+    setup.cell.enabled = true;
+    setup.cell.width = width;
+    setup.cell.height = height;
+  } else {
+    const auto walls = dem::make_box_walls(0, 0, width, height);
+    setup.walls.assign(walls.begin(), walls.end());
+  }
   setup.options.time_step = c.time_step;
   setup.options.time_step_safety = c.time_step_safety;
   setup.options.threads = c.threads;

@@ -17,6 +17,43 @@ namespace {
 constexpr long long kEquilibriumChunk = 50;
 constexpr long long kMaxEquilibriumSteps = 400000;
 
+// Both stresses within loading.isotropic_tolerance of sigma3 and the unbalanced-force ratio below
+// its tolerance, on two checks in a row (`good` counts them).
+bool converged(const dem::World& world, const BiaxialConfig& c, const std::string& label, ProgressBar* bar, int& good) {
+  const LoadingStresses box = loading_stresses(world, c.thickness);
+  const double ex = std::abs(box.sigma_3 / c.sigma3 - 1), ey = std::abs(box.sigma_1 / c.sigma3 - 1);
+  const double ub = dem::unbalanced_force_ratio(world);
+  if (bar) {
+    char status[96];
+    std::snprintf(status, sizeof status, "%s  s1/s3 %.3f s3/s3 %.3f  unbalanced %.1e", label.c_str(),
+                  box.sigma_1 / c.sigma3, box.sigma_3 / c.sigma3, ub);
+    bar->update(std::min(0.99, -std::log10(std::max(ub, 1e-12)) / -std::log10(c.unbalanced_force_tolerance)), status);
+  }
+  good = (ex < c.isotropic_tolerance && ey < c.isotropic_tolerance && ub < c.unbalanced_force_tolerance) ? good + 1 : 0;
+  return good >= 2;
+}
+
+// The periodic cell's isotropic phase: both edges servo-controlled on the Love-Weber stress.
+bool equilibrate_cell(dem::World& world, const BiaxialConfig& c, long long& steps, const std::string& label,
+                      ProgressBar* bar, double max_speed) {
+  int good = 0;
+  for (long long done = 0; done < kMaxEquilibriumSteps; done += kEquilibriumChunk) {
+    const LoadingStresses now = loading_stresses(world, c.thickness);
+    dem::set_cell_rates(world,
+                        cell_servo_rate(world, 0, now.sigma_3 - c.sigma3, kEquilibriumChunk, c.servo_relaxation, max_speed),
+                        cell_servo_rate(world, 1, now.sigma_1 - c.sigma3, kEquilibriumChunk, c.servo_relaxation, max_speed));
+    const dem::StepSummary s = dem::step(world, kEquilibriumChunk);
+    steps += s.steps;
+    if (s.status != dem::StepStatus::Ok) throw Error(label + ": the run went unstable: " + s.diagnostic);
+    if (converged(world, c, label, bar, good)) {
+      dem::set_cell_rates(world, 0, 0);
+      return true;
+    }
+  }
+  dem::set_cell_rates(world, 0, 0);
+  return false;
+}
+
 void set_servo_targets(dem::World& world, double sigma3, double thickness, IntegralServo& top, IntegralServo& right) {
   const dem::BoxMeasure box = dem::measure_box(world);
   const double want_top = sigma3 * box.width * thickness, want_right = sigma3 * box.height * thickness;
@@ -26,10 +63,36 @@ void set_servo_targets(dem::World& world, double sigma3, double thickness, Integ
 
 }  // namespace
 
+SampleFrame sample_frame(const dem::World& world) {
+  if (world.cell.enabled) return {world.cell.origin.x, world.cell.origin.y, world.cell.width, world.cell.height};
+  const dem::BoxMeasure box = dem::measure_box(world);
+  return {box.x0, box.y0, box.width, box.height};
+}
+
 LoadingStresses loading_stresses(const dem::World& world, double thickness) {
+  if (world.cell.enabled) {
+    const dem::Stress2 lw = dem::love_weber_stress(world, world.cell.width * world.cell.height);
+    return {lw.yy, lw.xx, world.cell.width, world.cell.height};
+  }
   const dem::BoxMeasure box = dem::measure_box(world);
   return {world.walls[dem::kTop].normal_force / (box.width * thickness),
           world.walls[dem::kRight].normal_force / (box.height * thickness), box.width, box.height};
+}
+
+double cell_servo_rate(const dem::World& w, int axis, double stress_error, long long steps, double fraction,
+                       double max_speed) {
+  double stiffness = 0;  // Pa per unit strain along the axis
+  for (std::size_t p = 0; p < w.neighbours.first.size(); ++p) {
+    if (!w.pairs.points[p]) continue;
+    const dem::Vec2 l = dem::branch_vector(w, p);
+    const double n = axis == 0 ? w.pairs.nx[p] : w.pairs.ny[p], la = axis == 0 ? l.x : l.y;
+    stiffness += w.pairs.stiffness[p] * n * n * la * la;
+  }
+  const double size = axis == 0 ? w.cell.width : w.cell.height;
+  stiffness /= w.cell.width * w.cell.height * w.material.thickness;
+  if (!(stiffness > 0)) return stress_error > 0 ? max_speed : -max_speed;  // no contacts: close in
+  const double strain = fraction * stress_error / stiffness;
+  return std::clamp(strain * size / (static_cast<double>(steps) * w.dt), -max_speed, max_speed);
 }
 
 void configure_servo(dem::Wall& wall, const BiaxialConfig& c, double max_speed) {
@@ -40,10 +103,11 @@ void configure_servo(dem::Wall& wall, const BiaxialConfig& c, double max_speed) 
 
 bool equilibrate(dem::World& world, const BiaxialConfig& c, long long& steps, const std::string& label,
                  ProgressBar* bar) {
-  world.walls[dem::kBottom].mode = dem::WallMode::Fixed;
-  world.walls[dem::kLeft].mode = dem::WallMode::Fixed;
   // Servo speed cap: a small fraction of the small radius per step keeps the walls from hammering.
   const double max_speed = 0.002 * 0.5 * c.small_diameter / std::max(world.dt, 1e-9);
+  if (world.cell.enabled) return equilibrate_cell(world, c, steps, label, bar, max_speed);
+  world.walls[dem::kBottom].mode = dem::WallMode::Fixed;
+  world.walls[dem::kLeft].mode = dem::WallMode::Fixed;
   configure_servo(world.walls[dem::kTop], c, max_speed);
   configure_servo(world.walls[dem::kRight], c, max_speed);
   int good = 0;
@@ -53,17 +117,7 @@ bool equilibrate(dem::World& world, const BiaxialConfig& c, long long& steps, co
     const dem::StepSummary s = dem::step(world, kEquilibriumChunk);
     steps += s.steps;
     if (s.status != dem::StepStatus::Ok) throw Error(label + ": the run went unstable: " + s.diagnostic);
-    const LoadingStresses box = loading_stresses(world, c.thickness);
-    const double ex = std::abs(box.sigma_3 / c.sigma3 - 1), ey = std::abs(box.sigma_1 / c.sigma3 - 1);
-    const double ub = dem::unbalanced_force_ratio(world);
-    if (bar) {
-      char status[96];
-      std::snprintf(status, sizeof status, "%s  s1/s3 %.3f s3/s3 %.3f  unbalanced %.1e", label.c_str(),
-                    box.sigma_1 / c.sigma3, box.sigma_3 / c.sigma3, ub);
-      bar->update(std::min(0.99, -std::log10(std::max(ub, 1e-12)) / -std::log10(c.unbalanced_force_tolerance)), status);
-    }
-    good = (ex < c.isotropic_tolerance && ey < c.isotropic_tolerance && ub < c.unbalanced_force_tolerance) ? good + 1 : 0;
-    if (good >= 2) return true;
+    if (converged(world, c, label, bar, good)) return true;
   }
   return false;
 }

@@ -1,7 +1,9 @@
 #pragma once
-// The protocol's control of the loading walls: the stresses the load cells read (top and right
-// walls), the integral action on top of the engine's proportional servo (dem/servo.h), and the
-// servo-controlled equilibration to sigma3 that the isotropic phase runs.
+// The protocol's control of the sample's boundary, the box's walls or the periodic cell: its
+// frame, the stresses the test reads (the top and right walls' load cells, or the cell's
+// Love-Weber stress), the integral action on top of the engine's proportional wall servo
+// (dem/servo.h), the cell's servo, and the servo-controlled equilibration to sigma3 that the
+// isotropic phase runs.
 #include <string>
 
 #include "biax/biaxial/config.h"
@@ -14,11 +16,27 @@ namespace biax::biaxial::detail {
 // measure them: sigma_1 on the top platen, sigma_3 on the right (servo) wall. The fixed walls
 // differ from them by the wall friction the sample mobilises as it deforms towards the moving
 // walls (the left wall carries the right wall's force plus the friction on top and bottom).
+// In a periodic cell there are no walls: sigma_1 and sigma_3 are the Love-Weber stress over the
+// cell, yy and xx.
 struct LoadingStresses {
   double sigma_1 = 0, sigma_3 = 0;  // Pa
   double width = 0, height = 0;     // m
 };
 LoadingStresses loading_stresses(const dem::World& world, double thickness);
+
+// The sample's extent: the box between its walls, or the periodic cell. x0, y0 stay put.
+struct SampleFrame {
+  double x0 = 0, y0 = 0, width = 0, height = 0;  // m
+};
+SampleFrame sample_frame(const dem::World& world);
+
+// The periodic cell's servo, as PFC's wall servo: the edge velocity (m/s) of the cell along
+// `axis` (0 x, 1 y) that would remove `fraction` of the stress error (Pa, compression positive:
+// above target the cell widens) over the next `steps` steps, estimated with the contacts'
+// affine stiffness (sum k_n n_a^2 l_a^2 / (A t), an upper bound on the packing's, so the servo
+// undershoots rather than overshoots), capped at max_speed.
+double cell_servo_rate(const dem::World& world, int axis, double stress_error, long long steps, double fraction,
+                       double max_speed);
 
 // A servo wall is a proportional controller (servo.h): while the wall has to keep moving (the
 // sample dilating during shear), its force lags the target by v k dt / alpha. Integral action

@@ -13,6 +13,9 @@ namespace biax::biaxial {
 struct BiaxialConfig {
   // [sample]
   std::string shape = "disk";        // "disk" or "polygon"
+  // "walls": the rigid box (bottom and left fixed, top and right loading); "periodic": a periodic
+  // cell of the same size deformed the same way, its stresses the Love-Weber average.
+  std::string boundary = "walls";
   int corners = 6;                   // polygon corners (shape = "polygon")
   double big_diameter = 0.010;       // m, inscribed diameter of the big rods
   double small_diameter = 0.006;     // m
