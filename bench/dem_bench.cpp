@@ -4,7 +4,9 @@
 //   build/bench/dem_bench                       # Google Benchmark run (median of repetitions)
 //   build/bench/dem_bench --prepare             # only build the cached packings
 //   build/bench/dem_bench --export-lammps DIR   # writes DIR/{disks,hexagons}.{data,params}
-//   build/bench/dem_bench --measure CORNERS THREADS STEPS REPEATS   # prints the median rate
+//   build/bench/dem_bench --measure CORNERS THREADS STEPS REPEATS [periodic]   # prints the median rate
+// "periodic" (and the *Periodic benchmarks): the same particles in a periodic cell the size of
+// the box instead of its walls (issue 13: a periodic run must reach 90 % of the box's rate).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -29,10 +31,38 @@ const biax::dem::World& packing(int corners) {
   return corners ? hexagons : disks;
 }
 
-void run(benchmark::State& state, int corners) {
-  biax::dem::World w = packing(corners);
-  w.options.threads = static_cast<int>(state.range(0));
-  biax::bench::servo_walls(w, biax::bench::kSigma, 0.05);
+// The packing's particles, as they are, in a periodic cell spanning the box (no walls).
+biax::dem::World periodic_copy(const biax::dem::World& box) {
+  using namespace biax::dem;
+  WorldSetup s;
+  s.shapes = box.shapes;
+  s.material = box.material;
+  s.options = box.options;
+  for (std::size_t i = 0; i < box.size(); ++i) {
+    ParticleSpec p;
+    p.shape = box.shape_index[i];
+    p.size_class = box.size_class[i];
+    p.position = {box.x[i], box.y[i]};
+    p.angle = box.angle[i];
+    s.particles.push_back(p);
+  }
+  const BoxMeasure b = measure_box(box);
+  s.cell.enabled = true;
+  s.cell.origin = {b.x0, b.y0};
+  s.cell.width = b.width;
+  s.cell.height = b.height;
+  return make_world(s);
+}
+
+biax::dem::World bench_world(int corners, bool periodic, int threads) {
+  biax::dem::World w = periodic ? periodic_copy(packing(corners)) : packing(corners);
+  w.options.threads = threads;
+  if (!periodic) biax::bench::servo_walls(w, biax::bench::kSigma, 0.05);
+  return w;
+}
+
+void run(benchmark::State& state, int corners, bool periodic = false) {
+  biax::dem::World w = bench_world(corners, periodic, static_cast<int>(state.range(0)));
   const long long steps = 200;
   biax::dem::step(w, 20);  // warm-up (caches, first neighbour build)
   for (auto _ : state) {
@@ -47,8 +77,12 @@ void run(benchmark::State& state, int corners) {
 
 void BM_Disks(benchmark::State& state) { run(state, 0); }
 void BM_Hexagons(benchmark::State& state) { run(state, 6); }
+void BM_DisksPeriodic(benchmark::State& state) { run(state, 0, true); }
+void BM_HexagonsPeriodic(benchmark::State& state) { run(state, 6, true); }
 BENCHMARK(BM_Disks)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_Hexagons)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+BENCHMARK(BM_DisksPeriodic)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+BENCHMARK(BM_HexagonsPeriodic)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 
 // LAMMPS data file of a packing plus a parameter file (LAMMPS `include` with the variables the
 // input scripts in bench/lammps use). Disks: SI, atom_style sphere, masses set per type from
@@ -139,10 +173,8 @@ void export_lammps(const std::filesystem::path& dir) {
 }
 
 // Median particle-steps/s of `repeats` runs of `steps` steps at `threads` threads (for the script).
-void measure(int corners, int threads, long long steps, int repeats) {
-  biax::dem::World w = packing(corners);
-  w.options.threads = threads;
-  biax::bench::servo_walls(w, biax::bench::kSigma, 0.05);
+void measure(int corners, int threads, long long steps, int repeats, bool periodic) {
+  biax::dem::World w = bench_world(corners, periodic, threads);
   biax::dem::step(w, 50);
   std::vector<double> rates, cpu_rates;
   for (int k = 0; k < repeats; ++k) {
@@ -167,7 +199,8 @@ int main(int argc, char** argv) {
       packing(0);
       return 0;
     } else if (std::strcmp(argv[i], "--measure") == 0 && i + 4 < argc) {  // corners threads steps repeats
-      measure(std::atoi(argv[i + 1]), std::atoi(argv[i + 2]), std::atoll(argv[i + 3]), std::atoi(argv[i + 4]));
+      const bool periodic = i + 5 < argc && std::strcmp(argv[i + 5], "periodic") == 0;
+      measure(std::atoi(argv[i + 1]), std::atoi(argv[i + 2]), std::atoll(argv[i + 3]), std::atoi(argv[i + 4]), periodic);
       return 0;
     } else if (std::strcmp(argv[i], "--export-lammps") == 0 && i + 1 < argc) {
       export_lammps(argv[i + 1]);

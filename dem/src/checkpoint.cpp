@@ -116,7 +116,7 @@ void visit(A& a, World& w) {
   a(w.internal->second_pair_offset), a(w.internal->second_pairs), a(w.internal->first_pair_offset);
   WallContacts& wc = w.wall_contacts;
   a(wc.shear), a(wc.normal_force), a(wc.tangential_force), a(wc.cx), a(wc.cy), a(wc.points), a(w.internal->wall_candidates);
-  a(w.internal->wall_offset_at_build);
+  a(w.internal->wall_offset_at_build), a(w.internal->least_cell_size);
   a(w.wall_fx), a(w.wall_fy), a(w.wall_torque);
   a(w.mean_flow);
   a(w.neighbours_stale), a(w.time), a(w.step), a(w.dt), a(w.dt_stable), a(w.max_overlap_ratio);

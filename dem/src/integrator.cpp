@@ -215,6 +215,14 @@ StepSummary step(World& w, long long steps) {
     const double reach = 0.5 * (w.neighbours.skin - cell_change) - w.neighbours.growth;
     if (reach <= 0 || stats.max_drift2 > reach * reach) w.neighbours_stale = true;
     const bool bad_value = !std::isfinite(stats.kinetic) || !std::isfinite(stats.max_disp_ratio);
+    // A cell compressed below three grid cells of the largest reach would lose pairs (broad_phase.h).
+    if (w.cell.enabled && std::min(w.cell.width, w.cell.height) < w.internal->least_cell_size) {
+      s.status = StepStatus::Unstable;
+      s.diagnostic = "step " + std::to_string(w.step) + ": the periodic cell (" + std::to_string(w.cell.width) + " x " +
+                     std::to_string(w.cell.height) + " m) became narrower than three big particles (" +
+                     std::to_string(w.internal->least_cell_size) + " m): start from a larger cell";
+      break;
+    }
     if (bad_value || max_ratio > w.options.max_overlap_ratio ||
         stats.max_disp_ratio > w.options.max_step_displacement_ratio) {
       std::ostringstream why;

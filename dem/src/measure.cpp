@@ -34,66 +34,55 @@ BoxMeasure measure_box(const World& w) {
   return b;
 }
 
-Stress2 love_weber_stress(const World& w, double area) {
-  Stress2 s;
-  const PairContacts& c = w.pairs;
-  for (std::size_t p = 0; p < w.neighbours.first.size(); ++p) {
-    if (!c.points[p]) continue;
-    const std::size_t i = w.neighbours.first[p], j = w.neighbours.second[p];
-    const Vec2 l = branch_vector(w, static_cast<std::size_t>(p));
-    const double lx = l.x, ly = l.y;
-    s.xx += c.fx[p] * lx;
-    s.yy += c.fy[p] * ly;
-    s.xy += c.fx[p] * ly;
-    s.yx += c.fy[p] * lx;
-  }
-  // A wall contact: the particle receives f at the contact point; as a "pair" of particle (first)
-  // and wall (second) the force on the wall is -f and the branch vector runs centroid -> contact.
+namespace {
+
+// s += f (x) l, a force and its arm.
+void add_dyad(Stress2& s, Vec2 f, Vec2 l) {
+  s.xx += f.x * l.x;
+  s.yy += f.y * l.y;
+  s.xy += f.x * l.y;
+  s.yx += f.y * l.x;
+}
+
+Stress2 per_volume(Stress2 s, double area, double thickness) {
+  const double v = area * thickness;
+  return {s.xx / v, s.yy / v, s.xy / v, s.yx / v};
+}
+
+// visit(i, force on the wall, contact point) for every wall contact. The force is rebuilt from the
+// stored normal force and the shear along t = perp(-wall normal) (forces.cpp's convention).
+template <class Visit>
+void for_each_wall_contact(const World& w, Visit&& visit) {
   const std::size_t n = w.size();
   const WallContacts& wc = w.wall_contacts;
   for (std::size_t k = 0; k < w.walls.size(); ++k)
     for (std::uint32_t i : w.internal->wall_candidates[k]) {
       const std::size_t idx = k * n + i;
       if (!wc.points[idx]) continue;
-      // Force of the wall on particle i from this wall alone: normal part from the stored normal
-      // force; the shear part along t = perp(-wall normal).
       const Vec2 nrm = -w.walls[k].normal, t = perp(nrm);
-      const Vec2 on_wall = wc.normal_force[idx] * nrm + wc.tangential_force[idx] * t;
-      const double lx = wc.cx[idx] - w.x[i], ly = wc.cy[idx] - w.y[i];
-      s.xx += on_wall.x * lx;
-      s.yy += on_wall.y * ly;
-      s.xy += on_wall.x * ly;
-      s.yx += on_wall.y * lx;
+      visit(i, wc.normal_force[idx] * nrm + wc.tangential_force[idx] * t, Vec2{wc.cx[idx], wc.cy[idx]});
     }
-  const double v = area * w.material.thickness;
-  s.xx /= v;
-  s.yy /= v;
-  s.xy /= v;
-  s.yx /= v;
-  return s;
+}
+
+}  // namespace
+
+Stress2 love_weber_stress(const World& w, double area) {
+  Stress2 s;
+  const PairContacts& c = w.pairs;
+  for (std::size_t p = 0; p < w.neighbours.first.size(); ++p)
+    if (c.points[p]) add_dyad(s, {c.fx[p], c.fy[p]}, branch_vector(w, p));
+  // A wall contact as a "pair" of particle (first) and wall (second): the force on the wall, and
+  // the branch vector from the centroid to the contact point.
+  for_each_wall_contact(w, [&](std::uint32_t i, Vec2 on_wall, Vec2 point) {
+    add_dyad(s, on_wall, point - Vec2{w.x[i], w.y[i]});
+  });
+  return per_volume(s, area, w.material.thickness);
 }
 
 Stress2 boundary_stress(const World& w, double area) {
   Stress2 s;
-  const std::size_t n = w.size();
-  const WallContacts& wc = w.wall_contacts;
-  for (std::size_t k = 0; k < w.walls.size(); ++k)
-    for (std::uint32_t i : w.internal->wall_candidates[k]) {
-      const std::size_t idx = k * n + i;
-      if (!wc.points[idx]) continue;
-      const Vec2 nrm = -w.walls[k].normal, t = perp(nrm);  // as in love_weber_stress
-      const Vec2 on_wall = wc.normal_force[idx] * nrm + wc.tangential_force[idx] * t;
-      s.xx += on_wall.x * wc.cx[idx];
-      s.yy += on_wall.y * wc.cy[idx];
-      s.xy += on_wall.x * wc.cy[idx];
-      s.yx += on_wall.y * wc.cx[idx];
-    }
-  const double v = area * w.material.thickness;
-  s.xx /= v;
-  s.yy /= v;
-  s.xy /= v;
-  s.yx /= v;
-  return s;
+  for_each_wall_contact(w, [&](std::uint32_t, Vec2 on_wall, Vec2 point) { add_dyad(s, on_wall, point); });
+  return per_volume(s, area, w.material.thickness);
 }
 
 double kinetic_energy(const World& w) {

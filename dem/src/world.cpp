@@ -254,6 +254,7 @@ void rebuild_contacts(World& w) {
         w.image_y[i] += static_cast<int>(ky);
       }
     }
+    in.least_cell_size = minimum_periodic_cell_size(w.bounding_radius, w.neighbours.skin);
     const PeriodicBounds bounds{cell.origin, cell.width, cell.height};
     build_neighbour_list(w.neighbours, w.x, w.y, w.bounding_radius, &bounds);
   } else {

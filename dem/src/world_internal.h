@@ -32,6 +32,7 @@ struct WorldInternals {
   // Polygon pairs: the last separating-axis decision (narrow_phase.h). An acceleration structure
   // only: emptied at every neighbour rebuild, not checkpointed, never changes a result.
   std::vector<PolygonPairCache> polygon_cache;
+  double least_cell_size = 0;  // m, a periodic cell's smallest allowed side, at the last rebuild
   WorkSplit pair_split;       // the pair loop (thread 0's time includes the wall contacts)
   WorkSplit integrate_split;  // the integration, in chunks of particles
 };

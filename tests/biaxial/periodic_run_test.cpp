@@ -18,37 +18,22 @@
 #include "biax/common/error.h"
 #include "biax/dem/checkpoint.h"
 #include "biax/dem/measure.h"
+#include "quick_config.h"
 
 namespace biax::biaxial {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Loaded {
-  BiaxialConfig config;
-  RunOptions options;
-};
-
-Loaded periodic_quick(const std::string& name, std::vector<std::string> overrides = {}) {
-  Loaded l;
-  ConfigSchema schema;
-  bind_biaxial_config(schema, l.config);
-  schema.load_file(std::string(BIAX_SOURCE_DIR) + "/examples/biaxial_quick.toml");
+testing::QuickSetup periodic_quick(const std::string& name, std::vector<std::string> overrides = {}) {
   overrides.insert(overrides.begin(), {"sample.boundary=periodic", "output.vtk=false", "output.figures=false"});
-  for (const auto& o : overrides) schema.apply_override(o);
-  l.config.validate();
-  l.options.out_dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
-  fs::remove_all(l.options.out_dir);
-  l.options.progress = false;
-  l.options.config_toml = schema.to_toml();
-  l.options.config_json = schema.to_json();
-  return l;
+  return testing::quick_setup(name, overrides);
 }
 
 TEST(PeriodicRun, StaticPackingHoldsTheServoTargetInItsOwnStress) {
   // Isotropic compression converged to 0.2 % and an unbalanced-force ratio of 1e-4: the cell's
   // Love-Weber stress is the target within 0.5 % on both axes (what is left is the 0.2 %).
-  Loaded l = periodic_quick("biax_periodic_iso", {"loading.isotropic_tolerance=0.002",
+  testing::QuickSetup l = periodic_quick("biax_periodic_iso", {"loading.isotropic_tolerance=0.002",
                                                   "loading.unbalanced_force_tolerance=1e-4"});
   l.options.stop_at_eps_s = 0;
   run_biaxial(l.config, l.options);
@@ -66,7 +51,7 @@ TEST(PeriodicRun, StaticPackingHoldsTheServoTargetInItsOwnStress) {
 }
 
 TEST(PeriodicRun, ShearHoldsSigma3AndMobilisesStrength) {
-  Loaded l = periodic_quick("biax_periodic_shear");
+  testing::QuickSetup l = periodic_quick("biax_periodic_shear");
   const BiaxialSummary s = run_biaxial(l.config, l.options);
   const auto rows = read_history(l.options.out_dir / "history.csv");
   ASSERT_GT(rows.size(), 40u);
@@ -90,9 +75,9 @@ TEST(PeriodicRun, ShearHoldsSigma3AndMobilisesStrength) {
 TEST(PeriodicRun, InterruptedAndResumedRunEqualsUninterrupted) {
   const std::vector<std::string> shorter{"loading.final_shear_strain=0.02", "output.cs_window_start=0.01",
                                          "output.cs_window_end=0.02"};
-  Loaded whole = periodic_quick("biax_periodic_whole", shorter);
+  testing::QuickSetup whole = periodic_quick("biax_periodic_whole", shorter);
   run_biaxial(whole.config, whole.options);
-  Loaded parts = periodic_quick("biax_periodic_parts", shorter);
+  testing::QuickSetup parts = periodic_quick("biax_periodic_parts", shorter);
   parts.options.stop_at_eps_s = 0.008;
   ASSERT_TRUE(run_biaxial(parts.config, parts.options).stopped_early);
   parts.options.stop_at_eps_s = -1;

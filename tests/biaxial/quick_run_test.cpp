@@ -13,30 +13,16 @@
 #include "biax/common/atomic_file.h"
 #include "biax/common/config.h"
 #include "biax/common/error.h"
+#include "quick_config.h"
 
 namespace biax::biaxial {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Loaded {
-  BiaxialConfig config;
-  RunOptions options;
-};
-
+using Loaded = testing::QuickSetup;
 Loaded quick(const std::string& out, const std::vector<std::string>& overrides = {}) {
-  Loaded l;
-  ConfigSchema schema;
-  bind_biaxial_config(schema, l.config);
-  schema.load_file(std::string(BIAX_SOURCE_DIR) + "/examples/biaxial_quick.toml");
-  for (const auto& o : overrides) schema.apply_override(o);
-  // ctest runs each test in its own process, several at once: one folder per process.
-  l.options.out_dir = fs::temp_directory_path() / (out + "_" + std::to_string(::getpid()));
-  fs::remove_all(l.options.out_dir);
-  l.options.progress = false;
-  l.options.config_toml = schema.to_toml();
-  l.options.config_json = schema.to_json();
-  return l;
+  return testing::quick_setup(out, overrides);
 }
 
 class QuickRun : public ::testing::Test {

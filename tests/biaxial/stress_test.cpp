@@ -18,6 +18,7 @@
 #include "biax/dem/checkpoint.h"
 #include "biax/dem/integrator.h"
 #include "biax/dem/measure.h"
+#include "quick_config.h"
 
 namespace biax::biaxial {
 namespace {
@@ -27,21 +28,11 @@ namespace fs = std::filesystem;
 // The quick example's world at eps_s = stop (0: the end of isotropic compression), with the
 // given wall friction, from the checkpoint the protocol leaves when it stops there.
 dem::World protocol_world(double wall_friction, double stop_eps_s, const std::string& name) {
-  BiaxialConfig config;
-  ConfigSchema schema;
-  bind_biaxial_config(schema, config);
-  schema.load_file(std::string(BIAX_SOURCE_DIR) + "/examples/biaxial_quick.toml");
-  schema.apply_override("material.wall_friction=" + std::to_string(wall_friction));
-  for (const char* o : {"output.vtk=false", "output.figures=false", "output.frame_interval=0"}) schema.apply_override(o);
-  config.validate();
-  RunOptions options;
-  options.out_dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
-  fs::remove_all(options.out_dir);
-  options.progress = false;
-  options.config_toml = schema.to_toml();
-  options.config_json = schema.to_json();
+  testing::QuickSetup q = testing::quick_setup(name, {"material.wall_friction=" + std::to_string(wall_friction),
+                                                      "output.vtk=false", "output.figures=false", "output.frame_interval=0"});
+  RunOptions& options = q.options;
   options.stop_at_eps_s = stop_eps_s;
-  run_biaxial(config, options);
+  run_biaxial(q.config, options);
   const fs::path dir = options.out_dir / "checkpoint";
   const auto j = nlohmann::json::parse(read_file(dir / "protocol.json"));
   dem::World w = dem::load_checkpoint(dir / j.at("world_file").get<std::string>());
