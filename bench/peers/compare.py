@@ -43,7 +43,7 @@ def lw_q_over_p(r):
 def left_right(r):
     if 'sigma_left' in r:
         return r['sigma_left'] / r['sigma_3']
-    if 'left_normal_force' in r:
+    if r.get('right_normal_force', 0) > 0:
         return r['left_normal_force'] / r['right_normal_force']
     return NAN
 

@@ -11,6 +11,7 @@
 #include "biax/common/figure.h"
 #include "biax/dem/measure.h"
 #include "biax/dem/shape.h"
+#include "servo_control.h"
 
 namespace biax::biaxial {
 namespace {
@@ -39,12 +40,14 @@ void write_png(const std::filesystem::path& path, const cv::Mat& image) {
   write_file_atomic(path, std::string(bytes.begin(), bytes.end()), true);
 }
 
+// The box, or the periodic cell (particles are drawn where they are, wrapped at the last
+// neighbour rebuild, so a few may stand a little past a seam).
 View make_view(const dem::World& world, int& width_px, int& height_px) {
-  const dem::BoxMeasure box = dem::measure_box(world);
+  const detail::SampleFrame box = detail::sample_frame(world);
   const double scale = kImageSize / std::max(box.width, box.height);
   width_px = static_cast<int>(std::ceil(box.width * scale));
   height_px = static_cast<int>(std::ceil(box.height * scale));
-  return {box.x0, box.y1, scale};
+  return {box.x0, box.y0 + box.height, scale};
 }
 
 std::vector<cv::Point> outline_px(const dem::World& world, std::size_t i, const View& view) {

@@ -1,7 +1,9 @@
 #include "biax/dem/measure.h"
 
 #include <cmath>
+#include <string>
 
+#include "biax/common/error.h"
 #include "world_internal.h"
 
 namespace biax::dem {
@@ -18,6 +20,7 @@ double wall_stress(const World& w, int k, double length) {
 }
 
 BoxMeasure measure_box(const World& w) {
+  if (w.walls.size() < 4) throw Error("measure_box: expected the four walls of a box, the world has " + std::to_string(w.walls.size()));
   BoxMeasure b;
   b.x0 = w.walls[kLeft].origin.x;
   b.x1 = w.walls[kRight].origin.x;

@@ -51,7 +51,8 @@ TEST(PeriodicRun, StaticPackingHoldsTheServoTargetInItsOwnStress) {
 }
 
 TEST(PeriodicRun, ShearHoldsSigma3AndMobilisesStrength) {
-  testing::QuickSetup l = periodic_quick("biax_periodic_shear");
+  // With every output the box writes (figures, maps, VTK), drawn in the cell.
+  testing::QuickSetup l = periodic_quick("biax_periodic_shear", {"output.vtk=true", "output.figures=true"});
   const BiaxialSummary s = run_biaxial(l.config, l.options);
   const auto rows = read_history(l.options.out_dir / "history.csv");
   ASSERT_GT(rows.size(), 40u);
@@ -69,6 +70,9 @@ TEST(PeriodicRun, ShearHoldsSigma3AndMobilisesStrength) {
   EXPECT_LT(s.max_inertial_number, 1e-3);
   // The axial strain is the imposed one: the cell's height fell by eps_1 h0.
   EXPECT_NEAR(rows.back().eps_1, 0.5 * rows.back().eps_s + 0.5 * rows.back().eps_v, 1e-12);
+  for (const char* f : {"summary.json", "frames/states.csv", "frames/loads.csv", "figures/rotation_map.png",
+                        "figures/force_chains.png", "snapshots/particles_eps_s_005.0.vtp"})
+    EXPECT_TRUE(fs::exists(l.options.out_dir / f)) << f;
   fs::remove_all(l.options.out_dir);
 }
 
