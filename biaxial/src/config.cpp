@@ -33,7 +33,8 @@ void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
   s.add("material.wall_friction", &c.wall_friction, "-", "particle-wall friction coefficient").non_negative();
   s.add("material.damping", &c.damping, "-", "local (Cundall) damping coefficient").range(0, 1, true, false);
   s.add("material.damping_velocity", &c.damping_velocity, "-",
-        "velocity the local damping opposes during shear: fluctuation (relative to the box's mean deformation) or absolute")
+        "velocity the local damping opposes during shear: fluctuation (relative to the box's mean deformation) or "
+        "absolute (PFC's); a periodic cell always damps the fluctuation")
       .choices({"fluctuation", "absolute"});
   s.add("material.thickness", &c.thickness, "m", "prism thickness for mass and stress (1 m as the 2D code; 0.05 for the rods)")
       .positive();

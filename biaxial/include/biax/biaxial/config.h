@@ -38,7 +38,8 @@ struct BiaxialConfig {
   double wall_friction = 0.2;        // particle-wall
   double damping = 0.2;              // local (Cundall) damping
   // The velocity whose sign the local damping takes during shear: "fluctuation" (relative to the
-  // box's mean deformation field, dem::MeanFlow) or "absolute" (PFC's local damping as such).
+  // box's mean deformation field, dem::MeanFlow) or "absolute" (PFC's local damping as such). A
+  // periodic cell always damps the fluctuation (its cell sets the mean flow).
   std::string damping_velocity = "fluctuation";
   double thickness = 1.0;            // m, prism thickness for mass and stress
 
