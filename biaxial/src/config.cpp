@@ -86,8 +86,9 @@ void BiaxialConfig::validate(const std::string& source) const {
   if (boundary == "periodic") {
     // The engine needs three grid cells of the largest reach across (dem PeriodicCell): the big
     // particles' bounding diameter plus the neighbour skin (0.3 small radius), three times over.
+    // The cell shortens by eps_1 <= eps_s (while eps_v <= eps_s) during shear: the size at its end.
     const double bounding = shape == "disk" ? big_diameter : big_diameter / std::cos(M_PI / corners);
-    const double least = 3 * (bounding + 0.15 * small_diameter);
+    const double least = 3 * (bounding + 0.15 * small_diameter) / (1 - final_shear_strain);
     const auto [width, height] = sample_box(*this);
     if (std::min(width, height) < least)
       throw Error(source + ": key 'sample.box_width': expected a periodic cell at least three big particles across (" +

@@ -139,7 +139,6 @@ struct Run {
   ProtocolState st;
   dem::World world;
   bool resumed = false;
-  double servo_speed = 0;  // m/s, the lateral servo's speed cap during shear (begin_shear)
   Clock::time_point start = Clock::now();
 
   Run(const BiaxialConfig& config, const RunOptions& options)
@@ -197,6 +196,9 @@ void isotropic(Run& run) {
   // max_inertial_number (p only grows during shear, so I stays below the bound).
   st.rate = c.axial_strain_rate > 0 ? c.axial_strain_rate
                                     : 0.8 * c.max_inertial_number / (st.mean_diameter * std::sqrt(c.density / c.sigma3));
+  // The lateral servo's speed cap: four times the top's speed, or a small fraction of the small
+  // radius per step. Fixed here (the time step changes during shear) so a resume uses the same.
+  st.servo_speed = std::max(4.0 * st.rate * st.h0, 0.002 * 0.5 * c.small_diameter / std::max(world.dt, 1e-9));
   dem::reset_rotation(world);
   st.shear_start_step = world.step;
   st.shear_start_time = world.time;
@@ -208,15 +210,13 @@ void isotropic(Run& run) {
 // in a periodic cell its top edge at that velocity (the lateral servo is shear_step's).
 void begin_shear(Run& run) {
   dem::World& world = run.world;
-  run.servo_speed =
-      std::max(4.0 * run.st.rate * run.st.h0, 0.002 * 0.5 * run.c.small_diameter / std::max(world.dt, 1e-9));
   if (world.cell.enabled) {
     dem::set_cell_rates(world, world.cell.width_rate, -run.st.rate * run.st.h0);
     return;
   }
   world.walls[dem::kTop].mode = dem::WallMode::Velocity;
   world.walls[dem::kTop].velocity = run.st.rate * run.st.h0;
-  detail::configure_servo(world.walls[dem::kRight], run.c, run.servo_speed);
+  detail::configure_servo(world.walls[dem::kRight], run.c, run.st.servo_speed);
   world.walls[dem::kBottom].mode = dem::WallMode::Fixed;
   world.walls[dem::kLeft].mode = dem::WallMode::Fixed;
 }
@@ -285,7 +285,7 @@ void shear_step(Run& run, double eps_s) {
     const double sigma_3 = detail::loading_stresses(world, c.thickness).sigma_3;
     const double target = run.st.right_servo.target(c.sigma3, sigma_3);
     const double width_rate =
-        detail::cell_servo_rate(world, 0, sigma_3 - target, kShearChunk, c.servo_relaxation, run.servo_speed);
+        detail::cell_servo_rate(world, 0, sigma_3 - target, kShearChunk, c.servo_relaxation, run.st.servo_speed);
     dem::set_cell_rates(world, width_rate, world.cell.height_rate);
   } else {
     world.walls[dem::kRight].servo.target_force =

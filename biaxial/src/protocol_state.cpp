@@ -42,6 +42,7 @@ void visit_fields(State& s, Visit&& visit) {
   visit("w0", s.w0);
   visit("rate", s.rate);
   visit("mean_diameter", s.mean_diameter);
+  visit("servo_speed", s.servo_speed);
   visit("next_history", s.next_history);
   visit("next_snapshot", s.next_snapshot);
   visit("next_frame", s.next_frame);

@@ -40,6 +40,7 @@ struct ProtocolState {
   Phase phase = Phase::Start;
   SampleInfo sample;
   double h0 = 0, w0 = 0, rate = 0, mean_diameter = 0;  // m, m, 1/s, m at the start of shear
+  double servo_speed = 0;  // m/s, the lateral servo's speed cap during shear (fixed at its start)
   double next_history = 0;                             // eps_s of the next row, snapshot, frame
   std::size_t next_snapshot = 0;
   double next_frame = 0;

@@ -108,7 +108,7 @@ void visit(A& a, World& w) {
   }
   NeighbourList& nl = w.neighbours;
   a(nl.skin), a(nl.first), a(nl.second), a(nl.reference_x), a(nl.reference_y), a(nl.builds);
-  a(nl.shift_x), a(nl.shift_y), a(nl.cell_width), a(nl.cell_height);
+  a(nl.shift_x), a(nl.shift_y), a(nl.cell_width), a(nl.cell_height), a(nl.growth);
   a(w.cell), a(w.image_x), a(w.image_y);
   PairContacts& c = w.pairs;
   a(c.shear), a(c.normal_force), a(c.nx), a(c.ny), a(c.cx), a(c.cy), a(c.overlap), a(c.stiffness), a(c.points);

@@ -209,8 +209,9 @@ StepSummary step(World& w, long long steps) {
     ++s.steps;
     // An image across a seam moves with the cell's size: a pair's distance changes by at most
     // both particles' drift plus the change of the cell since the build.
-    const double cell_change = w.cell.enabled ? std::max(std::abs(w.cell.width - w.neighbours.cell_width),
-                                                         std::abs(w.cell.height - w.neighbours.cell_height))
+    // (A corner image moves by both changes at once: their hypotenuse.)
+    const double cell_change = w.cell.enabled ? std::hypot(w.cell.width - w.neighbours.cell_width,
+                                                           w.cell.height - w.neighbours.cell_height)
                                               : 0.0;
     const double reach = 0.5 * (w.neighbours.skin - cell_change) - w.neighbours.growth;
     if (reach <= 0 || stats.max_drift2 > reach * reach) w.neighbours_stale = true;

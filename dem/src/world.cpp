@@ -240,17 +240,23 @@ void rebuild_contacts(World& w) {
   const std::vector<double> old_shear = w.pairs.shear;
   if (w.cell.enabled) {
     // Wrap into the cell: between builds particles may stray past a seam, the pairs' image
-    // shifts (fixed until the next build) keep their contacts right meanwhile.
+    // shifts (fixed until the next build) keep their contacts right meanwhile. A particle moved
+    // by k cells takes the velocity of its new place in the deforming cell: the mean flow differs
+    // by k edge velocities between the two (its fluctuation, what it moves relative to its
+    // neighbours with, is unchanged).
     const PeriodicCell& cell = w.cell;
     for (std::size_t i = 0; i < n; ++i) {
       const double kx = std::floor((w.x[i] - cell.origin.x) / cell.width);
       const double ky = std::floor((w.y[i] - cell.origin.y) / cell.height);
+      const bool free = !(w.frozen[i] & kFrozenTranslation);
       if (kx != 0) {
         w.x[i] -= kx * cell.width;
+        if (free) w.vx[i] -= kx * cell.width_rate;
         w.image_x[i] += static_cast<int>(kx);
       }
       if (ky != 0) {
         w.y[i] -= ky * cell.height;
+        if (free) w.vy[i] -= ky * cell.height_rate;
         w.image_y[i] += static_cast<int>(ky);
       }
     }

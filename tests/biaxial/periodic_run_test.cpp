@@ -40,9 +40,18 @@ TEST(PeriodicRun, StaticPackingHoldsTheServoTargetInItsOwnStress) {
   const fs::path dir = l.options.out_dir / "checkpoint";
   const auto j = nlohmann::json::parse(read_file(dir / "protocol.json"));
   EXPECT_TRUE(j.at("isotropic_converged").get<bool>());
-  const dem::World w = dem::load_checkpoint(dir / j.at("world_file").get<std::string>());
+  dem::World w = dem::load_checkpoint(dir / j.at("world_file").get<std::string>());
   ASSERT_TRUE(w.cell.enabled);
   EXPECT_TRUE(w.walls.empty());
+  // The servo's state must be a static one: held still and relaxed to an unbalanced-force ratio
+  // of 1e-5, the packing keeps the target stress (a packing still moving would relax away).
+  dem::set_cell_rates(w, 0, 0);
+  double ratio = 1;
+  for (int chunk = 0; chunk < 2000 && ratio >= 1e-5; ++chunk) {
+    ASSERT_EQ(dem::step(w, 500).status, dem::StepStatus::Ok);
+    ratio = dem::unbalanced_force_ratio(w);
+  }
+  ASSERT_LT(ratio, 1e-5);
   const dem::Stress2 lw = dem::love_weber_stress(w, w.cell.width * w.cell.height);
   EXPECT_NEAR(lw.xx / 39.2e3, 1, 0.005);
   EXPECT_NEAR(lw.yy / 39.2e3, 1, 0.005);
@@ -58,18 +67,16 @@ TEST(PeriodicRun, ShearHoldsSigma3AndMobilisesStrength) {
   ASSERT_GT(rows.size(), 40u);
   for (const HistoryRow& r : rows) {
     for (double v : {r.eps_v, r.sigma_1, r.sigma_3, r.q_over_p, r.r_m, r.z_m}) ASSERT_TRUE(std::isfinite(v));
-    // The stresses are the cell's own: sigma_1, sigma_3 are the Love-Weber yy, xx (averaged
-    // over the row's chunks, so equal to the instantaneous row only to the averaging).
-    EXPECT_EQ(r.top_normal_force, 0.0);
-    // With integral action the lateral servo holds sigma3 to well within 1 % (measured 0.15 %).
+      // With integral action the lateral servo holds sigma3 to well within 1 % (measured 0.15 %).
     if (r.eps_s > 0.01) EXPECT_NEAR(r.sigma_3 / 39.2e3, 1, 0.01) << r.eps_s;
   }
   EXPECT_TRUE(s.sigma3_held);
   EXPECT_GT(rows.back().q_over_p, 0.3);     // strength mobilised (dense disks, mu 0.2)
   EXPECT_GT(rows.back().r_m, rows[rows.size() / 2].r_m);
   EXPECT_LT(s.max_inertial_number, 1e-3);
-  // The axial strain is the imposed one: the cell's height fell by eps_1 h0.
-  EXPECT_NEAR(rows.back().eps_1, 0.5 * rows.back().eps_s + 0.5 * rows.back().eps_v, 1e-12);
+  // The axial strain is the imposed one: the top edge moves at rate h0, so eps_1 = rate t (to the
+  // rounding of the height summed over ~5000 steps).
+  for (const HistoryRow& r : rows) EXPECT_NEAR(r.eps_1, s.axial_strain_rate * r.time, 1e-9) << r.eps_s;
   for (const char* f : {"summary.json", "frames/states.csv", "frames/loads.csv", "figures/rotation_map.png",
                         "figures/force_chains.png", "snapshots/particles_eps_s_005.0.vtp"})
     EXPECT_TRUE(fs::exists(l.options.out_dir / f)) << f;

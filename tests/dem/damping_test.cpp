@@ -43,11 +43,13 @@ TEST(Damping, AbsoluteVelocityIsDampedAsCundallDefines) {
 
 TEST(Damping, ParticleMovingWithTheMeanFlowIsNotDampedForIt) {
   // The mean flow of a box shortening vertically at 2 /s and widening at 1 /s about (0, 0); the
-  // particle at (0.3, 0.4) moves with it, (0.3, -0.8) m/s, plus a small fluctuation along -x.
-  // The damping takes its sign from the fluctuation: in x the fluctuation runs against the push,
-  // so the damping adds to it, (1 + alpha) F; in y there is none, so no damping.
+  // particle at (0.3, 0.4) moves with it, (0.3, -0.8) m/s, plus a small fluctuation (-1e-4,
+  // +1e-4) whose signs are the opposite of the absolute velocity's in both components. The
+  // damping takes its sign from the fluctuation: in x it runs against the push, so the damping
+  // adds to it, (1 + alpha) F; in y it runs with the push, (1 - alpha) F. The absolute velocity
+  // would give the reverse in both.
   const double alpha = 0.2, f = 2.0;
-  const Vec2 p{0.3, 0.4}, mean{0.3, -0.8}, fluctuation{-1e-4, 0};
+  const Vec2 p{0.3, 0.4}, mean{0.3, -0.8}, fluctuation{-1e-4, 1e-4};
   World w = lone_disk(p, mean + fluctuation, {f, f}, alpha);
   w.mean_flow.l_xx = 1.0;
   w.mean_flow.l_yy = -2.0;
@@ -57,10 +59,10 @@ TEST(Damping, ParticleMovingWithTheMeanFlowIsNotDampedForIt) {
   // x: the fluctuation runs against F -> (1 + alpha) F; the absolute velocity (+0.3) would give
   // (1 - alpha) F. (Tolerance: the force recovered from a velocity change, as above.)
   EXPECT_NEAR(ax, (1 + alpha) * f, 1e-9 * f);
-  // y: no fluctuation -> no damping at all; the absolute velocity (-0.8) would give (1 + alpha) F.
-  EXPECT_NEAR(ay, f, 1e-9 * f);
+  // y: the fluctuation runs with F -> (1 - alpha) F; the absolute velocity (-0.8) would give (1 + alpha) F.
+  EXPECT_NEAR(ay, (1 - alpha) * f, 1e-9 * f);
   EXPECT_NEAR(s.mean_damping_force.x, alpha * f, 1e-9 * f);
-  EXPECT_NEAR(s.mean_damping_force.y, 0.0, 1e-9 * f);
+  EXPECT_NEAR(s.mean_damping_force.y, -alpha * f, 1e-9 * f);
 }
 
 TEST(Damping, MeanDampingForceIsTheAverageOverTheStepsTaken) {

@@ -196,3 +196,25 @@ TEST(Periodic, ImageAcrossASeamMovesWithTheCell) {
   EXPECT_NEAR(corner.first, inside.first, 1e-9 * inside.first);
   EXPECT_NEAR(corner.second, inside.second, 1e-9 * inside.first);
 }
+
+TEST(Periodic, ParticleCrossingASeamKeepsItsFluctuation) {
+  // A lone disk drifting right relative to the flow of a cell widening at 0.05 m/s crosses the
+  // right seam and is wrapped to the left side at a neighbour rebuild. Its velocity relative to
+  // the mean flow at its place (what damping and contacts see) must not jump there: without the
+  // correction it would take the edge's 0.05 m/s with it. (Between steps the fluctuation of a
+  // free particle drifts by (dW/dt / W) v dt = 5e-8 m/s, as it moves through the affine field.)
+  WorldSetup s = periodic_setup({at(0, kCell - 0.002, 0.1)}, {make_disk(0.004)});
+  World w = make_world(s);
+  set_cell_rates(w, 0.05, 0);
+  w.vx[0] += 0.2;  // the fluctuation: +0.2 m/s on top of the affine ~0.05 m/s
+  const auto fluctuation = [&] { return w.vx[0] - w.mean_flow.at({w.x[0], w.y[0]}).x; };
+  const int images_before = w.image_x[0];
+  double before = fluctuation();
+  for (int k = 0; k < 100000 && w.image_x[0] == images_before; ++k) {
+    before = fluctuation();
+    ASSERT_EQ(step(w, 1).status, StepStatus::Ok);
+  }
+  ASSERT_EQ(w.image_x[0], images_before + 1);  // crossed and wrapped
+  EXPECT_LT(w.x[0], 0.05);                      // now on the left side
+  EXPECT_NEAR(fluctuation(), before, 1e-6);
+}

@@ -36,7 +36,8 @@ void build_neighbour_list(NeighbourList& list, const std::vector<double>& x, con
 // The smallest width and height a periodic cell may have for these bounding radii and skin.
 double minimum_periodic_cell_size(const std::vector<double>& bounding_radius, double skin);
 // True when a particle has moved more than skin/2 - growth since the last build (growth: how much
-// bounding radii have grown since, by radius expansion).
+// bounding radii have grown since, by radius expansion). Walls only: a periodic list is also
+// stale when the cell has changed (the engine's step() checks both).
 bool neighbour_list_stale(const NeighbourList& list, const std::vector<double>& x, const std::vector<double>& y);
 
 }  // namespace biax::dem
