@@ -58,6 +58,11 @@ biax::dem::World bench_world(int corners, bool periodic, int threads) {
   biax::dem::World w = periodic ? periodic_copy(packing(corners)) : packing(corners);
   w.options.threads = threads;
   if (!periodic) biax::bench::servo_walls(w, biax::bench::kSigma, 0.05);
+  // Across the seams particles that touched opposite walls now touch each other, with other
+  // overlaps than against a wall: the packing rearranges there at first, and moving polygons
+  // miss their separating-axis caches. Settled first, so the rate is a settled packing's, as
+  // the box's is.
+  if (periodic) biax::dem::step(w, 3000);
   return w;
 }
 
