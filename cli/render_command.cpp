@@ -19,7 +19,7 @@
 namespace {
 
 struct RenderArgs {
-  std::string out, states, config, scenario = "disk";
+  std::string out, states, config, cell, scenario = "disk";
   std::vector<std::string> sets;
   bool print_config = false;
   biax::tracking::RenderOptions render;
@@ -84,6 +84,7 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   a.scenario_options.seed = static_cast<std::uint64_t>(a.seed);
   a.render.validate();
   std::vector<biax::ParticleState> states;
+  std::vector<biax::tracking::CellFrame> cells;
   nlohmann::json meta;
   double box_w = a.scenario_options.box_width_m, box_h = a.scenario_options.box_height_m;
   double box_x0 = 0, box_y0 = 0;  // the view's default: this box, whole
@@ -100,6 +101,19 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
       y0 = std::min(y0, p.y - reach), y1 = std::max(y1, p.y + reach);
     }
     box_x0 = x0, box_y0 = y0, box_w = x1 - x0, box_h = y1 - y0;
+    // A periodic run's cell (frames/cell.csv beside its states, or --cell): particles are drawn
+    // wrapped into it, the cell outlined, and the default view is the largest cell.
+    if (a.cell.empty()) {
+      const std::filesystem::path beside = std::filesystem::path(a.states).parent_path() / "cell.csv";
+      if (std::filesystem::exists(beside)) a.cell = beside.string();
+    }
+    if (!a.cell.empty()) {
+      cells = biax::tracking::read_cell_frames(a.cell);
+      if (cells.empty()) throw biax::Error(a.cell + ": expected at least one cell row");
+      box_x0 = cells.front().x0, box_y0 = cells.front().y0, box_w = 0, box_h = 0;
+      for (const auto& c : cells) box_w = std::max(box_w, c.width), box_h = std::max(box_h, c.height);
+      meta["source"]["cell_file"] = a.cell;
+    }
   } else {
     if (a.scenario == "hexagon") a.scenario_options.corners = 6;
     else if (a.scenario != "disk") throw biax::Error("--scenario: expected disk or hexagon, got '" + a.scenario + "'");
@@ -127,7 +141,7 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   cam.validate();
   biax::ensure_directory(a.out);
   const std::filesystem::path out(a.out);
-  const auto summary = biax::tracking::render_sequence(states, cam, a.render, out);
+  const auto summary = biax::tracking::render_sequence(states, cam, a.render, out, cells);
   if (a.states.empty()) {
     biax::CsvWriter w(out / "loads.csv", {"frame", "top_displacement_m", "side_displacement_m", "top_force_n", "side_force_n",
                                           "eps_1", "eps_3", "eps_v", "eps_s", "sigma_1", "sigma_3"});
@@ -172,6 +186,8 @@ biax::cli::CommandRegistration reg(10, [](CLI::App& app) {
   sub->add_option("--out", args->out, "Output directory (frames, groundtruth.csv, meta.json)");
   sub->add_option("--states", args->states, "Particle state file (CSV, SI units, y up; see common/particle_state.h) "
                                             "instead of the built-in scenario");
+  sub->add_option("--cell", args->cell, "A periodic run's cell per frame (CSV frame, x0, y0, width, height in m); "
+                                        "default: cell.csv beside --states if there is one");
   sub->add_option("--scenario", args->scenario, "Built-in scenario: disk or hexagon")->capture_default_str();
   sub->add_option("--config", args->config, "TOML file with any of the keys of --print-config");
   sub->add_option("--set", args->sets, "Override a key: --set render.jpeg_quality=85 (repeatable)");

@@ -324,6 +324,18 @@ void write_frames(Run& run, BiaxialSummary& summary) {
   }
   loads.commit();
   truth.commit();
+  if (run.world.cell.enabled) {
+    // The cell at each frame, for `biax render` (it draws the cell and wraps the particles into
+    // it): its fixed corner, and the box's size less the frame's top and right displacements.
+    CsvWriter cell(frames / "cell.csv", {"frame", "x0", "y0", "width", "height"}, 12);
+    for (const auto& r : st.frame_loads) {
+      cell << static_cast<long long>(r[0]) << run.world.cell.origin.x << run.world.cell.origin.y << st.w0 - r[8]
+           << st.h0 - r[7];
+      cell.end_row();
+    }
+    cell.commit();
+    summary.outputs.push_back("frames/cell.csv");
+  }
   // One state file with every frame, for `biax render`.
   std::vector<ParticleState> all;
   for (long long f = 0; f < st.frame_index; ++f) {

@@ -172,3 +172,47 @@ TEST(Render, StateFileThroughTheCli) {
 
 }  // namespace
 }  // namespace biax::tracking::testing
+
+namespace biax::tracking::testing {
+namespace {
+
+TEST(Render, PeriodicCellWrapsTheParticlesAndIsOutlined) {
+  // A periodic run's frame: one rod inside the cell and one past its right seam (unwrapped, as
+  // the state file keeps them). With the cell, the second is drawn and listed one cell width to
+  // the left, and the cell's outline is drawn.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("biax_render_cell_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  CameraModel cam = small_camera();
+  RenderOptions o;
+  o.noise_sigma = 0;
+  o.blur_sigma_px = 0;
+  ParticleState inside, past;
+  inside.x = 0.02, inside.y = 0.03, inside.inscribed_radius = 0.004, inside.particle = 1;
+  past = inside;
+  past.particle = 2;
+  const CellFrame cell{0, 0.005, 0.005, 0.06, 0.06};
+  past.x = 0.02 + 0.02 + cell.width;  // 20 mm right of the first, one cell further on
+  render_sequence({inside, past}, cam, o, dir, {cell});
+  const CsvTable truth = read_csv(dir / "groundtruth.csv");
+  ASSERT_EQ(truth.size(), 2u);
+  const std::size_t px = truth.column("particle"), x = truth.column("x");
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const double want_m = truth.integer(i, px) == 1 ? 0.02 : 0.04;
+    // groundtruth.csv keeps 8 significant digits: ~1e-5 px here.
+    EXPECT_NEAR(truth.number(i, x), cam.to_x_px(want_m), 1e-4) << "particle " << truth.integer(i, px);
+  }
+  // The outline: yellow (B low, G and R high) on the cell's left edge, halfway up.
+  const cv::Mat image = cv::imread((dir / "frame_00000.png").string());
+  const cv::Vec3b edge = image.at<cv::Vec3b>(static_cast<int>(std::lround(cam.to_y_px(0.035))),
+                                             static_cast<int>(std::lround(cam.to_x_px(cell.x0))));
+  EXPECT_LT(edge[0], 100);
+  EXPECT_GT(edge[1], 150);
+  EXPECT_GT(edge[2], 200);
+  // A cell file without the frame is an error naming it.
+  EXPECT_THROW(render_sequence({inside}, cam, o, dir, {CellFrame{5, 0, 0, 0.06, 0.06}}), Error);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace biax::tracking::testing

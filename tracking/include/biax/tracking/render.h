@@ -110,11 +110,23 @@ struct RenderSequenceSummary {
   double seconds = 0;
 };
 
+// A periodic cell at one frame (a periodic DEM run's frames/cell.csv): [x0, x0 + width) x
+// [y0, y0 + height), m.
+struct CellFrame {
+  long long frame = 0;
+  double x0 = 0, y0 = 0, width = 0, height = 0;
+};
+// Reads frames/cell.csv (frame, x0, y0, width, height); errors name the file, line and column.
+std::vector<CellFrame> read_cell_frames(const std::filesystem::path& path);
+
 // Renders every frame of `states` (grouped by frame, in frame order) into out_dir:
 // frame_<frame, 5 digits>.png|jpg and groundtruth.csv (frame, particle, x, y, r, size, angle,
 // theta, edge_residual, dot_confidence: the columns of trajectories.csv, the quality columns of
 // the truth being 0 and 1; plus border_px, see GroundTruthRow). out_dir must exist.
+// With `cells` (a periodic run's), each frame's particles are wrapped into that frame's cell,
+// drawn and listed there, and the cell's outline is drawn over the frame.
 RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, const CameraModel& camera,
-                                      const RenderOptions& options, const std::filesystem::path& out_dir);
+                                      const RenderOptions& options, const std::filesystem::path& out_dir,
+                                      const std::vector<CellFrame>& cells = {});
 
 }  // namespace biax::tracking
