@@ -100,7 +100,7 @@ TEST_F(TrackEndToEnd, TrajectoriesMatchTheTruth) {
   EXPECT_EQ(result.summary.tracks, static_cast<long long>(rods.size()));
 
   // Positions: centre RMS within the budget for noisy frames, 0.15 px (this render has
-  // sensor noise and flicker; the refinement averages ~48 edge rays).
+  // sensor noise and flicker; the refinement averages detect.refine_rays = 32 edge rays).
   double se = 0;
   for (const auto& m : matches) {
     const double dx = m.tracked->feature.x - m.truth->feature.x, dy = m.tracked->feature.y - m.truth->feature.y;

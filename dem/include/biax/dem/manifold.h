@@ -12,7 +12,9 @@ namespace biax::dem {
 struct ManifoldPoint {
   Vec2 point;             // world position, midway through the overlap
   double overlap = 0;     // m, > 0 when the bodies interpenetrate
-  std::uint16_t id = 0;   // feature: (reference face << 8) | incident vertex, or 0 for disks
+  // feature: (reference face << 8) | incident vertex, with 0x80 set when the reference face is
+  // the second body's (the pair flipped); 0 for disks
+  std::uint16_t id = 0;
 };
 
 struct Manifold {

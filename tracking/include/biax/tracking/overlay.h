@@ -4,7 +4,7 @@
 //    measured orientation (red dot -> green dot); stickers without an angle get no arrow;
 //  - a rotation map: each particle of a frame as a disk coloured by its cumulative theta on a
 //    diverging scale, clockwise (theta < 0) blue, counter-clockwise (theta > 0) brown, white
-//    at 0, with a colour bar; the scale is symmetric, +-theta_limit_deg (0: the 98th
+//    at 0, with a colour bar; the scale is symmetric, +-theta_limit_deg (0: the 90th
 //    percentile of |theta| rounded up to a "nice" value).
 #include <filesystem>
 #include <vector>
