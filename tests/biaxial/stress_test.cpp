@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "biax/biaxial/config.h"
+#include "biax/biaxial/history.h"
 #include "biax/biaxial/protocol.h"
 #include "biax/common/atomic_file.h"
 #include "biax/common/config.h"
@@ -118,6 +119,38 @@ TEST(StressBookkeeping, HoldInMidShear) {
     // The servo still holds sigma3 on the right wall once relaxed.
     EXPECT_NEAR(dem::measure_box(w).sigma_right / 39.2e3, 1, 0.01);
   }
+}
+
+}  // namespace
+}  // namespace biax::biaxial
+
+namespace biax::biaxial {
+namespace {
+
+TEST(StressBookkeeping, DampingTakesNoLoadDuringShear) {
+  // The artefact of issue 19: local damping on absolute velocities pushed on the sample against
+  // the imposed flow, a body force of ~10 % of the top wall's force in the full-size box (1.4 %
+  // in this 220-disk one). Damping the fluctuation (the default), its net force over the shear
+  // is ~0.1 % here: below 0.5 %, which the absolute damping fails by a factor of three.
+  auto drag_share = [](const std::string& mode) {
+    testing::QuickSetup q = testing::quick_setup("biax_stress_drag_" + mode,
+                                                 {"material.wall_friction=0", "material.damping_velocity=" + mode,
+                                                  "output.vtk=false", "output.figures=false", "output.frame_interval=0"});
+    run_biaxial(q.config, q.options);
+    const auto rows = read_history(q.options.out_dir / "history.csv");
+    fs::remove_all(q.options.out_dir);
+    double dx = 0, dy = 0, top = 0;
+    int n = 0;
+    for (const HistoryRow& r : rows)
+      if (r.eps_s > 0.01) {  // past the start-up transient of the walls
+        dx += r.damping_force_x, dy += r.damping_force_y, top += r.top_normal_force;
+        ++n;
+      }
+    EXPECT_GT(n, 30);
+    return std::hypot(dx, dy) / top;
+  };
+  EXPECT_LT(drag_share("fluctuation"), 0.005);
+  EXPECT_GT(drag_share("absolute"), 0.005);  // the test tells the two apart
 }
 
 }  // namespace
