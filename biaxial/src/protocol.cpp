@@ -295,8 +295,9 @@ void shear_step(Run& run, double eps_s) {
   const double t0 = world.time;
   const dem::StepSummary s = dem::step(world, kShearChunk);
   const detail::SampleFrame after = detail::sample_frame(world);
-  if (world.time > t0) {
-    // The lateral rate of this chunk into the smoothed rate, over ~kLateralRateSteps steps.
+  if (!world.cell.enabled && world.time > t0) {
+    // The lateral rate of this chunk into the smoothed rate, over ~kLateralRateSteps steps (the
+    // box's mean flow only: a cell knows its own rate).
     const double chunk_rate = (after.width - box.width) / (world.time - t0) / box.width;
     run.st.lateral_rate += (static_cast<double>(kShearChunk) / kLateralRateSteps) * (chunk_rate - run.st.lateral_rate);
   }
