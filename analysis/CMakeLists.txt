@@ -6,4 +6,4 @@ file(GLOB BIAX_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sr
 add_library(biax_analysis ${BIAX_ANALYSIS_SOURCES})
 target_include_directories(biax_analysis PUBLIC include)
 target_include_directories(biax_analysis SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(biax_analysis PUBLIC biax_common PRIVATE biax_imageio CGAL::CGAL opencv_core opencv_imgproc)
+target_link_libraries(biax_analysis PUBLIC biax_common PRIVATE biax_imageio CGAL::CGAL opencv_core opencv_imgproc Eigen3::Eigen)
