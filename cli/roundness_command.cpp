@@ -1,5 +1,6 @@
 // biax roundness [IMAGES...] --out DIR: Wadell roundness (SPEC; Zheng & Hryciw 2015) of the
 // roundness study's shapes drawn at 600 dpi, or of binary particle images.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -29,6 +30,8 @@ struct RoundnessArgs {
   double dpi = 600, inscribed_diameter_mm = 10;
   int orientations = 8;
   biax::analysis::RoundnessOptions options;
+  bool former = false;                                    // biax's former variants of every step
+  std::vector<std::pair<std::string, std::string>> variants;  // --smoothing etc., applied after --former
 };
 
 struct Measured {
@@ -40,6 +43,14 @@ struct Measured {
 };
 
 void run(RoundnessArgs& a) {
+  if (a.former) {
+    const auto numbers = a.options;
+    a.options = biax::analysis::RoundnessOptions::former();
+    a.options.loess_span = numbers.loess_span, a.options.line_tolerance_px = numbers.line_tolerance_px,
+    a.options.circle_factor = numbers.circle_factor;
+  }
+  for (const auto& [key, value] : a.variants)
+    if (!value.empty()) biax::analysis::set_roundness_option(a.options, key, value, "biax roundness");
   a.options.validate("biax roundness");
   if (!(a.dpi > 0 && std::isfinite(a.dpi))) throw biax::Error("biax roundness: --dpi: expected a finite resolution > 0");
   if (!(a.inscribed_diameter_mm > 0 && std::isfinite(a.inscribed_diameter_mm)))
@@ -141,6 +152,11 @@ void run(RoundnessArgs& a) {
   j["configuration"] = {{"loess_span", a.options.loess_span},
                         {"line_tolerance_px", a.options.line_tolerance_px},
                         {"circle_factor", a.options.circle_factor},
+                        {"variants", [&] {
+                           nlohmann::json v;
+                           for (const auto& [key, name] : biax::analysis::roundness_option_names(a.options)) v[key] = name;
+                           return v;
+                         }()},
                         {"orientations", a.images.empty() ? nlohmann::json(a.orientations) : nlohmann::json(nullptr)},
                         {"dpi", a.images.empty() ? nlohmann::json(a.dpi) : nlohmann::json(nullptr)},
                         {"inscribed_diameter_mm", a.images.empty() ? nlohmann::json(a.inscribed_diameter_mm) : nlohmann::json(nullptr)}};
@@ -180,7 +196,23 @@ biax::cli::CommandRegistration reg(47, [](CLI::App& app) {
       ->check(CLI::Range(1, 360));
   sub->add_option("--span", a->options.loess_span, "LOESS span: fraction of the boundary in each local fit [-] (default 0.07)");
   sub->add_option("--tolerance", a->options.line_tolerance_px, "Largest boundary deviation from its straight segments [px] (default 0.3)");
-  sub->add_option("--factor", a->options.circle_factor, "Corner circles hold no boundary point nearer than this x their radius, less --tolerance [-] (default 0.98)");
+  sub->add_option("--factor", a->options.circle_factor,
+                  "Corner circles hold no smoothed boundary point nearer their centre than this x their radius [-] (default 0.98)");
+  // The variants of each step (roundness.h); the names are the library's table.
+  sub->add_flag("--former", a->former,
+                "biax's former variants of every step (local linear periodic LOESS, Douglas-Peucker, turn sign, boundary test "
+                "with the tolerance, Kasa fit, greedy search, inscribed radius to the pixel edges); the flags below override it");
+  const auto variant_names = biax::analysis::roundness_option_names(biax::analysis::RoundnessOptions{});
+  a->variants.reserve(variant_names.size());  // the options hold references into it
+  for (const auto& [key, name] : variant_names) {
+    a->variants.emplace_back(key, "");
+    std::string flag = "--" + key;
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    std::string choices;
+    for (const auto& c : biax::analysis::roundness_option_choices(key)) choices += (choices.empty() ? "" : " | ") + c;
+    sub->add_option(flag, a->variants.back().second,
+                    "Variant of roundness." + key + ": " + choices + " (default " + name + ", Zheng & Hryciw's)");
+  }
   sub->callback([a] { run(*a); });
 });
 

@@ -1,7 +1,9 @@
 #include "biax/analysis/roundness.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <opencv2/imgproc.hpp>
@@ -12,95 +14,171 @@ namespace biax::analysis {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr int kMinCirclePoints = 3;  // Zheng & Hryciw's minPoints: a run fp..lp with lp >= fp + 3
 
 [[noreturn]] void bad(const std::string& source, const std::string& field, const std::string& expected) {
   throw Error(source + ": " + field + ": expected " + expected);
 }
 
 double distance(const Point2& a, const Point2& b) { return std::hypot(a.x - b.x, a.y - b.y); }
+double cross(const Point2& a, const Point2& b) { return a.x * b.y - a.y * b.x; }
+Point2 operator-(const Point2& a, const Point2& b) { return {a.x - b.x, a.y - b.y}; }
 
-// LOESS of the boundary radius against its angle: for each point a weighted linear fit over the
-// span's nearest points (tricube weights in angle), evaluated at the point.
-std::vector<Point2> smooth_boundary(const std::vector<cv::Point>& contour, double cx, double cy, double span) {
-  const int n = static_cast<int>(contour.size());
-  std::vector<std::pair<double, double>> polar(static_cast<std::size_t>(n));  // angle, radius
-  for (int i = 0; i < n; ++i) {
-    const double dx = contour[static_cast<std::size_t>(i)].x - cx, dy = contour[static_cast<std::size_t>(i)].y - cy;
-    polar[static_cast<std::size_t>(i)] = {std::atan2(dy, dx), std::hypot(dx, dy)};
+// The variant names, one table for the CLI, summary.json and set_roundness_option. An enum's
+// value is its name's index.
+struct VariantNames {
+  const char* key;
+  std::vector<const char*> names;
+  int (*get)(const RoundnessOptions&);
+  void (*set)(RoundnessOptions&, int);
+};
+#define BIAX_VARIANT(field, Enum, ...)                                                   \
+  VariantNames {                                                                         \
+    #field, {__VA_ARGS__}, [](const RoundnessOptions& o) { return static_cast<int>(o.field); }, \
+        [](RoundnessOptions& o, int v) { o.field = static_cast<Enum>(v); }               \
   }
-  std::sort(polar.begin(), polar.end());
+const std::array<VariantNames, 8>& variant_table() {
+  static const std::array<VariantNames, 8> table = {
+      BIAX_VARIANT(smoothing, Loess, "quadratic", "linear"),
+      BIAX_VARIANT(loess_window, LoessWindow, "nearest", "periodic"),
+      BIAX_VARIANT(segmentation, Segmentation, "kovesi", "douglas_peucker"),
+      BIAX_VARIANT(convexity, Convexity, "centre_ray", "turn"),
+      BIAX_VARIANT(circle_test, CircleTest, "boundary", "boundary_tolerance", "key_points"),
+      BIAX_VARIANT(circle_fit, CircleFit, "geometric", "algebraic"),
+      BIAX_VARIANT(corner_search, CornerSearch, "zheng", "greedy"),
+      BIAX_VARIANT(inscribed, InscribedRadius, "pixel_centres", "pixel_edges"),
+  };
+  return table;
+}
+#undef BIAX_VARIANT
+
+// Weighted least squares of r against t (a polynomial of degree 1 or 2), its value at t = 0.
+// t is scaled by `scale` for conditioning (the value at 0 does not change).
+double local_fit(const double* t, const double* r, const double* w, int count, int degree, double scale) {
+  double s[5] = {0, 0, 0, 0, 0}, b[3] = {0, 0, 0};  // sums of w u^k, w u^k r
+  for (int j = 0; j < count; ++j) {
+    const double u = t[j] / scale, wj = w[j];
+    double p = wj;
+    for (int k = 0; k < 5; ++k) {
+      s[k] += p;
+      if (k < 3) b[k] += p * r[j];
+      p *= u;
+    }
+  }
+  if (degree == 2) {
+    // Normal equations [s0 s1 s2; s1 s2 s3; s2 s3 s4] c = b, by Cramer's rule for c0.
+    const double det = s[0] * (s[2] * s[4] - s[3] * s[3]) - s[1] * (s[1] * s[4] - s[3] * s[2]) + s[2] * (s[1] * s[3] - s[2] * s[2]);
+    const double num = b[0] * (s[2] * s[4] - s[3] * s[3]) - s[1] * (b[1] * s[4] - s[3] * b[2]) + s[2] * (b[1] * s[3] - s[2] * b[2]);
+    if (std::abs(det) > 1e-12 * std::max(1.0, s[0] * s[0] * s[0])) return num / det;
+  }
+  const double det = s[0] * s[2] - s[1] * s[1];
+  if (std::abs(det) > 1e-12 * std::max(1.0, s[0] * s[0])) return (b[0] * s[2] - s[1] * b[1]) / det;
+  return b[0] / s[0];
+}
+
+double tricube(double u) {
+  const double v = 1 - u * u * u;
+  return u < 1 ? v * v * v : 0.0;
+}
+
+// biax's former smoothing window: the 2 half + 1 points around each in angle order, wrapping
+// across the cut, tricube weights over the farthest angle of them (just beyond it).
+std::vector<double> periodic_smooth(const std::vector<double>& angle, const std::vector<double>& radius, double span, Loess degree) {
+  const int n = static_cast<int>(angle.size());
   const int half = std::max(2, static_cast<int>(std::lround(0.5 * span * n)));
-  std::vector<Point2> out(static_cast<std::size_t>(n));
+  std::vector<double> t(2 * half + 1), r(2 * half + 1), w(2 * half + 1), out(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
-    const double t0 = polar[static_cast<std::size_t>(i)].first;
-    // Angles of the window relative to t0, unwrapped across +-pi.
     double reach = 0;
     for (int k = -half; k <= half; ++k) {
       const int j = ((i + k) % n + n) % n;
-      reach = std::max(reach, std::abs(std::remainder(polar[static_cast<std::size_t>(j)].first - t0, 2 * kPi)));
+      t[k + half] = std::remainder(angle[j] - angle[i], 2 * kPi);
+      r[k + half] = radius[j];
+      reach = std::max(reach, std::abs(t[k + half]));
     }
     reach = reach * 1.0001 + 1e-12;
-    double sw = 0, st = 0, sr = 0, stt = 0, str = 0;
-    for (int k = -half; k <= half; ++k) {
-      const int j = ((i + k) % n + n) % n;
-      const double t = std::remainder(polar[static_cast<std::size_t>(j)].first - t0, 2 * kPi);
-      const double u = std::abs(t) / reach, w = std::pow(1 - u * u * u, 3);
-      const double r = polar[static_cast<std::size_t>(j)].second;
-      sw += w, st += w * t, sr += w * r, stt += w * t * t, str += w * t * r;
-    }
-    // Weighted least squares r = a + b t, evaluated at t = 0.
-    const double det = sw * stt - st * st;
-    const double radius = std::abs(det) > 1e-300 ? (sr * stt - st * str) / det : sr / sw;
-    out[static_cast<std::size_t>(i)] = {cx + radius * std::cos(t0), cy + radius * std::sin(t0)};
+    for (int k = 0; k < 2 * half + 1; ++k) w[k] = tricube(std::abs(t[k]) / reach);
+    out[i] = local_fit(t.data(), r.data(), w.data(), 2 * half + 1, degree == Loess::quadratic ? 2 : 1, reach);
   }
   return out;
 }
 
-// Douglas-Peucker on the closed boundary: the indices of the key points, in order.
-void split_segment(const std::vector<Point2>& p, int a, int b, double tolerance, std::vector<int>& keep) {
-  // Points strictly between a and b (b may wrap past the end).
-  const int n = static_cast<int>(p.size());
-  const Point2& s = p[static_cast<std::size_t>(a % n)];
-  const Point2& e = p[static_cast<std::size_t>(b % n)];
+// Kovesi's maxlinedev over points fst..lst of p: the largest distance from the line through
+// the two (from p[fst] when they coincide) and the first index where it is reached.
+std::pair<double, int> max_line_deviation(const std::vector<Point2>& p, int fst, int lst) {
+  const Point2 &a = p[fst], &b = p[lst];
+  const double len = distance(a, b);
+  double worst = -1;
+  int at = fst;
+  for (int k = fst; k <= lst; ++k) {
+    const double d = len > std::numeric_limits<double>::epsilon()
+                         ? std::abs(p[k].x * (a.y - b.y) + p[k].y * (b.x - a.x) + (b.y * a.x - a.y * b.x)) / len
+                         : distance(p[k], a);
+    if (d > worst) worst = d, at = k;
+  }
+  return {worst, at};
+}
+
+// Kovesi's lineseg on the closed boundary (its last point repeats the first): indices of the
+// key points, the repeated last left out.
+std::vector<int> kovesi_key_points(const std::vector<Point2>& p, double tolerance) {
+  const int last = static_cast<int>(p.size()) - 1;
+  std::vector<int> keys = {0};
+  int fst = 0, lst = last;
+  while (fst < lst) {
+    auto [dev, at] = max_line_deviation(p, fst, lst);
+    while (dev > tolerance) {  // shorten the chord to its point of largest deviation
+      lst = at;
+      std::tie(dev, at) = max_line_deviation(p, fst, lst);
+    }
+    keys.push_back(lst);
+    fst = lst;
+    lst = last;
+  }
+  keys.pop_back();  // the repeated first point
+  return keys;
+}
+
+// Douglas-Peucker on the closed boundary (biax's former key points): split at the farthest
+// point from the chord until every point lies within the tolerance.
+void split_segment(const std::vector<Point2>& p, int n, int a, int b, double tolerance, std::vector<int>& keep) {
+  const Point2& s = p[a % n];
+  const Point2& e = p[b % n];
   const double len = distance(s, e);
   double worst = -1;
   int at = -1;
   for (int k = a + 1; k < b; ++k) {
-    const Point2& q = p[static_cast<std::size_t>(k % n)];
+    const Point2& q = p[k % n];
     const double d = len > 1e-12 ? std::abs((e.x - s.x) * (s.y - q.y) - (s.x - q.x) * (e.y - s.y)) / len : distance(q, s);
     if (d > worst) worst = d, at = k;
   }
   if (at < 0 || worst <= tolerance) return;
-  split_segment(p, a, at, tolerance, keep);
+  split_segment(p, n, a, at, tolerance, keep);
   keep.push_back(at % n);
-  split_segment(p, at, b, tolerance, keep);
+  split_segment(p, n, at, b, tolerance, keep);
 }
 
-std::vector<Point2> key_points(const std::vector<Point2>& boundary, double tolerance) {
-  // Start at point 0 and the point farthest from it, then split both halves.
-  const int n = static_cast<int>(boundary.size());
+std::vector<int> douglas_peucker_key_points(const std::vector<Point2>& closed, double tolerance) {
+  const int n = static_cast<int>(closed.size()) - 1;  // without the repeated first point
   int far = 0;
   double d_far = -1;
   for (int i = 0; i < n; ++i)
-    if (distance(boundary[static_cast<std::size_t>(i)], boundary[0]) > d_far) d_far = distance(boundary[static_cast<std::size_t>(i)], boundary[0]), far = i;
+    if (distance(closed[i], closed[0]) > d_far) d_far = distance(closed[i], closed[0]), far = i;
   std::vector<int> keep = {0};
-  split_segment(boundary, 0, far, tolerance, keep);
+  split_segment(closed, n, 0, far, tolerance, keep);
   keep.push_back(far);
-  split_segment(boundary, far, n, tolerance, keep);
-  std::vector<Point2> out;
-  for (int k : keep) out.push_back(boundary[static_cast<std::size_t>(k)]);
-  return out;
+  split_segment(closed, n, far, n, tolerance, keep);
+  return keep;
 }
 
-// Algebraic (Kasa) circle through points, centred on their mean for conditioning.
-bool fit_circle(const std::vector<Point2>& p, int begin, int count, CornerCircle& c) {
-  const int n = static_cast<int>(p.size());
+// Kasa's algebraic circle through points, centred on their mean for conditioning.
+bool fit_circle_algebraic(const std::vector<Point2>& p, CornerCircle& c) {
+  const double count = static_cast<double>(p.size());
   double mx = 0, my = 0;
-  for (int k = 0; k < count; ++k) mx += p[static_cast<std::size_t>((begin + k) % n)].x, my += p[static_cast<std::size_t>((begin + k) % n)].y;
+  for (const auto& q : p) mx += q.x, my += q.y;
   mx /= count, my /= count;
   double suu = 0, svv = 0, suv = 0, suuu = 0, svvv = 0, suvv = 0, svuu = 0;
-  for (int k = 0; k < count; ++k) {
-    const double u = p[static_cast<std::size_t>((begin + k) % n)].x - mx, v = p[static_cast<std::size_t>((begin + k) % n)].y - my;
+  for (const auto& q : p) {
+    const double u = q.x - mx, v = q.y - my;
     suu += u * u, svv += v * v, suv += u * v;
     suuu += u * u * u, svvv += v * v * v, suvv += u * v * v, svuu += v * u * u;
   }
@@ -113,13 +191,248 @@ bool fit_circle(const std::vector<Point2>& p, int begin, int count, CornerCircle
   return std::isfinite(c.r);
 }
 
+// The geometric fit of Brown's fitcircle (the original's): Gauss-Newton on the distances
+// |p - z| - r from the algebraic fit, until the step is below 1e-5 of the parameters (100
+// iterations at most; fitcircle then keeps the last iterate, as here).
+bool fit_circle_geometric(const std::vector<Point2>& p, CornerCircle& c) {
+  if (!fit_circle_algebraic(p, c)) return false;
+  double u[3] = {c.x, c.y, c.r};
+  for (int it = 0; it < 100; ++it) {
+    double a[3][3] = {}, g[3] = {};  // J^T J, J^T f
+    for (const auto& q : p) {
+      const double d = std::hypot(u[0] - q.x, u[1] - q.y);
+      if (d < 1e-12) return false;
+      const double j[3] = {(u[0] - q.x) / d, (u[1] - q.y) / d, -1.0}, f = d - u[2];
+      for (int r = 0; r < 3; ++r) {
+        g[r] += j[r] * f;
+        for (int s = 0; s < 3; ++s) a[r][s] += j[r] * j[s];
+      }
+    }
+    cv::Matx33d A(a[0][0], a[0][1], a[0][2], a[1][0], a[1][1], a[1][2], a[2][0], a[2][1], a[2][2]);
+    cv::Vec3d h;
+    if (!cv::solve(A, cv::Vec3d(-g[0], -g[1], -g[2]), h, cv::DECOMP_CHOLESKY) && !cv::solve(A, cv::Vec3d(-g[0], -g[1], -g[2]), h, cv::DECOMP_SVD))
+      return false;
+    for (int k = 0; k < 3; ++k) u[k] += h[k];
+    const double step = std::max({std::abs(h[0]), std::abs(h[1]), std::abs(h[2])});
+    const double size = std::max({std::abs(u[0]), std::abs(u[1]), std::abs(u[2])});
+    if (!std::isfinite(step)) return false;
+    if (step < 1e-5 * size) break;
+  }
+  c = {u[0], u[1], std::abs(u[2])};
+  return std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.r);
+}
+
 }  // namespace
+
+RoundnessOptions RoundnessOptions::former() {
+  RoundnessOptions o;
+  o.smoothing = Loess::linear;
+  o.loess_window = LoessWindow::periodic;
+  o.segmentation = Segmentation::douglas_peucker;
+  o.convexity = Convexity::turn;
+  o.circle_test = CircleTest::boundary_tolerance;
+  o.circle_fit = CircleFit::algebraic;
+  o.corner_search = CornerSearch::greedy;
+  o.inscribed = InscribedRadius::pixel_edges;
+  return o;
+}
 
 void RoundnessOptions::validate(const std::string& source) const {
   if (!(loess_span > 0 && loess_span < 0.5)) bad(source, "roundness.loess_span", "a fraction in (0, 0.5)");
   if (!(line_tolerance_px > 0)) bad(source, "roundness.line_tolerance_px", "a distance > 0 px");
   if (!(circle_factor > 0 && circle_factor <= 1)) bad(source, "roundness.circle_factor", "a factor in (0, 1]");
+  for (const auto& v : variant_table()) {
+    const int value = v.get(*this);
+    if (value < 0 || value >= static_cast<int>(v.names.size())) bad(source, std::string("roundness.") + v.key, "a known variant");
+  }
 }
+
+void set_roundness_option(RoundnessOptions& options, const std::string& key, const std::string& value, const std::string& source) {
+  for (const auto& v : variant_table()) {
+    if (key != v.key) continue;
+    std::string choices;
+    for (std::size_t i = 0; i < v.names.size(); ++i) {
+      if (value == v.names[i]) return v.set(options, static_cast<int>(i));
+      choices += (i ? ", " : "") + std::string(v.names[i]);
+    }
+    bad(source, "roundness." + key, "one of " + choices + ", got '" + value + "'");
+  }
+  std::string keys;
+  for (const auto& v : variant_table()) keys += (keys.empty() ? "" : ", ") + std::string(v.key);
+  bad(source, "roundness." + key, "a variant key (" + keys + ")");
+}
+
+std::vector<std::pair<std::string, std::string>> roundness_option_names(const RoundnessOptions& options) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& v : variant_table()) out.emplace_back(v.key, v.names[static_cast<std::size_t>(v.get(options))]);
+  return out;
+}
+
+std::vector<std::string> roundness_option_choices(const std::string& key) {
+  for (const auto& v : variant_table())
+    if (key == v.key) return {v.names.begin(), v.names.end()};
+  return {};
+}
+
+std::vector<double> loess_smooth(const std::vector<double>& x, const std::vector<double>& y, int neighbours, Loess degree) {
+  const int n = static_cast<int>(x.size());
+  if (static_cast<int>(y.size()) != n) throw Error("loess: expected as many x as y");
+  const int k = std::min(neighbours, n);
+  if (k <= 1) return y;
+  std::vector<double> out(static_cast<std::size_t>(n)), t, r, w;
+  const double seps = std::sqrt(std::numeric_limits<double>::epsilon());
+  for (int i = 0; i < n; ++i) {
+    if (i > 0 && x[i] == x[i - 1]) {
+      out[i] = out[i - 1];
+      continue;
+    }
+    // The k nearest in x form a run of the sorted data; then every point as near as the k-th.
+    int lo = i, hi = i;
+    while (hi - lo + 1 < k) {
+      if (hi == n - 1 || (lo > 0 && x[i] - x[lo - 1] <= x[hi + 1] - x[i])) --lo;
+      else ++hi;
+    }
+    const double reach = std::max(x[i] - x[lo], x[hi] - x[i]);
+    while (lo > 0 && x[i] - x[lo - 1] <= reach) --lo;
+    while (hi < n - 1 && x[hi + 1] - x[i] <= reach) ++hi;
+    const double dmax = reach > 0 ? reach : 1.0;
+    t.clear(), r.clear(), w.clear();
+    bool weighted = false;
+    for (int j = lo; j <= hi; ++j) {
+      t.push_back(x[j] - x[i]);
+      r.push_back(y[j]);
+      w.push_back(tricube(std::abs(x[j] - x[i]) / dmax));
+      // MATLAB scales the rows by the root of the weight, and drops the weights when every root is below sqrt(eps).
+      weighted = weighted || std::sqrt(w.back()) >= seps;
+    }
+    if (!weighted) std::fill(w.begin(), w.end(), 1.0);
+    out[i] = local_fit(t.data(), r.data(), w.data(), static_cast<int>(t.size()), degree == Loess::quadratic ? 2 : 1, dmax);
+  }
+  return out;
+}
+
+namespace {
+
+// What a corner circle is tested against (steps 5 of the header).
+struct CornerContext {
+  const RoundnessOptions& options;
+  const std::vector<Point2>& boundary;  // smoothed, closed
+  const std::vector<Point2>& keys;
+  const cv::Mat& particle;  // 8-bit mask, input coordinates, holes filled
+  double r_max;
+  Point2 centre;  // of the inscribed circle
+};
+
+bool fit(const CornerContext& ctx, const std::vector<Point2>& points, CornerCircle& c) {
+  return ctx.options.circle_fit == CircleFit::geometric ? fit_circle_geometric(points, c) : fit_circle_algebraic(points, c);
+}
+
+// The particle's boundary stays outside the circle (up to the test's allowance).
+bool clear_of_boundary(const CornerContext& ctx, const CornerCircle& c) {
+  const Point2 z{c.x, c.y};
+  const double f = ctx.options.circle_factor;
+  switch (ctx.options.circle_test) {
+    case CircleTest::boundary:
+      for (const auto& q : ctx.boundary)
+        if (distance(q, z) < f * c.r) return false;
+      return true;
+    case CircleTest::boundary_tolerance: {
+      // biax's former allowance: between key points the boundary may stray from the chords by
+      // the segment tolerance, so a small circle through key points is allowed that much more.
+      const double allowed = (1 - f) * c.r + ctx.options.line_tolerance_px;
+      for (const auto& q : ctx.boundary)
+        if (!(distance(q, z) > c.r - allowed)) return false;
+      return true;
+    }
+    case CircleTest::key_points:
+      for (const auto& q : ctx.keys)
+        if (!(distance(q, z) / c.r > f)) return false;
+      return true;
+  }
+  return false;
+}
+
+// fit_small_circles: runs fp..lp of the convex points, the longest acceptable from each fp.
+void fit_small_circles(const CornerContext& ctx, const std::vector<Point2>& cv, std::vector<CornerCircle>& circles,
+                       std::vector<std::pair<int, int>>& ranges) {
+  const int m = static_cast<int>(cv.size());
+  int fp = 0, lp = m - 1;
+  std::vector<Point2> run;
+  while (lp >= fp + kMinCirclePoints) {
+    run.assign(cv.begin() + fp, cv.begin() + lp + 1);
+    CornerCircle c;
+    bool ok = fit(ctx, run, c) && c.r < ctx.r_max && c.x >= 0 && c.y >= 0 && c.x <= ctx.particle.cols - 1 &&
+              c.y <= ctx.particle.rows - 1;
+    if (ok) {
+      const int px = static_cast<int>(std::lround(c.x)), py = static_cast<int>(std::lround(c.y));
+      ok = px < ctx.particle.cols && py < ctx.particle.rows && ctx.particle.at<unsigned char>(py, px) != 0 && clear_of_boundary(ctx, c);
+    }
+    if (!ok) {
+      if (lp > fp + kMinCirclePoints) --lp;
+      else ++fp, lp = m - 1;
+      continue;
+    }
+    circles.push_back(c);
+    ranges.emplace_back(fp, lp);
+    fp = lp + 1;
+    lp = m - 1;
+  }
+}
+
+// compute_corner_circles: the pass from the first convex point, then the corner at the wrap.
+std::vector<CornerCircle> zheng_corner_circles(const CornerContext& ctx, const std::vector<Point2>& cv) {
+  std::vector<CornerCircle> circles;
+  std::vector<std::pair<int, int>> ranges;
+  fit_small_circles(ctx, cv, circles, ranges);
+  if (circles.empty()) return circles;
+  const int m = static_cast<int>(cv.size());
+  const int fp1 = ranges.front().first, lp1 = ranges.front().second;
+  const int fpl = ranges.back().first, lpl = ranges.back().second;
+  std::vector<Point2> wrap;
+  std::vector<std::pair<int, int>> unused;
+  // The original's count test reads lpl + m - fp1 - 2 >= minPoints (1-based); it rarely binds,
+  // and fit_small_circles needs 4 points anyway.
+  if (fp1 >= 1 && lpl <= m - 2 && (lpl + 1) + m - (fp1 + 1) - 2 >= kMinCirclePoints) {
+    // Points left over at both ends: one run across the wrap.
+    wrap.assign(cv.begin() + lpl + 1, cv.end());
+    wrap.insert(wrap.end(), cv.begin(), cv.begin() + fp1);
+    fit_small_circles(ctx, wrap, circles, unused);
+  } else if (fp1 <= 1 && lpl >= m - 2 && circles.size() >= 2) {
+    // The first and the last circle may be one corner cut by the start: refit them as one run
+    // (the original would fail on a single circle here; biax keeps it).
+    wrap.assign(cv.begin() + fpl, cv.end());
+    wrap.insert(wrap.end(), cv.begin(), cv.begin() + lp1 + 1);
+    circles.erase(circles.end() - 1);
+    circles.erase(circles.begin());
+    fit_small_circles(ctx, wrap, circles, unused);
+  }
+  return circles;
+}
+
+// biax's former search: from each start the longest run of >= 3 points whose circle passes,
+// its centre nearer the inscribed centre than the run's points are; no pass across the wrap.
+std::vector<CornerCircle> greedy_corner_circles(const CornerContext& ctx, const std::vector<Point2>& convex) {
+  std::vector<CornerCircle> circles;
+  const int m = static_cast<int>(convex.size());
+  std::vector<Point2> run;
+  for (int first = 0; first < m - 1; ++first) {
+    for (int last = m; last >= first + 3; --last) {  // points first .. last - 1
+      run.assign(convex.begin() + first, convex.begin() + last);
+      CornerCircle c;
+      if (!fit(ctx, run, c)) continue;
+      double mean_reach = 0;
+      for (const auto& q : run) mean_reach += distance(q, ctx.centre);
+      mean_reach /= static_cast<double>(run.size());
+      if (!(distance({c.x, c.y}, ctx.centre) < mean_reach && c.r < ctx.r_max) || !clear_of_boundary(ctx, c)) continue;
+      circles.push_back(c);
+      first = last - 1;  // the next circle starts after this one's last point
+      break;
+    }
+  }
+  return circles;
+}
+
+}  // namespace
 
 RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& options) {
   options.validate();
@@ -150,15 +463,22 @@ RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& 
   cv::Mat dist;
   cv::distanceTransform(mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   double r_max = 0;
-  cv::Point at;
-  cv::minMaxLoc(dist, nullptr, &r_max, nullptr, &at);
+  cv::minMaxLoc(dist, nullptr, &r_max);
+  // The inscribed centre: the first maximum in MATLAB's (column-major) pixel order.
+  cv::Point at(-1, -1);
+  for (int x = 0; x < dist.cols && at.x < 0; ++x)
+    for (int y = 0; y < dist.rows; ++y)
+      if (dist.at<float>(y, x) == static_cast<float>(r_max)) {
+        at = {x, y};
+        break;
+      }
   RoundnessResult out;
-  // The transform gives the distance to the nearest outside pixel's centre; the particle's edge
-  // lies half a pixel nearer.
-  r_max -= 0.5;
-  // Pixel centres of the padded image -> the input's coordinates.
+  // bwdist gives the distance to the nearest outside pixel's centre; biax's former radius took
+  // the particle's edge, half a pixel nearer.
+  if (options.inscribed == InscribedRadius::pixel_edges) r_max -= 0.5;
   out.inscribed_radius_px = r_max;
-  out.inscribed_x = at.x - 1, out.inscribed_y = at.y - 1;
+  out.inscribed_x = at.x - 1, out.inscribed_y = at.y - 1;  // padded -> input coordinates
+  const cv::Mat particle = mask(cv::Rect(1, 1, binary.cols, binary.rows));
 
   std::vector<cv::Point> contour = *largest;
   for (auto& p : contour) p -= cv::Point(1, 1);
@@ -179,65 +499,109 @@ RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& 
                   "boundary once); this one's boundary turns back by " +
                   std::to_string(static_cast<int>(std::lround(180 / kPi * std::min(forward, backward)))) + " degrees");
   }
-  out.boundary = smooth_boundary(contour, cx, cy, options.loess_span);
-  out.key_points = key_points(out.boundary, options.line_tolerance_px);
-  const int n = static_cast<int>(out.key_points.size());
-  if (n < 3) throw Error("roundness: expected a particle with a boundary that turns, found " + std::to_string(n) + " key points");
 
-  // Turn at each key point; the boundary is ordered by angle about the centroid, counter-
-  // clockwise in (x, y) coordinates, so a convex key point turns with positive cross product.
-  std::vector<double> turn(static_cast<std::size_t>(n));
+  // Step 1: counterclockwise on screen (negative shoelace area with y down), from the leftmost
+  // boundary pixel in the rounded centroid's row (discrete_boundary), closed.
+  double area2 = 0;
+  for (std::size_t i = 0; i < contour.size(); ++i) area2 += cross({double(contour[i].x), double(contour[i].y)},
+                                                                  {double(contour[(i + 1) % contour.size()].x), double(contour[(i + 1) % contour.size()].y)});
+  if (area2 > 0) std::reverse(contour.begin(), contour.end());
+  const long rcx = std::lround(cx), rcy = std::lround(cy);
+  std::size_t start = 0;
+  for (std::size_t i = 0; i < contour.size(); ++i)
+    if (contour[i].y == rcy && (contour[start].y != rcy || contour[i].x < contour[start].x)) start = i;
+  std::rotate(contour.begin(), contour.begin() + static_cast<long>(start), contour.end());
+  contour.push_back(contour.front());
+  const int n = static_cast<int>(contour.size());
+
+  // Step 2: rho(phi), phi from the west, counterclockwise on screen (mycarte2polar's start 2).
+  const bool nearest = options.loess_window == LoessWindow::nearest;
+  const double pcx = nearest ? static_cast<double>(rcx) : cx, pcy = nearest ? static_cast<double>(rcy) : cy;
+  std::vector<double> phi(static_cast<std::size_t>(n)), rho(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
-    const Point2& a = out.key_points[static_cast<std::size_t>((i + n - 1) % n)];
-    const Point2& b = out.key_points[static_cast<std::size_t>(i)];
-    const Point2& c = out.key_points[static_cast<std::size_t>((i + 1) % n)];
-    turn[static_cast<std::size_t>(i)] = std::atan2((b.x - a.x) * (c.y - b.y) - (b.y - a.y) * (c.x - b.x),
-                                                   (b.x - a.x) * (c.x - b.x) + (b.y - a.y) * (c.y - b.y));
+    const double dx = contour[i].x - pcx, dy = contour[i].y - pcy;
+    double a = std::atan2(dy, -dx);
+    if (a < 0) a += 2 * kPi;
+    phi[i] = a, rho[i] = std::hypot(dx, dy);
   }
-  // Start the walk at a concave point, or (all convex) at the flattest: a corner is never cut
-  // by the start.
-  int start = -1;
-  for (int i = 0; i < n; ++i)
-    if (turn[static_cast<std::size_t>(i)] < 0) { start = i; break; }
-  if (start < 0) start = static_cast<int>(std::min_element(turn.begin(), turn.end()) - turn.begin());
-  std::vector<Point2> convex;
-  for (int k = 0; k < n; ++k) {
-    const int i = (start + k) % n;
-    if (turn[static_cast<std::size_t>(i)] > 0) convex.push_back(out.key_points[static_cast<std::size_t>(i)]);
+  if (phi[n - 1] == 0) phi[n - 1] = 2 * kPi;
+  std::vector<double> smooth_rho(static_cast<std::size_t>(n));
+  if (nearest) {
+    std::vector<int> order(static_cast<std::size_t>(n));
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return phi[a] < phi[b]; });
+    std::vector<double> xs(static_cast<std::size_t>(n)), ys(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) xs[i] = phi[order[i]], ys[i] = rho[order[i]];
+    const int k = static_cast<int>(std::ceil(options.loess_span * n));  // MATLAB: span < 1 is ceil(span n) points
+    const std::vector<double> s = loess_smooth(xs, ys, k, options.smoothing);
+    for (int i = 0; i < n; ++i) smooth_rho[order[i]] = s[i];
+  } else {
+    // Sorted by angle for the window; the repeated last point left out of the data.
+    std::vector<int> order(static_cast<std::size_t>(n - 1));
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return phi[a] < phi[b]; });
+    std::vector<double> xs(order.size()), ys(order.size());
+    for (std::size_t i = 0; i < order.size(); ++i) xs[i] = phi[order[i]], ys[i] = rho[order[i]];
+    const std::vector<double> s = periodic_smooth(xs, ys, options.loess_span, options.smoothing);
+    for (std::size_t i = 0; i < order.size(); ++i) smooth_rho[order[i]] = s[i];
   }
-  out.convex_key_points = static_cast<int>(convex.size());
+  out.boundary.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) out.boundary[i] = {pcx - smooth_rho[i] * std::cos(phi[i]), pcy + smooth_rho[i] * std::sin(phi[i])};
+  out.boundary[n - 1] = out.boundary[0];
+
+  // Step 3: key points.
+  const std::vector<int> key_index = options.segmentation == Segmentation::kovesi
+                                         ? kovesi_key_points(out.boundary, options.line_tolerance_px)
+                                         : douglas_peucker_key_points(out.boundary, options.line_tolerance_px);
+  for (int k : key_index) out.key_points.push_back(out.boundary[static_cast<std::size_t>(k)]);
+  const int nk = static_cast<int>(out.key_points.size());
+  if (nk < 3) throw Error("roundness: expected a particle with a boundary that turns, found " + std::to_string(nk) + " key points");
+
+  // Step 4: convex key points. The turn at each, positive where it turns with the boundary.
   const Point2 centre{out.inscribed_x, out.inscribed_y};
-  const int m = static_cast<int>(convex.size());
-  for (int first = 0; first < m - 1; ++first) {
-    for (int last = m; last >= first + 3; --last) {  // points first .. last - 1, at least 3
-      CornerCircle c;
-      if (!fit_circle(convex, first, last - first, c)) continue;
-      // Inside the particle: the circle's centre nearer the inscribed centre than its points are.
-      double mean_reach = 0;
-      for (int k = first; k < last; ++k) mean_reach += distance(convex[static_cast<std::size_t>(k)], centre);
-      mean_reach /= last - first;
-      if (!(distance({c.x, c.y}, centre) < mean_reach && c.r < r_max)) continue;
-      // Inside the particle: no point of the (smoothed) boundary inside the circle, up to the
-      // factor. Key points alone would not do: a straight side has them only at its ends, and a
-      // circle through three corners would cross it.
-      // The allowance is (1 - factor) r plus the segment tolerance: the circle is fitted through
-      // key points, and between them the boundary may stray from its chords by that tolerance,
-      // so a small corner circle could not pass the 2 % test alone (a triangle's corners did
-      // not).
-      const double allowed = (1 - options.circle_factor) * c.r + options.line_tolerance_px;
-      bool clear = true;
-      for (const Point2& q : out.boundary) clear = clear && distance(q, {c.x, c.y}) > c.r - allowed;
-      if (!clear) continue;
-      out.corners.push_back(c);
-      first = last - 1;  // the next circle starts after this one's last point
-      break;
+  double key_area2 = 0;
+  for (int i = 0; i < nk; ++i) key_area2 += cross(out.key_points[i], out.key_points[(i + 1) % nk]);
+  std::vector<double> turn(static_cast<std::size_t>(nk));
+  std::vector<bool> is_convex(static_cast<std::size_t>(nk));
+  for (int i = 0; i < nk; ++i) {
+    const Point2& a = out.key_points[(i + nk - 1) % nk];
+    const Point2& p = out.key_points[i];
+    const Point2& c = out.key_points[(i + 1) % nk];
+    turn[i] = std::atan2(cross(p - a, c - p), (p.x - a.x) * (c.x - p.x) + (p.y - a.y) * (c.y - p.y)) * (key_area2 < 0 ? -1 : 1);
+    if (options.convexity == Convexity::turn) {
+      is_convex[i] = turn[i] > 0;
+    } else {
+      // The ray centre -> p meets the chord a-c at centre + t (p - centre); p is convex when it
+      // lies beyond the chord, |t| < 1 (parallel lines: convex, as MATLAB's NaN comparison).
+      const double denom = cross(p - centre, c - a);
+      is_convex[i] = std::abs(denom) < 1e-12 || std::abs(cross(a - centre, c - a) / denom) < 1;
     }
   }
-  if (out.corners.empty()) throw Error("roundness: expected corner circles, none fitted (" + std::to_string(m) + " convex key points)");
+  std::vector<Point2> convex;
+  int first_key = 0;
+  if (options.corner_search == CornerSearch::greedy) {
+    // Start at a concave point, or (all convex) at the flattest: a corner is never cut by the start.
+    first_key = -1;
+    for (int i = 0; i < nk && first_key < 0; ++i)
+      if (!is_convex[i]) first_key = i;
+    if (first_key < 0) first_key = static_cast<int>(std::min_element(turn.begin(), turn.end()) - turn.begin());
+  }
+  for (int k = 0; k < nk; ++k)
+    if (is_convex[(first_key + k) % nk]) convex.push_back(out.key_points[(first_key + k) % nk]);
+  out.convex_key_points = static_cast<int>(convex.size());
+
+  // Step 5: corner circles.
+  const CornerContext ctx{options, out.boundary, out.key_points, particle, r_max, centre};
+  out.corners = options.corner_search == CornerSearch::zheng ? zheng_corner_circles(ctx, convex) : greedy_corner_circles(ctx, convex);
+  if (out.corners.empty())
+    throw Error("roundness: expected corner circles, none fitted (" + std::to_string(convex.size()) +
+                " convex key points; corners this sharp may hold fewer than the 4 key points a circle needs: a wider "
+                "loess_span or biax's former variants fit some)");
+  // Step 6.
   double sum = 0;
   for (const auto& c : out.corners) sum += c.r;
   out.mean_corner_radius_px = sum / static_cast<double>(out.corners.size());
-  out.roundness = out.mean_corner_radius_px / r_max;
+  out.roundness = std::min(1.0, out.mean_corner_radius_px / r_max);
   return out;
 }
 

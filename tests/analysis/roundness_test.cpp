@@ -1,6 +1,7 @@
 // Wadell roundness (Zheng & Hryciw): a disk is round (R ~ 1), a rounded square gives its corner
-// radius over its inscribed radius (biased up by the smoothing, as measured), and R rises with
-// the corners of the roundness study's regular polygons.
+// radius over its inscribed radius (biased up by the smoothing, as measured), R rises with the
+// corners of the roundness study's regular polygons, and the faithful steps (quadratic LOESS,
+// the original's corner circles) sit where the reference port's table and the smoothing say.
 #include "biax/analysis/roundness.h"
 
 #include <unistd.h>
@@ -8,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -21,6 +23,7 @@ namespace biax::analysis {
 namespace {
 
 constexpr double kStudyDiameterPx = 10.0 / 25.4 * 600;  // 10 mm at 600 dpi (SPEC): 236 px
+constexpr double kPi5 = 3.14159265358979323846 / 5;
 
 cv::Mat rounded_square(double half_side, double corner_radius) {
   const int size = static_cast<int>(2 * half_side) + 21;
@@ -46,29 +49,124 @@ TEST(Roundness, DiskIsRound) {
 }
 
 TEST(Roundness, RoundedSquareGivesItsCornerRadius) {
-  // A square of inscribed radius 118 px with corners rounded to rho: R = rho / 118. With a narrow
-  // LOESS span the fitted circles follow the arcs to a few pixels (measured +1.3, +0.7, +1.1 px
-  // for rho = 35, 60, 90 px); Zheng & Hryciw's span 0.07 (66 px of boundary here, more than a 35 px
-  // corner's 55 px arc) widens every corner by ~5-8 px (measured +7.6, +4.2, +2.1 px).
+  // A square of inscribed radius 118 px with corners rounded to rho: R = rho / 118. The faithful
+  // steps (quadratic LOESS, geometric fits, the original's boundary test) follow the arcs to about
+  // a pixel at Zheng & Hryciw's span 0.07 (measured -0.9, +0.9, -0.2, -0.2 px for rho = 20, 35,
+  // 60, 90) and at a narrow span 0.03 (0.0, -0.5, -0.4, +0.1 px). biax's former variants (local
+  // linear LOESS) widened every corner (measured +9.4, +7.4, +3.3, +2.3 px).
   const double half = kStudyDiameterPx / 2;
   RoundnessOptions narrow;
   narrow.loess_span = 0.03;
-  for (double rho : {35.0, 60.0, 90.0}) {
+  for (double rho : {20.0, 35.0, 60.0, 90.0}) {
     SCOPED_TRACE("rho " + std::to_string(rho));
-    const RoundnessResult r = wadell_roundness(rounded_square(half, rho), narrow);
+    const cv::Mat img = rounded_square(half, rho);
+    const RoundnessResult r = wadell_roundness(img, narrow);
     EXPECT_EQ(r.corners.size(), 4u);
-    EXPECT_NEAR(r.mean_corner_radius_px, rho, 3.0);
-    const RoundnessResult d = wadell_roundness(rounded_square(half, rho));
-    EXPECT_GT(d.mean_corner_radius_px, rho);
-    EXPECT_LT(d.mean_corner_radius_px, rho + 10);
+    EXPECT_NEAR(r.mean_corner_radius_px, rho, 1.5);
+    const RoundnessResult d = wadell_roundness(img);
+    EXPECT_EQ(d.corners.size(), 4u);
+    EXPECT_NEAR(d.mean_corner_radius_px, rho, 2.0);
+    const RoundnessResult f = wadell_roundness(img, RoundnessOptions::former());
+    EXPECT_GT(f.mean_corner_radius_px, rho + 1.5);
+    EXPECT_LT(f.mean_corner_radius_px, rho + 12);
   }
 }
 
+TEST(Roundness, QuadraticLoessReproducesAQuadraticExactly) {
+  // A local quadratic fit reproduces any polynomial of degree 2 whatever the weights and the
+  // window (one-sided at the ends, as MATLAB's smooth); a local linear one does not (it is off
+  // by c times the weighted variance of the window's x).
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> step(0.005, 0.02);
+  std::vector<double> x = {0.0}, y;
+  while (x.size() < 400) x.push_back(x.back() + step(rng));
+  for (double t : x) y.push_back(118.0 - 3.0 * t + 40.0 * t * t);
+  const int k = static_cast<int>(std::ceil(0.07 * static_cast<double>(x.size())));
+  const std::vector<double> q = loess_smooth(x, y, k, Loess::quadratic);
+  const std::vector<double> l = loess_smooth(x, y, k, Loess::linear);
+  double worst_q = 0, least_l = 1e9;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    worst_q = std::max(worst_q, std::abs(q[i] - y[i]));
+    least_l = std::min(least_l, std::abs(l[i] - y[i]));
+  }
+  EXPECT_LT(worst_q, 1e-9);
+  EXPECT_GT(least_l, 1e-4);  // 40 t^2 over a window of ~0.3: the linear fit is off everywhere
+}
+
+TEST(Roundness, QuadraticLoessShavesAPentagonVertexLessThanLinear) {
+  // The study's pentagon at 600 dpi: the local linear fit (biax's former smoothing) cuts each
+  // vertex by ~5 px, the quadratic (MATLAB's 'loess', the original's) by ~2.5 px (measured
+  // 5.05-5.49 and 2.41-2.61 px). The vertex at the west is left out: there the data end
+  // (phi = 0 and 2 pi) and both fits are one-sided.
+  const double r = kStudyDiameterPx / 2, circum = r / std::cos(kPi5);
+  const cv::Mat img = polygon_image(5, kStudyDiameterPx);
+  const double c = 0.5 * (img.cols - 1);
+  RoundnessOptions linear;
+  linear.smoothing = Loess::linear;
+  const RoundnessResult q = wadell_roundness(img), l = wadell_roundness(img, linear);
+  const auto shaved = [&](const RoundnessResult& res, double a) {
+    const double vx = c + circum * std::cos(a), vy = c - circum * std::sin(a);
+    double best = 1e9;
+    for (const auto& p : res.boundary) best = std::min(best, std::hypot(p.x - vx, p.y - vy));
+    return best;
+  };
+  int checked = 0;
+  for (int k = 0; k < 5; ++k) {
+    const double a = (2 * k + 1) * kPi5;  // vertex k (polygon_image)
+    if (std::abs(std::remainder(a - 5 * kPi5, 2 * 5 * kPi5)) < 0.35) continue;  // the west vertex
+    SCOPED_TRACE("vertex " + std::to_string(k));
+    EXPECT_LT(shaved(q, a), 3.2);
+    EXPECT_GT(shaved(l, a), 4.5);
+    EXPECT_LT(shaved(q, a), 0.6 * shaved(l, a));
+    ++checked;
+  }
+  EXPECT_EQ(checked, 4);
+}
+
+TEST(Roundness, StudyPolygonsAgainstTheReferencePortTable) {
+  // The reference port of Zheng & Hryciw's MATLAB code on the same rasters (MATLAB defaults)
+  // gives R = 0.17, 0.21, 0.26, 0.49 for 5, 6, 7, 11 corners. biax's faithful defaults give
+  // 0.130, 0.156, 0.182, 0.290 (8 orientations): below the reference by 0.04-0.08 for 5-7 and
+  // by 0.2 for 11, not within 0.05. What the gap is made of (README): with the same steps, the
+  // quadratic LOESS as MATLAB's smooth documents it (tricube weights) leaves sharper corners than
+  // the reference's; a span of 0.09 instead of 0.07 gives 0.173, 0.205, 0.238, 0.36, and unweighted
+  // local quadratics 0.188, 0.224, 0.259, 0.40. On the 11-gon the corners with only 3 key
+  // points get no circle (the original needs 4) and the others ~32 px against the reference's
+  // 42-50 px. biax's former variants give 0.249, 0.302, 0.351, 0.865, above the reference.
+  // Asserted: the measured values (regression, +-0.02), both on the right side of the reference.
+  struct Row {
+    int corners;
+    double reference, faithful, former;
+  };
+  const Row rows[] = {{5, 0.17, 0.130, 0.249}, {6, 0.21, 0.156, 0.302}, {7, 0.26, 0.182, 0.351}, {11, 0.49, 0.290, 0.865}};
+  for (const Row& row : rows) {
+    SCOPED_TRACE("corners " + std::to_string(row.corners));
+    const double faithful = polygon_roundness(row.corners, kStudyDiameterPx, 8).mean;
+    const double former = polygon_roundness(row.corners, kStudyDiameterPx, 8, RoundnessOptions::former()).mean;
+    EXPECT_NEAR(faithful, row.faithful, 0.02);
+    EXPECT_NEAR(former, row.former, 0.02);
+    EXPECT_LT(faithful, row.reference);
+    EXPECT_GT(faithful, row.reference - (row.corners <= 7 ? 0.09 : 0.25));
+    EXPECT_GT(former, row.reference);
+  }
+}
+
+TEST(Roundness, OptionNamesRoundTrip) {
+  RoundnessOptions o;
+  for (const auto& [key, name] : roundness_option_names(RoundnessOptions::former())) set_roundness_option(o, key, name);
+  EXPECT_EQ(roundness_option_names(o), roundness_option_names(RoundnessOptions::former()));
+  EXPECT_EQ(roundness_option_names(RoundnessOptions{})[0], (std::pair<std::string, std::string>{"smoothing", "quadratic"}));
+  EXPECT_THROW(set_roundness_option(o, "smoothing", "cubic"), Error);
+  EXPECT_THROW(set_roundness_option(o, "smoothness", "linear"), Error);
+}
+
 TEST(Roundness, RisesWithTheCornersOfTheStudyShapes) {
-  // Up to 7 corners each corner gets its own circle and R barely moves with the grid; from 11
-  // on, circles within the 2 % factor span several corners and R depends on the angle (an
-  // 11-gon: 0.67-0.93), so a shape's R is its mean over orientations. The study orders its
-  // shapes by R: the means must keep them in order (20 corners and the disk are both ~1).
+  // R rises with the corners (monotone in Nc, the study orders its shapes by R). Up to 11
+  // corners each corner gets its own circle (or none) and R barely moves with the grid; from 13
+  // on circles within the 2 % factor span several corners and R depends on the angle (a 13-gon:
+  // 0.79-1.00), so a shape's R is its mean over orientations (measured 0.130, 0.156, 0.182,
+  // 0.290, 0.893, 0.991, 0.993, 0.996 for 5, 6, 7, 11, 13, 15, 20 corners and the disk; the
+  // reference port: 0.17, 0.21, 0.26, 0.49, 0.87, 0.93, 0.99, 1.00).
   double previous = 0;
   for (int corners : {5, 6, 7, 11, 13, 15, 20, 0}) {
     SCOPED_TRACE("corners " + std::to_string(corners));
@@ -85,11 +183,22 @@ TEST(Roundness, RisesWithTheCornersOfTheStudyShapes) {
 }
 
 TEST(Roundness, SharpCornersHolesAndCutOrConcaveParticles) {
-  // A triangle's sharp corners still get circles (the allowance for the key points' chords),
-  // though not always all three (measured: 2 at this angle).
+  // A triangle's sharp corners: the original needs 4 convex key points per circle, and a 60
+  // degree corner smoothed at span 0.07 holds fewer on its arc, so at most one circle is found
+  // (measured: 1 at angle 0, none at 0.3, which is an error naming the cause; the original
+  // returns NaN). biax's former variants (3 points, the tolerance allowance) fit 2 of 3 at 0.
   const RoundnessResult triangle = wadell_roundness(polygon_image(3, kStudyDiameterPx));
-  EXPECT_GE(triangle.corners.size(), 2u);
+  EXPECT_LE(triangle.corners.size(), 1u);
   EXPECT_LT(triangle.roundness, wadell_roundness(polygon_image(5, kStudyDiameterPx)).roundness);
+  try {
+    wadell_roundness(polygon_image(3, kStudyDiameterPx, 0.3));
+    ADD_FAILURE() << "expected no corner circle on the triangle at 0.3 rad";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("none fitted"), std::string::npos) << e.what();
+  }
+  const RoundnessResult former = wadell_roundness(polygon_image(3, kStudyDiameterPx), RoundnessOptions::former());
+  EXPECT_GE(former.corners.size(), 2u);
+  EXPECT_LT(former.roundness, wadell_roundness(polygon_image(5, kStudyDiameterPx), RoundnessOptions::former()).roundness);
   // A hole does not shrink the inscribed circle.
   cv::Mat holed = polygon_image(0, 140);
   cv::circle(holed, {holed.cols / 2 + 10, holed.rows / 2}, 3, cv::Scalar(0), cv::FILLED);

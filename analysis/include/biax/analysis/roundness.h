@@ -1,23 +1,51 @@
 #pragma once
 // Wadell roundness of a particle from a binary image (SPEC: R = mean radius of curvature of the
 // corners / radius of the largest inscribed circle, on a 2D image of the particle at 600 dpi),
-// by computational geometry after Zheng & Hryciw (2015, Geotechnique 65(6)):
-//   1. the particle's boundary pixels, in polar form about its centroid, smoothed by LOESS
-//      (local linear fits of the radius against the angle over a span of the points) so the
-//      pixel staircase does not read as corners;
-//   2. the smoothed boundary split into straight segments (Douglas-Peucker: no point farther than
-//      a tolerance from its segment); the segment ends are the key points, dense where the
-//      boundary turns;
-//   3. key points classified convex or concave by the turn of the boundary there;
-//   4. along each run of consecutive convex key points, circles fitted greedily (the longest
-//      run from the current point whose least-squares circle lies inside the particle (no point
-//      of the smoothed boundary inside it by more than (1 - factor) r plus the segment
-//      tolerance) and is smaller than the largest inscribed circle);
-//   5. R = mean corner circle radius / largest inscribed circle radius (distance transform).
+// by computational geometry after Zheng & Hryciw (2015, Geotechnique 65(6)). The defaults follow
+// their MATLAB code (File Exchange 60651: discrete_boundary, nonparametric_fitting,
+// segment_boundary, concave_convex, compute_corner_circles / fit_small_circles; defaults span
+// 0.07, tol 0.3, factor 0.98, 3 points) step by step:
+//   1. Boundary: the particle's outer boundary pixels (8-connected trace, pixel centres), from the
+//      leftmost boundary pixel in the row of the rounded centroid, counterclockwise on screen, the
+//      first pixel repeated at the end; in polar form about the rounded centroid, the angle phi
+//      measured from the west (0 at the first pixel, 2 pi at the repeated one).
+//   2. Smoothing: rho(phi) by MATLAB's smooth(phi, rho, span, 'loess'): for each point the
+//      ceil(span n) points nearest in phi (ties included), tricube weights over the farthest of
+//      them, a weighted local QUADRATIC fit evaluated at the point. The data are not periodic:
+//      near phi = 0 and 2 pi (the west point) the span is one-sided. Back to x, y; the last point
+//      set to the first. Where it matters: a local linear fit ('lowess', biax's former choice)
+//      cuts a corner's peak (on the 5-gon's vertex 5.4 px against 2.6 px), and the corner
+//      circles grow with it; the quadratic reproduces any quadratic rho(phi) exactly.
+//   3. Key points: Kovesi's lineseg on the smoothed closed boundary: from the current point, the
+//      chord to the last point is shortened to its point of largest deviation (distance from the
+//      chord's line) until no point deviates by more than the tolerance; that end is a key point
+//      and the next chord starts there. Not Douglas-Peucker: the split points differ.
+//   4. Convex / concave: a key point is convex when it lies farther from the inscribed circle's
+//      centre than the intersection of the ray through it with the chord of its two neighbours.
+//   5. Corner circles, along the convex key points in boundary order (fit_small_circles): from
+//      the first point fp and the last lp, a geometric least-squares circle (Gauss-Newton from
+//      the algebraic fit) through points fp..lp (at least 4: lp >= fp + 3); it is kept when its
+//      centre's pixel is a particle pixel, its radius is below the inscribed radius, and no
+//      smoothed boundary point is nearer its centre than factor x radius (the boundary may
+//      enter the circle by 2 %; the test is against the whole smoothed boundary, not the key
+//      points); else lp steps back, and at 4 points fp steps on. After a circle the next starts
+//      after its last point. Then the wrap (compute_corner_circles): the points left over at
+//      both ends are fitted as one run, or, when the first circle starts at one of the first two
+//      points and the last ends at one of the last two, those two circles are refitted as one
+//      run (a corner at the west point is not cut in two).
+//   6. R = mean corner radius / inscribed radius, the inscribed radius being the largest
+//      Euclidean distance transform value (a pixel centre to the nearest background pixel
+//      centre, MATLAB's bwdist), capped at 1.
+// Where the original's choices matter, biax's former choices stay selectable (RoundnessOptions;
+// RoundnessOptions::former() sets them all). Not reproduced: the original converts the polar
+// boundary back about the unrounded centroid (a shift of up to 0.7 px against the image); biax
+// uses the rounded centroid both ways. biax fills holes and refuses particles that touch the
+// image edge or are not star-shaped about the centroid (rho(phi) must be a function).
 // A disk gives R ~ 1; sharp corners give small R, set by the pixels and the smoothing. R is a
 // property of the image as much as of the shape: compare particles imaged alike (the SPEC fixes
 // 600 dpi; `polygon_image` draws a regular polygon so).
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -26,27 +54,65 @@
 
 namespace biax::analysis {
 
+// Each step's variant; the first of each is Zheng & Hryciw's. The names used by the CLI and
+// summary.json are in one table (roundness.cpp: set_roundness_option, roundness_option_names).
+enum class Loess { quadratic, linear };             // local fit degree: MATLAB 'loess' / 'lowess' (biax former)
+enum class LoessWindow { nearest, periodic };       // span points nearest in phi, one-sided at the ends / wrapped (biax former)
+enum class Segmentation { kovesi, douglas_peucker };  // key points: lineseg / recursive split (biax former)
+enum class Convexity { centre_ray, turn };          // convex by the ray from the inscribed centre / by the turn's sign (biax former)
+enum class CircleTest { boundary, boundary_tolerance, key_points };
+// boundary: no smoothed boundary point nearer the centre than factor x r (original);
+// boundary_tolerance: ... than r - ((1 - factor) r + line tolerance) (biax former);
+// key_points: no key point nearer than factor x r (the wadell_rs port's reading).
+enum class CircleFit { geometric, algebraic };       // Gauss-Newton on the distances / Kasa (biax former)
+enum class CornerSearch { zheng, greedy };
+// zheng: fit_small_circles and the wrap pass above, >= 4 points, centre on a particle pixel;
+// greedy (biax former): the convex points from a concave key point on, the longest run of >= 3
+// from each start whose centre is nearer the inscribed centre than the run's points are, no wrap.
+enum class InscribedRadius { pixel_centres, pixel_edges };  // bwdist max / max - 0.5 px (biax former)
+
 struct RoundnessOptions {
   double loess_span = 0.07;         // fraction of the boundary points in each local fit (Zheng & Hryciw's default)
   double line_tolerance_px = 0.3;   // largest distance of the boundary from its straight segments
   double circle_factor = 0.98;      // a corner circle may hold no boundary point closer than this x its radius
+  Loess smoothing = Loess::quadratic;
+  LoessWindow loess_window = LoessWindow::nearest;
+  Segmentation segmentation = Segmentation::kovesi;
+  Convexity convexity = Convexity::centre_ray;
+  CircleTest circle_test = CircleTest::boundary;
+  CircleFit circle_fit = CircleFit::geometric;
+  CornerSearch corner_search = CornerSearch::zheng;
+  InscribedRadius inscribed = InscribedRadius::pixel_centres;
+
+  // biax's choices before it followed the original (R 0.25, 0.30, 0.35, 0.87 for 5, 6, 7, 11 corners).
+  static RoundnessOptions former();
 
   // Throws biax::Error "<source>: <field>: expected ..." naming the first bad field.
   void validate(const std::string& source = "options") const;
 };
+
+// Sets the variant `key` (smoothing, loess_window, segmentation, convexity, circle_test,
+// circle_fit, corner_search, inscribed) to the variant named `value` (e.g. "quadratic");
+// throws biax::Error "<source>: roundness.<key>: expected one of ..." otherwise.
+void set_roundness_option(RoundnessOptions& options, const std::string& key, const std::string& value,
+                          const std::string& source = "options");
+// Every variant key with the name of its current value, in the order above.
+std::vector<std::pair<std::string, std::string>> roundness_option_names(const RoundnessOptions& options);
+// The names a variant key takes, the original's first (empty for an unknown key).
+std::vector<std::string> roundness_option_choices(const std::string& key);
 
 struct CornerCircle {
   double x = 0, y = 0, r = 0;  // px, image convention
 };
 
 struct RoundnessResult {
-  double roundness = 0;               // mean corner radius / inscribed radius
+  double roundness = 0;               // mean corner radius / inscribed radius (at most 1)
   double inscribed_radius_px = 0;     // largest inscribed circle
   double inscribed_x = 0, inscribed_y = 0;
   double mean_corner_radius_px = 0;
   std::vector<CornerCircle> corners;
-  std::vector<Point2> boundary;       // smoothed, px
-  std::vector<Point2> key_points;     // px
+  std::vector<Point2> boundary;       // smoothed, px, closed (the first point repeated last)
+  std::vector<Point2> key_points;     // px, without the repeated last
   int convex_key_points = 0;
 };
 
@@ -56,15 +122,19 @@ struct RoundnessResult {
 // as a radius against the angle).
 RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& options = {});
 
+// MATLAB's smooth(x, y, span, 'loess' or 'lowess') for x sorted ascending (step 2 above):
+// `neighbours` points nearest in x (ties included), tricube weights, local fit of the degree,
+// evaluated at each x. Exposed for its tests.
+std::vector<double> loess_smooth(const std::vector<double>& x, const std::vector<double>& y, int neighbours, Loess degree);
+
 // A binary image (particle 255) of a regular polygon of `corners` sides (0: a disk) with the
 // given inscribed diameter in pixels, a face normal at `angle_rad`, and a margin of empty pixels.
 // Sub-pixel vertex positions (fillPoly with fractional bits), no anti-aliasing: a binary image.
 cv::Mat polygon_image(int corners, double inscribed_diameter_px, double angle_rad = 0.0, int margin_px = 8);
 
 // R of a regular polygon (0: disk) drawn at `orientations` angles evenly spread over its
-// symmetry angle: many corners leave R sensitive to how the shape sits on the pixel grid (at
-// 600 dpi and the default options, an 11-gon gives 0.67-0.93 by angle), as particles imaged
-// at random orientations would; their mean is the shape's R.
+// symmetry angle: many corners leave R sensitive to how the shape sits on the pixel grid, as
+// particles imaged at random orientations would; their mean is the shape's R.
 struct PolygonRoundness {
   double mean = 0, sd = 0, min = 0, max = 0;
   std::vector<double> values;  // per orientation
