@@ -39,6 +39,7 @@ add_subdirectory(dem)
 add_subdirectory(biaxial)
 add_subdirectory(calibrate)
 add_subdirectory(analysis)
+add_subdirectory(study)
 add_subdirectory(cli)
 
 if(BIAX_BUILD_TESTS)

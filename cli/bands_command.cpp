@@ -115,10 +115,10 @@ void run(BandsArgs& a) {
   const std::filesystem::path out(a.out);
   biax::ensure_directory(out);
   {
-    biax::CsvWriter w(out / "bands.csv", {"particle", "x", "y", "eps_s", "eps_v", "triangles", "in_band", "rotation_deg"});
+    biax::CsvWriter w(out / "bands.csv", {"particle", "x", "y", "eps_s", "eps_d", "eps_v", "triangles", "in_band", "rotation_deg"});
     for (std::size_t i = 0; i < strains.particles.size(); ++i) {
       const auto& p = strains.particles[i];
-      w << p.particle << p.x << p.y << p.eps_s << p.eps_v << p.triangles << (p.in_band ? 1 : 0) << states.rotation_deg[i];
+      w << p.particle << p.x << p.y << p.eps_s << p.eps_d << p.eps_v << p.triangles << (p.in_band ? 1 : 0) << states.rotation_deg[i];
       w.end_row();
     }
     w.commit();
@@ -137,8 +137,8 @@ void run(BandsArgs& a) {
                     {"in_band", strains.particles_in_band},
                     {"band_fraction", strains.band_fraction()}};
   j["triangles"] = {{"used", strains.triangles_used}, {"dropped", strains.triangles_dropped}, {"median_edge", strains.median_edge}};
-  // The sample's own increment, for scale: a uniform deformation gives every particle about it,
-  // so a threshold below it puts most of the sample in the band.
+  // The sample's own increment, for scale: a uniform deformation gives every particle about it
+  // (eps_d about half of it), so a threshold below that puts most of the sample in the band.
   j["eps_s_increment"] = number_or_null(eps_s_to - eps_s_from);
   j["local_eps_s"] = {{"mean", number_or_null(mean_eps_s)}, {"median", number_or_null(median_eps_s)}, {"p90", number_or_null(p90_eps_s)}};
   j["rotation_deg"] = {{"known", states.has_rotation},
@@ -148,7 +148,7 @@ void run(BandsArgs& a) {
   j["run"] = biax::run_metadata();
   biax::write_file_atomic(out / "summary.json", j.dump(2) + "\n");
 
-  std::printf("frames %lld -> %lld: %zu particles, %d in the band (%.1f %%, eps_s > %g), mean local eps_s %.4f",
+  std::printf("frames %lld -> %lld: %zu particles, %d in the band (%.1f %%, eps_d > %g), mean local eps_s %.4f",
               from, to, strains.particles.size(), strains.particles_in_band, 100 * strains.band_fraction(),
               a.options.band_threshold, mean_eps_s);
   if (std::isfinite(turn.in_band) && std::isfinite(turn.outside))
@@ -161,7 +161,7 @@ biax::cli::CommandRegistration reg(45, [](CLI::App& app) {
   auto* sub = app.add_subcommand(
       "bands",
       "Shear bands between two states: local nominal strains from a Delaunay triangulation of the "
-      "particle centres, each particle in the band when its deviatoric strain exceeds the threshold, "
+      "particle centres, each particle in the band when its deviatoric invariant eps_d = eps_s / 2 exceeds the threshold (SPEC), "
       "and the band's rotations against the rest. Writes bands.csv, strain_map.png and summary.json");
   sub->add_option("TABLE", a->table,
                   "A particle state file (biax simulate's frames/states.csv: x, y [m], angle [rad]) or a "
@@ -175,7 +175,7 @@ biax::cli::CommandRegistration reg(45, [](CLI::App& app) {
       ->check(CLI::ExistingFile);
   sub->add_option("--from-eps-s", a->from_eps_s, "Deviatoric strain of the first state [-] (with --loads; default 0.24)");
   sub->add_option("--to-eps-s", a->to_eps_s, "Deviatoric strain of the second state [-] (with --loads; default 0.30)");
-  sub->add_option("--threshold", a->options.band_threshold, "Local eps_s above which a particle is in the band [-] (default 0.05)");
+  sub->add_option("--threshold", a->options.band_threshold, "Local eps_d (= eps_s / 2, SPEC) above which a particle is in the band [-] (default 0.05)");
   sub->add_option("--max-edge-factor", a->options.max_edge_factor,
                   "Drop triangles with an edge longer than this x the median Delaunay edge [-] (default 2.5)");
   sub->add_option("--min-quality", a->options.min_triangle_quality,

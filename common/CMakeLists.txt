@@ -6,6 +6,7 @@ add_library(biax_common
   src/csv.cpp
   src/config.cpp
   src/figure.cpp
+  src/html_report.cpp
   src/progress.cpp
   src/run_info.cpp
   src/particle_state.cpp

@@ -1,7 +1,7 @@
 # One GoogleTest executable per module: tests/<module>/*_test.cpp. Tests find shipped data
 # (sample_frames/, examples/) through BIAX_SOURCE_DIR.
 include(GoogleTest)
-foreach(module common imageio tracking dem biaxial calibrate analysis)
+foreach(module common imageio tracking dem biaxial calibrate analysis study)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(sources)
     add_executable(biax_${module}_tests ${sources})

@@ -103,13 +103,14 @@ LocalStrainResult local_strains(const std::vector<long long>& ids, const std::ve
     p.x = before[i].x, p.y = before[i].y;
     p.triangles = count[i];
     if (count[i] == 0) {
-      p.eps_s = p.eps_v = kNaN;
+      p.eps_s = p.eps_v = p.eps_d = kNaN;
       ++result.particles_without_triangle;
       continue;
     }
     p.eps_s = sum_s[i] / weight[i];
     p.eps_v = sum_v[i] / weight[i];
-    p.in_band = p.eps_s > options.band_threshold;
+    p.eps_d = 0.5 * p.eps_s;
+    p.in_band = p.eps_d > options.band_threshold;
     result.particles_in_band += p.in_band;
   }
   return result;

@@ -344,7 +344,8 @@ void write_frames(Run& run, BiaxialSummary& summary) {
     all.insert(all.end(), states.begin(), states.end());
   }
   write_particle_states(frames / "states.csv", all);
-  for (long long f = 0; f < st.frame_index; ++f) fs::remove(frames / ("state_" + std::to_string(f) + ".csv"));
+  // The per-frame files go only once the run is marked done (finish): a run stopped before that
+  // resumes from a checkpoint and merges them again.
   summary.outputs.push_back("frames/states.csv");
   summary.outputs.push_back("frames/loads.csv");
   summary.outputs.push_back("frames/rotation_truth.csv");
@@ -414,6 +415,8 @@ BiaxialSummary finish(Run& run, double shear_seconds, long long shear_steps_befo
   write_file_atomic(run.out / "summary.json", j.dump(2));
   st.phase = Phase::Done;
   run.checkpointer.save(world, st, run.seconds_now());
+  std::error_code ignored;
+  for (long long f = 0; f < st.frame_index; ++f) fs::remove(run.out / "frames" / ("state_" + std::to_string(f) + ".csv"), ignored);
   return summary;
 }
 

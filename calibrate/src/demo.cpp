@@ -9,7 +9,7 @@
 
 #include "biax/biaxial/protocol.h"
 #include "biax/calibrate/experiment.h"
-#include "biax/calibrate/report.h"
+#include "biax/common/html_report.h"
 #include "biax/calibrate/setup.h"
 #include "biax/calibrate/workflow.h"
 #include "biax/common/atomic_file.h"

@@ -7,7 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "biax/calibrate/dem_model.h"
-#include "biax/calibrate/report.h"
+#include "biax/common/html_report.h"
 #include "biax/calibrate/run_store.h"
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"

@@ -19,6 +19,7 @@ std::vector<ParticleState> particle_states(const World& w, long long frame, Vec2
     p.corners = s.kind == ShapeKind::Disk ? 0 : s.corners;
     p.inscribed_radius = s.inscribed_radius;
     p.size = w.size_class[i] ? 1 : 0;
+    p.contacts = w.contact_count[i];
   }
   return out;
 }

@@ -56,7 +56,7 @@ TEST(LocalStrain, AffinePureShearIsExactEverywhere) {
     ++with;
     EXPECT_NEAR(p.eps_s, 0.022, 1e-12);
     EXPECT_NEAR(p.eps_v, 0.002, 1e-12);
-    EXPECT_FALSE(p.in_band);  // 0.022 < 0.05
+    EXPECT_FALSE(p.in_band);  // eps_d 0.011 < 0.05
   }
   EXPECT_EQ(with, static_cast<int>(before.size()));  // every particle keeps a triangle
   EXPECT_EQ(r.particles_in_band, 0);
@@ -74,8 +74,14 @@ TEST(LocalStrain, SimpleShearDeviatoricStrainIsGamma) {
     ASSERT_TRUE(std::isfinite(p.eps_s));
     EXPECT_NEAR(p.eps_s, 0.08, 1e-12);
     EXPECT_NEAR(p.eps_v, 0.0, 1e-12);
-    EXPECT_TRUE(p.in_band);  // 0.08 > 0.05 everywhere: the whole sample shears
+    EXPECT_NEAR(p.eps_d, 0.04, 1e-12);  // SPEC's band measure, half of eps_s
+    EXPECT_FALSE(p.in_band);  // eps_d 0.04 < 0.05: below the SPEC's threshold
   }
+  // A larger shear, eps_d 0.06 > 0.05: the whole sample is in the band.
+  after.clear();
+  for (const auto& p : before) after.push_back({p.x + 0.12 * p.y, p.y});
+  for (const auto& p : local_strains(ids_for(before.size()), before, after, LocalStrainOptions{}).particles)
+    EXPECT_TRUE(p.in_band);
 }
 
 TEST(LocalStrain, RigidRotationHasNoDeviatoricStrain) {

@@ -4,7 +4,7 @@
 // frame, physical units, physical frame (x right, y UP, metres; origin where the source puts it,
 // for the biaxial box its inner bottom-left corner):
 //
-//   frame,particle,x,y,angle,corners,inscribed_radius,size
+//   frame,particle,x,y,angle,corners,inscribed_radius,size[,contacts]
 //     frame            integer, need not start at 0
 //     particle         integer id, stable across frames
 //     x, y             m, centroid
@@ -12,6 +12,8 @@
 //     corners          0 for a disk, Nc >= 3 for a regular polygon
 //     inscribed_radius m (for a disk, its radius)
 //     size             0 small, 1 big
+//     contacts         optional: the particle's particle-particle contacts (the DEM writes it;
+//                      SPEC's Z^m counts these), -1 in memory when the source has none
 //
 // Regular polygon convention (shared by dem/, tracking/render and every map we draw): the outward
 // normal of face k points at angle + 2*pi*k/Nc, so vertex k sits at circumradius
@@ -29,6 +31,7 @@ struct ParticleState {
   int corners = 0;              // 0 = disk
   double inscribed_radius = 0;  // m
   int size = 0;                 // 0 small, 1 big
+  int contacts = -1;            // particle-particle contacts; -1: not known
 };
 
 struct Point2 {

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace biax::calibrate {
+namespace biax {
 
 class HtmlReport {
  public:
@@ -20,8 +20,12 @@ class HtmlReport {
              const std::vector<std::string>& row_status = {});
   // Inlines <svg_path> (written by write_figure); a missing file becomes a visible placeholder.
   void figure(const std::filesystem::path& svg_path, const std::string& caption);
+  // Inlines a PNG (a particle map) as a data URI, so the report stays one self-contained file;
+  // a missing file becomes a visible placeholder. Counted apart from the figures.
+  void image(const std::filesystem::path& png_path, const std::string& caption, int width_px = 0);
   void preformatted(const std::string& text);
   int figure_count() const { return figures_; }
+  int image_count() const { return images_; }
   // Writes atomically.
   void write(const std::filesystem::path& path) const;
 
@@ -29,8 +33,9 @@ class HtmlReport {
   std::string title_;
   std::string body_;
   int figures_ = 0;
+  int images_ = 0;
 };
 
 std::string html_escape(const std::string& text);
 
-}  // namespace biax::calibrate
+}  // namespace biax

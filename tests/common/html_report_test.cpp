@@ -1,6 +1,6 @@
 // The HTML report is opened in headless Chromium (Debian's package, installed by setup.sh) and
 // must lay out every figure it announces.
-#include "biax/calibrate/report.h"
+#include "biax/common/html_report.h"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 
 #include "biax/common/figure.h"
 
-namespace biax::calibrate {
+namespace biax {
 namespace {
 
 namespace fs = std::filesystem;
@@ -71,4 +71,4 @@ TEST(HtmlReport, RendersEveryFigureInChromium) {
 }
 
 }  // namespace
-}  // namespace biax::calibrate
+}  // namespace biax

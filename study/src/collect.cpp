@@ -1,0 +1,427 @@
+#include "biax/study/collect.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "biax/analysis/local_strain.h"
+#include "biax/analysis/roundness.h"
+#include "biax/analysis/state_pairs.h"
+#include "biax/biaxial/history.h"
+#include "biax/common/atomic_file.h"
+#include "biax/common/csv.h"
+#include "biax/common/error.h"
+#include "biax/common/particle_state.h"
+#include "biax/common/run_info.h"
+#include "biax/study/study.h"
+#include "band_map.h"
+#include "study_report.h"
+
+namespace biax::study {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kRadToDeg = 57.29577951308232;
+// SPEC: R on a 2D image of the particle at 600 dpi; the study's shapes are sized by their
+// inscribed diameter, the big rods' 10 mm.
+constexpr double kRoundnessDpi = 600, kRoundnessDiameterMm = 10;
+constexpr int kRoundnessOrientations = 8;
+
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+double mean_of(const std::vector<double>& v) {
+  double s = 0;
+  int n = 0;
+  for (double x : v)
+    if (std::isfinite(x)) s += x, ++n;
+  return n ? s / n : kNaN;
+}
+
+RunResult read_run(const fs::path& study_dir, const RunCell& cell) {
+  RunResult r;
+  r.id = cell.id;
+  r.shape = cell.shape.name;
+  r.corners = cell.shape.corners;
+  r.boundary = cell.boundary;
+  r.sigma3 = cell.sigma3;
+  r.seed = cell.seed;
+  r.r_m.fill(kNaN);
+  const fs::path dir = study_dir / run_dir(cell);
+  std::error_code ec;
+  if (!fs::exists(dir / "summary.json", ec)) {
+    r.status = "missing";
+    const std::string log = last_log_line(dir / "log.txt");
+    if (!log.empty() && !fs::exists(dir / "checkpoint" / "protocol.json", ec)) r.status = "failed: " + log;
+    if (!log.empty() && fs::exists(dir / "checkpoint" / "protocol.json", ec)) r.status = "incomplete: " + log;
+    return r;
+  }
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_file(dir / "summary.json"));
+    const auto rows = biaxial::read_history(dir / "history.csv");
+    const auto window = j.at("critical_state").at("window_eps_s");
+    const biaxial::CriticalStateMeans cs = biaxial::critical_state(rows, window.at(0).get<double>(), window.at(1).get<double>());
+    r.cs_from = cs.window_start;
+    r.cs_to = cs.window_end;
+    double p = 0, q = 0;
+    int n = 0;
+    for (const auto& row : rows)
+      if (row.eps_s >= cs.window_start && row.eps_s <= cs.window_end) p += row.p, q += row.q, ++n;
+    r.p_cs = n ? p / n : kNaN;
+    r.q_cs = n ? q / n : kNaN;
+    r.q_over_p_cs = cs.q_over_p;
+    r.z_m_cs = cs.z_m;
+    r.rotation_ratio_cs = cs.rotation_ratio;
+    r.eps_v_end = rows.empty() ? kNaN : rows.back().eps_v;
+    for (std::size_t k = 0; k < kRotationStrains.size(); ++k)
+      r.r_m[k] = biaxial::history_at(rows, kRotationStrains[k], &biaxial::HistoryRow::r_m);
+    r.void_ratio = j.value("void_ratio_achieved", kNaN);
+    r.particles = j.value("particles", 0LL);
+    r.max_inertial_number = j.value("max_inertial_number", kNaN);
+    r.run_seconds = j.value("run_seconds", kNaN);
+    r.complete = n > 0;
+    r.status = r.complete ? "complete" : "no rows in the CS window";
+  } catch (const std::exception& e) {
+    r.status = std::string("unreadable: ") + e.what();
+  }
+  return r;
+}
+
+// Z^m over a subset of particles from their contact counts (SPEC):
+// (sum of contacts - N1) / (N - N0 - N1).
+double coordination_of(const std::vector<int>& contacts) {
+  long long sum = 0;
+  int zero = 0, one = 0;
+  for (int c : contacts) {
+    sum += c;
+    zero += c == 0;
+    one += c == 1;
+  }
+  const int denom = static_cast<int>(contacts.size()) - zero - one;
+  return denom > 0 ? double(sum - one) / denom : kNaN;
+}
+
+BandProfile measure_band(const fs::path& study_dir, const StudyConfig& config, const RunResult& run, const fs::path& figures) {
+  BandProfile b;
+  b.run_id = run.id;
+  const fs::path frames = study_dir / "runs" / run.id / "frames";
+  std::error_code ec;
+  if (!fs::exists(frames / "states.csv", ec) || !fs::exists(frames / "loads.csv", ec)) {
+    b.note = "the run has no frames (output.frame_interval = 0)";
+    return b;
+  }
+  const CsvTable table = read_csv(frames / "states.csv");
+  const CsvTable loads = read_csv(frames / "loads.csv");
+  const std::vector<long long> frame_list = analysis::table_frames(table);
+  if (frame_list.size() < 2) {
+    b.note = "fewer than two frames";
+    return b;
+  }
+  const long long from = analysis::frame_nearest_strain(loads, frame_list, config.band_from);
+  const long long to = analysis::frame_nearest_strain(loads, frame_list, config.band_to);
+  std::map<long long, double> frame_eps_s;
+  {
+    const std::size_t c_frame = loads.column("frame"), c_eps = loads.column("eps_s");
+    for (std::size_t i = 0; i < loads.size(); ++i) frame_eps_s[loads.integer(i, c_frame)] = loads.number(i, c_eps);
+  }
+  b.eps_s_from = frame_eps_s[from];
+  b.eps_s_to = frame_eps_s[to];
+  if (from == to || std::abs(b.eps_s_to - config.band_to) > 0.02 || std::abs(b.eps_s_from - config.band_from) > 0.02) {
+    b.note = "the run does not reach the band interval (frames at eps_s " + std::to_string(b.eps_s_from) + " and " +
+             std::to_string(b.eps_s_to) + ")";
+    return b;
+  }
+  const analysis::MatchedStates matched = analysis::match_states(table, from, to);
+  analysis::LocalStrainOptions options;
+  options.band_threshold = config.band_threshold;
+  const analysis::LocalStrainResult strains = analysis::local_strains(matched.ids, matched.before, matched.after, options);
+  std::set<long long> band;
+  for (const auto& p : strains.particles)
+    if (p.in_band) band.insert(p.particle);
+  b.particles = static_cast<int>(strains.particles.size());
+  b.in_band = strains.particles_in_band;
+  b.band_fraction = strains.band_fraction();
+
+  // Every frame against the first (the start of shear): mean |theta| and Z^m in and out of the
+  // band. The DEM's angles are continuous (never wrapped), so theta is their difference.
+  const std::vector<ParticleState> states = read_particle_states(frames / "states.csv");
+  std::map<long long, std::vector<const ParticleState*>> by_frame;
+  for (const auto& s : states) by_frame[s.frame].push_back(&s);
+  std::map<long long, double> angle0;
+  for (const ParticleState* s : by_frame.begin()->second) angle0[s->particle] = s->angle;
+  bool have_contacts = true;
+  std::vector<double> z_in_cs, z_out_cs;
+  for (const auto& [frame, list] : by_frame) {
+    double sum_in = 0, sum_out = 0;
+    int n_in = 0, n_out = 0;
+    std::vector<int> contacts_in, contacts_out;
+    for (const ParticleState* s : list) {
+      const auto a0 = angle0.find(s->particle);
+      if (a0 == angle0.end()) continue;
+      const double turn = std::abs(s->angle - a0->second) * kRadToDeg;
+      const bool inside = band.count(s->particle) > 0;
+      (inside ? sum_in : sum_out) += turn;
+      ++(inside ? n_in : n_out);
+      if (s->contacts < 0) have_contacts = false;
+      (inside ? contacts_in : contacts_out).push_back(s->contacts);
+    }
+    const double eps = frame_eps_s.count(frame) ? frame_eps_s[frame] : kNaN;
+    b.eps_s.push_back(eps);
+    b.r_m_in.push_back(n_in ? sum_in / n_in : kNaN);
+    b.r_m_out.push_back(n_out ? sum_out / n_out : kNaN);
+    b.z_m_in.push_back(have_contacts ? coordination_of(contacts_in) : kNaN);
+    b.z_m_out.push_back(have_contacts ? coordination_of(contacts_out) : kNaN);
+    if (eps >= run.cs_from && eps <= run.cs_to) {
+      z_in_cs.push_back(b.z_m_in.back());
+      z_out_cs.push_back(b.z_m_out.back());
+    }
+  }
+  b.r_m_end_in = b.r_m_in.back();
+  b.r_m_end_out = b.r_m_out.back();
+  b.z_m_cs_in = mean_of(z_in_cs);
+  b.z_m_cs_out = mean_of(z_out_cs);
+  if (!have_contacts) b.note = "the state file has no contacts column (a run of an older biax): Z^m in the band not measured";
+  b.measured = true;
+  const std::string stem = "band_map_" + run.shape + "_" + run.boundary;
+  try {
+    std::vector<ParticleState> first;
+    for (const ParticleState* st : by_frame[from]) first.push_back(*st);
+    write_band_map(first, band, figures / (stem + ".png"));
+    b.map_png = "figures/" + stem + ".png";
+  } catch (const std::exception& e) {
+    spdlog::warn("study collect: {}: band map not drawn: {}", run.id, e.what());
+  }
+  return b;
+}
+
+void write_study_csv(const fs::path& path, const std::vector<RunResult>& runs) {
+  std::vector<std::string> columns = {"id", "shape", "corners", "boundary", "sigma3", "seed", "status", "cs_from", "cs_to",
+                                      "p_cs", "q_cs", "q_over_p_cs", "eps_v_end"};
+  for (double e : kRotationStrains) {
+    char name[32];
+    std::snprintf(name, sizeof name, "r_m_%g", 100 * e);
+    columns.push_back(name);
+  }
+  for (const char* c : {"z_m_cs", "rotation_ratio_cs", "void_ratio", "particles", "max_inertial_number", "run_seconds"})
+    columns.push_back(c);
+  CsvWriter w(path, columns);
+  for (const auto& r : runs) {
+    w << r.id << r.shape << r.corners << r.boundary << r.sigma3 << r.seed << r.status << r.cs_from << r.cs_to << r.p_cs
+      << r.q_cs << r.q_over_p_cs << r.eps_v_end;
+    for (double v : r.r_m) w << v;
+    w << r.z_m_cs << r.rotation_ratio_cs << r.void_ratio << r.particles << r.max_inertial_number << r.run_seconds;
+    w.end_row();
+  }
+  w.commit();
+}
+
+void write_shapes_csv(const fs::path& path, const std::vector<ShapeResult>& shapes) {
+  CsvWriter w(path, {"shape", "corners", "boundary", "roundness", "roundness_sd", "runs_complete", "runs_expected", "m_cs",
+                     "m_cs_standard_error", "m_cs_r_squared", "m_cs_points", "r_m_30", "z_m_cs", "band_run", "band_eps_s_from",
+                     "band_eps_s_to", "band_fraction", "r_m_end_in_band", "r_m_end_outside", "z_m_cs_in_band",
+                     "z_m_cs_outside"});
+  for (const auto& s : shapes) {
+    const double nan = kNaN;
+    w << s.shape << s.corners << s.boundary << s.roundness << s.roundness_sd << s.runs_complete << s.runs_expected
+      << (s.m_cs_fitted ? s.m_cs.slope : nan) << (s.m_cs_fitted ? s.m_cs.slope_standard_error : nan)
+      << (s.m_cs_fitted ? s.m_cs.r_squared : nan) << s.m_cs.points << s.r_m30 << s.z_m_cs << s.band.run_id
+      << (s.band.measured ? s.band.eps_s_from : nan) << (s.band.measured ? s.band.eps_s_to : nan)
+      << (s.band.measured ? s.band.band_fraction : nan) << (s.band.measured ? s.band.r_m_end_in : nan)
+      << (s.band.measured ? s.band.r_m_end_out : nan) << (s.band.measured ? s.band.z_m_cs_in : nan)
+      << (s.band.measured ? s.band.z_m_cs_out : nan);
+    w.end_row();
+  }
+  w.commit();
+}
+
+nlohmann::json to_json(const RunResult& r) {
+  nlohmann::json rm = nlohmann::json::object();
+  for (std::size_t k = 0; k < kRotationStrains.size(); ++k) {
+    char key[32];
+    std::snprintf(key, sizeof key, "%g", 100 * kRotationStrains[k]);
+    rm[key] = num(r.r_m[k]);
+  }
+  return {{"id", r.id},          {"shape", r.shape},       {"corners", r.corners},         {"boundary", r.boundary},
+          {"sigma3", r.sigma3},  {"seed", r.seed},         {"status", r.status},           {"cs_window", {r.cs_from, r.cs_to}},
+          {"p_cs", num(r.p_cs)}, {"q_cs", num(r.q_cs)},    {"q_over_p_cs", num(r.q_over_p_cs)},
+          {"eps_v_end", num(r.eps_v_end)},                 {"r_m_deg_at_eps_s_percent", rm},
+          {"z_m_cs", num(r.z_m_cs)},                       {"rotation_ratio_cs", num(r.rotation_ratio_cs)},
+          {"void_ratio", num(r.void_ratio)},               {"particles", r.particles},
+          {"max_inertial_number", num(r.max_inertial_number)}, {"run_seconds", num(r.run_seconds)}};
+}
+
+nlohmann::json to_json(const ShapeResult& s) {
+  nlohmann::json band = {{"measured", s.band.measured}, {"run", s.band.run_id}, {"note", s.band.note}};
+  if (s.band.measured)
+    band.update({{"eps_s_from", s.band.eps_s_from},
+                 {"eps_s_to", s.band.eps_s_to},
+                 {"particles", s.band.particles},
+                 {"in_band", s.band.in_band},
+                 {"band_fraction", s.band.band_fraction},
+                 {"r_m_end_in_band", num(s.band.r_m_end_in)},
+                 {"r_m_end_outside", num(s.band.r_m_end_out)},
+                 {"z_m_cs_in_band", num(s.band.z_m_cs_in)},
+                 {"z_m_cs_outside", num(s.band.z_m_cs_out)},
+                 {"map", s.band.map_png}});
+  return {{"shape", s.shape},
+          {"corners", s.corners},
+          {"boundary", s.boundary},
+          {"roundness", {{"mean", s.roundness}, {"sd", s.roundness_sd}, {"dpi", kRoundnessDpi},
+                         {"inscribed_diameter_mm", kRoundnessDiameterMm}, {"orientations", kRoundnessOrientations}}},
+          {"runs_complete", s.runs_complete},
+          {"runs_expected", s.runs_expected},
+          {"m_cs", s.m_cs_fitted ? analysis::to_json(s.m_cs) : nlohmann::json(nullptr)},
+          {"r_m_30", num(s.r_m30)},
+          {"z_m_cs", num(s.z_m_cs)},
+          {"band", band}};
+}
+
+nlohmann::json to_json(const AcrossShapes& a) {
+  nlohmann::json j = {{"boundary", a.boundary}, {"shapes", a.shapes}, {"fitted", a.fitted}};
+  if (a.fitted) j["m_cs_vs_roundness"] = analysis::to_json(a.m_cs_vs_r);
+  if (a.r_m30_fitted) j["r_m_30_vs_roundness"] = analysis::to_json(a.r_m30_vs_r);
+  if (a.z_m_fitted) j["z_m_cs_vs_roundness"] = analysis::to_json(a.z_m_vs_r);
+  if (a.band_fitted) {
+    j["r_m_end_in_band_vs_roundness"] = analysis::to_json(a.r_m_band_vs_r);
+    j["z_m_cs_in_band_vs_roundness"] = analysis::to_json(a.z_m_band_vs_r);
+  }
+  return j;
+}
+
+}  // namespace
+
+StudyResults collect_study(const fs::path& study_dir) {
+  const StoredStudy stored = read_study(study_dir);
+  const StudyConfig& config = stored.config;
+  StudyResults results;
+  for (const auto& cell : stored.cells) {
+    results.runs.push_back(read_run(study_dir, cell));
+    if (!results.runs.back().complete) results.missing.push_back(cell.id + " (" + results.runs.back().status + ")");
+  }
+  const fs::path figures = study_dir / "figures";
+  ensure_directory(figures);
+
+  // R of each shape, measured on its raster (never typed in).
+  std::map<int, analysis::PolygonRoundness> roundness;
+  const double diameter_px = kRoundnessDiameterMm / 25.4 * kRoundnessDpi;
+  for (const auto& shape : config.shapes)
+    roundness[shape.corners] = analysis::polygon_roundness(shape.corners, diameter_px, kRoundnessOrientations);
+
+  for (const auto& boundary : config.boundaries) {
+    for (const auto& shape : config.shapes) {
+      ShapeResult s;
+      s.shape = shape.name;
+      s.corners = shape.corners;
+      s.boundary = boundary;
+      s.roundness = roundness[shape.corners].mean;
+      s.roundness_sd = roundness[shape.corners].sd;
+      std::vector<double> p, q, r_m30, z_m;
+      const RunResult* band_run = nullptr;
+      for (const auto& r : results.runs) {
+        if (r.shape != shape.name || r.boundary != boundary) continue;
+        ++s.runs_expected;
+        if (!r.complete) continue;
+        ++s.runs_complete;
+        p.push_back(r.p_cs);
+        q.push_back(r.q_cs);
+        r_m30.push_back(r.r_m.back());
+        z_m.push_back(r.z_m_cs);
+        if (!band_run && std::abs(r.sigma3 - config.band_sigma3) <= 1e-6 * r.sigma3) band_run = &r;
+      }
+      if (!p.empty()) {
+        s.m_cs = analysis::fit_through_origin(p, q);
+        s.m_cs_fitted = true;
+      }
+      s.r_m30 = mean_of(r_m30);
+      s.z_m_cs = mean_of(z_m);
+      if (band_run) {
+        try {
+          s.band = measure_band(study_dir, config, *band_run, figures);
+        } catch (const std::exception& e) {
+          s.band.note = e.what();
+          spdlog::warn("study collect: {}: band not measured: {}", band_run->id, e.what());
+        }
+        const fs::path map = study_dir / "runs" / band_run->id / "figures" / "rotation_map.png";
+        if (fs::exists(map)) s.rotation_map_png = (fs::path("runs") / band_run->id / "figures" / "rotation_map.png").string();
+      } else {
+        s.band.note = "no complete run at study.band_sigma3";
+      }
+      results.shapes.push_back(std::move(s));
+    }
+    AcrossShapes a;
+    a.boundary = boundary;
+    std::vector<double> R, M, RM, Z, Rb, RMb, Zb;
+    for (const auto& s : results.shapes) {
+      if (s.boundary != boundary || !s.m_cs_fitted || !(s.roundness > 0)) continue;
+      R.push_back(s.roundness);
+      M.push_back(s.m_cs.slope);
+      RM.push_back(s.r_m30);
+      Z.push_back(s.z_m_cs);
+      if (s.band.measured && std::isfinite(s.band.z_m_cs_in)) {
+        Rb.push_back(s.roundness);
+        RMb.push_back(s.band.r_m_end_in);
+        Zb.push_back(s.band.z_m_cs_in);
+      }
+    }
+    a.shapes = static_cast<int>(R.size());
+    auto all_finite = [](const std::vector<double>& v) { return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); }); };
+    // Each fit on its own: a study that stops short of 30 % has no r_m(30 %) but still an M_cs.
+    if (R.size() >= 3 && all_finite(M)) {
+      try {
+        a.m_cs_vs_r = analysis::choose_power_law_form(R, M);
+        a.fitted = true;
+      } catch (const std::exception& e) {
+        spdlog::warn("study collect: {}: M_cs against R not fitted: {}", boundary, e.what());
+      }
+    }
+    auto fit_line = [&](const std::vector<double>& y, analysis::LinearFit& out, const char* what) {
+      if (R.size() < 3 || !all_finite(y)) return false;
+      try {
+        out = analysis::fit_linear(R, y);
+        return true;
+      } catch (const std::exception& e) {
+        spdlog::warn("study collect: {}: {} against R not fitted: {}", boundary, what, e.what());
+        return false;
+      }
+    };
+    a.r_m30_fitted = fit_line(RM, a.r_m30_vs_r, "r_m(30 %)");
+    a.z_m_fitted = fit_line(Z, a.z_m_vs_r, "Z^m");
+    if (Rb.size() >= 3 && all_finite(RMb)) {
+      try {
+        a.r_m_band_vs_r = analysis::fit_linear(Rb, RMb);
+        a.z_m_band_vs_r = analysis::fit_linear(Rb, Zb);
+        a.band_fitted = true;
+      } catch (const std::exception& e) {
+        spdlog::warn("study collect: {}: band fits failed: {}", boundary, e.what());
+      }
+    }
+    results.across.push_back(a);
+  }
+
+  write_study_csv(study_dir / "study.csv", results.runs);
+  write_shapes_csv(study_dir / "shapes.csv", results.shapes);
+  nlohmann::json j;
+  j["study"] = config.to_json();
+  j["runs"] = nlohmann::json::array();
+  for (const auto& r : results.runs) j["runs"].push_back(to_json(r));
+  j["shapes"] = nlohmann::json::array();
+  for (const auto& s : results.shapes) j["shapes"].push_back(to_json(s));
+  j["across_shapes"] = nlohmann::json::array();
+  for (const auto& a : results.across) j["across_shapes"].push_back(to_json(a));
+  j["missing"] = results.missing;
+  j["complete"] = results.missing.empty();
+  j["run"] = run_metadata();
+  results.outputs = {"study.csv", "shapes.csv", "summary.json"};
+  write_study_report(study_dir, config, results);
+  results.outputs.push_back("report.html");
+  j["outputs"] = results.outputs;
+  write_file_atomic(study_dir / "summary.json", j.dump(2) + "\n");
+  return results;
+}
+
+}  // namespace biax::study

@@ -1,0 +1,199 @@
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <map>
+#include <thread>
+
+#include "biax/common/error.h"
+#include "biax/study/executor.h"
+
+namespace biax::study {
+namespace fs = std::filesystem;
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Running {
+  std::size_t index = 0;
+  Clock::time_point start;
+  int threads = 1;
+};
+
+fs::path own_program() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw Error("biax study: cannot find its own executable (/proc/self/exe): " + ec.message());
+  return p;
+}
+
+// fork + exec with the log as stdout and stderr. Returns the child's pid.
+pid_t spawn(const fs::path& program, const std::vector<std::string>& arguments, const fs::path& log) {
+  std::vector<std::string> argv_text = {program.string()};
+  argv_text.insert(argv_text.end(), arguments.begin(), arguments.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_text) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::string log_path = log.string();
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid < 0) throw Error("biax study: fork failed: " + std::string(std::strerror(errno)));
+  if (pid == 0) {
+    // The child dies with the study: a killed study must not leave a run writing on.
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(127);
+    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+    const int null_in = open("/dev/null", O_RDONLY);
+    if (null_in >= 0) dup2(null_in, STDIN_FILENO);
+    execv(argv[0], argv.data());
+    const char* message = "biax study: exec failed\n";
+    (void)!write(STDERR_FILENO, message, std::strlen(message));
+    _exit(127);
+  }
+  return pid;
+}
+
+class LocalExecutor final : public Executor {
+ public:
+  explicit LocalExecutor(const LocalExecutorOptions& o) : o_(o) {
+    if (o_.cores <= 0) o_.cores = std::max(1u, std::thread::hardware_concurrency());
+    if (o_.program.empty()) o_.program = own_program();
+  }
+  std::string name() const override { return "local (" + std::to_string(o_.cores) + " cores)"; }
+
+  std::vector<JobOutcome> run(const std::vector<RunJob>& jobs, const std::function<void(const JobOutcome&)>& on_end,
+                              const std::function<void(const ExecutorStatus&)>& on_status) override {
+    std::vector<JobOutcome> outcomes(jobs.size());
+    std::deque<std::size_t> waiting;
+    for (std::size_t i = 0; i < jobs.size(); ++i) waiting.push_back(i);
+    std::map<pid_t, Running> running;
+    ExecutorStatus status;
+    status.total = static_cast<int>(jobs.size());
+    const auto start = Clock::now();
+    auto last_status = Clock::now() - std::chrono::hours(1);
+    double finished_thread_seconds = 0;  // core-seconds of the runs finished, for the ETA
+    int finished_here = 0;
+
+    auto finish = [&](std::size_t index, JobOutcome outcome) {
+      outcomes[index] = outcome;
+      ++status.done;
+      if (!outcome.ok) ++status.failed;
+      if (on_end) on_end(outcome);
+    };
+
+    while (!waiting.empty() || !running.empty()) {
+      int busy = 0;
+      for (const auto& [pid, r] : running) busy += r.threads;
+      int free_cores = o_.cores - busy;
+      while (!waiting.empty() && free_cores > 0) {
+        const std::size_t index = waiting.front();
+        const RunJob& job = jobs[index];
+        const int share = std::max(1, free_cores / std::max<int>(1, std::min<int>(free_cores, static_cast<int>(waiting.size()))));
+        const int threads = job.fixed_threads > 0 ? job.fixed_threads : share;
+        if (threads > free_cores && !running.empty()) break;  // a resumed wide run waits for its cores
+        waiting.pop_front();
+        JobOutcome outcome;
+        outcome.id = job.id;
+        outcome.threads = threads;
+        try {
+          std::error_code ec;
+          fs::create_directories(job.dir, ec);
+          const std::vector<std::string> arguments = job.prepare(threads);
+          const pid_t pid = spawn(o_.program, arguments, job.dir / "log.txt");
+          running[pid] = {index, Clock::now(), threads};
+          outcomes[index] = outcome;
+          free_cores -= threads;
+        } catch (const std::exception& e) {
+          outcome.last_log_line = e.what();
+          finish(index, outcome);
+        }
+      }
+      // Reap every child that has ended.
+      for (;;) {
+        int wstatus = 0;
+        const pid_t pid = waitpid(-1, &wstatus, WNOHANG);
+        if (pid <= 0) break;
+        const auto it = running.find(pid);
+        if (it == running.end()) continue;
+        const Running r = it->second;
+        running.erase(it);
+        JobOutcome outcome = outcomes[r.index];
+        outcome.seconds = std::chrono::duration<double>(Clock::now() - r.start).count();
+        if (WIFEXITED(wstatus)) outcome.exit_code = WEXITSTATUS(wstatus);
+        if (WIFSIGNALED(wstatus)) outcome.signal = WTERMSIG(wstatus);
+        outcome.ok = WIFEXITED(wstatus) && outcome.exit_code == 0;
+        outcome.last_log_line = last_log_line(jobs[r.index].dir / "log.txt");
+        if (outcome.signal) outcome.last_log_line = "killed by signal " + std::to_string(outcome.signal) + "; log: " + outcome.last_log_line;
+        finished_thread_seconds += outcome.seconds * r.threads;
+        ++finished_here;
+        finish(r.index, outcome);
+      }
+      status.running = static_cast<int>(running.size());
+      status.elapsed_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      if (finished_here > 0) {
+        // Core-seconds still to spend (the waiting runs at the mean so far, the running ones at
+        // what the mean leaves of them) over the cores.
+        const double mean = finished_thread_seconds / finished_here;
+        double left = mean * static_cast<double>(waiting.size());
+        for (const auto& [pid, r] : running)
+          left += std::max(0.0, mean - std::chrono::duration<double>(Clock::now() - r.start).count() * r.threads);
+        status.eta_seconds = left / o_.cores;
+      }
+      if (on_status && Clock::now() - last_status >= std::chrono::duration<double>(o_.status_interval_seconds)) {
+        on_status(status);
+        last_status = Clock::now();
+      }
+      if (!running.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    status.running = 0;
+    status.eta_seconds = 0;
+    if (on_status) on_status(status);
+    return outcomes;
+  }
+
+ private:
+  LocalExecutorOptions o_;
+};
+
+}  // namespace
+
+std::unique_ptr<Executor> make_local_executor(const LocalExecutorOptions& options) {
+  return std::make_unique<LocalExecutor>(options);
+}
+
+std::string last_log_line(const fs::path& log) {
+  std::ifstream in(log, std::ios::binary);
+  if (!in) return "";
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  const std::streamoff from = std::max<std::streamoff>(0, size - 8192);
+  in.seekg(from);
+  std::string tail(static_cast<std::size_t>(size - from), '\0');
+  in.read(tail.data(), static_cast<std::streamsize>(tail.size()));
+  std::string line, last;
+  for (char ch : tail) {
+    if (ch == '\n' || ch == '\r') {
+      if (line.find_first_not_of(" \t") != std::string::npos) last = line;
+      line.clear();
+    } else {
+      line += ch;
+    }
+  }
+  if (line.find_first_not_of(" \t") != std::string::npos) last = line;
+  return last;
+}
+
+}  // namespace biax::study

@@ -1,0 +1,290 @@
+#include "biax/study/study_config.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "biax/biaxial/config.h"
+#include "biax/common/atomic_file.h"
+#include "biax/common/config.h"
+#include "biax/common/error.h"
+
+namespace biax::study {
+namespace fs = std::filesystem;
+namespace {
+
+[[noreturn]] void bad(const std::string& source, const std::string& field, const std::string& expected) {
+  throw Error(source + ": " + field + ": expected " + expected);
+}
+
+// The keys a cell of the grid sets: a study's [simulate] table or --set may not.
+const std::set<std::string>& grid_keys() {
+  static const std::set<std::string> keys = {"sample.shape", "sample.corners", "loading.sigma3", "sample.boundary",
+                                             "sample.seed"};
+  return keys;
+}
+
+std::string node_toml(const toml::node& node) {
+  std::ostringstream s;
+  node.visit([&](const auto& n) { s << n; });
+  return s.str();
+}
+
+void walk(const toml::table& table, const std::string& prefix,
+          const std::function<void(const std::string&, const toml::node&)>& visit) {
+  for (const auto& [k, node] : table) {
+    const std::string dotted = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const toml::table* sub = node.as_table())
+      walk(*sub, dotted, visit);
+    else
+      visit(dotted, node);
+  }
+}
+
+std::vector<double> numbers(const toml::node& node, const std::string& source, const std::string& field) {
+  const toml::array* arr = node.as_array();
+  if (!arr) bad(source, field, "an array of numbers, e.g. [19.6e3, 39.2e3]");
+  std::vector<double> out;
+  for (const auto& v : *arr) {
+    const auto x = v.value<double>();
+    if (!x || !std::isfinite(*x)) bad(source, field, "an array of finite numbers");
+    out.push_back(*x);
+  }
+  return out;
+}
+
+std::vector<std::string> strings(const toml::node& node, const std::string& source, const std::string& field) {
+  const toml::array* arr = node.as_array();
+  if (!arr) bad(source, field, "an array of strings");
+  std::vector<std::string> out;
+  for (const auto& v : *arr) {
+    const auto s = v.value<std::string>();
+    if (!s) bad(source, field, "an array of strings");
+    out.push_back(*s);
+  }
+  return out;
+}
+
+double number(const toml::node& node, const std::string& source, const std::string& field) {
+  const auto x = node.value<double>();
+  if (!x || !std::isfinite(*x)) bad(source, field, "a finite number");
+  return *x;
+}
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.9g", v);
+  return b;
+}
+
+}  // namespace
+
+StudyShape parse_shape(const std::string& text, const std::string& source, const std::string& field) {
+  if (text == "disk" || text == "circle") return {"disk", 0};
+  if (text == "hexagon") return {"polygon_06", 6};
+  if (text.rfind("polygon_", 0) == 0) {
+    const std::string digits = text.substr(8);
+    if (!digits.empty() && digits.size() <= 3 && std::all_of(digits.begin(), digits.end(), ::isdigit)) {
+      const int corners = std::stoi(digits);
+      if (corners >= 3) {
+        char name[32];
+        std::snprintf(name, sizeof name, "polygon_%02d", corners);
+        return {name, corners};
+      }
+    }
+  }
+  bad(source, field, "a shape \"disk\" or \"polygon_NN\" (NN >= 3 corners, e.g. \"polygon_05\"), got \"" + text + "\"");
+}
+
+StudyConfig load_study_config(const fs::path& path, const std::vector<std::string>& cli_overrides,
+                              const fs::path& calibration_dir, const std::vector<std::string>& boundaries) {
+  StudyConfig c;
+  c.source = path.string();
+  const std::string& src = c.source;
+  toml::table root;
+  try {
+    root = toml::parse(read_file(path), src);
+  } catch (const toml::parse_error& e) {
+    throw Error(src + ":" + std::to_string(e.source().begin.line) + ": invalid TOML: " + std::string(e.description()));
+  }
+  for (const auto& [k, node] : root)
+    if (k.str() != "study" && k.str() != "simulate")
+      bad(src, std::string(k.str()), "only the tables [study] and [simulate]");
+  const toml::table* study = root["study"].as_table();
+  if (!study) bad(src, "[study]", "a [study] table with shapes and sigma3");
+  bool have_shapes = false, have_sigma3 = false;
+  for (const auto& [key, node] : *study) {
+    const std::string k(key.str()), field = "study." + k;
+    if (k == "name") {
+      const auto s = node.value<std::string>();
+      if (!s || s->empty()) bad(src, field, "a non-empty string");
+      c.name = *s;
+    } else if (k == "shapes") {
+      have_shapes = true;
+      for (const auto& s : strings(node, src, field)) c.shapes.push_back(parse_shape(s, src, field));
+    } else if (k == "sigma3") {
+      have_sigma3 = true;
+      c.sigma3 = numbers(node, src, field);
+    } else if (k == "boundaries") {
+      c.boundaries = strings(node, src, field);
+    } else if (k == "seeds") {
+      c.seeds.clear();
+      for (double s : numbers(node, src, field)) {
+        if (s < 0 || s != std::floor(s) || s > 9.0e15) bad(src, field, "an array of integer seeds >= 0");
+        c.seeds.push_back(static_cast<long long>(s));
+      }
+    } else if (k == "box_size") {
+      c.box_size = number(node, src, field);
+    } else if (k == "band_sigma3") {
+      c.band_sigma3 = number(node, src, field);
+    } else if (k == "band_from") {
+      c.band_from = number(node, src, field);
+    } else if (k == "band_to") {
+      c.band_to = number(node, src, field);
+    } else if (k == "band_threshold") {
+      c.band_threshold = number(node, src, field);
+    } else {
+      bad(src, field, "a known key (name, shapes, sigma3, boundaries, seeds, box_size, band_sigma3, band_from, band_to, "
+                      "band_threshold)");
+    }
+  }
+  if (!have_shapes) bad(src, "study.shapes", "a list of shapes, e.g. [\"polygon_05\", \"disk\"]");
+  if (!have_sigma3) bad(src, "study.sigma3", "a list of confining pressures in Pa, e.g. [19.6e3, 39.2e3, 58.8e3]");
+  if (!boundaries.empty()) c.boundaries = boundaries;
+
+  // Every list non-empty, without repeats: a repeated entry would be a duplicated cell.
+  if (c.shapes.empty()) bad(src, "study.shapes", "at least one shape");
+  if (c.sigma3.empty()) bad(src, "study.sigma3", "at least one pressure");
+  if (c.boundaries.empty()) bad(src, "study.boundaries", "at least one of \"walls\", \"periodic\"");
+  if (c.seeds.empty()) bad(src, "study.seeds", "at least one seed");
+  for (std::size_t i = 0; i < c.shapes.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (c.shapes[i].corners == c.shapes[j].corners)
+        bad(src, "study.shapes", "each shape once, " + c.shapes[i].name + " is twice (a duplicated cell)");
+  for (double s : c.sigma3)
+    if (!(s > 0)) bad(src, "study.sigma3", "pressures > 0 Pa");
+  for (std::size_t i = 0; i < c.sigma3.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (std::abs(c.sigma3[i] - c.sigma3[j]) <= 1e-9 * c.sigma3[i])
+        bad(src, "study.sigma3", "each pressure once, " + fmt(c.sigma3[i]) + " is twice (a duplicated cell)");
+  for (std::size_t i = 0; i < c.boundaries.size(); ++i) {
+    if (c.boundaries[i] != "walls" && c.boundaries[i] != "periodic")
+      bad(src, "study.boundaries", "\"walls\" or \"periodic\", got \"" + c.boundaries[i] + "\"");
+    for (std::size_t j = 0; j < i; ++j)
+      if (c.boundaries[i] == c.boundaries[j]) bad(src, "study.boundaries", "each boundary once, " + c.boundaries[i] + " is twice");
+  }
+  for (std::size_t i = 0; i < c.seeds.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (c.seeds[i] == c.seeds[j]) bad(src, "study.seeds", "each seed once, " + std::to_string(c.seeds[i]) + " is twice");
+  if (!(c.box_size >= 0)) bad(src, "study.box_size", "a side in m >= 0 (0: simulate's default)");
+  if (!(c.band_sigma3 > 0)) bad(src, "study.band_sigma3", "a pressure > 0 Pa");
+  if (!(c.band_from >= 0 && c.band_to > c.band_from))
+    bad(src, "study.band_from, study.band_to", "0 <= band_from < band_to");
+  if (!(c.band_threshold > 0)) bad(src, "study.band_threshold", "a strain > 0 (SPEC: 0.05)");
+
+  // [simulate]: any biax simulate key, checked against simulate's schema now so that a typo stops
+  // the study before any run starts.
+  if (const toml::node* sim = root.get("simulate")) {
+    const toml::table* table = sim->as_table();
+    if (!table) bad(src, "simulate", "a table of biax simulate keys");
+    walk(*table, "", [&](const std::string& dotted, const toml::node& node) {
+      c.simulate_overrides.push_back(dotted + "=" + node_toml(node));
+    });
+  }
+  for (const auto& o : cli_overrides) c.simulate_overrides.push_back(o);
+
+  // G: the calibration's, else whatever the overrides or simulate's default give.
+  if (!calibration_dir.empty()) {
+    const fs::path cal = calibration_dir / "calibration.json";
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(read_file(cal));
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(cal.string() + ": expected the JSON that biax calibrate writes (" + e.what() + ")");
+    }
+    if (!j.contains("G") || !j["G"].is_number() || !(j["G"].get<double>() > 0))
+      throw Error(cal.string() + ": G: expected the calibrated shear modulus in Pa (> 0)");
+    const std::string keys = j.value("parameter_keys", std::string("material.shear_modulus"));
+    if (keys.find("material.shear_modulus") != 0)
+      throw Error(cal.string() + ": parameter_keys: expected material.shear_modulus first, got \"" + keys + "\"");
+    c.shear_modulus.kind = "calibration";
+    c.shear_modulus.calibration_dir = fs::absolute(calibration_dir).string();
+    c.shear_modulus.sigma = j.value("G_sigma", 0.0);
+    for (const auto& o : c.simulate_overrides)
+      if (o.rfind("material.shear_modulus=", 0) == 0)
+        throw Error(src + ": material.shear_modulus: set twice, by --calibration and by an override; expected one");
+    c.simulate_overrides.push_back("material.shear_modulus=" + fmt(j["G"].get<double>()));
+  } else {
+    const std::size_t from_file = c.simulate_overrides.size() - cli_overrides.size();
+    for (std::size_t i = 0; i < c.simulate_overrides.size(); ++i)
+      if (c.simulate_overrides[i].rfind("material.shear_modulus=", 0) == 0) c.shear_modulus.kind = i < from_file ? "study file" : "--set";
+  }
+
+  // Check every override against simulate's schema once, with the grid's keys refused.
+  biaxial::BiaxialConfig probe;
+  ConfigSchema schema;
+  biaxial::bind_biaxial_config(schema, probe);
+  for (const auto& o : c.simulate_overrides) {
+    const std::string key = o.substr(0, o.find('='));
+    if (grid_keys().count(key))
+      bad(src, key, "no value here: the study's grid sets it for each cell (study.shapes, sigma3, boundaries, seeds)");
+    schema.apply_override(o, src + " [simulate]");
+  }
+  schema.validate(src + " [simulate]");
+  c.shear_modulus.value = probe.shear_modulus;
+  return c;
+}
+
+nlohmann::json StudyConfig::to_json() const {
+  nlohmann::json shapes = nlohmann::json::array();
+  for (const auto& s : this->shapes) shapes.push_back(s.name);
+  return {{"name", name},
+          {"shapes", shapes},
+          {"sigma3", sigma3},
+          {"boundaries", boundaries},
+          {"seeds", seeds},
+          {"box_size", box_size},
+          {"band_sigma3", band_sigma3},
+          {"band_from", band_from},
+          {"band_to", band_to},
+          {"band_threshold", band_threshold},
+          {"simulate_overrides", simulate_overrides},
+          {"shear_modulus",
+           {{"source", shear_modulus.kind},
+            {"calibration_dir", shear_modulus.calibration_dir},
+            {"value", shear_modulus.value},
+            {"sigma", shear_modulus.sigma}}},
+          {"study_file", source}};
+}
+
+std::string StudyConfig::to_toml() const {
+  std::ostringstream t;
+  auto list = [&](const auto& values, auto each) {
+    t << "[";
+    for (std::size_t i = 0; i < values.size(); ++i) t << (i ? ", " : "") << each(values[i]);
+    t << "]\n";
+  };
+  t << "# The study in force (the study file with --set, --calibration and --boundary applied).\n[study]\n";
+  t << "name = \"" << name << "\"\nshapes = ";
+  list(shapes, [](const StudyShape& s) { return "\"" + s.name + "\""; });
+  t << "sigma3 = ";
+  list(sigma3, [](double v) { return fmt(v); });
+  t << "boundaries = ";
+  list(boundaries, [](const std::string& b) { return "\"" + b + "\""; });
+  t << "seeds = ";
+  list(seeds, [](long long s) { return std::to_string(s); });
+  t << "box_size = " << fmt(box_size) << "\nband_sigma3 = " << fmt(band_sigma3) << "\nband_from = " << fmt(band_from)
+    << "\nband_to = " << fmt(band_to) << "\nband_threshold = " << fmt(band_threshold) << "\n\n[simulate]\n";
+  for (const auto& o : simulate_overrides) {
+    const auto eq = o.find('=');
+    t << "\"" << o.substr(0, eq) << "\" = " << o.substr(eq + 1) << "\n";
+  }
+  return t.str();
+}
+
+}  // namespace biax::study
