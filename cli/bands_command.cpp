@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <map>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -52,6 +53,37 @@ RotationMeans rotation_means(const biax::analysis::MatchedStates& m, const biax:
   return out;
 }
 
+// Contacts of the band's particles and the rest at the second state, when the table has them
+// (a DEM state file's `contacts` column): mean contacts and Z^m = (sum - N1) / (N - N0 - N1).
+struct ContactMeans {
+  bool known = false;
+  double mean_in_band = kNaN, mean_outside = kNaN, z_m_in_band = kNaN, z_m_outside = kNaN;
+};
+
+ContactMeans contact_means(const biax::CsvTable& table, long long frame, const biax::analysis::LocalStrainResult& r) {
+  ContactMeans out;
+  const auto c_contacts = table.find_column("contacts");
+  if (!c_contacts) return out;
+  const std::size_t c_frame = table.column("frame"), c_particle = table.column("particle");
+  std::map<long long, long long> contacts;
+  for (std::size_t i = 0; i < table.size(); ++i)
+    if (table.integer(i, c_frame) == frame) contacts[table.integer(i, c_particle)] = table.integer(i, *c_contacts);
+  long long sum[2] = {0, 0};
+  int n[2] = {0, 0}, zero[2] = {0, 0}, one[2] = {0, 0};
+  for (const auto& p : r.particles) {
+    if (!std::isfinite(p.eps_s)) continue;
+    const auto it = contacts.find(p.particle);
+    if (it == contacts.end()) continue;
+    const int k = p.in_band ? 0 : 1;
+    sum[k] += it->second, ++n[k], zero[k] += it->second == 0, one[k] += it->second == 1;
+  }
+  out.known = true;
+  const auto z = [&](int k) { return n[k] - zero[k] - one[k] > 0 ? double(sum[k] - one[k]) / (n[k] - zero[k] - one[k]) : kNaN; };
+  if (n[0]) out.mean_in_band = double(sum[0]) / n[0], out.z_m_in_band = z(0);
+  if (n[1]) out.mean_outside = double(sum[1]) / n[1], out.z_m_outside = z(1);
+  return out;
+}
+
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 void run(BandsArgs& a) {
@@ -83,6 +115,7 @@ void run(BandsArgs& a) {
   const auto states = biax::analysis::match_states(table, from, to);
   const auto strains = biax::analysis::local_strains(states.ids, states.before, states.after, a.options);
   const RotationMeans turn = rotation_means(states, strains);
+  const ContactMeans contacts = contact_means(table, to, strains);
 
   std::vector<double> local;
   for (const auto& p : strains.particles)
@@ -145,6 +178,12 @@ void run(BandsArgs& a) {
                        {"mean_abs_in_band", number_or_null(turn.in_band)},
                        {"mean_abs_outside", number_or_null(turn.outside)},
                        {"ratio_in_band_to_outside", number_or_null(turn.in_band / turn.outside)}};
+  j["contacts"] = {{"known", contacts.known},
+                    {"frame", to},
+                    {"mean_in_band", number_or_null(contacts.mean_in_band)},
+                    {"mean_outside", number_or_null(contacts.mean_outside)},
+                    {"z_m_in_band", number_or_null(contacts.z_m_in_band)},
+                    {"z_m_outside", number_or_null(contacts.z_m_outside)}};
   j["run"] = biax::run_metadata();
   biax::write_file_atomic(out / "summary.json", j.dump(2) + "\n");
 
@@ -153,6 +192,7 @@ void run(BandsArgs& a) {
               a.options.band_threshold, mean_eps_s);
   if (std::isfinite(turn.in_band) && std::isfinite(turn.outside))
     std::printf("; mean |rotation| %.2f deg in the band, %.2f deg outside", turn.in_band, turn.outside);
+  if (contacts.known) std::printf("; Z^m %.2f in the band, %.2f outside", contacts.z_m_in_band, contacts.z_m_outside);
   std::printf("\nwrote %s/{bands.csv, strain_map.png, summary.json}\n", a.out.c_str());
 }
 

@@ -34,6 +34,12 @@ PlotSpec make_spec(const std::string& title, const std::string& xlabel, const st
   return s;
 }
 
+PlotSpec with_key_outside(PlotSpec spec) {
+  spec.extra_commands.push_back("set key outside right top");
+  spec.width_px = 960;
+  return spec;
+}
+
 PlotSeries make_series(const std::string& title, const std::string& style = "lines lw 2") {
   PlotSeries s;
   s.title = title, s.style = style;
@@ -103,6 +109,13 @@ void write_study_report(const fs::path& dir, const StudyConfig& config, StudyRes
       if (s.boundary == b) shapes.push_back(&s);
     report.heading("Boundary: " + b);
 
+    // One colour per shape in every figure (gnuplot's line type k), the legend beside the plot.
+    auto colour = [&shapes](const ShapeResult* s) {
+      for (std::size_t k = 0; k < shapes.size(); ++k)
+        if (shapes[k] == s) return static_cast<int>(k) + 1;
+      return 1;
+    };
+
     // Curves of the band runs.
     PlotSpec qp = make_spec("q/p at sigma3 = " + fmt("%.1f", config.band_sigma3 / 1e3) + " kPa (" + b + ")", "eps_s (%)", "q/p");
     PlotSpec ev = make_spec("volumetric strain (" + b + ")", "eps_s (%)", "eps_v (%), compression +");
@@ -110,7 +123,7 @@ void write_study_report(const fs::path& dir, const StudyConfig& config, StudyRes
     for (const ShapeResult* s : shapes) {
       const auto rows = band_history(dir, *s);
       if (rows.empty()) continue;
-      PlotSeries a = make_series(shape_label(s->shape, s->corners)), v = a, r = a;
+      PlotSeries a = make_series(shape_label(s->shape, s->corners), "lines lw 2 lc " + std::to_string(colour(s))), v = a, r = a;
       for (const auto& row : rows) {
         a.x.push_back(100 * row.eps_s), a.y.push_back(row.q_over_p);
         v.x.push_back(100 * row.eps_s), v.y.push_back(100 * row.eps_v);
@@ -118,8 +131,8 @@ void write_study_report(const fs::path& dir, const StudyConfig& config, StudyRes
       }
       qp.series.push_back(a), ev.series.push_back(v), rr.series.push_back(r);
     }
-    report.figure(write_figure(figures, "q_over_p_" + b, qp).svg, "q/p against eps_s, every shape at the band pressure");
-    report.figure(write_figure(figures, "eps_v_" + b, ev).svg, "eps_v against eps_s (negative: dilation)");
+    report.figure(write_figure(figures, "q_over_p_" + b, with_key_outside(qp)).svg, "q/p against eps_s, every shape at the band pressure");
+    report.figure(write_figure(figures, "eps_v_" + b, with_key_outside(ev)).svg, "eps_v against eps_s (negative: dilation)");
 
     // q against p at CS, each shape's M_cs line.
     PlotSpec qpcs = make_spec("critical state (" + b + ")", "p (kPa)", "q (kPa)");
@@ -128,20 +141,20 @@ void write_study_report(const fs::path& dir, const StudyConfig& config, StudyRes
       if (r.boundary == b && r.complete) p_max = std::max(p_max, r.p_cs / 1e3);
     for (const ShapeResult* s : shapes) {
       if (!s->m_cs_fitted) continue;
-      PlotSeries pts = make_series(shape_label(s->shape, s->corners) + " M = " + fmt("%.3f", s->m_cs.slope), "points pt 7 ps 1.2");
+      PlotSeries pts = make_series(shape_label(s->shape, s->corners) + " M = " + fmt("%.3f", s->m_cs.slope), "points pt 7 ps 1.2 lc " + std::to_string(colour(s)));
       for (const auto& r : results.runs)
         if (r.boundary == b && r.complete && r.shape == s->shape) pts.x.push_back(r.p_cs / 1e3), pts.y.push_back(r.q_cs / 1e3);
       qpcs.series.push_back(pts);
       const double m = s->m_cs.slope;
-      qpcs.series.push_back(curve("", 0, 1.1 * p_max, [m](double p) { return m * p; }, "lines lw 1 dt 2"));
+      qpcs.series.push_back(curve("", 0, 1.1 * p_max, [m](double p) { return m * p; }, "lines lw 1 dt 2 lc " + std::to_string(colour(s))));
     }
-    report.figure(write_figure(figures, "q_p_cs_" + b, qpcs).svg, "q against p at CS with each shape's line q = M_cs p");
+    report.figure(write_figure(figures, "q_p_cs_" + b, with_key_outside(qpcs)).svg, "q against p at CS with each shape's line q = M_cs p");
 
     // Across shapes against R.
-    PlotSpec mr = make_spec("M_cs against roundness (" + b + ")", "R (Wadell, Zheng & Hryciw)", "M_cs");
+    PlotSpec mr = make_spec("M_{cs} against roundness (" + b + ")", "R (Wadell, after Zheng and Hryciw)", "M_{cs}");
     PlotSpec rmr = make_spec("r_m at eps_s = 30 % against roundness (" + b + ")", "R", "r_m (deg)");
     PlotSpec zr = make_spec("Z^m at CS against roundness (" + b + ")", "R", "Z^m");
-    PlotSeries m_pts = make_series("M_cs", "points pt 7 ps 1.3"), rm_all = make_series("all particles", "points pt 7 ps 1.3"),
+    PlotSeries m_pts = make_series("M_{cs}", "points pt 7 ps 1.3"), rm_all = make_series("all particles", "points pt 7 ps 1.3"),
         rm_band = make_series("in the band", "points pt 5 ps 1.3"), z_all = rm_all, z_band = rm_band;
     double r_lo = 1, r_hi = 0;
     for (const ShapeResult* s : shapes) {
@@ -179,15 +192,16 @@ void write_study_report(const fs::path& dir, const StudyConfig& config, StudyRes
     report.figure(write_figure(figures, "m_cs_vs_roundness_" + b, mr).svg, "M_cs against R with the power-law fit");
     report.figure(write_figure(figures, "r_m_vs_roundness_" + b, rmr).svg, "r_m at eps_s = 30 % against R, all particles and in the band");
     report.figure(write_figure(figures, "z_m_vs_roundness_" + b, zr).svg, "Z^m at CS against R, all particles and in the band");
-    report.figure(write_figure(figures, "rotation_ratio_" + b, rr).svg, "rotation ratio (small / big) against eps_s");
+    report.figure(write_figure(figures, "rotation_ratio_" + b, with_key_outside(rr)).svg, "rotation ratio (small / big) against eps_s");
 
     // Inside and outside the band against eps_s.
     PlotSpec br = make_spec("r_m in (solid) and outside (dashed) the band (" + b + ")", "eps_s (%)", "r_m (deg)");
     PlotSpec bz = make_spec("Z^m in (solid) and outside (dashed) the band (" + b + ")", "eps_s (%)", "Z^m");
     for (const ShapeResult* s : shapes) {
       if (!s->band.measured) continue;
-      PlotSeries in = make_series(shape_label(s->shape, s->corners) + " in", "lines lw 2"),
-          out = make_series(shape_label(s->shape, s->corners) + " out", "lines lw 1 dt 2"), zin = in, zout = out;
+      const std::string lc = " lc " + std::to_string(colour(s));
+      PlotSeries in = make_series(shape_label(s->shape, s->corners) + " in", "lines lw 2" + lc),
+          out = make_series(shape_label(s->shape, s->corners) + " out", "lines lw 1 dt 2" + lc), zin = in, zout = out;
       for (std::size_t k = 0; k < s->band.eps_s.size(); ++k) {
         const double e = 100 * s->band.eps_s[k];
         in.x.push_back(e), in.y.push_back(s->band.r_m_in[k]);
@@ -196,8 +210,8 @@ void write_study_report(const fs::path& dir, const StudyConfig& config, StudyRes
       }
       br.series.push_back(in), br.series.push_back(out), bz.series.push_back(zin), bz.series.push_back(zout);
     }
-    report.figure(write_figure(figures, "band_r_m_" + b, br).svg, "r_m inside and outside the shear band against eps_s");
-    report.figure(write_figure(figures, "band_z_m_" + b, bz).svg, "Z^m inside and outside the shear band against eps_s");
+    report.figure(write_figure(figures, "band_r_m_" + b, with_key_outside(br)).svg, "r_m inside and outside the shear band against eps_s");
+    report.figure(write_figure(figures, "band_z_m_" + b, with_key_outside(bz)).svg, "Z^m inside and outside the shear band against eps_s");
 
     // Maps.
     report.heading("Rotation maps at the end of shear (clockwise blue, counter-clockwise brown)", 3);

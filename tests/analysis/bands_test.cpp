@@ -146,6 +146,34 @@ TEST(BandsCli, FindsTheShearLayerAndItsRotations) {
   fs::remove_all(dir);
 }
 
+TEST(BandsCli, ContactsInAndOutsideTheBandWhenTheStatesHaveThem) {
+  // The same sheared layer, with contact counts: 2 for every particle whose frame-8 row is in the
+  // shear layer's core, 4 elsewhere. Z^m = (sum - N1) / (N - N0 - N1) is then exactly 2 and 4 if
+  // the band is the core; the particles at the layer's edges are either, so the band's value lies
+  // between.
+  const fs::path dir = scratch("contacts");
+  auto states = sheared_states();
+  const double y0 = 0.078, h = 0.024;
+  for (auto& s : states) s.contacts = std::abs(s.y - y0) < h / 2 ? 2 : 4;
+  write_particle_states(dir / "states.csv", states);
+  const fs::path out = dir / "out";
+  const RunResult r = run_biax("bands " + (dir / "states.csv").string() + " --out " + out.string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+  ASSERT_TRUE(j["contacts"]["known"].get<bool>());
+  EXPECT_LT(j["contacts"]["z_m_in_band"].get<double>(), 2.6);
+  EXPECT_GE(j["contacts"]["z_m_in_band"].get<double>(), 2.0);
+  EXPECT_GT(j["contacts"]["z_m_outside"].get<double>(), 3.8);
+  EXPECT_LE(j["contacts"]["z_m_outside"].get<double>(), 4.0);
+  // Without the column: not known, nothing made up.
+  write_particle_states(dir / "plain.csv", sheared_states());
+  ASSERT_EQ(run_biax("bands " + (dir / "plain.csv").string() + " --out " + (dir / "out2").string(), dir).exit_code, 0);
+  const nlohmann::json k = nlohmann::json::parse(std::ifstream(dir / "out2" / "summary.json"));
+  EXPECT_FALSE(k["contacts"]["known"].get<bool>());
+  EXPECT_TRUE(k["contacts"]["z_m_in_band"].is_null());
+  fs::remove_all(dir);
+}
+
 TEST(BandsCli, BadInputIsOneLineAndWritesNothing) {
   const fs::path dir = scratch("bad");
   write_particle_states(dir / "states.csv", sheared_states());
