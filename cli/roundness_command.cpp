@@ -31,6 +31,8 @@ struct RoundnessArgs {
   int orientations = 8;
   biax::analysis::RoundnessOptions options;
   bool former = false;                                    // biax's former variants of every step
+  bool wadell_rs = false;                                 // the wadell_rs port's variants
+  bool write_shapes = false;                              // the drawn rasters as <name>_aK.png (for a peer port)
   std::vector<std::pair<std::string, std::string>> variants;  // --smoothing etc., applied after --former
 };
 
@@ -43,9 +45,10 @@ struct Measured {
 };
 
 void run(RoundnessArgs& a) {
-  if (a.former) {
+  if (a.former && a.wadell_rs) throw biax::Error("biax roundness: --former, --wadell-rs: expected one of them, not both");
+  if (a.former || a.wadell_rs) {
     const auto numbers = a.options;
-    a.options = biax::analysis::RoundnessOptions::former();
+    a.options = a.former ? biax::analysis::RoundnessOptions::former() : biax::analysis::RoundnessOptions::wadell_rs();
     a.options.loess_span = numbers.loess_span, a.options.line_tolerance_px = numbers.line_tolerance_px,
     a.options.circle_factor = numbers.circle_factor;
   }
@@ -79,6 +82,18 @@ void run(RoundnessArgs& a) {
         throw biax::Error(m.name + ": " + e.what());
       }
       measured.push_back(std::move(m));
+    }
+    if (a.write_shapes) {
+      // The rasters measured above, particle white on black, one per orientation (K as in
+      // polygon_roundness: angle K x symmetry / orientations).
+      biax::ensure_directory(fs::path(a.out));
+      for (int c : a.shapes) {
+        const double symmetry = 2 * 3.14159265358979323846 / (c ? c : 1);
+        const std::string name = c == 0 ? "disk" : "polygon_" + std::string(c < 10 ? "0" : "") + std::to_string(c);
+        for (int k = 0; k < a.orientations; ++k)
+          biax::tracking::write_image_atomic(fs::path(a.out) / (name + "_a" + std::to_string(k) + ".png"),
+                                             biax::analysis::polygon_image(c, d_px, symmetry * k / a.orientations));
+      }
     }
   } else {
     for (const auto& path : a.images) {
@@ -198,10 +213,16 @@ biax::cli::CommandRegistration reg(47, [](CLI::App& app) {
   sub->add_option("--tolerance", a->options.line_tolerance_px, "Largest boundary deviation from its straight segments [px] (default 0.3)");
   sub->add_option("--factor", a->options.circle_factor,
                   "Corner circles hold no smoothed boundary point nearer their centre than this x their radius [-] (default 0.98)");
+  sub->add_flag("--write-shapes", a->write_shapes,
+                "Also write the drawn shapes' rasters, <name>_aK.png per orientation K (particle white on black), to run "
+                "another implementation on the same pixels (bench/roundness/compare_peer.sh)");
   // The variants of each step (roundness.h); the names are the library's table.
   sub->add_flag("--former", a->former,
                 "biax's former variants of every step (local linear periodic LOESS, Douglas-Peucker, turn sign, boundary test "
                 "with the tolerance, Kasa fit, greedy search, inscribed radius to the pixel edges); the flags below override it");
+  sub->add_flag("--wadell-rs", a->wadell_rs,
+                "The wadell_rs port's variants where it departs from the original (its loess: unweighted local quadratics; "
+                "turn sign, greedy search with >= 3 points, key-point test, algebraic fit); the flags below override it");
   const auto variant_names = biax::analysis::roundness_option_names(biax::analysis::RoundnessOptions{});
   a->variants.reserve(variant_names.size());  // the options hold references into it
   for (const auto& [key, name] : variant_names) {

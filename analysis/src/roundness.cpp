@@ -37,10 +37,11 @@ struct VariantNames {
     #field, {__VA_ARGS__}, [](const RoundnessOptions& o) { return static_cast<int>(o.field); }, \
         [](RoundnessOptions& o, int v) { o.field = static_cast<Enum>(v); }               \
   }
-const std::array<VariantNames, 8>& variant_table() {
-  static const std::array<VariantNames, 8> table = {
+const std::array<VariantNames, 9>& variant_table() {
+  static const std::array<VariantNames, 9> table = {
       BIAX_VARIANT(smoothing, Loess, "quadratic", "linear"),
       BIAX_VARIANT(loess_window, LoessWindow, "nearest", "periodic"),
+      BIAX_VARIANT(loess_weights, LoessWeights, "tricube", "uniform"),
       BIAX_VARIANT(segmentation, Segmentation, "kovesi", "douglas_peucker"),
       BIAX_VARIANT(convexity, Convexity, "centre_ray", "turn"),
       BIAX_VARIANT(circle_test, CircleTest, "boundary", "boundary_tolerance", "key_points"),
@@ -83,7 +84,8 @@ double tricube(double u) {
 
 // biax's former smoothing window: the 2 half + 1 points around each in angle order, wrapping
 // across the cut, tricube weights over the farthest angle of them (just beyond it).
-std::vector<double> periodic_smooth(const std::vector<double>& angle, const std::vector<double>& radius, double span, Loess degree) {
+std::vector<double> periodic_smooth(const std::vector<double>& angle, const std::vector<double>& radius, double span, Loess degree,
+                                    LoessWeights weights) {
   const int n = static_cast<int>(angle.size());
   const int half = std::max(2, static_cast<int>(std::lround(0.5 * span * n)));
   std::vector<double> t(2 * half + 1), r(2 * half + 1), w(2 * half + 1), out(static_cast<std::size_t>(n));
@@ -96,7 +98,7 @@ std::vector<double> periodic_smooth(const std::vector<double>& angle, const std:
       reach = std::max(reach, std::abs(t[k + half]));
     }
     reach = reach * 1.0001 + 1e-12;
-    for (int k = 0; k < 2 * half + 1; ++k) w[k] = tricube(std::abs(t[k]) / reach);
+    for (int k = 0; k < 2 * half + 1; ++k) w[k] = weights == LoessWeights::uniform ? 1.0 : tricube(std::abs(t[k]) / reach);
     out[i] = local_fit(t.data(), r.data(), w.data(), 2 * half + 1, degree == Loess::quadratic ? 2 : 1, reach);
   }
   return out;
@@ -224,6 +226,16 @@ bool fit_circle_geometric(const std::vector<Point2>& p, CornerCircle& c) {
 
 }  // namespace
 
+RoundnessOptions RoundnessOptions::wadell_rs() {
+  RoundnessOptions o;
+  o.loess_weights = LoessWeights::uniform;
+  o.convexity = Convexity::turn;
+  o.circle_test = CircleTest::key_points;
+  o.circle_fit = CircleFit::algebraic;
+  o.corner_search = CornerSearch::greedy;
+  return o;
+}
+
 RoundnessOptions RoundnessOptions::former() {
   RoundnessOptions o;
   o.smoothing = Loess::linear;
@@ -274,7 +286,8 @@ std::vector<std::string> roundness_option_choices(const std::string& key) {
   return {};
 }
 
-std::vector<double> loess_smooth(const std::vector<double>& x, const std::vector<double>& y, int neighbours, Loess degree) {
+std::vector<double> loess_smooth(const std::vector<double>& x, const std::vector<double>& y, int neighbours, Loess degree,
+                                 LoessWeights weights) {
   const int n = static_cast<int>(x.size());
   if (static_cast<int>(y.size()) != n) throw Error("loess: expected as many x as y");
   const int k = std::min(neighbours, n);
@@ -301,7 +314,7 @@ std::vector<double> loess_smooth(const std::vector<double>& x, const std::vector
     for (int j = lo; j <= hi; ++j) {
       t.push_back(x[j] - x[i]);
       r.push_back(y[j]);
-      w.push_back(tricube(std::abs(x[j] - x[i]) / dmax));
+      w.push_back(weights == LoessWeights::uniform ? 1.0 : tricube(std::abs(x[j] - x[i]) / dmax));
       // MATLAB scales the rows by the root of the weight, and drops the weights when every root is below sqrt(eps).
       weighted = weighted || std::sqrt(w.back()) >= seps;
     }
@@ -533,7 +546,7 @@ RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& 
     std::vector<double> xs(static_cast<std::size_t>(n)), ys(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) xs[i] = phi[order[i]], ys[i] = rho[order[i]];
     const int k = static_cast<int>(std::ceil(options.loess_span * n));  // MATLAB: span < 1 is ceil(span n) points
-    const std::vector<double> s = loess_smooth(xs, ys, k, options.smoothing);
+    const std::vector<double> s = loess_smooth(xs, ys, k, options.smoothing, options.loess_weights);
     for (int i = 0; i < n; ++i) smooth_rho[order[i]] = s[i];
   } else {
     // Sorted by angle for the window; the repeated last point left out of the data.
@@ -542,7 +555,7 @@ RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& 
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return phi[a] < phi[b]; });
     std::vector<double> xs(order.size()), ys(order.size());
     for (std::size_t i = 0; i < order.size(); ++i) xs[i] = phi[order[i]], ys[i] = rho[order[i]];
-    const std::vector<double> s = periodic_smooth(xs, ys, options.loess_span, options.smoothing);
+    const std::vector<double> s = periodic_smooth(xs, ys, options.loess_span, options.smoothing, options.loess_weights);
     for (std::size_t i = 0; i < order.size(); ++i) smooth_rho[order[i]] = s[i];
   }
   out.boundary.resize(static_cast<std::size_t>(n));

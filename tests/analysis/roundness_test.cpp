@@ -124,31 +124,51 @@ TEST(Roundness, QuadraticLoessShavesAPentagonVertexLessThanLinear) {
 }
 
 TEST(Roundness, StudyPolygonsAgainstTheReferencePortTable) {
-  // The reference port of Zheng & Hryciw's MATLAB code on the same rasters (MATLAB defaults)
-  // gives R = 0.17, 0.21, 0.26, 0.49 for 5, 6, 7, 11 corners. biax's faithful defaults give
-  // 0.130, 0.156, 0.182, 0.290 (8 orientations): below the reference by 0.04-0.08 for 5-7 and
-  // by 0.2 for 11, not within 0.05. What the gap is made of (README): with the same steps, the
-  // quadratic LOESS as MATLAB's smooth documents it (tricube weights) leaves sharper corners than
-  // the reference's; a span of 0.09 instead of 0.07 gives 0.173, 0.205, 0.238, 0.36, and unweighted
-  // local quadratics 0.188, 0.224, 0.259, 0.40. On the 11-gon the corners with only 3 key
-  // points get no circle (the original needs 4) and the others ~32 px against the reference's
-  // 42-50 px. biax's former variants give 0.249, 0.302, 0.351, 0.865, above the reference.
-  // Asserted: the measured values (regression, +-0.02), both on the right side of the reference.
+  // The reference port's table (issue): R = 0.17, 0.21, 0.26, 0.49 for 5, 6, 7, 11 corners on
+  // the same rasters. That port is wadell_rs with smoothing_method="loess" (run side by side,
+  // bench/roundness/compare_peer.sh: 0.183, 0.215, 0.256, 0.443 over the 8 orientations). Its
+  // loess fits unweighted local quadratics where MATLAB's smooth weights them by the tricube:
+  // that step alone takes biax's faithful 0.130, 0.156, 0.182, 0.290 to 0.188, 0.224, 0.259,
+  // 0.404; with the port's other steps too (RoundnessOptions::wadell_rs) 0.187, 0.222, 0.261, 0.408.
+  // The 11-gon's rest: the port fits one 110 px circle across two corners where its smoothing
+  // is cut at its trace's start. biax's former variants give 0.249, 0.302, 0.351, 0.865.
+  // Asserted: the measured values (regression, +-0.02), and the port's variant near the reference.
   struct Row {
     int corners;
-    double reference, faithful, former;
+    double reference, faithful, port, former;
   };
-  const Row rows[] = {{5, 0.17, 0.130, 0.249}, {6, 0.21, 0.156, 0.302}, {7, 0.26, 0.182, 0.351}, {11, 0.49, 0.290, 0.865}};
+  const Row rows[] = {{5, 0.17, 0.130, 0.187, 0.249}, {6, 0.21, 0.156, 0.222, 0.302}, {7, 0.26, 0.182, 0.261, 0.351},
+                      {11, 0.49, 0.290, 0.408, 0.865}};
   for (const Row& row : rows) {
     SCOPED_TRACE("corners " + std::to_string(row.corners));
     const double faithful = polygon_roundness(row.corners, kStudyDiameterPx, 8).mean;
+    const double port = polygon_roundness(row.corners, kStudyDiameterPx, 8, RoundnessOptions::wadell_rs()).mean;
+    RoundnessOptions uniform;
+    uniform.loess_weights = LoessWeights::uniform;
+    const double weights_only = polygon_roundness(row.corners, kStudyDiameterPx, 8, uniform).mean;
     const double former = polygon_roundness(row.corners, kStudyDiameterPx, 8, RoundnessOptions::former()).mean;
     EXPECT_NEAR(faithful, row.faithful, 0.02);
+    EXPECT_NEAR(port, row.port, 0.02);
     EXPECT_NEAR(former, row.former, 0.02);
     EXPECT_LT(faithful, row.reference);
-    EXPECT_GT(faithful, row.reference - (row.corners <= 7 ? 0.09 : 0.25));
+    EXPECT_NEAR(port, row.reference, row.corners <= 7 ? 0.03 : 0.1);
+    EXPECT_NEAR(weights_only, port, 0.01);  // the weights are the step that matters
     EXPECT_GT(former, row.reference);
   }
+}
+
+TEST(Roundness, UniformLoessIsOrdinaryLeastSquares) {
+  // Unweighted local quadratics (the wadell_rs port's loess): at each point the least-squares
+  // quadratic through its window, here checked against the window's mean for a line (a line's
+  // quadratic fit is the line itself) and against tricube on a peak, which it cuts more.
+  std::vector<double> x, line, peak;
+  for (int i = 0; i < 41; ++i) x.push_back(i), line.push_back(3 + 0.5 * i), peak.push_back(-std::abs(i - 20.0));
+  const std::vector<double> l = loess_smooth(x, line, 9, Loess::quadratic, LoessWeights::uniform);
+  for (int i = 0; i < 41; ++i) EXPECT_NEAR(l[i], line[i], 1e-9);
+  const double u = loess_smooth(x, peak, 9, Loess::quadratic, LoessWeights::uniform)[20];
+  const double t = loess_smooth(x, peak, 9, Loess::quadratic, LoessWeights::tricube)[20];
+  EXPECT_LT(u, t);
+  EXPECT_LT(u, -0.3);
 }
 
 TEST(Roundness, OptionNamesRoundTrip) {

@@ -37,7 +37,10 @@
 //      Euclidean distance transform value (a pixel centre to the nearest background pixel
 //      centre, MATLAB's bwdist), capped at 1.
 // Where the original's choices matter, biax's former choices stay selectable (RoundnessOptions;
-// RoundnessOptions::former() sets them all). Not reproduced: the original converts the polar
+// RoundnessOptions::former() sets them all). The reference table (R 0.17-0.26 for 5-7
+// corners) is the wadell_rs port's loess, which fits the windows unweighted: that one step
+// (LoessWeights::uniform) takes biax from 0.130-0.182 to 0.188-0.259; RoundnessOptions::wadell_rs()
+// sets the port's steps (README: the side-by-side table, bench/roundness/compare_peer.sh). Not reproduced: the original converts the polar
 // boundary back about the unrounded centroid (a shift of up to 0.7 px against the image); biax
 // uses the rounded centroid both ways. biax fills holes and refuses particles that touch the
 // image edge or are not star-shaped about the centroid (rho(phi) must be a function).
@@ -58,6 +61,7 @@ namespace biax::analysis {
 // summary.json are in one table (roundness.cpp: set_roundness_option, roundness_option_names).
 enum class Loess { quadratic, linear };             // local fit degree: MATLAB 'loess' / 'lowess' (biax former)
 enum class LoessWindow { nearest, periodic };       // span points nearest in phi, one-sided at the ends / wrapped (biax former)
+enum class LoessWeights { tricube, uniform };       // MATLAB's smooth / none (the wadell_rs port's loess, an ordinary least-squares fit)
 enum class Segmentation { kovesi, douglas_peucker };  // key points: lineseg / recursive split (biax former)
 enum class Convexity { centre_ray, turn };          // convex by the ray from the inscribed centre / by the turn's sign (biax former)
 enum class CircleTest { boundary, boundary_tolerance, key_points };
@@ -77,6 +81,7 @@ struct RoundnessOptions {
   double circle_factor = 0.98;      // a corner circle may hold no boundary point closer than this x its radius
   Loess smoothing = Loess::quadratic;
   LoessWindow loess_window = LoessWindow::nearest;
+  LoessWeights loess_weights = LoessWeights::tricube;
   Segmentation segmentation = Segmentation::kovesi;
   Convexity convexity = Convexity::centre_ray;
   CircleTest circle_test = CircleTest::boundary;
@@ -86,12 +91,19 @@ struct RoundnessOptions {
 
   // biax's choices before it followed the original (R 0.25, 0.30, 0.35, 0.87 for 5, 6, 7, 11 corners).
   static RoundnessOptions former();
+  // The steps of the wadell_rs port (PaPieta/wadell_rs, smoothing_method="loess") where they
+  // depart from the original: unweighted local quadratics, the turn's sign, the greedy search with
+  // >= 3 points, the key-point test, the algebraic (Coope) fit. Its window (the +-ceil(span n / 2)
+  // neighbours in trace order, clipped at the trace's start) and its trace's start (the top-left
+  // pixel) are not reproduced. R 0.19, 0.22, 0.26, 0.44 for 5, 6, 7, 11 corners (the port: 0.18,
+  // 0.22, 0.26, 0.44 on the same rasters; README).
+  static RoundnessOptions wadell_rs();
 
   // Throws biax::Error "<source>: <field>: expected ..." naming the first bad field.
   void validate(const std::string& source = "options") const;
 };
 
-// Sets the variant `key` (smoothing, loess_window, segmentation, convexity, circle_test,
+// Sets the variant `key` (smoothing, loess_window, loess_weights, segmentation, convexity, circle_test,
 // circle_fit, corner_search, inscribed) to the variant named `value` (e.g. "quadratic");
 // throws biax::Error "<source>: roundness.<key>: expected one of ..." otherwise.
 void set_roundness_option(RoundnessOptions& options, const std::string& key, const std::string& value,
@@ -123,9 +135,10 @@ struct RoundnessResult {
 RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& options = {});
 
 // MATLAB's smooth(x, y, span, 'loess' or 'lowess') for x sorted ascending (step 2 above):
-// `neighbours` points nearest in x (ties included), tricube weights, local fit of the degree,
-// evaluated at each x. Exposed for its tests.
-std::vector<double> loess_smooth(const std::vector<double>& x, const std::vector<double>& y, int neighbours, Loess degree);
+// `neighbours` points nearest in x (ties included), tricube weights (or none: uniform), local fit
+// of the degree, evaluated at each x. Exposed for its tests.
+std::vector<double> loess_smooth(const std::vector<double>& x, const std::vector<double>& y, int neighbours, Loess degree,
+                                 LoessWeights weights = LoessWeights::tricube);
 
 // A binary image (particle 255) of a regular polygon of `corners` sides (0: a disk) with the
 // given inscribed diameter in pixels, a face normal at `angle_rad`, and a margin of empty pixels.
