@@ -1,5 +1,6 @@
 // biax study STUDY.toml --out S: the roundness study end to end (study/study.h); biax study
 // collect S: its results rebuilt from the finished runs (study/collect.h).
+#include <cmath>
 #include <cstdio>
 
 #include <spdlog/spdlog.h>
@@ -20,9 +21,14 @@ struct StudyArgs {
 
 void print_results(const biax::study::StudyResults& r, const std::string& dir) {
   for (const auto& s : r.shapes)
-    std::printf("  %-11s %-8s R = %.3f  M_cs = %s  r_m(30 %%) = %.1f deg  Z^m = %.2f  band %s\n", s.shape.c_str(), s.boundary.c_str(),
-                s.roundness, s.m_cs_fitted ? (std::to_string(s.m_cs.slope).substr(0, 5) + " ± " + std::to_string(s.m_cs.slope_standard_error).substr(0, 5)).c_str() : "-",
-                s.r_m30, s.z_m_cs, s.band.measured ? (std::to_string(static_cast<int>(100 * s.band.band_fraction + 0.5)) + " %").c_str() : "-");
+  {
+    char m[64] = "-", rm[32] = "-", band[32] = "-";
+    if (s.m_cs_fitted) std::snprintf(m, sizeof m, "%.3f ± %.3f", s.m_cs.slope, s.m_cs.slope_standard_error);
+    if (std::isfinite(s.r_m30)) std::snprintf(rm, sizeof rm, "%.1f deg", s.r_m30);
+    if (s.band.measured) std::snprintf(band, sizeof band, "%.0f %%", 100 * s.band.band_fraction);
+    std::printf("  %-11s %-8s R = %.3f  M_cs = %s  r_m(30 %%) = %s  Z^m = %.2f  band %s\n", s.shape.c_str(), s.boundary.c_str(),
+                s.roundness, m, rm, s.z_m_cs, band);
+  }
   for (const auto& a : r.across) {
     if (!a.fitted) {
       std::printf("  %s: %d shape(s) with M_cs, too few for the fits across shapes\n", a.boundary.c_str(), a.shapes);
@@ -48,7 +54,7 @@ void run(const StudyArgs& a) {
   options.collect = false;
   const biax::study::StudySummary summary = biax::study::run_study(config, options);
   std::printf("%s\n", summary.brief_report().c_str());
-  if (a.no_collect) return;
+  if (a.no_collect || summary.submitted > 0) return;
   print_results(biax::study::collect_study(a.out), a.out);
 }
 

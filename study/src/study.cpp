@@ -82,6 +82,7 @@ const char* to_string(RunStatus s) {
     case RunStatus::reused: return "reused";
     case RunStatus::resumed: return "resumed";
     case RunStatus::started: return "started";
+    case RunStatus::submitted: return "submitted";
     case RunStatus::done: return "done";
     case RunStatus::failed: return "failed";
   }
@@ -92,8 +93,9 @@ fs::path run_dir(const RunCell& cell) { return fs::path("runs") / cell.id; }
 
 std::string StudySummary::brief_report() const {
   char b[256];
-  std::snprintf(b, sizeof b, "%zu runs: %d reused, %d resumed, %d started, %d failed; %s", runs.size(), reused, resumed,
-                started, failed, format_duration(seconds).c_str());
+  std::snprintf(b, sizeof b, "%zu runs: %d reused, %d resumed, %d started, %d failed%s; %s", runs.size(), reused, resumed,
+                started, failed, submitted ? (", " + std::to_string(submitted) + " submitted").c_str() : "",
+                format_duration(seconds).c_str());
   std::string out = b;
   for (const auto& r : runs)
     if (r.status == RunStatus::failed) out += "\n  failed: " + r.cell.id + ": " + r.message + " (log: " + (run_dir(r.cell) / "log.txt").string() + ")";
@@ -184,7 +186,10 @@ StudySummary run_study(const StudyConfig& config, const StudyOptions& options) {
         RunRecord& r = summary.runs[job_run[k]];
         r.seconds = o.seconds;
         r.threads = o.threads;
-        if (o.ok && fs::exists(out / run_dir(r.cell) / "summary.json")) {
+        if (o.ok && o.submitted) {
+          r.status = RunStatus::submitted;
+          ++summary.submitted;
+        } else if (o.ok && fs::exists(out / run_dir(r.cell) / "summary.json")) {
           r.status = RunStatus::done;
         } else {
           r.status = RunStatus::failed;
@@ -212,7 +217,9 @@ StudySummary run_study(const StudyConfig& config, const StudyOptions& options) {
     bar.finish();
   }
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (options.collect) (void)collect_study(out);
+  // A batch back end has only submitted the runs: its own dependent job collects.
+  summary.collected = options.collect && (jobs.empty() || executor->waits_for_jobs());
+  if (summary.collected) (void)collect_study(out);
   return summary;
 }
 

@@ -24,6 +24,7 @@ struct RunJob {
 struct JobOutcome {
   std::string id;
   bool ok = false;
+  bool submitted = false;    // handed to a batch system that runs it later (ok is then true)
   int exit_code = 0;         // when it exited
   int signal = 0;            // when a signal ended it
   double seconds = 0;        // wall clock
@@ -41,8 +42,13 @@ class Executor {
  public:
   virtual ~Executor() = default;
   virtual std::string name() const = 0;
-  // Runs every job and returns when all have ended, in the jobs' order. `on_end` is called as
-  // each ends; `on_status` now and then (progress). Neither may throw.
+  // true: run() returns when every job has ended (local). false: run() hands the jobs on and
+  // returns once they are submitted (a batch system); the outcomes then say `submitted`, and the
+  // results are gathered later by `biax study collect` (which such a back end schedules itself).
+  virtual bool waits_for_jobs() const { return true; }
+  // Runs (or submits) every job and returns the outcomes in the jobs' order. `prepare` of each
+  // job is called once, before it is started or submitted. `on_end` is called as each ends (or is
+  // submitted); `on_status` now and then (progress). Neither may throw.
   virtual std::vector<JobOutcome> run(const std::vector<RunJob>& jobs,
                                       const std::function<void(const JobOutcome&)>& on_end,
                                       const std::function<void(const ExecutorStatus&)>& on_status) = 0;

@@ -22,7 +22,7 @@
 
 namespace biax::study {
 
-enum class RunStatus { pending, reused, resumed, started, done, failed };
+enum class RunStatus { pending, reused, resumed, started, submitted, done, failed };
 const char* to_string(RunStatus status);
 
 struct RunRecord {
@@ -43,7 +43,8 @@ struct StudyOptions {
 
 struct StudySummary {
   std::vector<RunRecord> runs;
-  int reused = 0, resumed = 0, started = 0, failed = 0;
+  int reused = 0, resumed = 0, started = 0, failed = 0, submitted = 0;
+  bool collected = false;     // false when the executor hands the runs on (a batch system)
   double seconds = 0;
   std::string brief_report() const;
 };
