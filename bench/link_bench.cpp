@@ -10,6 +10,7 @@
 #include <benchmark/benchmark.h>
 
 #include "biax/tracking/link.h"
+#include "../tracking/src/link_internal.h"
 
 namespace {
 

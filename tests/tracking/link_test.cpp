@@ -11,6 +11,7 @@
 
 #include "biax/common/error.h"
 #include "biax/tracking/link.h"
+#include "../../tracking/src/link_internal.h"
 
 namespace biax::tracking {
 namespace {

@@ -7,10 +7,14 @@
 #include <cstdint>
 #include <numeric>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
 #include "biax/common/error.h"
+#include "link_internal.h"
 
 namespace biax::tracking {
 namespace {
@@ -135,38 +139,58 @@ bool estimate_drift(const std::vector<Track>& tracks, const std::vector<int>& li
   return true;
 }
 
-// One frame step: candidate bonds from the predictions (tx, ty) to the points (px, py), split
-// into subnetworks, each solved for the least total squared displacement. Returns the matched
-// point per track (-1: none). Subnet counts go to `stats`, and the number of bonds to
-// stats->links (a scratch use of the field).
-std::vector<int> solve_step(const std::vector<double>& tx, const std::vector<double>& ty,
-                            const std::vector<double>& px, const std::vector<double>& py,
-                            const LinkOptions& options, long long frame, LinkSummary* stats) {
+// What one solve of a frame step met. A bootstrap step solves several times and keeps the
+// statistics of the solve whose matching it accepts, so these are per solve, not per step.
+struct StepStats {
+  long long bonds = 0;               // candidate (track, point) pairs within the search range
+  long long subnets = 0;             // connected subnetworks of the bonds
+  long long trivial_subnets = 0;     // one track, one candidate: linked without a solver
+  long long exact_subnets = 0;       // solved by enumeration
+  long long assignment_subnets = 0;  // solved by the assignment solver
+  long long largest_subnet_tracks = 0;
+};
+
+// Every (track, point) pair within the search range of the track's prediction (tx, ty). Fails
+// when the mean count per track shows a search range above the particle spacing: the subnets
+// would be all-against-all and the matching a guess. Below 4 tracks the mean says nothing about
+// the spacing, so it is not checked.
+std::vector<SubnetBond> candidate_bonds(const std::vector<double>& tx, const std::vector<double>& ty,
+                                        const std::vector<double>& px, const std::vector<double>& py,
+                                        const LinkOptions& options, long long frame) {
   const int n_tracks = static_cast<int>(tx.size()), n_points = static_cast<int>(px.size());
   const double R = options.search_range_px, R2 = R * R;
   std::vector<SubnetBond> bonds;
-  if (n_tracks > 0 && n_points > 0) {
-    const PointGrid grid(px, py, R);
-    for (int k = 0; k < n_tracks; ++k)
-      grid.for_each_near(tx[k], ty[k], [&](int j) {
-        const double dx = px[j] - tx[k], dy = py[j] - ty[k];
-        const double d2 = dx * dx + dy * dy;
-        if (d2 <= R2) bonds.push_back({k, j, d2});
-      });
-    const double mean = static_cast<double>(bonds.size()) / n_tracks;
-    if (mean > options.max_mean_candidates && n_tracks >= 4)
-      throw Error("link.search_range_px: " + std::to_string(R) + " px gives " + std::to_string(mean) +
-                  " candidate points per track in frame " + std::to_string(frame) +
-                  " (more than link.max_mean_candidates = " + std::to_string(options.max_mean_candidates) +
-                  "); expected a search range below the particle spacing");
-  }
-  stats->links = static_cast<long long>(bonds.size());
+  if (n_tracks == 0 || n_points == 0) return bonds;
+  const PointGrid grid(px, py, R);
+  for (int k = 0; k < n_tracks; ++k)
+    grid.for_each_near(tx[k], ty[k], [&](int j) {
+      const double dx = px[j] - tx[k], dy = py[j] - ty[k];
+      const double d2 = dx * dx + dy * dy;
+      if (d2 <= R2) bonds.push_back({k, j, d2});
+    });
+  const double mean = static_cast<double>(bonds.size()) / n_tracks;
+  if (mean > options.max_mean_candidates && n_tracks >= 4)
+    throw Error("link.search_range_px: " + std::to_string(R) + " px gives " + std::to_string(mean) +
+                " candidate points per track in frame " + std::to_string(frame) +
+                " (more than link.max_mean_candidates = " + std::to_string(options.max_mean_candidates) +
+                "); expected a search range below the particle spacing");
+  return bonds;
+}
+
+// The matched point per track (-1: none) minimising the total squared displacement. Tracks and
+// points that share no bond cannot affect each other's choice, so each connected subnetwork is
+// solved alone, renumbered locally, by the cheapest solver that is exact for its size.
+std::vector<int> solve_subnets(const std::vector<SubnetBond>& bonds, int n_tracks, int n_points,
+                               const LinkOptions& options, StepStats* stats) {
+  const double R2 = options.search_range_px * options.search_range_px;
   std::vector<int> match(n_tracks, -1);
   if (bonds.empty()) return match;
   DisjointSets sets(n_tracks + n_points);
   for (const SubnetBond& b : bonds) sets.unite(b.track, n_tracks + b.point);
   std::vector<int> root_of_bond(bonds.size());
   for (std::size_t b = 0; b < bonds.size(); ++b) root_of_bond[b] = sets.find(bonds[b].track);
+  // Grouped by subnet; inside one, bonds keep their order (std::sort is not stable), which fixes
+  // the local numbering and so which of two equal-cost matchings the solvers return.
   std::vector<std::size_t> bond_order(bonds.size());
   std::iota(bond_order.begin(), bond_order.end(), 0);
   std::sort(bond_order.begin(), bond_order.end(), [&](std::size_t a, std::size_t b) {
@@ -217,6 +241,284 @@ std::vector<int> solve_step(const std::vector<double>& tx, const std::vector<dou
   return match;
 }
 
+// One solve of a frame step: the predictions (tx, ty) against the points (px, py).
+std::vector<int> solve_step(const std::vector<double>& tx, const std::vector<double>& ty,
+                            const std::vector<double>& px, const std::vector<double>& py,
+                            const LinkOptions& options, long long frame, StepStats* stats) {
+  const std::vector<SubnetBond> bonds = candidate_bonds(tx, ty, px, py, options, frame);
+  stats->bonds = static_cast<long long>(bonds.size());
+  return solve_subnets(bonds, static_cast<int>(tx.size()), static_cast<int>(px.size()), options, stats);
+}
+
+long long count_links(const std::vector<int>& match) {
+  return std::count_if(match.begin(), match.end(), [](int j) { return j >= 0; });
+}
+
+// The state carried from frame to frame (trackpy's Linker): every track ever started and the
+// live ones, plus the working arrays of the step being linked. One step is
+//   forget_expired -> predict_initial -> solve_step -> [bootstrap] -> record -> apply_links,
+// each stage free to be read, and changed, alone.
+class Linker {
+ public:
+  explicit Linker(const LinkOptions& options)
+      : options_(options),
+        neighbour_radius_(options.neighbour_radius_px > 0 ? options.neighbour_radius_px
+                                                          : 5 * options.search_range_px) {}
+
+  // Links the points (px, py) of `frame`, the `step`-th frame of the sequence; returns the track
+  // id of each point.
+  std::vector<long long> link_frame(long long frame, long long step, std::vector<double> px,
+                                    std::vector<double> py) {
+    frame_ = frame;
+    step_ = step;
+    px_ = std::move(px);
+    py_ = std::move(py);
+    ++summary_.frames;
+    if (!px_.empty() && non_empty_frames_++ == 0)
+      summary_.first_frame_points = static_cast<long long>(px_.size());
+    forget_expired();
+    predict_initial();
+    StepStats stats;
+    std::vector<int> match = solve_step(tx_, ty_, px_, py_, options_, frame_, &stats);
+    const long long n_tracks = static_cast<long long>(live_.size());
+    if (options_.predict && options_.bootstrap && n_tracks > 0 && with_own_velocity_ * 2 < n_tracks)
+      bootstrap(&match, &stats);
+    record(stats);
+    return apply_links(match);
+  }
+
+  // The summary of the whole sequence; throws when nothing linked where something could have.
+  LinkSummary finish() {
+    summary_.tracks = static_cast<long long>(tracks_.size());
+    summary_.mean_candidates = live_sum_ > 0 ? static_cast<double>(candidate_sum_) / live_sum_ : 0.0;
+    if (non_empty_frames_ >= 2 && summary_.links == 0)
+      throw Error("link.search_range_px: no point linked to the previous frames with a search range of " +
+                  std::to_string(options_.search_range_px) +
+                  " px; expected a search range above the frame-to-frame displacement");
+    return summary_;
+  }
+
+ private:
+  // Memory counts frame steps, as trackpy's does, so a listed empty frame uses it up too.
+  void forget_expired() {
+    const long long oldest_step = step_ - 1 - options_.memory;
+    live_.erase(std::remove_if(live_.begin(), live_.end(),
+                               [&](int t) { return tracks_[t].last_step < oldest_step; }),
+                live_.end());
+  }
+
+  // Each live track's own velocity where it has one (and prediction is on); the rest are
+  // predicted from those by predict().
+  void predict_initial() {
+    const int n_tracks = static_cast<int>(live_.size());
+    vx_.assign(n_tracks, 0.0);
+    vy_.assign(n_tracks, 0.0);
+    known_.assign(n_tracks, 0);
+    tx_.resize(n_tracks);
+    ty_.resize(n_tracks);
+    with_own_velocity_ = 0;
+    for (int k = 0; k < n_tracks; ++k) {
+      const Track& tr = tracks_[live_[k]];
+      if (options_.predict && tr.has_velocity) {
+        vx_[k] = tr.vx;
+        vy_[k] = tr.vy;
+        known_[k] = 1;
+        ++with_own_velocity_;
+      }
+    }
+    if (options_.predict) {
+      predict(known_);
+    } else {
+      for (int k = 0; k < n_tracks; ++k) tx_[k] = tracks_[live_[k]].x, ty_[k] = tracks_[live_[k]].y;
+    }
+  }
+
+  // The predictions (tx_, ty_): a track with a velocity of its own moves with it; one without
+  // takes the median of the `known` velocities within neighbour_radius_ (a deformation field is
+  // smooth, so neighbours move alike), else their median over the frame (a common drift), else
+  // zero. Velocities are per frame number, so a gap in the numbering scales the step.
+  void predict(const std::vector<char>& known) {
+    const int n_tracks = static_cast<int>(live_.size());
+    std::vector<int> with_v;
+    std::vector<double> wx, wy, a, b;
+    for (int k = 0; k < n_tracks; ++k)
+      if (known[k]) {
+        with_v.push_back(k);
+        wx.push_back(tracks_[live_[k]].x);
+        wy.push_back(tracks_[live_[k]].y);
+        a.push_back(vx_[k]);
+        b.push_back(vy_[k]);
+      }
+    const double drift_vx = with_v.empty() ? 0.0 : median(a);
+    const double drift_vy = with_v.empty() ? 0.0 : median(b);
+    const PointGrid vgrid(wx, wy, neighbour_radius_);
+    std::vector<double> nvx, nvy;
+    for (int k = 0; k < n_tracks; ++k) {
+      const Track& tr = tracks_[live_[k]];
+      double ux = vx_[k], uy = vy_[k];
+      if (!tr.has_velocity) {
+        ux = drift_vx;
+        uy = drift_vy;
+        nvx.clear();
+        nvy.clear();
+        vgrid.for_each_near(tr.x, tr.y, [&](int i) {
+          const Track& o = tracks_[live_[with_v[i]]];
+          const double dx = o.x - tr.x, dy = o.y - tr.y;
+          if (dx * dx + dy * dy <= neighbour_radius_ * neighbour_radius_) {
+            nvx.push_back(vx_[with_v[i]]);
+            nvy.push_back(vy_[with_v[i]]);
+          }
+        });
+        if (!nvx.empty()) {
+          ux = median(nvx);
+          uy = median(nvy);
+        }
+      }
+      const double dt = static_cast<double>(frame_ - tr.last_frame);
+      tx_[k] = tr.x + ux * dt;
+      ty_[k] = tr.y + uy * dt;
+    }
+  }
+
+  // A velocity-less track that `match` links gets the velocity of that link, provisionally: it
+  // then counts as known for its neighbours' predictions.
+  void predict_from_matching(const std::vector<int>& match) {
+    std::vector<char> provisional = known_;
+    for (std::size_t k = 0; k < live_.size(); ++k) {
+      const Track& tr = tracks_[live_[k]];
+      if (tr.has_velocity || match[k] < 0) continue;
+      const double dt = static_cast<double>(frame_ - tr.last_frame);
+      vx_[k] = (px_[match[k]] - tr.x) / dt;
+      vy_[k] = (py_[match[k]] - tr.y) / dt;
+      provisional[k] = 1;
+    }
+    predict(provisional);
+  }
+
+  // Bootstrap (link.h): when most tracks have no velocity of their own (the first step, or a
+  // sequence restarting), the displacements their neighbours just got predict them better than
+  // zero motion. Re-link with those while more tracks link; each accepted re-link grows the
+  // linked region by about a neighbour radius. Leaves the predictions of the accepted matching
+  // in tx_, ty_, since the displacement statistics are measured from them.
+  void bootstrap(std::vector<int>* match, StepStats* stats) {
+    const long long n_tracks = static_cast<long long>(live_.size());
+    long long best_links = count_links(*match);
+    // Few links: maybe a drift larger than the search range, which no neighbour's link can
+    // reveal, because there is none to start from.
+    if (best_links * 2 < n_tracks - with_own_velocity_ && !px_.empty())
+      try_drift(match, stats, &best_links);
+    for (int pass = 0; pass < kMaxBootstrapPasses; ++pass) {
+      predict_from_matching(*match);
+      StepStats again_stats;
+      std::vector<int> again = solve_step(tx_, ty_, px_, py_, options_, frame_, &again_stats);
+      const long long links = count_links(again);
+      if (links <= best_links) break;
+      best_links = links;
+      *match = std::move(again);
+      *stats = again_stats;
+      ++summary_.bootstrap_passes;
+    }
+    predict_from_matching(*match);
+  }
+
+  // Re-links the velocity-less tracks displaced by the mode of all track -> point displacements
+  // within neighbour_radius_ (a sharp peak: every track votes for the same vector, while the
+  // offsets to its neighbours spread over all directions); kept if more tracks link.
+  void try_drift(std::vector<int>* match, StepStats* stats, long long* best_links) {
+    double drift_x = 0, drift_y = 0;
+    if (!estimate_drift(tracks_, live_, px_, py_, neighbour_radius_, options_.search_range_px, frame_,
+                        &drift_x, &drift_y))
+      return;
+    const std::vector<double> sx = tx_, sy = ty_;
+    for (std::size_t k = 0; k < live_.size(); ++k) {
+      const Track& tr = tracks_[live_[k]];
+      if (tr.has_velocity) continue;
+      tx_[k] = tr.x + drift_x;
+      ty_[k] = tr.y + drift_y;
+    }
+    StepStats drift_stats;
+    std::vector<int> again = solve_step(tx_, ty_, px_, py_, options_, frame_, &drift_stats);
+    if (count_links(again) > *best_links) {
+      *best_links = count_links(again);
+      *match = std::move(again);
+      *stats = drift_stats;
+      ++summary_.bootstrap_passes;
+    } else {
+      tx_ = sx;
+      ty_ = sy;
+    }
+  }
+
+  // The accepted solve's statistics into the summary. Candidates are averaged over steps with
+  // both tracks and points only: elsewhere there was nothing to choose between.
+  void record(const StepStats& stats) {
+    summary_.subnets += stats.subnets;
+    summary_.trivial_subnets += stats.trivial_subnets;
+    summary_.exact_subnets += stats.exact_subnets;
+    summary_.assignment_subnets += stats.assignment_subnets;
+    summary_.largest_subnet_tracks = std::max(summary_.largest_subnet_tracks, stats.largest_subnet_tracks);
+    if (!live_.empty() && !px_.empty()) {
+      candidate_sum_ += stats.bonds;
+      live_sum_ += static_cast<long long>(live_.size());
+    }
+  }
+
+  // Linked tracks move to their points and take the velocity of the link; every point left
+  // over starts a track (new ids in the frame's point order, so ids follow first appearance).
+  std::vector<long long> apply_links(const std::vector<int>& match) {
+    const int n_points = static_cast<int>(px_.size());
+    std::vector<long long> ids(n_points, -1);
+    std::vector<char> point_taken(n_points, 0);
+    for (std::size_t k = 0; k < live_.size(); ++k) {
+      const int j = match[k];
+      if (j < 0) continue;
+      Track& tr = tracks_[live_[k]];
+      point_taken[j] = 1;
+      const double dt = static_cast<double>(frame_ - tr.last_frame);
+      const double dx = px_[j] - tx_[k], dy = py_[j] - ty_[k];
+      summary_.total_squared_displacement_px2 += dx * dx + dy * dy;
+      tr.vx = (px_[j] - tr.x) / dt;
+      tr.vy = (py_[j] - tr.y) / dt;
+      tr.has_velocity = true;
+      if (tr.last_step < step_ - 1) ++summary_.memory_links;
+      tr.x = px_[j];
+      tr.y = py_[j];
+      tr.last_frame = frame_;
+      tr.last_step = step_;
+      ids[j] = tr.id;
+      ++summary_.links;
+    }
+    for (int j = 0; j < n_points; ++j) {
+      if (point_taken[j]) continue;
+      Track tr;
+      tr.id = static_cast<long long>(tracks_.size());
+      tr.x = px_[j];
+      tr.y = py_[j];
+      tr.last_frame = frame_;
+      tr.last_step = step_;
+      ids[j] = tr.id;
+      tracks_.push_back(tr);
+      live_.push_back(static_cast<int>(tr.id));
+    }
+    return ids;
+  }
+
+  const LinkOptions& options_;
+  const double neighbour_radius_;
+  std::vector<Track> tracks_;  // every track ever started; index == id
+  std::vector<int> live_;      // indices of the tracks that may still link
+  LinkSummary summary_;
+  long long candidate_sum_ = 0, live_sum_ = 0, non_empty_frames_ = 0;
+
+  // The step being linked; the per-track arrays are indexed like live_.
+  long long frame_ = 0, step_ = 0;
+  std::vector<double> px_, py_;  // this frame's points
+  std::vector<double> tx_, ty_;  // predicted positions
+  std::vector<double> vx_, vy_;  // the velocities behind them, px per frame number
+  std::vector<char> known_;      // velocity of the track's own
+  long long with_own_velocity_ = 0;
+};
+
 }  // namespace
 
 void LinkOptions::validate(const std::string& source) const {
@@ -264,228 +566,34 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
   std::sort(frames.begin(), frames.end());
   frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
 
-  // Points grouped by frame, keeping input order inside a frame.
+  // Points grouped by frame, keeping input order inside a frame (new ids follow it).
   std::vector<std::size_t> order(points.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return points[a].frame < points[b].frame; });
 
-  const double R = options.search_range_px;
-  const double neighbour_radius = options.neighbour_radius_px > 0 ? options.neighbour_radius_px : 5 * R;
-  LinkSummary summary;
-  summary.points = static_cast<long long>(points.size());
+  Linker linker(options);
   std::vector<long long> ids(points.size(), -1);
-  std::vector<Track> tracks;       // every track ever started; index == id
-  std::vector<int> live;           // indices of tracks that may still link
-  long long candidate_sum = 0, live_sum = 0;
-  long long non_empty_frames = 0;
-
   std::size_t cursor = 0;
-  std::vector<double> px, py, tx, ty;  // this frame's points and live tracks' predictions
   for (std::size_t step = 0; step < frames.size(); ++step) {
     const long long frame = frames[step];
-    std::size_t begin = cursor;
+    const std::size_t begin = cursor;
     while (cursor < order.size() && points[order[cursor]].frame == frame) ++cursor;
-    const int n_points = static_cast<int>(cursor - begin);
-    ++summary.frames;
-    if (n_points > 0 && non_empty_frames++ == 0) summary.first_frame_points = n_points;
-
-    // Drop tracks missing for more than `memory` steps.
-    const long long oldest_step = static_cast<long long>(step) - 1 - options.memory;
-    live.erase(std::remove_if(live.begin(), live.end(),
-                              [&](int t) { return tracks[t].last_step < oldest_step; }),
-               live.end());
-    const int n_tracks = static_cast<int>(live.size());
-
-    px.resize(n_points);
-    py.resize(n_points);
-    for (int j = 0; j < n_points; ++j) {
-      px[j] = points[order[begin + j]].x;
-      py[j] = points[order[begin + j]].y;
+    std::vector<double> px, py;
+    px.reserve(cursor - begin);
+    py.reserve(cursor - begin);
+    for (std::size_t i = begin; i < cursor; ++i) {
+      px.push_back(points[order[i]].x);
+      py.push_back(points[order[i]].y);
     }
-
-    // Velocity of each live track: its own (two positions), else the median of the known
-    // velocities of tracks within neighbour_radius, else their median over the frame (drift),
-    // else zero. `known` marks the tracks whose velocity counts as known.
-    std::vector<double> vx(n_tracks, 0.0), vy(n_tracks, 0.0);
-    auto predict = [&](const std::vector<char>& known) {
-      std::vector<int> with_v;
-      std::vector<double> wx, wy, a, b;
-      for (int k = 0; k < n_tracks; ++k)
-        if (known[k]) {
-          with_v.push_back(k);
-          wx.push_back(tracks[live[k]].x);
-          wy.push_back(tracks[live[k]].y);
-          a.push_back(vx[k]);
-          b.push_back(vy[k]);
-        }
-      const double drift_vx = with_v.empty() ? 0.0 : median(a);
-      const double drift_vy = with_v.empty() ? 0.0 : median(b);
-      const PointGrid vgrid(wx, wy, neighbour_radius);
-      std::vector<double> nvx, nvy;
-      for (int k = 0; k < n_tracks; ++k) {
-        const Track& tr = tracks[live[k]];
-        double ux = vx[k], uy = vy[k];
-        if (!tr.has_velocity) {
-          ux = drift_vx;
-          uy = drift_vy;
-          nvx.clear();
-          nvy.clear();
-          vgrid.for_each_near(tr.x, tr.y, [&](int i) {
-            const Track& o = tracks[live[with_v[i]]];
-            const double dx = o.x - tr.x, dy = o.y - tr.y;
-            if (dx * dx + dy * dy <= neighbour_radius * neighbour_radius) {
-              nvx.push_back(vx[with_v[i]]);
-              nvy.push_back(vy[with_v[i]]);
-            }
-          });
-          if (!nvx.empty()) {
-            ux = median(nvx);
-            uy = median(nvy);
-          }
-        }
-        const double dt = static_cast<double>(frame - tr.last_frame);
-        tx[k] = tr.x + ux * dt;
-        ty[k] = tr.y + uy * dt;
-      }
-    };
-
-    tx.resize(n_tracks);
-    ty.resize(n_tracks);
-    std::vector<char> known(n_tracks, 0);
-    long long with_own_velocity = 0;
-    for (int k = 0; k < n_tracks; ++k) {
-      const Track& tr = tracks[live[k]];
-      if (options.predict && tr.has_velocity) {
-        vx[k] = tr.vx;
-        vy[k] = tr.vy;
-        known[k] = 1;
-        ++with_own_velocity;
-      }
-    }
-    if (options.predict) {
-      predict(known);
-    } else {
-      for (int k = 0; k < n_tracks; ++k) tx[k] = tracks[live[k]].x, ty[k] = tracks[live[k]].y;
-    }
-
-    LinkSummary pass_stats;
-    std::vector<int> match = solve_step(tx, ty, px, py, options, frame, &pass_stats);
-
-    // Bootstrap (link.h): when most tracks have no velocity of their own (the first step, or a
-    // sequence restarting), their neighbours' displacements just found predict them better than
-    // zero motion. Re-link with those as long as more tracks link.
-    if (options.predict && options.bootstrap && n_tracks > 0 && with_own_velocity * 2 < n_tracks) {
-      auto count_links = [](const std::vector<int>& m) {
-        return std::count_if(m.begin(), m.end(), [](int j) { return j >= 0; });
-      };
-      long long best_links = count_links(match);
-      // Few links: maybe a common drift larger than the search range. Estimate it as the mode
-      // of all track -> point displacements within neighbour_radius (a sharp peak: every track
-      // votes for the same vector, while neighbour offsets spread over all directions), then
-      // re-link the velocity-less tracks with it.
-      if (best_links * 2 < n_tracks - with_own_velocity && n_points > 0) {
-        double drift_x = 0, drift_y = 0;
-        if (estimate_drift(tracks, live, px, py, neighbour_radius, R, frame, &drift_x, &drift_y)) {
-          std::vector<double> sx = tx, sy = ty;
-          for (int k = 0; k < n_tracks; ++k) {
-            const Track& tr = tracks[live[k]];
-            if (tr.has_velocity) continue;
-            tx[k] = tr.x + drift_x;
-            ty[k] = tr.y + drift_y;
-          }
-          LinkSummary stats;
-          std::vector<int> again = solve_step(tx, ty, px, py, options, frame, &stats);
-          if (count_links(again) > best_links) {
-            best_links = count_links(again);
-            match = std::move(again);
-            pass_stats = stats;
-            ++summary.bootstrap_passes;
-          } else {
-            tx = sx;
-            ty = sy;
-          }
-        }
-      }
-      // Velocities of tracks without one, provisionally from the current matching, then the
-      // predictions they give.
-      auto predict_from_matching = [&] {
-        std::vector<char> provisional = known;
-        for (int k = 0; k < n_tracks; ++k) {
-          const Track& tr = tracks[live[k]];
-          if (tr.has_velocity || match[k] < 0) continue;
-          const double dt = static_cast<double>(frame - tr.last_frame);
-          vx[k] = (px[match[k]] - tr.x) / dt;
-          vy[k] = (py[match[k]] - tr.y) / dt;
-          provisional[k] = 1;
-        }
-        predict(provisional);
-      };
-      for (int pass = 0; pass < kMaxBootstrapPasses; ++pass) {
-        predict_from_matching();
-        LinkSummary stats;
-        std::vector<int> again = solve_step(tx, ty, px, py, options, frame, &stats);
-        const long long links = count_links(again);
-        if (links <= best_links) break;
-        best_links = links;
-        match = std::move(again);
-        pass_stats = stats;
-        ++summary.bootstrap_passes;
-      }
-      // Leave the predictions of the accepted pass in tx, ty for the statistics below.
-      predict_from_matching();
-    }
-    summary.subnets += pass_stats.subnets;
-    summary.trivial_subnets += pass_stats.trivial_subnets;
-    summary.exact_subnets += pass_stats.exact_subnets;
-    summary.assignment_subnets += pass_stats.assignment_subnets;
-    summary.largest_subnet_tracks = std::max(summary.largest_subnet_tracks, pass_stats.largest_subnet_tracks);
-    if (n_tracks > 0 && n_points > 0) {
-      candidate_sum += pass_stats.links;  // solve_step stores its bond count here
-      live_sum += n_tracks;
-    }
-
-    // Apply the links; unmatched points start tracks.
-    std::vector<char> point_taken(n_points, 0);
-    for (int k = 0; k < n_tracks; ++k) {
-      const int j = match[k];
-      if (j < 0) continue;
-      Track& tr = tracks[live[k]];
-      point_taken[j] = 1;
-      const double dt = static_cast<double>(frame - tr.last_frame);
-      const double dx = px[j] - tx[k], dy = py[j] - ty[k];
-      summary.total_squared_displacement_px2 += dx * dx + dy * dy;
-      tr.vx = (px[j] - tr.x) / dt;
-      tr.vy = (py[j] - tr.y) / dt;
-      tr.has_velocity = true;
-      if (tr.last_step < static_cast<long long>(step) - 1) ++summary.memory_links;
-      tr.x = px[j];
-      tr.y = py[j];
-      tr.last_frame = frame;
-      tr.last_step = static_cast<long long>(step);
-      ids[order[begin + j]] = tr.id;
-      ++summary.links;
-    }
-    for (int j = 0; j < n_points; ++j) {
-      if (point_taken[j]) continue;
-      Track tr;
-      tr.id = static_cast<long long>(tracks.size());
-      tr.x = px[j];
-      tr.y = py[j];
-      tr.last_frame = frame;
-      tr.last_step = static_cast<long long>(step);
-      ids[order[begin + j]] = tr.id;
-      tracks.push_back(tr);
-      live.push_back(static_cast<int>(tr.id));
-    }
+    const std::vector<long long> frame_ids =
+        linker.link_frame(frame, static_cast<long long>(step), std::move(px), std::move(py));
+    for (std::size_t j = 0; j < frame_ids.size(); ++j) ids[order[begin + j]] = frame_ids[j];
   }
 
-  summary.tracks = static_cast<long long>(tracks.size());
-  summary.mean_candidates = live_sum > 0 ? static_cast<double>(candidate_sum) / live_sum : 0.0;
+  LinkSummary summary = linker.finish();
+  summary.points = static_cast<long long>(points.size());
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  if (non_empty_frames >= 2 && summary.links == 0)
-    throw Error("link.search_range_px: no point linked to the previous frames with a search range of " +
-                std::to_string(R) + " px; expected a search range above the frame-to-frame displacement");
   if (summary_out) *summary_out = summary;
   return ids;
 }

@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-#include "biax/tracking/link.h"
+#include "link_internal.h"
 
 namespace biax::tracking {
 namespace {

@@ -94,18 +94,4 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
                                       const LinkOptions& options, LinkSummary* summary = nullptr,
                                       const std::vector<long long>& frame_numbers = {});
 
-// ----- The subnetwork solvers, exposed for tests and benchmarks. -----
-// A subnetwork: `tracks` sources, `points` destinations, bonds (track, point, squared distance).
-struct SubnetBond {
-  int track = 0, point = 0;
-  double cost = 0;  // squared displacement, px^2
-};
-// For each track the matched point index or -1 (not linked, cost `unlinked_cost`). Minimises the
-// total cost with each point used at most once.
-std::vector<int> solve_subnet_exact(int tracks, int points, const std::vector<SubnetBond>& bonds,
-                                    double unlinked_cost);
-std::vector<int> solve_subnet_assignment(int tracks, int points,
-                                         const std::vector<SubnetBond>& bonds,
-                                         double unlinked_cost);
-
 }  // namespace biax::tracking
