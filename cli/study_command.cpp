@@ -1,22 +1,30 @@
-// biax study STUDY.toml --out S: the roundness study end to end (study/study.h); biax study
-// collect S: its results rebuilt from the finished runs (study/collect.h).
+// biax study STUDY.toml --out S: the roundness study end to end (study/study.h), on this machine
+// or on a Slurm cluster (--backend slurm, study/executor.h); biax study collect S: its results
+// rebuilt from the finished runs (study/collect.h); biax study status S: where each cell stands
+// (study/status.h).
 #include <cmath>
 #include <cstdio>
+#include <regex>
 
 #include <spdlog/spdlog.h>
 
 #include "biax/common/error.h"
 #include "biax/study/collect.h"
+#include "biax/study/executor.h"
+#include "biax/study/status.h"
 #include "biax/study/study.h"
 #include "command.h"
 
 namespace {
 
 struct StudyArgs {
-  std::string study_file, out, calibration, collect_dir;
+  std::string study_file, out, calibration, collect_dir, status_dir;
   std::vector<std::string> overrides, boundaries;
   int cores = 0;
   bool no_collect = false;
+  std::string backend = "local";
+  biax::study::SlurmOptions slurm;
+  bool slurm_option_given = false;
 };
 
 void print_results(const biax::study::StudyResults& r, const std::string& dir) {
@@ -52,10 +60,41 @@ void run(const StudyArgs& a) {
   options.out_dir = a.out;
   options.cores = a.cores;
   options.collect = false;
+  if (a.backend == "local") {
+    if (a.slurm_option_given) throw biax::Error("biax study: --partition, --time, --cpus-per-task, --max-parallel, --requeue, --dry-run: only with --backend slurm");
+    const biax::study::StudySummary summary = biax::study::run_study(config, options);
+    std::printf("%s\n", summary.brief_report().c_str());
+    if (a.no_collect || summary.submitted > 0) return;
+    print_results(biax::study::collect_study(a.out), a.out);
+    return;
+  }
+  // Slurm: the tasks run elsewhere, so every path they are given is absolute.
+  if (a.cores != 0) throw biax::Error("biax study: -j/--cores: not with --backend slurm (each run gets --cpus-per-task)");
+  if (a.no_collect) throw biax::Error("biax study: --no-collect: not with --backend slurm (its collect job runs after the runs)");
+  options.out_dir = std::filesystem::absolute(a.out);
+  biax::study::SlurmSubmission submission;
+  const auto executor = biax::study::make_slurm_executor(a.slurm, options.out_dir, &submission);
+  options.executor = executor.get();
   const biax::study::StudySummary summary = biax::study::run_study(config, options);
   std::printf("%s\n", summary.brief_report().c_str());
-  if (a.no_collect || summary.submitted > 0) return;
-  print_results(biax::study::collect_study(a.out), a.out);
+  if (!submission.still_queued.empty())
+    std::printf("%zu cell(s) still in Slurm's queue from an earlier submission, left to it\n", submission.still_queued.size());
+  if (submission.submitted) {
+    std::printf("submitted array job %s (%d task(s), %s) and collect job %s (after it)\n", submission.array_job.c_str(), submission.tasks,
+                submission.array_script.c_str(), submission.collect_job.c_str());
+    std::printf("watch: squeue -j %s,%s   sacct -j %s,%s   biax study status %s\n", submission.array_job.c_str(),
+                submission.collect_job.c_str(), submission.array_job.c_str(), submission.collect_job.c_str(), a.out.c_str());
+  } else if (submission.tasks > 0) {
+    std::printf("dry run: wrote %s and %s, submitted nothing (sbatch %s, then sbatch --dependency=afterany:<its id> %s)\n",
+                submission.array_script.c_str(), submission.collect_script.c_str(), submission.array_script.c_str(),
+                submission.collect_script.c_str());
+  } else if (summary.submitted == 0 && summary.failed == 0 && !a.slurm.dry_run) {
+    print_results(biax::study::collect_study(a.out), a.out);  // nothing left to run
+  }
+}
+
+void print_status(const std::string& dir) {
+  std::printf("%s: %s\n", dir.c_str(), biax::study::study_status(dir).brief_report().c_str());
 }
 
 biax::cli::CommandRegistration registration(60, [](CLI::App& app) {
@@ -76,11 +115,32 @@ biax::cli::CommandRegistration registration(60, [](CLI::App& app) {
   sub->add_option("--boundary", args->boundaries, "Boundaries to run, replacing the study file's: walls, periodic (comma separated)")
       ->delimiter(',');
   sub->add_flag("--no-collect", args->no_collect, "Run only; collect later with biax study collect DIR");
+  sub->add_option("--backend", args->backend, "Where the runs execute: local (this machine, default) or slurm (a job array and a collect job, submitted with sbatch)")
+      ->check(CLI::IsMember({"local", "slurm"}));
+  auto slurm_given = [args](const auto&) { args->slurm_option_given = true; };
+  sub->add_option("--partition", args->slurm.partition, "Slurm: the partition (default: the cluster's)")->each(slurm_given);
+  sub->add_option("--time", args->slurm.time, "Slurm: the time limit of each run's task, HH:MM:SS (or D-HH:MM:SS); a task killed at it resumes when resubmitted")
+      ->each(slurm_given)
+      ->check([](const std::string& t) {
+        static const std::regex form(R"(^(\d+-)?\d{1,2}:\d{2}:\d{2}$)");
+        return std::regex_match(t, form) ? std::string() : "expected HH:MM:SS or D-HH:MM:SS, got '" + t + "'";
+      });
+  sub->add_option("--cpus-per-task", args->slurm.cpus_per_task, "Slurm: cpus of each task, which are the threads of its run (default 1)")
+      ->check(CLI::PositiveNumber)
+      ->each(slurm_given);
+  sub->add_option("--max-parallel", args->slurm.max_parallel, "Slurm: tasks running at once (the array's %K; 0: no limit)")
+      ->check(CLI::NonNegativeNumber)
+      ->each(slurm_given);
+  sub->add_flag("--requeue", args->slurm.requeue, "Slurm: a preempted task requeues itself and resumes from its checkpoint")->each(slurm_given);
+  sub->add_flag("--dry-run", args->slurm.dry_run, "Slurm: write the sbatch scripts (S/slurm/) and submit nothing")->each(slurm_given);
   CLI::App* collect = sub->add_subcommand("collect", "Rebuild study.csv, shapes.csv, summary.json, figures and report.html from the finished runs");
   collect->add_option("dir", args->collect_dir, "Study folder")->required()->check(CLI::ExistingDirectory);
   collect->callback([args] { print_results(biax::study::collect_study(args->collect_dir), args->collect_dir); });
-  sub->callback([args, collect] {
-    if (collect->parsed()) return;
+  CLI::App* status = sub->add_subcommand("status", "Where each cell stands: done, running, pending, failed (from the run folders, and squeue/sacct for a study sent to Slurm)");
+  status->add_option("dir", args->status_dir, "Study folder")->required()->check(CLI::ExistingDirectory);
+  status->callback([args] { print_status(args->status_dir); });
+  sub->callback([args, collect, status] {
+    if (collect->parsed() || status->parsed()) return;
     run(*args);
   });
 });

@@ -186,7 +186,10 @@ StudySummary run_study(const StudyConfig& config, const StudyOptions& options) {
         RunRecord& r = summary.runs[job_run[k]];
         r.seconds = o.seconds;
         r.threads = o.threads;
-        if (o.ok && o.submitted) {
+        if (o.ok && o.dry_run) {
+          r.status = RunStatus::pending;  // written, not run (a batch back end's dry run)
+          r.message = o.last_log_line;
+        } else if (o.ok && o.submitted) {
           r.status = RunStatus::submitted;
           ++summary.submitted;
         } else if (o.ok && fs::exists(out / run_dir(r.cell) / "summary.json")) {

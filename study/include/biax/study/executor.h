@@ -25,6 +25,7 @@ struct JobOutcome {
   std::string id;
   bool ok = false;
   bool submitted = false;    // handed to a batch system that runs it later (ok is then true)
+  bool dry_run = false;      // what would run was written but neither run nor submitted (ok is then true)
   int exit_code = 0;         // when it exited
   int signal = 0;            // when a signal ended it
   double seconds = 0;        // wall clock
@@ -65,6 +66,35 @@ struct LocalExecutorOptions {
 // the machine, more for the last runs). A child dies with the study (PR_SET_PDEATHSIG), so a
 // killed study leaves no orphan writing into its folder.
 std::unique_ptr<Executor> make_local_executor(const LocalExecutorOptions& options);
+
+struct SlurmOptions {
+  std::string partition;           // #SBATCH --partition ("" : the cluster's default)
+  std::string time;                // #SBATCH --time, per task, e.g. "02:00:00" ("" : the partition's default)
+  int cpus_per_task = 1;           // #SBATCH --cpus-per-task, and the threads of each run started
+  int max_parallel = 0;            // tasks at once, the array's %K (0: no limit)
+  bool requeue = false;            // #SBATCH --requeue: a preempted task requeues and resumes
+  bool dry_run = false;            // write the scripts, submit nothing
+  std::filesystem::path program;   // the biax executable the tasks run (empty: this process's own)
+};
+
+// What a Slurm executor did (filled in by run()).
+struct SlurmSubmission {
+  bool submitted = false;          // the array and its collect job went to sbatch
+  std::string array_job, collect_job;   // their job ids
+  int tasks = 0;                   // array tasks written (one per cell to run)
+  std::vector<std::string> still_queued;  // cells left alone: their task of an earlier array is queued or running
+  std::filesystem::path array_script, collect_script;
+};
+
+// The jobs as one Slurm job array (study_dir/slurm/study_array.sbatch, a task per job) and a
+// collect job that runs `biax study collect` after it (--dependency=afterany), submitted with
+// sbatch; the ids go to study_dir/slurm/jobs.json. A task resumes its run from its checkpoint when
+// it has one (a task killed at its time limit, or requeued, picks up where it was). A cell whose
+// task of an earlier submission is still pending or running (squeue) is not submitted again.
+// `study_dir` should be absolute: the tasks run on other machines. `submission` (may be null)
+// receives what was submitted.
+std::unique_ptr<Executor> make_slurm_executor(const SlurmOptions& options, const std::filesystem::path& study_dir,
+                                              SlurmSubmission* submission = nullptr);
 
 // The last non-empty line of a log file ("" when there is none); \r progress redraws split lines.
 std::string last_log_line(const std::filesystem::path& log);

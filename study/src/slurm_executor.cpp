@@ -1,0 +1,274 @@
+// The Slurm back end of `biax study`: the runs as one job array, and `biax study collect` as a
+// job that depends on it. Nothing here schedules; Slurm does. What this file owns is the script:
+// each task finds its cell by $SLURM_ARRAY_TASK_ID and chooses, when it starts, between starting
+// the run and resuming it from its checkpoint, so a task that was killed (time limit, preemption,
+// scancel) and is requeued or resubmitted picks up where it stopped.
+#include <unistd.h>
+
+#include <algorithm>
+#include <ctime>
+#include <set>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "biax/common/atomic_file.h"
+#include "biax/common/error.h"
+#include "biax/study/executor.h"
+#include "slurm_tools.h"
+
+namespace biax::study {
+namespace fs = std::filesystem;
+namespace {
+
+// A word for bash, in single quotes.
+std::string sh_quote(const std::string& word) {
+  std::string out = "'";
+  for (char c : word) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string now_utc() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char b[32];
+  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return b;
+}
+
+fs::path own_program() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw Error("biax study: cannot find its own executable (/proc/self/exe): " + ec.message());
+  return p;
+}
+
+// The #SBATCH lines every job of the study shares.
+std::string common_directives(const SlurmOptions& o) {
+  std::string s;
+  if (!o.partition.empty()) s += "#SBATCH --partition=" + o.partition + "\n";
+  if (!o.time.empty()) s += "#SBATCH --time=" + o.time + "\n";
+  return s;
+}
+
+struct Task {
+  std::string id;
+  fs::path dir;                         // absolute
+  std::vector<std::string> arguments;   // biax's, as prepared
+};
+
+std::string array_script(const std::string& name, const SlurmOptions& o, const fs::path& program, const fs::path& logs,
+                         const std::vector<Task>& tasks) {
+  std::string s = "#!/bin/bash\n";
+  s += "# biax study " + name + ": one array task per cell to run. Written by `biax study --backend slurm`, which submits\n";
+  s += "# it with sbatch, and again (for what is missing or failed) when the same command is run again.\n";
+  s += "#SBATCH --job-name=biax-" + name + "\n";
+  s += "#SBATCH --array=0-" + std::to_string(tasks.size() - 1) + (o.max_parallel > 0 ? "%" + std::to_string(o.max_parallel) : "") + "\n";
+  s += "#SBATCH --ntasks=1\n";
+  s += "#SBATCH --cpus-per-task=" + std::to_string(o.cpus_per_task) + "\n";
+  s += common_directives(o);
+  s += o.requeue ? "#SBATCH --requeue\n" : "#SBATCH --no-requeue\n";
+  // Task k's output is logs/k.log, a link to its run folder's log.txt; appended, so a resumed or
+  // requeued task adds to the log of the run's earlier parts.
+  s += "#SBATCH --output=" + (logs / "%a.log").string() + "\n";
+  s += "#SBATCH --open-mode=append\n";
+  std::error_code ec;
+  s += "#SBATCH --chdir=" + fs::current_path(ec).string() + "\n";
+  s += "\nBIAX=" + sh_quote(program.string()) + "\n";
+  s += "case \"$SLURM_ARRAY_TASK_ID\" in\n";
+  for (std::size_t k = 0; k < tasks.size(); ++k) {
+    s += "  " + std::to_string(k) + ") DIR=" + sh_quote(tasks[k].dir.string()) + "; ARGS=(";
+    for (std::size_t a = 0; a < tasks[k].arguments.size(); ++a) s += (a ? " " : "") + sh_quote(tasks[k].arguments[a]);
+    s += ") ;;\n";
+  }
+  s += "  *) echo \"biax study: no cell for array task $SLURM_ARRAY_TASK_ID\" >&2; exit 2 ;;\n";
+  s += "esac\n";
+  s += "# Finished already (a requeue after the end): nothing to do. Part-way (a checkpoint and its\n";
+  s += "# configuration, no summary): resume, whatever the run table said when this was written.\n";
+  s += "if [ -f \"$DIR/summary.json\" ]; then echo \"biax study: $DIR is finished\"; exit 0; fi\n";
+  s += "if [ -f \"$DIR/checkpoint/protocol.json\" ] && [ -f \"$DIR/config.toml\" ]; then ARGS=(simulate --resume \"$DIR\"); fi\n";
+  s += "echo \"biax study: slurm task ${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID} on $(hostname), ${SLURM_CPUS_PER_TASK:-1} cpu(s): biax ${ARGS[*]}\"\n";
+  s += "exec \"$BIAX\" \"${ARGS[@]}\"\n";
+  return s;
+}
+
+std::string collect_script(const std::string& name, const SlurmOptions& o, const fs::path& program, const fs::path& study_dir) {
+  std::string s = "#!/bin/bash\n";
+  s += "# biax study " + name + ": gathers the results once the runs have ended (submitted with --dependency=afterany:<array>).\n";
+  s += "#SBATCH --job-name=biax-" + name + "-collect\n";
+  s += "#SBATCH --ntasks=1\n";
+  s += "#SBATCH --cpus-per-task=1\n";
+  s += common_directives(o);
+  s += "#SBATCH --output=" + (study_dir / "slurm" / "collect.log").string() + "\n";
+  s += "#SBATCH --open-mode=append\n";
+  s += "\nexec " + sh_quote(program.string()) + " study collect " + sh_quote(study_dir.string()) + "\n";
+  return s;
+}
+
+// sbatch --parsable prints "<id>" or "<id>;<cluster>".
+std::string submit(const std::vector<std::string>& argv) {
+  const slurm::CommandResult r = slurm::run_command(argv);
+  std::string id = r.out.substr(0, r.out.find_first_of(";\n"));
+  if (r.exit_code != 0 || id.empty() || id.find_first_not_of("0123456789") != std::string::npos) {
+    std::string why = r.err.empty() ? r.out : r.err;
+    while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
+    if (why.find('\n') != std::string::npos) why = why.substr(why.rfind('\n') + 1);
+    throw Error("biax study: sbatch " + argv.back() + " failed" + (why.empty() ? "" : ": " + why));
+  }
+  return id;
+}
+
+class SlurmExecutor final : public Executor {
+ public:
+  SlurmExecutor(const SlurmOptions& o, const fs::path& study_dir, SlurmSubmission* submission)
+      : o_(o), study_dir_(fs::absolute(study_dir)), submission_(submission) {
+    if (o_.cpus_per_task < 1) throw Error("biax study: --cpus-per-task: expected at least 1");
+    if (o_.max_parallel < 0) throw Error("biax study: --max-parallel: expected 0 (no limit) or more");
+    if (o_.program.empty()) o_.program = own_program();
+    o_.program = fs::absolute(o_.program);
+  }
+  std::string name() const override {
+    return std::string("slurm") + (o_.dry_run ? " (dry run)" : "") + ", " + std::to_string(o_.cpus_per_task) + " cpu(s) per task";
+  }
+  bool waits_for_jobs() const override { return false; }
+
+  std::vector<JobOutcome> run(const std::vector<RunJob>& jobs, const std::function<void(const JobOutcome&)>& on_end,
+                              const std::function<void(const ExecutorStatus&)>&) override {
+    SlurmSubmission result;
+    std::vector<JobOutcome> outcomes(jobs.size());
+    const fs::path slurm_dir = study_dir_ / "slurm";
+    ensure_directory(slurm_dir);
+    std::vector<slurm::Submission> history = slurm::read_jobs(study_dir_);
+    const auto task_of = slurm::latest_task_of_cells(history);
+
+    // A cell whose task of an earlier submission Slurm still holds is left to it: submitting it
+    // again would run two tasks on one folder.
+    slurm::Queue queue;
+    if (!history.empty() && !o_.dry_run) {
+      queue = slurm::read_queue();
+      if (!queue.ok) spdlog::warn("study: cannot read the queue ({}); cells of earlier submissions may be submitted twice", queue.error);
+    }
+    std::set<std::string> live_arrays;
+    std::vector<std::size_t> to_submit;
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+      outcomes[i].id = jobs[i].id;
+      const auto task = task_of.find(jobs[i].id);
+      const auto queued = task == task_of.end() ? queue.state.end() : queue.state.find(task->second);
+      if (queued != queue.state.end()) {
+        outcomes[i].ok = outcomes[i].submitted = true;
+        outcomes[i].last_log_line = "still in the queue as task " + task->second + " (" + queued->second + ")";
+        result.still_queued.push_back(jobs[i].id);
+        live_arrays.insert(task->second.substr(0, task->second.find('_')));
+        spdlog::info("study: {} is {} as Slurm task {}; not submitted again", jobs[i].id, queued->second, task->second);
+        continue;
+      }
+      to_submit.push_back(i);
+    }
+
+    // Each run prepared (input.toml, study_run.json) with the task's cpus as its threads; a
+    // resumed run keeps the count it started with.
+    std::vector<Task> tasks;
+    std::vector<std::size_t> task_job;
+    for (std::size_t i : to_submit) {
+      const RunJob& job = jobs[i];
+      const int threads = job.fixed_threads > 0 ? job.fixed_threads : o_.cpus_per_task;
+      if (threads > o_.cpus_per_task)
+        spdlog::warn("study: {} resumes with the {} threads it started with, more than --cpus-per-task {}", job.id, threads,
+                     o_.cpus_per_task);
+      outcomes[i].threads = threads;
+      try {
+        ensure_directory(job.dir);
+        tasks.push_back({job.id, fs::absolute(job.dir), job.prepare(threads)});
+        task_job.push_back(i);
+      } catch (const std::exception& e) {
+        outcomes[i].last_log_line = e.what();
+        if (on_end) on_end(outcomes[i]);
+      }
+    }
+    result.tasks = static_cast<int>(tasks.size());
+    if (tasks.empty()) {
+      for (std::size_t i = 0; i < jobs.size(); ++i)
+        if (outcomes[i].ok && on_end) on_end(outcomes[i]);
+      if (submission_) *submission_ = result;
+      return outcomes;
+    }
+
+    // Task k's output: logs/<submission>/k.log -> its run's log.txt (a folder per submission, so
+    // a task of an earlier array that is requeued still finds its own run's log).
+    const fs::path logs = slurm_dir / "logs" / std::to_string(history.size() + 1);
+    std::error_code ec;
+    fs::remove_all(logs, ec);
+    ensure_directory(logs);
+    for (std::size_t k = 0; k < tasks.size(); ++k) {
+      fs::create_symlink(tasks[k].dir / "log.txt", logs / (std::to_string(k) + ".log"), ec);
+      if (ec) throw Error((logs / (std::to_string(k) + ".log")).string() + ": cannot link it to the run's log: " + ec.message());
+    }
+    const std::string name = study_name();
+    result.array_script = slurm_dir / "study_array.sbatch";
+    result.collect_script = slurm_dir / "collect.sbatch";
+    write_file_atomic(result.array_script, array_script(name, o_, o_.program, logs, tasks));
+    write_file_atomic(result.collect_script, collect_script(name, o_, o_.program, study_dir_));
+
+    if (o_.dry_run) {
+      for (std::size_t k = 0; k < tasks.size(); ++k) {
+        JobOutcome& out = outcomes[task_job[k]];
+        out.ok = out.dry_run = true;
+        out.last_log_line = "dry run: not submitted (array task " + std::to_string(k) + " of " + result.array_script.string() + ")";
+      }
+    } else {
+      result.array_job = submit({"sbatch", "--parsable", result.array_script.string()});
+      // Recorded at once: a failure of the next sbatch must not lose the array's id.
+      slurm::Submission record{result.array_job, "", {}, now_utc()};
+      for (const auto& t : tasks) record.tasks.push_back(t.id);
+      history.push_back(record);
+      slurm::write_jobs(study_dir_, history);
+      std::string dependency = "afterany:" + result.array_job;
+      for (const auto& a : live_arrays) dependency += ":" + a;
+      result.collect_job = submit({"sbatch", "--parsable", "--dependency=" + dependency, result.collect_script.string()});
+      result.submitted = true;
+      // The collect jobs of earlier submissions that have not started would collect a part of
+      // the study: the new one, which waits for every array still running, replaces them.
+      for (const auto& s : history) {
+        const auto q = queue.state.find(s.collect_job);
+        if (!s.collect_job.empty() && q != queue.state.end() && q->second == "PENDING") {
+          slurm::run_command({"scancel", s.collect_job});
+          spdlog::info("study: cancelled the earlier collect job {} (the new one {} waits for every run)", s.collect_job, result.collect_job);
+        }
+      }
+      history.back().collect_job = result.collect_job;
+      slurm::write_jobs(study_dir_, history);
+      for (std::size_t k = 0; k < tasks.size(); ++k) {
+        JobOutcome& out = outcomes[task_job[k]];
+        out.ok = out.submitted = true;
+        out.last_log_line = "submitted as task " + result.array_job + "_" + std::to_string(k);
+      }
+    }
+    for (std::size_t i = 0; i < jobs.size(); ++i)
+      if (outcomes[i].ok && on_end) on_end(outcomes[i]);
+    if (submission_) *submission_ = result;
+    return outcomes;
+  }
+
+ private:
+  // The study's name (study.json, which the driver has written), for the jobs' names.
+  std::string study_name() const {
+    try {
+      return nlohmann::json::parse(read_file(study_dir_ / "study.json")).value("name", study_dir_.filename().string());
+    } catch (const std::exception&) {
+      return study_dir_.filename().string();
+    }
+  }
+
+  SlurmOptions o_;
+  fs::path study_dir_;
+  SlurmSubmission* submission_;
+};
+
+}  // namespace
+
+std::unique_ptr<Executor> make_slurm_executor(const SlurmOptions& options, const fs::path& study_dir, SlurmSubmission* submission) {
+  return std::make_unique<SlurmExecutor>(options, study_dir, submission);
+}
+
+}  // namespace biax::study
