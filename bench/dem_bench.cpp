@@ -2,7 +2,7 @@
 // at 1 and 2 threads. The packings are cached in $BIAX_BENCH_CACHE (default ./dem_bench_cache).
 //
 //   build/bench/dem_bench                       # Google Benchmark run (median of repetitions)
-//   build/bench/dem_bench --prepare             # only build the cached packings
+//   build/bench/dem_bench --prepare [N...]      # only build the cached packings (and those of N-gons)
 //   build/bench/dem_bench --export-lammps DIR   # writes DIR/{disks,hexagons}.{data,params}
 //   build/bench/dem_bench --measure CORNERS THREADS STEPS REPEATS [periodic]   # prints the median rate
 // "periodic" (and the *Periodic benchmarks): the same particles in a periodic cell the size of
@@ -15,6 +15,8 @@
 #include <cstring>
 #include <fstream>
 #include <iomanip>
+#include <map>
+#include <string>
 
 #include "dem_packing.h"
 
@@ -25,10 +27,33 @@ std::filesystem::path cache_dir() {
   return env ? std::filesystem::path(env) : std::filesystem::path("dem_bench_cache");
 }
 
+// Other corner counts than 0 and 6 (the roundness study's polygons): the same recipe, cached as
+// packing_polygons_<corners>.ckpt.
+biax::dem::World cached_polygon_packing(int corners) {
+  const std::filesystem::path path = cache_dir() / ("packing_polygons_" + std::to_string(corners) + ".ckpt");
+  if (std::filesystem::exists(path)) {
+    try {
+      return biax::dem::load_checkpoint(path);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s; regenerating\n", e.what());
+    }
+  }
+  std::filesystem::create_directories(cache_dir());
+  biax::dem::World w = biax::bench::make_packing(corners, 0, true);
+  biax::dem::save_checkpoint(w, path);
+  return w;
+}
+
 const biax::dem::World& packing(int corners) {
-  static biax::dem::World disks = biax::bench::cached_packing(0, cache_dir());
-  static biax::dem::World hexagons = biax::bench::cached_packing(6, cache_dir());
-  return corners ? hexagons : disks;
+  if (corners == 0 || corners == 6) {
+    static biax::dem::World disks = biax::bench::cached_packing(0, cache_dir());
+    static biax::dem::World hexagons = biax::bench::cached_packing(6, cache_dir());
+    return corners ? hexagons : disks;
+  }
+  static std::map<int, biax::dem::World> others;
+  auto it = others.find(corners);
+  if (it == others.end()) it = others.emplace(corners, cached_polygon_packing(corners)).first;
+  return it->second;
 }
 
 // The packing's particles, as they are, in a periodic cell spanning the box (no walls).
@@ -82,10 +107,19 @@ void run(benchmark::State& state, int corners, bool periodic = false) {
 
 void BM_Disks(benchmark::State& state) { run(state, 0); }
 void BM_Hexagons(benchmark::State& state) { run(state, 6); }
+// Regular polygons of range(1) corners (the roundness study: 5, 6, 7, 11, 13, 15, 20) at range(0)
+// threads, in their own packing of the same recipe.
+void BM_Polygons(benchmark::State& state) { run(state, static_cast<int>(state.range(1))); }
 void BM_DisksPeriodic(benchmark::State& state) { run(state, 0, true); }
 void BM_HexagonsPeriodic(benchmark::State& state) { run(state, 6, true); }
 BENCHMARK(BM_Disks)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_Hexagons)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+BENCHMARK(BM_Polygons)
+    ->ArgsProduct({{1}, {5, 6, 11, 20}})
+    ->ArgNames({"threads", "corners"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(1.0);
 BENCHMARK(BM_DisksPeriodic)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_HexagonsPeriodic)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 
@@ -202,6 +236,8 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i)
     if (std::strcmp(argv[i], "--prepare") == 0) {  // build (or load) both packings and exit
       packing(0);
+      // --prepare N...: also the packings of N-gons
+      for (int k = i + 1; k < argc; ++k) packing(std::atoi(argv[k]));
       return 0;
     } else if (std::strcmp(argv[i], "--measure") == 0 && i + 4 < argc) {  // corners threads steps repeats
       const bool periodic = i + 5 < argc && std::strcmp(argv[i + 5], "periodic") == 0;

@@ -11,58 +11,156 @@ struct Separation {
   double distance;
   int face;
   double runner_up = -DBL_MAX;  // upper bound on the separation of every other face (exact search only)
+  int vertex = 0;               // B's deepest vertex below `face` (its support along -n)
 };
+
+inline int next_index(int k, int n) { return k + 1 == n ? 0 : k + 1; }
+inline int previous_index(int k, int n) { return k == 0 ? n - 1 : k - 1; }
+
+// The face of A whose normal points most along d (largest n_i.d), climbing from face `i`: the
+// normals of a convex polygon are in angular order, so n_i.d rises to one maximum around the
+// cycle and falls again (bitonic), and the first local maximum is the top one (up to rounding
+// between two faces symmetric about d, which the search of max_separation covers by its bounds).
+inline int most_facing(const PolygonView& a, Vec2 d, int i, double& top) {
+  auto f = [&](int k) {
+    const Vec2 n = a.normal(k);
+    return n.x * d.x + n.y * d.y;
+  };
+  top = f(i);
+  int k = next_index(i, a.count);
+  double fk = f(k);
+  if (fk > top) {
+    for (int guard = a.count; fk > top && guard > 0; --guard) {
+      i = k, top = fk;
+      k = next_index(i, a.count);
+      fk = f(k);
+    }
+    return i;
+  }
+  k = previous_index(i, a.count);
+  fk = f(k);
+  for (int guard = a.count; fk > top && guard > 0; --guard) {
+    i = k, top = fk;
+    k = previous_index(i, a.count);
+    fk = f(k);
+  }
+  return i;
+}
+
+// min_j n.b_j over B's vertices (its support along -n), descending from vertex j (updated to
+// the deepest one): n.b_j is bitonic around a convex polygon, so the first local minimum is the
+// global one, and the value is the same arithmetic as a loop over every vertex would give. Equal
+// neighbours (a face of B parallel to n's face) are both minima: either gives the same value.
+inline double lowest_vertex(const PolygonView& b, Vec2 n, int& j) {
+  auto f = [&](int k) {
+    const Vec2 v = b.vertex(k);
+    return n.x * v.x + n.y * v.y;
+  };
+  double fj = f(j);
+  int k = next_index(j, b.count);
+  double fk = f(k);
+  if (fk < fj) {
+    for (int guard = b.count; fk < fj && guard > 0; --guard) {
+      j = k, fj = fk;
+      k = next_index(j, b.count);
+      fk = f(k);
+    }
+    return fj;
+  }
+  k = previous_index(j, b.count);
+  fk = f(k);
+  for (int guard = b.count; fk < fj && guard > 0; --guard) {
+    j = k, fj = fk;
+    k = previous_index(j, b.count);
+    fk = f(k);
+  }
+  return fj;
+}
+
+// Slack of the search's bounds, x the pair's size: a face is passed over only when its bound is
+// this far below the best separation, so rounding in a bound (~1e-16) cannot hide the face the
+// exhaustive search would pick, and the choice does not depend on where the search started.
+inline constexpr double kSearchSlack = 1e-12;
 
 // Largest separation of B from the faces of A: max over faces i of min over vertices j of
 // n_i . (b_j - a_i) (Box2D b2FindMaxSeparation). Positive: a separating axis exists, and the
 // search stops at the first one found (runner_up is then not meaningful).
 // The separation of B from A's face i is s_i = n_i.d - h_i - support_B(-n_i), with d = c_B - c_A,
 // h_i the distance of the face from A's centroid and support_B >= r_B (B's inscribed radius about
-// its centroid). So U_i = n_i.d - h_i - r_B bounds s_i from above at the cost of one dot product.
-// The face of largest U is evaluated exactly first, then only faces whose U exceeds the best exact
-// separation so far: the exact maximum, usually after one face (in a face-face
-// contact of a dense packing the neighbouring faces' bounds are ~ -(r_A + r_B) / 2, far below).
-// Faces turned away from B (n_i.d <= 0) are skipped: their U is at most -(r_A + r_B), never the
-// largest while the overlap is shallower than the inscribed radii.
-[[gnu::always_inline]] inline Separation max_separation(const PolygonView& a, const PolygonView& b, Vec2 d) {
-  constexpr int kBuffer = 256;  // make_world allows at most 255 corners
-  double bound[kBuffer], offset[kBuffer];
-  int face[kBuffer];
-  int nf = 0, top = 0;
-  for (int i = 0; i < a.count; ++i) {
+// its centroid). So U_i = n_i.d - h_i - r_B bounds s_i from above, and the coarser
+// n_i.d - r_A - r_B (r_A <= h_i) bounds it for every face whose n_i.d is no larger.
+// The search: climb to the face m of largest n_i.d from `face_hint` (the last step's answer: O(1)
+// when nothing turned), evaluate it exactly (its support on B by descent from `vertex_hint`, also
+// O(1)), then walk both ways around A while the coarse bound can still beat the best exact
+// separation, evaluating the faces whose U can. n_i.d falls monotonically along each walk, so
+// the faces beyond the stopping ones are bounded by them: the exact maximum, in O(1) face and
+// vertex visits for a dense packing's contacts whatever the corner count (the old exhaustive
+// bound pass was O(Nc), and each exact face O(Nc)). Ties of the exact separations go to the lower
+// face index, so the answer does not depend on the hints.
+[[gnu::always_inline]] inline Separation max_separation(const PolygonView& a, const PolygonView& b, Vec2 d, int face_hint,
+                                                        int vertex_hint) {
+  double top;
+  const int m = most_facing(a, d, face_hint, top);
+  Separation best{-DBL_MAX, m};
+  if (!(top > 0)) return best;  // no face turned towards B (coincident centroids)
+  const double slack = kSearchSlack * (a.inscribed_radius + b.inscribed_radius + std::abs(top));
+  const double reach = a.inscribed_radius + b.inscribed_radius - slack;  // nd - reach: a bound, with slack
+  auto exact = [&](int i, Vec2 n, int& j) {
+    const Vec2 v = a.vertex(i);
+    return lowest_vertex(b, n, j) - (n.x * v.x + n.y * v.y);
+  };
+  {
+    int j = vertex_hint;
+    const double s = exact(m, a.normal(m), j);
+    best.distance = s;
+    best.vertex = j;
+    if (s > 0) return best;  // separating axis found: no contact
+  }
+  double runner = -DBL_MAX;
+  // Face i on a walk; false: stop the walk (the coarse bound can no longer win), or separated.
+  bool separated = false;
+  auto visit = [&](int i, int& j) {
     const Vec2 n = a.normal(i);
     const double nd = n.x * d.x + n.y * d.y;
-    if (nd <= 0) continue;
+    if (!(nd - reach > best.distance)) {
+      runner = std::max(runner, nd - reach);  // bounds this face and all beyond it
+      return false;
+    }
     const Vec2 v = a.vertex(i);
     const double off = n.x * v.x + n.y * v.y;
-    offset[nf] = off;
-    bound[nf] = nd - (off - dot(n, a.centroid)) - b.inscribed_radius;
-    if (nf == 0 || bound[nf] > bound[top]) top = nf;
-    face[nf++] = i;
-  }
-  Separation best{-DBL_MAX, 0};
-  if (nf == 0) return best;
-  int best_k = -1;
-  auto evaluate = [&](int k) {
-    const Vec2 n = a.normal(face[k]);
-    double sep = DBL_MAX;
-    for (int j = 0; j < b.count; ++j) {
-      const Vec2 v = b.vertex(j);
-      sep = std::min(sep, n.x * v.x + n.y * v.y);
+    const double bound = nd - (off - dot(n, a.centroid)) - b.inscribed_radius;
+    if (!(bound + slack > best.distance)) {
+      runner = std::max(runner, bound + slack);
+      return true;
     }
-    sep -= offset[k];
-    bound[k] = sep;  // exact now: the tightest bound for the runner-up below
-    if (sep > best.distance) best = {sep, face[k]}, best_k = k;
-    return sep > 0;  // separating axis found: no contact
+    const double s = lowest_vertex(b, n, j) - off;
+    if (s > best.distance || (s == best.distance && i < best.face)) {
+      runner = std::max(runner, best.distance);
+      best.distance = s, best.face = i, best.vertex = j;
+    } else {
+      runner = std::max(runner, s);
+    }
+    if (s > 0) separated = true;
+    return !separated;
   };
-  // The face with the largest bound first (usually the answer), then any other whose bound can
-  // still beat the best exact separation.
-  if (evaluate(top)) return best;
-  for (int k = 0; k < nf; ++k)
-    if (k != top && bound[k] > best.distance && evaluate(k)) return best;
-  double runner = nf < a.count ? -a.inscribed_radius - b.inscribed_radius : -DBL_MAX;
-  for (int k = 0; k < nf; ++k)
-    if (k != best_k) runner = std::max(runner, bound[k]);
+  int left = m, right = m, visited = 1;
+  int j_left = best.vertex, j_right = best.vertex;
+  bool go_left = true, go_right = true;
+  while ((go_left || go_right) && visited < a.count) {
+    if (go_right) {
+      right = next_index(right, a.count);
+      ++visited;
+      go_right = visit(right, j_right);
+      if (separated) return best;
+      if (visited == a.count) break;
+    }
+    if (go_left) {
+      left = previous_index(left, a.count);
+      ++visited;
+      go_left = visit(left, j_left);
+      if (separated) return best;
+    }
+  }
   best.runner_up = runner;
   return best;
 }
@@ -133,23 +231,33 @@ Manifold collide_disk_polygon(Vec2 c, double r, const PolygonView& b) {
 
 namespace {
 
-// The incident face: the face of `inc` most anti-parallel to the reference normal; `margin` gets
-// the gap to the next one.
-inline int incident_face(const PolygonView& inc, Vec2 nref, double& margin) {
-  int face = 0;
-  double most = DBL_MAX, second = DBL_MAX;
-  for (int k = 0; k < inc.count; ++k) {
-    const double d = dot(nref, inc.normal(k));
-    if (d < most) {
-      second = most;
-      most = d;
-      face = k;
-    } else if (d < second) {
-      second = d;
+// The incident face: the face of `inc` most anti-parallel to the reference normal (the smallest
+// nref.n_k, lowest index on a tie, as a loop over all faces would pick); `margin` gets the gap to
+// the next one. nref.n_k is bitonic around the polygon, so it is found by descent from face k
+// (next to the support vertex the separation search found: O(1)), and the runner-up is one of
+// its two neighbours.
+inline int incident_face(const PolygonView& inc, Vec2 nref, int k, double& margin) {
+  auto f = [&](int i) { return dot(nref, inc.normal(i)); };
+  const int n = inc.count;
+  double most = f(k);
+  int up = next_index(k, n), down = previous_index(k, n);
+  double f_up = f(up), f_down = f(down);
+  for (int guard = n; guard > 0 && (f_up < most || f_down < most); --guard) {
+    if (f_up < f_down) {
+      down = k, f_down = most;
+      k = up, most = f_up;
+      up = next_index(k, n), f_up = f(up);
+    } else {
+      up = k, f_up = most;
+      k = down, most = f_down;
+      down = previous_index(k, n), f_down = f(down);
     }
   }
-  margin = second - most;
-  return face;
+  // Equal neighbours: the lower index, as the exhaustive loop's first strict minimum.
+  if (f_up == most && up < k) k = up;
+  if (f_down == most && down < k) k = down;
+  margin = std::min(f_up, f_down) - most;
+  return k;
 }
 
 // The incident face clipped against the side planes of the reference face; points behind it.
@@ -176,17 +284,29 @@ inline Manifold clip_faces(const PolygonView& ref, const PolygonView& inc, int r
   return m;
 }
 
-// The full test; fills `cache` (state, faces, margins) when given.
+// The full test; fills `cache` (state, faces, margins) when given, and starts its searches from
+// the faces the cache remembers (any start gives the same answer, see max_separation).
 Manifold collide_polygons_full(const PolygonView& a, const PolygonView& b, double tolerance, PolygonPairCache* cache) {
   const Vec2 d = b.centroid - a.centroid;
-  if (cache) cache->state = PolygonPairCache::kEmpty;
-  const Separation sa = max_separation(a, b, d);
+  int hint_a = 0, hint_b = 0;
+  if (cache) {
+    hint_a = cache->face_a < a.count ? cache->face_a : 0;
+    hint_b = cache->face_b < b.count ? cache->face_b : 0;
+    cache->state = PolygonPairCache::kEmpty;
+  }
+  // Each polygon's face towards the other first: their first vertices are where the supports
+  // along the other's faces start their descent.
+  double top;
+  hint_a = most_facing(a, d, hint_a, top);
+  hint_b = most_facing(b, -d, hint_b, top);
+  if (cache) cache->face_a = static_cast<std::uint8_t>(hint_a), cache->face_b = static_cast<std::uint8_t>(hint_b);
+  const Separation sa = max_separation(a, b, d, hint_a, hint_b);
   if (sa.distance == -DBL_MAX) return {};
   if (sa.distance > 0) {
     if (cache) cache->state = PolygonPairCache::kSeparated, cache->face_margin = sa.distance;
     return {};
   }
-  const Separation sb = max_separation(b, a, -d);
+  const Separation sb = max_separation(b, a, -d, hint_b, hint_a);
   if (sb.distance == -DBL_MAX) return {};
   if (sb.distance > 0) {
     if (cache) cache->state = PolygonPairCache::kSeparated, cache->face_margin = sb.distance;
@@ -197,7 +317,7 @@ Manifold collide_polygons_full(const PolygonView& a, const PolygonView& b, doubl
   const PolygonView& inc = flip ? a : b;
   const int rf = flip ? sb.face : sa.face;
   double normal_margin;
-  const int inc_face = incident_face(inc, ref.normal(rf), normal_margin);
+  const int inc_face = incident_face(inc, ref.normal(rf), flip ? sb.vertex : sa.vertex, normal_margin);
   if (cache) {
     cache->state = PolygonPairCache::kTouching;
     cache->flip = flip;

@@ -6,7 +6,9 @@
 // vertices and one normal of a pair, so the world keeps no outline of its own. Faces are
 // counter-clockwise with outward normals.
 //
-// Polygon-polygon: separating-axis test over the faces of both polygons, then the incident face of
+// Polygon-polygon: separating-axis test over the faces of both polygons (a bounded local search
+// from the faces turned towards the other body, O(1) per pair whatever the corner count, exact:
+// narrow_phase.cpp max_separation), then the incident face of
 // the other polygon is clipped against the side planes of the reference face (Sutherland–Hodgman
 // on one segment, Ericson "Real-Time Collision Detection" 5.x; Box2D b2ClipPolygons). A face lying
 // on a face gives two points, a corner on a face one: both the common cases of dense packings.
@@ -58,6 +60,9 @@ struct PolygonPairCache {
   std::uint8_t flip = 0;      // 1: the reference face is B's
   std::uint8_t ref_face = 0;  // face of the reference polygon
   std::uint8_t inc_face = 0;  // face of the incident polygon
+  // Where the next full test starts its searches (any start gives the same answer): each
+  // polygon's face most turned towards the other at the last full test.
+  std::uint8_t face_a = 0, face_b = 0;
   Vec2 d;                     // c_B - c_A at the full test
   double angle_a = 0, angle_b = 0;  // rad, at the full test
   double face_margin = 0;     // m: kTouching, smallest gap of the face choices; kSeparated, the separation
