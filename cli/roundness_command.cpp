@@ -16,7 +16,6 @@
 #include "biax/common/figure.h"
 #include "biax/common/run_info.h"
 #include "biax/imageio/image_io.h"
-#include "biax/tracking/overlay.h"
 #include "command.h"
 
 namespace {
@@ -91,7 +90,7 @@ void run(RoundnessArgs& a) {
         const double symmetry = 2 * 3.14159265358979323846 / (c ? c : 1);
         const std::string name = c == 0 ? "disk" : "polygon_" + std::string(c < 10 ? "0" : "") + std::to_string(c);
         for (int k = 0; k < a.orientations; ++k)
-          biax::tracking::write_image_atomic(fs::path(a.out) / (name + "_a" + std::to_string(k) + ".png"),
+          biax::imageio::write_image_atomic(fs::path(a.out) / (name + "_a" + std::to_string(k) + ".png"),
                                              biax::analysis::polygon_image(c, d_px, symmetry * k / a.orientations));
       }
     }
@@ -137,7 +136,7 @@ void run(RoundnessArgs& a) {
     w << m.name << m.corners << m.mean << m.sd << m.min << m.max << m.result.inscribed_radius_px << m.result.mean_corner_radius_px
       << static_cast<long long>(m.result.corners.size()) << m.result.convex_key_points;
     w.end_row();
-    biax::tracking::write_image_atomic(out / (m.name + "_roundness.png"), biax::analysis::draw_roundness(m.image, m.result));
+    biax::imageio::write_image_atomic(out / (m.name + "_roundness.png"), biax::analysis::draw_roundness(m.image, m.result));
     if (m.corners > 0) series.x.push_back(m.corners), series.y.push_back(m.mean);
     if (m.corners >= 0)
       std::printf("%-14s R = %.3f +- %.3f (%.3f .. %.3f over %d orientations)\n", m.name.c_str(), m.mean, m.sd, m.min, m.max,

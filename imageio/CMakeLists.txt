@@ -3,7 +3,7 @@
 # (see include/biax/imageio/image_io.h for why the executable does not link them).
 find_package(JPEG REQUIRED)
 find_package(PNG REQUIRED)
-add_library(biax_imageio src/image_io.cpp src/jpeg_codec.cpp src/png_codec.cpp src/plugin_loader.cpp)
+add_library(biax_imageio src/image_io.cpp src/jpeg_codec.cpp src/png_codec.cpp src/plugin_loader.cpp src/rotation_colours.cpp)
 target_include_directories(biax_imageio PUBLIC include)
 target_include_directories(biax_imageio SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(biax_imageio PUBLIC biax_common opencv_core PRIVATE opencv_imgproc JPEG::JPEG PNG::PNG ${CMAKE_DL_LIBS})

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "biax/imageio/image_io.h"
+#include "biax/imageio/rotation_colours.h"
 #include <opencv2/imgproc.hpp>
 
 #include "biax/common/atomic_file.h"
@@ -19,6 +20,8 @@ namespace {
 constexpr int kImageSize = 1600;  // px along the longer side of the box
 constexpr int kShift = 4;         // fixed-point bits for sub-pixel drawing
 
+cv::Scalar colour(const cv::Vec3b& c) { return {double(c[0]), double(c[1]), double(c[2])}; }
+
 struct View {
   double x0, y1, scale;  // world -> px: ((x - x0) s, (y1 - y) s)
   cv::Point to_px(dem::Vec2 p) const {
@@ -26,19 +29,6 @@ struct View {
             static_cast<int>(std::lround((y1 - p.y) * scale * (1 << kShift)))};
   }
 };
-
-// Diverging map: t in [-1, 1]; -1 blue (clockwise), 0 white, +1 brown (counter-clockwise). BGR.
-cv::Scalar rotation_colour(double t) {
-  t = std::clamp(t, -1.0, 1.0);
-  const cv::Vec3d white(250, 250, 250), blue(180, 80, 20), brown(20, 70, 150);
-  const cv::Vec3d c = t < 0 ? white + (-t) * (blue - white) : white + t * (brown - white);
-  return {c[0], c[1], c[2]};
-}
-
-void write_png(const std::filesystem::path& path, const cv::Mat& image) {
-  const std::vector<unsigned char> bytes = imageio::encode(image, ".png");
-  write_file_atomic(path, std::string(bytes.begin(), bytes.end()), true);
-}
 
 // The box, or the periodic cell (particles are drawn where they are, wrapped at the last
 // neighbour rebuild, so a few may stand a little past a seam).
@@ -68,33 +58,31 @@ std::vector<std::filesystem::path> write_end_of_shear_maps(const dem::World& wor
   const int bar_width = 140;
 
   // Rotation map.
-  std::vector<double> abs_deg;
-  for (double r : world.rotation) abs_deg.push_back(std::abs(r) * 180 / M_PI);
-  std::vector<double> sorted = abs_deg;
-  std::sort(sorted.begin(), sorted.end());
-  const double scale_deg = std::max(1e-6, sorted.empty() ? 1.0 : sorted[static_cast<std::size_t>(0.98 * (sorted.size() - 1))]);
+  std::vector<double> rotations_deg;
+  for (double r : world.rotation) rotations_deg.push_back(r * 180 / M_PI);
+  const double scale_deg = imageio::rotation_colour_limit(rotations_deg);
   cv::Mat map(h, w + bar_width, CV_8UC3, cv::Scalar(255, 255, 255));
   for (std::size_t i = 0; i < world.size(); ++i) {
     const auto pts = outline_px(world, i, view);
     const double theta_deg = world.rotation[i] * 180 / M_PI;
-    cv::fillPoly(map, std::vector<std::vector<cv::Point>>{pts}, rotation_colour(theta_deg / scale_deg), cv::LINE_AA, kShift);
+    cv::fillPoly(map, std::vector<std::vector<cv::Point>>{pts}, colour(imageio::rotation_colour(theta_deg, scale_deg)), cv::LINE_AA, kShift);
     cv::polylines(map, std::vector<std::vector<cv::Point>>{pts}, true, cv::Scalar(90, 90, 90), 1, cv::LINE_AA, kShift);
   }
   // Colour bar: -scale (bottom, clockwise) to +scale (top, counter-clockwise).
   const int bx = w + 30, by0 = h / 6, by1 = 5 * h / 6;
   for (int y = by0; y <= by1; ++y) {
     const double t = 1.0 - 2.0 * (y - by0) / static_cast<double>(by1 - by0);
-    cv::line(map, {bx, y}, {bx + 30, y}, rotation_colour(t), 1);
+    cv::line(map, {bx, y}, {bx + 30, y}, colour(imageio::rotation_colour(t * scale_deg, scale_deg)), 1);
   }
   char label[64];
-  std::snprintf(label, sizeof label, "+%.1f deg", scale_deg);
+  std::snprintf(label, sizeof label, "+%g deg", scale_deg);
   cv::putText(map, label, {bx - 10, by0 - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  std::snprintf(label, sizeof label, "-%.1f deg", scale_deg);
+  std::snprintf(label, sizeof label, "-%g deg", scale_deg);
   cv::putText(map, label, {bx - 10, by1 + 24}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   cv::putText(map, "CCW", {bx + 36, by0 + 12}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(20, 70, 150), 1, cv::LINE_AA);
   cv::putText(map, "CW", {bx + 36, by1}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(180, 80, 20), 1, cv::LINE_AA);
   out.push_back(dir / "rotation_map.png");
-  write_png(out.back(), map);
+  imageio::write_image_atomic(out.back(), map, {});
 
   // Force chains.
   double sum = 0, max_force = 0;
@@ -124,14 +112,16 @@ std::vector<std::filesystem::path> write_end_of_shear_maps(const dem::World& wor
                strong ? cv::Scalar(30, 30, 170) : cv::Scalar(160, 160, 160), thickness, cv::LINE_AA, kShift);
     }
   out.push_back(dir / "force_chains.png");
-  write_png(out.back(), chains);
+  imageio::write_image_atomic(out.back(), chains, {});
 
   // Rotation histogram.
   PlotSpec spec;
   spec.title = "cumulative rotation since the start of shear";
   spec.xlabel = "{/Symbol q} (deg, counter-clockwise positive)";
   spec.ylabel = "particles";
-  const double range = std::max(1.0, sorted.empty() ? 1.0 : sorted.back());
+  double largest_deg = 0;
+  for (double r : rotations_deg) largest_deg = std::max(largest_deg, std::abs(r));
+  const double range = std::max(1.0, largest_deg);
   const int bins = 61;
   const double width = 2 * range / bins;
   std::vector<double> counts(bins, 0.0);

@@ -4,6 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
 #include "jpeg_codec.h"
 #include "plugin_loader.h"
@@ -71,6 +72,21 @@ std::vector<unsigned char> encode(const cv::Mat& image, const std::string& exten
   std::string error;
   if (!plugin.encode(ext, image, {}, &out, &error)) throw Error("encoding " + ext + ": " + error);
   return out;
+}
+
+EncodeOptions fast_encode_options() {
+  EncodeOptions o;
+  o.png_compression = 1;
+  o.jpeg_quality = 92;
+  return o;
+}
+
+void write_image_atomic(const std::filesystem::path& path, const cv::Mat& image, const EncodeOptions& options) {
+  const std::string ext = lower(path.extension().string());
+  if (ext != ".png" && ext != ".jpg" && ext != ".jpeg")
+    throw Error(path.string() + ": cannot encode the image (expected a .png or .jpg name)");
+  const std::vector<unsigned char> bytes = encode(image, ext, options);
+  write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), true);
 }
 
 bool opencv_plugin_available(std::string* why) { return opencv_io_plugin(why) != nullptr; }

@@ -42,8 +42,7 @@ void write_band_map(const std::vector<ParticleState>& states, const std::set<lon
                            static_cast<int>(std::lround((margin + (y1 - v.y) * scale) * k)));
     cv::fillPoly(image, std::vector<std::vector<cv::Point>>{outline}, colour, cv::LINE_AA, kShift);
   }
-  const std::vector<unsigned char> bytes = imageio::encode(image, ".png");
-  write_file_atomic(png, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), true);
+  imageio::write_image_atomic(png, image);
 }
 
 }  // namespace biax::study

@@ -9,6 +9,7 @@
 #include "biax/common/error.h"
 #include "biax/tracking/frame_pipeline.h"
 #include "biax/tracking/overlay.h"
+#include "biax/imageio/rotation_colours.h"
 
 namespace biax::tracking {
 namespace {
@@ -101,11 +102,11 @@ TEST_F(FramePipelineTest, VideoThroughTheProducerQueue) {
 }
 
 TEST(Overlay, RotationColoursAndDrawing) {
-  const cv::Vec3b cw = rotation_colour(-10, 10), ccw = rotation_colour(10, 10), zero = rotation_colour(0, 10);
+  const cv::Vec3b cw = imageio::rotation_colour(-10, 10), ccw = imageio::rotation_colour(10, 10), zero = imageio::rotation_colour(0, 10);
   EXPECT_GT(cw[0], cw[2]);    // clockwise: blue (B > R)
   EXPECT_GT(ccw[2], ccw[0]);  // counter-clockwise: brown (R > B)
   EXPECT_GT(zero[0], 240);    // white at zero
-  EXPECT_EQ(rotation_colour(-50, 10), cw);  // clamped
+  EXPECT_EQ(imageio::rotation_colour(-50, 10), cw);  // clamped
 
   std::vector<TrackedFeature> rows(2);
   rows[0].feature = {4, 40, 60, 10, 0, 0, 30.0, 1.0};
@@ -116,7 +117,7 @@ TEST(Overlay, RotationColoursAndDrawing) {
   rows[1].theta = 3;
   double limit = 0;
   const cv::Mat map = draw_rotation_map({160, 120}, rows, 4, {}, &limit);
-  EXPECT_EQ(limit, 20.0);  // 90th percentile of |theta| = 12 -> nice 20
+  EXPECT_EQ(limit, 20.0);  // 98th percentile of |theta| = 12 -> nice 20
   EXPECT_EQ(map.rows, 120);
   EXPECT_GT(map.cols, 160);
   const cv::Vec3b at0 = map.at<cv::Vec3b>(60, 40), at1 = map.at<cv::Vec3b>(60, 110);

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "biax/imageio/image_io.h"
+#include "biax/imageio/rotation_colours.h"
 #include <opencv2/imgproc.hpp>
 
 #include "biax/common/atomic_file.h"
@@ -27,14 +28,6 @@ int line_width(const cv::Size& s, const OverlayOptions& o) {
 }
 
 // 1, 2, 5 x 10^k at or above v.
-double nice_ceiling(double v) {
-  if (!(v > 0)) return 1.0;
-  const double p = std::pow(10.0, std::floor(std::log10(v)));
-  for (double m : {1.0, 2.0, 5.0, 10.0})
-    if (m * p >= v * (1 - 1e-12)) return m * p;
-  return 10 * p;
-}
-
 }  // namespace
 
 cv::Mat draw_annotated_frame(const cv::Mat& frame_bgr, const std::vector<TrackedFeature>& rows,
@@ -62,30 +55,13 @@ cv::Mat draw_annotated_frame(const cv::Mat& frame_bgr, const std::vector<Tracked
   return out;
 }
 
-cv::Vec3b rotation_colour(double theta_deg, double limit) {
-  // Diverging scale: blue (CW, theta < 0) -> white -> brown (CCW, theta > 0); BGR.
-  static const cv::Vec3d blue(180, 90, 20), white(250, 250, 250), brown(20, 70, 150);
-  if (!std::isfinite(theta_deg)) return cv::Vec3b(160, 160, 160);
-  const double s = std::clamp(theta_deg / std::max(limit, 1e-12), -1.0, 1.0);
-  const cv::Vec3d c = s < 0 ? white + (blue - white) * (-s) : white + (brown - white) * s;
-  return cv::Vec3b(static_cast<uchar>(c[0]), static_cast<uchar>(c[1]), static_cast<uchar>(c[2]));
-}
-
 cv::Mat draw_rotation_map(cv::Size frame_size, const std::vector<TrackedFeature>& rows,
                           long long frame, const OverlayOptions& options, double* limit_used) {
   std::vector<double> magnitudes;
   for (const auto& t : rows)
     if ((frame < 0 || t.feature.frame == frame) && std::isfinite(t.theta)) magnitudes.push_back(std::abs(t.theta));
   double limit = options.theta_limit_deg;
-  if (!(limit > 0)) {
-    if (magnitudes.empty()) {
-      limit = 1.0;
-    } else {
-      const std::size_t k = std::min(magnitudes.size() - 1, static_cast<std::size_t>(0.90 * magnitudes.size()));
-      std::nth_element(magnitudes.begin(), magnitudes.begin() + k, magnitudes.end());
-      limit = nice_ceiling(magnitudes[k]);
-    }
-  }
+  if (!(limit > 0)) limit = imageio::rotation_colour_limit(magnitudes);
   if (limit_used) *limit_used = limit;
   // Drawn at most map_max_width_px wide: a map is read at a glance, and a 2048 px PNG costs
   // ~0.25 s to compress.
@@ -102,7 +78,7 @@ cv::Mat draw_rotation_map(cv::Size frame_size, const std::vector<TrackedFeature>
   for (const auto& t : rows) {
     const Feature& f = t.feature;
     if (frame >= 0 && f.frame != frame) continue;
-    const cv::Vec3b c = rotation_colour(t.theta, limit);
+    const cv::Vec3b c = imageio::rotation_colour(t.theta, limit);
     const int r = static_cast<int>(std::lround(scale * f.r * kScale));
     const cv::Point centre = fixed(scale * (f.x + 0.5) - 0.5, scale * (f.y + 0.5) - 0.5);
     cv::circle(map, centre, r, cv::Scalar(c[0], c[1], c[2]), cv::FILLED, cv::LINE_AA, kShift);
@@ -113,7 +89,7 @@ cv::Mat draw_rotation_map(cv::Size frame_size, const std::vector<TrackedFeature>
   const int x0 = frame_size.width + bar_w / 6, x1 = frame_size.width + bar_w / 2;
   for (int y = top; y <= bottom; ++y) {
     const double theta = limit * (1.0 - 2.0 * (y - top) / std::max(1, bottom - top));
-    const cv::Vec3b c = rotation_colour(theta, limit);
+    const cv::Vec3b c = imageio::rotation_colour(theta, limit);
     cv::line(out, {x0, y}, {x1, y}, cv::Scalar(c[0], c[1], c[2]));
   }
   cv::rectangle(out, {x0, top}, {x1, bottom}, cv::Scalar(0, 0, 0), 1);
@@ -128,18 +104,6 @@ cv::Mat draw_rotation_map(cv::Size frame_size, const std::vector<TrackedFeature>
   cv::putText(out, "CCW", {x0, top + 2 * static_cast<int>(20 * font)}, cv::FONT_HERSHEY_SIMPLEX, font * 0.8, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   cv::putText(out, "CW", {x0, bottom - 6}, cv::FONT_HERSHEY_SIMPLEX, font * 0.8, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   return out;
-}
-
-void write_image_atomic(const std::filesystem::path& path, const cv::Mat& image) {
-  // Fast settings: a 2048 x 2048 PNG at the default level takes ~0.3 s to compress.
-  imageio::EncodeOptions encode;
-  encode.png_compression = 1;
-  encode.jpeg_quality = 92;
-  const std::string ext = path.extension().string();
-  if (ext != ".png" && ext != ".jpg" && ext != ".jpeg")
-    throw Error(path.string() + ": cannot encode the image (expected a .png or .jpg name)");
-  const std::vector<unsigned char> bytes = imageio::encode(image, ext, encode);
-  write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), true);
 }
 
 }  // namespace biax::tracking

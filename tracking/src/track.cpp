@@ -405,7 +405,7 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
         summary.warnings.push_back(w);
       }
     auto annotate = [&, overlay_dir](const DecodedFrame& frame) {
-      write_image_atomic(overlay_dir / ("frame_" + std::to_string(frame.frame) + "_annotated.jpg"),
+      imageio::write_image_atomic(overlay_dir / ("frame_" + std::to_string(frame.frame) + "_annotated.jpg"),
                          draw_annotated_frame(frame.image, result.trajectories, frame.frame, options.overlay));
     };
     std::set<long long> to_decode;
@@ -438,7 +438,7 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
     }
     jobs.push_back([&, overlay_dir, frame_size] {
       const long long last = summary.frame_numbers.back();
-      write_image_atomic(overlay_dir / ("rotation_map_frame_" + std::to_string(last) + ".png"),
+      imageio::write_image_atomic(overlay_dir / ("rotation_map_frame_" + std::to_string(last) + ".png"),
                          draw_rotation_map(frame_size, result.trajectories, last, options.overlay));
     });
     jobs.push_back([&, overlay_dir] {

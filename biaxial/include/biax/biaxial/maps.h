@@ -1,8 +1,8 @@
 #pragma once
 // Particle maps at the end of shear (OpenCV drawing) and the rotation histogram (gnuplot):
 //  - rotation_map.png: every particle filled by its cumulative rotation theta, clockwise (theta < 0)
-//    blue, counter-clockwise brown, white at zero, with a colour bar (symmetric scale at the 98th
-//    percentile of |theta| so a few spinning particles do not wash out the bands);
+//    blue, counter-clockwise brown, white at zero, with a colour bar (biax's one rotation scale,
+//    imageio/rotation_colours.h: the 98th percentile of |theta| rounded up to a round number);
 //  - force_chains.png: a line between the centres of every contacting pair, width proportional to
 //    the normal force, dark red above the mean force (strong network) and grey below (weak);
 //  - rotation_histogram.{dat,gp,svg,png}: the distribution of theta in degrees.

@@ -13,6 +13,7 @@
 // 10-frame tracking run, and a pause before every `--help`.
 #include <cstddef>
 #include <memory>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,14 @@ struct EncodeOptions {
 // ".jpeg" and ".png" natively, any other extension OpenCV knows through the plugin.
 std::vector<unsigned char> encode(const cv::Mat& image, const std::string& extension,
                                   const EncodeOptions& options = {});
+
+// Encodes `image` by the path's extension (.png, .jpg, .jpeg) and writes it atomically (a
+// temporary name, then rename), the one way every map, overlay and check image is written.
+// The default options are the fast ones: PNG level 1 (a 2048 x 2048 PNG takes ~0.3 s at the
+// default level), JPEG quality 92. Throws biax::Error naming the path for another extension.
+EncodeOptions fast_encode_options();
+void write_image_atomic(const std::filesystem::path& path, const cv::Mat& image,
+                        const EncodeOptions& options = fast_encode_options());
 
 // True when the OpenCV I/O plugin can be loaded (TIFF, BMP, video); `why` says why not.
 bool opencv_plugin_available(std::string* why = nullptr);

@@ -4,8 +4,9 @@
 //    measured orientation (red dot -> green dot); stickers without an angle get no arrow;
 //  - a rotation map: each particle of a frame as a disk coloured by its cumulative theta on a
 //    diverging scale, clockwise (theta < 0) blue, counter-clockwise (theta > 0) brown, white
-//    at 0, with a colour bar; the scale is symmetric, +-theta_limit_deg (0: the 90th
-//    percentile of |theta| rounded up to a "nice" value).
+//    at 0, with a colour bar; the scale is biax's one rotation scale (imageio/rotation_colours.h),
+//    symmetric, +-theta_limit_deg (0: the 98th percentile of |theta| rounded up to a "nice" value).
+// Images are written with imageio::write_image_atomic.
 #include <filesystem>
 #include <vector>
 
@@ -26,16 +27,10 @@ struct OverlayOptions {
 cv::Mat draw_annotated_frame(const cv::Mat& frame_bgr, const std::vector<TrackedFeature>& rows,
                              long long frame, const OverlayOptions& options = {});
 
-// The colour of theta on the map's scale (BGR).
-cv::Vec3b rotation_colour(double theta_deg, double theta_limit_deg);
-
 // A map of `frame_size` (scaled to map_max_width_px, plus a colour bar on the right) of the
 // rows in `frame`.
 cv::Mat draw_rotation_map(cv::Size frame_size, const std::vector<TrackedFeature>& rows,
                           long long frame, const OverlayOptions& options = {},
                           double* theta_limit_used_deg = nullptr);
-
-// Encodes an image (by the path's extension) and writes it atomically.
-void write_image_atomic(const std::filesystem::path& path, const cv::Mat& image);
 
 }  // namespace biax::tracking
