@@ -89,18 +89,17 @@ inline constexpr double kSearchSlack = 1e-12;
 // h_i the distance of the face from A's centroid and support_B >= r_B (B's inscribed radius about
 // its centroid). So U_i = n_i.d - h_i - r_B bounds s_i from above, and the coarser
 // n_i.d - r_A - r_B (r_A <= h_i) bounds it for every face whose n_i.d is no larger.
-// The search: climb to the face m of largest n_i.d from `face_hint` (the last step's answer: O(1)
-// when nothing turned), evaluate it exactly (its support on B by descent from `vertex_hint`, also
+// The search: from the face m of largest n_i.d (most_facing, climbing from the last step's
+// answer: O(1) when nothing turned), evaluate it exactly (its support on B by descent from `vertex_hint`, also
 // O(1)), then walk both ways around A while the coarse bound can still beat the best exact
 // separation, evaluating the faces whose U can. n_i.d falls monotonically along each walk, so
 // the faces beyond the stopping ones are bounded by them: the exact maximum, in O(1) face and
 // vertex visits for a dense packing's contacts whatever the corner count (the old exhaustive
 // bound pass was O(Nc), and each exact face O(Nc)). Ties of the exact separations go to the lower
 // face index, so the answer does not depend on the hints.
-[[gnu::always_inline]] inline Separation max_separation(const PolygonView& a, const PolygonView& b, Vec2 d, int face_hint,
+// m: A's face most turned towards B (most_facing), top its n_m.d.
+[[gnu::always_inline]] inline Separation max_separation(const PolygonView& a, const PolygonView& b, Vec2 d, int m, double top,
                                                         int vertex_hint) {
-  double top;
-  const int m = most_facing(a, d, face_hint, top);
   Separation best{-DBL_MAX, m};
   if (!(top > 0)) return best;  // no face turned towards B (coincident centroids)
   const double slack = kSearchSlack * (a.inscribed_radius + b.inscribed_radius + std::abs(top));
@@ -296,17 +295,17 @@ Manifold collide_polygons_full(const PolygonView& a, const PolygonView& b, doubl
   }
   // Each polygon's face towards the other first: their first vertices are where the supports
   // along the other's faces start their descent.
-  double top;
-  hint_a = most_facing(a, d, hint_a, top);
-  hint_b = most_facing(b, -d, hint_b, top);
+  double top_a, top_b;
+  hint_a = most_facing(a, d, hint_a, top_a);
+  hint_b = most_facing(b, -d, hint_b, top_b);
   if (cache) cache->face_a = static_cast<std::uint8_t>(hint_a), cache->face_b = static_cast<std::uint8_t>(hint_b);
-  const Separation sa = max_separation(a, b, d, hint_a, hint_b);
+  const Separation sa = max_separation(a, b, d, hint_a, top_a, hint_b);
   if (sa.distance == -DBL_MAX) return {};
   if (sa.distance > 0) {
     if (cache) cache->state = PolygonPairCache::kSeparated, cache->face_margin = sa.distance;
     return {};
   }
-  const Separation sb = max_separation(b, a, -d, hint_b, hint_a);
+  const Separation sb = max_separation(b, a, -d, hint_b, top_b, hint_a);
   if (sb.distance == -DBL_MAX) return {};
   if (sb.distance > 0) {
     if (cache) cache->state = PolygonPairCache::kSeparated, cache->face_margin = sb.distance;
@@ -376,15 +375,36 @@ Manifold collide_disk_wall(Vec2 c, double r, const Wall& wall) {
 }
 
 Manifold collide_polygon_wall(const PolygonView& a, const Wall& wall) {
+  // The deepest corner: the distance to the wall is bitonic around the polygon, so a descent
+  // finds it; it starts from the best of four corners a quarter turn apart (for 20 corners about
+  // 8 corners visited instead of 20). Equal neighbours: the lower index, as a loop over all would.
   Manifold m;
+  const int n = a.count;
+  auto dist = [&](int k) { return wall_distance(wall, a.vertex(k)); };
   int deepest = 0;
-  double smin = DBL_MAX;
-  for (int k = 0; k < a.count; ++k) {
-    const double s = wall_distance(wall, a.vertex(k));
-    if (s < smin) {
-      smin = s;
-      deepest = k;
+  double smin = dist(0);
+  for (int q = 1; q < 4; ++q) {
+    const int k = q * n / 4;
+    if (k == 0 || k >= n) continue;
+    const double s = dist(k);
+    if (s < smin) smin = s, deepest = k;
+  }
+  {
+    int up = next_index(deepest, n), down = previous_index(deepest, n);
+    double s_up = dist(up), s_down = dist(down);
+    for (int guard = n; guard > 0 && (s_up < smin || s_down < smin); --guard) {
+      if (s_up < s_down) {
+        down = deepest, s_down = smin;
+        deepest = up, smin = s_up;
+        up = next_index(deepest, n), s_up = dist(up);
+      } else {
+        up = deepest, s_up = smin;
+        deepest = down, smin = s_down;
+        down = previous_index(deepest, n), s_down = dist(down);
+      }
     }
+    if (s_up == smin && up < deepest) deepest = up;
+    if (s_down == smin && down < deepest) deepest = down;
   }
   if (smin >= 0) return m;
   const int prev = (deepest + a.count - 1) % a.count, next = (deepest + 1) % a.count;
