@@ -38,7 +38,7 @@ void run_calibrate(const CalibrateArgs& a) {
   request.setup_json = schema.to_json();
   request.out_dir = a.out_dir;
   const CalibrationSummary summary = run_calibrate(request);
-  std::printf("%s\nreport: %s/report.html, result: %s/calibration.json\n", summary.BriefReport().c_str(),
+  std::printf("%s\nreport: %s/report.html, result: %s/calibration.json\n", summary.brief_report().c_str(),
               a.out_dir.c_str(), a.out_dir.c_str());
 }
 

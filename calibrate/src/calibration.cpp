@@ -805,7 +805,7 @@ CalibrationSummary calibrate(const std::vector<GridCurves>& experiments, const M
   return calibrator.run();
 }
 
-std::string CalibrationSummary::BriefReport() const {
+std::string CalibrationSummary::brief_report() const {
   std::ostringstream out;
   out << "Calibration " << (converged ? "converged" : "did not converge") << " after " << runs.size() << " runs, "
       << iterations.size() << " iterations:";
@@ -824,7 +824,7 @@ std::string CalibrationSummary::BriefReport() const {
 
 std::string CalibrationSummary::FullReport() const {
   std::ostringstream out;
-  out << BriefReport() << "\n\nRuns\n  #  iter  status  cost  reused  seconds  parameters\n";
+  out << brief_report() << "\n\nRuns\n  #  iter  status  cost  reused  seconds  parameters\n";
   char buf[256];
   for (const auto& r : runs) {
     std::snprintf(buf, sizeof buf, "%3d  %4d  %-6s  %10.4g  %-3s  %8.1f  ", r.index, r.iteration,

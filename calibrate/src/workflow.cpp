@@ -134,7 +134,7 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   // The report.
   HtmlReport report("biax calibration: " + r.setup.parameter_keys);
   report.heading("Result");
-  std::string result = summary.BriefReport();
+  std::string result = summary.brief_report();
   if (r.true_value)
     result += ". Hidden true value " + fmt(*r.true_value) + " (error " + fmt(100 * (G / *r.true_value - 1), "%.2f") +
               " %, " + (std::abs(G - *r.true_value) <= G_sigma ? "inside" : "outside") + " the 1-sigma interval).";

@@ -2,6 +2,8 @@
 // with the invariants a biaxial test must keep, and resume equality.
 #include <gtest/gtest.h>
 
+#include <memory>
+
 #include <cmath>
 #include <filesystem>
 
@@ -27,24 +29,26 @@ Loaded quick(const std::string& out, const std::vector<std::string>& overrides =
 
 class QuickRun : public ::testing::Test {
  protected:
+  // One run for the whole suite, owned here and released after its last test.
+  struct Shared {
+    BiaxialSummary summary;
+    std::vector<HistoryRow> history;
+    fs::path dir;
+  };
   static void SetUpTestSuite() {
     Loaded l = quick("biax_quick_run");
-    summary_ = new BiaxialSummary(run_biaxial(l.config, l.options));
-    history_ = new std::vector<HistoryRow>(read_history(l.options.out_dir / "history.csv"));
-    dir_ = new fs::path(l.options.out_dir);
+    BiaxialSummary summary = run_biaxial(l.config, l.options);
+    shared_ = std::make_unique<Shared>(Shared{summary, read_history(l.options.out_dir / "history.csv"), l.options.out_dir});
+    summary_ = &shared_->summary;
+    history_ = &shared_->history;
+    dir_ = &shared_->dir;
   }
-  static void TearDownTestSuite() {
-    delete summary_;
-    delete history_;
-    delete dir_;
-  }
-  static BiaxialSummary* summary_;
-  static std::vector<HistoryRow>* history_;
-  static fs::path* dir_;
+  static void TearDownTestSuite() { shared_.reset(); }
+  static inline std::unique_ptr<Shared> shared_;
+  static inline const BiaxialSummary* summary_ = nullptr;
+  static inline const std::vector<HistoryRow>* history_ = nullptr;
+  static inline const fs::path* dir_ = nullptr;
 };
-BiaxialSummary* QuickRun::summary_ = nullptr;
-std::vector<HistoryRow>* QuickRun::history_ = nullptr;
-fs::path* QuickRun::dir_ = nullptr;
 
 TEST_F(QuickRun, GeneratorReachesTargetVoidRatio) {
   // Expansion fills the box to e = 0.2 exactly in solid area; the consolidation overlaps and wall

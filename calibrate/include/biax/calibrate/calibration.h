@@ -104,7 +104,7 @@ struct CalibrationSummary {
   double residual_scale = 1;            // sqrt of the variance factor applied to the covariance
   int residual_count = 0;
 
-  std::string BriefReport() const;
+  std::string brief_report() const;
   std::string FullReport() const;
   nlohmann::json to_json() const;
 };
