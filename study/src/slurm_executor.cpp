@@ -79,7 +79,10 @@ std::string array_script(const std::string& name, const SlurmOptions& o, const f
   s += "case \"$SLURM_ARRAY_TASK_ID\" in\n";
   for (std::size_t k = 0; k < tasks.size(); ++k) {
     s += "  " + std::to_string(k) + ") DIR=" + sh_quote(tasks[k].dir.string()) + "; ARGS=(";
-    for (std::size_t a = 0; a < tasks[k].arguments.size(); ++a) s += (a ? " " : "") + sh_quote(tasks[k].arguments[a]);
+    for (std::size_t a = 0; a < tasks[k].arguments.size(); ++a) {
+      if (a) s += ' ';
+      s += sh_quote(tasks[k].arguments[a]);
+    }
     s += ") ;;\n";
   }
   s += "  *) echo \"biax study: no cell for array task $SLURM_ARRAY_TASK_ID\" >&2; exit 2 ;;\n";
