@@ -342,19 +342,27 @@ Manifold collide_polygons(const PolygonView& a, double angle_a, const PolygonVie
                           PolygonPairCache& cache) {
   const Vec2 d = b.centroid - a.centroid;
   if (cache.state != PolygonPairCache::kEmpty) {
-    // The motion bound D of narrow_phase.h, with 1-norms (>= 2-norms) to spare square roots. The
-    // slack covers rounding in the separations themselves (~1e-16 of the sizes).
+    // The motion bound D of narrow_phase.h. |d| on the lever: the 1-norm of the offset at the
+    // test plus the change since (>= the 2-norm anywhere between); |dd| itself as a 2-norm,
+    // compared squared to spare the square root. The slack covers rounding in the separations
+    // themselves (~1e-16 of the sizes).
     const double ddx = d.x - cache.d.x, ddy = d.y - cache.d.y;
-    const double turn = std::abs(angle_a - cache.angle_a) + std::abs(angle_b - cache.angle_b);
-    const double size = a.bounding_radius + b.bounding_radius;
-    const double lever = std::abs(cache.d.x) + std::abs(cache.d.y) + size;
-    const double moved = std::abs(ddx) + std::abs(ddy) + turn * lever;
-    const double slack = 1e-9 * size;
+    const double dd2 = ddx * ddx + ddy * ddy;
+    const double turn_a = std::abs(angle_a - cache.angle_a), turn_b = std::abs(angle_b - cache.angle_b);
+    const double reach = std::abs(cache.d.x) + std::abs(cache.d.y) + std::abs(ddx) + std::abs(ddy);
+    const double turned = std::max(turn_a * (reach + b.bounding_radius) + turn_b * b.bounding_radius,
+                                   turn_b * (reach + a.bounding_radius) + turn_a * a.bounding_radius);
+    const double slack = 1e-9 * (a.bounding_radius + b.bounding_radius);
     if (cache.state == PolygonPairCache::kSeparated) {
-      if (cache.face_margin - moved > slack) return {};
-    } else if (2 * moved + slack < cache.face_margin && 2 * turn + 1e-12 < cache.normal_margin) {
-      return cache.flip ? clip_faces(b, a, cache.ref_face, cache.inc_face, true)
-                        : clip_faces(a, b, cache.ref_face, cache.inc_face, false);
+      // D < face_margin - slack
+      const double room = cache.face_margin - slack - turned;
+      if (room > 0 && dd2 < room * room) return {};
+    } else if (2 * (turn_a + turn_b) + 1e-12 < cache.normal_margin) {
+      // 2 D + slack < face_margin
+      const double room = 0.5 * (cache.face_margin - slack) - turned;
+      if (room > 0 && dd2 < room * room)
+        return cache.flip ? clip_faces(b, a, cache.ref_face, cache.inc_face, true)
+                          : clip_faces(a, b, cache.ref_face, cache.inc_face, false);
     }
   }
   cache.d = d;

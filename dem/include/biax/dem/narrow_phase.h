@@ -49,9 +49,13 @@ struct PolygonView {
 // or without the cache (a resumed run starts with empty caches and stays bit-identical).
 //
 // Bound: a face's separation s = min_j n.(b_j - a) moves by at most
-//   D = |dd| + (|dtheta_A| + |dtheta_B|) (|d| + R_A + R_B)
+//   D = |dd| + max(|dtheta_A| (|d| + R_B) + |dtheta_B| R_B, |dtheta_B| (|d| + R_A) + |dtheta_A| R_A)
 // when the centre offset d = c_B - c_A changes by dd and the bodies turn by dtheta (R: bounding
-// radii; derived in A's body frame, where B's vertices move by at most that much). A winner/
+// radii, |d| its largest value on the way). Derived in A's body frame for A's faces, where B's
+// vertex c_A + d + R(theta_B) v_j is seen at R(-theta_A) (d + R(theta_B) v_j): turning A moves it
+// by at most |dtheta_A| (|d| + R_B), turning B by |dtheta_B| R_B, and the offset by |dd|; the
+// same in B's frame for B's faces. (The earlier (|dtheta_A| + |dtheta_B|) (|d| + R_A + R_B) was
+// about twice as large, so caches expired twice as early in a rotating packing.) A winner/
 // runner-up gap therefore shrinks by at most 2 D, and the dot product of two face normals by at
 // most |dtheta_A| + |dtheta_B|.
 struct PolygonPairCache {
