@@ -5,7 +5,10 @@
 // job and gives the local back end's numbers bit for bit; a task cancelled mid-run is the only
 // one submitted again, and resumes from its checkpoint. When the daemons cannot start, the tests
 // fail with the daemon's own log line: they never pass by skipping.
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <signal.h>
 #include <sys/file.h>
 #include <sys/wait.h>
@@ -113,8 +116,22 @@ bool exited(pid_t pid) {
   return pid > 0 && waitpid(pid, &status, WNOHANG) == pid;
 }
 
-// The one-node cluster. Ports are fixed, so clusters of concurrent test processes take turns
-// (a lock file in /tmp held while the cluster lives).
+// A TCP port free on loopback now (the kernel's pick).
+int free_port() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t size = sizeof a;
+  int port = 0;
+  if (fd >= 0 && bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 && getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size) == 0)
+    port = ntohs(a.sin_port);
+  if (fd >= 0) close(fd);
+  return port;
+}
+
+// The one-node cluster, on ports free when it starts. Clusters of concurrent test processes take
+// turns (a lock file in /tmp held while the cluster lives): each has the machine's 2 CPUs.
 class Cluster {
  public:
   fs::path root, conf;
@@ -149,9 +166,13 @@ class Cluster {
     std::smatch match;
     const std::string memory = std::regex_search(r.out, match, std::regex("RealMemory=(\\d+)")) ? match[1].str() : "1000";
     conf = root / "slurm.conf";
+    const int ctld_port = free_port();
+    int slurmd_port = free_port();
+    while (slurmd_port == ctld_port) slurmd_port = free_port();
     const std::string R = root.string();
     std::ofstream(conf) << "# biax's Slurm test: one node, this machine, loopback only\n"
-                        << "ClusterName=biaxtest\nSlurmctldHost=localhost\nSlurmctldPort=16817\nSlurmdPort=16818\n"
+                        << "ClusterName=biaxtest\nSlurmctldHost=localhost\nSlurmctldPort=" << ctld_port
+                        << "\nSlurmdPort=" << slurmd_port << "\n"
                         << "SlurmUser=root\nSlurmdUser=root\nAuthType=auth/munge\nCredType=cred/munge\n"
                         << "AuthInfo=socket=" << (m / "munge.socket").string() << "\n"
                         << "StateSaveLocation=" << R << "/state\nSlurmdSpoolDir=" << R << "/spool\n"
@@ -361,7 +382,9 @@ TEST_F(SlurmStudy, TheGridRunsAsAJobArrayThenCollectsAndEqualsTheLocalRun) {
   for (std::size_t i = 0; i < slurm_csv.size(); ++i) {
     EXPECT_EQ(slurm_csv.rows[i][slurm_csv.column("status")], "complete");
     for (std::size_t j = 0; j < slurm_csv.columns.size(); ++j)
-      if (j != seconds) EXPECT_EQ(slurm_csv.rows[i][j], local_csv.rows[i][j]) << slurm_csv.rows[i][0] << " " << slurm_csv.columns[j];
+      if (j != seconds) {
+        EXPECT_EQ(slurm_csv.rows[i][j], local_csv.rows[i][j]) << slurm_csv.rows[i][0] << " " << slurm_csv.columns[j];
+      }
   }
 
   const Shell status = biax("study status " + S.string());
