@@ -6,8 +6,10 @@
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "biax/common/config.h"
 #include "biax/common/error.h"
 #include "biax/tracking/classify.h"
+#include "biax/tracking/detect_config.h"
 #include "biax/tracking/refine.h"
 
 namespace biax::tracking {
@@ -22,32 +24,15 @@ constexpr std::size_t kEstimateStickersPerFrame = 600;
 }  // namespace
 
 void DetectOptions::validate() const {
-  if (fallback != "distance" && fallback != "hough" && fallback != "none")
-    bad("detect.fallback", "\"distance\", \"hough\" or \"none\", got \"" + fallback + "\"");
-  if (candidates != "blobs" && candidates != "hough")
-    bad("detect.candidates", "\"blobs\" or \"hough\", got \"" + candidates + "\"");
-  if (refine_method != "rays" && refine_method != "moments")
-    bad("detect.refine_method", "\"rays\" or \"moments\", got \"" + refine_method + "\"");
-  if (hough_method != "gradient" && hough_method != "gradient_alt")
-    bad("detect.hough_method", "\"gradient\" or \"gradient_alt\", got \"" + hough_method + "\"");
-  if (!(hough_downscale >= 1.0 && hough_downscale <= 8.0)) bad("detect.hough_downscale", "a factor in [1, 8]");
-  if (!(hough_canny_threshold > 0 && hough_canny_threshold <= 1000)) bad("detect.hough_canny_threshold", "a value in (0, 1000]");
-  if (!(hough_accumulator_threshold > 0)) bad("detect.hough_accumulator_threshold", "a positive count");
-  if (!(hough_alt_circularity > 0 && hough_alt_circularity <= 1)) bad("detect.hough_alt_circularity", "a value in (0, 1]");
-  if (!(small_radius_px >= 0)) bad("detect.small_radius_px", "a radius >= 0 px (0 = estimate)");
-  if (!(big_radius_px >= 0)) bad("detect.big_radius_px", "a radius >= 0 px (0 = estimate)");
+  // Every range and choice is declared once, in add_detect_config (detect_config.cpp); checking a
+  // schema bound to a copy applies exactly those. Only relations between keys are added here.
+  DetectOptions copy = *this;
+  DotOptions dots;
+  ConfigSchema schema;
+  add_detect_config(schema, copy, dots);
+  schema.validate("detect options");
   if (big_radius_px > 0 && small_radius_px > big_radius_px) bad("detect.big_radius_px", "a radius >= detect.small_radius_px");
-  if (!(min_radius_px > 0)) bad("detect.min_radius_px", "a positive radius in px");
   if (!(max_radius_px > min_radius_px)) bad("detect.max_radius_px", "a radius > detect.min_radius_px");
-  if (refine_rays < 8 || refine_rays > 256) bad("detect.refine_rays", "a count in [8, 256]");
-  if (refine_iterations < 1 || refine_iterations > 10) bad("detect.refine_iterations", "a count in [1, 10]");
-  if (!(refine_step_px > 0.05 && refine_step_px <= 2)) bad("detect.refine_step_px", "a step in (0.05, 2] px");
-  if (!(max_edge_residual_px > 0)) bad("detect.max_edge_residual_px", "a positive distance in px");
-  if (!(min_edge_contrast >= 0)) bad("detect.min_edge_contrast", "a level >= 0");
-  if (!(min_valid_ray_fraction > 0 && min_valid_ray_fraction <= 1)) bad("detect.min_valid_ray_fraction", "a fraction in (0, 1]");
-  if (!(min_radius_factor > 0 && min_radius_factor <= 1)) bad("detect.min_radius_factor", "a factor in (0, 1]");
-  if (!(max_radius_factor >= 1)) bad("detect.max_radius_factor", "a factor >= 1");
-  if (!(border_margin_px >= 0)) bad("detect.border_margin_px", "a margin >= 0 px");
 }
 
 double StickerGeometry::split_radius_px() const { return std::sqrt(small_radius_px * big_radius_px); }

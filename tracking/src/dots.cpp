@@ -7,7 +7,9 @@
 
 #include <opencv2/core/hal/intrin.hpp>
 
+#include "biax/common/config.h"
 #include "biax/common/error.h"
+#include "biax/tracking/detect_config.h"
 #include "disk_spans.h"
 
 namespace biax::tracking {
@@ -219,14 +221,13 @@ void locate_dots(const cv::Mat& img, const Feature& f, const DotOptions& o, DotE
 }  // namespace
 
 void DotOptions::validate() const {
-  if (!(min_peak_chroma > 0 && min_peak_chroma < 255)) bad("dots.min_peak_chroma", "a level in (0, 255)");
-  if (!(weight_threshold_fraction >= 0 && weight_threshold_fraction < 1)) bad("dots.weight_threshold_fraction", "a fraction in [0, 1)");
-  if (!(search_radius_fraction > 0 && search_radius_fraction <= 1.2)) bad("dots.search_radius_fraction", "a fraction in (0, 1.2]");
-  if (!(window_radius_fraction > 0 && window_radius_fraction <= 1)) bad("dots.window_radius_fraction", "a fraction in (0, 1]");
-  if (!(min_separation_fraction >= 0)) bad("dots.min_separation_fraction", "a fraction >= 0");
+  // Ranges declared once, in add_detect_config (detect_config.cpp); relations between keys here.
+  DetectOptions detect;
+  DotOptions copy = *this;
+  ConfigSchema schema;
+  add_detect_config(schema, detect, copy);
+  schema.validate("dot options");
   if (!(max_separation_fraction > min_separation_fraction)) bad("dots.max_separation_fraction", "a fraction > dots.min_separation_fraction");
-  if (!(max_midpoint_offset_fraction > 0)) bad("dots.max_midpoint_offset_fraction", "a positive fraction");
-  if (!(min_confidence >= 0 && min_confidence <= 1)) bad("dots.min_confidence", "a value in [0, 1]");
 }
 
 void measure_dots(const cv::Mat& frame_bgr, std::vector<Feature>& features, const DotOptions& options) {

@@ -116,16 +116,17 @@ nlohmann::json link_json(const LinkSummary& s) {
 }  // namespace
 
 void TrackOptions::validate(const std::string& source) const {
+  // Every range is declared once, in add_track_config below (and add_detect_config); a schema bound
+  // to a copy checks exactly those. Only relations between keys are written out here.
+  TrackOptions copy = *this;
+  ConfigSchema schema;
+  add_track_config(schema, copy);
+  schema.validate(source);
   detect.validate();
   dots.validate();
   LinkOptions l = link;
   if (l.search_range_px == 0) l.search_range_px = 1;  // 0 means automatic
   l.validate(source);
-  if (!(px_per_mm >= 0)) throw_input_error(source, "geometry.px_per_mm", "px/mm >= 0 (0: unknown)");
-  if (!(small_sticker_diameter_mm >= 0))
-    throw_input_error(source, "geometry.small_sticker_diameter_mm", "mm >= 0 (0: estimate)");
-  if (!(big_sticker_diameter_mm >= 0))
-    throw_input_error(source, "geometry.big_sticker_diameter_mm", "mm >= 0 (0: estimate)");
   if ((small_sticker_diameter_mm > 0) != (big_sticker_diameter_mm > 0))
     throw_input_error(source, "geometry.small_sticker_diameter_mm",
                       "both sticker diameters, or neither (then they are estimated)");
@@ -133,11 +134,8 @@ void TrackOptions::validate(const std::string& source) const {
     throw_input_error(source, "geometry.px_per_mm", "> 0 when the sticker diameters are given in mm");
   if (small_sticker_diameter_mm > big_sticker_diameter_mm)
     throw_input_error(source, "geometry.small_sticker_diameter_mm", "at most the big sticker diameter");
-  if (estimate_frames < 1) throw_input_error(source, "geometry.estimate_frames", "an integer >= 1");
-  if (estimate_crop_px < 0) throw_input_error(source, "geometry.estimate_crop_px", "px >= 0 (0: whole frames)");
   if (estimate_crop_px > 0 && estimate_crop_px < 64)
     throw_input_error(source, "geometry.estimate_crop_px", "at least 64 px (or 0: whole frames)");
-  if (!(link_search_range_factor > 0)) throw_input_error(source, "link.search_range_factor", "a number > 0");
   for (double f : overlay_frames)
     if (!std::isfinite(f) || f != std::floor(f))
       throw_input_error(source, "output.overlay_frames", "integer frame numbers");
@@ -167,7 +165,7 @@ void add_track_config(ConfigSchema& s, TrackOptions& o) {
   s.add("output.overlay_frames", &o.overlay_frames, "frame numbers", "Frames drawn with circles, ids and arrows (empty: first and last)");
   s.add("output.overlays", &o.write_overlays, "-", "Write annotated frames, the rotation map and the r_m figure");
   s.add("output.features_csv", &o.write_features, "-", "Write features.csv (the pre-link table, for editing and `biax link`)");
-  s.add("output.theta_limit_deg", &o.overlay.theta_limit_deg, "deg", "Rotation map colour range +-limit (0: 90th percentile of |theta|)").non_negative();
+  s.add("output.theta_limit_deg", &o.overlay.theta_limit_deg, "deg", "Rotation map colour range +-limit (0: the 98th percentile of |theta|, rounded up)").non_negative();
 }
 
 std::string TrackSummary::brief_report() const {
