@@ -96,6 +96,28 @@ TEST(StudyConfig, BadStudyFilesAreOneLineAndStartNothing) {
   fs::remove_all(dir);
 }
 
+TEST(StudyConfig, GComesFromACalibrationFolderAndIsRecorded) {
+  const fs::path dir = scratch("calibration");
+  fs::create_directories(dir / "cal");
+  std::ofstream(dir / "cal" / "calibration.json") << R"({"G": 18.3e9, "G_sigma": 1.2e9, "parameter_keys": "material.shear_modulus"})";
+  const fs::path file = write_study(dir, kTinyStudy);
+  const StudyConfig c = load_study_config(file, {}, dir / "cal");
+  EXPECT_EQ(c.shear_modulus.kind, "calibration");
+  EXPECT_DOUBLE_EQ(c.shear_modulus.value, 18.3e9);
+  EXPECT_DOUBLE_EQ(c.shear_modulus.sigma, 1.2e9);
+  // Every run gets it: the cells' configurations carry the calibrated G.
+  const auto cells = build_run_table(c);
+  EXPECT_NE(cell_config_toml(cells[0], 1, "t").find("shear_modulus = 1.83e+10"), std::string::npos) << cell_config_toml(cells[0], 1, "t");
+  // --set names its source; both at once is refused.
+  EXPECT_EQ(load_study_config(file, {"material.shear_modulus=20e9"}).shear_modulus.kind, "--set");
+  EXPECT_DOUBLE_EQ(load_study_config(file, {"material.shear_modulus=20e9"}).shear_modulus.value, 20e9);
+  EXPECT_THROW(load_study_config(file, {"material.shear_modulus=20e9"}, dir / "cal"), Error);
+  EXPECT_EQ(load_study_config(file).shear_modulus.kind, "default");
+  std::ofstream(dir / "cal" / "calibration.json") << R"({"G_sigma": 1.2e9})";
+  EXPECT_THROW(load_study_config(file, {}, dir / "cal"), Error);
+  fs::remove_all(dir);
+}
+
 TEST(RunTable, HashFollowsTheConfigurationNotTheThreads) {
   const fs::path dir = scratch("hash");
   const StudyConfig config = load_study_config(write_study(dir, kTinyStudy));
