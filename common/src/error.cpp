@@ -16,4 +16,8 @@ void throw_input_error(const std::string& file, const std::string& field,
   throw Error(describe_input_error(file, field, expected));
 }
 
+void throw_field_error(const std::string& field, const std::string& expected) {
+  throw Error(describe_input_error("", field, expected));
+}
+
 }  // namespace biax

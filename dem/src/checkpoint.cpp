@@ -157,7 +157,7 @@ World load_checkpoint(const std::filesystem::path& path) {
 }
 
 StepSummary step_with_checkpoints(World& world, long long steps, const std::filesystem::path& path, long long interval) {
-  if (interval <= 0) throw_input_error("", "checkpoint interval", "a positive number of steps");
+  if (interval <= 0) throw_field_error("checkpoint interval", "a positive number of steps");
   StepSummary total;
   long long done = 0;
   while (done < steps) {

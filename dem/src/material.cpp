@@ -8,7 +8,7 @@
 namespace biax::dem {
 namespace {
 void require(bool ok, const std::string& field, const std::string& expected) {
-  if (!ok) throw_input_error("", field, expected);
+  if (!ok) throw_field_error(field, expected);
 }
 }  // namespace
 

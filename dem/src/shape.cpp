@@ -65,7 +65,7 @@ double polygon_polar_moment_about_origin(const std::vector<Vec2>& v) {
 }
 
 Shape make_disk(double radius) {
-  if (!(radius > 0) || !std::isfinite(radius)) throw_input_error("", "shape.radius", "a positive finite radius in m");
+  if (!(radius > 0) || !std::isfinite(radius)) throw_field_error("shape.radius", "a positive finite radius in m");
   Shape s;
   s.kind = ShapeKind::Disk;
   s.inscribed_radius = s.bounding_radius = radius;
@@ -75,9 +75,9 @@ Shape make_disk(double radius) {
 }
 
 Shape make_regular_polygon(int corners, double inscribed_radius) {
-  if (corners < 3) throw_input_error("", "shape.corners", "an integer >= 3, got " + std::to_string(corners));
+  if (corners < 3) throw_field_error("shape.corners", "an integer >= 3, got " + std::to_string(corners));
   if (!(inscribed_radius > 0) || !std::isfinite(inscribed_radius))
-    throw_input_error("", "shape.inscribed_radius", "a positive finite radius in m");
+    throw_field_error("shape.inscribed_radius", "a positive finite radius in m");
   Shape s;
   const double circumradius = inscribed_radius / std::cos(M_PI / corners);
   for (int k = 0; k < corners; ++k) {
@@ -98,9 +98,9 @@ Shape make_regular_polygon(int corners, double inscribed_radius) {
 
 Shape make_convex_polygon(const std::vector<Vec2>& input, const std::string& field, Vec2* centroid_out) {
   const std::size_t n = input.size();
-  if (n < 3) throw_input_error("", field, "at least 3 vertices of a convex polygon, got " + std::to_string(n));
+  if (n < 3) throw_field_error(field, "at least 3 vertices of a convex polygon, got " + std::to_string(n));
   for (const Vec2& p : input)
-    if (!std::isfinite(p.x) || !std::isfinite(p.y)) throw_input_error("", field, "finite vertex coordinates");
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) throw_field_error(field, "finite vertex coordinates");
   std::vector<Vec2> v = input;
   double area = polygon_area(v);
   if (area < 0) {
@@ -110,7 +110,7 @@ Shape make_convex_polygon(const std::vector<Vec2>& input, const std::string& fie
   double scale2 = 0;
   for (const Vec2& p : v) scale2 = std::max(scale2, dot(p - v[0], p - v[0]));
   if (!(area > kCollinearTolerance * scale2))
-    throw_input_error("", field, "a polygon of non-zero area (the vertices are degenerate or collinear)");
+    throw_field_error(field, "a polygon of non-zero area (the vertices are degenerate or collinear)");
   // Convex and simple: every turn strictly left, and the turns sum to one revolution.
   double turning = 0;
   for (std::size_t k = 0; k < n; ++k) {
@@ -118,14 +118,14 @@ Shape make_convex_polygon(const std::vector<Vec2>& input, const std::string& fie
     const Vec2 e1 = b - a, e2 = c - b;
     const double l1 = dot(e1, e1), l2 = dot(e2, e2);
     if (!(l1 > kCollinearTolerance * scale2) || !(l2 > kCollinearTolerance * scale2))
-      throw_input_error("", field, "distinct vertices (vertex " + std::to_string((k + 1) % n) + " repeats its neighbour)");
+      throw_field_error(field, "distinct vertices (vertex " + std::to_string((k + 1) % n) + " repeats its neighbour)");
     const double turn = cross(e1, e2);
     if (!(turn > kCollinearTolerance * std::sqrt(l1 * l2)))
-      throw_input_error("", field, "a convex polygon with no collinear vertices (vertex " + std::to_string((k + 1) % n) +
+      throw_field_error(field, "a convex polygon with no collinear vertices (vertex " + std::to_string((k + 1) % n) +
                                        " is a reflex or straight corner)");
     turning += std::atan2(turn, dot(e1, e2));
   }
-  if (std::abs(turning - 2 * M_PI) > 1e-6) throw_input_error("", field, "a simple (not self-intersecting) convex polygon");
+  if (std::abs(turning - 2 * M_PI) > 1e-6) throw_field_error(field, "a simple (not self-intersecting) convex polygon");
   const Vec2 c = polygon_centroid(v);
   for (Vec2& p : v) p = p - c;
   if (centroid_out) *centroid_out = c;
@@ -136,7 +136,7 @@ Shape make_convex_polygon(const std::vector<Vec2>& input, const std::string& fie
 }
 
 Shape scaled(const Shape& shape, double factor) {
-  if (!(factor > 0) || !std::isfinite(factor)) throw_input_error("", "scale factor", "a positive finite number");
+  if (!(factor > 0) || !std::isfinite(factor)) throw_field_error("scale factor", "a positive finite number");
   Shape s = shape;
   s.inscribed_radius *= factor;
   s.bounding_radius *= factor;

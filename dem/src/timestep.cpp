@@ -33,7 +33,7 @@ double estimate_stable_time_step(const World& w) {
 }
 
 void set_time_step(World& w, double dt, bool force) {
-  if (!(dt > 0) || !std::isfinite(dt)) throw_input_error("", "dem.time_step", "a positive time step in s");
+  if (!(dt > 0) || !std::isfinite(dt)) throw_field_error("dem.time_step", "a positive time step in s");
   w.dt_stable = estimate_stable_time_step(w);
   if (dt > w.dt_stable && !force) {
     std::ostringstream m;

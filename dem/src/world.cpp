@@ -48,11 +48,11 @@ World make_world(const WorldSetup& setup) {
     const Shape& s = w.shapes[k];
     const std::string f = "shapes[" + std::to_string(k) + "]";
     if (!(s.inscribed_radius > 0) || !(s.area > 0) || !(s.polar_moment > 0))
-      throw_input_error("", f, "a shape built by make_disk / make_regular_polygon / make_convex_polygon");
+      throw_field_error(f, "a shape built by make_disk / make_regular_polygon / make_convex_polygon");
     if (s.kind == ShapeKind::Polygon && (s.corners < 3 || s.vertices.size() != static_cast<std::size_t>(s.corners) ||
                                          s.normals.size() != s.vertices.size()))
-      throw_input_error("", f, "a polygon with matching vertices and normals");
-    if (s.kind == ShapeKind::Polygon && s.corners > 255) throw_input_error("", f, "at most 255 corners");
+      throw_field_error(f, "a polygon with matching vertices and normals");
+    if (s.kind == ShapeKind::Polygon && s.corners > 255) throw_field_error(f, "at most 255 corners");
     if (s.kind == ShapeKind::Polygon) w.all_disks = false;
   }
   const std::size_t n = setup.particles.size();
@@ -63,11 +63,11 @@ World make_world(const WorldSetup& setup) {
   for (std::size_t i = 0; i < n; ++i) {
     const ParticleSpec& p = setup.particles[i];
     if (p.shape < 0 || static_cast<std::size_t>(p.shape) >= w.shapes.size())
-      throw_input_error("", particle_field(i, "shape"), "an index into shapes (0.." + std::to_string(w.shapes.size()) + ")");
+      throw_field_error(particle_field(i, "shape"), "an index into shapes (0.." + std::to_string(w.shapes.size()) + ")");
     if (!std::isfinite(p.position.x) || !std::isfinite(p.position.y) || !std::isfinite(p.angle))
-      throw_input_error("", particle_field(i, "position"), "finite position and angle");
+      throw_field_error(particle_field(i, "position"), "finite position and angle");
     if (!std::isfinite(p.velocity.x) || !std::isfinite(p.velocity.y) || !std::isfinite(p.angular_velocity))
-      throw_input_error("", particle_field(i, "velocity"), "finite velocities");
+      throw_field_error(particle_field(i, "velocity"), "finite velocities");
     w.shape_index[i] = p.shape;
     w.size_class[i] = p.size_class;
     w.x[i] = p.position.x;
@@ -82,15 +82,15 @@ World make_world(const WorldSetup& setup) {
     Wall wall = setup.walls[k];
     const std::string f = "walls[" + std::to_string(k) + "]";
     const double len = length(wall.normal);
-    if (!(len > 0) || !std::isfinite(len)) throw_input_error("", f + ".normal", "a non-zero finite normal");
+    if (!(len > 0) || !std::isfinite(len)) throw_field_error(f + ".normal", "a non-zero finite normal");
     wall.normal = (1.0 / len) * wall.normal;
-    if (!std::isfinite(wall.origin.x) || !std::isfinite(wall.origin.y)) throw_input_error("", f + ".origin", "a finite point");
+    if (!std::isfinite(wall.origin.x) || !std::isfinite(wall.origin.y)) throw_field_error(f + ".origin", "a finite point");
     if (wall.mode == WallMode::Servo) {
-      if (!(wall.servo.target_force >= 0)) throw_input_error("", f + ".servo.target_force", "a force >= 0 in N");
-      if (!(wall.servo.relaxation > 0 && wall.servo.relaxation <= 1)) throw_input_error("", f + ".servo.relaxation", "a value in (0, 1]");
-      if (!(wall.servo.max_speed > 0)) throw_input_error("", f + ".servo.max_speed", "a speed > 0 in m/s");
+      if (!(wall.servo.target_force >= 0)) throw_field_error(f + ".servo.target_force", "a force >= 0 in N");
+      if (!(wall.servo.relaxation > 0 && wall.servo.relaxation <= 1)) throw_field_error(f + ".servo.relaxation", "a value in (0, 1]");
+      if (!(wall.servo.max_speed > 0)) throw_field_error(f + ".servo.max_speed", "a speed > 0 in m/s");
     }
-    if (!std::isfinite(wall.velocity)) throw_input_error("", f + ".velocity", "a finite velocity in m/s");
+    if (!std::isfinite(wall.velocity)) throw_field_error(f + ".velocity", "a finite velocity in m/s");
     w.walls.push_back(wall);
   }
   double rmin = INFINITY;
@@ -98,10 +98,10 @@ World make_world(const WorldSetup& setup) {
   w.neighbours.skin = w.options.neighbour_skin > 0 ? w.options.neighbour_skin : 0.3 * (n ? rmin : 1.0);
   if (setup.cell.enabled) {
     const PeriodicCell& cell = setup.cell;
-    if (!w.walls.empty()) throw_input_error("", "walls", "no walls with a periodic cell (cell.enabled)");
-    if (!std::isfinite(cell.origin.x) || !std::isfinite(cell.origin.y)) throw_input_error("", "cell.origin", "a finite point");
+    if (!w.walls.empty()) throw_field_error("walls", "no walls with a periodic cell (cell.enabled)");
+    if (!std::isfinite(cell.origin.x) || !std::isfinite(cell.origin.y)) throw_field_error("cell.origin", "a finite point");
     if (!std::isfinite(cell.width_rate) || !std::isfinite(cell.height_rate))
-      throw_input_error("", "cell.width_rate", "finite edge velocities in m/s");
+      throw_field_error("cell.width_rate", "finite edge velocities in m/s");
     // Three grid cells of the largest reach across: every pair then has one nearest image.
     const double least = minimum_periodic_cell_size(w.bounding_radius, w.neighbours.skin);
     for (auto [name, size] : {std::pair{"cell.width", cell.width}, std::pair{"cell.height", cell.height}})
@@ -109,7 +109,7 @@ World make_world(const WorldSetup& setup) {
         std::ostringstream m;
         m << "a periodic cell at least three big particles across (3 x (2 x largest bounding radius + skin) = " << least
           << " m), got " << size << " m";
-        throw_input_error("", name, m.str());
+        throw_field_error(name, m.str());
       }
     w.cell = cell;
     w.mean_flow = cell_mean_flow(cell);
@@ -154,7 +154,7 @@ World make_world(const WorldSetup& setup) {
 }
 
 void scale_particles(World& w, double factor) {
-  if (!(factor > 0) || !std::isfinite(factor)) throw_input_error("", "scale factor", "a positive finite factor");
+  if (!(factor > 0) || !std::isfinite(factor)) throw_field_error("scale factor", "a positive finite factor");
   double bmax = 0;
   for (const Shape& s : w.shapes) bmax = std::max(bmax, s.bounding_radius);
   for (Shape& s : w.shapes) s = scaled(s, factor);
@@ -176,8 +176,8 @@ void scale_particles(World& w, double factor) {
 }
 
 void set_friction(World& w, double particle_particle, double particle_wall) {
-  if (!(particle_particle >= 0) || !std::isfinite(particle_particle)) throw_input_error("", "material.friction_particle", "a friction coefficient >= 0");
-  if (!(particle_wall >= 0) || !std::isfinite(particle_wall)) throw_input_error("", "material.friction_wall", "a friction coefficient >= 0");
+  if (!(particle_particle >= 0) || !std::isfinite(particle_particle)) throw_field_error("material.friction_particle", "a friction coefficient >= 0");
+  if (!(particle_wall >= 0) || !std::isfinite(particle_wall)) throw_field_error("material.friction_wall", "a friction coefficient >= 0");
   w.material.friction_particle = particle_particle;
   w.material.friction_wall = particle_wall;
 }
@@ -194,7 +194,7 @@ MeanFlow cell_mean_flow(const PeriodicCell& cell) {
 
 void set_cell_rates(World& w, double width_rate, double height_rate) {
   if (!w.cell.enabled) throw Error("set_cell_rates: the world has no periodic cell");
-  if (!std::isfinite(width_rate) || !std::isfinite(height_rate)) throw_input_error("", "cell rates", "finite edge velocities in m/s");
+  if (!std::isfinite(width_rate) || !std::isfinite(height_rate)) throw_field_error("cell rates", "finite edge velocities in m/s");
   const double dxx = (width_rate - w.cell.width_rate) / w.cell.width;
   const double dyy = (height_rate - w.cell.height_rate) / w.cell.height;
   if (dxx != 0 || dyy != 0)

@@ -18,4 +18,8 @@ std::string describe_input_error(const std::string& file, const std::string& fie
 [[noreturn]] void throw_input_error(const std::string& file, const std::string& field,
                                     const std::string& expected);
 
+// "<field>: expected <expected>", for input that comes from no file: values a library caller
+// passes in (a shape's radius, a world's particles) rather than a user's file.
+[[noreturn]] void throw_field_error(const std::string& field, const std::string& expected);
+
 }  // namespace biax
