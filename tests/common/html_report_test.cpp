@@ -12,27 +12,12 @@
 #include <regex>
 
 #include "biax/common/figure.h"
+#include "../chromium.h"
 
 namespace biax {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string run_capture(const std::string& command) {
-  std::array<char, 4096> buffer{};
-  std::string out;
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
-  if (!pipe) return out;
-  while (fgets(buffer.data(), static_cast<int>(buffer.size()), pipe.get())) out += buffer.data();
-  return out;
-}
-
-std::string chromium_dom(const fs::path& html) {
-  const fs::path profile = fs::temp_directory_path() / "biax_chromium_profile";
-  return run_capture("timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
-                     "--disable-background-networking --disable-component-update --disable-sync --user-data-dir='" +
-                     profile.string() + "' --dump-dom 'file://" + fs::absolute(html).string() + "' 2>/dev/null");
-}
 
 TEST(HtmlReport, EscapesText) { EXPECT_EQ(html_escape("a<b & \"c\">"), "a&lt;b &amp; &quot;c&quot;&gt;"); }
 
@@ -62,7 +47,7 @@ TEST(HtmlReport, RendersEveryFigureInChromium) {
     report.figure(files.svg, "figure " + std::to_string(k));
   }
   report.write(dir / "report.html");
-  const std::string dom = chromium_dom(dir / "report.html");
+  const std::string dom = testing::chromium_dom(dir / "report.html", "biax_chromium_profile");
   ASSERT_FALSE(dom.empty()) << "chromium produced no DOM";
   std::smatch m;
   ASSERT_TRUE(std::regex_search(dom, m, std::regex("data-figures-rendered=\"(\\d+)\""))) << dom.substr(0, 500);

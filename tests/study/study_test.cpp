@@ -23,6 +23,7 @@
 #include "biax/study/run_table.h"
 #include "biax/study/study.h"
 #include "biax/study/study_config.h"
+#include "../chromium.h"
 #include "../cli_run.h"
 
 namespace biax::study {
@@ -378,22 +379,10 @@ TEST_F(TinyStudy, AFailedRunIsReportedAndTheOthersCollected) {
   EXPECT_NE(text.find("INCOMPLETE"), std::string::npos);
 }
 
-std::string chromium_dom(const fs::path& html) {
-  const fs::path profile = fs::temp_directory_path() / "biax_chromium_profile_study";
-  const std::string command = "timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
-                              "--disable-background-networking --disable-component-update --disable-sync --user-data-dir='" +
-                              profile.string() + "' --dump-dom 'file://" + fs::absolute(html).string() + "' 2>/dev/null";
-  std::string out;
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
-  char buffer[4096];
-  while (pipe && fgets(buffer, sizeof buffer, pipe.get())) out += buffer;
-  return out;
-}
-
 TEST_F(TinyStudy, TheReportRendersEveryFigureAndMapInChromium) {
   ASSERT_EQ(first_->exit_code, 0) << first_->stderr_text;
   if (std::system("command -v chromium >/dev/null 2>&1") != 0) GTEST_SKIP() << "chromium not installed (setup.sh installs it)";
-  const std::string dom = chromium_dom(*shared_ / "S" / "report.html");
+  const std::string dom = testing::chromium_dom(*shared_ / "S" / "report.html", "biax_chromium_profile_study");
   ASSERT_FALSE(dom.empty());
   std::smatch m;
   ASSERT_TRUE(std::regex_search(dom, m, std::regex("data-figures-rendered=\"(\\d+)\"")));
