@@ -166,6 +166,8 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
 namespace {
 
 constexpr double kFallbackInscribedFraction = 0.9;
+// Largest extent (bounding-box side) of a component sent to the distance fallback, in big radii.
+constexpr double kFallbackMaxExtentRadii = 25.0;
 
 // A round blob's centroid is good to a fraction of a (downscaled) pixel and its equivalent radius
 // (area at the Otsu level, not the half level) to about one: its edge error bound in full-res px.
@@ -240,7 +242,6 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     const double a_max = M_PI * std::pow(options.max_radius_factor * rb, 2);
     std::vector<int> ambiguous;
     for (int i = 1; i < n; ++i) {
-      const int x0 = stats.at<int>(i, cv::CC_STAT_LEFT), y0 = stats.at<int>(i, cv::CC_STAT_TOP);
       const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
       const double area = stats.at<int>(i, cv::CC_STAT_AREA);
       if (area < a_min) continue;  // voids between rods, noise: smaller than any sticker
@@ -255,10 +256,13 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
       // sticker through a broken ring). Voids between rods are far more common and are thin
       // (concave triangles): only a component whose largest inscribed disk (distance transform)
       // is of sticker size goes to Hough, on a box around that disk.
-      if (options.fallback == "none" || std::max(w, h) > 10 * rb) continue;
-      // Dark margins of the frame (outside the box) touch its border; a sticker touching the
-      // border is cut and dropped anyway.
-      if (x0 == 0 || y0 == 0 || x0 + w >= small.cols || y0 + h >= small.rows) continue;
+      // The dark region around a sparse layout, or a frame margin outside the box, is one huge
+      // component: skipped. Components touching the frame border are kept: along a wall the
+      // gaps between the rods and the border form strips of a few rods' length, and a sticker
+      // wholly inside the frame merged with one (a broken ring) was lost with them (measured on
+      // the other camera, 1600 px hexagon frames: 1 % of the small stickers, all within a face
+      // of the border). A sticker cut by the border is dropped after refinement.
+      if (options.fallback == "none" || std::max(w, h) > kFallbackMaxExtentRadii * rb) continue;
       ambiguous.push_back(i);
     }
     blob_count = circles.size();
@@ -286,9 +290,13 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
       // The mask holds a sticker out to its Otsu-level edge, so a sticker inside the component
       // gives an inscribed radius of ~r (>= 0.9 r with the 3x3 distance approximation).
       // "distance": every such peak is a candidate (two stickers joined by a gap give two), the
-      // next searched outside the disks of 1.8 x the radius around those found.
+      // next searched outside the disks of 1.8 x the radius around those found. A peak wider
+      // than any sticker (a dark corner of the box, a large void) is no candidate and blocks only
+      // its own inscribed disk: blocking 1.8 x its radius hid the stickers merged with it.
       std::vector<cv::Vec3f>& found_here = extra[static_cast<std::size_t>(k)];
-      for (int peak = 0; peak < (use_hough ? 1 : 8); ++peak) {
+      std::vector<cv::Vec3f> blocked;  // x, y, reach (downscaled px)
+      const float oversize = static_cast<float>(options.max_radius_factor * rb);
+      for (int peak = 0, tries = 0; peak < (use_hough ? 1 : 8) && tries < 16; ++tries) {
         float dist_max = 0;
         cv::Point at;  // in the padded crop
         for (int y = 0; y < dist.rows; ++y) {
@@ -296,15 +304,21 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
           for (int x = 0; x < dist.cols; ++x) {
             if (d[x] <= dist_max) continue;
             bool taken = false;
-            for (const cv::Vec3f& c : found_here) {
-              const float dx = x + own.x - 1 - c[0], dy = y + own.y - 1 - c[1], reach = 1.8f * c[2];
-              taken = taken || dx * dx + dy * dy < reach * reach;
+            for (const cv::Vec3f& c : blocked) {
+              const float dx = x + own.x - 1 - c[0], dy = y + own.y - 1 - c[1];
+              taken = taken || dx * dx + dy * dy < c[2] * c[2];
             }
             if (!taken) dist_max = d[x], at = {x, y};
           }
         }
         at += cv::Point(own.x - 1, own.y - 1);  // in the downscaled frame
         if (dist_max < kFallbackInscribedFraction * rs) break;
+        if (dist_max > oversize) {
+          blocked.push_back({static_cast<float>(at.x), static_cast<float>(at.y), dist_max});
+          continue;
+        }
+        ++peak;
+        blocked.push_back({static_cast<float>(at.x), static_cast<float>(at.y), 1.8f * dist_max});
         if (!use_hough) {
           found_here.push_back({static_cast<float>(at.x), static_cast<float>(at.y), dist_max});
           continue;

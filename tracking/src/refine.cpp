@@ -190,16 +190,21 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
           prof[static_cast<std::size_t>(i)] = sample_bilinear(gray, cx + d * c, cy + d * s);
         }
       }
-      // Steepest rise = edge guess.
-      int imax = 0;
+      // Edge guess: the innermost rise at least half as steep as the steepest one. Going out
+      // from inside the sticker, its own edge is the first dark -> bright step; a wide band
+      // (a blob or distance-peak candidate a few px off, small stickers whose silver ring is
+      // ~2.7 px wide) also holds the gap -> face rise of a neighbour, as steep as the sticker's
+      // own edge (both are dark -> silver). The steepest rise then picked the neighbour on many
+      // rays: measured on the other camera (linear response, hexagons, 1600 px frames), 3 % of
+      // the small stickers failed so, at whatever sub-pixel phase the distance peaks sat.
       float gmax = -1e9f;
-      for (int i = 0; i + 1 < n; ++i) {
-        // Branch-free (selects, not jumps): which step is the steepest is unpredictable.
-        const float g = prof[static_cast<std::size_t>(i + 1)] - prof[static_cast<std::size_t>(i)];
-        const bool steeper = g > gmax;
-        gmax = steeper ? g : gmax;
-        imax = steeper ? i : imax;
-      }
+      for (int i = 0; i + 1 < n; ++i) gmax = std::max(gmax, prof[static_cast<std::size_t>(i + 1)] - prof[static_cast<std::size_t>(i)]);
+      int imax = 0;
+      while (imax + 2 < n && prof[static_cast<std::size_t>(imax + 1)] - prof[static_cast<std::size_t>(imax)] < 0.5f * gmax) ++imax;
+      // Then up that rise to its steepest step (the local maximum of the derivative).
+      while (imax + 2 < n && prof[static_cast<std::size_t>(imax + 2)] - prof[static_cast<std::size_t>(imax + 1)] >
+                                 prof[static_cast<std::size_t>(imax + 1)] - prof[static_cast<std::size_t>(imax)])
+        ++imax;
       // Plateau levels on both sides, the same distance from the guess.
       double lo = 0, hi = 0;
       int nlo = 0, nhi = 0;

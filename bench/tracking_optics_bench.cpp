@@ -1,0 +1,173 @@
+// Detection accuracy on a second synthetic camera (tracking/other_camera.h: super-sampled area
+// integration, defocus + Gaussian PSF in linear light, gamma response, Poisson-Gaussian noise,
+// JPEG with or without 4:2:0 chroma), as tables: recall per sub-pixel phase with the stage that
+// lost each miss, radius bias against blur / contrast / response / JPEG on both cameras, and the
+// bias of the rotation magnitude against JPEG quality and chroma subsampling.
+// Run: build/bench/tracking_optics_bench [phases|radius|rotation|all] (bench/tracking_accuracy.sh).
+// Not a Google Benchmark timing: it links the library only for its main.
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "biax/tracking/detect.h"
+#include "biax/tracking/dots.h"
+#include "biax/tracking/other_camera.h"
+#include "biax/tracking/refine.h"
+#include "biax/tracking/render.h"
+#include "biax/tracking/scenario.h"
+
+namespace {
+
+using namespace biax::tracking;
+
+const Feature* nearest(const std::vector<Feature>& found, double x, double y, double within) {
+  const Feature* best = nullptr;
+  double bd = within;
+  for (const Feature& f : found) {
+    const double d = std::hypot(f.x - x, f.y - y);
+    if (d < bd) bd = d, best = &f;
+  }
+  return best;
+}
+
+// Optional overrides of the optics for exploration: BIAX_OC_<FIELD>=value.
+void env_optics(OtherCameraOptions& o) {
+  auto get = [](const char* k, double& v) { if (const char* e = std::getenv(k)) v = std::atof(e); };
+  get("BIAX_OC_GAMMA", o.gamma);
+  get("BIAX_OC_BLUR", o.blur_sigma_px);
+  get("BIAX_OC_DEFOCUS", o.defocus_radius_px);
+  get("BIAX_OC_ELECTRONS", o.electrons_at_white);
+  get("BIAX_OC_SCURVE", o.contrast_s);
+  get("BIAX_OC_EXPOSURE", o.exposure);
+  double q = o.jpeg_quality;
+  get("BIAX_OC_JPEG", q);
+  o.jpeg_quality = static_cast<int>(q);
+}
+
+std::vector<double> tenths() {
+  std::vector<double> p;
+  for (int i = 0; i < 10; ++i) p.push_back(0.1 * i);
+  return p;
+}
+
+// Recall per phase (x, y) on dense packings (scenario.h) whose rod centres are snapped to the
+// phase grid; misses attributed to the first stage that lost them.
+void phases(double scale_px_per_mm, int corners, int jpeg, int frames) {
+  const double rs = 0.8 * 3 * scale_px_per_mm, rb = 0.8 * 5 * scale_px_per_mm;
+  StickerGeometry geom{rs, rb, scale_px_per_mm};
+  DetectOptions opt;
+  std::printf("phases: scale %.2f px/mm, corners %d, jpeg %d, stickers r %.2f / %.2f px\n", scale_px_per_mm, corners, jpeg, rs, rb);
+  long total[2] = {0, 0}, miss_candidate[2] = {0, 0}, miss_refine[2] = {0, 0}, miss_final[2] = {0, 0};
+  std::map<std::pair<int, int>, int> miss_at[2];
+  for (int frame = 0; frame < frames; ++frame) {
+    ScenarioOptions so;
+    so.corners = corners;
+    so.frames = 1;
+    so.seed = 300 + frame;
+    const auto states = make_scenario(so);
+    OtherLook look;
+    look.seed = 60 + frame;
+    const int side = static_cast<int>(std::lround(350 * scale_px_per_mm));
+    auto rods = other_rods_from_states(states, scale_px_per_mm * 1000, 0.35, look);
+    snap_phases(rods, tenths());
+    OtherCameraOptions o;
+    o.width_px = o.height_px = side;
+    o.electrons_at_white = 600;  // sigma ~5 levels on the faces and stickers
+    o.jpeg_quality = jpeg;
+    o.seed = 40 + frame;
+    env_optics(o);
+    const auto t0 = std::chrono::steady_clock::now();
+    const cv::Mat img = render_other(rods, o, frame);
+    if (std::getenv("BIAX_OC_TIME")) std::printf("render %.2f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    cv::Mat gray;
+    sticker_gray(img, gray);
+    const auto cands = find_candidates(gray, geom, opt);
+    const auto found = detect_stickers(img, frame, geom, opt);
+    for (const OtherRod& r : rods) {
+      const double m = 1.5;  // wholly inside the frame
+      if (r.x_px - r.sticker_r_px < m || r.y_px - r.sticker_r_px < m || r.x_px + r.sticker_r_px > side - 1 - m ||
+          r.y_px + r.sticker_r_px > side - 1 - m)
+        continue;
+      const int s = r.size;
+      ++total[s];
+      if (nearest(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;
+      const int px = static_cast<int>(std::lround(10 * (r.x_px - std::floor(r.x_px)))) % 10;
+      const int py = static_cast<int>(std::lround(10 * (r.y_px - std::floor(r.y_px)))) % 10;
+      ++miss_at[s][{px, py}];
+      const Feature* c = nearest(cands, r.x_px, r.y_px, 0.5 * r.sticker_r_px);
+      if (!c) {
+        ++miss_candidate[s];
+        if (std::getenv("BIAX_OC_DEBUG")) {
+          cv::Mat small, mask, labels, stats, cent;
+          cv::resize(gray, small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+          const double th = cv::threshold(small, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+          cv::connectedComponentsWithStats(mask, labels, stats, cent, 8, CV_32S);
+          const int lx = static_cast<int>(std::lround((r.x_px + 0.5) / 2 - 0.5)), ly = static_cast<int>(std::lround((r.y_px + 0.5) / 2 - 0.5));
+          const int l = labels.at<int>(ly, lx);
+          cv::Mat only = (labels == l), dist;
+          cv::distanceTransform(only, dist, cv::DIST_L2, 3);
+          double dmax;
+          cv::minMaxLoc(dist, nullptr, &dmax);
+          std::printf("no candidate at %.2f %.2f: otsu %.0f label %d w %d h %d area %d dist %.2f (need %.2f)\n", r.x_px, r.y_px, th, l,
+                      stats.at<int>(l, cv::CC_STAT_WIDTH), stats.at<int>(l, cv::CC_STAT_HEIGHT), stats.at<int>(l, cv::CC_STAT_AREA), dmax, 0.9 * rs / 2);
+        }
+        continue;
+      }
+      const RefineResult rr = refine_sticker(gray, c->x, c->y, c->r, opt);
+      if (std::getenv("BIAX_OC_DEBUG")) {
+        const RefineResult rb4 = refine_sticker(gray, c->x, c->y, c->r, opt, 4.0);
+        std::printf("miss at %.2f %.2f r %.2f: cand %.2f %.2f r %.2f; wide ok %d r %.2f res %.3f rays %d c %.0f; band4 ok %d r %.2f res %.3f rays %d\n",
+                    r.x_px, r.y_px, r.sticker_r_px, c->x, c->y, c->r, rr.ok, rr.r, rr.edge_residual, rr.valid_rays, rr.contrast,
+                    rb4.ok, rb4.r, rb4.edge_residual, rb4.valid_rays);
+        if (const char* dump = std::getenv("BIAX_OC_DUMP")) {
+          static int k = 0;
+          if (k < 4) {
+            const cv::Rect box(static_cast<int>(r.x_px) - 30, static_cast<int>(r.y_px) - 30, 61, 61);
+            cv::Mat crop;
+            cv::resize(img(box & cv::Rect(0, 0, img.cols, img.rows)), crop, cv::Size(), 6, 6, cv::INTER_NEAREST);
+            cv::imwrite(std::string(dump) + std::to_string(k++) + ".png", crop);
+          }
+        }
+        for (const Feature& f : found)
+          if (std::hypot(f.x - r.x_px, f.y - r.y_px) < 3 * r.sticker_r_px)
+            std::printf("   found %.2f %.2f r %.2f res %.3f size %d\n", f.x, f.y, f.r, f.edge_residual, f.size);
+        for (const Feature& f : cands)
+          if (std::hypot(f.x - r.x_px, f.y - r.y_px) < 1.5 * r.sticker_r_px) std::printf("   cand %.2f %.2f r %.2f\n", f.x, f.y, f.r);
+      }
+      if (!rr.ok || rr.edge_residual > opt.max_edge_residual_px) ++miss_refine[s]; else ++miss_final[s];
+    }
+  }
+  for (int s = 0; s < 2; ++s) {
+    const long missed = miss_candidate[s] + miss_refine[s] + miss_final[s];
+    std::printf("  %s: %ld stickers, recall %.5f; misses: no candidate %ld, refinement %ld, later %ld\n", s ? "big" : "small",
+                total[s], 1.0 - static_cast<double>(missed) / std::max(1L, total[s]), miss_candidate[s], miss_refine[s], miss_final[s]);
+    if (!miss_at[s].empty()) {
+      std::printf("    misses by phase (x, y tenths):");
+      for (const auto& [k, v] : miss_at[s]) std::printf(" (%d,%d):%d", k.first, k.second, v);
+      std::printf("\n");
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string what = argc > 1 ? argv[1] : "all";
+  if (what == "phase1") phases(std::atof(argv[2]), std::atoi(argv[3]), std::atoi(argv[4]), std::atoi(argv[5]));
+  if (what == "phases" || what == "all") {
+    phases(1600 / 350.0, 0, 0, 4);
+    phases(1600 / 350.0, 6, 0, 4);
+    phases(1600 / 350.0, 6, 70, 4);
+    phases(2048 / 350.0, 0, 0, 2);
+  }
+  return 0;
+}

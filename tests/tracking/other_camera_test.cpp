@@ -1,0 +1,146 @@
+// The detector on a second synthetic camera (tracking/other_camera.h), whose optics differ from
+// biax's own renderer on purpose: super-sampled area integration, defocus + Gaussian PSF in linear
+// light, gamma 2.2 response, Poisson-Gaussian noise, per-rod contrast, JPEG with and without 4:2:0.
+#include "biax/tracking/other_camera.h"
+
+#include <cmath>
+#include <map>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "biax/tracking/detect.h"
+#include "biax/tracking/dots.h"
+#include "biax/tracking/scenario.h"
+
+namespace biax::tracking::testing {
+namespace {
+
+const Feature* nearest(const std::vector<Feature>& found, double x, double y, double within) {
+  const Feature* best = nullptr;
+  double bd = within;
+  for (const Feature& f : found) {
+    const double d = std::hypot(f.x - x, f.y - y);
+    if (d < bd) bd = d, best = &f;
+  }
+  return best;
+}
+
+// The scale of the camera on which the phase defect was found: 1600 px across the 350 mm box.
+constexpr double kPxPerMm = 1600 / 350.0;
+StickerGeometry geometry() { return {0.8 * 3 * kPxPerMm, 0.8 * 5 * kPxPerMm, kPxPerMm}; }
+
+TEST(OtherCamera, AreaIntegralOfADiskIsItsArea) {
+  // Linear response, no blur, no noise: the integrated darkness of a sticker is its area exactly
+  // (the super-sampling error of an 8 x 8 grid on a curved edge is ~1e-3 of the area).
+  OtherRod r;
+  r.x_px = 40.37, r.y_px = 39.81, r.sticker_r_px = 11.0, r.face_r_px = 30;
+  r.face_reflectance = 0.8, r.sticker_reflectance = 0.0;
+  OtherCameraOptions o;
+  o.width_px = o.height_px = 80;
+  o.gamma = 1, o.blur_sigma_px = 0, o.defocus_radius_px = 0, o.electrons_at_white = 0;
+  o.falloff = 0, o.side_light = 0, o.exposure = 1;
+  o.red_bgr = o.green_bgr = {0, 0, 0};  // dots as dark as the sticker: a plain disk
+  const cv::Mat img = render_other({r}, o);
+  double dark = 0;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x)
+      if (std::hypot(x - r.x_px, y - r.y_px) < 20) dark += (0.8 * 255 * 0.97 - img.at<cv::Vec3b>(y, x)[0]) / (0.8 * 255 * 0.97);
+  // 8-bit rounding adds +-0.5 level per pixel (uncorrelated): ~0.01 px^2 over 1250 px.
+  EXPECT_NEAR(dark, M_PI * 11.0 * 11.0, 0.003 * M_PI * 121);
+}
+
+std::vector<double> tenths() {
+  std::vector<double> p;
+  for (int i = 0; i < 10; ++i) p.push_back(0.1 * i);
+  return p;
+}
+
+// One dense packing (scenario.h) of the whole 350 mm box at kPxPerMm, rod centres snapped to
+// the 10 x 10 grid of sub-pixel phases, rendered by the other camera.
+struct PhaseFrame {
+  std::vector<OtherRod> rods;
+  cv::Mat image;
+};
+PhaseFrame phase_frame(int corners, std::uint64_t seed, const OtherCameraOptions& base) {
+  ScenarioOptions so;
+  so.corners = corners;
+  so.frames = 1;
+  so.seed = seed;
+  OtherLook look;
+  look.seed = seed + 1;
+  PhaseFrame f;
+  f.rods = other_rods_from_states(make_scenario(so), kPxPerMm * 1000, 0.35, look);
+  snap_phases(f.rods, tenths());
+  OtherCameraOptions o = base;
+  o.width_px = o.height_px = 1600;
+  o.seed = seed + 2;
+  f.image = render_other(f.rods, o);
+  return f;
+}
+
+struct PhaseRecall {
+  int seen[2][10][10] = {};
+  int missed[2][10][10] = {};
+  int total[2] = {0, 0}, misses[2] = {0, 0};
+  std::string where;  // the misses, for the failure message
+};
+void count(const PhaseFrame& f, const std::vector<Feature>& found, double interior_px, PhaseRecall& rec) {
+  for (const OtherRod& r : f.rods) {
+    const double m = interior_px + r.sticker_r_px;
+    if (r.x_px < m || r.y_px < m || r.x_px > f.image.cols - 1 - m || r.y_px > f.image.rows - 1 - m) continue;
+    const int px = static_cast<int>(std::lround(10 * (r.x_px - std::floor(r.x_px)))) % 10;
+    const int py = static_cast<int>(std::lround(10 * (r.y_px - std::floor(r.y_px)))) % 10;
+    ++rec.seen[r.size][px][py], ++rec.total[r.size];
+    if (nearest(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;
+    ++rec.missed[r.size][px][py], ++rec.misses[r.size];
+    rec.where += " (" + std::to_string(r.x_px) + ", " + std::to_string(r.y_px) + ")";
+  }
+}
+
+TEST(OtherCamera, EverySubPixelPhaseIsDetectedAtBothSizes) {
+  // Issue 15: small stickers centred near a pixel corner were missed on noisy frames of another
+  // camera. Four dense 1600 px packings (disks and hexagons; ~10 500 stickers, ~105 per phase
+  // pair), sensor noise ~5 levels, gamma 2.2, defocus + Gaussian PSF. A miss rate of 1e-4
+  // would show as ~1 miss here; recall must be 1 at every phase and both sizes.
+  OtherCameraOptions o;
+  o.electrons_at_white = 600;  // shot noise sigma ~5 levels on the faces and on the stickers
+  PhaseRecall rec;
+  for (int frame = 0; frame < 4; ++frame) {
+    const PhaseFrame f = phase_frame(frame % 2 ? 6 : 0, 300 + frame, o);
+    // Stickers wholly inside the frame by 1.5 px (the detector's border rule, with margin).
+    count(f, detect_stickers(f.image, frame, geometry(), DetectOptions{}), 1.5, rec);
+  }
+  EXPECT_GT(rec.total[0] + rec.total[1], 10000);
+  for (int s = 0; s < 2; ++s) {
+    EXPECT_EQ(rec.misses[s], 0) << (s ? "big" : "small") << " of " << rec.total[s] << ":" << rec.where;
+    for (int i = 0; i < 10; ++i)
+      for (int j = 0; j < 10; ++j) {
+        EXPECT_GT(rec.seen[s][i][j], 0);
+        EXPECT_EQ(rec.missed[s][i][j], 0) << "size " << s << " phase (0." << i << ", 0." << j << ")";
+      }
+  }
+}
+
+TEST(OtherCamera, SmallStickersBesideANeighboursFaceAreRefinedOnLinearFrames) {
+  // Linear response, hexagons: the gap -> face rise of a neighbour is as steep as the sticker's
+  // own edge and lies inside a distance-peak candidate's search band (the small sticker's silver
+  // ring is 2.7 px here). Taking the steepest rise on each ray lost 3 % of the small stickers;
+  // the innermost rise keeps them all. Interior stickers only (three big face radii from the
+  // border): nearer the border a sticker may merge with the dark strip between the wall rods
+  // and the frame edge, which is not this test's subject.
+  OtherCameraOptions o;
+  o.gamma = 1;
+  o.electrons_at_white = 2000;
+  const PhaseFrame f = phase_frame(6, 300, o);
+  PhaseRecall rec;
+  count(f, detect_stickers(f.image, 0, geometry(), DetectOptions{}), 3 * geometry().big_radius_px / 0.8, rec);
+  EXPECT_GT(rec.total[0], 1500);
+  // Before: 63 of 1933 small stickers lost (recall 0.967). One interior miss per ~2000 remains
+  // on such frames (not a phase effect; not yet understood): at most 2 here.
+  EXPECT_LE(rec.misses[0], 2) << "of " << rec.total[0] << ":" << rec.where;
+  EXPECT_EQ(rec.misses[1], 0) << "of " << rec.total[1] << ":" << rec.where;
+}
+
+}  // namespace
+}  // namespace biax::tracking::testing
