@@ -158,6 +158,94 @@ void phases(double scale_px_per_mm, int corners, int jpeg, int frames) {
   }
 }
 
+struct Bias {
+  int n = 0;
+  double sum = 0, sum2 = 0;
+  void add(double e) { ++n, sum += e, sum2 += e * e; }
+  double mean() const { return n ? sum / n : NAN; }
+};
+
+// Radius bias (found - true, px) of the matched stickers of one frame, per size.
+double g_response_gamma = 1.0;  // detect.response_gamma used by radius_bias
+void radius_bias(const cv::Mat& img, const std::vector<Feature>& truth, const StickerGeometry& geom, Bias b[2]) {
+  DetectOptions opt;
+  opt.response_gamma = g_response_gamma;
+  const auto found = detect_stickers(img, 0, geom, opt);
+  for (const Feature& t : truth)
+    if (const Feature* f = nearest(found, t.x, t.y, 0.5 * t.r)) b[t.size].add(f->r - t.r);
+}
+
+// The other camera: a grid of both sizes at the 1600 px scale.
+void radius_other(double blur, double defocus, double gamma, double sticker_lo, double sticker_hi, int jpeg, bool c420) {
+  const double scale = 1600 / 350.0;
+  OtherGrid g;
+  g.phases = tenths();
+  g.small_sticker_r_px = 0.8 * 3 * scale, g.big_sticker_r_px = 0.8 * 5 * scale;
+  g.pitch_px = 56, g.nx = g.ny = 20, g.origin_px = 40;
+  g.sticker_reflectance_lo = sticker_lo, g.sticker_reflectance_hi = sticker_hi;
+  const auto rods = other_grid(g);
+  std::vector<Feature> truth;
+  for (const auto& r : rods) truth.push_back(other_truth(r));
+  OtherCameraOptions o;
+  o.width_px = o.height_px = 1200;
+  o.blur_sigma_px = blur, o.defocus_radius_px = defocus, o.gamma = gamma, o.jpeg_quality = jpeg, o.chroma_420 = c420;
+  Bias b[2];
+  g_response_gamma = gamma;  // the detector told the camera's response
+  radius_bias(render_other(rods, o), truth, {g.small_sticker_r_px, g.big_sticker_r_px, scale}, b);
+  g_response_gamma = 1.0;
+  std::printf("  other  blur %.1f defocus %.1f gamma %.1f sticker refl %.2f-%.2f jpeg %3d%s | small %+.3f  big %+.3f  (n %d, %d)\n", blur,
+              defocus, gamma, sticker_lo, sticker_hi, jpeg, jpeg ? (c420 ? " 420" : " 444") : "    ", b[0].mean(), b[1].mean(), b[0].n, b[1].n);
+}
+
+// biax's own camera (render.h) on a grid of rods at the 2048 px scale.
+void radius_own(double blur, int sticker_level, int jpeg) {
+  std::vector<biax::ParticleState> states;
+  long long id = 0;
+  for (int j = 0; j < 16; ++j)
+    for (int i = 0; i < 16; ++i) {
+      biax::ParticleState s;
+      s.particle = id++;
+      s.size = (i + j) % 2;
+      s.inscribed_radius = s.size ? 0.005 : 0.003;
+      s.x = 0.007 + i * 0.0125 + 0.0001 * (id % 7), s.y = 0.007 + j * 0.0125 + 0.00013 * (id % 5);
+      s.angle = 0.37 * id;
+      states.push_back(s);
+    }
+  CameraModel cam;
+  cam.width_px = cam.height_px = 1200;
+  cam.top_m = 1200 / cam.px_per_m;
+  RenderOptions ro;
+  ro.blur_sigma_px = blur;
+  ro.sticker_bgr = cv::Scalar(sticker_level, sticker_level, sticker_level + 2);
+  ro.jpeg_quality = jpeg;
+  std::vector<long long> ids;
+  for (const auto& s : states) ids.push_back(s.particle);
+  const auto looks = draw_looks(ids, ro);
+  cv::Mat img = render_frame(states, looks, cam, ro, 0);
+  if (jpeg) img = jpeg_round_trip_other(img, jpeg, true);
+  std::map<long long, double> first;
+  std::vector<Feature> truth;
+  for (const auto& row : ground_truth(states, looks, first, cam, ro)) truth.push_back(row.truth.feature);
+  Bias b[2];
+  const double s = cam.px_per_m / 1000;
+  radius_bias(img, truth, {0.8 * 3 * s, 0.8 * 5 * s, s}, b);
+  std::printf("  own    blur %.1f sticker level %3d jpeg %3d | small %+.3f  big %+.3f  (n %d, %d)\n", blur, sticker_level, jpeg, b[0].mean(),
+              b[1].mean(), b[0].n, b[1].n);
+}
+
+void radius_tables() {
+  std::printf("radius bias (found - true, px), mean over matched stickers\n");
+  for (double blur : {0.5, 0.8, 1.2, 1.5}) radius_own(blur, 26, 0);
+  for (int level : {10, 60, 100}) radius_own(0.8, level, 0);
+  for (int jpeg : {90, 70}) radius_own(0.8, 26, jpeg);
+  for (double gamma : {1.0, 2.2})
+    for (double blur : {0.5, 0.8, 1.2, 1.5}) radius_other(blur, 0.0, gamma, 0.02, 0.06, 0, true);
+  radius_other(0.6, 0.8, 2.2, 0.02, 0.06, 0, true);
+  for (double lo : {0.0, 0.1, 0.2}) radius_other(0.8, 0.0, 2.2, lo, lo + 0.02, 0, true);
+  for (int jpeg : {90, 70, 50})
+    for (bool c : {true, false}) radius_other(0.8, 0.0, 2.2, 0.02, 0.06, jpeg, c);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -169,5 +257,6 @@ int main(int argc, char** argv) {
     phases(1600 / 350.0, 6, 70, 4);
     phases(2048 / 350.0, 0, 0, 2);
   }
+  if (what == "radius" || what == "all") radius_tables();
   return 0;
 }

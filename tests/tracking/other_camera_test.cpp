@@ -142,5 +142,36 @@ TEST(OtherCamera, SmallStickersBesideANeighboursFaceAreRefinedOnLinearFrames) {
   EXPECT_EQ(rec.misses[1], 0) << "of " << rec.total[1] << ":" << rec.where;
 }
 
+TEST(OtherCamera, TheResponseGammaPutsTheRadiusAtTheRadianceEdge) {
+  // Gamma 2.2, blur sigma 0.8 px: the radiance step's mid-level is a darker pixel value than the
+  // mean of the two levels (power mean, detect.h), so read as linear the edge moves ~0.45 sigma
+  // into the sticker. Big stickers (their silver ring of 4.6 px keeps the face's outer edge
+  // out of the level windows): measured -0.41 px read as linear, -0.02 px told the gamma.
+  // Tolerances: 0.1 px is the goal; 200 stickers average the noise to ~0.005 px.
+  OtherGrid g;
+  g.phases = tenths();
+  g.size_only = 1;
+  g.small_sticker_r_px = geometry().small_radius_px, g.big_sticker_r_px = geometry().big_radius_px;
+  g.pitch_px = 56, g.nx = g.ny = 14, g.origin_px = 40;
+  const auto rods = other_grid(g);
+  OtherCameraOptions o;
+  o.width_px = o.height_px = 840;
+  o.defocus_radius_px = 0;
+  const cv::Mat img = render_other(rods, o);
+  auto bias = [&](double gamma) {
+    DetectOptions d;
+    d.response_gamma = gamma;
+    const auto found = detect_stickers(img, 0, geometry(), d);
+    double sum = 0;
+    int n = 0;
+    for (const OtherRod& r : rods)
+      if (const Feature* f = nearest(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) sum += f->r - r.sticker_r_px, ++n;
+    EXPECT_GT(n, 180);
+    return sum / std::max(1, n);
+  };
+  EXPECT_LT(bias(1.0), -0.25);
+  EXPECT_NEAR(bias(2.2), 0.0, 0.1);
+}
+
 }  // namespace
 }  // namespace biax::tracking::testing

@@ -146,6 +146,7 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
   }
   const uchar* data = gray.ptr<uchar>(0);
   const std::size_t stride = gray.step[0];
+  const double gamma = options.response_gamma;
   double cx = x0, cy = y0, r = r0;
   // Pass 0 is coarse: a wide band because the Hough centre can be off by a few pixels and its
   // radius by a few more, every second ray, and half the rays suffice. Then refine_iterations
@@ -213,7 +214,10 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
       if (nlo == 0 || nhi == 0) continue;
       lo /= nlo, hi /= nhi;
       if (hi - lo < options.min_edge_contrast) continue;
-      const double half = 0.5 * (lo + hi);
+      // The step of radiance crosses its mid-level at the edge; in pixel values that level is
+      // the power mean of the two levels under the response v = L^(1 / gamma) (detect.h).
+      const double half = gamma == 1.0 ? 0.5 * (lo + hi)
+                                       : 255.0 * std::pow(0.5 * (std::pow(std::max(lo, 0.0) / 255.0, gamma) + std::pow(hi / 255.0, gamma)), 1.0 / gamma);
       // Crossing of the mid-level nearest the steepest rise.
       int j = -1;
       for (int d = 0; d < n; ++d) {

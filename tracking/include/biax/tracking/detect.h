@@ -73,6 +73,13 @@ struct DetectOptions {
   // A refined circle is rejected when the RMS distance of its edge points to the circle
   // exceeds this (px): a true sticker edge fits to ~0.1 px, a false circle does not.
   double max_edge_residual_px = 0.8;
+  // The camera's response exponent: pixel value = 255 x (linear radiance)^(1 / gamma). 1: linear
+  // (biax render, raw sensor data); ~2.2 for sRGB-encoded photographs. The edge is where the
+  // blurred step of radiance crosses its mid-level, which in pixel values is the power mean
+  // ((lo^gamma + hi^gamma) / 2)^(1 / gamma) of the two levels: with gamma 2.2 read as linear,
+  // radii come out ~0.45 sigma (blur) small. The response cannot be told from the edge profiles
+  // (its effect is nearly a pure shift of the edge), so it is an input.
+  double response_gamma = 1.0;
   // Minimum brightness step (8-bit levels) from sticker interior to the face around it.
   double min_edge_contrast = 25.0;
   // Minimum fraction of rays that must find a valid edge.
