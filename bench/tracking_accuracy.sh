@@ -50,3 +50,14 @@ for d in disks hexagons; do
       --out "$out/sample_${d}_track.json" | sed 's/^.*identity switches/identity switches/'
   fi
 done
+# The second synthetic camera (tracking/other_camera.h: area integration, defocus + Gaussian PSF,
+# gamma response, Poisson-Gaussian noise, JPEG with/without 4:2:0): recall per sub-pixel phase on
+# dense 1600 px packings, and the radius bias against blur, contrast, response and JPEG on both
+# cameras (bench/tracking_optics_bench.cpp).
+optics="$build/bench/tracking_optics_bench"
+if [ -x "$optics" ]; then
+  "$optics" radius
+  "$optics" phases
+else
+  echo "($optics not built: configure with -DBIAX_BUILD_BENCH=ON for the optics tables)"
+fi

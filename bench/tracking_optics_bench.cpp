@@ -1,9 +1,12 @@
 // Detection accuracy on a second synthetic camera (tracking/other_camera.h: super-sampled area
 // integration, defocus + Gaussian PSF in linear light, gamma response, Poisson-Gaussian noise,
 // JPEG with or without 4:2:0 chroma), as tables: recall per sub-pixel phase with the stage that
-// lost each miss, radius bias against blur / contrast / response / JPEG on both cameras, and the
-// bias of the rotation magnitude against JPEG quality and chroma subsampling.
-// Run: build/bench/tracking_optics_bench [phases|radius|rotation|all] (bench/tracking_accuracy.sh).
+// lost each miss, and the radius bias against blur / contrast / response / JPEG on both cameras.
+// Run: build/bench/tracking_optics_bench [phases|radius|all] (bench/tracking_accuracy.sh);
+// "phase1 <px/mm> <corners> <jpeg> <frames>" runs one phase case. BIAX_OC_<FIELD> (GAMMA, BLUR,
+// DEFOCUS, ELECTRONS, SCURVE, EXPOSURE, JPEG) override the optics of the phase cases, BIAX_OC_DEBUG
+// prints every miss with its candidate and refinement, BIAX_OC_DUMP=<prefix> writes crops of the
+// first four.
 // Not a Google Benchmark timing: it links the library only for its main.
 #include <algorithm>
 #include <chrono>
