@@ -12,9 +12,21 @@ endif()
 
 option(BIAX_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(BIAX_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(BIAX_BUILD_PYTHON "Build the Python module (import biax; pybind11, python3-dev)" ON)
 option(BIAX_NATIVE "Compile for this machine's CPU (-march=native); results stay bit-reproducible only on the same CPU" OFF)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(BIAX_BUILD_PYTHON)
+  # The libraries are linked into the Python module (a shared object) as well as into biax.
+  # -fno-semantic-interposition keeps the inlining of a non-PIC build.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)
+  # Debian's interpreter (with python3-numpy, -pandas, -pytest), not the first python3 on PATH
+  # (a pyenv one, say); -DPython3_EXECUTABLE=... chooses another.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter the module is built for")
+  endif()
+endif()
 if(BIAX_NATIVE)
   add_compile_options(-march=native)
 endif()
@@ -41,7 +53,6 @@ add_subdirectory(calibrate)
 add_subdirectory(analysis)
 add_subdirectory(study)
 add_subdirectory(cli)
-
 if(BIAX_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -50,4 +61,11 @@ endif()
 if(BIAX_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+if(BIAX_BUILD_PYTHON)
+  add_subdirectory(python)  # after enable_testing(): it registers the pytest files with ctest
+endif()
+include(cmake/BiaxInstall.cmake)
+if(BIAX_BUILD_TESTS)
+  include(cmake/BiaxInstallTests.cmake)
 endif()

@@ -3,8 +3,10 @@
 #   bash setup.sh               install what is missing, configure, build (Release)
 #   bash setup.sh --deps-only   install only
 #   BIAX_WITH_PEERS=1 bash setup.sh   also install LAMMPS, the peer used by bench/ comparisons
-# slurm-wlm and munge are for the tests of `biax study --backend slurm`, which start a one-node
-# Slurm cluster on this machine (tests/study/slurm_test.cpp); nothing else needs them.
+# python3-dev, pybind11-dev and the python3-* packages are for `import biax` (python/), its tests
+# and examples/quickstart.py; zlib1g-dev for the compressed VTK snapshots. slurm-wlm and munge are
+# for the tests of `biax study --backend slurm`, which start a one-node Slurm cluster on this
+# machine (tests/study/slurm_test.cpp); nothing else needs them.
 # Safe to run again: it installs only what is missing and rebuilds only what changed.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -16,6 +18,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   gnuplot-nox chromium
+  python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest python3-matplotlib zlib1g-dev
   slurm-wlm munge
 )
 deps_only=0

@@ -16,6 +16,7 @@
 #include "biax/tracking/dots.h"
 #include "biax/tracking/frames.h"
 #include "biax/tracking/detect_config.h"
+#include "biax/tracking/locate.h"
 #include "command.h"
 
 namespace {
@@ -81,16 +82,11 @@ void run(DetectArgs& a, biax::ConfigSchema& schema) {
   a.dots.validate();
   if (a.out.empty()) throw biax::Error("--out: expected an output CSV path");
   const auto files = list_frames(a.inputs);
-  biax::tracking::StickerGeometry g;
-  if (a.detect.small_radius_px > 0) {
-    g.small_radius_px = a.detect.small_radius_px;
-    g.big_radius_px = a.detect.big_radius_px > 0 ? a.detect.big_radius_px : a.detect.small_radius_px;
-  } else {
-    std::vector<cv::Mat> first;
+  std::vector<cv::Mat> first;
+  if (!(a.detect.small_radius_px > 0))
     for (std::size_t i = 0; i < files.size() && static_cast<int>(i) < a.estimate_frames; ++i) first.push_back(biax::tracking::read_image_checked(files[i]));
-    g = biax::tracking::estimate_sticker_geometry(first, a.detect);
-    spdlog::info("estimated sticker radii: small {:.3f} px, big {:.3f} px", g.small_radius_px, g.big_radius_px);
-  }
+  const biax::tracking::StickerGeometry g = biax::tracking::resolve_detect_geometry(a.detect, first);
+  if (!first.empty()) spdlog::info("estimated sticker radii: small {:.3f} px, big {:.3f} px", g.small_radius_px, g.big_radius_px);
   biax::CsvWriter w(a.out, {"frame", "x", "y", "r", "size", "edge_residual", "angle", "dot_confidence"});
   const auto t0 = std::chrono::steady_clock::now();
   cv::Size size;
@@ -103,8 +99,7 @@ void run(DetectArgs& a, biax::ConfigSchema& schema) {
                         " px like the first frame");
     const long long n = trailing_number(files[i]);
     const long long frame = n >= 0 ? n : static_cast<long long>(i);
-    auto features = biax::tracking::detect_stickers(img, frame, g, a.detect);
-    biax::tracking::measure_dots(img, features, a.dots);
+    const auto features = biax::tracking::locate_stickers(img, frame, g, a.detect, a.dots);
     for (const auto& f : features) {
       w << f.frame << f.x << f.y << f.r << f.size << f.edge_residual << f.angle << f.dot_confidence;
       w.end_row();

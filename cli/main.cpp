@@ -10,6 +10,7 @@
 
 #include "biax/common/error.h"
 #include "biax/common/run_info.h"
+#include "biax_git_commit.h"  // generated: BIAX_GIT_COMMIT
 #include "command.h"
 
 namespace biax::cli {
@@ -41,7 +42,7 @@ int main(int argc, char** argv) {
       "biax — biaxial shear tests on rod assemblies: track rod ends in photo sequences, run a 2D "
       "polygon DEM of the test, calibrate and validate it.\nRun 'biax <command> --help' for a "
       "command's options."};
-  app.set_version_flag("--version", biax::biax_version());
+  app.set_version_flag("--version", "biax " + biax::biax_version() + " (git " BIAX_GIT_COMMIT ")");
   app.require_subcommand(1);
   // Command-line errors in one line, like every other error of biax (CLI11 adds a second one).
   app.failure_message([](const CLI::App*, const CLI::Error& e) {

@@ -6,6 +6,7 @@
 
 #include "biax/biaxial/config.h"
 #include "biax/biaxial/protocol.h"
+#include "biax/biaxial/simulate.h"
 #include "biax/common/error.h"
 #include "command.h"
 
@@ -22,26 +23,23 @@ struct SimulateArgs {
 
 void run(const SimulateArgs& a) {
   using namespace biax::biaxial;
-  BiaxialConfig config;
-  biax::ConfigSchema schema;
-  bind_biaxial_config(schema, config);
   if (a.print_config) {
+    BiaxialConfig defaults;
+    biax::ConfigSchema schema;
+    bind_biaxial_config(schema, defaults);
     std::cout << "# biax simulate: every key with its default, [unit] and meaning\n" << schema.describe();
     return;
   }
-  const std::string out = !a.resume_dir.empty() ? a.resume_dir : a.out_dir;
-  if (out.empty()) throw biax::Error("simulate: expected --out DIR (or --resume DIR)");
-  std::string config_path = a.config_path;
-  if (!a.resume_dir.empty() && config_path.empty()) config_path = out + "/config.toml";
-  config.validate(schema.load(config_path, a.overrides));
-
-  RunOptions options;
-  options.out_dir = out;
-  options.resume = !a.resume_dir.empty();
-  options.config_toml = schema.to_toml();
-  options.config_json = schema.to_json();
-  options.stop_at_eps_s = a.stop_at;
-  const BiaxialSummary summary = run_biaxial(config, options);
+  SimulateRequest request;
+  request.config_path = a.config_path;
+  request.overrides = a.overrides;
+  request.resume = !a.resume_dir.empty();
+  request.out_dir = request.resume ? a.resume_dir : a.out_dir;
+  request.stop_at_eps_s = a.stop_at;
+  const std::string out = request.out_dir.string();
+  const SimulateOutcome outcome = simulate(request);
+  const BiaxialConfig& config = outcome.config;
+  const BiaxialSummary& summary = outcome.summary;
   if (summary.stopped_early) {
     std::printf("stopped at eps_s >= %g with a checkpoint; continue with: biax simulate --resume %s\n", a.stop_at, out.c_str());
     return;

@@ -11,6 +11,6 @@ add_library(biax_common
   src/run_info.cpp
   src/particle_state.cpp
 )
-target_include_directories(biax_common PUBLIC include)
+target_include_directories(biax_common PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(biax_common PUBLIC nlohmann_json::nlohmann_json spdlog::spdlog PRIVATE PkgConfig::TOMLPP)
 target_compile_definitions(biax_common PRIVATE BIAX_VERSION="${PROJECT_VERSION}")

@@ -4,7 +4,7 @@
 find_package(JPEG REQUIRED)
 find_package(PNG REQUIRED)
 add_library(biax_imageio src/image_io.cpp src/jpeg_codec.cpp src/png_codec.cpp src/plugin_loader.cpp src/rotation_colours.cpp)
-target_include_directories(biax_imageio PUBLIC include)
+target_include_directories(biax_imageio PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_include_directories(biax_imageio SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(biax_imageio PUBLIC biax_common opencv_core PRIVATE opencv_imgproc JPEG::JPEG PNG::PNG ${CMAKE_DL_LIBS})
 target_compile_definitions(biax_imageio PRIVATE BIAX_PLUGIN_BUILD_DIR="${PROJECT_BINARY_DIR}")

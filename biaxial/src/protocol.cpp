@@ -120,12 +120,24 @@ HistoryRow measure_row(const dem::World& world, const ProtocolState& st, const B
   return r;
 }
 
-void write_snapshot(const dem::World& world, const fs::path& dir, const std::string& label, long long frame, bool vtk) {
+// Snapshot `index` of `snapshots` (the sorted output.snapshot_strains): the state file and, with
+// VTK on, the particle and contact files (with the eps_s reached and the time since the start of
+// shear as field data) and the two ParaView collections particles.pvd and contacts.pvd over every
+// snapshot up to this one (time value: the snapshot's nominal eps_s, the one in its file name).
+void write_snapshot(const dem::World& world, const fs::path& dir, const std::vector<double>& snapshots, std::size_t index,
+                    double eps_s, double shear_time, bool vtk) {
   ensure_directory(dir);
-  write_particle_states(dir / ("state_" + label + ".csv"), dem::particle_states(world, frame, {0, 0}));
+  const std::string label = strain_label(snapshots[index]);
+  write_particle_states(dir / ("state_" + label + ".csv"), dem::particle_states(world, static_cast<long long>(index), {0, 0}));
   if (vtk) {
-    dem::write_vtk_particles(world, dir / ("particles_" + label + ".vtp"));
-    dem::write_vtk_contacts(world, dir / ("contacts_" + label + ".vtp"));
+    const dem::VtkFieldData fields{{"eps_s", eps_s}, {"time", shear_time}};
+    dem::write_vtk_particles(world, dir / ("particles_" + label + ".vtp"), 32, fields);
+    dem::write_vtk_contacts(world, dir / ("contacts_" + label + ".vtp"), fields);
+    for (const std::string kind : {"particles", "contacts"}) {
+      std::vector<dem::PvdEntry> entries;
+      for (std::size_t k = 0; k <= index; ++k) entries.push_back({snapshots[k], kind + "_" + strain_label(snapshots[k]) + ".vtp"});
+      dem::write_pvd(dir / (kind + ".pvd"), entries);
+    }
   }
 }
 
@@ -153,6 +165,7 @@ struct Run {
 // Phase 1: the loose sample and its radius expansion at zero friction (sample.h).
 void generate(Run& run) {
   ProgressBar bar("generate", 1.0, run.show_progress());
+  if (run.o.on_progress) bar.set_observer([&](double done, const std::string&) { run.o.on_progress("generate", done, 1.0); });
   run.world = make_loose_sample(run.c, run.st.sample);
   spdlog::info("sample: {} small + {} big particles in a {:.4g} x {:.4g} m box", run.st.sample.small,
                run.st.sample.big, run.st.sample.box_width, run.st.sample.box_height);
@@ -168,6 +181,7 @@ void isotropic(Run& run) {
   dem::World& world = run.world;
   ProtocolState& st = run.st;
   ProgressBar iso("isotropic", 1.0, run.show_progress());
+  if (run.o.on_progress) iso.set_observer([&](double done, const std::string&) { run.o.on_progress("isotropic", done, 1.0); });
   // Friction on at the void ratio of the generation, then servo walls to sigma3 (SPEC). A
   // frictionless consolidation first would let the packing collapse to its frictionless
   // jamming density (e ~ 0.18 for these disks) instead of keeping the generated e.
@@ -251,8 +265,7 @@ void record(Run& run, double eps_s, bool finished, const std::vector<double>& sn
     st.average.reset();
   }
   while (st.next_snapshot < snapshots.size() && eps_s >= snapshots[st.next_snapshot] - 1e-12) {
-    write_snapshot(world, run.out / "snapshots", strain_label(snapshots[st.next_snapshot]),
-                   static_cast<long long>(st.next_snapshot), c.vtk);
+    write_snapshot(world, run.out / "snapshots", snapshots, st.next_snapshot, eps_s, world.time - st.shear_start_time, c.vtk);
     ++st.next_snapshot;
   }
   if (c.frame_interval > 0 && eps_s >= st.next_frame - 1e-12) {
@@ -503,6 +516,7 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
     }
     if (run.checkpointer.due()) run.checkpointer.save(run.world, run.st, run.seconds_now());
     shear_step(run, eps_s);
+    if (o.on_progress) o.on_progress("shear", eps_s, c.final_shear_strain);
     if (bar.enabled() && !run.st.history.empty()) {
       char status[96];
       std::snprintf(status, sizeof status, "eps_s %5.2f %%  q/p %.3f", 100 * eps_s, run.st.history.back().q_over_p);

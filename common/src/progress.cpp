@@ -30,6 +30,7 @@ ProgressBar::~ProgressBar() {
 }
 
 void ProgressBar::update(double done, const std::string& status) {
+  if (observer_) observer_(done, status);
   if (!enabled_ || finished_) return;
   const auto now = std::chrono::steady_clock::now();
   if (now - last_draw_ < std::chrono::milliseconds(200)) return;

@@ -1,67 +1,148 @@
 #include "biax/dem/vtk.h"
 
+#include <cstdint>
 #include <iomanip>
+#include <sstream>
+
+#include <zlib.h>
 
 #include "biax/common/atomic_file.h"
 #include "biax/dem/measure.h"
 #include "world_internal.h"
 
 namespace biax::dem {
+
+std::string base64_encode(const void* data, std::size_t size) {
+  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  const auto* b = static_cast<const unsigned char*>(data);
+  std::string out;
+  out.reserve((size + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 3 <= size; i += 3) {
+    const std::uint32_t v = (std::uint32_t{b[i]} << 16) | (std::uint32_t{b[i + 1]} << 8) | b[i + 2];
+    out += kAlphabet[v >> 18], out += kAlphabet[(v >> 12) & 63], out += kAlphabet[(v >> 6) & 63], out += kAlphabet[v & 63];
+  }
+  if (i < size) {
+    const bool two = i + 1 < size;
+    const std::uint32_t v = (std::uint32_t{b[i]} << 16) | (two ? std::uint32_t{b[i + 1]} << 8 : 0);
+    out += kAlphabet[v >> 18], out += kAlphabet[(v >> 12) & 63];
+    out += two ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
 namespace {
 
-template <class F>
-void data_array(std::ostream& o, const char* type, const char* name, int components, std::size_t n, F value) {
-  o << "<DataArray type=\"" << type << "\" Name=\"" << name << "\" NumberOfComponents=\"" << components
-    << "\" format=\"ascii\">\n";
-  for (std::size_t i = 0; i < n; ++i) {
-    value(o, i);
-    o << '\n';
+static_assert(sizeof(double) == 8 && sizeof(std::int64_t) == 8 && sizeof(std::int32_t) == 4);
+
+template <class T>
+constexpr const char* vtk_type() {
+  if constexpr (std::is_same_v<T, double>) return "Float64";
+  else if constexpr (std::is_same_v<T, std::int64_t>) return "Int64";
+  else return "Int32";
+}
+
+// Uncompressed bytes per zlib block (VTK's vtkZLibDataCompressor layout: the header lists the
+// block count, the block size, the last block's size and each block's compressed size).
+constexpr std::size_t kZlibBlock = 1 << 20;
+constexpr int kZlibLevel = 6;  // level 1 -> 6: ~2 % smaller here at ~1.2x the time; 9 gains nothing more
+
+// One DataArray, format="binary", zlib-compressed: base64(UInt64 header) + base64(compressed
+// blocks). x86-64 and every target biax builds on are little endian, as the file header says.
+void binary_payload(std::ostream& o, const void* data, std::size_t bytes) {
+  const auto* in = static_cast<const unsigned char*>(data);
+  const std::size_t blocks = bytes == 0 ? 0 : (bytes + kZlibBlock - 1) / kZlibBlock;
+  std::vector<std::uint64_t> header{blocks, kZlibBlock, bytes == 0 ? 0 : bytes - (blocks - 1) * kZlibBlock};
+  std::vector<unsigned char> compressed;
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const std::size_t n = std::min(kZlibBlock, bytes - b * kZlibBlock);
+    uLongf size = compressBound(static_cast<uLong>(n));
+    const std::size_t at = compressed.size();
+    compressed.resize(at + size);
+    if (compress2(compressed.data() + at, &size, in + b * kZlibBlock, static_cast<uLong>(n), kZlibLevel) != Z_OK)
+      throw std::runtime_error("zlib compress2 failed");
+    compressed.resize(at + size);
+    header.push_back(size);
   }
+  o << base64_encode(header.data(), header.size() * sizeof(std::uint64_t))
+    << base64_encode(compressed.data(), compressed.size()) << "\n";
+}
+
+template <class T>
+void data_array(std::ostream& o, const char* name, int components, const std::vector<T>& values) {
+  o << "<DataArray type=\"" << vtk_type<T>() << '"';
+  if (name) o << " Name=\"" << name << '"';
+  o << " NumberOfComponents=\"" << components << "\" format=\"binary\">\n";
+  binary_payload(o, values.data(), values.size() * sizeof(T));
   o << "</DataArray>\n";
+}
+
+template <class T, class F>
+std::vector<T> per_item(std::size_t n, F value) {
+  std::vector<T> v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = static_cast<T>(value(i));
+  return v;
+}
+
+void xml_start(std::ostream& o) {
+  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+       "header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\">\n<PolyData>\n";
+}
+
+void field_data(std::ostream& o, const VtkFieldData& fields) {
+  if (fields.empty()) return;
+  o << "<FieldData>\n";
+  for (const auto& [name, value] : fields) {
+    o << "<DataArray type=\"Float64\" Name=\"" << name << "\" NumberOfTuples=\"1\" format=\"binary\">\n";
+    binary_payload(o, &value, sizeof value);
+    o << "</DataArray>\n";
+  }
+  o << "</FieldData>\n";
 }
 
 }  // namespace
 
-void write_vtk_particles(const World& w, const std::filesystem::path& path, int disk_sides) {
+void write_vtk_particles(const World& w, const std::filesystem::path& path, int disk_sides, const VtkFieldData& fields) {
+  const std::size_t n = w.size();
+  std::vector<double> points;
+  std::vector<std::int32_t> connectivity, offsets;
+  offsets.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto outline =
+        world_outline(w.shapes[static_cast<std::size_t>(w.shape_index[i])], {w.x[i], w.y[i]}, w.angle[i], disk_sides);
+    for (const Vec2& p : outline) {
+      connectivity.push_back(static_cast<std::int32_t>(points.size() / 3));
+      points.insert(points.end(), {p.x, p.y, 0.0});
+    }
+    offsets.push_back(static_cast<std::int32_t>(connectivity.size()));
+  }
   AtomicFile f(path);
   std::ostream& o = f.stream();
-  o << std::setprecision(10);
-  const std::size_t n = w.size();
-  std::vector<std::vector<Vec2>> outlines(n);
-  std::size_t points = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    outlines[i] = world_outline(w.shapes[static_cast<std::size_t>(w.shape_index[i])], {w.x[i], w.y[i]}, w.angle[i], disk_sides);
-    points += outlines[i].size();
-  }
-  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n<PolyData>\n"
-    << "<Piece NumberOfPoints=\"" << points << "\" NumberOfPolys=\"" << n << "\">\n<Points>\n";
-  o << "<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-  for (const auto& ol : outlines)
-    for (const Vec2& p : ol) o << p.x << ' ' << p.y << " 0\n";
-  o << "</DataArray>\n</Points>\n<Polys>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-  std::size_t k = 0;
-  for (const auto& ol : outlines) {
-    for (std::size_t v = 0; v < ol.size(); ++v) o << k++ << ' ';
-    o << '\n';
-  }
-  o << "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-  k = 0;
-  for (const auto& ol : outlines) o << (k += ol.size()) << '\n';
-  o << "</DataArray>\n</Polys>\n<CellData Scalars=\"size_class\">\n";
-  data_array(o, "Int64", "id", 1, n, [&](std::ostream& s, std::size_t i) { s << i; });
-  data_array(o, "Int32", "size_class", 1, n, [&](std::ostream& s, std::size_t i) { s << w.size_class[i]; });
-  data_array(o, "Int32", "corners", 1, n, [&](std::ostream& s, std::size_t i) {
-    s << w.shapes[static_cast<std::size_t>(w.shape_index[i])].corners;
-  });
-  data_array(o, "Float64", "velocity", 3, n, [&](std::ostream& s, std::size_t i) { s << w.vx[i] << ' ' << w.vy[i] << " 0"; });
-  data_array(o, "Float64", "angular_velocity", 1, n, [&](std::ostream& s, std::size_t i) { s << w.omega[i]; });
-  data_array(o, "Float64", "rotation", 1, n, [&](std::ostream& s, std::size_t i) { s << w.rotation[i]; });
-  data_array(o, "Int32", "contact_count", 1, n, [&](std::ostream& s, std::size_t i) { s << w.contact_count[i]; });
+  xml_start(o);
+  field_data(o, fields);
+  o << "<Piece NumberOfPoints=\"" << points.size() / 3 << "\" NumberOfPolys=\"" << n << "\">\n<Points>\n";
+  data_array(o, nullptr, 3, points);
+  o << "</Points>\n<Polys>\n";
+  data_array(o, "connectivity", 1, connectivity);
+  data_array(o, "offsets", 1, offsets);
+  o << "</Polys>\n<CellData Scalars=\"size_class\">\n";
+  data_array(o, "id", 1, per_item<std::int64_t>(n, [](std::size_t i) { return i; }));
+  data_array(o, "size_class", 1, per_item<std::int32_t>(n, [&](std::size_t i) { return w.size_class[i]; }));
+  data_array(o, "corners", 1, per_item<std::int32_t>(n, [&](std::size_t i) {
+               return w.shapes[static_cast<std::size_t>(w.shape_index[i])].corners;
+             }));
+  std::vector<double> velocity(3 * n);
+  for (std::size_t i = 0; i < n; ++i) velocity[3 * i] = w.vx[i], velocity[3 * i + 1] = w.vy[i], velocity[3 * i + 2] = 0;
+  data_array(o, "velocity", 3, velocity);
+  data_array(o, "angular_velocity", 1, per_item<double>(n, [&](std::size_t i) { return w.omega[i]; }));
+  data_array(o, "rotation", 1, per_item<double>(n, [&](std::size_t i) { return w.rotation[i]; }));
+  data_array(o, "contact_count", 1, per_item<std::int32_t>(n, [&](std::size_t i) { return w.contact_count[i]; }));
   o << "</CellData>\n</Piece>\n</PolyData>\n</VTKFile>\n";
   f.commit();
 }
 
-void write_vtk_contacts(const World& w, const std::filesystem::path& path) {
+void write_vtk_contacts(const World& w, const std::filesystem::path& path, const VtkFieldData& fields) {
   struct Line {
     Vec2 a, b;
     double fn, fs;
@@ -84,22 +165,35 @@ void write_vtk_contacts(const World& w, const std::filesystem::path& path) {
       lines.push_back({{w.x[i], w.y[i]}, {w.wall_contacts.cx[idx], w.wall_contacts.cy[idx]}, w.wall_contacts.normal_force[idx],
                        w.wall_contacts.tangential_force[idx], static_cast<int>(k)});
     }
+  const std::size_t m = lines.size();
+  std::vector<double> points;
+  points.reserve(6 * m);
+  for (const Line& l : lines) points.insert(points.end(), {l.a.x, l.a.y, 0.0, l.b.x, l.b.y, 0.0});
   AtomicFile f(path);
   std::ostream& o = f.stream();
-  o << std::setprecision(10);
-  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n<PolyData>\n"
-    << "<Piece NumberOfPoints=\"" << 2 * lines.size() << "\" NumberOfLines=\"" << lines.size() << "\">\n<Points>\n"
-    << "<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-  for (const Line& l : lines) o << l.a.x << ' ' << l.a.y << " 0 " << l.b.x << ' ' << l.b.y << " 0\n";
-  o << "</DataArray>\n</Points>\n<Lines>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-  for (std::size_t k = 0; k < lines.size(); ++k) o << 2 * k << ' ' << 2 * k + 1 << '\n';
-  o << "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-  for (std::size_t k = 0; k < lines.size(); ++k) o << 2 * (k + 1) << '\n';
-  o << "</DataArray>\n</Lines>\n<CellData Scalars=\"normal_force\">\n";
-  data_array(o, "Float64", "normal_force", 1, lines.size(), [&](std::ostream& s, std::size_t k) { s << lines[k].fn; });
-  data_array(o, "Float64", "shear_force", 1, lines.size(), [&](std::ostream& s, std::size_t k) { s << lines[k].fs; });
-  data_array(o, "Int32", "wall", 1, lines.size(), [&](std::ostream& s, std::size_t k) { s << lines[k].wall; });
+  xml_start(o);
+  field_data(o, fields);
+  o << "<Piece NumberOfPoints=\"" << 2 * m << "\" NumberOfLines=\"" << m << "\">\n<Points>\n";
+  data_array(o, nullptr, 3, points);
+  o << "</Points>\n<Lines>\n";
+  data_array(o, "connectivity", 1, per_item<std::int32_t>(2 * m, [](std::size_t k) { return k; }));
+  data_array(o, "offsets", 1, per_item<std::int32_t>(m, [](std::size_t k) { return 2 * (k + 1); }));
+  o << "</Lines>\n<CellData Scalars=\"normal_force\">\n";
+  data_array(o, "normal_force", 1, per_item<double>(m, [&](std::size_t k) { return lines[k].fn; }));
+  data_array(o, "shear_force", 1, per_item<double>(m, [&](std::size_t k) { return lines[k].fs; }));
+  data_array(o, "wall", 1, per_item<std::int32_t>(m, [&](std::size_t k) { return lines[k].wall; }));
   o << "</CellData>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+  f.commit();
+}
+
+void write_pvd(const std::filesystem::path& path, const std::vector<PvdEntry>& entries) {
+  AtomicFile f(path);
+  std::ostream& o = f.stream();
+  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n";
+  o << std::setprecision(12);
+  for (const PvdEntry& e : entries)
+    o << "<DataSet timestep=\"" << e.time << "\" group=\"\" part=\"0\" file=\"" << e.file << "\"/>\n";
+  o << "</Collection>\n</VTKFile>\n";
   f.commit();
 }
 

@@ -12,6 +12,7 @@
 // same result (bit-identical with the same thread count).
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,11 @@ struct RunOptions {
   // Stop (with a checkpoint, as an interruption would leave it) once shear reaches this eps_s;
   // negative: run to the end. For inspecting a run part-way and for testing resume.
   double stop_at_eps_s = -1;
+  // Called from the running thread (outside any parallel region) after every chunk of steps:
+  // phase "generate" or "isotropic" (done in 0..1, total 1) or "shear" (done = eps_s, total =
+  // the final eps_s). It may throw to stop the run: the exception propagates out of run_biaxial,
+  // the folder keeps its last checkpoint (resume continues from it).
+  std::function<void(const std::string& phase, double done, double total)> on_progress;
 };
 
 struct BiaxialSummary {

@@ -3,6 +3,7 @@
 // (e.g. "eps_s 12.3 %  q/p 0.41") and an ETA. Silent when stderr is not a terminal, so logs and
 // CI output stay clean; redraws at most ~5 times a second so it costs nothing in a hot loop.
 #include <chrono>
+#include <functional>
 #include <string>
 
 namespace biax {
@@ -16,6 +17,11 @@ class ProgressBar {
   void update(double done, const std::string& status = "");
   void finish(const std::string& status = "");
   bool enabled() const { return enabled_; }
+  // Called on every update() (done, status), drawn or not, whether or not the bar is shown: a
+  // library caller's progress (the Python module's callback). It may throw to stop the work.
+  void set_observer(std::function<void(double done, const std::string& status)> observer) {
+    observer_ = std::move(observer);
+  }
 
  private:
   void draw(double done, const std::string& status);
@@ -23,6 +29,7 @@ class ProgressBar {
   double total_;
   bool enabled_;
   bool finished_ = false;
+  std::function<void(double, const std::string&)> observer_;
   std::chrono::steady_clock::time_point start_, last_draw_;
 };
 

@@ -1,0 +1,64 @@
+"""biax.simulate equals `biax simulate` bit for bit; progress and Ctrl-C."""
+import _thread
+import json
+import threading
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import biax
+from conftest import run_cli
+
+
+def test_simulate_quick_equals_cli(tmp_path, source):
+    toml = source / "examples" / "biaxial_quick.toml"
+    run_cli("simulate", toml, "--out", tmp_path / "cli")
+    calls = []
+    history, summary = biax.simulate(toml, out=tmp_path / "py", progress=lambda *a: calls.append(a))
+    cli_bytes = (tmp_path / "cli" / "history.csv").read_bytes()
+    assert (tmp_path / "py" / "history.csv").read_bytes() == cli_bytes
+    cli = biax.read_history(tmp_path / "cli" / "history.csv")
+    pd.testing.assert_frame_equal(history, cli, check_exact=True)
+    assert list(history.columns) == cli_bytes.decode().splitlines()[0].split(",")
+    assert len(history) > 40 and history["eps_s"].iloc[-1] >= 0.05 - 1e-12
+    cli_summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    assert summary["particles"] == cli_summary["particles"]
+    assert summary["critical_state"] == cli_summary["critical_state"]
+    # The progress callback saw the phases in order and the shear up to its end.
+    phases = [c[0] for c in calls]
+    assert "shear" in phases and phases.index("shear") > (phases.index("isotropic") if "isotropic" in phases else -1)
+    shear = [c[1] for c in calls if c[0] == "shear"]
+    assert shear == sorted(shear) and shear[-1] > 0.03
+
+
+def test_simulate_dict_and_keywords_equal_cli_set(tmp_path, source):
+    config = {"sample": {"shape": "disk", "box_width": 0.1, "box_height": 0.1, "seed": 7},
+              "loading.final_shear_strain": 0.01, "output": {"snapshot_strains": [], "figures": False}}
+    run_cli("simulate", "--set", "sample.box_width=0.1", "--set", "sample.box_height=0.1", "--set", "sample.seed=7",
+            "--set", "loading.final_shear_strain=0.01", "--set", "output.snapshot_strains=[]",
+            "--set", "output.figures=false", "--set", "loading.sigma3=19.6e3", "--out", tmp_path / "cli")
+    history, summary = biax.simulate(config, loading_sigma3=19.6e3)  # a temporary folder
+    cli = biax.read_history(tmp_path / "cli" / "history.csv")
+    pd.testing.assert_frame_equal(history, cli, check_exact=True)
+    assert summary["particles"] > 100
+
+
+def test_ctrl_c_stops_a_long_run(tmp_path, source):
+    """A SIGINT (as Ctrl-C in a notebook sends) during shear stops the run at the next chunk."""
+    toml = source / "examples" / "biaxial_quick.toml"
+    sent = []
+
+    def interrupt_once(phase, done, total):
+        if phase == "shear" and done > 0.005 and not sent:
+            sent.append(time.monotonic())
+            _thread.interrupt_main()  # the SIGINT flag; the GIL-holding check sees it next
+
+    with pytest.raises(KeyboardInterrupt):
+        # ~10 s to the end on 2 cores; interrupted at eps_s 0.5 %.
+        biax.simulate(toml, out=tmp_path / "run", progress=interrupt_once, loading_final_shear_strain=0.5)
+    assert sent, "the run never reached shear"
+    assert time.monotonic() - sent[0] < 1.0
+    assert (tmp_path / "run" / "checkpoint").is_dir()  # written at the start of shear: resumable
+    assert not (tmp_path / "run" / "history.csv").exists()

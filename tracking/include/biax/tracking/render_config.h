@@ -1,0 +1,32 @@
+#pragma once
+// The synthetic camera's settings as configuration keys (seed, camera.*, render.*: the keys of
+// `biax render --print-config`, same names, units, ranges) and the default view of a state file,
+// for library callers (the Python module's biax.render). The scenario.* and loads.* keys of the
+// built-in scenario stay with the command.
+#include <cstdint>
+#include <vector>
+
+#include "biax/common/config.h"
+#include "biax/common/particle_state.h"
+#include "biax/tracking/render.h"
+
+namespace biax::tracking {
+
+struct CameraSettings {
+  long long seed = 1;
+  int width_px = 2048, height_px = 2048;
+  double fov_width_mm = 0;                     // 0 = the particles' extent (or the cell's)
+  double center_x_mm = -1, center_y_mm = -1;   // < 0 = the centre of that extent
+  RenderOptions render;
+};
+
+// Binds seed, camera.* and render.* to `settings`.
+void add_camera_config(ConfigSchema& schema, CameraSettings& settings);
+
+// The camera of `settings` over `states` (wrapped into `cells` when given): by default the whole
+// extent of the particles over all frames (or the largest cell) fits the frame. Throws
+// biax::Error for an empty state list or a bad camera.
+CameraModel fit_camera(const CameraSettings& settings, const std::vector<ParticleState>& states,
+                       const std::vector<CellFrame>& cells = {});
+
+}  // namespace biax::tracking

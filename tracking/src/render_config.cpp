@@ -1,0 +1,57 @@
+#include "biax/tracking/render_config.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "biax/common/error.h"
+
+namespace biax::tracking {
+
+void add_camera_config(ConfigSchema& s, CameraSettings& a) {
+  auto& r = a.render;
+  s.add("seed", &a.seed, "-", "Seed of every random choice (packing, rotations, dot offsets, flicker, noise)");
+  s.add("camera.width_px", &a.width_px, "px", "Frame width").range(8, 32768);
+  s.add("camera.height_px", &a.height_px, "px", "Frame height").range(8, 32768);
+  s.add("camera.fov_width_mm", &a.fov_width_mm, "mm", "Field of view across the frame width (0 = the whole box: the scenario's, or the extent of a state file's particles; smaller: rods cross the image edge)").non_negative();
+  s.add("camera.center_x_mm", &a.center_x_mm, "mm", "Physical point at the image centre, x (< 0 = box centre)");
+  s.add("camera.center_y_mm", &a.center_y_mm, "mm", "Physical point at the image centre, y up (< 0 = box centre)");
+  s.add("render.sticker_fraction", &r.sticker_fraction, "-", "Sticker diameter / inscribed face diameter").range(0, 1, false, false);
+  s.add("render.dot_radius_fraction", &r.dot_radius_fraction, "-", "Dot radius / sticker radius").range(0, 0.5, false, false);
+  s.add("render.dot_offset_fraction", &r.dot_offset_fraction, "-", "Dot centre distance from the sticker centre / sticker radius").range(0, 1, false, false);
+  s.add("render.face_brightness_spread", &r.face_brightness_spread, "-", "Relative std of face brightness between rods").range(0, 0.5, true, false);
+  s.add("render.gradient", &r.gradient, "-", "Relative brightness change across the image (diagonal)").range(0, 1, true, false);
+  s.add("render.vignetting", &r.vignetting, "-", "Relative darkening at the image corners").range(0, 1, true, false);
+  s.add("render.flicker", &r.flicker, "-", "Relative std of the per-frame brightness").range(0, 0.5, true, false);
+  s.add("render.blur_sigma_px", &r.blur_sigma_px, "px", "Optical blur (Gaussian sigma)").range(0, 10);
+  s.add("render.noise_sigma", &r.noise_sigma, "8-bit levels", "Sensor noise std").range(0, 100);
+  s.add("render.jpeg_quality", &r.jpeg_quality, "-", "0 = PNG frames, 1..100 = JPEG quality").range(0, 100);
+}
+
+CameraModel fit_camera(const CameraSettings& a, const std::vector<ParticleState>& states,
+                       const std::vector<CellFrame>& cells) {
+  if (states.empty()) throw Error("states: expected at least one particle state row");
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (const auto& p : states) {
+    const double reach = p.corners >= 3 ? p.inscribed_radius / std::cos(M_PI / p.corners) : p.inscribed_radius;
+    x0 = std::min(x0, p.x - reach), x1 = std::max(x1, p.x + reach);
+    y0 = std::min(y0, p.y - reach), y1 = std::max(y1, p.y + reach);
+  }
+  double box_x0 = x0, box_y0 = y0, box_w = x1 - x0, box_h = y1 - y0;
+  if (!cells.empty()) {
+    box_x0 = cells.front().x0, box_y0 = cells.front().y0, box_w = 0, box_h = 0;
+    for (const auto& c : cells) box_w = std::max(box_w, c.width), box_h = std::max(box_h, c.height);
+  }
+  CameraModel cam;
+  cam.width_px = a.width_px, cam.height_px = a.height_px;
+  const double fov = a.fov_width_mm > 0 ? a.fov_width_mm * 1e-3
+                                        : std::max(box_w, box_h * static_cast<double>(cam.width_px) / cam.height_px);
+  cam.px_per_m = cam.width_px / fov;
+  const double cx = a.center_x_mm >= 0 ? a.center_x_mm * 1e-3 : box_x0 + 0.5 * box_w;
+  const double cy = a.center_y_mm >= 0 ? a.center_y_mm * 1e-3 : box_y0 + 0.5 * box_h;
+  cam.left_m = cx - 0.5 * cam.width_px / cam.px_per_m;
+  cam.top_m = cy + 0.5 * cam.height_px / cam.px_per_m;
+  cam.validate();
+  return cam;
+}
+
+}  // namespace biax::tracking
