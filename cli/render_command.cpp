@@ -12,6 +12,7 @@
 #include "biax/common/error.h"
 #include "biax/common/particle_state.h"
 #include "biax/common/run_info.h"
+#include "biax/tracking/camera.h"
 #include "biax/tracking/render.h"
 #include "biax/tracking/scenario.h"
 #include "command.h"
@@ -29,6 +30,11 @@ struct RenderArgs {
   int width_px = 2048, height_px = 2048;
   double fov_width_mm = 0;  // 0 = the box width
   double center_x_mm = -1, center_y_mm = -1;  // < 0 = the box centre
+  biax::tracking::RealCameraSettings real;
+  // --checkerboards: calibration targets instead of particles.
+  bool checkerboards = false;
+  int board_columns = 9, board_rows = 6, board_views = 15;
+  double board_square_mm = 25, board_max_tilt_deg = 30, plane_origin_x_mm = -1, plane_origin_y_mm = -1;
 };
 
 void bind(biax::ConfigSchema& s, RenderArgs& a) {
@@ -40,6 +46,14 @@ void bind(biax::ConfigSchema& s, RenderArgs& a) {
   s.add("camera.fov_width_mm", &a.fov_width_mm, "mm", "Field of view across the frame width (0 = the whole box: the scenario's, or the extent of a state file's particles; smaller: rods cross the image edge)").non_negative();
   s.add("camera.center_x_mm", &a.center_x_mm, "mm", "Physical point at the image centre, x (< 0 = box centre)");
   s.add("camera.center_y_mm", &a.center_y_mm, "mm", "Physical point at the image centre, y up (< 0 = box centre)");
+  biax::tracking::add_real_camera_config(s, a.real);
+  s.add("board.inner_columns", &a.board_columns, "-", "--checkerboards: inner corners along a row").range(2, 200);
+  s.add("board.inner_rows", &a.board_rows, "-", "--checkerboards: inner corners down a column").range(2, 200);
+  s.add("board.square_mm", &a.board_square_mm, "mm", "--checkerboards: side of a square").positive();
+  s.add("board.views", &a.board_views, "-", "--checkerboards: tilted views to render").range(1, 1000);
+  s.add("board.max_tilt_deg", &a.board_max_tilt_deg, "deg", "--checkerboards: largest tilt of a view").range(0, 70);
+  s.add("board.plane_origin_x_mm", &a.plane_origin_x_mm, "mm", "--checkerboards: first inner corner of the board on the sample plane, x (< 0: the board centred)");
+  s.add("board.plane_origin_y_mm", &a.plane_origin_y_mm, "mm", "--checkerboards: the same, y");
   s.add("render.sticker_fraction", &r.sticker_fraction, "-", "Sticker diameter / inscribed face diameter").range(0, 1, false, false);
   s.add("render.dot_radius_fraction", &r.dot_radius_fraction, "-", "Dot radius / sticker radius").range(0, 0.5, false, false);
   s.add("render.dot_offset_fraction", &r.dot_offset_fraction, "-", "Dot centre distance from the sticker centre / sticker radius").range(0, 1, false, false);
@@ -71,6 +85,59 @@ void bind(biax::ConfigSchema& s, RenderArgs& a) {
   s.add("loads.q_max_over_sigma3", &a.loads.q_max_over_sigma3, "-", "Ultimate deviator stress / sigma_3").non_negative();
   s.add("loads.hardening_strain", &a.loads.hardening_strain, "-", "Strain constant of the hyperbolic q(eps_s)").positive();
   s.add("loads.rod_length_m", &a.loads.rod_length_m, "m", "Rod length (force = stress x wall length x rod length)").positive();
+}
+
+// Calibration targets for `biax camera calibrate`: board_NN.png tilted views, plane.png (the board
+// flat on the sample plane) and camera_truth.toml (the lens and plane a calibration should find).
+void render_checkerboards(RenderArgs& a, const biax::tracking::CameraModel& cam, biax::ConfigSchema& schema) {
+  namespace bt = biax::tracking;
+  if (cam.orthographic()) throw biax::Error("camera.distance_mm: expected > 0 with --checkerboards (a real camera)");
+  bt::CheckerboardOptions board;
+  board.inner_columns = a.board_columns, board.inner_rows = a.board_rows, board.square_m = a.board_square_mm * 1e-3;
+  board.validate();
+  const std::filesystem::path out(a.out);
+  const auto views = bt::checkerboard_views(cam, board, a.board_views, a.board_max_tilt_deg, static_cast<std::uint64_t>(a.seed));
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "board_%02zu.png", k);
+    bt::RenderOptions o = a.render;
+    o.jpeg_quality = 0;
+    bt::write_frame((out / name).string(), bt::render_checkerboard(cam, board, views[k], o, static_cast<long long>(k)), o);
+  }
+  // The plane board: centred on the field unless placed.
+  const double field_w = cam.width_px / cam.px_per_m, field_h = cam.height_px / cam.px_per_m;
+  const double ox = a.plane_origin_x_mm >= 0 ? a.plane_origin_x_mm * 1e-3
+                                             : cam.left_m + 0.5 * field_w - 0.5 * (board.inner_columns - 1) * board.square_m;
+  const double oy = a.plane_origin_y_mm >= 0 ? a.plane_origin_y_mm * 1e-3
+                                             : cam.top_m - 0.5 * field_h - 0.5 * (board.inner_rows - 1) * board.square_m;
+  bt::RenderOptions o = a.render;
+  o.jpeg_quality = 0;
+  bt::write_frame((out / "plane.png").string(),
+                  bt::render_checkerboard(cam, board, bt::board_on_sample_plane(ox, oy), o, static_cast<long long>(views.size())), o);
+  // The truth: the lens, and the exact plane homography (undistorted px -> box mm) of this camera.
+  const bt::LensModel lens = cam.lens();
+  const bt::PlanePose pose = cam.sample_plane_pose();
+  // Undistorted pixel ~ K [r1 r2 t] (a, b, 1) with (a, b) in m; mm = 1e3 (a, b).
+  const cv::Matx33d k = lens.camera_matrix();
+  const cv::Matx33d rt(pose.rotation(0, 0), pose.rotation(0, 1), pose.translation[0], pose.rotation(1, 0), pose.rotation(1, 1),
+                       pose.translation[1], pose.rotation(2, 0), pose.rotation(2, 1), pose.translation[2]);
+  const cv::Matx33d to_mm = cv::Matx33d(1e3, 0, 0, 0, 1e3, 0, 0, 0, 1) * (k * rt).inv();
+  bt::CameraCalibration truth;
+  truth.width_px = cam.width_px, truth.height_px = cam.height_px;
+  truth.lens = lens;
+  truth.has_plane = true;
+  truth.plane_homography = to_mm * (1.0 / to_mm(2, 2));
+  truth.plane_source = "the renderer's own camera (truth)";
+  biax::write_file_atomic(out / "camera_truth.toml", bt::camera_toml(truth));
+  nlohmann::json meta;
+  meta["run"] = biax::run_metadata();
+  meta["config"] = schema.to_json();
+  meta["views"] = views.size();
+  meta["plane_origin_mm"] = {ox * 1e3, oy * 1e3};
+  meta["board"] = {{"inner_columns", board.inner_columns}, {"inner_rows", board.inner_rows}, {"square_mm", a.board_square_mm}};
+  biax::write_file_atomic(out / "meta.json", meta.dump(2) + "\n");
+  spdlog::info("rendered {} checkerboard views and plane.png into {} (plane board's first inner corner at {:.3f}, {:.3f} mm)",
+               views.size(), a.out, ox * 1e3, oy * 1e3);
 }
 
 void run(RenderArgs& a, biax::ConfigSchema& schema) {
@@ -138,8 +205,13 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   const double cy = a.center_y_mm >= 0 ? a.center_y_mm * 1e-3 : box_y0 + 0.5 * box_h;
   cam.left_m = cx - 0.5 * cam.width_px / cam.px_per_m;
   cam.top_m = cy + 0.5 * cam.height_px / cam.px_per_m;
+  biax::tracking::apply_real_camera(a.real, cam);
   cam.validate();
   biax::ensure_directory(a.out);
+  if (a.checkerboards) {
+    render_checkerboards(a, cam, schema);
+    return;
+  }
   const std::filesystem::path out(a.out);
   const auto summary = biax::tracking::render_sequence(states, cam, a.render, out, cells);
   if (a.states.empty()) {
@@ -160,8 +232,15 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
                     {"px_per_mm", cam.px_per_m * 1e-3},
                     {"left_m", cam.left_m},
                     {"top_m", cam.top_m},
-                    {"convention", "x_px = (X - left_m) * px_per_m - 0.5, y_px = (top_m - Y) * px_per_m - 0.5; "
-                                   "pixel centres at integers, y down"}};
+                    {"distance_m", cam.distance_m},
+                    {"tilt_x_deg", cam.tilt_x_deg},
+                    {"tilt_y_deg", cam.tilt_y_deg},
+                    {"distortion_k1_k2_p1_p2_k3", {cam.k1, cam.k2, cam.p1, cam.p2, cam.k3}},
+                    {"convention", cam.orthographic()
+                                       ? "x_px = (X - left_m) * px_per_m - 0.5, y_px = (top_m - Y) * px_per_m - 0.5; "
+                                         "pixel centres at integers, y down"
+                                       : "a real camera (tracking/render.h, lens.h): pinhole distance_m above the field "
+                                         "centre, focal px_per_m * distance_m px, OpenCV's distortion"}};
   const double small_d = a.scenario_options.small_inscribed_diameter_m, big_d = a.scenario_options.big_inscribed_diameter_m;
   meta["sticker"] = {{"fraction_of_inscribed_diameter", a.render.sticker_fraction},
                      {"small_radius_px", 0.5 * a.render.sticker_fraction * small_d * cam.px_per_m},
@@ -191,6 +270,9 @@ biax::cli::CommandRegistration reg(10, [](CLI::App& app) {
   sub->add_option("--scenario", args->scenario, "Built-in scenario: disk or hexagon")->capture_default_str();
   sub->add_option("--config", args->config, "TOML file with any of the keys of --print-config");
   sub->add_option("--set", args->sets, "Override a key: --set render.jpeg_quality=85 (repeatable)");
+  sub->add_flag("--checkerboards", args->checkerboards,
+                "Render checkerboard views (board.* keys) and plane.png for `biax camera calibrate` instead of particles; "
+                "needs a real camera (camera.distance_mm > 0)");
   sub->add_flag("--print-config", args->print_config, "Print every key with its default and unit, then exit");
   sub->callback([args, schema] { run(*args, *schema); });
 });

@@ -20,7 +20,7 @@
 namespace {
 
 struct TrackArgs {
-  std::string frames, out, config, loads;
+  std::string frames, out, config, loads, camera;
   std::vector<std::string> sets;
   bool print_config = false, decode_only = false;
   double search_range_px = std::nan("");  // NaN: not given
@@ -33,6 +33,7 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
   for (const auto& s : a.sets) schema.apply_override(s);
   // Command-line options win over the config file.
   if (!a.loads.empty()) a.options.loads_csv = a.loads;
+  if (!a.camera.empty()) a.options.camera_file = a.camera;
   if (!std::isnan(a.search_range_px)) a.options.link.search_range_px = a.search_range_px;
   if (a.memory >= 0) a.options.link.memory = a.memory;
   schema.validate(a.config.empty() ? "configuration" : a.config);
@@ -91,6 +92,7 @@ biax::cli::CommandRegistration reg(20, [](CLI::App& app) {
   sub->add_option("--config", a->config, "TOML file with keys of --print-config");
   sub->add_option("--set", a->sets, "Override a key, e.g. --set link.memory=3 (repeatable)");
   sub->add_option("--loads", a->loads, "Load log CSV (frame, eps_1, eps_3, eps_v, eps_s, stresses) joined into rotation.csv");
+  sub->add_option("--camera", a->camera, "camera.toml of `biax camera calibrate`: positions also in mm in the box frame (x_mm, y_mm), angles in the box frame");
   sub->add_option("--search-range", a->search_range_px, "Link search range [px] (default: 0.75 x small sticker radius)");
   sub->add_option("--memory", a->memory, "Frames a sticker may be missing and keep its id [frames] (default 2)");
   sub->add_flag("--print-config", a->print_config, "Print every key with its default and unit, then exit");

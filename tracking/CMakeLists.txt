@@ -3,7 +3,7 @@ file(GLOB BIAX_TRACKING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sr
 if(BIAX_TRACKING_SOURCES)
   add_library(biax_tracking ${BIAX_TRACKING_SOURCES})
   target_include_directories(biax_tracking PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-  target_link_libraries(biax_tracking PUBLIC biax_common biax_imageio opencv_core opencv_imgproc OpenMP::OpenMP_CXX PRIVATE PkgConfig::TOMLPP)
+  target_link_libraries(biax_tracking PUBLIC biax_common biax_imageio opencv_core opencv_imgproc OpenMP::OpenMP_CXX PRIVATE PkgConfig::TOMLPP opencv_calib3d)
   target_include_directories(biax_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 else()
   add_library(biax_tracking INTERFACE)

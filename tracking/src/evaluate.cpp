@@ -16,6 +16,7 @@ namespace {
 struct Row {
   long long frame = 0;
   double x = 0, y = 0, r = kNaN, angle = kNaN, theta = kNaN;
+  double x_mm = kNaN, y_mm = kNaN;  // a calibrated camera's (or the truth's) box-frame position
   int size = -1;
   long long particle = -1;
   double border_px = 1e9;  // truth only: sticker edge to image border (render.h GroundTruthRow)
@@ -24,7 +25,8 @@ struct Row {
 std::vector<Row> load(const CsvTable& t) {
   const std::size_t cf = t.column("frame"), cx = t.column("x"), cy = t.column("y");
   const auto cr = t.find_column("r"), ca = t.find_column("angle"), ct = t.find_column("theta"),
-             cs = t.find_column("size"), cp = t.find_column("particle"), cb = t.find_column("border_px");
+             cs = t.find_column("size"), cp = t.find_column("particle"), cb = t.find_column("border_px"),
+             cxm = t.find_column("x_mm"), cym = t.find_column("y_mm");
   auto num = [&](std::size_t i, std::optional<std::size_t> c) {
     if (!c) return kNaN;
     const std::string& s = t.rows[i][*c];
@@ -40,6 +42,8 @@ std::vector<Row> load(const CsvTable& t) {
     r.r = num(i, cr);
     r.angle = num(i, ca);
     r.theta = num(i, ct);
+    r.x_mm = num(i, cxm);
+    r.y_mm = num(i, cym);
     if (cs) r.size = static_cast<int>(t.integer(i, *cs));
     if (cp) r.particle = t.integer(i, *cp);
     if (cb) r.border_px = t.number(i, *cb);
@@ -109,6 +113,10 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
   const bool have_ids = tracked_table.has_column("particle") && truth_table.has_column("particle");
   const bool have_theta = tracked_table.has_column("theta") && truth_table.has_column("theta");
 
+  const bool have_mm = tracked_table.has_column("x_mm") && tracked_table.has_column("y_mm") &&
+                       truth_table.has_column("x_mm") && truth_table.has_column("y_mm");
+  double se_mm = 0, max_mm = 0;
+  long long n_mm = 0;
   double se_c = 0, se_r = 0, sum_r = 0, se_a = 0, se_t = 0;
   long long n_r = 0, size_ok = 0, n_truth_angle = 0, n_theta = 0;
   std::vector<double> angle_errors;
@@ -154,6 +162,10 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
       rep.centre_max_px = std::max(rep.centre_max_px, std::sqrt(p.d2));
       if (have_r && std::isfinite(a.r) && std::isfinite(b.r)) se_r += (a.r - b.r) * (a.r - b.r), sum_r += a.r - b.r, ++n_r;
       if (have_size && a.size == b.size) ++size_ok;
+      if (have_mm && std::isfinite(a.x_mm) && std::isfinite(b.x_mm)) {
+        const double e2 = (a.x_mm - b.x_mm) * (a.x_mm - b.x_mm) + (a.y_mm - b.y_mm) * (a.y_mm - b.y_mm);
+        se_mm += e2, ++n_mm, max_mm = std::max(max_mm, std::sqrt(e2));
+      }
       if (have_angle && std::isfinite(b.angle)) {
         ++n_truth_angle;
         if (std::isfinite(a.angle)) {
@@ -186,6 +198,7 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
     rep.orientation_outliers = std::count_if(angle_errors.begin(), angle_errors.end(), [](double e) { return e > 10.0; });
   }
   if (n_theta) rep.theta_rms_deg = std::sqrt(se_t / n_theta);
+  if (n_mm) rep.position_rms_mm = std::sqrt(se_mm / n_mm), rep.position_max_mm = max_mm;
   if (have_ids) {
     auto changes = [](std::map<long long, std::vector<std::pair<long long, long long>>>& m) {
       long long n = 0;
@@ -224,7 +237,12 @@ std::string EvaluateReport::brief_report() const {
                 radius_bias_px, size_accuracy, orientation_rms_deg, orientation_p99_deg, orientation_outliers, angle_coverage,
                 identity_switches, rm_last_deg, rm_last_truth_deg, 100 * rm_relative_error, rotation_ratio,
                 rotation_ratio_truth, 100 * rotation_ratio_relative_error);
-  return buf;
+  std::string out = buf;
+  if (std::isfinite(position_rms_mm)) {
+    std::snprintf(buf, sizeof buf, ", position RMS %.4f mm (max %.4f)", position_rms_mm, position_max_mm);
+    out += buf;
+  }
+  return out;
 }
 
 nlohmann::json EvaluateReport::to_json() const {
@@ -257,7 +275,9 @@ nlohmann::json EvaluateReport::to_json() const {
           {"rotation_ratio", v(rotation_ratio)},
           {"rotation_ratio_truth", v(rotation_ratio_truth)},
           {"rotation_ratio_relative_error", v(rotation_ratio_relative_error)},
-          {"theta_rms_deg", v(theta_rms_deg)}};
+          {"theta_rms_deg", v(theta_rms_deg)},
+          {"position_rms_mm", v(position_rms_mm)},
+          {"position_max_mm", v(position_max_mm)}};
 }
 
 }  // namespace biax::tracking

@@ -122,7 +122,10 @@ std::vector<Feature> read_features_csv(const std::filesystem::path& path) {
   return out;
 }
 
-void write_trajectories_csv(const std::filesystem::path& path, const std::vector<TrackedFeature>& rows) {
+void write_trajectories_csv(const std::filesystem::path& path, const std::vector<TrackedFeature>& rows,
+                            const std::vector<cv::Point2d>* positions_mm) {
+  if (positions_mm && positions_mm->size() != rows.size())
+    throw Error("write_trajectories_csv: expected one mm position per row");
   std::vector<std::size_t> order(rows.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
@@ -132,12 +135,14 @@ void write_trajectories_csv(const std::filesystem::path& path, const std::vector
                                                 : fa.particle < fb.particle;
   });
   FastRows w(rows.size());
-  w.header("frame,particle,x,y,r,size,angle,theta,edge_residual,dot_confidence");
+  w.header(positions_mm ? "frame,particle,x,y,r,size,angle,theta,edge_residual,dot_confidence,x_mm,y_mm"
+                        : "frame,particle,x,y,r,size,angle,theta,edge_residual,dot_confidence");
   for (std::size_t k : order) {
     const TrackedFeature& t = rows[k];
     const Feature& f = t.feature;
     w << f.frame << t.particle << f.x << f.y << f.r << f.size << f.angle << t.theta
       << f.edge_residual << f.dot_confidence;
+    if (positions_mm) w << (*positions_mm)[k].x << (*positions_mm)[k].y;
     w.end_row();
   }
   w.write(path);

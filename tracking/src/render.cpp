@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "biax/imageio/image_io.h"
 #include <opencv2/imgproc.hpp>
 
 #include "biax/common/atomic_file.h"
+#include "biax/common/config.h"
 #include "biax/common/error.h"
 
 namespace biax::tracking {
@@ -35,7 +37,9 @@ inline float coverage(double signed_distance_px) {
 }
 
 struct Drawn {
-  double cx, cy;          // px
+  double cx, cy;          // px, in the orthographic (ideal) view's pixels, where the shapes are drawn
+  double ox, oy;          // px, the centre in the frame (= cx, cy for an orthographic camera)
+  double scale, stretch;  // frame px per ideal px: area mean (edge width) and largest (extent)
   double face_r;          // px, inscribed radius (disk radius)
   double reach;           // px, circumradius
   int corners;
@@ -61,8 +65,79 @@ double sticker_angle_rad(const ParticleState& s, const ParticleLook* look) {
 void CameraModel::validate() const {
   if (width_px < 8 || width_px > 32768) bad("camera.width_px", "a width in [8, 32768] px");
   if (height_px < 8 || height_px > 32768) bad("camera.height_px", "a height in [8, 32768] px");
-  if (!(px_per_m > 0)) bad("camera.px_per_m", "a positive scale in px/m");
+  if (!(px_per_m > 0) || !std::isfinite(px_per_m)) bad("camera.px_per_m", "a positive scale in px/m");
   if (!std::isfinite(left_m) || !std::isfinite(top_m)) bad("camera.left_m", "finite coordinates in m");
+  if (!(distance_m >= 0) || !std::isfinite(distance_m)) bad("camera.distance_m", "a distance >= 0 m (0: orthographic)");
+  const bool real = tilt_x_deg != 0 || tilt_y_deg != 0 || k1 != 0 || k2 != 0 || k3 != 0 || p1 != 0 || p2 != 0;
+  if (real && distance_m == 0) bad("camera.distance_m", "> 0 (a real camera) when a tilt or a distortion is given");
+  if (!(std::abs(tilt_x_deg) < 60) || !(std::abs(tilt_y_deg) < 60)) bad("camera.tilt_x_deg", "tilts in (-60, 60) deg");
+  for (double k : {k1, k2, k3, p1, p2})
+    if (!(std::abs(k) < 10)) bad("camera.k1", "distortion coefficients in (-10, 10)");
+  if (!orthographic()) {
+    // The whole frame must see the plane through an invertible lens.
+    for (const cv::Point2d c : {cv::Point2d(-0.5, -0.5), cv::Point2d(width_px - 0.5, -0.5),
+                                cv::Point2d(-0.5, height_px - 0.5), cv::Point2d(width_px - 0.5, height_px - 0.5)}) {
+      double x, y;
+      if (!to_plane_m(c, x, y)) bad("camera.k1", "a lens and tilt with which every pixel sees the sample plane");
+    }
+  }
+}
+
+LensModel CameraModel::lens() const {
+  LensModel l;
+  l.fx = l.fy = px_per_m * distance_m;
+  l.cx = 0.5 * (width_px - 1);
+  l.cy = 0.5 * (height_px - 1);
+  l.k1 = k1, l.k2 = k2, l.k3 = k3, l.p1 = p1, l.p2 = p2;
+  return l;
+}
+
+PlanePose CameraModel::plane_pose(const cv::Matx33d& rotation_in_box, const cv::Vec3d& origin_m) const {
+  // Camera coordinates of a physical point P (X, Y, Z towards the camera):
+  //   tilt * F * (P - C) + (0, 0, distance),  F = diag(1, -1, -1) (image y down, depth away),
+  // C the field centre on the sample plane.
+  const cv::Vec3d centre(left_m + 0.5 * width_px / px_per_m, top_m - 0.5 * height_px / px_per_m, 0);
+  const cv::Matx33d f(1, 0, 0, 0, -1, 0, 0, 0, -1);
+  const cv::Matx33d tf = tilt_rotation(tilt_x_deg * M_PI / 180, tilt_y_deg * M_PI / 180) * f;
+  PlanePose pose;
+  pose.rotation = tf * rotation_in_box;
+  pose.translation = tf * (origin_m - centre) + cv::Vec3d(0, 0, distance_m);
+  return pose;
+}
+
+PlanePose CameraModel::sample_plane_pose() const { return plane_pose(cv::Matx33d::eye(), cv::Vec3d(0, 0, 0)); }
+
+cv::Point2d CameraModel::to_px(double x_m, double y_m) const {
+  if (orthographic()) return {to_x_px(x_m), to_y_px(y_m)};
+  cv::Point2d p(std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN());
+  project_plane_point(sample_plane_pose(), lens(), x_m, y_m, p);
+  return p;
+}
+
+bool CameraModel::to_plane_m(cv::Point2d pixel, double& x_m, double& y_m) const {
+  if (orthographic()) {
+    x_m = left_m + (pixel.x + 0.5) / px_per_m;
+    y_m = top_m - (pixel.y + 0.5) / px_per_m;
+    return true;
+  }
+  return backproject_pixel(sample_plane_pose(), lens(), pixel, x_m, y_m);
+}
+
+void add_real_camera_config(ConfigSchema& s, RealCameraSettings& c) {
+  s.add("camera.distance_mm", &c.distance_mm, "mm", "A real camera (lens.h): lens centre to the field centre along the axis (0: orthographic, no lens)").non_negative();
+  s.add("camera.tilt_x_deg", &c.tilt_x_deg, "deg", "Camera rotated about its x axis (right) through the field centre (needs distance_mm)").range(-60, 60, false, false);
+  s.add("camera.tilt_y_deg", &c.tilt_y_deg, "deg", "Camera rotated about its y axis (down) through the field centre (needs distance_mm)").range(-60, 60, false, false);
+  s.add("camera.k1", &c.k1, "-", "Radial distortion k1, OpenCV's model on normalized coordinates (needs distance_mm)").range(-10, 10, false, false);
+  s.add("camera.k2", &c.k2, "-", "Radial distortion k2").range(-10, 10, false, false);
+  s.add("camera.k3", &c.k3, "-", "Radial distortion k3").range(-10, 10, false, false);
+  s.add("camera.p1", &c.p1, "-", "Tangential distortion p1").range(-10, 10, false, false);
+  s.add("camera.p2", &c.p2, "-", "Tangential distortion p2").range(-10, 10, false, false);
+}
+
+void apply_real_camera(const RealCameraSettings& c, CameraModel& camera) {
+  camera.distance_m = c.distance_mm * 1e-3;
+  camera.tilt_x_deg = c.tilt_x_deg, camera.tilt_y_deg = c.tilt_y_deg;
+  camera.k1 = c.k1, camera.k2 = c.k2, camera.k3 = c.k3, camera.p1 = c.p1, camera.p2 = c.p2;
 }
 
 void RenderOptions::validate() const {
@@ -98,12 +173,69 @@ std::vector<ParticleLook> draw_looks(const std::vector<long long>& particle_ids,
   return looks;
 }
 
+namespace {
+
+// The optics and the sensor over a linear scene: lighting, blur, noise, 8-bit quantisation.
+cv::Mat finish_frame(cv::Mat& scene, const RenderOptions& o, long long frame) {
+  const int W = scene.cols, H = scene.rows;
+  // Lighting: flicker x (1 + gradient along the diagonal) x (1 - vignetting * rho^2).
+  cv::RNG frame_rng(mix(o.seed, 0x20000000ull + static_cast<std::uint64_t>(frame)));
+  const double flicker = 1.0 + o.flicker * frame_rng.gaussian(1.0);
+  const double hx = 0.5 * (W - 1), hy = 0.5 * (H - 1), diag2 = hx * hx + hy * hy;
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < H; ++y) {
+    float* row = scene.ptr<float>(y);
+    for (int x = 0; x < W; ++x) {
+      const double t = ((x - hx) / (2 * hx) + (y - hy) / (2 * hy)) * 0.5;  // -0.5 .. 0.5
+      const double rho2 = ((x - hx) * (x - hx) + (y - hy) * (y - hy)) / diag2;
+      const float l = static_cast<float>(flicker * (1.0 + o.gradient * t) * (1.0 - o.vignetting * rho2));
+      row[3 * x] *= l, row[3 * x + 1] *= l, row[3 * x + 2] *= l;
+    }
+  }
+  if (o.blur_sigma_px > 0) cv::GaussianBlur(scene, scene, cv::Size(), o.blur_sigma_px, o.blur_sigma_px, cv::BORDER_REFLECT);
+  cv::Mat out(H, W, CV_8UC3);
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < H; ++y) {
+    cv::RNG rng(mix(o.seed ^ 0x5bd1e995ull, (static_cast<std::uint64_t>(frame) << 20) + static_cast<std::uint64_t>(y)));
+    const float* in = scene.ptr<float>(y);
+    uchar* q = out.ptr<uchar>(y);
+    for (int i = 0; i < 3 * W; ++i) {
+      const double v = in[i] + (o.noise_sigma > 0 ? rng.gaussian(o.noise_sigma) : 0.0);
+      q[i] = cv::saturate_cast<uchar>(v);
+    }
+  }
+  return out;
+}
+
+cv::Mat ideal_coordinates(const CameraModel& camera) {
+  cv::Mat map(camera.height_px, camera.width_px, CV_64FC2);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const PlanePose pose = camera.sample_plane_pose();
+  const LensModel lens = camera.lens();
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < map.rows; ++y) {
+    cv::Vec2d* row = map.ptr<cv::Vec2d>(y);
+    for (int x = 0; x < map.cols; ++x) {
+      double a, b;
+      row[x] = backproject_pixel(pose, lens, cv::Point2d(x, y), a, b) ? cv::Vec2d(camera.to_x_px(a), camera.to_y_px(b))
+                                                                       : cv::Vec2d(nan, nan);
+    }
+  }
+  return map;
+}
+
+}  // namespace
+
 cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector<ParticleLook>& looks,
                      const CameraModel& camera, const RenderOptions& o, long long frame) {
   camera.validate();
   o.validate();
   const int W = camera.width_px, H = camera.height_px;
   const double s = camera.px_per_m;
+  const bool real = !camera.orthographic();
+  // A real camera: the ideal-view coordinates each frame pixel sees (the shapes are drawn there,
+  // their signed distances scaled to frame pixels), NaN where the ray misses the plane.
+  const cv::Mat ideal = real ? ideal_coordinates(camera) : cv::Mat();
   std::vector<Drawn> drawn;
   drawn.reserve(states.size());
   for (const ParticleState& p : states) {
@@ -111,10 +243,22 @@ cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector
     Drawn d{};
     d.cx = camera.to_x_px(p.x);
     d.cy = camera.to_y_px(p.y);
+    d.ox = d.cx, d.oy = d.cy, d.scale = 1, d.stretch = 1;
+    if (real) {
+      // The local map ideal -> frame pixels, from one ideal pixel either way.
+      const cv::Point2d o = camera.to_px(p.x, p.y), ex = camera.to_px(p.x + 1 / s, p.y),
+                        ey = camera.to_px(p.x, p.y - 1 / s);
+      const cv::Point2d jx = ex - o, jy = ey - o;
+      d.ox = o.x, d.oy = o.y;
+      d.scale = std::sqrt(std::abs(jx.x * jy.y - jx.y * jy.x));
+      d.stretch = 1.05 * (std::hypot(jx.x, jx.y) + std::hypot(jy.x, jy.y));
+      if (!std::isfinite(d.scale)) continue;
+    }
     d.face_r = p.inscribed_radius * s;
     d.corners = p.corners;
     d.reach = p.corners ? d.face_r / std::cos(M_PI / p.corners) : d.face_r;
-    if (d.cx + d.reach < -2 || d.cy + d.reach < -2 || d.cx - d.reach > W + 1 || d.cy - d.reach > H + 1) continue;
+    const double reach_out = d.reach * d.stretch;
+    if (d.ox + reach_out < -2 || d.oy + reach_out < -2 || d.ox - reach_out > W + 1 || d.oy - reach_out > H + 1) continue;
     for (int k = 0; k < p.corners; ++k) {
       // particle_state.h: face k's outward normal at angle + 2 pi k / Nc (y up) -> image y down.
       const double a = p.angle + 2 * M_PI * k / p.corners;
@@ -130,8 +274,8 @@ cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector
     d.dot_r = o.dot_radius_fraction * d.sticker_r;
     const double b = look ? look->brightness : 1.0;
     for (int c = 0; c < 3; ++c) d.face[c] = static_cast<float>(o.face_bgr[c] * b);
-    d.y0 = std::max(0, static_cast<int>(std::floor(d.cy - d.reach - kEdgeGuardPx)));
-    d.y1 = std::min(H - 1, static_cast<int>(std::ceil(d.cy + d.reach + kEdgeGuardPx)));
+    d.y0 = std::max(0, static_cast<int>(std::floor(d.oy - reach_out - kEdgeGuardPx)));
+    d.y1 = std::min(H - 1, static_cast<int>(std::ceil(d.oy + reach_out + kEdgeGuardPx)));
     drawn.push_back(d);
   }
   const int bands = (H + kBandRows - 1) / kBandRows;
@@ -162,13 +306,17 @@ cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector
     for (int idx : in_band[static_cast<std::size_t>(b)]) {
       const Drawn& d = drawn[static_cast<std::size_t>(idx)];
       const int ya = std::max(r0, d.y0), yb = std::min(r1 - 1, d.y1);
-      const int xa = std::max(0, static_cast<int>(std::floor(d.cx - d.reach - kEdgeGuardPx)));
-      const int xb = std::min(W - 1, static_cast<int>(std::ceil(d.cx + d.reach + kEdgeGuardPx)));
+      const double reach_out = d.reach * d.stretch;
+      const int xa = std::max(0, static_cast<int>(std::floor(d.ox - reach_out - kEdgeGuardPx)));
+      const int xb = std::min(W - 1, static_cast<int>(std::ceil(d.ox + reach_out + kEdgeGuardPx)));
       for (int y = ya; y <= yb; ++y) {
         float* row = scene.ptr<float>(y);
-        const double py = y - d.cy;
+        const cv::Vec2d* seen = real ? ideal.ptr<cv::Vec2d>(y) : nullptr;
         for (int x = xa; x <= xb; ++x) {
-          const double px = x - d.cx;
+          // Where this pixel looks, in ideal pixels (orthographic: itself).
+          const double qx = seen ? seen[x][0] : x, qy = seen ? seen[x][1] : y;
+          if (!(qx == qx)) continue;
+          const double px = qx - d.cx, py = qy - d.cy;
           const double dist = std::sqrt(px * px + py * py);
           double sd;
           if (d.corners == 0) {
@@ -180,45 +328,20 @@ cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector
             for (int k = 0; k < d.corners; ++k) m = std::max(m, px * d.nx[k] + py * d.ny[k]);
             sd = m - d.face_r;
           }
+          sd *= d.scale;
           if (sd >= 0.5) continue;
           float* p = row + 3 * x;
           blend(p, d.face, coverage(sd));
-          const double sds = dist - d.sticker_r;
+          const double sds = (dist - d.sticker_r) * d.scale;
           if (sds >= 0.5) continue;
           blend(p, st, coverage(sds));
-          blend(p, red, coverage(std::hypot(x - d.rx, y - d.ry) - d.dot_r));
-          blend(p, green, coverage(std::hypot(x - d.gx, y - d.gy) - d.dot_r));
+          blend(p, red, coverage((std::hypot(qx - d.rx, qy - d.ry) - d.dot_r) * d.scale));
+          blend(p, green, coverage((std::hypot(qx - d.gx, qy - d.gy) - d.dot_r) * d.scale));
         }
       }
     }
   }
-  // Lighting: flicker x (1 + gradient along the diagonal) x (1 - vignetting * rho^2).
-  cv::RNG frame_rng(mix(o.seed, 0x20000000ull + static_cast<std::uint64_t>(frame)));
-  const double flicker = 1.0 + o.flicker * frame_rng.gaussian(1.0);
-  const double hx = 0.5 * (W - 1), hy = 0.5 * (H - 1), diag2 = hx * hx + hy * hy;
-#pragma omp parallel for schedule(static)
-  for (int y = 0; y < H; ++y) {
-    float* row = scene.ptr<float>(y);
-    for (int x = 0; x < W; ++x) {
-      const double t = ((x - hx) / (2 * hx) + (y - hy) / (2 * hy)) * 0.5;  // -0.5 .. 0.5
-      const double rho2 = ((x - hx) * (x - hx) + (y - hy) * (y - hy)) / diag2;
-      const float l = static_cast<float>(flicker * (1.0 + o.gradient * t) * (1.0 - o.vignetting * rho2));
-      row[3 * x] *= l, row[3 * x + 1] *= l, row[3 * x + 2] *= l;
-    }
-  }
-  if (o.blur_sigma_px > 0) cv::GaussianBlur(scene, scene, cv::Size(), o.blur_sigma_px, o.blur_sigma_px, cv::BORDER_REFLECT);
-  cv::Mat out(H, W, CV_8UC3);
-#pragma omp parallel for schedule(static)
-  for (int y = 0; y < H; ++y) {
-    cv::RNG rng(mix(o.seed ^ 0x5bd1e995ull, (static_cast<std::uint64_t>(frame) << 20) + static_cast<std::uint64_t>(y)));
-    const float* in = scene.ptr<float>(y);
-    uchar* q = out.ptr<uchar>(y);
-    for (int i = 0; i < 3 * W; ++i) {
-      const double v = in[i] + (o.noise_sigma > 0 ? rng.gaussian(o.noise_sigma) : 0.0);
-      q[i] = cv::saturate_cast<uchar>(v);
-    }
-  }
-  return out;
+  return finish_frame(scene, o, frame);
 }
 
 std::vector<GroundTruthRow> ground_truth(const std::vector<ParticleState>& states,
@@ -232,9 +355,22 @@ std::vector<GroundTruthRow> ground_truth(const std::vector<ParticleState>& state
     TrackedFeature& t = row.truth;
     Feature& f = t.feature;
     f.frame = p.frame;
-    f.x = camera.to_x_px(p.x);
-    f.y = camera.to_y_px(p.y);
     f.r = o.sticker_fraction * p.inscribed_radius * camera.px_per_m;
+    if (camera.orthographic()) {
+      f.x = camera.to_x_px(p.x);
+      f.y = camera.to_y_px(p.y);
+    } else {
+      // The projected centre; the sticker's image is an ellipse whose centre differs from it by
+      // ~ r^2 tan(tilt) / distance in the plane, 1e-6 m for a 10 mm sticker: far below the noise.
+      // The radius is the area-equivalent one, from the local magnification.
+      const double h = 1e-4;
+      const cv::Point2d c = camera.to_px(p.x, p.y), ex = camera.to_px(p.x + h, p.y), ey = camera.to_px(p.x, p.y + h);
+      f.x = c.x, f.y = c.y;
+      f.r *= std::sqrt(std::abs((ex.x - c.x) * (ey.y - c.y) - (ex.y - c.y) * (ey.x - c.x))) / (h * camera.px_per_m);
+      if (!std::isfinite(f.x) || !std::isfinite(f.y)) continue;
+    }
+    row.x_mm = p.x * 1e3;
+    row.y_mm = p.y * 1e3;
     // The image spans [-0.5, W - 0.5] x [-0.5, H - 0.5] in pixel-centre coordinates.
     row.border_px = std::min(std::min(f.x - f.r + 0.5, f.y - f.r + 0.5),
                              std::min(camera.width_px - 0.5 - f.x - f.r, camera.height_px - 0.5 - f.y - f.r));
@@ -302,8 +438,8 @@ void wrap_into(std::vector<ParticleState>& states, const CellFrame& cell) {
 void draw_cell(cv::Mat& image, const CellFrame& cell, const CameraModel& camera) {
   constexpr int kShift = 4;  // sub-pixel coordinates, 1/16 px
   const auto px = [&](double x, double y) {
-    return cv::Point(static_cast<int>(std::lround((camera.to_x_px(x)) * (1 << kShift))),
-                     static_cast<int>(std::lround((camera.to_y_px(y)) * (1 << kShift))));
+    const cv::Point2d p = camera.to_px(x, y);
+    return cv::Point(static_cast<int>(std::lround(p.x * (1 << kShift))), static_cast<int>(std::lround(p.y * (1 << kShift))));
   };
   cv::rectangle(image, px(cell.x0, cell.y0 + cell.height), px(cell.x0 + cell.width, cell.y0), cv::Scalar(0, 220, 255), 2,
                 cv::LINE_AA, kShift);
@@ -325,7 +461,8 @@ RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, 
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return states[a].frame < states[b].frame; });
   CsvWriter truth(out_dir / "groundtruth.csv",
-                  {"frame", "particle", "x", "y", "r", "size", "angle", "theta", "edge_residual", "dot_confidence", "border_px"}, 8);
+                  {"frame", "particle", "x", "y", "r", "size", "angle", "theta", "edge_residual", "dot_confidence", "border_px",
+                   "x_mm", "y_mm"}, 8);
   std::map<long long, double> first_angle;
   RenderSequenceSummary summary;
   for (std::size_t i = 0; i < order.size();) {
@@ -347,7 +484,7 @@ RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, 
     for (const GroundTruthRow& row : ground_truth(frame_states, looks, first_angle, camera, options)) {
       const TrackedFeature& t = row.truth;
       truth << t.feature.frame << t.particle << t.feature.x << t.feature.y << t.feature.r << t.feature.size
-            << t.feature.angle << t.theta << 0.0 << 1.0 << row.border_px;
+            << t.feature.angle << t.theta << 0.0 << 1.0 << row.border_px << row.x_mm << row.y_mm;
       truth.end_row();
       ++summary.truth_rows;
     }
@@ -357,6 +494,180 @@ RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, 
   truth.commit();
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;
+}
+
+}  // namespace biax::tracking
+
+// ---- Checkerboards (camera calibration targets) ----
+namespace biax::tracking {
+namespace {
+
+// Integral of the checker's +-1 wave of period 2 * square from 0 to t (a triangle wave).
+double checker_wave_integral(double t, double square) {
+  const double period = 2 * square;
+  const double u = t - std::floor(t / period) * period;
+  return square - std::abs(u - square);
+}
+
+// Mean over [lo, hi] clipped to [a0, a1] of (1, wave): the clipped length and the wave's integral.
+void clipped_wave(double lo, double hi, double a0, double a1, double square, double& length, double& integral) {
+  const double l = std::max(lo, a0), h = std::min(hi, a1);
+  if (h <= l) {
+    length = 0, integral = 0;
+    return;
+  }
+  length = h - l;
+  integral = checker_wave_integral(h - a0, square) - checker_wave_integral(l - a0, square);
+}
+
+}  // namespace
+
+void CheckerboardOptions::validate() const {
+  if (inner_columns < 2 || inner_columns > 200) bad("board.inner_columns", "2..200 inner corners");
+  if (inner_rows < 2 || inner_rows > 200) bad("board.inner_rows", "2..200 inner corners");
+  if (!(square_m > 0) || !std::isfinite(square_m)) bad("board.square_mm", "a positive square size");
+  if (!(margin_squares >= 0.25 && margin_squares <= 10)) bad("board.margin_squares", "a white margin of 0.25..10 squares");
+}
+
+BoardPlacement board_on_sample_plane(double x_m, double y_m) {
+  BoardPlacement b;
+  b.origin_m = {x_m, y_m, 0};
+  return b;
+}
+
+std::vector<cv::Point2d> board_corners_px(const CameraModel& camera, const CheckerboardOptions& board,
+                                          const BoardPlacement& placement) {
+  const PlanePose pose = camera.plane_pose(placement.rotation_in_box, placement.origin_m);
+  const LensModel lens = camera.lens();
+  std::vector<cv::Point2d> out;
+  for (int j = 0; j < board.inner_rows; ++j)
+    for (int i = 0; i < board.inner_columns; ++i) {
+      cv::Point2d p(std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN());
+      project_plane_point(pose, lens, i * board.square_m, j * board.square_m, p);
+      out.push_back(p);
+    }
+  return out;
+}
+
+std::vector<BoardPlacement> checkerboard_views(const CameraModel& camera, const CheckerboardOptions& board, int views,
+                                               double max_tilt_deg, std::uint64_t seed) {
+  camera.validate();
+  board.validate();
+  if (camera.orthographic()) bad("camera.distance_m", "> 0: checkerboard views need a real camera");
+  cv::RNG rng(mix(seed, 0x30000000ull));
+  const double bw = (board.inner_columns + 1 + 2 * board.margin_squares) * board.square_m;
+  const double bh = (board.inner_rows + 1 + 2 * board.margin_squares) * board.square_m;
+  const double field_w = camera.width_px / camera.px_per_m, field_h = camera.height_px / camera.px_per_m;
+  const cv::Vec3d centre(camera.left_m + 0.5 * field_w, camera.top_m - 0.5 * field_h, 0);
+  // Board centres: the field centre, then its edges and corners, so the distortion is seen
+  // everywhere (the corners of the field are where it is largest).
+  const double grid[9][2] = {{0, 0}, {-1, -1}, {1, 1}, {-1, 1}, {1, -1}, {0, -1}, {0, 1}, {-1, 0}, {1, 0}};
+  std::vector<BoardPlacement> out;
+  for (int k = 0; k < views; ++k) {
+    bool placed = false;
+    for (int attempt = 0; attempt < 200 && !placed; ++attempt) {
+      const double shrink = 1.0 - attempt / 200.0;  // pull towards the centre when it does not fit
+      const double tilt = max_tilt_deg * M_PI / 180 * rng.uniform(0.4, 1.0);
+      const double axis = rng.uniform(0.0, 2 * M_PI);
+      const double spin = rng.uniform(-0.3, 0.3);
+      // Rotation by `tilt` about an in-plane axis, after an in-plane spin.
+      const cv::Vec3d u(std::cos(axis), std::sin(axis), 0);
+      const cv::Matx33d ux(0, -u[2], u[1], u[2], 0, -u[0], -u[1], u[0], 0);
+      const cv::Matx33d tilt_m = cv::Matx33d::eye() + std::sin(tilt) * ux + (1 - std::cos(tilt)) * (ux * ux);
+      const cv::Matx33d spin_m(std::cos(spin), -std::sin(spin), 0, std::sin(spin), std::cos(spin), 0, 0, 0, 1);
+      const cv::Matx33d rot = tilt_m * spin_m;
+      const double gx = grid[k % 9][0] * 0.5 * std::max(0.0, field_w - bw) * shrink;
+      const double gy = grid[k % 9][1] * 0.5 * std::max(0.0, field_h - bh) * shrink;
+      // Raised towards the camera by up to a tenth of the distance: depth helps fix the focal length.
+      const cv::Vec3d board_centre = centre + cv::Vec3d(gx, gy, rng.uniform(0.0, 0.1) * camera.distance_m);
+      const cv::Vec3d half(0.5 * (board.inner_columns - 1) * board.square_m, 0.5 * (board.inner_rows - 1) * board.square_m, 0);
+      BoardPlacement b;
+      b.rotation_in_box = rot;
+      b.origin_m = board_centre - rot * half;
+      // Wholly in view, margin included, 2 % of the frame in from its edges.
+      const PlanePose pose = camera.plane_pose(b.rotation_in_box, b.origin_m);
+      const LensModel lens = camera.lens();
+      const double m = board.margin_squares * board.square_m + board.square_m;
+      bool inside = true;
+      for (int e = 0; e <= 40 && inside; ++e) {
+        const double t = e / 40.0;
+        const double xs[4] = {-m + t * (2 * half[0] + 2 * m), 2 * half[0] + m, -m + t * (2 * half[0] + 2 * m), -m};
+        const double ys[4] = {-m, -m + t * (2 * half[1] + 2 * m), 2 * half[1] + m, -m + t * (2 * half[1] + 2 * m)};
+        for (int c = 0; c < 4 && inside; ++c) {
+          cv::Point2d p;
+          inside = project_plane_point(pose, lens, xs[c], ys[c], p) && p.x > 0.02 * camera.width_px &&
+                   p.y > 0.02 * camera.height_px && p.x < 0.98 * camera.width_px && p.y < 0.98 * camera.height_px;
+        }
+      }
+      if (inside) {
+        out.push_back(b);
+        placed = true;
+      }
+    }
+    if (!placed) bad("board.square_mm", "a board small enough to fit the field of view when tilted");
+  }
+  return out;
+}
+
+cv::Mat render_checkerboard(const CameraModel& camera, const CheckerboardOptions& board, const BoardPlacement& placement,
+                            const RenderOptions& o, long long frame) {
+  camera.validate();
+  board.validate();
+  o.validate();
+  if (camera.orthographic()) bad("camera.distance_m", "> 0: checkerboards are rendered for a real camera");
+  const int W = camera.width_px, H = camera.height_px;
+  const PlanePose pose = camera.plane_pose(placement.rotation_in_box, placement.origin_m);
+  const LensModel lens = camera.lens();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // Board coordinates (m) seen at each pixel centre, then each pixel's footprint from them.
+  cv::Mat ab(H, W, CV_64FC2);
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < H; ++y) {
+    cv::Vec2d* row = ab.ptr<cv::Vec2d>(y);
+    for (int x = 0; x < W; ++x) {
+      double a, b;
+      row[x] = backproject_pixel(pose, lens, cv::Point2d(x, y), a, b) ? cv::Vec2d(a, b) : cv::Vec2d(nan, nan);
+    }
+  }
+  const double sq = board.square_m, m = board.margin_squares * sq;
+  // Squares span [-sq, inner * sq]; the white board adds the margin around them.
+  const double a0 = -sq, a1 = board.inner_columns * sq, b0 = -sq, b1 = board.inner_rows * sq;
+  const float white = 215.f, black = 25.f;
+  const float bg[3] = {static_cast<float>(o.background_bgr[0]), static_cast<float>(o.background_bgr[1]),
+                       static_cast<float>(o.background_bgr[2])};
+  cv::Mat scene(H, W, CV_32FC3);
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < H; ++y) {
+    const cv::Vec2d* row = ab.ptr<cv::Vec2d>(y);
+    const cv::Vec2d* up = ab.ptr<cv::Vec2d>(std::max(0, y - 1));
+    const cv::Vec2d* down = ab.ptr<cv::Vec2d>(std::min(H - 1, y + 1));
+    float* out = scene.ptr<float>(y);
+    for (int x = 0; x < W; ++x) {
+      float v[3] = {bg[0], bg[1], bg[2]};
+      const cv::Vec2d c = row[x];
+      const cv::Vec2d l = row[std::max(0, x - 1)], r = row[std::min(W - 1, x + 1)];
+      if (c[0] == c[0] && l[0] == l[0] && r[0] == r[0] && up[x][0] == up[x][0] && down[x][0] == down[x][0]) {
+        // Half the pixel's footprint along the board's axes (box filter, area coverage), from the
+        // local map; its mean over the pixel is exact for a footprint aligned with the squares.
+        const double du_a = 0.5 * (r[0] - l[0]), du_b = 0.5 * (r[1] - l[1]);
+        const double dv_a = 0.5 * (down[x][0] - up[x][0]), dv_b = 0.5 * (down[x][1] - up[x][1]);
+        const double ha = 0.5 * (std::abs(du_a) + std::abs(dv_a)), hb = 0.5 * (std::abs(du_b) + std::abs(dv_b));
+        double la, ia, lb, ib, lba, iba, lbb, ibb;
+        clipped_wave(c[0] - ha, c[0] + ha, a0, a1, sq, la, ia);
+        clipped_wave(c[1] - hb, c[1] + hb, b0, b1, sq, lb, ib);
+        clipped_wave(c[0] - ha, c[0] + ha, a0 - m, a1 + m, sq, lba, iba);
+        clipped_wave(c[1] - hb, c[1] + hb, b0 - m, b1 + m, sq, lbb, ibb);
+        const double area = 4 * ha * hb;
+        const double in_squares = la * lb / area, on_board = lba * lbb / area;
+        const double sign = ia * ib / area;  // mean of the +-1 checker over the squares' part
+        const double squares_value = 0.5 * (white + black) * in_squares + 0.5 * (white - black) * sign;
+        for (int ch = 0; ch < 3; ++ch)
+          v[ch] = static_cast<float>(squares_value + white * (on_board - in_squares) + bg[ch] * (1 - on_board));
+      }
+      out[3 * x] = v[0], out[3 * x + 1] = v[1], out[3 * x + 2] = v[2];
+    }
+  }
+  return finish_frame(scene, o, frame);
 }
 
 }  // namespace biax::tracking

@@ -3,7 +3,9 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <fstream>
 #include <future>
 #include <cmath>
 #include <mutex>
@@ -11,12 +13,14 @@
 #include <set>
 #include <sstream>
 
+#include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
 #include "biax/common/figure.h"
 #include "biax/common/run_info.h"
+#include "biax/tracking/camera.h"
 #include "biax/tracking/detect_config.h"
 #include "biax/tracking/feature_io.h"
 #include "biax/tracking/frame_pipeline.h"
@@ -94,6 +98,36 @@ StickerGeometry choose_geometry(FrameSource& frames, const TrackOptions& o, std:
   return g;
 }
 
+// px/mm from the measured sticker radii and the two diameters in mm: each size's mean radius
+// gives a scale with its standard error; they are combined by inverse variance, and half their
+// difference (a radius bias of one size, or wrong diameters) is added in quadrature.
+void sticker_scale(const std::vector<Feature>& features, const TrackOptions& o, TrackSummary* summary) {
+  double sum[2] = {0, 0}, sum2[2] = {0, 0};
+  long long n[2] = {0, 0};
+  for (const Feature& f : features)
+    if (f.size == 0 || f.size == 1) sum[f.size] += f.r, sum2[f.size] += f.r * f.r, ++n[f.size];
+  const double diameter[2] = {o.small_sticker_diameter_mm, o.big_sticker_diameter_mm};
+  double scale[2] = {0, 0}, se[2] = {0, 0};
+  for (int c = 0; c < 2; ++c) {
+    if (n[c] < 2) continue;
+    const double mean = sum[c] / n[c], var = std::max(0.0, (sum2[c] - n[c] * mean * mean) / (n[c] - 1));
+    scale[c] = 2 * mean / diameter[c];
+    se[c] = 2 * std::sqrt(var / n[c]) / diameter[c];
+  }
+  if (scale[0] > 0 && scale[1] > 0) {
+    const double w0 = 1 / std::max(se[0] * se[0], 1e-30), w1 = 1 / std::max(se[1] * se[1], 1e-30);
+    summary->px_per_mm = (w0 * scale[0] + w1 * scale[1]) / (w0 + w1);
+    const double half_gap = 0.5 * std::abs(scale[0] - scale[1]);
+    summary->px_per_mm_uncertainty = std::sqrt(1 / (w0 + w1) + half_gap * half_gap);
+  } else if (scale[0] > 0 || scale[1] > 0) {
+    const int c = scale[0] > 0 ? 0 : 1;
+    summary->px_per_mm = scale[c], summary->px_per_mm_uncertainty = se[c];
+  } else {
+    return;
+  }
+  summary->scale_source = "sticker sizes (" + std::to_string(n[0]) + " small, " + std::to_string(n[1]) + " big)";
+}
+
 nlohmann::json link_json(const LinkSummary& s) {
   return {{"frames", s.frames},
           {"points", s.points},
@@ -130,8 +164,6 @@ void TrackOptions::validate(const std::string& source) const {
   if ((small_sticker_diameter_mm > 0) != (big_sticker_diameter_mm > 0))
     throw_input_error(source, "geometry.small_sticker_diameter_mm",
                       "both sticker diameters, or neither (then they are estimated)");
-  if (small_sticker_diameter_mm > 0 && !(px_per_mm > 0))
-    throw_input_error(source, "geometry.px_per_mm", "> 0 when the sticker diameters are given in mm");
   if (small_sticker_diameter_mm > big_sticker_diameter_mm)
     throw_input_error(source, "geometry.small_sticker_diameter_mm", "at most the big sticker diameter");
   if (estimate_crop_px > 0 && estimate_crop_px < 64)
@@ -140,6 +172,12 @@ void TrackOptions::validate(const std::string& source) const {
     if (!std::isfinite(f) || f != std::floor(f))
       throw_input_error(source, "output.overlay_frames", "integer frame numbers");
   if (threads < 0) throw_input_error(source, "threads", "an integer >= 0 (0: all cores)");
+  if (!roi_polygon_px.empty() && (roi_polygon_px.size() < 6 || roi_polygon_px.size() % 2))
+    throw_input_error(source, "roi.polygon_px", "x0, y0, x1, y1, ... of at least 3 vertices (px)");
+  for (double v : roi_polygon_px)
+    if (!std::isfinite(v)) throw_input_error(source, "roi.polygon_px", "finite pixel coordinates");
+  if (roi_from_camera && camera_file.empty())
+    throw_input_error(source, "roi.from_camera", "a camera file (input.camera / --camera) holding the box size");
 }
 
 void add_track_config(ConfigSchema& s, TrackOptions& o) {
@@ -161,6 +199,9 @@ void add_track_config(ConfigSchema& s, TrackOptions& o) {
   s.add("link.max_exact_subnet_tracks", &l.max_exact_subnet_tracks, "tracks", "Subnetworks with more tracks use the assignment solver").range(1, 30);
   s.add("link.max_mean_candidates", &l.max_mean_candidates, "points", "Error if tracks have more candidates on average (search range >> spacing)").positive();
 
+  s.add("input.camera", &o.camera_file, "path", "camera.toml of `biax camera calibrate`: positions also in mm in the box frame, angles in the box frame");
+  s.add("roi.polygon_px", &o.roi_polygon_px, "px", "Region of interest: polygon x0, y0, x1, y1, ... (empty: the whole frame)");
+  s.add("roi.from_camera", &o.roi_from_camera, "-", "Region of interest: the box outline of the camera file (needs its box size)");
   s.add("input.loads", &o.loads_csv, "path", "Load log (CSV: frame, eps_1, eps_3, eps_v, eps_s, stresses ...) joined into rotation.csv");
   s.add("output.overlay_frames", &o.overlay_frames, "frame numbers", "Frames drawn with circles, ids and arrows (empty: first and last)");
   s.add("output.overlays", &o.write_overlays, "-", "Write annotated frames, the rotation map and the r_m figure");
@@ -180,6 +221,13 @@ std::string TrackSummary::brief_report() const {
     << " per frame, " << features_with_angle << " with an angle), " << tracks << " tracks ("
     << tracks_spanning_all_frames << " over all frames); " << seconds.total << " s, "
     << frames_per_second() << " frames/s on " << threads << " workers";
+  if (px_per_mm > 0) {
+    s.precision(5);
+    s << "; scale " << px_per_mm << " px/mm";
+    if (px_per_mm_uncertainty > 0) s << " +- " << px_per_mm_uncertainty;
+    s << " (" << scale_source << ")";
+  }
+  if (features_outside_roi > 0) s << "; " << features_outside_roi << " stickers outside the region of interest dropped";
   return s.str();
 }
 
@@ -199,12 +247,14 @@ nlohmann::json TrackSummary::to_json() const {
                    {"big_radius_px", geometry.big_radius_px},
                    {"px_per_mm", geometry.px_per_mm},
                    {"source", geometry_source}};
+  j["scale"] = {{"px_per_mm", px_per_mm}, {"uncertainty_px_per_mm", px_per_mm_uncertainty}, {"source", scale_source}};
+  j["features_outside_roi"] = features_outside_roi;
   j["search_range_px"] = search_range_px;
   j["link"] = link_json(link);
   j["seconds"] = {{"decode_cpu", seconds.decode_cpu}, {"detect_cpu", seconds.detect_cpu},
                   {"dots_cpu", seconds.dots_cpu},     {"frames_wall", seconds.frames_wall},
                   {"geometry", seconds.geometry},     {"link", seconds.link},
-                  {"rotations", seconds.rotations},   {"write", seconds.write},
+                  {"rotations", seconds.rotations},   {"write", seconds.write}, {"camera", seconds.camera},
                   {"total", seconds.total}};
   j["frames_per_second"] = frames_per_second();
   j["threads"] = threads;
@@ -237,6 +287,34 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
         return g;
       }).share();
 
+  // The camera and the region of interest, read before any frame is decoded.
+  std::optional<CameraCalibration> camera;
+  if (!options.camera_file.empty()) {
+    camera = read_camera_toml(options.camera_file);
+    if (!camera->has_plane)
+      throw_input_error(options.camera_file, "plane.homography",
+                        "the sample plane (biax camera calibrate --plane or --box-corners-px) to report positions in mm");
+    const cv::Size size = frames.frame_size();
+    if (size.width != camera->width_px || size.height != camera->height_px)
+      throw Error(frames.spec() + ": expected frames of " + std::to_string(camera->width_px) + "x" +
+                  std::to_string(camera->height_px) + " px like the camera file " + options.camera_file + ", got " +
+                  std::to_string(size.width) + "x" + std::to_string(size.height));
+  }
+  std::vector<std::vector<cv::Point2f>> roi;  // a sticker must lie inside every polygon
+  if (!options.roi_polygon_px.empty()) {
+    std::vector<cv::Point2f> polygon;
+    for (std::size_t i = 0; i + 1 < options.roi_polygon_px.size(); i += 2)
+      polygon.emplace_back(static_cast<float>(options.roi_polygon_px[i]), static_cast<float>(options.roi_polygon_px[i + 1]));
+    roi.push_back(polygon);
+  }
+  if (options.roi_from_camera) {
+    const std::vector<cv::Point2d> outline = camera->box_outline_px();
+    if (outline.empty())
+      throw_input_error(options.camera_file, "plane.box_width_mm", "the box size (biax camera calibrate --box-mm) for roi.from_camera");
+    roi.emplace_back(outline.begin(), outline.end());
+  }
+  std::atomic<long long> outside_roi{0};
+
   const DetectOptions detect = options.detect;
   const DotOptions dots = options.dots;
   // Frames to keep for the overlays: known up front for image sequences; for a video the first
@@ -267,6 +345,16 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
     FrameOutput out;
     const auto t0 = Clock::now();
     out.features = detect_stickers(frame.image, frame.frame, geometry, detect);
+    if (!roi.empty()) {
+      const std::size_t before = out.features.size();
+      std::erase_if(out.features, [&roi](const Feature& f) {
+        for (const auto& polygon : roi)
+          if (cv::pointPolygonTest(polygon, cv::Point2f(static_cast<float>(f.x), static_cast<float>(f.y)), false) < 0)
+            return true;
+        return false;
+      });
+      outside_roi += static_cast<long long>(before - out.features.size());
+    }
     const auto t1 = Clock::now();
     measure_dots(frame.image, out.features, dots);
     out.stage_seconds[0] = std::chrono::duration<double>(t1 - t0).count();
@@ -313,6 +401,7 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
       result.features.push_back(f);
     }
   }
+  summary.features_outside_roi = outside_roi;
   if (summary.features == 0)
     throw Error(frames.spec() + ": no sticker found in any of the " + std::to_string(summary.frames) +
                 " frames; expected dark circular stickers of radius about " +
@@ -332,6 +421,38 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
     spdlog::warn("{}", w);
     summary.warnings.push_back(w);
   }
+
+  // The scale, and the positions in mm; with a camera the angles are turned into the box frame
+  // before the rotations are accumulated.
+  const double image_height = summary.frame_size.height;
+  const auto t_camera = Clock::now();
+  if (camera) {
+    result.positions_mm.resize(result.features.size());
+#pragma omp parallel for schedule(static) num_threads(summary.threads)
+    for (std::size_t i = 0; i < result.features.size(); ++i) {
+      Feature& f = result.features[i];
+      cv::Point2d mm(kNaN, kNaN);
+      camera->to_box_mm({f.x, f.y}, mm);
+      result.positions_mm[i] = mm;
+      f.angle = camera->angle_in_box_deg({f.x, f.y}, f.angle);
+    }
+    summary.px_per_mm = camera->px_per_mm_at({0.5 * (summary.frame_size.width - 1), 0.5 * (image_height - 1)});
+    summary.scale_source = "camera file " + options.camera_file + " (at the image centre)";
+  } else {
+    if (options.px_per_mm > 0) {
+      summary.px_per_mm = options.px_per_mm;
+      summary.scale_source = "given";
+    } else if (options.small_sticker_diameter_mm > 0) {
+      sticker_scale(result.features, options, &summary);
+    }
+    if (summary.px_per_mm > 0) {
+      result.positions_mm.resize(result.features.size());
+      for (std::size_t i = 0; i < result.features.size(); ++i)
+        result.positions_mm[i] = {(result.features[i].x + 0.5) / summary.px_per_mm,
+                                  (image_height - 0.5 - result.features[i].y) / summary.px_per_mm};
+    }
+  }
+  summary.seconds.camera = since(t_camera);
 
   t = Clock::now();
   std::vector<LinkPoint> points(result.features.size());
@@ -382,7 +503,10 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
   // drawing and encoding would otherwise dominate the tail of a short run.
   std::vector<std::function<void()>> jobs;
   if (options.write_features) jobs.push_back([&] { write_features_csv(dir / "features.csv", result.features); });
-  jobs.push_back([&] { write_trajectories_csv(dir / "trajectories.csv", result.trajectories); });
+  jobs.push_back([&] {
+    write_trajectories_csv(dir / "trajectories.csv", result.trajectories,
+                           result.positions_mm.empty() ? nullptr : &result.positions_mm);
+  });
   jobs.push_back([&] { write_rotation_csv(dir / "rotation.csv", result.kinematics, have_loads ? &loads : nullptr); });
 
   const auto overlay_dir = dir / "overlays";
@@ -489,6 +613,11 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
   if (error) std::rethrow_exception(error);
 
   write_file_atomic(dir / "track_config.toml", config_toml);
+  // The camera file beside the results it produced (the config names it by a path that may move).
+  if (!options.camera_file.empty()) {
+    std::ifstream in(options.camera_file, std::ios::binary);
+    write_file_atomic(dir / "camera.toml", std::string(std::istreambuf_iterator<char>(in), {}));
+  }
   summary.seconds.write = since(t_start);
   // Last: a summary.json marks a complete output folder.
   write_file_atomic(dir / "summary.json", summary.to_json().dump(2) + "\n");

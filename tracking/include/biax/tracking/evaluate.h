@@ -46,6 +46,8 @@ struct EvaluateReport {
   double rm_last_deg = kNaNValue(), rm_last_truth_deg = kNaNValue(), rm_relative_error = kNaNValue();
   double rotation_ratio = kNaNValue(), rotation_ratio_truth = kNaNValue(), rotation_ratio_relative_error = kNaNValue();
   double theta_rms_deg = kNaNValue();  // over matches where both thetas are finite
+  // Box-frame positions (needs x_mm, y_mm in both: a track with a camera file, a render's truth).
+  double position_rms_mm = kNaNValue(), position_max_mm = kNaNValue();
 
   static constexpr double kNaNValue() { return std::numeric_limits<double>::quiet_NaN(); }
   std::string brief_report() const;

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <vector>
 
+#include <opencv2/core/types.hpp>
+
 #include "biax/common/csv.h"
 #include "biax/tracking/features.h"
 #include "biax/tracking/link.h"
@@ -18,8 +20,10 @@ void write_features_csv(const std::filesystem::path& path, const std::vector<Fea
 // Reads features.csv; only frame, x, y are required (the others default as in Feature).
 std::vector<Feature> read_features_csv(const std::filesystem::path& path);
 
+// With positions_mm (one per row, e.g. from a calibrated camera), two more columns x_mm, y_mm.
 void write_trajectories_csv(const std::filesystem::path& path,
-                            const std::vector<TrackedFeature>& rows);
+                            const std::vector<TrackedFeature>& rows,
+                            const std::vector<cv::Point2d>* positions_mm = nullptr);
 // Reads trajectories.csv (and groundtruth.csv, which has the same columns): frame, particle,
 // x, y required; the others default.
 std::vector<TrackedFeature> read_trajectories_csv(const std::filesystem::path& path);

@@ -23,20 +23,56 @@
 
 #include "biax/common/particle_state.h"
 #include "biax/tracking/features.h"
+#include "biax/tracking/lens.h"
+
+namespace biax {
+class ConfigSchema;
+}
 
 namespace biax::tracking {
 
-// Orthographic camera: physical (X, Y up, m) -> image (x right, y down, px; origin at the centre
-// of the top-left pixel). The image's top-left pixel CORNER sees (left_m, top_m):
+// The camera. By default orthographic: physical (X, Y up, m) -> image (x right, y down, px; origin
+// at the centre of the top-left pixel). The image's top-left pixel CORNER sees (left_m, top_m):
 //   x_px = (X - left_m) * px_per_m - 0.5,   y_px = (top_m - Y) * px_per_m - 0.5.
+// With distance_m > 0 it is a real camera (lens.h): a pinhole distance_m above the field centre,
+// focal length px_per_m * distance_m px (so px_per_m is still the scale at the field centre),
+// principal point at the image centre, tilted about its own x and y axes through the field centre,
+// with OpenCV's radial (k1, k2, k3) and tangential (p1, p2) distortion. Without tilt and
+// distortion it sees exactly what the orthographic camera sees at the field centre.
 struct CameraModel {
   int width_px = 2048, height_px = 2048;
   double px_per_m = 2048 / 0.35;
   double left_m = 0.0, top_m = 0.35;
+  double distance_m = 0;                  // 0: orthographic (telecentric, distortion-free)
+  double tilt_x_deg = 0, tilt_y_deg = 0;  // camera rotation about its x (right) / y (down) axis
+  double k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
+
   double to_x_px(double x_m) const { return (x_m - left_m) * px_per_m - 0.5; }
   double to_y_px(double y_m) const { return (top_m - y_m) * px_per_m - 0.5; }
+  bool orthographic() const { return distance_m == 0; }
+  // The lens and the pose of the sample plane (its (a, b) = the physical (X, Y), m), for a real
+  // camera; and of a plane through origin_m (X, Y, Z towards the camera) whose own axes are the
+  // columns of rotation_in_box (a checkerboard).
+  LensModel lens() const;
+  PlanePose sample_plane_pose() const;
+  PlanePose plane_pose(const cv::Matx33d& rotation_in_box, const cv::Vec3d& origin_m) const;
+  // Physical (m) -> pixel, and back (false where the ray misses the plane). Orthographic: the
+  // formulas above.
+  cv::Point2d to_px(double x_m, double y_m) const;
+  bool to_plane_m(cv::Point2d pixel, double& x_m, double& y_m) const;
   void validate() const;  // throws biax::Error "camera.<field>: expected ..."
 };
+
+// Binds the real camera's keys (camera.distance_mm, camera.tilt_x_deg, camera.tilt_y_deg,
+// camera.k1, k2, k3, p1, p2) to `camera`'s fields; distance_mm is held in `distance_mm` and turned
+// into camera.distance_m by apply_real_camera.
+struct RealCameraSettings {
+  double distance_mm = 0;
+  double tilt_x_deg = 0, tilt_y_deg = 0;
+  double k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
+};
+void add_real_camera_config(ConfigSchema& schema, RealCameraSettings& settings);
+void apply_real_camera(const RealCameraSettings& settings, CameraModel& camera);
 
 struct RenderOptions {
   double sticker_fraction = 0.8;       // sticker diameter / inscribed face diameter
@@ -75,6 +111,33 @@ std::vector<ParticleLook> draw_looks(const std::vector<long long>& particle_ids,
 cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector<ParticleLook>& looks,
                      const CameraModel& camera, const RenderOptions& options, long long frame);
 
+// A printed checkerboard for calibrating a real camera: OpenCV's pattern of inner_columns x
+// inner_rows inner corners, square_m apart, inside a white margin of margin_squares squares.
+struct CheckerboardOptions {
+  int inner_columns = 9, inner_rows = 6;
+  double square_m = 0.025;
+  double margin_squares = 1.0;
+  void validate() const;  // throws biax::Error "board.<field>: expected ..."
+};
+// Where a board lies: its first inner corner at origin_m (physical X, Y and Z towards the camera),
+// its columns along rotation_in_box.col(0), its rows along col(1).
+struct BoardPlacement {
+  cv::Matx33d rotation_in_box = cv::Matx33d::eye();
+  cv::Vec3d origin_m{0, 0, 0};
+};
+// The board flat on the sample plane, axes along the box's, first inner corner at (x_m, y_m).
+BoardPlacement board_on_sample_plane(double x_m, double y_m);
+// `views` placements over the field in turn (centre, then the edges and corners), tilted by up to
+// max_tilt_deg, each wholly in view with a margin; deterministic for a seed.
+std::vector<BoardPlacement> checkerboard_views(const CameraModel& camera, const CheckerboardOptions& board, int views,
+                                               double max_tilt_deg, std::uint64_t seed);
+// Renders a board (real camera only) with the frames' lighting, blur, noise; `frame` seeds them.
+cv::Mat render_checkerboard(const CameraModel& camera, const CheckerboardOptions& board, const BoardPlacement& placement,
+                            const RenderOptions& options, long long frame);
+// The inner corners' pixel positions, row by row: corner (i, j) at index j * inner_columns + i.
+std::vector<cv::Point2d> board_corners_px(const CameraModel& camera, const CheckerboardOptions& board,
+                                          const BoardPlacement& placement);
+
 // Ground truth of one frame in the trajectories.csv convention: x, y, r (sticker) in px, angle of
 // red -> green in deg (-180, 180], theta = cumulative rotation in deg since the first frame in
 // which the particle's sticker was visible (what a tracker can know), size. Listed: stickers wholly
@@ -89,6 +152,7 @@ struct GroundTruthRow {
   // (0.5 px by default) as measured with its own (slightly biased) radius, so `biax evaluate`
   // treats |border_px| < kTruthBorderBandPx as a band where either answer is right.
   double border_px = 0;
+  double x_mm = 0, y_mm = 0;  // the physical position (box frame, y up), what a calibrated camera recovers
 };
 std::vector<GroundTruthRow> ground_truth(const std::vector<ParticleState>& states,
                                          const std::vector<ParticleLook>& looks,
@@ -122,7 +186,7 @@ std::vector<CellFrame> read_cell_frames(const std::filesystem::path& path);
 // Renders every frame of `states` (grouped by frame, in frame order) into out_dir:
 // frame_<frame, 5 digits>.png|jpg and groundtruth.csv (frame, particle, x, y, r, size, angle,
 // theta, edge_residual, dot_confidence: the columns of trajectories.csv, the quality columns of
-// the truth being 0 and 1; plus border_px, see GroundTruthRow). out_dir must exist.
+// the truth being 0 and 1; plus border_px, x_mm, y_mm, see GroundTruthRow). out_dir must exist.
 // With `cells` (a periodic run's), each frame's particles are wrapped into that frame's cell,
 // drawn and listed there, and the cell's outline is drawn over the frame.
 RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, const CameraModel& camera,

@@ -7,6 +7,9 @@
 //   --write_track_outputs--> DIR/{features,trajectories,rotation}.csv, overlays/, figures,
 //                            track_config.toml, summary.json
 //
+// With a camera file (input.camera) the positions are also reported in mm in the box frame and
+// the angles are measured in it; a region of interest (roi.*) drops stickers outside it.
+//
 // Geometry: the sticker radii come from (in this order) geometry.px_per_mm with both
 // geometry.*_sticker_diameter_mm, or detect.small_radius_px and detect.big_radius_px, or are
 // estimated from the first geometry.estimate_frames frames (estimate_sticker_geometry).
@@ -55,6 +58,15 @@ struct TrackOptions {
   int estimate_crop_px = 1024;  // estimate on the central square of this side (0: whole frame)
   double link_search_range_factor = 0.75;
 
+  // A real camera (camera.h): camera.toml of `biax camera calibrate`. Positions are then also
+  // given in mm in the box frame (x_mm, y_mm in trajectories.csv) and every angle, hence theta
+  // and r_m, is measured in the box frame (the image's local rotation removed).
+  std::string camera_file;
+  // Region of interest: stickers whose centre lies outside are dropped (walls, bolts, labels).
+  // A polygon in px (x0, y0, x1, y1, ...), and/or the box outline from the camera file.
+  std::vector<double> roi_polygon_px;
+  bool roi_from_camera = false;
+
   // Outputs.
   std::string loads_csv;                 // load log to join into rotation.csv ("" = none)
   std::vector<double> overlay_frames;    // frame numbers to annotate; empty: first and last
@@ -74,6 +86,7 @@ struct StageTimes {
   double decode_cpu = 0, detect_cpu = 0, dots_cpu = 0;  // summed over workers, s
   double frames_wall = 0;                               // decode+detect+dots, wall, s
   double geometry = 0, link = 0, rotations = 0, write = 0, total = 0;  // wall, s
+  double camera = 0;  // wall, s: mm positions and box-frame angles (with a camera file)
 };
 
 struct TrackSummary {
@@ -92,6 +105,12 @@ struct TrackSummary {
   double search_range_px = 0;
   LinkSummary link;
   StageTimes seconds;
+  // The image scale and where it comes from: "camera file" (at the image centre), "given"
+  // (geometry.px_per_mm), "sticker sizes" (the measured radii against the two diameters in mm),
+  // or "" (unknown: no mm columns). uncertainty is one standard error.
+  double px_per_mm = 0, px_per_mm_uncertainty = 0;
+  std::string scale_source;
+  long long features_outside_roi = 0;  // dropped by the region of interest
   int threads = 1;
   bool decode_only = false;
   std::vector<std::string> warnings;
@@ -105,6 +124,9 @@ struct TrackResult {
   std::vector<Feature> features;             // every frame, in frame order
   std::vector<TrackedFeature> trajectories;  // same rows with particle and theta
   std::vector<FrameKinematics> kinematics;
+  // x_mm, y_mm of each trajectories row when a scale is known: the box frame with a camera file,
+  // else the image frame scaled (origin at the image's bottom-left corner, y up). Empty: no scale.
+  std::vector<cv::Point2d> positions_mm;
   TrackSummary summary;
   // Decoded frames kept for the overlays (the wanted frames; for a video, the last one seen),
   // so writing the overlays does not decode them again. Shared buffers, no copies.
