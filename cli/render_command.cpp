@@ -14,6 +14,7 @@
 #include "biax/common/run_info.h"
 #include "biax/tracking/camera.h"
 #include "biax/tracking/render.h"
+#include "biax/tracking/render_config.h"
 #include "biax/tracking/scenario.h"
 #include "command.h"
 
@@ -23,14 +24,10 @@ struct RenderArgs {
   std::string out, states, config, cell, scenario = "disk";
   std::vector<std::string> sets;
   bool print_config = false;
-  biax::tracking::RenderOptions render;
+  // seed, camera.*, render.*: declared once, in tracking/render_config (the Python module's too).
+  biax::tracking::CameraSettings camera;
   biax::tracking::ScenarioOptions scenario_options;
   biax::tracking::LoadModel loads;
-  long long seed = 1;
-  int width_px = 2048, height_px = 2048;
-  double fov_width_mm = 0;  // 0 = the box width
-  double center_x_mm = -1, center_y_mm = -1;  // < 0 = the box centre
-  biax::tracking::RealCameraSettings real;
   // --checkerboards: calibration targets instead of particles.
   bool checkerboards = false;
   int board_columns = 9, board_rows = 6, board_views = 15;
@@ -38,15 +35,8 @@ struct RenderArgs {
 };
 
 void bind(biax::ConfigSchema& s, RenderArgs& a) {
-  auto& r = a.render;
   auto& c = a.scenario_options;
-  s.add("seed", &a.seed, "-", "Seed of every random choice (packing, rotations, dot offsets, flicker, noise)");
-  s.add("camera.width_px", &a.width_px, "px", "Frame width").range(8, 32768);
-  s.add("camera.height_px", &a.height_px, "px", "Frame height").range(8, 32768);
-  s.add("camera.fov_width_mm", &a.fov_width_mm, "mm", "Field of view across the frame width (0 = the whole box: the scenario's, or the extent of a state file's particles; smaller: rods cross the image edge)").non_negative();
-  s.add("camera.center_x_mm", &a.center_x_mm, "mm", "Physical point at the image centre, x (< 0 = box centre)");
-  s.add("camera.center_y_mm", &a.center_y_mm, "mm", "Physical point at the image centre, y up (< 0 = box centre)");
-  biax::tracking::add_real_camera_config(s, a.real);
+  biax::tracking::add_camera_config(s, a.camera);
   s.add("board.inner_columns", &a.board_columns, "-", "--checkerboards: inner corners along a row").range(2, 200);
   s.add("board.inner_rows", &a.board_rows, "-", "--checkerboards: inner corners down a column").range(2, 200);
   s.add("board.square_mm", &a.board_square_mm, "mm", "--checkerboards: side of a square").positive();
@@ -54,16 +44,6 @@ void bind(biax::ConfigSchema& s, RenderArgs& a) {
   s.add("board.max_tilt_deg", &a.board_max_tilt_deg, "deg", "--checkerboards: largest tilt of a view").range(0, 70);
   s.add("board.plane_origin_x_mm", &a.plane_origin_x_mm, "mm", "--checkerboards: first inner corner of the board on the sample plane, x (< 0: the board centred)");
   s.add("board.plane_origin_y_mm", &a.plane_origin_y_mm, "mm", "--checkerboards: the same, y");
-  s.add("render.sticker_fraction", &r.sticker_fraction, "-", "Sticker diameter / inscribed face diameter").range(0, 1, false, false);
-  s.add("render.dot_radius_fraction", &r.dot_radius_fraction, "-", "Dot radius / sticker radius").range(0, 0.5, false, false);
-  s.add("render.dot_offset_fraction", &r.dot_offset_fraction, "-", "Dot centre distance from the sticker centre / sticker radius").range(0, 1, false, false);
-  s.add("render.face_brightness_spread", &r.face_brightness_spread, "-", "Relative std of face brightness between rods").range(0, 0.5, true, false);
-  s.add("render.gradient", &r.gradient, "-", "Relative brightness change across the image (diagonal)").range(0, 1, true, false);
-  s.add("render.vignetting", &r.vignetting, "-", "Relative darkening at the image corners").range(0, 1, true, false);
-  s.add("render.flicker", &r.flicker, "-", "Relative std of the per-frame brightness").range(0, 0.5, true, false);
-  s.add("render.blur_sigma_px", &r.blur_sigma_px, "px", "Optical blur (Gaussian sigma)").range(0, 10);
-  s.add("render.noise_sigma", &r.noise_sigma, "8-bit levels", "Sensor noise std").range(0, 100);
-  s.add("render.jpeg_quality", &r.jpeg_quality, "-", "0 = PNG frames, 1..100 = JPEG quality").range(0, 100);
   s.add("scenario.corners", &c.corners, "-", "0 = disks, >= 3 = regular polygons (6 = hexagonal rods)");
   s.add("scenario.frames", &c.frames, "-", "Number of frames").range(1, 1e6);
   s.add("scenario.first_frame", &c.first_frame, "-", "Number of the first frame");
@@ -96,11 +76,11 @@ void render_checkerboards(RenderArgs& a, const biax::tracking::CameraModel& cam,
   board.inner_columns = a.board_columns, board.inner_rows = a.board_rows, board.square_m = a.board_square_mm * 1e-3;
   board.validate();
   const std::filesystem::path out(a.out);
-  const auto views = bt::checkerboard_views(cam, board, a.board_views, a.board_max_tilt_deg, static_cast<std::uint64_t>(a.seed));
+  const auto views = bt::checkerboard_views(cam, board, a.board_views, a.board_max_tilt_deg, static_cast<std::uint64_t>(a.camera.seed));
   for (std::size_t k = 0; k < views.size(); ++k) {
     char name[32];
     std::snprintf(name, sizeof name, "board_%02zu.png", k);
-    bt::RenderOptions o = a.render;
+    bt::RenderOptions o = a.camera.render;
     o.jpeg_quality = 0;
     bt::write_frame((out / name).string(), bt::render_checkerboard(cam, board, views[k], o, static_cast<long long>(k)), o);
   }
@@ -110,7 +90,7 @@ void render_checkerboards(RenderArgs& a, const biax::tracking::CameraModel& cam,
                                              : cam.left_m + 0.5 * field_w - 0.5 * (board.inner_columns - 1) * board.square_m;
   const double oy = a.plane_origin_y_mm >= 0 ? a.plane_origin_y_mm * 1e-3
                                              : cam.top_m - 0.5 * field_h - 0.5 * (board.inner_rows - 1) * board.square_m;
-  bt::RenderOptions o = a.render;
+  bt::RenderOptions o = a.camera.render;
   o.jpeg_quality = 0;
   bt::write_frame((out / "plane.png").string(),
                   bt::render_checkerboard(cam, board, bt::board_on_sample_plane(ox, oy), o, static_cast<long long>(views.size())), o);
@@ -147,9 +127,9 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
     return;
   }
   if (a.out.empty()) throw biax::Error("--out: expected an output directory");
-  a.render.seed = static_cast<std::uint64_t>(a.seed);
-  a.scenario_options.seed = static_cast<std::uint64_t>(a.seed);
-  a.render.validate();
+  a.camera.render.seed = static_cast<std::uint64_t>(a.camera.seed);
+  a.scenario_options.seed = static_cast<std::uint64_t>(a.camera.seed);
+  a.camera.render.validate();
   std::vector<biax::ParticleState> states;
   std::vector<biax::tracking::CellFrame> cells;
   nlohmann::json meta;
@@ -196,16 +176,16 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
                  sum.packing_fraction_achieved);
   }
   biax::tracking::CameraModel cam;
-  cam.width_px = a.width_px, cam.height_px = a.height_px;
+  cam.width_px = a.camera.width_px, cam.height_px = a.camera.height_px;
   // By default the whole box fits the frame, whichever side is the longer.
-  const double fov = a.fov_width_mm > 0 ? a.fov_width_mm * 1e-3
+  const double fov = a.camera.fov_width_mm > 0 ? a.camera.fov_width_mm * 1e-3
                                         : std::max(box_w, box_h * static_cast<double>(cam.width_px) / cam.height_px);
   cam.px_per_m = cam.width_px / fov;
-  const double cx = a.center_x_mm >= 0 ? a.center_x_mm * 1e-3 : box_x0 + 0.5 * box_w;
-  const double cy = a.center_y_mm >= 0 ? a.center_y_mm * 1e-3 : box_y0 + 0.5 * box_h;
+  const double cx = a.camera.center_x_mm >= 0 ? a.camera.center_x_mm * 1e-3 : box_x0 + 0.5 * box_w;
+  const double cy = a.camera.center_y_mm >= 0 ? a.camera.center_y_mm * 1e-3 : box_y0 + 0.5 * box_h;
   cam.left_m = cx - 0.5 * cam.width_px / cam.px_per_m;
   cam.top_m = cy + 0.5 * cam.height_px / cam.px_per_m;
-  biax::tracking::apply_real_camera(a.real, cam);
+  biax::tracking::apply_real_camera(a.camera.real, cam);
   cam.validate();
   biax::ensure_directory(a.out);
   if (a.checkerboards) {
@@ -213,7 +193,7 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
     return;
   }
   const std::filesystem::path out(a.out);
-  const auto summary = biax::tracking::render_sequence(states, cam, a.render, out, cells);
+  const auto summary = biax::tracking::render_sequence(states, cam, a.camera.render, out, cells);
   if (a.states.empty()) {
     biax::CsvWriter w(out / "loads.csv", {"frame", "top_displacement_m", "side_displacement_m", "top_force_n", "side_force_n",
                                           "eps_1", "eps_3", "eps_v", "eps_s", "sigma_1", "sigma_3"});
@@ -242,11 +222,11 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
                                        : "a real camera (tracking/render.h, lens.h): pinhole distance_m above the field "
                                          "centre, focal px_per_m * distance_m px, OpenCV's distortion"}};
   const double small_d = a.scenario_options.small_inscribed_diameter_m, big_d = a.scenario_options.big_inscribed_diameter_m;
-  meta["sticker"] = {{"fraction_of_inscribed_diameter", a.render.sticker_fraction},
-                     {"small_radius_px", 0.5 * a.render.sticker_fraction * small_d * cam.px_per_m},
-                     {"big_radius_px", 0.5 * a.render.sticker_fraction * big_d * cam.px_per_m},
-                     {"dot_radius_fraction", a.render.dot_radius_fraction},
-                     {"dot_offset_fraction", a.render.dot_offset_fraction}};
+  meta["sticker"] = {{"fraction_of_inscribed_diameter", a.camera.render.sticker_fraction},
+                     {"small_radius_px", 0.5 * a.camera.render.sticker_fraction * small_d * cam.px_per_m},
+                     {"big_radius_px", 0.5 * a.camera.render.sticker_fraction * big_d * cam.px_per_m},
+                     {"dot_radius_fraction", a.camera.render.dot_radius_fraction},
+                     {"dot_offset_fraction", a.camera.render.dot_offset_fraction}};
   meta["frames"] = summary.frames;
   meta["groundtruth_rows"] = summary.truth_rows;
   biax::write_file_atomic(out / "meta.json", meta.dump(2) + "\n");
