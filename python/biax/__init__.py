@@ -186,7 +186,8 @@ def track(frames, out=None, channels="rgb", frame_numbers=None, progress=None, *
 
 
 def _track_result(features, trajectories, rotation, summary):
-    t = _frame(trajectories)
+    # Rows by frame, then particle, as trajectories.csv has them.
+    t = _frame(trajectories).sort_values(["frame", "particle"], kind="stable", ignore_index=True)
     t.attrs["features"] = _frame(features)
     t.attrs["summary"] = json.loads(summary)
     return t, _frame(rotation)

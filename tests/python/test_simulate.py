@@ -35,10 +35,11 @@ def test_simulate_quick_equals_cli(tmp_path, source):
 
 def test_simulate_dict_and_keywords_equal_cli_set(tmp_path, source):
     config = {"sample": {"shape": "disk", "box_width": 0.1, "box_height": 0.1, "seed": 7},
-              "loading.final_shear_strain": 0.01, "output": {"snapshot_strains": [], "figures": False}}
+              "loading.final_shear_strain": 0.01, "output": {"snapshot_strains": [], "figures": False, "cs_window_start": 0.005, "cs_window_end": 0.01}}
     run_cli("simulate", "--set", "sample.box_width=0.1", "--set", "sample.box_height=0.1", "--set", "sample.seed=7",
             "--set", "loading.final_shear_strain=0.01", "--set", "output.snapshot_strains=[]",
-            "--set", "output.figures=false", "--set", "loading.sigma3=19.6e3", "--out", tmp_path / "cli")
+            "--set", "output.figures=false", "--set", "output.cs_window_start=0.005", "--set", "output.cs_window_end=0.01",
+            "--set", "loading.sigma3=19.6e3", "--out", tmp_path / "cli")
     history, summary = biax.simulate(config, loading_sigma3=19.6e3)  # a temporary folder
     cli = biax.read_history(tmp_path / "cli" / "history.csv")
     pd.testing.assert_frame_equal(history, cli, check_exact=True)

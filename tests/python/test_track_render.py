@@ -19,7 +19,8 @@ def test_track_folder_equals_cli(tmp_path, source):
     for c in ["frame", "particle", "size"]:
         assert trajectories[c].tolist() == cli_t[c].tolist(), c
     for c in ["x", "y", "r", "angle", "theta"]:
-        np.testing.assert_allclose(trajectories[c], cli_t[c], rtol=1e-8, atol=1e-8, equal_nan=True, err_msg=c)
+        # trajectories.csv has 6 decimals
+        np.testing.assert_allclose(trajectories[c], cli_t[c], rtol=0, atol=5.1e-7, equal_nan=True, err_msg=c)
     for c in cli_r.columns:
         np.testing.assert_allclose(rotation[c], cli_r[c], rtol=1e-8, atol=1e-12, equal_nan=True, err_msg=c)
     assert rotation["eps_s"].iloc[-1] > 0 and rotation["r_m"].iloc[-1] > 0
