@@ -18,7 +18,9 @@ option(BIAX_NATIVE "Compile for this machine's CPU (-march=native); results stay
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 if(BIAX_BUILD_PYTHON)
   # The libraries are linked into the Python module (a shared object) as well as into biax.
-  # -fno-semantic-interposition keeps the inlining of a non-PIC build.
+  # -fno-semantic-interposition keeps the inlining of a non-PIC build. Measured (biax -j 1
+  # simulate examples/biaxial_quick.toml, 3 runs each, loaded 2-core machine): 1.31-1.70e6
+  # particle-steps/s without PIC, 1.42-1.74e6 with it; history.csv byte-identical.
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
   add_compile_options(-fno-semantic-interposition)
   # Debian's interpreter (with python3-numpy, -pandas, -pytest), not the first python3 on PATH

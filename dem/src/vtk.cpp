@@ -46,7 +46,9 @@ constexpr const char* vtk_type() {
 // Uncompressed bytes per zlib block (VTK's vtkZLibDataCompressor layout: the header lists the
 // block count, the block size, the last block's size and each block's compressed size).
 constexpr std::size_t kZlibBlock = 1 << 20;
-constexpr int kZlibLevel = 6;  // level 1 -> 6: ~2 % smaller here at ~1.2x the time; 9 gains nothing more
+// zlib level: 1 (fastest). Measured on a 3000-particle mixture's particle file: level 1 1.45 MB
+// in 257-264 ms per write, level 6 1.44 MB in 415-480 ms (ASCII was 2.27 MB in 421-478 ms).
+constexpr int kZlibLevel = 1;
 
 // One DataArray, format="binary", zlib-compressed: base64(UInt64 header) + base64(compressed
 // blocks). x86-64 and every target biax builds on are little endian, as the file header says.

@@ -47,7 +47,7 @@ TEST(Vtk, ParticleFileIsBinaryWithOnePolygonPerParticle) {
   const double v = 0.125;
   uLongf size = compressBound(8);
   std::vector<unsigned char> z(size);
-  ASSERT_EQ(compress2(z.data(), &size, reinterpret_cast<const Bytef*>(&v), 8, 6), Z_OK);
+  ASSERT_EQ(compress2(z.data(), &size, reinterpret_cast<const Bytef*>(&v), 8, 1), Z_OK);
   const std::uint64_t header[4] = {1, 1 << 20, 8, size};
   EXPECT_NE(xml.find(base64_encode(header, sizeof header) + base64_encode(z.data(), size)), std::string::npos);
 }
