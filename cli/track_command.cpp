@@ -47,12 +47,20 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
   a.options.validate(a.config.empty() ? "biax track" : a.config);
 
   biax::tracking::FrameSource source(a.frames);
-  // Fail now, not after the whole sequence, if the output folder cannot be created or written
-  // (an empty folder does not look like a complete output).
+  // Fail now, not after the whole sequence, if the output folder cannot be created or written.
+  // A folder that does not exist yet is made only when the results are written, so a failed or
+  // interrupted run leaves nothing behind: here its nearest existing parent must be writable.
   if (!a.decode_only) {
-    biax::ensure_directory(a.out);
-    biax::write_file_atomic(std::filesystem::path(a.out) / ".biax_write_test", "");
-    std::filesystem::remove(std::filesystem::path(a.out) / ".biax_write_test");
+    namespace fs = std::filesystem;
+    if (fs::exists(a.out)) {
+      biax::write_file_atomic(fs::path(a.out) / ".biax_write_test", "");
+      fs::remove(fs::path(a.out) / ".biax_write_test");
+    } else {
+      fs::path parent = fs::absolute(a.out).parent_path();
+      while (!parent.empty() && !fs::exists(parent) && parent != parent.root_path()) parent = parent.parent_path();
+      if (!fs::is_directory(parent) || ::access(parent.c_str(), W_OK | X_OK) != 0)
+        throw biax::Error(a.out + ": cannot create the output folder (" + parent.string() + " is not a writable folder)");
+    }
   }
   if (a.decode_only) {
     const auto summary = biax::tracking::decode_frames_only(source, a.options);

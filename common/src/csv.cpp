@@ -92,7 +92,8 @@ std::vector<double> CsvTable::numbers(const std::string& name) const {
 CsvTable parse_csv(const std::string& text, const std::string& source) {
   CsvTable table;
   table.source = source;
-  std::size_t pos = 0, line_number = 0;
+  // A UTF-8 byte-order mark (spreadsheets write one) is not part of the first column's name.
+  std::size_t pos = text.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0, line_number = 0;
   bool have_header = false;
   while (pos <= text.size()) {
     std::size_t end = text.find('\n', pos);
@@ -109,6 +110,13 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
     if (!have_header) {
       table.columns = std::move(cells);
       have_header = true;
+      // Which of two same-named columns a reader takes is arbitrary: refuse the table instead.
+      for (std::size_t i = 0; i < table.columns.size(); ++i)
+        for (std::size_t j = 0; j < i; ++j)
+          if (table.columns[i] == table.columns[j])
+            throw Error(source + ":" + std::to_string(line_number) + ": column '" + table.columns[i] +
+                        "': expected once in the header, found twice (columns " + std::to_string(j + 1) + " and " +
+                        std::to_string(i + 1) + ")");
     } else {
       if (cells.size() != table.columns.size())
         throw Error(source + ":" + std::to_string(line_number) + ": expected " +

@@ -56,3 +56,21 @@ TEST(Csv, ErrorsNameFileLineAndColumn) {
 }
 
 }  // namespace
+
+TEST(Csv, AByteOrderMarkIsNotPartOfTheFirstColumn) {
+  // Spreadsheets save "UTF-8 CSV" with a BOM; the issue saw it reported as a missing `frame`.
+  const biax::CsvTable t = biax::parse_csv("\xEF\xBB\xBF" "frame,x,y\n0,1,2\n", "bom.csv");
+  ASSERT_TRUE(t.has_column("frame"));
+  EXPECT_EQ(t.integer(0, t.column("frame")), 0);
+}
+
+TEST(Csv, ADuplicatedColumnIsRefusedWithItsName) {
+  try {
+    biax::parse_csv("frame,x,y,x\n0,1,2,3\n", "dup.csv");
+    FAIL() << "expected an error";
+  } catch (const biax::Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("dup.csv:1"), std::string::npos) << m;
+    EXPECT_NE(m.find("column 'x'"), std::string::npos) << m;
+  }
+}

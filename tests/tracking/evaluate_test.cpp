@@ -108,5 +108,23 @@ TEST(Evaluate, CliReportsAndRejectsBadInput) {
   fs::remove_all(dir);
 }
 
+
+TEST(Evaluate, TruthOrTracksWithoutAFinitePositionOrWithANonPositiveRadiusAreRefused) {
+  // Issue 16: r = 0 made recall and precision 0 for everything, NaN rows were dropped silently.
+  const std::string good = "frame,particle,x,y,r,size,angle,theta\n0,1,100,100,14,0,0,0\n";
+  const CsvTable tracked = parse_csv(good, "tracked.csv");
+  for (const char* bad : {"0,1,100,100,0,0,0,0", "0,1,100,100,-3,0,0,0", "0,1,nan,100,14,0,0,0", "0,1,100,inf,14,0,0,0"}) {
+    const CsvTable truth = parse_csv(std::string("frame,particle,x,y,r,size,angle,theta\n") + bad + "\n", "truth.csv");
+    try {
+      evaluate_tracking(tracked, truth);
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("truth.csv:2"), std::string::npos) << e.what();
+    }
+    const CsvTable tracked_bad = parse_csv(std::string("frame,particle,x,y,r,size,angle,theta\n") + bad + "\n", "tracks.csv");
+    EXPECT_THROW(evaluate_tracking(tracked_bad, parse_csv(good, "truth.csv")), Error) << bad;
+  }
+}
+
 }  // namespace
 }  // namespace biax::tracking

@@ -363,6 +363,8 @@ void expect_clean_failure(const RunResult& r, const std::string& needle, const f
   biax::testing::expect_one_line_error(r, needle);
   EXPECT_FALSE(fs::exists(out / "trajectories.csv"));
   EXPECT_FALSE(fs::exists(out / "summary.json"));
+  // Nor an empty folder that was not there before (issue 16): it is made only to write results.
+  EXPECT_FALSE(fs::exists(out)) << out;
 }
 
 TEST_F(TrackEndToEnd, CliBadInput) {

@@ -39,7 +39,14 @@ std::vector<Row> load(const CsvTable& t) {
     r.frame = t.integer(i, cf);
     r.x = t.number(i, cx);
     r.y = t.number(i, cy);
+    // The same rule as every reader of these columns (feature_io, link): a row without a finite
+    // position is an error, not a row to drop.
+    if (!std::isfinite(r.x) || !std::isfinite(r.y))
+      throw Error(t.source + ":" + std::to_string(t.line_numbers[i]) + ": columns x, y: expected finite numbers");
     r.r = num(i, cr);
+    if (cr && !(std::isnan(r.r) || (r.r > 0 && std::isfinite(r.r))))
+      throw Error(t.source + ":" + std::to_string(t.line_numbers[i]) + ": column 'r': expected a positive radius (px), got " +
+                  t.rows[i][*cr]);
     r.angle = num(i, ca);
     r.theta = num(i, ct);
     r.x_mm = num(i, cxm);
