@@ -52,12 +52,15 @@ for d in disks hexagons; do
 done
 # The second synthetic camera (tracking/other_camera.h: area integration, defocus + Gaussian PSF,
 # gamma response, Poisson-Gaussian noise, JPEG with/without 4:2:0): recall per sub-pixel phase on
-# dense 1600 px packings, and the radius bias against blur, contrast, response and JPEG on both
-# cameras (bench/tracking_optics_bench.cpp).
+# dense 1600 px packings, the radius bias against blur, contrast, response and JPEG on both
+# cameras, and r_m against JPEG quality x chroma (bench/tracking_optics_bench.cpp).
 optics="$build/bench/tracking_optics_bench"
 if [ -x "$optics" ]; then
   "$optics" radius
   "$optics" phases
+  # r_m at the last frame of a 10-frame hexagon sequence, both cameras, JPEG 95/85/70/50 with and
+  # without 4:2:0, through the whole tracker (~8 min).
+  "$optics" rm 10 21
 else
   echo "($optics not built: configure with -DBIAX_BUILD_BENCH=ON for the optics tables)"
 fi

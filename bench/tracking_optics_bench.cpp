@@ -3,17 +3,23 @@
 // JPEG with or without 4:2:0 chroma), as tables: recall per sub-pixel phase with the stage that
 // lost each miss, and the radius bias against blur / contrast / response / JPEG on both cameras.
 // Run: build/bench/tracking_optics_bench [phases|radius|all] (bench/tracking_accuracy.sh);
-// "phase1 <px/mm> <corners> <jpeg> <frames>" runs one phase case. BIAX_OC_<FIELD> (GAMMA, BLUR,
+// "phase1 <px/mm> <corners> <jpeg> <frames>" runs one phase case; "rm [frames] [seed]" the r_m
+// table (BIAX_RM_ONLY=<jpeg>, BIAX_RM_CAMERA=own|other, BIAX_RM_CHROMA=420|444 select cases;
+// BIAX_RM_MINPEAK, BIAX_RM_MINCONF, BIAX_RM_LUMA override dots options; BIAX_RM_VERBOSE lists
+// the rods off by > 3 deg or tracked late). BIAX_OC_<FIELD> (GAMMA, BLUR,
 // DEFOCUS, ELECTRONS, SCURVE, EXPOSURE, JPEG) override the optics of the phase cases, BIAX_OC_DEBUG
 // prints every miss with its candidate and refinement, BIAX_OC_DUMP=<prefix> writes crops of the
 // first four.
 // Not a Google Benchmark timing: it links the library only for its main.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <unistd.h>
 #include <map>
 #include <string>
 #include <vector>
@@ -27,6 +33,8 @@
 #include "biax/tracking/refine.h"
 #include "biax/tracking/render.h"
 #include "biax/tracking/scenario.h"
+#include "biax/tracking/frames.h"
+#include "biax/tracking/track.h"
 
 namespace {
 
@@ -249,6 +257,175 @@ void radius_tables() {
     for (bool c : {true, false}) radius_other(0.8, 0.0, 2.2, 0.02, 0.06, jpeg, c);
 }
 
+
+// r_m at the last frame of a hexagon scenario sequence (scenario.h: shear, persistent rotations,
+// 3 % of rods turning 10..25 deg per frame), rendered by either camera, JPEG q with or without
+// 4:2:0, tracked by the full tracker (track_frames) and compared with the truth over the rods
+// wholly inside the frame. Besides the relative error, its parts: |theta| error on the matched
+// pairs, the selection (truth r_m of the tracked rods against all), pairs whose track started
+// late (its theta missing the early rotation), and pairs off by >= 90 deg (an unwrap error).
+struct RmCase {
+  double rel = 0, pair_rel = 0, sel_rel = 0, orient_rms = 0;
+  long late = 0, wrapped = 0, big_errors = 0, pairs = 0, truth = 0, nan_last = 0;
+};
+RmCase rm_case(bool other, int jpeg, bool c420, int frames, int seed, bool verbose) {
+  const double scale = (other ? 1600 : 2048) / 350.0;  // px/mm
+  const int side = static_cast<int>(std::lround(350 * scale));
+  ScenarioOptions so;
+  so.corners = 6;
+  so.frames = frames;
+  so.seed = static_cast<std::uint64_t>(seed);
+  const auto all = make_scenario(so);
+  std::vector<std::vector<biax::ParticleState>> by_frame(static_cast<std::size_t>(frames));
+  for (const auto& s : all) by_frame[static_cast<std::size_t>(s.frame - so.first_frame)].push_back(s);
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("biax_rm_" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  // truth[frame][particle] = (x, y, r, theta deg)
+  std::vector<std::map<long long, std::array<double, 4>>> truth(static_cast<std::size_t>(frames));
+  std::map<long long, double> first_angle;
+  RenderOptions ro;
+  ro.jpeg_quality = 0, ro.noise_sigma = 5, ro.flicker = 0.08, ro.seed = static_cast<std::uint64_t>(seed);
+  std::vector<long long> ids;
+  for (const auto& s : by_frame[0]) ids.push_back(s.particle);
+  std::sort(ids.begin(), ids.end());
+  const auto looks = draw_looks(ids, ro);
+  CameraModel cam;
+  cam.width_px = cam.height_px = side;
+  cam.px_per_m = scale * 1000, cam.top_m = 0.35;
+  for (int k = 0; k < frames; ++k) {
+    const auto& st = by_frame[static_cast<std::size_t>(k)];
+    cv::Mat img;
+    if (other) {
+      OtherLook look;
+      look.seed = static_cast<std::uint64_t>(seed) + 17;
+      const auto rods = other_rods_from_states(st, scale * 1000, 0.35, look);
+      OtherCameraOptions o;
+      o.width_px = o.height_px = side;
+      o.electrons_at_white = 600;  // sigma ~5 levels
+      o.flicker = 0.08;
+      o.jpeg_quality = jpeg, o.chroma_420 = c420;
+      o.seed = static_cast<std::uint64_t>(seed) + 3;
+      env_optics(o);
+      img = render_other(rods, o, k);
+      for (std::size_t i = 0; i < rods.size(); ++i) {
+        const auto& s = st[i];
+        if (!k) first_angle[s.particle] = s.angle;
+        truth[static_cast<std::size_t>(k)][s.particle] = {rods[i].x_px, rods[i].y_px, rods[i].sticker_r_px,
+                                                          (s.angle - first_angle[s.particle]) * 180 / M_PI};
+      }
+    } else {
+      img = render_frame(st, looks, cam, ro, k);
+      if (jpeg) img = jpeg_round_trip_other(img, jpeg, c420);
+      for (const auto& row : ground_truth(st, looks, first_angle, cam, ro))
+        truth[static_cast<std::size_t>(k)][row.truth.particle] = {row.truth.feature.x, row.truth.feature.y, row.truth.feature.r,
+                                                                 row.truth.theta};
+    }
+    char name[64];
+    std::snprintf(name, sizeof name, "frame_%04d.png", k);
+    cv::imwrite((dir / name).string(), img);
+  }
+  TrackOptions opt;
+  opt.px_per_mm = scale;
+  opt.small_sticker_diameter_mm = 0.8 * 6, opt.big_sticker_diameter_mm = 0.8 * 10;
+  opt.write_overlays = false;
+  if (other) opt.detect.response_gamma = 2.2;
+  if (const char* e = std::getenv("BIAX_RM_MINCONF")) opt.dots.min_confidence = std::atof(e);
+  if (const char* e = std::getenv("BIAX_RM_MINPEAK")) opt.dots.min_peak_chroma = std::atof(e);
+  if (const char* e = std::getenv("BIAX_RM_LUMA")) opt.dots.luma_centroid = std::atoi(e) != 0;
+  FrameSource src(dir.string());
+  const TrackResult res = track_frames(src, opt);
+  std::filesystem::remove_all(dir);
+  // Each track's first frame with a finite theta.
+  std::map<long long, long long> start;
+  for (const auto& t : res.trajectories)
+    if (std::isfinite(t.theta)) {
+      auto it = start.find(t.particle);
+      if (it == start.end() || t.feature.frame < it->second) start[t.particle] = t.feature.frame;
+    }
+  auto inside = [&](const std::array<double, 4>& t) {
+    return t[0] - t[2] > 2 && t[1] - t[2] > 2 && t[0] + t[2] < side - 3 && t[1] + t[2] < side - 3;
+  };
+  RmCase c;
+  const auto& last = truth.back();
+  double s_truth = 0, s_tr = 0, s_pair_tr = 0, s_pair_truth = 0, se = 0;
+  long n_tr = 0, n_angle = 0;
+  for (const auto& [id, t] : last)
+    if (inside(t)) s_truth += std::abs(t[3]), ++c.truth;
+  // Nearest truth by a coarse grid.
+  const double cell = 20;
+  const int gn = static_cast<int>(side / cell) + 1;
+  std::vector<std::vector<long long>> grid(static_cast<std::size_t>(gn * gn));
+  for (const auto& [id, t] : last) {
+    const int gx = std::clamp(static_cast<int>(t[0] / cell), 0, gn - 1), gy = std::clamp(static_cast<int>(t[1] / cell), 0, gn - 1);
+    grid[static_cast<std::size_t>(gy * gn + gx)].push_back(id);
+  }
+  const long long last_frame = frames - 1;
+  for (const auto& row : res.trajectories) {
+    if (row.feature.frame != last_frame) continue;
+    const int gx = static_cast<int>(row.feature.x / cell), gy = static_cast<int>(row.feature.y / cell);
+    long long best = -1;
+    double bd = 1e9;
+    for (int j = gy - 1; j <= gy + 1; ++j)
+      for (int i = gx - 1; i <= gx + 1; ++i) {
+        if (i < 0 || j < 0 || i >= gn || j >= gn) continue;
+        for (long long id : grid[static_cast<std::size_t>(j * gn + i)]) {
+          const auto& t = last.at(id);
+          const double d = std::hypot(t[0] - row.feature.x, t[1] - row.feature.y);
+          if (d < bd) bd = d, best = id;
+        }
+      }
+    if (best < 0 || bd > 0.5 * last.at(best)[2] || !inside(last.at(best))) continue;
+    const auto& t = last.at(best);
+    if (!std::isfinite(row.theta)) {
+      ++c.nan_last;
+      continue;
+    }
+    s_tr += std::abs(row.theta), ++n_tr;
+    s_pair_tr += std::abs(row.theta), s_pair_truth += std::abs(t[3]), ++c.pairs;
+    const double e = row.theta - t[3];
+    se += e * e, ++n_angle;
+    if (std::abs(e) >= 90) ++c.wrapped;
+    if (std::abs(e) >= 10) ++c.big_errors;
+    if (start[row.particle] > 0) ++c.late;
+    if (verbose && (std::abs(e) > 3 || start[row.particle] > 0))
+      std::printf("    rod %lld at %.1f %.1f size %d: theta %.2f truth %.2f (start %lld)\n", best, t[0], t[1], row.feature.size, row.theta, t[3],
+                  start[row.particle]);
+  }
+  const double rm_truth = s_truth / c.truth, rm_tr = s_tr / n_tr;
+  c.rel = (rm_tr - rm_truth) / rm_truth;
+  c.pair_rel = (s_pair_tr - s_pair_truth) / s_pair_truth;
+  c.sel_rel = (s_pair_truth / c.pairs - rm_truth) / rm_truth;
+  c.orient_rms = std::sqrt(se / std::max(1L, n_angle));
+  return c;
+}
+
+void rm_table(int frames, const std::vector<int>& seeds) {
+  std::printf("r_m at the last frame (%d frames, hexagons, flicker 0.08, noise ~5 levels), relative error %%; parts: pairs = "
+              "|theta| error on matched rods, sel = truth r_m of the tracked rods vs all; late = tracks starting after frame 0, wrap = "
+              "|theta error| >= 90 deg, nan = matched without theta\n", frames);
+  const bool verbose = std::getenv("BIAX_RM_VERBOSE") != nullptr;
+  for (bool other : {false, true})
+    for (int jpeg : {0, 95, 85, 70, 50})
+      for (bool c420 : {true, false}) {
+        if (!jpeg && !c420) continue;
+        if (const char* only = std::getenv("BIAX_RM_ONLY"); only && std::atoi(only) != jpeg) continue;
+        if (const char* cam = std::getenv("BIAX_RM_CAMERA"); cam && std::string(cam) != (other ? "other" : "own")) continue;
+        if (const char* ch = std::getenv("BIAX_RM_CHROMA"); ch && std::atoi(ch) != (c420 ? 420 : 444)) continue;
+        RmCase sum;
+        for (int seed : seeds) {
+          const RmCase c = rm_case(other, jpeg, c420, frames, seed, verbose);
+          sum.rel += c.rel / seeds.size(), sum.pair_rel += c.pair_rel / seeds.size(), sum.sel_rel += c.sel_rel / seeds.size();
+          sum.orient_rms += c.orient_rms / seeds.size();
+          sum.late += c.late, sum.wrapped += c.wrapped, sum.big_errors += c.big_errors, sum.pairs += c.pairs, sum.truth += c.truth, sum.nan_last += c.nan_last;
+        }
+        std::printf("  %-5s jpeg %3d%s | r_m %+7.3f %%  (pairs %+7.3f %%, sel %+7.3f %%)  theta RMS %.3f deg | >10 deg %ld late %ld wrap %ld nan %ld of %ld\n",
+                    other ? "other" : "own", jpeg, jpeg ? (c420 ? " 420" : " 444") : "    ", 100 * sum.rel, 100 * sum.pair_rel,
+                    100 * sum.sel_rel, sum.orient_rms, sum.big_errors, sum.late, sum.wrapped, sum.nan_last, sum.truth);
+        std::fflush(stdout);
+      }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -261,5 +438,11 @@ int main(int argc, char** argv) {
     phases(2048 / 350.0, 0, 0, 2);
   }
   if (what == "radius" || what == "all") radius_tables();
+  if (what == "rm" || what == "all") {
+    const int frames = argc > 2 ? std::atoi(argv[2]) : 10;
+    std::vector<int> seeds{21};
+    if (argc > 3) seeds.assign(1, std::atoi(argv[3]));
+    rm_table(frames, seeds);
+  }
   return 0;
 }

@@ -26,7 +26,27 @@ struct DotEstimate {
   double x = 0, y = 0;  // px
   double peak = 0;      // 8-bit levels
   double area = 0;      // px, pixels above half the peak
+  double mass = 0;      // 8-bit levels x px: the chroma summed over the window
+  // The dot's chroma as evidence, 8-bit levels: the larger of its peak and its mass spread over
+  // a dot of the nominal size (see dot_strength).
+  double strength = 0;
 };
+
+// Nominal dot radius / sticker radius (the dots biax expects: see patch_reach).
+constexpr double kNominalDotRadiusFraction = 0.2;
+
+// A dot's chroma evidence. The peak alone is what a sharp full-resolution dot shows, but blur and
+// 4:2:0 JPEG (chroma averaged over 2 x 2 pixels, then interpolated) spread a small dot's chroma
+// over ~2x its area and lower its peak by about as much (small stickers of the other camera at
+// JPEG 70: green peaks 30-48 where 4:4:4 gives ~80), while both keep its sum. The sum over the
+// window divided by the nominal dot area is then the mean chroma the dot had before the spread:
+// the same scale as the peak (a sharp dot's peak is its mean), so one threshold serves both. On a
+// dotless sticker it holds only the noise's positive part (~1 level per px at noise 5, i.e. ~4
+// levels over a small sticker's window), far below min_peak_chroma.
+double dot_strength(const DotEstimate& e, double sticker_r) {
+  const double a = kNominalDotRadiusFraction * sticker_r;
+  return std::max(e.peak, e.mass / (M_PI * a * a));
+}
 
 // One sticker's neighbourhood in planar form: redness R - max(G, B) and greenness G - max(R, B)
 // saturated at 0 (only positive chroma is ever weighted or a peak), and luma, converted once
@@ -107,23 +127,27 @@ DotEstimate centroid(const Patch& p, const std::vector<uchar>& plane, const Disk
   const int t16 = static_cast<int>(std::lround(16 * o.weight_threshold_fraction * peak));
   const int half = static_cast<int>(std::ceil(0.5 * peak));  // v >= peak / 2 for an integer v
   double sw = 0, sx = 0, sy = 0;
+  long mass = 0;
   int above_half = 0;
   for_disk_rows(p, window, nearest(cx), nearest(cy), [&](int y, int xa, int xb) {
     const uchar* v = plane.data() + p.at(xa, y);
     const int n = xb - xa + 1;
-    int rsw = 0, rsx = 0, row_above = 0;  // this row's sums, x relative to xa (sy follows from rsw)
+    int rsw = 0, rsx = 0, row_above = 0, rsum = 0;  // this row's sums, x relative to xa (sy follows from rsw)
     for (int i = 0; i < n; ++i) {
       const int wt = std::max(16 * v[i] - t16, 0);  // branch-free
       rsw += wt, rsx += wt * i;
       row_above += v[i] >= half;
+      rsum += v[i];
     }
     sw += rsw, sx += rsx + static_cast<double>(rsw) * xa, sy += static_cast<double>(rsw) * y;
     above_half += row_above;
+    mass += rsum;
   });
   if (sw <= 0) return e;
   e.found = true;
   e.x = sx / sw, e.y = sy / sw;
   e.area = above_half;
+  e.mass = static_cast<double>(mass);
   return e;
 }
 
@@ -193,7 +217,9 @@ void locate_dots(const cv::Mat& img, const Feature& f, const DotOptions& o, DotE
     if (mg > peak_g) peak_g = mg, gx = xa + static_cast<int>(std::find(vg, vg + n, mg) - vg), gy = y;
   });
   red.peak = peak_r, green.peak = peak_g;
-  if (peak_r < o.min_peak_chroma || peak_g < o.min_peak_chroma) return;
+  // A spread dot keeps at least ~1/3 of its peak (a 4:2:0 small dot: ~0.4): below half the
+  // threshold no dot can reach it by its mass either (dot_strength), and the centroids are skipped.
+  if (peak_r < 0.5 * o.min_peak_chroma || peak_g < 0.5 * o.min_peak_chroma) return;
   // Two centroid passes in a window around the peak pixel, then around the first centroid: the
   // peak lies inside its dot, the window (0.38 r) holds the whole dot (0.2 r) after one pass.
   red = centroid(patch, patch.red, window, rx, ry, peak_r, o);
@@ -215,6 +241,10 @@ void locate_dots(const cv::Mat& img, const Feature& f, const DotOptions& o, DotE
       double x, y;
       if (d->found && luma_centroid(patch, window, d->x, d->y, o, x, y) && std::hypot(x - d->x, y - d->y) < 0.15 * f.r) d->x = x, d->y = y;
     }
+  }
+  for (DotEstimate* d : {&red, &green}) {
+    d->strength = dot_strength(*d, f.r);
+    if (d->strength < o.min_peak_chroma) d->found = false;
   }
 }
 
@@ -263,7 +293,7 @@ void measure_dots(const cv::Mat& frame_bgr, std::vector<Feature>& features, cons
     if (mid > options.max_midpoint_offset_fraction) continue;
     // Confidence factors, each 1 for a clean pair of dots: chroma contrast (twice the threshold
     // gives 1), area balance (equal dots give 1, a ratio below 0.3 gives 0), centring.
-    const double contrast = std::clamp(std::min(red.peak, green.peak) / options.min_peak_chroma - 1.0, 0.0, 1.0);
+    const double contrast = std::clamp(std::min(red.strength, green.strength) / options.min_peak_chroma - 1.0, 0.0, 1.0);
     const double ratio = std::min(red.area, green.area) / std::max(1.0, std::max(red.area, green.area));
     const double balance = std::clamp((ratio - 0.3) / 0.4, 0.0, 1.0);
     const double u = mid / options.max_midpoint_offset_fraction;

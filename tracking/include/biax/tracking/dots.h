@@ -9,7 +9,7 @@
 // of the peak, so the sticker's noise far away does not pull the centroid).
 //
 // A dot that is missing or doubtful gives angle = NaN and dot_confidence = 0: flagged, not
-// guessed. The confidence (0..1) combines the dots' chroma contrast, their areas relative to
+// guessed. The confidence (0..1) combines the dots' chroma strength, their areas relative to
 // each other, the red-green separation relative to the sticker radius, and how well the dot pair
 // is centred on the sticker.
 #include <vector>
@@ -21,7 +21,9 @@
 namespace biax::tracking {
 
 struct DotOptions {
-  // A dot's peak chroma must reach this (8-bit levels) or the dot counts as missing.
+  // A dot's chroma must reach this (8-bit levels) or the dot counts as missing: its peak, or its
+  // chroma summed over the window per pixel of a nominal dot (radius 0.2 x the sticker's), which
+  // blur and 4:2:0 JPEG spread without lowering (dots.cpp, dot_strength).
   double min_peak_chroma = 35.0;
   // Pixels whose chroma exceeds this fraction of the dot's peak are weighted (chroma - threshold).
   double weight_threshold_fraction = 0.25;
