@@ -25,7 +25,7 @@ void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
   s.add("detect.min_radius_factor", &d.min_radius_factor, "-", "Reject radii below this x the small radius").range(0, 1, false);
   s.add("detect.max_radius_factor", &d.max_radius_factor, "-", "Reject radii above this x the big radius").range(1, 10);
   s.add("detect.border_margin_px", &d.border_margin_px, "px", "Keep stickers inside the image by this margin").non_negative();
-  s.add("dots.min_peak_chroma", &o.min_peak_chroma, "8-bit levels", "A dot's peak chroma must reach this").range(0, 255, false, false);
+  s.add("dots.min_peak_chroma", &o.min_peak_chroma, "8-bit levels", "A dot's chroma (its peak, or its sum per nominal dot area: 4:2:0 JPEG spreads a small dot) must reach this").range(0, 255, false, false);
   s.add("dots.weight_threshold_fraction", &o.weight_threshold_fraction, "-", "Centroid weights above this fraction of the peak").range(0, 1, true, false);
   s.add("dots.search_radius_fraction", &o.search_radius_fraction, "-", "Dots searched within this x the sticker radius").range(0, 1.2, false);
   s.add("dots.window_radius_fraction", &o.window_radius_fraction, "-", "Refinement window radius / sticker radius").range(0, 1, false);
