@@ -124,6 +124,8 @@ void visit(A& a, World& w) {
 
 }  // namespace
 
+std::uint64_t checkpoint_checksum(std::string_view data) { return fnv1a(data.data(), data.size()); }
+
 void save_checkpoint(const World& world, const std::filesystem::path& path) {
   Writer wr;
   wr.out.append(kMagic, 8);

@@ -2,7 +2,9 @@
 // Checkpoints: the whole world in a binary file (magic "BIAXDEM1", format version, sizes, every
 // array including the neighbour list and the contact history, and an FNV-1a 64 checksum), written
 // atomically. A world loaded from it continues bit-identically to one that never stopped.
+#include <cstdint>
 #include <filesystem>
+#include <string_view>
 
 #include "biax/dem/integrator.h"
 #include "biax/dem/world.h"
@@ -10,6 +12,10 @@
 namespace biax::dem {
 
 inline constexpr int kCheckpointVersion = 6;  // 2: orientation instead of world normals; 3: pair lists per particle split by side; 4: no world outlines; 5: mean flow; 6: periodic cell
+
+// The 64-bit FNV-1a-style checksum the world file ends with (its own offset basis; changing it
+// would orphan every checkpoint written so far), for other checkpoint files to use the same.
+std::uint64_t checkpoint_checksum(std::string_view data);
 
 void save_checkpoint(const World& world, const std::filesystem::path& path);
 // Throws biax::Error naming the file for a missing file, wrong magic/version, truncation or a
