@@ -1,5 +1,6 @@
 // biax simulate: the biaxial test on the DEM (biaxial/protocol.h).
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include <spdlog/spdlog.h>
@@ -29,6 +30,12 @@ void run(const SimulateArgs& a) {
     bind_biaxial_config(schema, defaults);
     std::cout << "# biax simulate: every key with its default, [unit] and meaning\n" << schema.describe();
     return;
+  }
+  if (!a.resume_dir.empty() && !a.out_dir.empty()) {
+    std::error_code ec;
+    if (!std::filesystem::equivalent(a.resume_dir, a.out_dir, ec))
+      throw biax::Error("simulate: --resume " + a.resume_dir + " continues the run in its own folder; --out " + a.out_dir +
+                        " cannot move it elsewhere (drop --out, or copy the folder first)");
   }
   SimulateRequest request;
   request.config_path = a.config_path;

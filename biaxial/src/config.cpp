@@ -1,8 +1,13 @@
 #include "biax/biaxial/config.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "biax/common/error.h"
+#include "biax/dem/contact_law.h"
+#include "biax/dem/options.h"
+#include "servo_control.h"
 
 namespace biax::biaxial {
 
@@ -53,6 +58,8 @@ void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
   s.add("loading.servo_relaxation", &c.servo_relaxation, "-", "fraction of a servo's force error removed per step")
       .range(0, 1, false, true);
   s.add("loading.generation_friction", &c.generation_friction, "-", "friction during radius expansion").non_negative();
+  s.add("loading.allow_unconverged_isotropic", &c.allow_unconverged_isotropic, "-",
+        "go on to shear when the isotropic compression does not reach sigma3 and equilibrium (otherwise an error)");
 
   s.add("numerics.time_step", &c.time_step, "s", "time step; 0 = automatic from the Hertz stiffness").non_negative();
   s.add("numerics.time_step_safety", &c.time_step_safety, "-", "fraction of the stable time step used")
@@ -62,7 +69,8 @@ void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
         "overlap / smaller inscribed radius at which the run stops as unstable").range(0, 1, false, true);
 
   s.add("output.history_interval", &c.history_interval, "-", "eps_s between rows of history.csv").positive();
-  s.add("output.snapshot_strains", &c.snapshot_strains, "-", "eps_s values of the snapshots (VTK and state files)")
+  s.add("output.snapshot_strains", &c.snapshot_strains, "-", "eps_s values of the snapshots (VTK and state files); values past loading.final_shear_strain are warned "
+        "of (the default list's are left out quietly), a list with none before it is refused")
       .range(0, 1);
   s.add("output.checkpoint_minutes", &c.checkpoint_minutes, "min", "wall-clock time between checkpoints").positive();
   s.add("output.vtk", &c.vtk, "-", "write VTK snapshots for ParaView");
@@ -74,7 +82,89 @@ void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
   s.add("output.cs_window_end", &c.cs_window_end, "-", "eps_s where the critical-state window ends").range(0, 1);
 }
 
+namespace {
+
+// Contact-law constants of sigma3_bounds: a contact must settle within the isotropic phase's
+// step budget in this many of its own oscillation periods (local damping 0.2 takes ~10 periods
+// to damp one contact's oscillation 1000-fold; a packing needs more for its waves to cross it).
+constexpr double kSettlingPeriods = 100;
+
+std::string shortest(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+// The confining pressure a packing of these rods can be brought to, from the DEM's contact law.
+// A 2D packing at the isotropic stress sigma carries a mean contact force f ~ sigma d t (per area
+// Z n / 2 contacts with branch length ~d, sigma = Z f d / (4 A_p (1 + e)) ~ 1.06 f / d for disks at
+// Z = 4, e = 0.2; t the prism thickness). The Hertz law of dem/contact_law.h,
+// f = K sqrt(R* delta) delta with K = (4/3) G / (1 - nu), gives the overlap of a pair of small rods
+// (inscribed radius r, R* = r / 2: the smallest R*, the largest overlap for a force).
+// - Highest: delta / r = numerics.max_overlap_ratio, where the DEM stops a step as unstable: the
+//   mean contact there means the force chains (a few times the mean) are beyond it.
+// - Lowest: the time step is fixed by the stiffness at the DEM's expected overlap (0.5 % of r,
+//   dem::SimulationOptions::expected_overlap_ratio, 4 contacts) or by numerics.time_step. A Hertz
+//   contact softens as k_n = 1.5 K sqrt(R* delta), so its period 2 pi sqrt(m / k_n) grows as
+//   delta^(-1/4); below the overlap whose period spans max_equilibrium_steps / kSettlingPeriods
+//   steps, no contact can settle within the isotropic phase's step budget.
+// For the quick example (small disks of 6 mm, G = 26 GPa, t = 1 m): 1.2e-9 Pa to 8.6e6 Pa.
+Sigma3Bounds sigma3_bounds(const BiaxialConfig& c) {
+  dem::Material material;
+  material.shear_modulus = c.shear_modulus;
+  material.poisson_ratio = c.poisson_ratio;
+  const dem::HertzMindlin law = dem::make_hertz_mindlin(material);
+  const double r = 0.5 * c.small_diameter, r_pair = 0.5 * r;
+  const double mass = c.density * c.thickness * cross_section_area(c, c.small_diameter);
+  const auto sigma_at = [&](double overlap) {
+    return dem::hertz_normal_force(law, r_pair, overlap) / (c.small_diameter * c.thickness);
+  };
+  Sigma3Bounds b;
+  b.highest = sigma_at(c.max_overlap_ratio * r);
+
+  double dt = c.time_step;
+  if (dt <= 0) {
+    // dem::estimate_stable_time_step for the small rods at the start (disk inertia m r^2 / 2).
+    const dem::SimulationOptions defaults;
+    const double overlap = defaults.expected_overlap_ratio * r, z = defaults.expected_contacts;
+    const double kn = dem::hertz_normal_stiffness(law, r, overlap);
+    const double ks = dem::mindlin_tangential_stiffness(law, r, dem::hertz_normal_force(law, r, overlap));
+    dt = c.time_step_safety * std::min(std::sqrt(mass / (z * (kn + ks))), std::sqrt(0.5 * mass / (z * ks)));
+  }
+  const double steps_per_period = static_cast<double>(detail::max_equilibrium_steps()) / kSettlingPeriods;
+  // k_n(delta) = m (2 pi / (N dt))^2  ->  sqrt(R* delta) = m (2 pi / (N dt))^2 / (1.5 K).
+  const double omega = 2 * M_PI / (steps_per_period * dt);
+  const double root = mass * omega * omega / (1.5 * law.normal_factor);
+  b.lowest = sigma_at(root * root / r_pair);
+  return b;
+}
+
+std::vector<double> snapshots_past_end(const BiaxialConfig& c) {
+  std::vector<double> past;
+  if (c.snapshot_strains == BiaxialConfig{}.snapshot_strains) return past;  // the default marks: a shorter test's too
+  for (double e : c.snapshot_strains)
+    if (e > c.final_shear_strain + 1e-12) past.push_back(e);
+  return past;
+}
+
 void BiaxialConfig::validate(const std::string& source) const {
+  const Sigma3Bounds bounds = sigma3_bounds(*this);
+  if (!(sigma3 >= bounds.lowest && sigma3 <= bounds.highest)) {
+    char m[400];
+    std::snprintf(m, sizeof m,
+                  ": key 'loading.sigma3': expected %.3g to %.3g Pa for these rods (a mean contact overlap above "
+                  "numerics.max_overlap_ratio = %g of the small radius, or too soft a contact for the time step), got %g",
+                  bounds.lowest, bounds.highest, max_overlap_ratio, sigma3);
+    throw Error(source + m);
+  }
+  // A list none of whose strains the shear reaches would write no snapshot at all: refused. One
+  // with some past the end writes the others, and run_biaxial warns of the rest (snapshots_past_end).
+  if (!snapshot_strains.empty() && snapshots_past_end(*this).size() == snapshot_strains.size())
+    throw Error(source + ": key 'output.snapshot_strains': expected values up to loading.final_shear_strain = " +
+                shortest(final_shear_strain) + ", got " + shortest(*std::min_element(snapshot_strains.begin(), snapshot_strains.end())) +
+                " and above (no snapshot would be written)");
   if (small_diameter >= big_diameter)
     throw Error(source + ": key 'sample.small_diameter': expected less than sample.big_diameter");
   if (cs_window_end <= cs_window_start)

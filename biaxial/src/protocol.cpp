@@ -193,6 +193,17 @@ void isotropic(Run& run) {
   }
   dem::set_friction(world, c.friction, c.wall_friction);
   st.isotropic_converged = detail::equilibrate(world, c, st.steps_isotropic, "isotropic compression", &iso);
+  if (!st.isotropic_converged && !c.allow_unconverged_isotropic) {
+    const detail::LoadingStresses now = detail::loading_stresses(world, c.thickness);
+    char m[400];
+    std::snprintf(m, sizeof m,
+                  "isotropic compression: did not converge within %lld steps (sigma_1/sigma3 = %.3g, sigma_3/sigma3 = "
+                  "%.3g, unbalanced force %.2g; wanted within loading.isotropic_tolerance = %g and below "
+                  "loading.unbalanced_force_tolerance = %g); set loading.allow_unconverged_isotropic = true to shear anyway",
+                  detail::max_equilibrium_steps(), now.sigma_1 / c.sigma3, now.sigma_3 / c.sigma3,
+                  dem::unbalanced_force_ratio(world), c.isotropic_tolerance, c.unbalanced_force_tolerance);
+    throw Error(m);
+  }
   if (!st.isotropic_converged)
     st.warnings.push_back("isotropic compression did not reach stresses within loading.isotropic_tolerance and the "
                           "unbalanced-force tolerance within " + std::to_string(detail::max_equilibrium_steps()) +
@@ -491,6 +502,13 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
   }
   write_file_atomic(run.out / "config.toml", "# biax simulate: the configuration of this run\n" + o.config_toml);
   if (!run.resumed) {
+    for (double e : snapshots_past_end(c)) {
+      char w[200];
+      std::snprintf(w, sizeof w, "output.snapshot_strains: %g is past loading.final_shear_strain = %g, no snapshot there",
+                    e, c.final_shear_strain);
+      spdlog::warn("{}", w);
+      run.st.warnings.emplace_back(w);
+    }
     generate(run);
     isotropic(run);
   }

@@ -52,6 +52,9 @@ struct BiaxialConfig {
   double unbalanced_force_tolerance = 1e-3;  // unbalanced-force ratio accepted at equilibrium
   double servo_relaxation = 0.5;           // fraction of the force error a servo removes per step
   double generation_friction = 0.0;        // friction during radius expansion
+  // Go on to shear when the isotropic compression ends without reaching sigma3 and equilibrium
+  // (isotropic_converged false in summary.json); otherwise such a run stops with an error.
+  bool allow_unconverged_isotropic = false;
 
   // [numerics]
   double time_step = 0;              // s; 0: automatic from the Hertz stiffness
@@ -75,6 +78,20 @@ struct BiaxialConfig {
   // Cross-field checks the schema cannot express; throws biax::Error naming the key.
   void validate(const std::string& source = "configuration") const;
 };
+
+// The confining pressures (Pa) the DEM can apply to this sample: above `highest` the mean contact
+// overlaps numerics.max_overlap_ratio (where the run stops as unstable), below `lowest` a contact
+// is too soft for the time step to bring to equilibrium within the isotropic phase's step budget
+// (config.cpp has the derivation). validate() refuses a loading.sigma3 outside them.
+struct Sigma3Bounds {
+  double lowest = 0, highest = 0;
+};
+Sigma3Bounds sigma3_bounds(const BiaxialConfig& config);
+
+// The output.snapshot_strains past loading.final_shear_strain (never written): validate() refuses
+// a list that has only those, run_biaxial warns of them. Empty for the default list (its marks past
+// a shorter test's end are left out by design).
+std::vector<double> snapshots_past_end(const BiaxialConfig& config);
 
 // Binds every key ("sample.shape", "loading.sigma3", ...) to `config`'s fields; the values at
 // binding time are the documented defaults.
