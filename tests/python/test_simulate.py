@@ -26,11 +26,13 @@ def test_simulate_quick_equals_cli(tmp_path, source):
     cli_summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
     assert summary["particles"] == cli_summary["particles"]
     assert summary["critical_state"] == cli_summary["critical_state"]
-    # The progress callback saw the phases in order and the shear up to its end.
+    # The progress callback saw the phases in order and the shear growing. It is throttled to one
+    # call per 0.1 s, so on a fast machine the quick run's shear may be reported only once or
+    # twice: how far it had got by then depends on the machine, not on biax.
     phases = [c[0] for c in calls]
     assert "shear" in phases and phases.index("shear") > (phases.index("isotropic") if "isotropic" in phases else -1)
     shear = [c[1] for c in calls if c[0] == "shear"]
-    assert shear == sorted(shear) and shear[-1] > 0.03
+    assert shear == sorted(shear) and 0 < shear[-1] <= 0.05 + 1e-12
 
 
 def test_simulate_dict_and_keywords_equal_cli_set(tmp_path, source):
