@@ -76,7 +76,8 @@ double CsvTable::number(std::size_t row, std::size_t col) const {
 
 long long CsvTable::integer(std::size_t row, std::size_t col) const {
   const double value = number(row, col);
-  if (value != std::floor(value))
+  // inf and integers beyond long long's range (1e300) are no integers: converting them is UB.
+  if (value != std::floor(value) || !(value >= -9223372036854775808.0 && value < 9223372036854775808.0))
     throw Error(source + ":" + std::to_string(line_numbers.at(row)) + ": column '" +
                 columns.at(col) + "': expected an integer, got '" + rows[row][col] + "'");
   return static_cast<long long>(value);
