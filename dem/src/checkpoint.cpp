@@ -74,6 +74,12 @@ struct Reader {
   }
 };
 
+// A count read from the file bounds an allocation: no more elements than the file has bytes.
+inline void check_count(Writer&, std::uint64_t) {}
+inline void check_count(Reader& rd, std::uint64_t n) {
+  if (n > rd.in.size()) throw Error(rd.file + ": corrupt checkpoint (array size)");
+}
+
 // Every piece of state, in one order for writing and reading.
 template <class A>
 void visit(A& a, World& w) {
@@ -81,6 +87,7 @@ void visit(A& a, World& w) {
   a(w.options);
   std::uint64_t nshapes = w.shapes.size();
   a(nshapes);
+  check_count(a, nshapes);
   w.shapes.resize(nshapes);
   for (Shape& s : w.shapes) {
     a(s.kind);
@@ -100,6 +107,7 @@ void visit(A& a, World& w) {
   a(w.vertex_offset), a(w.orientation);
   std::uint64_t nwalls = w.walls.size();
   a(nwalls);
+  check_count(a, nwalls);
   w.walls.resize(nwalls);
   for (Wall& wall : w.walls) {
     a(wall.name);
