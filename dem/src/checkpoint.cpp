@@ -47,7 +47,7 @@ struct Reader {
   std::size_t pos;
   std::string file;
   void need(std::size_t n) {
-    if (pos + n > in.size()) throw Error(file + ": truncated checkpoint");
+    if (n > in.size() - pos) throw Error(file + ": truncated checkpoint");  // pos + n may wrap
   }
   template <class T>
   void pod(T& v) {

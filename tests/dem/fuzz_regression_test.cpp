@@ -37,3 +37,22 @@ TEST(FuzzRegression, ACheckpointShapeCountBeyondTheFileIsRefused) {
   }
   fs::remove(path);
 }
+
+// fuzz/checkpoint_fuzz.cpp, "load_checkpoint let a non-biax exception escape:
+// std::length_error: basic_string::_M_replace": a string length near 2^64 wrapped the bounds test
+// (pos + n > size). The input is the fuzzer's, kept in the seed corpus; the test appends the
+// checksum as the fuzz target does.
+TEST(FuzzRegression, ACheckpointStringLengthNear2To64IsATruncation) {
+  std::string bytes = biax::read_file(BIAX_SOURCE_DIR "/fuzz/corpus/checkpoint/regression_string_length.bin");
+  const std::uint64_t sum = checkpoint_checksum(bytes);
+  bytes.append(reinterpret_cast<const char*>(&sum), sizeof sum);
+  const fs::path path = fs::temp_directory_path() / ("biax_dem_fuzz_string_" + std::to_string(::getpid()) + ".bin");
+  biax::write_file_atomic(path, bytes, true);
+  try {
+    (void)load_checkpoint(path);
+    FAIL() << "accepted";
+  } catch (const biax::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated checkpoint"), std::string::npos) << e.what();
+  }
+  fs::remove(path);
+}
