@@ -10,6 +10,7 @@
 #include <jpeglib.h>
 
 #include "biax/common/error.h"
+#include "image_limits.h"
 
 namespace biax::imageio {
 namespace {
@@ -84,6 +85,7 @@ bool decode_into(jpeg_decompress_struct& info, ErrorManager& err, const unsigned
   jpeg_mem_src(&info, data, static_cast<unsigned long>(size));
   jpeg_save_markers(&info, JPEG_APP0 + 1, 0xFFFF);
   jpeg_read_header(&info, TRUE);
+  if (!detail::image_size_ok(info.image_width, info.image_height, err.message, sizeof err.message)) return false;
   for (jpeg_saved_marker_ptr m = info.marker_list; m; m = m->next)
     if (m->marker == JPEG_APP0 + 1) orientation = exif_orientation(m->data, m->data_length);
   int channels = 3;

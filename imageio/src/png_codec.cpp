@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "biax/common/error.h"
+#include "image_limits.h"
 
 namespace biax::imageio {
 namespace {
@@ -41,6 +42,8 @@ void flush(png_structp) {}
 bool decode_into(png_structp png, png_infop info, cv::Mat& image, std::vector<png_bytep>& rows) {
   if (setjmp(png_jmpbuf(png))) return false;
   png_read_info(png, info);
+  char why[256];
+  if (!detail::image_size_ok(png_get_image_width(png, info), png_get_image_height(png, info), why, sizeof why)) png_error(png, why);
   const int color = png_get_color_type(png, info);
   const int depth = png_get_bit_depth(png, info);
   if (color == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
