@@ -164,8 +164,9 @@ struct Run {
 
 // Phase 1: the loose sample and its radius expansion at zero friction (sample.h).
 void generate(Run& run) {
-  ProgressBar bar("generate", 1.0, run.show_progress());
-  if (run.o.on_progress) bar.set_observer([&](double done, const std::string&) { run.o.on_progress("generate", done, 1.0); });
+  const char* phase = phase_name(ProgressPhase::generate);
+  ProgressBar bar(phase, 1.0, run.show_progress());
+  if (run.o.on_progress) bar.set_observer([&](double done, const std::string&) { run.o.on_progress(phase, done, 1.0); });
   run.world = make_loose_sample(run.c, run.st.sample);
   spdlog::info("sample: {} small + {} big particles in a {:.4g} x {:.4g} m box", run.st.sample.small,
                run.st.sample.big, run.st.sample.box_width, run.st.sample.box_height);
@@ -180,8 +181,9 @@ void isotropic(Run& run) {
   const BiaxialConfig& c = run.c;
   dem::World& world = run.world;
   ProtocolState& st = run.st;
-  ProgressBar iso("isotropic", 1.0, run.show_progress());
-  if (run.o.on_progress) iso.set_observer([&](double done, const std::string&) { run.o.on_progress("isotropic", done, 1.0); });
+  const char* phase = phase_name(ProgressPhase::isotropic);
+  ProgressBar iso(phase, 1.0, run.show_progress());
+  if (run.o.on_progress) iso.set_observer([&](double done, const std::string&) { run.o.on_progress(phase, done, 1.0); });
   // Friction on at the void ratio of the generation, then servo walls to sigma3 (SPEC). A
   // frictionless consolidation first would let the packing collapse to its frictionless
   // jamming density (e ~ 0.18 for these disks) instead of keeping the generated e.
@@ -489,6 +491,15 @@ nlohmann::json BiaxialSummary::to_json() const {
           {"outputs", outputs}};
 }
 
+const char* phase_name(ProgressPhase phase) {
+  switch (phase) {
+    case ProgressPhase::generate: return "generate";
+    case ProgressPhase::isotropic: return "isotropic";
+    case ProgressPhase::shear: return "shear";
+  }
+  return "?";
+}
+
 BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
   c.validate();
   Run run(c, o);
@@ -516,7 +527,8 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
   begin_shear(run);
   std::vector<double> snapshots = c.snapshot_strains;
   std::sort(snapshots.begin(), snapshots.end());
-  ProgressBar bar("shear", c.final_shear_strain, run.show_progress());
+  const char* phase = phase_name(ProgressPhase::shear);
+  ProgressBar bar(phase, c.final_shear_strain, run.show_progress());
   const auto shear_loop_start = Clock::now();
   const long long shear_steps_before = run.world.step - run.st.shear_start_step;
   while (true) {
@@ -534,7 +546,7 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
     }
     if (run.checkpointer.due()) run.checkpointer.save(run.world, run.st, run.seconds_now());
     shear_step(run, eps_s);
-    if (o.on_progress) o.on_progress("shear", eps_s, c.final_shear_strain);
+    if (o.on_progress) o.on_progress(phase, eps_s, c.final_shear_strain);
     if (bar.enabled() && !run.st.history.empty()) {
       char status[96];
       std::snprintf(status, sizeof status, "eps_s %5.2f %%  q/p %.3f", 100 * eps_s, run.st.history.back().q_over_p);

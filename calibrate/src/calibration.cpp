@@ -58,10 +58,13 @@ class SurrogateComponent final : public ceres::CostFunction {
   int k_;
 };
 
-ceres::LossFunction* make_loss(const std::string& name, double scale) {
-  if (name == "huber") return new ceres::HuberLoss(scale);
-  if (name == "cauchy") return new ceres::CauchyLoss(scale);
-  if (name == "soft_l1") return new ceres::SoftLOneLoss(scale);
+ceres::LossFunction* make_loss(Loss loss, double scale) {
+  switch (loss) {
+    case Loss::huber: return new ceres::HuberLoss(scale);
+    case Loss::cauchy: return new ceres::CauchyLoss(scale);
+    case Loss::soft_l1: return new ceres::SoftLOneLoss(scale);
+    case Loss::none: break;
+  }
   return nullptr;
 }
 
@@ -167,8 +170,7 @@ class Calibrator {
       estimate = optimum;
       // An ensemble design is not done before each packing has the runs of its own optimum
       // (ensemble_spread): until then its estimate rests on one or two runs of some packings, and
-      // the packing part of sigma would be missing (measured: converged after 5 runs on 4
-      // packings, sigma without its packing part).
+      // the packing part of sigma would be missing (bench/README.md, the ensemble design).
       const bool ensemble_complete = o_.packings <= 1 || min_runs_per_packing() >= basis_size(n_, 2);
       if (iteration > 1 && relative_step < o_.tolerance && inside_design(optimum) && ensemble_complete) {
         summary_.converged = true;
@@ -191,8 +193,8 @@ class Calibrator {
       // The next surrogate may be more local: the stencil halves each iteration, down to a few
       // times the tolerance (below that, runs differ by their noise only). An ensemble design
       // stops at +-20 %: each packing's own optimum (ensemble_spread) is a quadratic through its
-      // few runs, which must stay apart (measured: one packing's three runs within 1 % of each
-      // other, its optimum pinned inside them, the packings' spread a third of the true one).
+      // few runs, which must stay apart, or the optimum is pinned inside them and the packings'
+      // spread comes out too small (bench/README.md).
       const double floor = o_.packings > 1 ? std::log(1.2) : 4.0 * std::log1p(o_.tolerance);
       local_scale_ = std::max(0.5 * local_scale_, floor);
     }
@@ -339,10 +341,9 @@ class Calibrator {
   // The packing part of sigma from its standard deviation in u, added in quadrature to the fit's
   // (replicates), or the larger of the two (ensemble). In an ensemble each packing's optimum
   // carries its runs' noise, and the fit's covariance, scaled by residuals that hold the
-  // packings' scatter, sees that scatter too: adding them counts it twice (stand-in: fit 19-30 %
-  // for errors within 5.4 %). But a spread from 4 packings can come out small by chance (full
-  // demo, experiment seed 11: 4 optima within 5 %, prediction sigma 2.8 %, error 5.1 %, fit
-  // sigma 7.7 %), so the fit's sigma stays as a floor.
+  // packings' scatter, sees that scatter too: adding them counts it twice. But a spread from 4
+  // packings can come out small by chance, so the fit's sigma stays as a floor (bench/README.md
+  // has the cases).
   void add_packing_sigma(const Eigen::VectorXd& packing_sd_u, bool ensemble = false) {
     summary_.sigma_packing.resize(static_cast<std::size_t>(n_));
     for (int i = 0; i < n_; ++i) {
@@ -763,6 +764,27 @@ class Calibrator {
 
 }  // namespace
 
+std::vector<std::string> loss_names() {
+  std::vector<std::string> out;
+  for (const auto& l : kLossNames) out.emplace_back(l.name);
+  return out;
+}
+
+const char* loss_name(Loss loss) {
+  for (const auto& l : kLossNames)
+    if (l.loss == loss) return l.name;
+  return "";
+}
+
+Loss loss_from_name(const std::string& name, const std::string& where) {
+  std::string list;
+  for (const auto& l : kLossNames) {
+    if (name == l.name) return l.loss;
+    list += (list.empty() ? "" : ", ") + std::string(l.name);
+  }
+  throw Error(where + ": expected one of " + list + ", got '" + name + "'");
+}
+
 void CalibrationOptions::validate() const {
   if (parameters.empty()) throw Error("calibration: parameters: expected at least one parameter to fit");
   for (const auto& p : parameters) {
@@ -786,8 +808,9 @@ void CalibrationOptions::validate() const {
     throw Error("calibration: max_runs: expected at least initial_design_runs (" + std::to_string(initial_design_runs) + ")");
   if (!(tolerance > 0)) throw Error("calibration: tolerance: expected a positive fraction");
   if (parallel_runs < 1) throw Error("calibration: parallel_runs: expected at least 1");
-  if (loss != "none" && loss != "huber" && loss != "cauchy" && loss != "soft_l1")
-    throw Error("calibration: loss: expected one of none, huber, cauchy, soft_l1, got '" + loss + "'");
+  if (!*loss_name(loss))
+    throw Error("calibration: loss: expected one of none, huber, cauchy, soft_l1, got the value " +
+                std::to_string(static_cast<int>(loss)));
   if (!(loss_scale > 0)) throw Error("calibration: loss_scale: expected a positive number of sigmas");
   residual.validate();
 }
@@ -822,7 +845,7 @@ std::string CalibrationSummary::brief_report() const {
   return out.str();
 }
 
-std::string CalibrationSummary::FullReport() const {
+std::string CalibrationSummary::full_report() const {
   std::ostringstream out;
   out << brief_report() << "\n\nRuns\n  #  iter  status  cost  reused  seconds  parameters\n";
   char buf[256];

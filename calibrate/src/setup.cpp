@@ -25,7 +25,7 @@ void bind_calibration_setup(ConfigSchema& s, CalibrationSetup& c) {
         "packings (sample seeds) the design runs cycle through; > 1 fits the typical packing, not one").range(1, 50);
   s.add("calibration.threads_per_run", &c.threads_per_run, "-", "OpenMP threads of each run; 0 = cores / parallel_runs")
       .non_negative();
-  s.add("calibration.loss", &o.loss, "-", "robust loss on each residual").choices({"none", "huber", "cauchy", "soft_l1"});
+  s.add("calibration.loss", &c.loss, "-", "robust loss on each residual").choices(loss_names());
   s.add("calibration.loss_scale", &o.loss_scale, "sigma", "residual size where the robust loss sets in").positive();
   s.add("calibration.grid_start", &c.grid_start, "-", "first eps_s of the comparison grid").non_negative();
   s.add("calibration.grid_end", &c.grid_end, "-", "last eps_s of the comparison grid").positive();
@@ -91,6 +91,7 @@ void finish_calibration_setup(CalibrationSetup& c, const std::string& source) {
     p.upper = c.upper[i];
     c.calibration.parameters.push_back(p);
   }
+  c.calibration.loss = loss_from_name(c.loss, source + ": key 'calibration.loss'");
   if (c.grid_end <= c.grid_start) throw Error(source + ": key 'calibration.grid_end': expected above grid_start");
   if (c.grid_end > c.model.final_shear_strain + 1e-12)
     throw Error(source + ": key 'calibration.grid_end': expected at most loading.final_shear_strain (" +

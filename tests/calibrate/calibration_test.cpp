@@ -85,7 +85,7 @@ TEST(Calibration, SamePackingSeedRecoversWithinTwoPercent) {
     CalibrationOptions options;
     options.parameters.front().initial = 8e9;  // a factor 3 away from the truth
     const CalibrationSummary summary = calibrate(experiment, stand_in_model(grid, seed, &calls), options, nullptr);
-    SCOPED_TRACE(summary.FullReport());
+    SCOPED_TRACE(summary.full_report());
     EXPECT_TRUE(summary.converged);
     EXPECT_LE(static_cast<int>(summary.runs.size()), 12);
     EXPECT_EQ(calls.load(), static_cast<int>(summary.runs.size()));
@@ -109,7 +109,7 @@ TEST(Calibration, OtherPackingSeedGivesAnHonestInterval) {
   for (unsigned seed = 100; seed < 120; ++seed, ++trials) {
     const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, seed, 1.0)};
     const CalibrationSummary summary = calibrate(experiment, stand_in_model(grid, 7u), CalibrationOptions{}, nullptr);
-    SCOPED_TRACE(summary.FullReport());
+    SCOPED_TRACE(summary.full_report());
     EXPECT_LE(static_cast<int>(summary.runs.size()), 12);
     const double error = std::abs(summary.estimate[0] - kTrueG);
     covered_1sigma += error < summary.sigma[0];
@@ -129,7 +129,7 @@ TEST(Calibration, OtherPackingSeedWithinTenPercentWhenSamplesAgreeClosely) {
     const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, seed, 0.25)};
     const CalibrationSummary summary =
         calibrate(experiment, stand_in_model(grid, 7u, nullptr, 0.25), CalibrationOptions{}, nullptr);
-    SCOPED_TRACE(summary.FullReport());
+    SCOPED_TRACE(summary.full_report());
     EXPECT_LE(static_cast<int>(summary.runs.size()), 12);
     EXPECT_LT(std::abs(summary.estimate[0] / kTrueG - 1), 0.10) << "seed " << seed;
   }
@@ -142,7 +142,7 @@ TEST(Calibration, NoiseFreeRecoveryIsTight) {
   CalibrationOptions options;
   options.parameters.front().initial = 60e9;
   const CalibrationSummary summary = calibrate(experiment, model, options, nullptr);
-  SCOPED_TRACE(summary.FullReport());
+  SCOPED_TRACE(summary.full_report());
   ASSERT_TRUE(summary.converged);
   // Without noise only the surrogate's quadratic approximation and the tolerance limit accuracy.
   EXPECT_LT(std::abs(summary.estimate[0] / kTrueG - 1), 0.01);
@@ -209,8 +209,17 @@ TEST(Calibration, OptionsAreValidatedByName) {
     EXPECT_NE(std::string(e.what()).find("shear_modulus"), std::string::npos);
   }
   o = CalibrationOptions{};
-  o.loss = "square";
+  o.loss = static_cast<Loss>(17);  // not one of kLossNames
   EXPECT_THROW(o.validate(), Error);
+  // The configuration's name of the loss: one table both ways, and an unknown name lists them.
+  for (const auto& l : kLossNames) EXPECT_EQ(loss_from_name(loss_name(l.loss)), l.loss);
+  try {
+    (void)loss_from_name("square");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("expected one of none, huber, cauchy, soft_l1, got 'square'"), std::string::npos)
+        << e.what();
+  }
   o = CalibrationOptions{};
   o.residual.sigma_eps_v = 0;
   EXPECT_THROW(o.validate(), Error);
@@ -260,7 +269,7 @@ TEST(Calibration, PackingReplicatesCarryTheSampleSpreadIntoSigma) {
     std::atomic<int> calls{0}, replicate_calls{0};
     const ReplicateRun replicates = stand_in_replicates(grid, 7u, &replicate_calls);
     const CalibrationSummary s = calibrate(experiment, stand_in_model(grid, 7u, &calls), CalibrationOptions{}, nullptr, &replicates);
-    SCOPED_TRACE(s.FullReport());
+    SCOPED_TRACE(s.full_report());
     EXPECT_LE(static_cast<int>(s.runs.size()), 12);
     EXPECT_EQ(replicate_calls.load(), 2);
     ASSERT_EQ(s.sigma_packing.size(), 1u);
@@ -316,7 +325,7 @@ TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
     CalibrationOptions options;
     options.packings = 3;
     const CalibrationSummary s = calibrate(experiment, stand_in_model(grid, 7u, &calls, 0.25), options, nullptr, &replicates);
-    SCOPED_TRACE(s.FullReport());
+    SCOPED_TRACE(s.full_report());
     EXPECT_LE(static_cast<int>(s.runs.size()), 12);
     // Every packing gets its share of the runs (within one), spread over G: at least a factor
     // 1.2 between its lowest and highest (its own quadratic needs runs apart).
@@ -356,7 +365,7 @@ TEST(Calibration, EnsembleDesignCyclesThroughPackings) {
     CalibrationOptions options;
     options.packings = 3;
     const CalibrationSummary s = calibrate(experiment, stand_in_model(grid, 7u, nullptr, 0.0), options, nullptr, &smooth);
-    SCOPED_TRACE(s.FullReport());
+    SCOPED_TRACE(s.full_report());
     EXPECT_GE(static_cast<int>(s.runs.size()), 9);
     EXPECT_EQ(s.replicate_estimates.size(), 3u);
     EXPECT_EQ(s.sigma_packing.size(), 1u);

@@ -60,7 +60,7 @@ TEST(DemCalibration, RecoversHiddenShearModulusOnTheSamePacking) {
   request.out_dir = root / "calibration";
   request.true_value = kHiddenG;
   const CalibrationSummary summary = run_calibrate(request);
-  SCOPED_TRACE(summary.FullReport());
+  SCOPED_TRACE(summary.full_report());
   EXPECT_LE(summary.runs.size(), 12u);
   const double G = summary.estimate.front(), sigma = summary.sigma.front();
   std::printf("hidden G %.4g, calibrated %.4g +/- %.3g (%+.2f %%), %zu runs\n", kHiddenG, G, sigma,

@@ -23,6 +23,12 @@ constexpr std::size_t kEstimateStickersPerFrame = 600;
 
 }  // namespace
 
+void throw_unknown_choice(std::string_view name, const std::vector<std::string>& names) {
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+  throw Error("expected one of " + list + ", got '" + std::string(name) + "'");
+}
+
 void DetectOptions::validate() const {
   // Every range and choice is declared once, in add_detect_config (detect_config.cpp); checking a
   // schema bound to a copy applies exactly those. Only relations between keys are added here.
@@ -241,6 +247,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     const double a_min = M_PI * std::pow(options.min_radius_factor * rs, 2);
     const double a_max = M_PI * std::pow(options.max_radius_factor * rb, 2);
     std::vector<int> ambiguous;
+    const CandidateFallback fallback = options.fallback;
     for (int i = 1; i < n; ++i) {
       const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
       const double area = stats.at<int>(i, cv::CC_STAT_AREA);
@@ -262,12 +269,12 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
       // wholly inside the frame merged with one (a broken ring) was lost with them (measured on
       // the other camera, 1600 px hexagon frames: 1 % of the small stickers, all within a face
       // of the border). A sticker cut by the border is dropped after refinement.
-      if (options.fallback == "none" || std::max(w, h) > kFallbackMaxExtentRadii * rb) continue;
+      if (fallback == CandidateFallback::none || std::max(w, h) > kFallbackMaxExtentRadii * rb) continue;
       ambiguous.push_back(i);
     }
     blob_count = circles.size();
     std::vector<std::vector<cv::Vec3f>> extra(ambiguous.size());
-    const bool use_hough = options.fallback == "hough";
+    const bool use_hough = fallback == CandidateFallback::hough;
 #pragma omp parallel for schedule(dynamic, 4)
     for (int k = 0; k < static_cast<int>(ambiguous.size()); ++k) {
       const int i = ambiguous[static_cast<std::size_t>(k)];
@@ -367,7 +374,7 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
   std::vector<double> error_px;
   std::vector<Feature> candidates = find_candidates(gray, geometry, options, &error_px);
   std::vector<char> ok(candidates.size(), 0);
-  const bool moments = options.refine_method == "moments";
+  const bool moments = options.refine_method == RefineMethod::moments;
 #pragma omp parallel for schedule(dynamic, 32)
   for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
     Feature& ft = candidates[static_cast<std::size_t>(i)];

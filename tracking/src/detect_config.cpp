@@ -4,7 +4,7 @@ namespace biax::tracking {
 
 void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
   s.add("detect.candidates", &d.candidates, "-", "Candidate finder: blobs (Otsu components, detect.fallback on ambiguous ones) or hough (whole frame)").choices({"blobs", "hough"});
-  s.add("detect.fallback", &d.fallback, "-", "blobs: components that are not round but hold a sticker-sized disk: distance (transform maxima), hough (crops) or none").choices({"distance", "hough", "none"});
+  s.add("detect.fallback", d.fallback.text(), "-", "blobs: components that are not round but hold a sticker-sized disk: distance (transform maxima), hough (crops) or none").choices(Choice<CandidateFallback>::names());
   s.add("detect.hough_method", &d.hough_method, "-", "cv::HoughCircles method: gradient or gradient_alt").choices({"gradient", "gradient_alt"});
   s.add("detect.hough_downscale", &d.hough_downscale, "-", "Hough runs on the image shrunk by this factor").range(1, 8);
   s.add("detect.hough_canny_threshold", &d.hough_canny_threshold, "8-bit levels", "Canny upper threshold (param1)").positive();
@@ -14,7 +14,7 @@ void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
   s.add("detect.big_radius_px", &d.big_radius_px, "px", "Big sticker radius (0 = estimate)").non_negative();
   s.add("detect.min_radius_px", &d.min_radius_px, "px", "Smallest sticker radius considered when estimating").positive();
   s.add("detect.max_radius_px", &d.max_radius_px, "px", "Largest sticker radius considered when estimating").positive();
-  s.add("detect.refine_method", &d.refine_method, "-", "Sub-pixel refinement: rays (edge profiles, robust to shading) or moments (faster; round blobs only)").choices({"rays", "moments"});
+  s.add("detect.refine_method", d.refine_method.text(), "-", "Sub-pixel refinement: rays (edge profiles, robust to shading) or moments (faster; round blobs only)").choices(Choice<RefineMethod>::names());
   s.add("detect.refine_rays", &d.refine_rays, "-", "Radial edge profiles per sticker").range(8, 256);
   s.add("detect.refine_iterations", &d.refine_iterations, "-", "Refinement passes").range(1, 10);
   s.add("detect.refine_step_px", &d.refine_step_px, "px", "Sampling step along a ray").range(0.05, 2, false);

@@ -23,6 +23,12 @@
 
 namespace biax::biaxial {
 
+// The phases of a run as RunOptions::on_progress and the terminal bar report them, and their
+// names: one table (protocol.cpp). The callback keeps the names as strings, as SimulateRequest
+// and the Python module pass them on ("generate", "isotropic", "shear").
+enum class ProgressPhase { generate, isotropic, shear };
+const char* phase_name(ProgressPhase phase);
+
 struct RunOptions {
   std::filesystem::path out_dir;
   bool resume = false;          // continue from <out_dir>/checkpoint
@@ -32,9 +38,9 @@ struct RunOptions {
   // Stop (with a checkpoint, as an interruption would leave it) once shear reaches this eps_s;
   // negative: run to the end. For inspecting a run part-way and for testing resume.
   double stop_at_eps_s = -1;
-  // Called from the running thread (outside any parallel region) after every chunk of steps:
-  // phase "generate" or "isotropic" (done in 0..1, total 1) or "shear" (done = eps_s, total =
-  // the final eps_s). It may throw to stop the run: the exception propagates out of run_biaxial,
+  // Called from the running thread (outside any parallel region) after every chunk of steps with
+  // phase_name(phase): generate or isotropic (done in 0..1, total 1) or shear (done = eps_s,
+  // total = the final eps_s). It may throw to stop the run: the exception propagates out of run_biaxial,
   // the folder keeps its last checkpoint (resume continues from it).
   std::function<void(const std::string& phase, double done, double total)> on_progress;
 };

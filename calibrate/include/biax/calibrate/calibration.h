@@ -41,6 +41,20 @@ struct Parameter {
   double lower = 1e9, upper = 200e9;
 };
 
+// The robust loss on each residual (calibration.loss), and its TOML names: one table, which the
+// configuration key's choices, the echoed configuration and the error messages all read.
+enum class Loss { none, huber, cauchy, soft_l1 };
+struct LossName {
+  Loss loss;
+  const char* name;
+};
+inline constexpr LossName kLossNames[] = {
+    {Loss::none, "none"}, {Loss::huber, "huber"}, {Loss::cauchy, "cauchy"}, {Loss::soft_l1, "soft_l1"}};
+std::vector<std::string> loss_names();
+const char* loss_name(Loss loss);  // "" for a value outside the table
+// The loss called `name`; throws biax::Error "<where>: expected one of none, huber, ..., got '<name>'".
+Loss loss_from_name(const std::string& name, const std::string& where = "calibration: loss");
+
 struct CalibrationOptions {
   std::vector<Parameter> parameters{Parameter{}};
   int initial_design_runs = 3;     // for one parameter: initial/spread, initial, initial*spread
@@ -48,7 +62,7 @@ struct CalibrationOptions {
   int max_runs = 12;               // budget of model runs (per experiment set)
   double tolerance = 0.005;        // stop when every parameter moves by less than this fraction
   int parallel_runs = 2;           // model runs evaluated at once
-  std::string loss = "huber";      // "none", "huber", "cauchy", "soft_l1"
+  Loss loss = Loss::huber;
   double loss_scale = 3.0;         // residual size (in sigmas) where the robust loss sets in
   ResidualOptions residual;
   int packing_replicates = 2;      // runs (within max_runs) at the final estimate on other packings
@@ -105,7 +119,7 @@ struct CalibrationSummary {
   int residual_count = 0;
 
   std::string brief_report() const;
-  std::string FullReport() const;
+  std::string full_report() const;
   nlohmann::json to_json() const;
 };
 

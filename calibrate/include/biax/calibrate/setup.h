@@ -28,12 +28,16 @@ struct CalibrationSetup {
   double grid_start = 0.002, grid_end = 0.30;
   int grid_points = 60;
   std::string grid_spacing = "sqrt";  // "sqrt": denser at small strains, where G acts; "linear"
+  // calibration.loss as the configuration names it (kLossNames): finish_calibration_setup sets
+  // calibration.loss from it, as it sets calibration.parameters from parameter_keys.
+  std::string loss = loss_name(CalibrationOptions{}.loss);
   int threads_per_run = 0;            // 0: cores / parallel_runs
 };
 
 // Binds every key; model keys keep their biax simulate names.
 void bind_calibration_setup(ConfigSchema& schema, CalibrationSetup& setup);
-// Fills calibration.parameters from parameter_keys/initial/lower/upper and checks them.
+// Fills calibration.parameters from parameter_keys/initial/lower/upper and calibration.loss from
+// loss, and checks them.
 void finish_calibration_setup(CalibrationSetup& setup, const std::string& source);
 std::vector<double> strain_grid(const CalibrationSetup& setup);
 

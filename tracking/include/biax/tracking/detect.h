@@ -9,7 +9,9 @@
 //
 // All functions are pure over cv::Mat and plain structs (no I/O); they may use OpenMP inside.
 // Image convention: see features.h (pixels, origin at the centre of the top-left pixel, y down).
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -18,28 +20,88 @@
 
 namespace biax::tracking {
 
+// The sub-pixel refinement (detect.refine_method) and the blob finder's fallback
+// (detect.fallback); see DetectOptions.
+enum class RefineMethod { rays, moments };
+enum class CandidateFallback { distance, hough, none };
+
+// Each enum's TOML names, one table per enum: the configuration keys (their choices), the
+// echoed configuration and the error messages listing the choices all read them.
+template <class E>
+struct ChoiceName {
+  E value;
+  const char* name;
+};
+inline constexpr ChoiceName<RefineMethod> kRefineMethodNames[] = {{RefineMethod::rays, "rays"},
+                                                                  {RefineMethod::moments, "moments"}};
+inline constexpr ChoiceName<CandidateFallback> kCandidateFallbackNames[] = {
+    {CandidateFallback::distance, "distance"}, {CandidateFallback::hough, "hough"}, {CandidateFallback::none, "none"}};
+constexpr std::span<const ChoiceName<RefineMethod>> choice_names(RefineMethod) { return kRefineMethodNames; }
+constexpr std::span<const ChoiceName<CandidateFallback>> choice_names(CandidateFallback) { return kCandidateFallbackNames; }
+
+// Throws biax::Error "'<name>': expected one of <names>".
+[[noreturn]] void throw_unknown_choice(std::string_view name, const std::vector<std::string>& names);
+
+// An option that is one of an enum's values. Code reads and sets the enum; the value is kept as
+// its TOML name because the configuration schema (common/config.h) binds strings, not enums:
+// text() is the string a ConfigSchema key binds, names() its choices. A name outside the table
+// (assigned here, or through text() by a schema whose choices were bypassed) throws
+// biax::Error when assigned or read.
+template <class E>
+class Choice {
+ public:
+  Choice(E value) : name_(name_of(value)) {}  // NOLINT: implicit, as a plain enum field
+  Choice& operator=(E value) {
+    name_ = name_of(value);
+    return *this;
+  }
+  Choice& operator=(std::string_view name) {
+    (void)value_of(name);
+    name_ = name;
+    return *this;
+  }
+  E value() const { return value_of(name_); }
+  operator E() const { return value(); }  // NOLINT: switch (options.refine_method), comparisons
+  friend bool operator==(const Choice& a, E b) { return a.value() == b; }
+  const std::string& name() const { return name_; }
+  std::string* text() { return &name_; }
+
+  static const char* name_of(E value) {
+    for (const auto& c : choice_names(E{}))
+      if (c.value == value) return c.name;
+    return "?";
+  }
+  static E value_of(std::string_view name) {
+    for (const auto& c : choice_names(E{}))
+      if (name == c.name) return c.value;
+    throw_unknown_choice(name, names());
+  }
+  static std::vector<std::string> names() {
+    std::vector<std::string> out;
+    for (const auto& c : choice_names(E{})) out.emplace_back(c.name);
+    return out;
+  }
+
+ private:
+  std::string name_;
+};
+
 struct DetectOptions {
   // --- candidates ---
   // "blobs" (default): dark compact components of the Otsu-thresholded sticker image (each
   // sticker is isolated from the dark background by its silver ring), with cv::HoughCircles run
   // only on the crops of components that are not one round blob (stickers merged with a dark gap
-  // or with each other). "hough": cv::HoughCircles over the whole frame, one pass per size class.
-  // Measured (bench/tracking_bench.cpp, 2048 px disk frame, 2645 stickers, loaded 2-core VM,
-  // CPU of the calling thread): "blobs" 7.5 ms (4.9 ms without a fallback), "hough" with
-  // HOUGH_GRADIENT 33 ms (real 87-270 ms), with HOUGH_GRADIENT_ALT ~1 s (real ~3 s). After
-  // refinement, on 3 JPEG-90 hexagon frames (7143 stickers): blobs recall 1.0, GRADIENT 0.9997,
-  // ALT 0.68; precision 1.0 for all three.
+  // or with each other). "hough": cv::HoughCircles over the whole frame, one pass per size class:
+  // several times slower, and it misses more stickers (bench/README.md has the figures).
   std::string candidates = "blobs";
   // With "blobs", components that are not one round blob but hold a sticker-sized disk (a
   // sticker merged with a dark gap through a broken ring, or with a neighbour's sticker):
-  // "distance" takes the maxima of the component's distance transform as candidates (each peak
+  // distance takes the maxima of the component's distance transform as candidates (each peak
   // of an inscribed radius of sticker size, the refinement then keeps only real stickers);
-  // "hough" runs cv::HoughCircles on a crop around each; "none" skips them (and loses the
-  // stickers merged with gaps; the sample frames have none, tests/tracking/detect_test.cpp
-  // makes one). Measured on the 2048 px disk frame (~400 such components, ~16 crops to Hough,
-  // tracking_bench BM_Candidates, one thread): on top of the 5.1 ms of the blobs, distance
-  // +2.9 ms, hough +4.8 ms; the same detections on bench/tracking_accuracy.sh.
-  std::string fallback = "distance";
+  // hough runs cv::HoughCircles on a crop around each (the same detections, at about twice the
+  // cost: bench/README.md); none skips them (and loses the stickers merged with gaps;
+  // tests/tracking/detect_test.cpp makes one).
+  Choice<CandidateFallback> fallback = CandidateFallback::distance;
   // "gradient" (cv::HOUGH_GRADIENT) or "gradient_alt" (cv::HOUGH_GRADIENT_ALT). Chosen by
   // measurement on the sample sequences; see the comment in detect.cpp for the figures.
   std::string hough_method = "gradient";
@@ -63,10 +125,10 @@ struct DetectOptions {
   double max_radius_px = 150.0;
 
   // --- refinement (refine.h) ---
-  // "rays" (default): sub-pixel edges on radial profiles, circle fit. "moments": centroid and
+  // rays (default): sub-pixel edges on radial profiles, circle fit. moments: centroid and
   // area of the sticker's darkness, for round-blob candidates inside the frame (others use rays);
   // faster, less robust to shading (refine.h).
-  std::string refine_method = "rays";
+  Choice<RefineMethod> refine_method = RefineMethod::rays;
   int refine_rays = 32;          // radial profiles per sticker (48: centre RMS 0.011 vs 0.013 px clean, 1.4x the time)
   int refine_iterations = 1;     // fine passes after the coarse one (2: +0.2 ms per 100 stickers, no gain measured)
   double refine_step_px = 0.5;   // sampling step along a ray
