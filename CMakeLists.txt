@@ -62,6 +62,7 @@ add_subdirectory(biaxial)
 add_subdirectory(calibrate)
 add_subdirectory(analysis)
 add_subdirectory(study)
+add_subdirectory(apps/demo)  # biax demo: an application over the libraries, linked by cli/ only
 add_subdirectory(cli)
 if(BIAX_BUILD_TESTS)
   enable_testing()

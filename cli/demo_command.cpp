@@ -1,4 +1,4 @@
-// biax demo --out DIR: the end-to-end demo (calibrate/demo.h): the DEM makes a circular-rod and a
+// biax demo --out DIR: the end-to-end demo (apps/demo, biax/demo/demo.h): the DEM makes a circular-rod and a
 // hexagonal-rod experiment at a hidden G, biax render photographs them, biax track recovers the
 // rotations, biax calibrate fits G on the circles and biax validate predicts the hexagons. It
 // also tracks the shipped sample sequences (every sub-folder of sample_frames/) into DIR/samples.
@@ -11,7 +11,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "biax/calibrate/demo.h"
+#include "biax/demo/demo.h"
 #include "biax/common/config.h"
 #include "biax/common/progress.h"
 #include "biax/common/error.h"
@@ -85,7 +85,7 @@ void track_samples(const DemoArgs& a) {
 void run(const DemoArgs& a) {
   if (!a.skip_samples) track_samples(a);
   if (a.samples_only) return;
-  biax::calibrate::DemoOptions options;
+  biax::demo::DemoOptions options;
   options.out_dir = a.out;
   options.full_size = a.full;
   options.other_packing_seed = a.other_seed;
@@ -93,7 +93,7 @@ void run(const DemoArgs& a) {
   options.reduced_particles = a.particles;
   options.experiment_seed = a.experiment_seed;
   options.three_pressures = a.three_pressures;
-  const auto s = biax::calibrate::run_demo(options);
+  const auto s = biax::demo::run_demo(options);
   std::printf("\nDemo: hidden G = %.4g Pa, calibrated G = %.4g +/- %.2g Pa (error %+.2f %%, %d DEM runs, %s); "
               "validation on hexagons: %s; %s\n",
               s.true_shear_modulus, s.shear_modulus, s.shear_modulus_sigma,

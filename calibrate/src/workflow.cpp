@@ -111,6 +111,7 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   const ReplicateRun replicates = make_dem_replicate_run(model);
   const CalibrationSummary summary =
       calibrate(experiments, make_dem_model_run(model), r.setup.calibration, &store, &replicates);
+  const CalibrationAddenda addenda = r.addenda ? r.addenda(summary) : CalibrationAddenda{};
 
   // calibration.json: the result for scripts.
   nlohmann::json j = summary.to_json();
@@ -122,11 +123,7 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   j["parameter_keys"] = model.parameter_keys;
   j["experiments"] = nlohmann::json::array();
   for (const auto& f : r.experiments) j["experiments"].push_back(fs::absolute(f).string());
-  if (r.true_value) {
-    j["G_true"] = *r.true_value;
-    j["G_error_relative"] = G / *r.true_value - 1;
-    j["G_true_within_1sigma"] = std::abs(G - *r.true_value) <= G_sigma;
-  }
+  for (const auto& [key, value] : addenda.result.items()) j[key] = value;
   j["run"] = run_metadata();
   j["configuration"] = r.setup_json;
   write_file_atomic(r.out_dir / "calibration.json", j.dump(2));
@@ -134,11 +131,7 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   // The report.
   HtmlReport report("biax calibration: " + r.setup.parameter_keys);
   report.heading("Result");
-  std::string result = summary.brief_report();
-  if (r.true_value)
-    result += ". Hidden true value " + fmt(*r.true_value) + " (error " + fmt(100 * (G / *r.true_value - 1), "%.2f") +
-              " %, " + (std::abs(G - *r.true_value) <= G_sigma ? "inside" : "outside") + " the 1-sigma interval).";
-  report.paragraph(result);
+  report.paragraph(summary.brief_report() + addenda.result_text);
   report.paragraph("Method: a sequential design of DEM runs in log-parameter space; a kernel-weighted quadratic "
                    "surrogate of every residual (q/p, eps_v, r_m on the strain grid, each divided by its measurement "
                    "uncertainty); Ceres minimises the surrogate within the bounds; a confirming run at the optimum joins "
@@ -184,14 +177,7 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
     hi.y.push_back(it.estimate.front() + it.sigma.front());
   }
   conv.series = {est, lo, hi};
-  if (r.true_value) {
-    PlotSeries truth;
-    truth.title = "hidden true value";
-    truth.style = "lines lw 2 lc rgb 'black'";
-    truth.x = {0.5, summary.iterations.size() + 0.5};
-    truth.y = {*r.true_value, *r.true_value};
-    conv.series.push_back(truth);
-  }
+  conv.series.insert(conv.series.end(), addenda.convergence_series.begin(), addenda.convergence_series.end());
   report.heading("Convergence");
   report.figure(write_figure(figures, "convergence", conv).svg, "estimate per iteration with its 1-sigma band");
   PlotSpec costs;
@@ -236,7 +222,7 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
                   "model at " + fmt(nearest.front()) +
                       (nearest_replicate > 0 ? " (packing " + std::to_string(nearest_replicate) + ")" : std::string()));
   }
-  for (const auto& [title, html] : r.extra_sections) {
+  for (const auto& [title, html] : addenda.sections) {
     report.heading(title);
     report.raw_html(html);
   }
