@@ -142,9 +142,9 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options,
 // Decodes every frame with the same workers and nothing else: the throughput floor.
 TrackSummary decode_frames_only(FrameSource& frames, const TrackOptions& options);
 
-// Writes the outputs into `dir` (created). The overlay frames are re-read from
-// result.summary.frames_spec (a video is re-opened from it). `config_toml` is written as
-// track_config.toml.
+// Writes the outputs into `dir` (created). The overlay frames are result.kept_frames; any not
+// kept there are decoded again from result.summary.frames_spec (a video is re-opened from it).
+// `config_toml` is written as track_config.toml.
 void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
                          const TrackOptions& options, const std::string& config_toml);
 
