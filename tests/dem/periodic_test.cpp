@@ -126,8 +126,12 @@ TEST(Periodic, UndampedGasConservesMomentumAcrossSeams) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-1, 1);
   for (int i = 0; i < 8; ++i)
-    for (int j = 0; j < 8; ++j)
-      ps.push_back(at((i + j) % 2, 0.015 + 0.031 * i, 0.015 + 0.031 * j, u(rng), 0.5 * u(rng), 0.5 * u(rng), 20 * u(rng)));
+    for (int j = 0; j < 8; ++j) {
+      // Drawn in sequence (a function's arguments are evaluated in no set order: g++ goes right to
+      // left, clang++ left to right); this is the order g++ drew them in.
+      const double omega = 20 * u(rng), vy = 0.5 * u(rng), vx = 0.5 * u(rng), angle = u(rng);
+      ps.push_back(at((i + j) % 2, 0.015 + 0.031 * i, 0.015 + 0.031 * j, angle, vx, vy, omega));
+    }
   WorldSetup s = periodic_setup(ps, {make_disk(0.006), make_regular_polygon(6, 0.005)});
   s.material.friction_particle = 0.3;  // friction conserves momentum too (equal and opposite)
   World w = make_world(s);
