@@ -3,6 +3,10 @@
 #   bash setup.sh               install what is missing, configure, build (Release)
 #   bash setup.sh --deps-only   install only
 #   BIAX_WITH_PEERS=1 bash setup.sh   also install LAMMPS, the peer used by bench/ comparisons
+#   bash setup.sh --with-sanitizers   also install clang with its sanitizer runtimes and libFuzzer
+#                                     (libclang-rt-14-dev), libomp (clang's OpenMP, and Archer for
+#                                     ThreadSanitizer) and llvm-symbolizer, for .ci/sanitizers,
+#                                     fuzz/ and bench/tsan_openmp.sh (or BIAX_WITH_SANITIZERS=1)
 # python3-dev, pybind11-dev and the python3-* packages are for `import biax` (python/), its tests
 # and examples/quickstart.py; zlib1g-dev for the compressed VTK snapshots. slurm-wlm and munge are
 # for the tests of `biax study --backend slurm`, which start a one-node Slurm cluster on this
@@ -26,10 +30,12 @@ for arg in "$@"; do
   case "$arg" in
     --deps-only) deps_only=1 ;;
     --with-peers) BIAX_WITH_PEERS=1 ;;
-    *) echo "setup.sh: unknown option '$arg' (expected --deps-only or --with-peers)" >&2; exit 2 ;;
+    --with-sanitizers) BIAX_WITH_SANITIZERS=1 ;;
+    *) echo "setup.sh: unknown option '$arg' (expected --deps-only, --with-peers or --with-sanitizers)" >&2; exit 2 ;;
   esac
 done
 if [ "${BIAX_WITH_PEERS:-0}" = 1 ]; then packages+=(lammps); fi
+if [ "${BIAX_WITH_SANITIZERS:-0}" = 1 ]; then packages+=(clang libclang-rt-14-dev libomp-14-dev llvm-14); fi
 
 missing=()
 for p in "${packages[@]}"; do
