@@ -26,6 +26,18 @@ double rest_overlap(const Material& m, double r_eff, double load) {
 
 // Angle that puts face k of a regular Nc-gon facing straight down.
 double face_down_angle(int nc, int k = 0) { return -M_PI / 2 - 2 * M_PI * k / nc; }
+
+// The view of shape `s` turned by `angle` about its centroid placed at `c`, with world vertices
+// and normals written into the caller's buffers (which must outlive the view).
+PolygonView polygon_view(const Shape& s, Vec2 c, double angle, std::vector<Vec2>& v, std::vector<Vec2>& n) {
+  v.resize(s.vertices.size());
+  n.resize(s.vertices.size());
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    v[k] = c + rotate(s.vertices[k], std::cos(angle), std::sin(angle));
+    n[k] = rotate(s.normals[k], std::cos(angle), std::sin(angle));
+  }
+  return PolygonView{v.data(), n.data(), static_cast<int>(v.size()), c, s.inscribed_radius, s.bounding_radius};
+}
 }  // namespace
 
 TEST(PolygonContacts, FaceOnFaceCornerOnFaceAndDiskOnFaceFollowHertzWithInscribedRadii) {
@@ -84,17 +96,8 @@ TEST(PolygonContacts, ClippedManifoldOfOffsetFaces) {
   // Two unit squares face to face, B shifted up by 0.5: the contact segment is y in [0.5, 1] of
   // A's right face, i.e. the clipped points sit at y = 0 and y = 0.5 relative to A's centre.
   const Shape sq = make_regular_polygon(4, 0.5);
-  auto view = [&](Vec2 c, std::vector<Vec2>& v, std::vector<Vec2>& n) {
-    v.clear();
-    n.clear();
-    for (std::size_t k = 0; k < 4; ++k) {
-      v.push_back(c + sq.vertices[k]);
-      n.push_back(sq.normals[k]);
-    }
-    return PolygonView{v.data(), n.data(), 4, c, 0.5};
-  };
   std::vector<Vec2> va, na, vb, nb;
-  const PolygonView a = view({0, 0}, va, na), b = view({0.99, 0.5}, vb, nb);
+  const PolygonView a = polygon_view(sq, {0, 0}, 0, va, na), b = polygon_view(sq, {0.99, 0.5}, 0, vb, nb);
   const Manifold m = collide_polygons(a, b, 1e-9);
   ASSERT_EQ(m.count, 2);
   EXPECT_NEAR(m.normal.x, 1, 1e-12);
@@ -105,7 +108,7 @@ TEST(PolygonContacts, ClippedManifoldOfOffsetFaces) {
   EXPECT_NEAR(m.points[0].overlap, 0.01, 1e-12);
   EXPECT_NEAR(m.points[1].overlap, 0.01, 1e-12);
   // Separated: no points.
-  EXPECT_EQ(collide_polygons(a, view({1.01, 0.5}, vb, nb), 1e-9).count, 0);
+  EXPECT_EQ(collide_polygons(a, polygon_view(sq, {1.01, 0.5}, 0, vb, nb), 1e-9).count, 0);
 }
 
 TEST(Friction, DiskOnInclineSticksBelowAndSlidesAboveTheFrictionAngle) {
@@ -291,15 +294,6 @@ TEST(PolygonContacts, CachedSeparatingAxisGivesTheFullTestsManifoldExactly) {
   long long calls = 0, contacts = 0, reused = 0;
   for (int corners : {3, 4, 5, 6, 7, 11, 20}) {
     const Shape sa = make_regular_polygon(corners, 0.005), sb = make_regular_polygon(corners == 3 ? 6 : corners, 0.003);
-    auto outline = [](const Shape& s, Vec2 c, double angle, std::vector<Vec2>& v, std::vector<Vec2>& n) {
-      v.resize(s.vertices.size());
-      n.resize(s.vertices.size());
-      for (std::size_t k = 0; k < v.size(); ++k) {
-        v[k] = c + rotate(s.vertices[k], std::cos(angle), std::sin(angle));
-        n[k] = rotate(s.normals[k], std::cos(angle), std::sin(angle));
-      }
-      return PolygonView{v.data(), n.data(), static_cast<int>(v.size()), c, s.inscribed_radius, s.bounding_radius};
-    };
     std::vector<Vec2> va, na, vb, nb;
     for (int walk = 0; walk < 20; ++walk) {
       // B approaches A from a random direction to first touch, then oscillates about that distance
@@ -309,7 +303,7 @@ TEST(PolygonContacts, CachedSeparatingAxisGivesTheFullTestsManifoldExactly) {
       const Vec2 e{std::cos(dir), std::sin(dir)};
       double angle_a = M_PI * u(rng), angle_b = M_PI * u(rng);
       double touch = 0.01;
-      while (touch > 0 && collide_polygons(outline(sa, {0, 0}, angle_a, va, na), outline(sb, touch * e, angle_b, vb, nb), 1e-9).count == 0)
+      while (touch > 0 && collide_polygons(polygon_view(sa, {0, 0}, angle_a, va, na), polygon_view(sb, touch * e, angle_b, vb, nb), 1e-9).count == 0)
         touch -= 1e-6;
       const double tol = kReferenceFaceTolerance * 0.003;
       PolygonPairCache cache;
@@ -320,7 +314,7 @@ TEST(PolygonContacts, CachedSeparatingAxisGivesTheFullTestsManifoldExactly) {
         const Vec2 cb = (touch + 4e-6 * std::sin(2 * M_PI * step / 400.0)) * e + side;
         angle_a += 1e-4 * u(rng);
         angle_b += 1e-4 * u(rng);
-        const PolygonView a = outline(sa, {0, 0}, angle_a, va, na), b = outline(sb, cb, angle_b, vb, nb);
+        const PolygonView a = polygon_view(sa, {0, 0}, angle_a, va, na), b = polygon_view(sb, cb, angle_b, vb, nb);
         const PolygonPairCache before = cache;
         const Manifold cached = collide_polygons(a, angle_a, b, angle_b, tol, cache);
         const Manifold full = collide_polygons(a, b, tol);
@@ -351,15 +345,6 @@ TEST(PolygonContacts, CachedSeparatingAxisGivesTheFullTestsManifoldExactly) {
 // the cache must see the sign change, not only the face choices.
 TEST(PolygonContacts, CachedSeparatingAxisFollowsACornerLeavingAlongAFace) {
   const Shape sq = make_regular_polygon(4, 0.5);
-  auto outline = [&](Vec2 c, double angle, std::vector<Vec2>& v, std::vector<Vec2>& n) {
-    v.resize(4);
-    n.resize(4);
-    for (std::size_t k = 0; k < 4; ++k) {
-      v[k] = c + rotate(sq.vertices[k], std::cos(angle), std::sin(angle));
-      n[k] = rotate(sq.normals[k], std::cos(angle), std::sin(angle));
-    }
-    return PolygonView{v.data(), n.data(), 4, c, sq.inscribed_radius, sq.bounding_radius};
-  };
   std::vector<Vec2> va, na, vb, nb;
   PolygonPairCache cache;
   int touching = 0, apart = 0;
@@ -367,11 +352,11 @@ TEST(PolygonContacts, CachedSeparatingAxisFollowsACornerLeavingAlongAFace) {
     const double y = 0.5 - 3e-6 + 1e-8 * k;
     // Tilted off 45 degrees so that one diamond face is clearly the incident one.
     const double tilt = M_PI / 4 + 0.1;
-    outline({0, 0}, tilt, vb, nb);
+    polygon_view(sq, {0, 0}, tilt, vb, nb);
     Vec2 left = vb[0];
     for (const Vec2& v : vb)
       if (v.x < left.x) left = v;
-    const PolygonView a = outline({0, 0}, 0, va, na), b = outline(Vec2{0.5 - 1e-7, y} - left, tilt, vb, nb);
+    const PolygonView a = polygon_view(sq, {0, 0}, 0, va, na), b = polygon_view(sq, Vec2{0.5 - 1e-7, y} - left, tilt, vb, nb);
     const Manifold full = collide_polygons(a, b, 5e-4);
     const Manifold cached = collide_polygons(a, 0, b, tilt, 5e-4, cache);
     ASSERT_EQ(cached.count, full.count) << "step " << k;

@@ -13,6 +13,7 @@
 
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
+#include "biax/tracking/evaluate.h"
 #include "biax/tracking/feature_io.h"
 #include "biax/tracking/render.h"
 #include "biax/tracking/rotation.h"
@@ -59,107 +60,13 @@ class TrackEndToEnd : public ::testing::Test {
 };
 fs::path TrackEndToEnd::dir_;
 
-struct Match {
-  const TrackedFeature* tracked;
-  const TrackedFeature* truth;
-};
-
 TEST_F(TrackEndToEnd, TrajectoriesMatchTheTruth) {
   FrameSource source((dir_ / "frames").string());
   TrackOptions options;
   options.loads_csv = (dir_ / "loads.csv").string();
   TrackResult result = track_frames(source, options);
-  const auto truth = read_trajectories_csv(dir_ / "groundtruth.csv");
   ASSERT_EQ(result.summary.frames, 6);
   EXPECT_EQ(result.summary.frame_numbers.front(), 10);
-
-  // Match each tracked row to the nearest truth sticker of its frame within half the small
-  // radius (stickers are at least two radii apart, so the match is unambiguous).
-  std::map<long long, std::vector<const TrackedFeature*>> truth_by_frame;
-  double min_r = 1e9;
-  for (const auto& t : truth) truth_by_frame[t.feature.frame].push_back(&t), min_r = std::min(min_r, t.feature.r);
-  std::vector<Match> matches;
-  long long unmatched = 0;
-  for (const auto& t : result.trajectories) {
-    const TrackedFeature* best = nullptr;
-    double best_d2 = 0.25 * min_r * min_r;
-    for (const auto* g : truth_by_frame[t.feature.frame]) {
-      const double dx = g->feature.x - t.feature.x, dy = g->feature.y - t.feature.y;
-      if (dx * dx + dy * dy < best_d2) best_d2 = dx * dx + dy * dy, best = g;
-    }
-    if (best) matches.push_back({&t, best});
-    else ++unmatched;
-  }
-  // Every detection is a true sticker (precision 1).
-  EXPECT_EQ(unmatched, 0);
-  // Recall: the issue's 99.9 %; on this small render that means every sticker. Each rod is then
-  // one track: the number of tracks equals the number of rods.
-  EXPECT_GE(static_cast<double>(matches.size()), 0.999 * truth.size());
-  std::set<long long> rods;
-  for (const auto& t : truth) rods.insert(t.particle);
-  EXPECT_EQ(result.summary.tracks, static_cast<long long>(rods.size()));
-
-  // Positions: centre RMS within the issue's budget for noisy frames, 0.15 px (this render has
-  // sensor noise and flicker; the refinement averages detect.refine_rays = 32 edge rays).
-  double se = 0;
-  for (const auto& m : matches) {
-    const double dx = m.tracked->feature.x - m.truth->feature.x, dy = m.tracked->feature.y - m.truth->feature.y;
-    se += dx * dx + dy * dy;
-  }
-  EXPECT_LT(std::sqrt(se / matches.size()), 0.15);
-
-  // Identity: a track never changes truth particle (no switch), and a truth particle keeps its
-  // track id wherever it was detected without a gap longer than link.memory frames.
-  std::map<long long, std::set<long long>> truth_of_track;
-  std::map<long long, std::vector<std::pair<long long, long long>>> rows_of_truth;  // frame, id
-  for (const auto& m : matches) {
-    truth_of_track[m.tracked->particle].insert(m.truth->particle);
-    rows_of_truth[m.truth->particle].push_back({m.tracked->feature.frame, m.tracked->particle});
-  }
-  for (const auto& [track, ids] : truth_of_track) EXPECT_EQ(ids.size(), 1u) << "track " << track << " switched";
-  long long unexplained_splits = 0;
-  for (auto& [p, rows] : rows_of_truth) {
-    std::sort(rows.begin(), rows.end());
-    for (std::size_t k = 1; k < rows.size(); ++k)
-      if (rows[k].second != rows[k - 1].second && rows[k].first - rows[k - 1].first <= options.link.memory + 1)
-        ++unexplained_splits;
-  }
-  EXPECT_EQ(unexplained_splits, 0);
-
-  // Rotation: theta increments since each track's first row against the truth's increments over
-  // the same frames. Each is a difference of two orientations (issue budget 0.5 deg RMS each on
-  // clean frames), so sqrt(2) x 0.5 ~ 0.7 deg RMS; no increment may be off by 10 deg (an
-  // unwrapping error would be ~360 deg off).
-  std::map<long long, const Match*> first_of_track;
-  for (const auto& m : matches)
-    if (std::isfinite(m.tracked->theta)) {
-      auto& f = first_of_track[m.tracked->particle];
-      if (!f || m.tracked->feature.frame < f->tracked->feature.frame) f = &m;
-    }
-  double theta_se = 0, theta_max = 0;
-  long long n_theta = 0;
-  double truth_abs_sum = 0, tracked_abs_sum = 0;
-  for (const auto& m : matches) {
-    if (!std::isfinite(m.tracked->theta)) continue;
-    const Match* f = first_of_track[m.tracked->particle];
-    const double tracked_inc = m.tracked->theta - f->tracked->theta;
-    const double truth_inc = m.truth->theta - f->truth->theta;
-    const double e = tracked_inc - truth_inc;
-    theta_se += e * e;
-    theta_max = std::max(theta_max, std::abs(e));
-    ++n_theta;
-    if (m.tracked->feature.frame == 15) truth_abs_sum += std::abs(truth_inc), tracked_abs_sum += std::abs(tracked_inc);
-  }
-  ASSERT_GT(n_theta, 0);
-  EXPECT_LT(std::sqrt(theta_se / n_theta), 0.7);
-  EXPECT_LT(theta_max, 10.0);
-  // r_m at the last frame over the same particles and reference frames: within the issue's 1 %.
-  ASSERT_GT(truth_abs_sum, 0);
-  std::printf("e2e: %zu of %zu truth stickers detected, centre RMS %.4f px, theta increment RMS %.3f deg "
-              "(max %.3f), r_m(last) tracked/truth %.5f, %lld tracks\n",
-              matches.size(), truth.size(), std::sqrt(se / matches.size()), std::sqrt(theta_se / n_theta), theta_max,
-              tracked_abs_sum / truth_abs_sum, result.summary.tracks);
-  EXPECT_NEAR(tracked_abs_sum / truth_abs_sum, 1.0, 0.01);
 
   // Kinematics joined with the load log; the outputs are written.
   const fs::path out = dir_ / "out";
@@ -174,6 +81,47 @@ TEST_F(TrackEndToEnd, TrajectoriesMatchTheTruth) {
     EXPECT_TRUE(fs::exists(out / f)) << f;
   // trajectories.csv reads back into the same rows (round trip of the table a user edits).
   EXPECT_EQ(read_trajectories_csv(out / "trajectories.csv").size(), result.trajectories.size());
+
+  // The written trajectories against the truth, matched as `biax evaluate` matches them: per
+  // frame, one to one, nearest first, within half the smallest truth radius (stickers are at
+  // least two radii apart, so the match is unambiguous).
+  const CsvTable truth = read_csv(dir_ / "groundtruth.csv");
+  const EvaluateReport e = evaluate_tracking(read_csv(out / "trajectories.csv"), truth);
+  SCOPED_TRACE(e.brief_report());
+  std::printf("e2e: %s, %lld tracks\n", e.brief_report().c_str(), result.summary.tracks);
+  // Every detection is a true sticker (precision 1; a sticker in the border band is one too).
+  EXPECT_EQ(e.matched + e.optional_matched, e.tracked_features);
+  // Recall: the issue's 99.9 %; on this small render that means every sticker, border band
+  // included. Each rod is then one track: the number of tracks equals the number of rods.
+  EXPECT_GE(static_cast<double>(e.matched + e.optional_matched), 0.999 * truth.size());
+  EXPECT_GE(e.recall, 0.999);
+  std::set<long long> rods;
+  for (std::size_t i = 0; i < truth.size(); ++i) rods.insert(static_cast<long long>(truth.number(i, truth.column("particle"))));
+  EXPECT_EQ(result.summary.tracks, static_cast<long long>(rods.size()));
+
+  // Positions: centre RMS within the issue's budget for noisy frames, 0.15 px (this render has
+  // sensor noise and flicker; the refinement averages detect.refine_rays = 32 edge rays).
+  EXPECT_LT(e.centre_rms_px, 0.15);
+
+  // Identity: a track never changes truth particle (no switch), and a truth particle never
+  // changes track (every rod is found in every frame, so no gap, even within link.memory,
+  // explains a new id).
+  EXPECT_EQ(e.track_changes, 0);
+  EXPECT_EQ(e.truth_splits, 0);
+
+  // Rotation: theta starts at 0 on each track's first row and each truth particle's first frame,
+  // and every track starts in the first frame (no split, full recall), so theta against the
+  // truth's is the increment since the same frame. Each increment is a difference of two
+  // orientations (issue budget 0.5 deg RMS each on clean frames), so sqrt(2) x 0.5 ~ 0.7 deg RMS.
+  // No orientation may be off by 10 deg (a dot mistaken); an unwrapping error would put one
+  // increment ~360 deg off, which the RMS over the ~400 increments excludes.
+  ASSERT_GT(e.angle_pairs, 0);
+  EXPECT_LT(e.theta_rms_deg, 0.7);
+  EXPECT_LT(e.orientation_max_deg, 10.0);
+  // r_m at the last frame: within the issue's 1 %.
+  ASSERT_GT(e.rm_last_truth_deg, 0);
+  EXPECT_EQ(e.last_frame, 15);
+  EXPECT_NEAR(e.rm_relative_error, 0.0, 0.01);
 }
 
 TEST_F(TrackEndToEnd, AFrameWithoutStickersIsAWarningAndMemoryBridgesIt) {
@@ -203,7 +151,16 @@ TEST_F(TrackEndToEnd, AFrameWithoutStickersIsAWarningAndMemoryBridgesIt) {
   EXPECT_GT(result.kinematics[4].tracked, 0);
 }
 
-// The identity and rotation checks of TrajectoriesMatchTheTruth as one function, for other renders.
+// For renders where rods leave and enter the view: theta increments since each track's first
+// row (evaluate_tracking compares theta as is, and a rod that leaves and comes back is a new
+// track from 0), the largest increment error, and track splits only where the gap was short
+// enough for link.memory to bridge. Matching: nearest truth sticker within half the smallest
+// radius.
+struct Match {
+  const TrackedFeature* tracked;
+  const TrackedFeature* truth;
+};
+
 struct TruthComparison {
   std::size_t matched = 0, unmatched = 0;
   std::set<const TrackedFeature*> matched_truth;
