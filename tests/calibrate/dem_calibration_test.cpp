@@ -58,7 +58,14 @@ TEST(DemCalibration, RecoversHiddenShearModulusOnTheSamePacking) {
   request.setup_toml = schema.to_toml();
   request.setup_json = schema.to_json();
   request.out_dir = root / "calibration";
-  request.true_value = kHiddenG;
+  // What an application adds to the outputs (biax demo: the value it hid) lands in them.
+  request.addenda = [](const CalibrationSummary& s) {
+    CalibrationAddenda a;
+    a.result["G_true"] = kHiddenG;
+    a.result_text = ". Told afterwards: " + std::to_string(s.runs.size()) + " runs";
+    a.sections.emplace_back("Added section", "<p>added</p>");
+    return a;
+  };
   const CalibrationSummary summary = run_calibrate(request);
   SCOPED_TRACE(summary.full_report());
   EXPECT_LE(summary.runs.size(), 12u);
@@ -70,6 +77,12 @@ TEST(DemCalibration, RecoversHiddenShearModulusOnTheSamePacking) {
   EXPECT_LT(std::abs(G - kHiddenG), 3 * sigma);
   EXPECT_TRUE(fs::exists(request.out_dir / "report.html"));
   EXPECT_TRUE(fs::exists(request.out_dir / "calibration.json"));
+  const nlohmann::json result = nlohmann::json::parse(read_file(request.out_dir / "calibration.json"));
+  EXPECT_EQ(result.at("G_true").get<double>(), kHiddenG);
+  EXPECT_EQ(result.at("G").get<double>(), G);
+  const std::string report = read_file(request.out_dir / "report.html");
+  EXPECT_NE(report.find("Told afterwards: " + std::to_string(summary.runs.size()) + " runs"), std::string::npos);
+  EXPECT_NE(report.find("Added section"), std::string::npos);
   // The report's experiment-against-model figures, from the run nearest the estimate, whichever
   // packing it ran on (they were missing when that run was a packing replicate).
   EXPECT_TRUE(fs::exists(request.out_dir / "figures" / "fit_quick_disks_q_over_p.svg"));
