@@ -25,7 +25,7 @@ Feature read_feature_row(const CsvTable& t, std::size_t i, std::size_t c_frame, 
   f.y = t.number(i, c_y);
   f.r = optional_number(t, i, optional_cols[0], 0.0);
   const double size = optional_number(t, i, optional_cols[1], -1.0);
-  f.size = std::isfinite(size) ? static_cast<int>(size) : -1;
+  f.size = std::isfinite(size) && std::fabs(size) < 2147483647.0 ? static_cast<int>(size) : -1;  // no UB cast
   f.edge_residual = optional_number(t, i, optional_cols[2], 0.0);
   f.angle = optional_number(t, i, optional_cols[3], kNaN);
   f.dot_confidence = optional_number(t, i, optional_cols[4], 0.0);
