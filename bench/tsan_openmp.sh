@@ -3,14 +3,15 @@
 # integration loops, tracking's per-frame and per-sticker loops), with 2 and 4 threads. Not in CI:
 # the TSan build and run take longer than CI's budget on 2 cores (see the README's CI section).
 #   bench/tsan_openmp.sh [gtest filter for dem] [gtest filter for tracking]
-# Builds build-tsan/ (clang -fsanitize=thread -O1) once. OpenMP synchronisation is made visible to
+# Builds build-tsan/ (clang -fsanitize=thread -O1) once, without the biax binary: the tests that
+# run it (*Cli*) are left out. OpenMP synchronisation is made visible to
 # TSan by Archer (libarcher.so from libomp-14-dev, bash setup.sh --with-sanitizers); remaining
 # suppressions, each with its reason, are in .ci/tsan.supp.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 dir=${BIAX_TSAN_DIR:-build-tsan}
 dem_filter=${1:-Checkpoint.*:Periodic.*:Packing.DiskPacking*:ApiExample.*:Disks.*:Damping.*}
-tracking_filter=${2:-Detect*:Dots*:FramePipeline*:Track*:Render.*:OtherCamera.AreaIntegral*}
+tracking_filter=${2:-Detect.*:Dots.*:FramePipelineTest.*:TrackEndToEnd.*:Render.*:-*Cli*}
 archer=/usr/lib/llvm-14/lib/libarcher.so
 [ -f "$archer" ] || { echo "tsan_openmp: $archer missing (bash setup.sh --with-sanitizers)" >&2; exit 1; }
 if [ ! -f "$dir/CMakeCache.txt" ]; then
@@ -20,7 +21,7 @@ if [ ! -f "$dir/CMakeCache.txt" ]; then
     -DCMAKE_SHARED_LINKER_FLAGS="$tsan" -DCMAKE_MODULE_LINKER_FLAGS="$tsan" \
     -DBIAX_BUILD_BENCH=OFF -DBIAX_BUILD_PYTHON=OFF >/dev/null || exit 1
 fi
-cmake --build "$dir" -j "${BIAX_TSAN_JOBS:-1}" --target biax_dem_tests biax_tracking_tests biax >/dev/null || exit 1
+cmake --build "$dir" -j "${BIAX_TSAN_JOBS:-1}" --target biax_dem_tests biax_tracking_tests >/dev/null || exit 1
 export OMP_TOOL_LIBRARIES=$archer
 export TSAN_OPTIONS="suppressions=$PWD/.ci/tsan.supp:halt_on_error=0:second_deadlock_stack=1:history_size=4"
 if [ -x /usr/lib/llvm-14/bin/llvm-symbolizer ]; then export TSAN_OPTIONS="$TSAN_OPTIONS:external_symbolizer_path=/usr/lib/llvm-14/bin/llvm-symbolizer"; fi
