@@ -27,6 +27,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 struct BandsArgs {
   std::string table, loads, out;
+  bool force = false;
   long long from = -1, to = -1;
   double from_eps_s = kNaN, to_eps_s = kNaN;
   biax::analysis::LocalStrainOptions options;
@@ -146,7 +147,7 @@ void run(BandsArgs& a) {
 
   // Outputs only after every input was read, the strains computed and the map drawn.
   const std::filesystem::path out(a.out);
-  biax::ensure_directory(out);
+  biax::cli::take_output_folder(a.out, "bands", a.force);
   {
     biax::CsvWriter w(out / "bands.csv", {"particle", "x", "y", "eps_s", "eps_d", "eps_v", "triangles", "in_band", "rotation_deg"});
     for (std::size_t i = 0; i < strains.particles.size(); ++i) {
@@ -220,6 +221,7 @@ biax::cli::CommandRegistration reg(45, [](CLI::App& app) {
                   "Drop triangles with an edge longer than this x the median Delaunay edge [-] (default 2.5)");
   sub->add_option("--min-quality", a->options.min_triangle_quality,
                   "Drop triangles of lower quality 4 sqrt(3) area / sum of squared edges [-] (default 0.25)");
+  biax::cli::add_force_flag(sub, &a->force);
   sub->callback([a] { run(*a); });
 });
 

@@ -14,10 +14,9 @@ namespace {
 
 struct CalibrateArgs {
   std::vector<std::string> experiments;
-  std::string config_path;
-  std::vector<std::string> overrides;
+  biax::cli::ConfigArgs config;
   std::string out_dir;
-  bool print_config = false;
+  bool force = false;
 };
 
 void run_calibrate(const CalibrateArgs& a) {
@@ -25,14 +24,12 @@ void run_calibrate(const CalibrateArgs& a) {
   CalibrateRequest request;
   biax::ConfigSchema schema;
   bind_calibration_setup(schema, request.setup);
-  if (a.print_config) {
-    std::cout << "# biax calibrate / validate: every key with its default, [unit] and meaning\n" << schema.describe();
-    return;
-  }
+  const std::string source = biax::cli::load_config(a.config, schema);
+  if (biax::cli::print_config_if_asked(a.config, schema, "calibrate")) return;
   if (a.experiments.empty()) throw biax::Error("calibrate: expected one or more EXPERIMENT folders");
   if (a.out_dir.empty()) throw biax::Error("calibrate: expected --out DIR");
-  const std::string source = schema.load(a.config_path, a.overrides);
   finish_calibration_setup(request.setup, source);
+  biax::cli::take_output_folder(a.out_dir, "calibrate", a.force);
   for (const auto& e : a.experiments) request.experiments.emplace_back(e);
   request.setup_toml = schema.to_toml();
   request.setup_json = schema.to_json();
@@ -47,11 +44,13 @@ struct ValidateArgs {
   std::string calibration_dir;
   std::vector<std::string> overrides;
   std::string out_dir;
+  bool force = false;
 };
 
 void run_validate(const ValidateArgs& a) {
   using namespace biax::calibrate;
   if (a.out_dir.empty()) throw biax::Error("validate: expected --out DIR");
+  biax::cli::take_output_folder(a.out_dir, "validate", a.force);
   ValidateRequest request;
   for (const auto& e : a.experiments) request.experiments.emplace_back(e);
   request.calibration_dir = a.calibration_dir;
@@ -76,11 +75,9 @@ biax::cli::CommandRegistration calibrate_registration(50, [](CLI::App& app) {
       "(G, G_sigma, runs), report.html and every run under runs/ (reused when run again).");
   // Not ->required(): --print-config needs none (the callback says so in one line otherwise).
   sub->add_option("experiments", args->experiments, "Experiment folders (meta.toml, loads.csv, rotation.csv)");
-  sub->add_option("--config", args->config_path, "TOML configuration (keys: biax calibrate --print-config)");
-  sub->add_option("--set", args->overrides, "Override a key, e.g. --set calibration.max_runs=8 (repeatable)")
-      ->type_name("KEY=VALUE");
+  biax::cli::add_config_options(sub, &args->config, "calibration.max_runs=8");
   sub->add_option("--out", args->out_dir, "Output folder");
-  sub->add_flag("--print-config", args->print_config, "Print every key with its default, unit and meaning, then exit");
+  biax::cli::add_force_flag(sub, &args->force);
   sub->callback([args] { run_calibrate(*args); });
 });
 
@@ -96,6 +93,7 @@ biax::cli::CommandRegistration validate_registration(51, [](CLI::App& app) {
   sub->add_option("--set", args->overrides, "Override a key of the calibration's configuration (e.g. tolerances)")
       ->type_name("KEY=VALUE");
   sub->add_option("--out", args->out_dir, "Output folder");
+  biax::cli::add_force_flag(sub, &args->force);
   sub->callback([args] { run_validate(*args); });
 });
 

@@ -5,8 +5,12 @@
 // once by main().
 #include <functional>
 #include <vector>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "biax/common/config.h"
 
 namespace biax::cli {
 
@@ -22,6 +26,35 @@ struct RegisteredCommand {
   CommandSetup setup;
 };
 std::vector<RegisteredCommand>& registered_commands();
+
+// Number checks for options: CLI::NonNegativeNumber and CLI::PositiveNumber print their upper
+// bound, DBL_MAX, as a 309-digit number ("-j -1": "not in range 0.000000 to 17976...").
+CLI::Validator non_negative_number();
+CLI::Validator positive_number();
+
+// --config FILE (or the command's CONFIG argument), --set KEY=VALUE (repeatable) and
+// --print-config, handled alike by every command that has a configuration: the file is read,
+// then each override, then the schema validated; --print-config then prints the configuration in
+// force (defaults, the file and --set applied) with each key's unit and meaning, and the command
+// exits. (Before, `track` and `render` printed the loaded values while `simulate` and
+// `calibrate` printed the defaults before reading anything.)
+struct ConfigArgs {
+  std::string path;
+  std::vector<std::string> overrides;
+  bool print = false;
+};
+// `positional`: the file is the command's first argument (biax simulate CONFIG), not --config.
+void add_config_options(CLI::App* sub, ConfigArgs* args, const std::string& set_example, bool positional = false);
+// Loads `args` into `schema`; returns the source named in messages (the file, or "configuration").
+std::string load_config(const ConfigArgs& args, biax::ConfigSchema& schema);
+// With --print-config: prints `schema` under a header naming `command`, and returns true.
+bool print_config_if_asked(const ConfigArgs& args, const biax::ConfigSchema& schema, const std::string& command);
+
+// Output folders (biax/common/output_folder.h): every command that writes a folder marks it with
+// its name and refuses a folder marked by another command unless --force.
+void add_force_flag(CLI::App* sub, bool* force);
+// Claims `folder` for `command` (refusing it as output_folder.h says) and marks it, creating it.
+void take_output_folder(const std::string& folder, const std::string& command, bool force);
 
 // Process-wide malloc policy for the image commands (track, detect): freed memory stays in the
 // process for the next frame instead of going back to the kernel. Measured: a tracking run of

@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 
 struct DemoArgs {
   std::string out = "demo_out", samples;
-  bool full = false, other_seed = false, skip_samples = false, samples_only = false, three_pressures = false;
+  bool force = false, full = false, other_seed = false, skip_samples = false, samples_only = false, three_pressures = false;
   double true_G = 18e9;
   long long particles = 700;
   long long experiment_seed = 11;
@@ -83,6 +83,7 @@ void track_samples(const DemoArgs& a) {
 }
 
 void run(const DemoArgs& a) {
+  biax::cli::take_output_folder(a.out, "demo", a.force);  // the same command again reuses its runs
   if (!a.skip_samples) track_samples(a);
   if (a.samples_only) return;
   biax::demo::DemoOptions options;
@@ -117,14 +118,15 @@ biax::cli::CommandRegistration reg(100, [](CLI::App& app) {
   sub->add_flag("--three-pressures", a->three_pressures,
                 "Circular-rod experiments at 19.6, 39.2 and 58.8 kPa (SPEC), one packing each (seeds +0, +10, +20), "
                 "calibrated together (else one at 39.2 kPa)");
-  sub->add_option("--true-G", a->true_G, "Hidden shear modulus of the synthetic experiments (Pa)")->check(CLI::PositiveNumber);
+  sub->add_option("--true-G", a->true_G, "Hidden shear modulus of the synthetic experiments (Pa)")->check(biax::cli::positive_number());
   sub->add_option("--particles", a->particles, "Particles of the reduced-size samples")->check(CLI::Range(50, 100000));
   sub->add_option("--experiment-seed", a->experiment_seed,
                   "Packing seed of the circular-rod experiment (hexagons: +1; --other-seed calibrates on +100)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(biax::cli::non_negative_number());
   sub->add_option("--samples", a->samples, "The sample_frames folder (default: the one beside the sources)");
   sub->add_flag("--skip-samples", a->skip_samples, "Do not track the sample_frames sequences");
   sub->add_flag("--samples-only", a->samples_only, "Only track the sample_frames sequences");
+  biax::cli::add_force_flag(sub, &a->force);
   sub->callback([a] { run(*a); });
 });
 

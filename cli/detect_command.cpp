@@ -25,9 +25,8 @@ namespace fs = std::filesystem;
 
 struct DetectArgs {
   std::vector<std::string> inputs;
-  std::string out, config;
-  std::vector<std::string> sets;
-  bool print_config = false;
+  std::string out;
+  biax::cli::ConfigArgs config;
   biax::tracking::DetectOptions detect;
   biax::tracking::DotOptions dots;
   int estimate_frames = 2;
@@ -73,11 +72,8 @@ std::vector<fs::path> list_frames(const std::vector<std::string>& inputs) {
 }
 
 void run(DetectArgs& a, biax::ConfigSchema& schema) {
-  schema.load(a.config, a.sets);
-  if (a.print_config) {
-    std::printf("%s", schema.describe().c_str());
-    return;
-  }
+  biax::cli::load_config(a.config, schema);
+  if (biax::cli::print_config_if_asked(a.config, schema, "detect")) return;
   a.detect.validate();
   a.dots.validate();
   if (a.out.empty()) throw biax::Error("--out: expected an output CSV path");
@@ -122,10 +118,8 @@ biax::cli::CommandRegistration reg(15, [](CLI::App& app) {
                                  "(px), size, edge_residual (px), angle (deg, red->green, CCW in image), dot_confidence");
   sub->add_option("FRAMES", a->inputs, "Image files or folders (png, jpg, tif, bmp; sorted by the number in the name)");
   sub->add_option("--out", a->out, "Output feature table (CSV)");
-  sub->add_option("--config", a->config, "TOML file with keys of --print-config");
-  sub->add_option("--set", a->sets, "Override a key, e.g. --set detect.hough_method=gradient_alt (repeatable)");
+  biax::cli::add_config_options(sub, &a->config, "detect.hough_method=gradient_alt");
   sub->add_option("--estimate-frames", a->estimate_frames, "Frames used to estimate the sticker radii when not given")->capture_default_str();
-  sub->add_flag("--print-config", a->print_config, "Print every key with its default and unit, then exit");
   sub->callback([a, schema] {
     biax::cli::keep_freed_memory();
     run(*a, *schema);

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "biax/common/csv.h"
+#include "biax/common/progress.h"
 #include "biax/tracking/feature_io.h"
 #include "biax/tracking/link.h"
 #include "command.h"
@@ -40,8 +41,14 @@ biax::cli::CommandRegistration reg(30, [](CLI::App& app) {
     args->options.bootstrap = !args->no_bootstrap;
     args->options.validate("biax link");
     const biax::CsvTable table = biax::read_csv(args->features);
+    // Long links (hundreds of thousands of points per frame) show their progress on a terminal.
+    biax::ProgressBar bar("link", 1);
+    args->options.on_step = [&bar](std::size_t done, std::size_t steps) {
+      bar.update(static_cast<double>(done) / static_cast<double>(steps), std::to_string(done) + " of " + std::to_string(steps) + " frames");
+    };
     biax::tracking::LinkSummary summary;
     const biax::CsvTable linked = biax::tracking::link_table(table, args->options, &summary);
+    bar.finish();
     biax::tracking::write_csv_table(args->out, linked);
     spdlog::info("{}", summary.brief_report());
     spdlog::info("wrote {} ({} rows, {} particles, {:.1f} % of the points after the first frame linked)",

@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "biax/common/error.h"
+#include "biax/common/output_folder.h"
 #include "biax/common/run_info.h"
 #include "biax_git_commit.h"  // generated: BIAX_GIT_COMMIT
 #include "command.h"
@@ -22,6 +23,57 @@ std::vector<RegisteredCommand>& registered_commands() {
 
 CommandRegistration::CommandRegistration(int order, CommandSetup setup) {
   registered_commands().push_back({order, std::move(setup)});
+}
+
+namespace {
+CLI::Validator number_check(const std::string& name, bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& text) -> std::string {
+        double value = 0;
+        if (!CLI::detail::lexical_cast(text, value)) return "expected a number, got '" + text + "'";
+        if (!(allow_zero ? value >= 0 : value > 0)) return std::string("expected a number ") + (allow_zero ? ">= 0" : "> 0") + ", got " + text;
+        return {};
+      },
+      allow_zero ? "NUMBER >= 0" : "NUMBER > 0", name);
+}
+}  // namespace
+
+CLI::Validator non_negative_number() { return number_check("NONNEGATIVE", true); }
+CLI::Validator positive_number() { return number_check("POSITIVE", false); }
+
+void add_config_options(CLI::App* sub, ConfigArgs* args, const std::string& set_example, bool positional) {
+  const std::string keys = "TOML configuration (keys: biax " + sub->get_name() + " --print-config)";
+  if (positional)
+    sub->add_option("config", args->path, keys);
+  else
+    sub->add_option("--config", args->path, keys);
+  sub->add_option("--set", args->overrides, "Override a key, e.g. --set " + set_example + " (repeatable)")->type_name("KEY=VALUE");
+  sub->add_flag("--print-config", args->print,
+                "Print every key with its value in force (default, file, --set), unit and meaning, then exit");
+}
+
+std::string load_config(const ConfigArgs& args, biax::ConfigSchema& schema) { return schema.load(args.path, args.overrides); }
+
+bool print_config_if_asked(const ConfigArgs& args, const biax::ConfigSchema& schema, const std::string& command) {
+  if (!args.print) return false;
+  std::printf("# biax %s: every key with its value in force%s, [unit] and meaning\n%s", command.c_str(),
+              args.path.empty() && args.overrides.empty() ? " (the defaults)" : " (defaults, the file and --set applied)",
+              schema.describe().c_str());
+  return true;
+}
+
+void add_force_flag(CLI::App* sub, bool* force) {
+  sub->add_flag("--force", *force,
+                "Replace the contents of an --out folder that holds another command's outputs (only biax's files are "
+                "ever removed)");
+}
+
+void take_output_folder(const std::string& folder, const std::string& command, bool force) {
+  const biax::OutputFolderClaim claim = biax::claim_output_folder(folder, command, force);
+  if (claim.replaced)
+    spdlog::warn("--force: removed the earlier contents of {}{}", folder,
+                 claim.previous_command.empty() ? "" : " (outputs of biax " + claim.previous_command + ")");
+  biax::mark_output_folder(folder, command);
 }
 
 void keep_freed_memory() {
@@ -52,7 +104,7 @@ int main(int argc, char** argv) {
   int threads = 0;
   app.add_flag("-v,--verbose", verbose, "Log debug detail");
   app.add_flag("-q,--quiet", quiet, "Log warnings and errors only");
-  app.add_option("-j,--threads", threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("-j,--threads", threads, "OpenMP threads (default: all cores)")->check(biax::cli::non_negative_number());
   app.parse_complete_callback([&] {
     spdlog::set_pattern("%^[%l]%$ %v");
     spdlog::set_level(verbose ? spdlog::level::debug : quiet ? spdlog::level::warn : spdlog::level::info);

@@ -21,9 +21,9 @@
 namespace {
 
 struct RenderArgs {
-  std::string out, states, config, cell, scenario = "disk";
-  std::vector<std::string> sets;
-  bool print_config = false;
+  std::string out, states, cell, scenario = "disk";
+  biax::cli::ConfigArgs config;
+  bool force = false;
   // seed, camera.*, render.*: declared once, in tracking/render_config (the Python module's too).
   biax::tracking::CameraSettings camera;
   biax::tracking::ScenarioOptions scenario_options;
@@ -121,11 +121,8 @@ void render_checkerboards(RenderArgs& a, const biax::tracking::CameraModel& cam,
 }
 
 void run(RenderArgs& a, biax::ConfigSchema& schema) {
-  schema.load(a.config, a.sets);
-  if (a.print_config) {
-    std::printf("%s", schema.describe().c_str());
-    return;
-  }
+  biax::cli::load_config(a.config, schema);
+  if (biax::cli::print_config_if_asked(a.config, schema, "render")) return;
   if (a.out.empty()) throw biax::Error("--out: expected an output directory");
   a.camera.render.seed = static_cast<std::uint64_t>(a.camera.seed);
   a.scenario_options.seed = static_cast<std::uint64_t>(a.camera.seed);
@@ -187,7 +184,7 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   cam.top_m = cy + 0.5 * cam.height_px / cam.px_per_m;
   biax::tracking::apply_real_camera(a.camera.real, cam);
   cam.validate();
-  biax::ensure_directory(a.out);
+  biax::cli::take_output_folder(a.out, "render", a.force);
   if (a.checkerboards) {
     render_checkerboards(a, cam, schema);
     return;
@@ -248,12 +245,11 @@ biax::cli::CommandRegistration reg(10, [](CLI::App& app) {
   sub->add_option("--cell", args->cell, "A periodic run's cell per frame (CSV frame, x0, y0, width, height in m); "
                                         "default: cell.csv beside --states if there is one");
   sub->add_option("--scenario", args->scenario, "Built-in scenario: disk or hexagon")->capture_default_str();
-  sub->add_option("--config", args->config, "TOML file with any of the keys of --print-config");
-  sub->add_option("--set", args->sets, "Override a key: --set render.jpeg_quality=85 (repeatable)");
+  biax::cli::add_config_options(sub, &args->config, "render.jpeg_quality=85");
   sub->add_flag("--checkerboards", args->checkerboards,
                 "Render checkerboard views (board.* keys) and plane.png for `biax camera calibrate` instead of particles; "
                 "needs a real camera (camera.distance_mm > 0)");
-  sub->add_flag("--print-config", args->print_config, "Print every key with its default and unit, then exit");
+  biax::cli::add_force_flag(sub, &args->force);
   sub->callback([args, schema] { run(*args, *schema); });
 });
 

@@ -25,6 +25,7 @@ namespace fs = std::filesystem;
 struct RoundnessArgs {
   std::vector<std::string> images;
   std::string out;
+  bool force = false;
   std::vector<int> shapes = {5, 6, 7, 11, 13, 15, 20, 0};  // the study's, 0 = disk
   double dpi = 600, inscribed_diameter_mm = 10;
   int orientations = 8;
@@ -85,7 +86,7 @@ void run(RoundnessArgs& a) {
     if (a.write_shapes) {
       // The rasters measured above, particle white on black, one per orientation (K as in
       // polygon_roundness: angle K x symmetry / orientations).
-      biax::ensure_directory(fs::path(a.out));
+      biax::cli::take_output_folder(a.out, "roundness", a.force);
       for (int c : a.shapes) {
         const double symmetry = 2 * 3.14159265358979323846 / (c ? c : 1);
         const std::string name = c == 0 ? "disk" : "polygon_" + std::string(c < 10 ? "0" : "") + std::to_string(c);
@@ -126,7 +127,7 @@ void run(RoundnessArgs& a) {
   }
 
   const fs::path out(a.out);
-  biax::ensure_directory(out);
+  biax::cli::take_output_folder(a.out, "roundness", a.force);
   // roundness: the mean over the orientations (a drawn shape) or the image's; the radii and
   // counts are those of the check image (angle 0).
   biax::CsvWriter w(out / "roundness.csv", {"name", "corners", "roundness", "roundness_sd", "roundness_min", "roundness_max",
@@ -233,6 +234,7 @@ biax::cli::CommandRegistration reg(47, [](CLI::App& app) {
     sub->add_option(flag, a->variants.back().second,
                     "Variant of roundness." + key + ": " + choices + " (default " + name + ", Zheng & Hryciw's)");
   }
+  biax::cli::add_force_flag(sub, &a->force);
   sub->callback([a] { run(*a); });
 });
 

@@ -9,26 +9,27 @@
 #include "biax/biaxial/protocol.h"
 #include "biax/biaxial/simulate.h"
 #include "biax/common/error.h"
+#include "biax/common/output_folder.h"
 #include "command.h"
 
 namespace {
 
 struct SimulateArgs {
-  std::string config_path;
-  std::vector<std::string> overrides;
+  biax::cli::ConfigArgs config;
   std::string out_dir;
   std::string resume_dir;
-  bool print_config = false;
+  bool force = false;
   double stop_at = -1;
 };
 
 void run(const SimulateArgs& a) {
   using namespace biax::biaxial;
-  if (a.print_config) {
-    BiaxialConfig defaults;
+  if (a.config.print) {
+    BiaxialConfig config;
     biax::ConfigSchema schema;
-    bind_biaxial_config(schema, defaults);
-    std::cout << "# biax simulate: every key with its default, [unit] and meaning\n" << schema.describe();
+    bind_biaxial_config(schema, config);
+    biax::cli::load_config(a.config, schema);
+    biax::cli::print_config_if_asked(a.config, schema, "simulate");
     return;
   }
   if (!a.resume_dir.empty() && !a.out_dir.empty()) {
@@ -37,9 +38,23 @@ void run(const SimulateArgs& a) {
       throw biax::Error("simulate: --resume " + a.resume_dir + " continues the run in its own folder; --out " + a.out_dir +
                         " cannot move it elsewhere (drop --out, or copy the folder first)");
   }
+  if (!a.resume_dir.empty()) {
+    // Say what the folder is before the run reads it: not a run at all, or another command's.
+    namespace fs = std::filesystem;
+    const std::string made_by = biax::output_folder_command(a.resume_dir);
+    if (!made_by.empty() && made_by != "simulate")
+      throw biax::Error(a.resume_dir + ": --resume: expected a run folder of `biax simulate`, it holds the outputs of `biax " +
+                        made_by + "`");
+    if (!fs::is_regular_file(fs::path(a.resume_dir) / "config.toml") || !fs::is_directory(fs::path(a.resume_dir) / "checkpoint"))
+      throw biax::Error(a.resume_dir + ": --resume: expected a run folder of `biax simulate` (config.toml and checkpoint/), " +
+                        (fs::is_directory(a.resume_dir) ? "it has no " + std::string(fs::is_regular_file(fs::path(a.resume_dir) / "config.toml") ? "checkpoint/" : "config.toml")
+                                                        : std::string("it does not exist")));
+  } else if (!a.out_dir.empty()) {
+    biax::cli::take_output_folder(a.out_dir, "simulate", a.force);
+  }
   SimulateRequest request;
-  request.config_path = a.config_path;
-  request.overrides = a.overrides;
+  request.config_path = a.config.path;
+  request.overrides = a.config.overrides;
   request.resume = !a.resume_dir.empty();
   request.out_dir = request.resume ? a.resume_dir : a.out_dir;
   request.stop_at_eps_s = a.stop_at;
@@ -67,14 +82,12 @@ biax::cli::CommandRegistration registration(40, [](CLI::App& app) {
       "Run the biaxial test on the DEM: sample generation by radius expansion, isotropic compression to sigma3, "
       "shear at constant sigma3 to the final deviatoric strain. Writes history.csv, summary.json, snapshots "
       "(VTK + state files), frames/ (states and load log for biax render) and figures.");
-  sub->add_option("config", args->config_path, "TOML configuration (keys: biax simulate --print-config)");
-  sub->add_option("--set", args->overrides, "Override a key, e.g. --set loading.sigma3=19.6e3 (repeatable)")
-      ->type_name("KEY=VALUE");
+  biax::cli::add_config_options(sub, &args->config, "loading.sigma3=19.6e3", /*positional=*/true);
   sub->add_option("--out", args->out_dir, "Output folder");
   sub->add_option("--resume", args->resume_dir, "Continue the interrupted run in this folder (same configuration)");
   sub->add_option("--stop-at", args->stop_at, "Stop with a checkpoint once shear reaches this eps_s (-, e.g. 0.1)")
-      ->check(CLI::NonNegativeNumber);
-  sub->add_flag("--print-config", args->print_config, "Print every key with its default, unit and meaning, then exit");
+      ->check(biax::cli::non_negative_number());
+  biax::cli::add_force_flag(sub, &args->force);
   sub->callback([args] { run(*args); });
 });
 

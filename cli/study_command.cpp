@@ -21,7 +21,7 @@ struct StudyArgs {
   std::string study_file, out, calibration, collect_dir, status_dir;
   std::vector<std::string> overrides, boundaries;
   int cores = 0;
-  bool no_collect = false;
+  bool no_collect = false, force = false;
   std::string backend = "local";
   biax::study::SlurmOptions slurm;
   bool slurm_option_given = false;
@@ -55,6 +55,7 @@ void print_results(const biax::study::StudyResults& r, const std::string& dir) {
 void run(const StudyArgs& a) {
   if (a.study_file.empty()) throw biax::Error("biax study: expected a study file (e.g. examples/study.toml), or `biax study collect DIR`");
   if (a.out.empty()) throw biax::Error("biax study: --out: expected the study folder");
+  biax::cli::take_output_folder(a.out, "study", a.force);
   const biax::study::StudyConfig config = biax::study::load_study_config(a.study_file, a.overrides, a.calibration, a.boundaries);
   biax::study::StudyOptions options;
   options.out_dir = a.out;
@@ -107,13 +108,14 @@ biax::cli::CommandRegistration registration(60, [](CLI::App& app) {
   sub->add_option("study_file", args->study_file, "Study file (TOML: [study] shapes, sigma3, boundaries, seeds; [simulate] overrides)");
   sub->add_option("--out", args->out, "Study folder (created; the same command again finishes an interrupted study)");
   sub->add_option("-j,--cores", args->cores, "Cores in all (whole runs in parallel, threads per run from the grid; 0: all)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(biax::cli::non_negative_number());
   sub->add_option("--set", args->overrides, "A biax simulate key for every run, e.g. --set material.shear_modulus=26e9 (repeatable)")
       ->type_name("KEY=VALUE");
   sub->add_option("--calibration", args->calibration, "Take G from this biax calibrate folder's calibration.json")
       ->check(CLI::ExistingDirectory);
   sub->add_option("--boundary", args->boundaries, "Boundaries to run, replacing the study file's: walls, periodic (comma separated)")
       ->delimiter(',');
+  biax::cli::add_force_flag(sub, &args->force);
   sub->add_flag("--no-collect", args->no_collect, "Run only; collect later with biax study collect DIR");
   sub->add_option("--backend", args->backend, "Where the runs execute: local (this machine, default) or slurm (a job array and a collect job, submitted with sbatch)")
       ->check(CLI::IsMember({"local", "slurm"}));
@@ -126,10 +128,10 @@ biax::cli::CommandRegistration registration(60, [](CLI::App& app) {
         return std::regex_match(t, form) ? std::string() : "expected HH:MM:SS or D-HH:MM:SS, got '" + t + "'";
       });
   sub->add_option("--cpus-per-task", args->slurm.cpus_per_task, "Slurm: cpus of each task, which are the threads of its run (default 1)")
-      ->check(CLI::PositiveNumber)
+      ->check(biax::cli::positive_number())
       ->each(slurm_given);
   sub->add_option("--max-parallel", args->slurm.max_parallel, "Slurm: tasks running at once (the array's %K; 0: no limit)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(biax::cli::non_negative_number())
       ->each(slurm_given);
   sub->add_flag("--requeue", args->slurm.requeue, "Slurm: a preempted task requeues itself and resumes from its checkpoint")->each(slurm_given);
   sub->add_flag("--dry-run", args->slurm.dry_run, "Slurm: write the sbatch scripts (S/slurm/) and submit nothing")->each(slurm_given);

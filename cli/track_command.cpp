@@ -12,6 +12,7 @@
 #include "biax/common/atomic_file.h"
 #include "biax/common/config.h"
 #include "biax/common/error.h"
+#include "biax/common/output_folder.h"
 #include "biax/common/progress.h"
 #include "biax/tracking/frames.h"
 #include "biax/tracking/track.h"
@@ -20,31 +21,26 @@
 namespace {
 
 struct TrackArgs {
-  std::string frames, out, config, loads, camera;
-  std::vector<std::string> sets;
-  bool print_config = false, decode_only = false;
+  std::string frames, out, loads, camera;
+  biax::cli::ConfigArgs config;
+  bool decode_only = false, force = false;
   double search_range_px = std::nan("");  // NaN: not given
   int memory = -1;
   biax::tracking::TrackOptions options;
 };
 
 void run(TrackArgs& a, biax::ConfigSchema& schema) {
-  if (!a.config.empty()) schema.load_file(a.config);
-  for (const auto& s : a.sets) schema.apply_override(s);
+  const std::string config_source = biax::cli::load_config(a.config, schema);
   // Command-line options win over the config file.
   if (!a.loads.empty()) a.options.loads_csv = a.loads;
   if (!a.camera.empty()) a.options.camera_file = a.camera;
   if (!std::isnan(a.search_range_px)) a.options.link.search_range_px = a.search_range_px;
   if (a.memory >= 0) a.options.link.memory = a.memory;
-  schema.validate(a.config.empty() ? "configuration" : a.config);
-  if (a.print_config) {
-    std::printf("# biax track configuration: every key with its default, [unit] and meaning.\n%s",
-                schema.describe().c_str());
-    return;
-  }
+  schema.validate(config_source);
+  if (biax::cli::print_config_if_asked(a.config, schema, "track")) return;
   if (a.frames.empty()) throw biax::Error("biax track: FRAMES: expected a folder of images, a glob or a video");
   if (a.out.empty() && !a.decode_only) throw biax::Error("biax track: --out: expected an output folder");
-  a.options.validate(a.config.empty() ? "biax track" : a.config);
+  a.options.validate(a.config.path.empty() ? "biax track" : a.config.path);
 
   biax::tracking::FrameSource source(a.frames);
   // Fail now, not after the whole sequence, if the output folder cannot be created or written.
@@ -52,6 +48,8 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
   // interrupted run leaves nothing behind: here its nearest existing parent must be writable.
   if (!a.decode_only) {
     namespace fs = std::filesystem;
+    // Refused now if it holds another command's outputs; marked only when the results are written.
+    (void)biax::claim_output_folder(a.out, "track", a.force);
     if (fs::exists(a.out)) {
       biax::write_file_atomic(fs::path(a.out) / ".biax_write_test", "");
       fs::remove(fs::path(a.out) / ".biax_write_test");
@@ -76,6 +74,7 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
   auto result = biax::tracking::track_frames(source, a.options, result_progress);
   bar.finish();
   spdlog::info("{}", result.summary.link.brief_report());
+  biax::cli::take_output_folder(a.out, "track", a.force);
   biax::tracking::write_track_outputs(a.out, result, a.options, schema.to_toml());
   std::string written = "trajectories.csv, rotation.csv";
   if (a.options.write_features) written += ", features.csv";
@@ -97,14 +96,13 @@ biax::cli::CommandRegistration reg(20, [](CLI::App& app) {
   sub->add_option("FRAMES", a->frames,
                   "A folder of images (png, jpg, tif, bmp; natural order), a glob such as 'run/*.jpg', or a video file");
   sub->add_option("--out", a->out, "Output folder (created)");
-  sub->add_option("--config", a->config, "TOML file with keys of --print-config");
-  sub->add_option("--set", a->sets, "Override a key, e.g. --set link.memory=3 (repeatable)");
+  biax::cli::add_config_options(sub, &a->config, "link.memory=3");
   sub->add_option("--loads", a->loads, "Load log CSV (frame, eps_1, eps_3, eps_v, eps_s, stresses) joined into rotation.csv");
   sub->add_option("--camera", a->camera, "camera.toml of `biax camera calibrate`: positions also in mm in the box frame (x_mm, y_mm), angles in the box frame");
   sub->add_option("--search-range", a->search_range_px, "Link search range [px] (default: 0.75 x small sticker radius)");
   sub->add_option("--memory", a->memory, "Frames a sticker may be missing and keep its id [frames] (default 2)");
-  sub->add_flag("--print-config", a->print_config, "Print every key with its default and unit, then exit");
   sub->add_flag("--decode-only", a->decode_only, "Only decode the frames (the throughput floor) and report the time");
+  biax::cli::add_force_flag(sub, &a->force);
   sub->callback([a, schema] {
     biax::cli::keep_freed_memory();
     run(*a, *schema);

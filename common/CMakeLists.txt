@@ -10,6 +10,7 @@ add_library(biax_common
   src/progress.cpp
   src/run_info.cpp
   src/particle_state.cpp
+  src/output_folder.cpp
 )
 target_include_directories(biax_common PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(biax_common PUBLIC nlohmann_json::nlohmann_json spdlog::spdlog PRIVATE PkgConfig::TOMLPP)

@@ -329,7 +329,7 @@ void shear_step(Run& run, double eps_s) {
   }
   run.st.average.add(detail::boundary_sample(world, c.thickness, s.mean_damping_force));
   if (s.status != dem::StepStatus::Ok)
-    throw Error("shear at eps_s = " + std::to_string(100 * eps_s) + " %: the run went unstable: " + s.diagnostic +
+    throw Error("shear at eps_s = " + format_number(100 * eps_s, 4) + " %: the run went unstable: " + s.diagnostic +
                 " (the last good checkpoint is in " + run.checkpoint_dir.string() + ")");
 }
 

@@ -102,7 +102,7 @@ Experiment load_experiment(const std::filesystem::path& folder) {
   const CsvTable rotation = read_csv(rotation_path);
   const std::size_t c_frame = rotation.column("frame"), c_rm = rotation.column("r_m");
   std::map<long long, double> r_m_by_frame;
-  for (std::size_t i = 0; i < rotation.size(); ++i) r_m_by_frame[rotation.integer(i, c_frame)] = rotation.number(i, c_rm);
+  for (std::size_t i = 0; i < rotation.size(); ++i) r_m_by_frame[rotation.integer(i, c_frame)] = rotation.number_or_missing(i, c_rm);
 
   // Rows with frame >= 0 were photographed and must have a rotation; rows with frame < 0 are
   // load-log entries between photographs, whose r_m is interpolated in eps_s between the

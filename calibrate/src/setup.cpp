@@ -95,7 +95,7 @@ void finish_calibration_setup(CalibrationSetup& c, const std::string& source) {
   if (c.grid_end <= c.grid_start) throw Error(source + ": key 'calibration.grid_end': expected above grid_start");
   if (c.grid_end > c.model.final_shear_strain + 1e-12)
     throw Error(source + ": key 'calibration.grid_end': expected at most loading.final_shear_strain (" +
-                std::to_string(c.model.final_shear_strain) + ")");
+                format_number(c.model.final_shear_strain) + ")");
   c.calibration.validate();
   c.validation.validate();
 }

@@ -78,7 +78,7 @@ CurveMetrics curve_metrics(const Curves& c, const ValidationOptions& o, const st
     throw Error(source + ": expected q/p, eps_v and r_m at every eps_s of the curve");
   if (c.eps_s.back() < o.cs_window_end - 1e-9)
     throw Error(source + ": eps_s: expected the test to reach the end of the critical-state window (" +
-                std::to_string(o.cs_window_end) + "), it ends at " + std::to_string(c.eps_s.back()));
+                format_number(o.cs_window_end) + "), it ends at " + format_number(c.eps_s.back()));
   CurveMetrics m;
   double sum_q = 0, sum_v = 0;
   int count = 0;

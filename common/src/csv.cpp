@@ -74,6 +74,10 @@ double CsvTable::number(std::size_t row, std::size_t col) const {
   return value;
 }
 
+double CsvTable::number_or_missing(std::size_t row, std::size_t col) const {
+  return rows.at(row).at(col).empty() ? std::nan("") : number(row, col);
+}
+
 long long CsvTable::integer(std::size_t row, std::size_t col) const {
   const double value = number(row, col);
   // inf and integers beyond long long's range (1e300) are no integers: converting them is UB.
@@ -151,7 +155,7 @@ void CsvWriter::separator() {
 CsvWriter& CsvWriter::operator<<(double value) {
   separator();
   if (std::isnan(value)) {
-    file_.stream() << "nan";
+    file_.stream() << missing_text_;
   } else {
     std::snprintf(number_buffer_, sizeof number_buffer_, "%.*g", digits_, value);
     file_.stream() << number_buffer_;

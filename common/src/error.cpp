@@ -1,5 +1,7 @@
 #include "biax/common/error.h"
 
+#include <cstdio>
+
 namespace biax {
 
 std::string describe_input_error(const std::string& file, const std::string& field,
@@ -18,6 +20,12 @@ void throw_input_error(const std::string& file, const std::string& field,
 
 void throw_field_error(const std::string& field, const std::string& expected) {
   throw Error(describe_input_error("", field, expected));
+}
+
+std::string format_number(double value, int significant) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", significant, value);
+  return buf;
 }
 
 }  // namespace biax

@@ -23,11 +23,11 @@ std::string lower(std::string s) {
 
 }  // namespace
 
-cv::Mat decode(const unsigned char* data, std::size_t size, const std::string& name) {
+cv::Mat decode(const unsigned char* data, std::size_t size, const std::string& name, std::string* corrupt_data) {
   if (size == 0) throw Error(name + ": expected an image, the file is empty");
   // By content, not by name: a PNG saved as .jpg still decodes, as with cv::imdecode.
   if (is_jpeg(data, size)) {
-    cv::Mat image = decode_jpeg(data, size, name);
+    cv::Mat image = decode_jpeg(data, size, name, corrupt_data);
     if (!image.empty()) return image;  // else CMYK/YCCK: OpenCV's converter below
   } else if (is_png(data, size)) {
     return decode_png(data, size, name);
@@ -40,8 +40,8 @@ cv::Mat decode(const unsigned char* data, std::size_t size, const std::string& n
   return image;
 }
 
-cv::Mat decode_bgr8(const unsigned char* data, std::size_t size, const std::string& name) {
-  return to_bgr8(decode(data, size, name));
+cv::Mat decode_bgr8(const unsigned char* data, std::size_t size, const std::string& name, std::string* corrupt_data) {
+  return to_bgr8(decode(data, size, name, corrupt_data));
 }
 
 cv::Mat to_bgr8(cv::Mat image) {

@@ -21,6 +21,15 @@ struct ErrorManager {
   std::jmp_buf jump;
   char message[JMSG_LENGTH_MAX];
   bool premature_end;  // "Premature end of JPEG file": libjpeg pads with grey and goes on
+  // The first warning that the entropy-coded data is damaged ("Corrupt JPEG data: bad Huffman
+  // code", "... premature end of data segment", "... found marker 0x.. instead of RST"):
+  // libjpeg fills what it cannot decode with grey or garbage and finishes without an error.
+  char corrupt[JMSG_LENGTH_MAX];
+  // "Corrupt JPEG data: N extraneous bytes before marker 0x..": the entropy decoder stopped
+  // before the end of the scan. Flipped bytes often show only this (libjpeg-turbo's fast Huffman
+  // path decodes a bad code without a warning), but some cameras pad their segments the same way,
+  // so it only flags a frame, it never fails a decode.
+  char extraneous[JMSG_LENGTH_MAX];
 };
 
 void on_error(j_common_ptr info) {
@@ -31,9 +40,14 @@ void on_error(j_common_ptr info) {
 
 void on_message(j_common_ptr info, int level) {
   auto* err = reinterpret_cast<ErrorManager*>(info->err);
-  // level < 0 is a warning about the data; the others are traces. Only a truncated stream
-  // is worth failing on: cameras write harmless warnings (extraneous bytes) routinely.
-  if (level < 0 && info->err->msg_code == JWRN_JPEG_EOF) err->premature_end = true;
+  // level < 0 is a warning about the data; the others are traces.
+  if (level >= 0) return;
+  const int code = info->err->msg_code;
+  if (code == JWRN_JPEG_EOF) err->premature_end = true;
+  if (code == JWRN_EXTRANEOUS_DATA && err->extraneous[0] == '\0') (*info->err->format_message)(info, err->extraneous);
+  const bool damaged = code == JWRN_HUFF_BAD_CODE || code == JWRN_HIT_MARKER || code == JWRN_MUST_RESYNC ||
+                       code == JWRN_BOGUS_PROGRESSION || code == JWRN_NOT_SEQUENTIAL;
+  if (damaged && err->corrupt[0] == '\0') (*info->err->format_message)(info, err->corrupt);
 }
 
 unsigned read_u16(const unsigned char* p, bool little) { return little ? p[0] | (p[1] << 8) : (p[0] << 8) | p[1]; }
@@ -112,7 +126,7 @@ bool decode_into(jpeg_decompress_struct& info, ErrorManager& err, const unsigned
 
 }  // namespace
 
-cv::Mat decode_jpeg(const unsigned char* data, std::size_t size, const std::string& name) {
+cv::Mat decode_jpeg(const unsigned char* data, std::size_t size, const std::string& name, std::string* corrupt_data) {
   jpeg_decompress_struct info{};
   ErrorManager err{};
   info.err = jpeg_std_error(&err.base);
@@ -124,6 +138,12 @@ cv::Mat decode_jpeg(const unsigned char* data, std::size_t size, const std::stri
   jpeg_destroy_decompress(&info);
   if (!ok) throw Error(name + ": expected a readable JPEG, libjpeg stops: " + err.message);
   if (err.premature_end) throw Error(name + ": expected a complete JPEG, the data ends early (truncated)");
+  if (err.corrupt[0] != '\0') {
+    if (!corrupt_data) throw Error(name + ": expected intact JPEG data, libjpeg reports: " + err.corrupt);
+    *corrupt_data = err.corrupt;
+  } else if (err.extraneous[0] != '\0' && corrupt_data) {
+    *corrupt_data = err.extraneous;
+  }
   apply_orientation(image, orientation);
   return image;
 }

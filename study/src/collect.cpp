@@ -132,8 +132,8 @@ BandProfile measure_band(const fs::path& study_dir, const StudyConfig& config, c
   b.eps_s_from = frame_eps_s[from];
   b.eps_s_to = frame_eps_s[to];
   if (from == to || std::abs(b.eps_s_to - config.band_to) > 0.02 || std::abs(b.eps_s_from - config.band_from) > 0.02) {
-    b.note = "the run does not reach the band interval (frames at eps_s " + std::to_string(b.eps_s_from) + " and " +
-             std::to_string(b.eps_s_to) + ")";
+    b.note = "the run does not reach the band interval (frames at eps_s " + format_number(b.eps_s_from) + " and " +
+             format_number(b.eps_s_to) + ")";
     return b;
   }
   const analysis::MatchedStates matched = analysis::match_states(table, from, to);

@@ -81,7 +81,13 @@ TEST(Evaluate, FeatureTableWithoutIds) {
   EXPECT_EQ(r.identity_switches, -1);
   EXPECT_TRUE(std::isnan(r.orientation_rms_deg));
   EXPECT_TRUE(std::isnan(r.rm_last_deg));
-  EXPECT_NE(r.brief_report().find("recall"), std::string::npos);
+  // The report says what is not scored instead of "identity switches -1" and "+nan %".
+  const std::string brief = r.brief_report();
+  EXPECT_NE(brief.find("recall"), std::string::npos);
+  EXPECT_NE(brief.find("identities not scored"), std::string::npos) << brief;
+  EXPECT_NE(brief.find("rotations not scored"), std::string::npos) << brief;
+  EXPECT_EQ(brief.find("-1"), std::string::npos) << brief;
+  EXPECT_EQ(brief.find("nan"), std::string::npos) << brief;
   // The other way round (a feature table given as the truth) is an error naming the file and column.
   try {
     (void)evaluate_tracking(truth, features);

@@ -250,6 +250,39 @@ TEST(Link, DenseLatticeLargerThanTheExactLimitStillLinks) {
   expect_ids_match_truth(ids, truth);
 }
 
+TEST(Link, ASearchRangeFarAboveTheSpacingIsRefusedFromTheDensity) {
+  // Issue 16: 500 k points per frame in a 2048 px field with a search range of 8 px (about 24
+  // candidates per track) once ran past a minute and 1 GB. The density says so before any bond
+  // is built; here 31 250 points per frame over 512 px (the same density, 1/16 of the work).
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 512);
+  std::normal_distribution<double> step(0, 0.5);
+  std::vector<LinkPoint> pts;
+  for (int i = 0; i < 31250; ++i) {
+    const double x = u(rng), y = u(rng);
+    pts.push_back({0, x, y});
+    pts.push_back({1, x + step(rng), y + step(rng)});
+  }
+  LinkOptions o;
+  o.search_range_px = 8;
+  try {
+    (void)link_positions(pts, o);
+    ADD_FAILURE() << "linked a frame with ~24 candidates per track";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    // 31 250 pi 8^2 / (512 + 16)^2 (the box grown by R on each side) = 22.5.
+    EXPECT_NE(m.find("link.search_range_px: 8 px gives about 22.5 candidate points per track"), std::string::npos) << m;
+    EXPECT_NE(m.find("frame 0 (31250 points"), std::string::npos) << m;
+    EXPECT_NE(m.find("about 2.99 px here"), std::string::npos) << m;
+  }
+  // At a range below the spacing the same points link, all of them.
+  o.search_range_px = 2;
+  LinkSummary s;
+  (void)link_positions(pts, o, &s);
+  EXPECT_GT(s.linked_fraction(), 0.99);
+  EXPECT_LT(s.mean_candidates, 3.0);  // pi 2^2 / 2.9^2 = 1.5 others, plus the true one
+}
+
 TEST(Link, FramesStartingAnywhereWithNumberingGaps) {
   // Frames 1000, 1002, 1003, 1006: velocity is per frame NUMBER, so the predictor scales with the
   // gap. The particles move 4 px per frame number; the search range is 3 px.

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "biax/common/atomic_file.h"
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
 #include "biax/tracking/kinematics.h"
@@ -113,7 +114,10 @@ TEST(Kinematics, MeansRatioAndLoadJoin) {
   ASSERT_EQ(t.size(), 3u);
   EXPECT_DOUBLE_EQ(t.number(1, t.column("eps_s")), 0.02);
   EXPECT_DOUBLE_EQ(t.number(1, t.column("r_m")), 3.2);
-  EXPECT_TRUE(std::isnan(t.number(2, t.column("eps_1"))));  // no load row for frame 2
+  // Not measured: an empty cell, never "nan" (frame 2 has no load row, no tracked sticker).
+  EXPECT_TRUE(std::isnan(t.number_or_missing(2, t.column("eps_1"))));
+  EXPECT_TRUE(std::isnan(t.number_or_missing(2, t.column("r_m"))));
+  EXPECT_EQ(read_file(dir / "rotation.csv").find("nan"), std::string::npos);
 
   std::ofstream(dir / "dup.csv") << "frame,eps_s\n1,0\n1,0.1\n";
   EXPECT_THROW(read_load_log(dir / "dup.csv"), Error);

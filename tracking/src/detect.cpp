@@ -144,8 +144,8 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
       if (r > 0) radii.push_back(r);
   }
   if (radii.empty())
-    throw Error("frames: expected dark circular stickers of radius " + std::to_string(options.min_radius_px) +
-                " to " + std::to_string(options.max_radius_px) + " px, found none (set the sticker radii in the config)");
+    throw Error("frames: expected dark circular stickers of radius " + format_number(options.min_radius_px) +
+                " to " + format_number(options.max_radius_px) + " px, found none (set the sticker radii in the config)");
   std::sort(radii.begin(), radii.end());
   // Two classes by Otsu's criterion on the sorted radii (maximal between-class variance).
   const std::size_t n = radii.size();

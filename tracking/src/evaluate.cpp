@@ -234,21 +234,39 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
 }
 
 std::string EvaluateReport::brief_report() const {
-  char buf[1024];
-  std::snprintf(buf, sizeof buf,
-                "frames %lld, truth %lld, tracked %lld, recall %.5f, precision %.5f, centre RMS %.4f px (max %.3f), "
-                "radius RMS %.4f px (bias %+.4f), size acc %.5f, orientation RMS %.3f deg (p99 %.3f, >10deg %lld, "
-                "coverage %.5f), identity switches %lld, r_m(last) %.4f vs %.4f deg (%+.3f %%), rotation ratio %.4f vs "
-                "%.4f (%+.3f %%)",
-                frames, truth_features, tracked_features, recall, precision, centre_rms_px, centre_max_px, radius_rms_px,
-                radius_bias_px, size_accuracy, orientation_rms_deg, orientation_p99_deg, orientation_outliers, angle_coverage,
-                identity_switches, rm_last_deg, rm_last_truth_deg, 100 * rm_relative_error, rotation_ratio,
-                rotation_ratio_truth, 100 * rotation_ratio_relative_error);
-  std::string out = buf;
-  if (std::isfinite(position_rms_mm)) {
-    std::snprintf(buf, sizeof buf, ", position RMS %.4f mm (max %.4f)", position_rms_mm, position_max_mm);
+  // Each part only when its columns were there: a table without `particle` or `theta` says what
+  // is not scored instead of printing "identity switches -1" or "+nan %".
+  std::string out;
+  char buf[512];
+  auto add = [&](const char* format, auto... values) {
+    std::snprintf(buf, sizeof buf, format, values...);
     out += buf;
+  };
+  add("frames %lld, truth %lld, tracked %lld, recall %.5f, precision %.5f", frames, truth_features, tracked_features,
+      recall, precision);
+  if (matched > 0) add(", centre RMS %.4g px (max %.4g)", centre_rms_px, centre_max_px);
+  if (std::isfinite(radius_rms_px)) add(", radius RMS %.4g px (bias %+.4g)", radius_rms_px, radius_bias_px);
+  if (std::isfinite(size_accuracy)) add(", size acc %.5f", size_accuracy);
+  if (std::isfinite(orientation_rms_deg))
+    add(", orientation RMS %.4g deg (p99 %.4g, >10deg %lld, coverage %.5f)", orientation_rms_deg, orientation_p99_deg,
+        orientation_outliers, angle_coverage);
+  else
+    out += ", orientations not scored (no matched sticker with an angle in both tables)";
+  if (identity_switches >= 0)
+    add(", identity switches %lld", identity_switches);
+  else
+    out += ", identities not scored (a `particle` column is missing)";
+  if (std::isfinite(rm_last_deg) && std::isfinite(rm_last_truth_deg)) {
+    add(", r_m(last) %.4f vs %.4f deg", rm_last_deg, rm_last_truth_deg);
+    if (std::isfinite(rm_relative_error)) add(" (%+.3f %%)", 100 * rm_relative_error);
+  } else {
+    out += ", rotations not scored (a `theta` column is missing or no rotation is measured)";
   }
+  if (std::isfinite(rotation_ratio) && std::isfinite(rotation_ratio_truth)) {
+    add(", rotation ratio %.4f vs %.4f", rotation_ratio, rotation_ratio_truth);
+    if (std::isfinite(rotation_ratio_relative_error)) add(" (%+.3f %%)", 100 * rotation_ratio_relative_error);
+  }
+  if (std::isfinite(position_rms_mm)) add(", position RMS %.4g mm (max %.4g)", position_rms_mm, position_max_mm);
   return out;
 }
 

@@ -21,6 +21,7 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 struct Collected {
   long long frame;
   std::string name;
+  std::string corrupt_data;
   FrameOutput output;
 };
 
@@ -44,7 +45,7 @@ FramePipelineResult run_frame_pipeline(FrameSource& source, const FrameProcessor
     stop = true;
   };
   auto finish_frame = [&](const DecodedFrame& frame, double decode_s) {
-    Collected c{frame.frame, frame.name, {}};
+    Collected c{frame.frame, frame.name, frame.corrupt_data, {}};
     if (processor) c.output = processor(frame);
     {
       std::lock_guard<std::mutex> lock(mutex);
@@ -135,6 +136,7 @@ FramePipelineResult run_frame_pipeline(FrameSource& source, const FrameProcessor
   for (auto& [index, c] : collected) {
     result.frames.push_back(c.frame);
     result.names.push_back(std::move(c.name));
+    result.corrupt_data.push_back(std::move(c.corrupt_data));
     result.features.push_back(std::move(c.output.features));
   }
   result.decode_seconds = decode_seconds;

@@ -127,10 +127,11 @@ bool natural_less(const std::string& a, const std::string& b) {
   return a.size() - i < b.size() - j;
 }
 
-cv::Mat read_image_checked(const fs::path& path) {
+cv::Mat read_image_checked(const fs::path& path, std::string* corrupt_data) {
   const std::string bytes = read_file(path);
   check_not_truncated(bytes, path);
-  return imageio::decode_bgr8(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), path.string());
+  return imageio::decode_bgr8(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), path.string(),
+                              corrupt_data);
 }
 
 FrameSource::FrameSource(const std::string& spec) : spec_(spec) {
@@ -190,7 +191,7 @@ FrameSource::FrameSource(const std::string& spec) : spec_(spec) {
     frame_numbers_.resize(files_.size());
     for (std::size_t i = 0; i < files_.size(); ++i) frame_numbers_[i] = static_cast<long long>(i);
   }
-  first_.image = read_image_checked(files_[0]);
+  first_.image = read_image_checked(files_[0], &first_.corrupt_data);
   first_.index = 0;
   first_.frame = frame_numbers_[0];
   first_.name = files_[0].filename().string();
@@ -220,7 +221,12 @@ DecodedFrame FrameSource::read(std::size_t index) const {
   f.index = index;
   f.frame = frame_numbers_.at(index);
   f.name = files_[index].filename().string();
-  f.image = index == 0 && !first_.image.empty() ? first_.image.clone() : read_image_checked(files_[index]);
+  if (index == 0 && !first_.image.empty()) {
+    f.image = first_.image.clone();
+    f.corrupt_data = first_.corrupt_data;
+  } else {
+    f.image = read_image_checked(files_[index], &f.corrupt_data);
+  }
   check_size(f.image, files_[index].string());
   return f;
 }

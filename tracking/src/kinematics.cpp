@@ -94,6 +94,7 @@ void write_rotation_csv(const std::filesystem::path& path, const std::vector<Fra
   if (loads)
     for (const auto& c : loads->columns) header.push_back(c);
   CsvWriter w(path, header);
+  w.set_missing_text("");  // never "nan": an empty cell is a value not measured
   for (const auto& k : kinematics) {
     w << k.frame << k.features << k.tracked << k.tracked_small << k.tracked_big << k.r_m_deg
       << k.r_m_small_deg << k.r_m_big_deg << k.rotation_ratio;

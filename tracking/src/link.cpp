@@ -59,6 +59,20 @@ class PointGrid {
         for (int k = start_[c]; k < start_[c + 1]; ++k) f(items_[k]);
       }
   }
+  // The same cells, passing each point's slot: its place in the cell-sorted order (items()[slot]
+  // is its index). Data laid out by slot is read in runs, not at random.
+  template <class F>
+  void for_each_slot_near(double x, double y, F&& f) const {
+    if (items_.empty()) return;
+    const int cx = static_cast<int>(std::floor((x - x0_) / cell_));
+    const int cy = static_cast<int>(std::floor((y - y0_) / cell_));
+    for (int j = std::max(cy - 1, 0); j <= std::min(cy + 1, ny_ - 1); ++j)
+      for (int i = std::max(cx - 1, 0); i <= std::min(cx + 1, nx_ - 1); ++i) {
+        const int c = cell_index(i, j);
+        for (int k = start_[c]; k < start_[c + 1]; ++k) f(k);
+      }
+  }
+  const std::vector<int>& items() const { return items_; }
   double cell() const { return cell_; }
 
  private:
@@ -162,17 +176,21 @@ std::vector<SubnetBond> candidate_bonds(const std::vector<double>& tx, const std
   std::vector<SubnetBond> bonds;
   if (n_tracks == 0 || n_points == 0) return bonds;
   const PointGrid grid(px, py, R);
+  // The points in the grid's cell order, read in runs (see predict).
+  const std::vector<int>& slot_item = grid.items();
+  std::vector<double> sx(slot_item.size()), sy(slot_item.size());
+  for (std::size_t s = 0; s < slot_item.size(); ++s) sx[s] = px[slot_item[s]], sy[s] = py[slot_item[s]];
   for (int k = 0; k < n_tracks; ++k)
-    grid.for_each_near(tx[k], ty[k], [&](int j) {
-      const double dx = px[j] - tx[k], dy = py[j] - ty[k];
+    grid.for_each_slot_near(tx[k], ty[k], [&](int s) {
+      const double dx = sx[s] - tx[k], dy = sy[s] - ty[k];
       const double d2 = dx * dx + dy * dy;
-      if (d2 <= R2) bonds.push_back({k, j, d2});
+      if (d2 <= R2) bonds.push_back({k, slot_item[s], d2});
     });
   const double mean = static_cast<double>(bonds.size()) / n_tracks;
   if (mean > options.max_mean_candidates && n_tracks >= 4)
-    throw Error("link.search_range_px: " + std::to_string(R) + " px gives " + std::to_string(mean) +
+    throw Error("link.search_range_px: " + format_number(R) + " px gives " + format_number(mean, 3) +
                 " candidate points per track in frame " + std::to_string(frame) +
-                " (more than link.max_mean_candidates = " + std::to_string(options.max_mean_candidates) +
+                " (more than link.max_mean_candidates = " + format_number(options.max_mean_candidates) +
                 "); expected a search range below the particle spacing");
   return bonds;
 }
@@ -293,7 +311,7 @@ class Linker {
     summary_.mean_candidates = live_sum_ > 0 ? static_cast<double>(candidate_sum_) / live_sum_ : 0.0;
     if (non_empty_frames_ >= 2 && summary_.links == 0)
       throw Error("link.search_range_px: no point linked to the previous frames with a search range of " +
-                  std::to_string(options_.search_range_px) +
+                  format_number(options_.search_range_px) +
                   " px; expected a search range above the frame-to-frame displacement");
     return summary_;
   }
@@ -352,6 +370,14 @@ class Linker {
     const double drift_vx = with_v.empty() ? 0.0 : median(a);
     const double drift_vy = with_v.empty() ? 0.0 : median(b);
     const PointGrid vgrid(wx, wy, neighbour_radius_);
+    // Positions and velocities of the known tracks in the grid's cell order: the neighbour scan
+    // below reads them in runs (reading them through tracks_ at random cost 2/3 of a 1 M-point link).
+    const std::vector<int>& slot_item = vgrid.items();
+    std::vector<double> sx(slot_item.size()), sy(slot_item.size()), svx(slot_item.size()), svy(slot_item.size());
+    for (std::size_t s = 0; s < slot_item.size(); ++s) {
+      const int i = slot_item[s];
+      sx[s] = wx[i], sy[s] = wy[i], svx[s] = vx_[with_v[i]], svy[s] = vy_[with_v[i]];  // a, b are reordered by median()
+    }
     std::vector<double> nvx, nvy;
     for (int k = 0; k < n_tracks; ++k) {
       const Track& tr = tracks_[live_[k]];
@@ -361,12 +387,11 @@ class Linker {
         uy = drift_vy;
         nvx.clear();
         nvy.clear();
-        vgrid.for_each_near(tr.x, tr.y, [&](int i) {
-          const Track& o = tracks_[live_[with_v[i]]];
-          const double dx = o.x - tr.x, dy = o.y - tr.y;
+        vgrid.for_each_slot_near(tr.x, tr.y, [&](int s) {
+          const double dx = sx[s] - tr.x, dy = sy[s] - tr.y;
           if (dx * dx + dy * dy <= neighbour_radius_ * neighbour_radius_) {
-            nvx.push_back(vx_[with_v[i]]);
-            nvy.push_back(vy_[with_v[i]]);
+            nvx.push_back(svx[s]);
+            nvy.push_back(svy[s]);
           }
         });
         if (!nvx.empty()) {
@@ -525,7 +550,7 @@ void LinkOptions::validate(const std::string& source) const {
   if (!std::isfinite(search_range_px) || search_range_px <= 0)
     throw_input_error(source, "link.search_range_px",
                       "a finite distance > 0 px (the largest displacement between frames), got " +
-                          std::to_string(search_range_px));
+                          format_number(search_range_px));
   if (memory < 0)
     throw_input_error(source, "link.memory", "frames >= 0, got " + std::to_string(memory));
   if (!std::isfinite(neighbour_radius_px) || neighbour_radius_px < 0)
@@ -534,6 +559,42 @@ void LinkOptions::validate(const std::string& source) const {
     throw_input_error(source, "link.max_exact_subnet_tracks", "an integer >= 1");
   if (!(max_mean_candidates > 0)) throw_input_error(source, "link.max_mean_candidates", "a number > 0");
 }
+
+namespace {
+
+// Before any bond is built: the candidates a track would have on average if each frame's points
+// were spread evenly over their bounding box, n pi R^2 / area. Above max_mean_candidates the
+// search range is far above the spacing and the subnets would join half the frame (1 M points,
+// 24 candidates each, once ran past a minute and 1 GB): refused in milliseconds instead. Points
+// clustered inside their box have more neighbours than this estimate; candidate_bonds then
+// checks the real count.
+void check_density(const std::vector<LinkPoint>& points, const std::vector<std::size_t>& order,
+                   const LinkOptions& options) {
+  const double R = options.search_range_px;
+  for (std::size_t begin = 0; begin < order.size();) {
+    std::size_t end = begin;
+    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    const long long frame = points[order[begin]].frame;
+    for (; end < order.size() && points[order[end]].frame == frame; ++end) {
+      const LinkPoint& p = points[order[end]];
+      x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
+    }
+    const double n = static_cast<double>(end - begin);
+    // The box grown by R on each side: a few points far apart are not dense.
+    const double area = (x1 - x0 + 2 * R) * (y1 - y0 + 2 * R);
+    const double expected = n * 3.14159265358979323846 * R * R / area;
+    if (n >= 4 && expected > options.max_mean_candidates)
+      throw Error("link.search_range_px: " + format_number(R) + " px gives about " + format_number(expected, 3) +
+                  " candidate points per track in frame " + std::to_string(frame) + " (" + std::to_string(end - begin) +
+                  " points over " + format_number(x1 - x0, 4) + " x " + format_number(y1 - y0, 4) +
+                  " px), more than link.max_mean_candidates = " + format_number(options.max_mean_candidates) +
+                  "; expected a search range below the particle spacing (about " +
+                  format_number(std::sqrt(area / n), 3) + " px here)");
+    begin = end;
+  }
+}
+
+}  // namespace
 
 double LinkSummary::linked_fraction() const {
   const long long could_link = points - first_frame_points;
@@ -572,6 +633,8 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return points[a].frame < points[b].frame; });
 
+  check_density(points, order, options);
+
   Linker linker(options);
   std::vector<long long> ids(points.size(), -1);
   std::size_t cursor = 0;
@@ -589,6 +652,7 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
     const std::vector<long long> frame_ids =
         linker.link_frame(frame, static_cast<long long>(step), std::move(px), std::move(py));
     for (std::size_t j = 0; j < frame_ids.size(); ++j) ids[order[begin + j]] = frame_ids[j];
+    if (options.on_step) options.on_step(step + 1, frames.size());
   }
 
   LinkSummary summary = linker.finish();

@@ -147,6 +147,28 @@ nlohmann::json link_json(const LinkSummary& s) {
           {"seconds", s.seconds}};
 }
 
+// Frames to report: damaged JPEG data, or fewer than half the median stickers per frame. The
+// median, not the mean, so that a few garbage frames do not lower the bar they are measured by.
+std::vector<SuspectFrame> find_suspect_frames(const FramePipelineResult& per_frame,
+                                              const std::vector<long long>& stickers_per_frame) {
+  std::vector<long long> sorted = stickers_per_frame;
+  std::sort(sorted.begin(), sorted.end());
+  const double median = sorted.empty() ? 0
+                        : sorted.size() % 2 ? static_cast<double>(sorted[sorted.size() / 2])
+                                            : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+  std::vector<SuspectFrame> suspect;
+  for (std::size_t k = 0; k < stickers_per_frame.size(); ++k) {
+    std::string reason;
+    if (k < per_frame.corrupt_data.size() && !per_frame.corrupt_data[k].empty()) reason = per_frame.corrupt_data[k];
+    if (stickers_per_frame[k] < 0.5 * median)
+      reason += (reason.empty() ? "" : "; ") + std::to_string(stickers_per_frame[k]) +
+                " stickers, fewer than half the median of " + format_number(median) + " per frame";
+    if (!reason.empty())
+      suspect.push_back({per_frame.frames[k], per_frame.names[k], stickers_per_frame[k], reason});
+  }
+  return suspect;
+}
+
 }  // namespace
 
 void TrackOptions::validate(const std::string& source) const {
@@ -228,6 +250,7 @@ std::string TrackSummary::brief_report() const {
     s << " (" << scale_source << ")";
   }
   if (features_outside_roi > 0) s << "; " << features_outside_roi << " stickers outside the region of interest dropped";
+  if (!frames_suspect.empty()) s << "; " << frames_suspect.size() << " suspect frame(s) (summary.json frames_suspect)";
   return s.str();
 }
 
@@ -240,6 +263,9 @@ nlohmann::json TrackSummary::to_json() const {
   j["frame_numbers"] = frame_numbers;
   j["features_per_frame"] = features_per_frame;
   j["frames_without_stickers"] = frames_without_stickers;
+  j["frames_suspect"] = nlohmann::json::array();
+  for (const auto& f : frames_suspect)
+    j["frames_suspect"].push_back({{"frame", f.frame}, {"file", f.name}, {"stickers", f.stickers}, {"reason", f.reason}});
   j["features_with_angle"] = features_with_angle;
   j["tracks"] = tracks;
   j["tracks_spanning_all_frames"] = tracks_spanning_all_frames;
@@ -372,7 +398,7 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
   summary.geometry = geometry;
   if (summary.geometry_source.rfind("estimated", 0) == 0 && geometry.small_radius_px == geometry.big_radius_px) {
     // Stickers of another size are rejected as too large or too small: say so, never silently.
-    const std::string w = "one sticker size estimated (radius " + std::to_string(geometry.small_radius_px) +
+    const std::string w = "one sticker size estimated (radius " + format_number(geometry.small_radius_px) +
                           " px): stickers of another size are not detected; if the rods have two sizes, give "
                           "detect.small_radius_px and detect.big_radius_px (or geometry.*_sticker_diameter_mm)";
     spdlog::warn("{}", w);
@@ -402,10 +428,22 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
     }
   }
   summary.features_outside_roi = outside_roi;
+  summary.frames_suspect = find_suspect_frames(per_frame, summary.features_per_frame);
+  if (!summary.frames_suspect.empty()) {
+    std::string list;
+    for (std::size_t k = 0; k < std::min<std::size_t>(summary.frames_suspect.size(), 5); ++k)
+      list += std::string(k ? "; " : "") + "frame " + std::to_string(summary.frames_suspect[k].frame) + " (" +
+              summary.frames_suspect[k].name + ": " + summary.frames_suspect[k].reason + ")";
+    if (summary.frames_suspect.size() > 5) list += "; ...";
+    const std::string w = std::to_string(summary.frames_suspect.size()) +
+                          " suspect frame(s), listed in summary.json frames_suspect: " + list;
+    spdlog::warn("{}", w);
+    summary.warnings.push_back(w);
+  }
   if (summary.features == 0)
     throw Error(frames.spec() + ": no sticker found in any of the " + std::to_string(summary.frames) +
                 " frames; expected dark circular stickers of radius about " +
-                std::to_string(geometry.small_radius_px) + " px (check geometry.* and detect.* keys)");
+                format_number(geometry.small_radius_px) + " px (check geometry.* and detect.* keys)");
   if (!summary.frames_without_stickers.empty()) {
     std::string list;
     for (std::size_t k = 0; k < std::min<std::size_t>(summary.frames_without_stickers.size(), 10); ++k)

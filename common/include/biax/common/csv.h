@@ -25,6 +25,8 @@ struct CsvTable {
   std::optional<std::size_t> find_column(const std::string& name) const;
   // Cell as a number; throws naming file, line and column if it is not one.
   double number(std::size_t row, std::size_t column) const;
+  // The same, but an empty cell (a value not measured, as rotation.csv writes it) is NaN.
+  double number_or_missing(std::size_t row, std::size_t column) const;
   long long integer(std::size_t row, std::size_t column) const;
   // A whole column as numbers.
   std::vector<double> numbers(const std::string& name) const;
@@ -46,6 +48,9 @@ class CsvWriter {
   CsvWriter& operator<<(std::size_t value) { return *this << static_cast<long long>(value); }
   CsvWriter& operator<<(const std::string& value);
   CsvWriter& operator<<(const char* value) { return *this << std::string(value); }
+  // How a NaN cell is written: "nan" by default; "" for tables whose readers take an empty cell
+  // as "not measured" (rotation.csv: r_m of a frame with no tracked sticker).
+  void set_missing_text(std::string text) { missing_text_ = std::move(text); }
   // Ends the row; throws if it has the wrong number of cells.
   void end_row();
   void commit();
@@ -56,6 +61,7 @@ class CsvWriter {
   std::size_t column_count_;
   std::size_t cells_in_row_ = 0;
   int digits_;
+  std::string missing_text_ = "nan";
   char number_buffer_[64];
 };
 

@@ -22,4 +22,8 @@ std::string describe_input_error(const std::string& file, const std::string& fie
 // passes in (a shape's radius, a world's particles) rather than a user's file.
 [[noreturn]] void throw_field_error(const std::string& field, const std::string& expected);
 
+// A number for a message, in %g form with `significant` digits: 1e-09 and 2.5e+12, never
+// std::to_string's "0.000000" for a tiny value or 313 digits for a huge one.
+std::string format_number(double value, int significant = 6);
+
 }  // namespace biax

@@ -24,14 +24,21 @@ namespace biax::imageio {
 // Decodes an image file's bytes into its stored depth and channel count: 8 or 16 bit; 1, 3 or 4
 // channels in BGR(A) order (as cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR). `name` is the file
 // named in errors. Throws biax::Error on undecodable, corrupt or truncated data.
-cv::Mat decode(const unsigned char* data, std::size_t size, const std::string& name);
+//
+// A JPEG whose entropy-coded data is damaged (flipped bytes: libjpeg decodes the rest of the
+// image to grey or garbage and only warns) throws too, unless `corrupt_data` is given: then the
+// image is returned and libjpeg's warning ("Corrupt JPEG data: bad Huffman code") is stored
+// there, for a caller that would rather flag one bad frame of a sequence than stop.
+cv::Mat decode(const unsigned char* data, std::size_t size, const std::string& name,
+               std::string* corrupt_data = nullptr);
 
 // An image of any depth and 1, 3 or 4 channels as 8-bit BGR: grey expanded, alpha dropped, 16 bit
 // scaled by 1/257, other depths by 255 / their maximum. Already 8-bit BGR: returned as is (shared).
 cv::Mat to_bgr8(cv::Mat image);
 
 // decode() converted by to_bgr8.
-cv::Mat decode_bgr8(const unsigned char* data, std::size_t size, const std::string& name);
+cv::Mat decode_bgr8(const unsigned char* data, std::size_t size, const std::string& name,
+                    std::string* corrupt_data = nullptr);
 
 struct EncodeOptions {
   int jpeg_quality = 95;        // 1..100

@@ -24,6 +24,7 @@ using FrameProcessor = std::function<FrameOutput(const DecodedFrame&)>;
 struct FramePipelineResult {
   std::vector<long long> frames;                  // frame numbers in order
   std::vector<std::string> names;                 // file names in order
+  std::vector<std::string> corrupt_data;          // per frame: libjpeg's warning, empty when intact
   std::vector<std::vector<Feature>> features;     // per frame
   double decode_seconds = 0;                      // summed over workers (CPU time in decode)
   double stage_seconds[4] = {0, 0, 0, 0};         // summed over workers

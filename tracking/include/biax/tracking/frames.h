@@ -31,14 +31,19 @@ namespace biax::tracking {
 // Natural-order "less": digit runs compare by value ("img2" < "img10"), the rest byte-wise.
 bool natural_less(const std::string& a, const std::string& b);
 
-// Decodes one image file (BGR, 8 bit), checking truncation as above. Throws biax::Error.
-cv::Mat read_image_checked(const std::filesystem::path& path);
+// Decodes one image file (BGR, 8 bit), checking truncation as above. Throws biax::Error. A JPEG
+// with damaged entropy-coded data throws too, unless `corrupt_data` is given: then the decoded
+// (partly garbage) image is returned and libjpeg's warning is stored there.
+cv::Mat read_image_checked(const std::filesystem::path& path, std::string* corrupt_data = nullptr);
 
 struct DecodedFrame {
   std::size_t index = 0;   // position in the sequence, 0-based
   long long frame = 0;     // frame number
   std::string name;        // file name, or "<video>#<index>"
   cv::Mat image;           // BGR 8 bit
+  // Not empty when the file's JPEG data is damaged (libjpeg's warning): the frame is decoded,
+  // partly to garbage, and the tracker reports it as suspect instead of stopping the sequence.
+  std::string corrupt_data;
 };
 
 class FrameSource {

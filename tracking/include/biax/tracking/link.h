@@ -43,6 +43,8 @@
 // particle spacing: linking is ambiguous and the subnet solve would be all-against-all); and a
 // sequence with two or more non-empty frames in which NO point links (the search range is
 // smaller than every displacement). Non-finite point coordinates are an error too.
+#include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -60,7 +62,13 @@ struct LinkOptions {
   bool bootstrap = true;             // re-link a step whose tracks mostly lack a velocity (below)
   double neighbour_radius_px = 0.0;  // neighbours for the fallback predictor; 0: 5 * search range
   int max_exact_subnet_tracks = 8;   // larger subnetworks go to the assignment solver
-  double max_mean_candidates = 30.0; // mean candidate points per track above which it is an error
+  // Mean candidate points per track above which it is an error. A packing linked with a search
+  // range below the sticker spacing has about 1 (0.87 on the hexagon samples); 10 means a range
+  // near twice the spacing, where the matching is a guess and the subnets grow without bound.
+  // Checked before any bond is built from each frame's density, then on the bonds themselves.
+  double max_mean_candidates = 10.0;
+  // Called after each frame step (steps done, steps in all), e.g. for a progress bar.
+  std::function<void(std::size_t steps_done, std::size_t steps)> on_step;
 
   // Throws biax::Error naming the first bad field ("link.search_range_px: expected > 0 ...").
   void validate(const std::string& source = "link options") const;

@@ -89,6 +89,16 @@ struct StageTimes {
   double camera = 0;  // wall, s: mm positions and box-frame angles (with a camera file)
 };
 
+// A frame whose result should not be trusted: its JPEG data is damaged (libjpeg decoded it
+// partly to garbage), or it holds fewer than half the median number of stickers per frame (a
+// dropped, black or foreign frame). Its detections are kept; the user decides.
+struct SuspectFrame {
+  long long frame = 0;
+  std::string name;           // file name
+  long long stickers = 0;     // detected in this frame
+  std::string reason;         // one line: the JPEG warning, and/or the sticker count against the median
+};
+
 struct TrackSummary {
   std::string frames_spec;
   long long frames = 0;
@@ -97,6 +107,7 @@ struct TrackSummary {
   cv::Size frame_size;
   std::vector<long long> features_per_frame;
   std::vector<long long> frames_without_stickers;
+  std::vector<SuspectFrame> frames_suspect;
   long long features_with_angle = 0;
   long long tracks = 0;
   long long tracks_spanning_all_frames = 0;
