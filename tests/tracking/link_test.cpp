@@ -283,6 +283,20 @@ TEST(Link, ASearchRangeFarAboveTheSpacingIsRefusedFromTheDensity) {
   EXPECT_LT(s.mean_candidates, 3.0);  // pi 2^2 / 2.9^2 = 1.5 others, plus the true one
 }
 
+TEST(Link, HugeCoordinatesStayInsideTheGrid) {
+  // Fuzzing (fuzz/findings/link_grid_huge_coordinate.csv): x = 1.9e96 put a grid cell index
+  // beyond int (undefined behaviour; a Release build linked it by accident). The grid is now at
+  // most 2^20 cells a side and a query's cell is clamped before the cast.
+  const std::vector<LinkPoint> pts = {{0, 0, 0}, {0, 1.9e96, 5}, {1, 0.5, 0}, {1, 1.9e96, 5.5}, {1, -3e95, 1}};
+  LinkOptions o;
+  o.search_range_px = 1;
+  const auto ids = link_positions(pts, o);
+  EXPECT_EQ(ids[2], ids[0]);
+  EXPECT_EQ(ids[3], ids[1]);
+  EXPECT_NE(ids[4], ids[0]);
+  EXPECT_NE(ids[4], ids[1]);
+}
+
 TEST(Link, FramesStartingAnywhereWithNumberingGaps) {
   // Frames 1000, 1002, 1003, 1006: velocity is per frame NUMBER, so the predictor scales with the
   // gap. The particles move 4 px per frame number; the search range is 3 px.

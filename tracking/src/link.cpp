@@ -32,7 +32,11 @@ class PointGrid {
     const double x1 = *std::max_element(xs.begin(), xs.end());
     const double y1 = *std::max_element(ys.begin(), ys.end());
     const double area = std::max(x1 - x0_, 1.0) * std::max(y1 - y0_, 1.0);
-    cell_ = std::max(min_cell, std::sqrt(area / static_cast<double>(n)));
+    // At most 2^20 cells a side, whatever the coordinates (fuzzing found x = 1.9e96, whose cell
+    // index overflowed an int).
+    constexpr double kMaxCellsPerSide = 1 << 20;
+    cell_ = std::max({min_cell, std::sqrt(area / static_cast<double>(n)), (x1 - x0_) / kMaxCellsPerSide,
+                      (y1 - y0_) / kMaxCellsPerSide});
     nx_ = static_cast<int>((x1 - x0_) / cell_) + 1;
     ny_ = static_cast<int>((y1 - y0_) / cell_) + 1;
     start_.assign(static_cast<std::size_t>(nx_) * ny_ + 1, 0);
@@ -50,22 +54,16 @@ class PointGrid {
   // Calls f(index) for every point in the cells that can hold points within `cell_` of (x, y).
   template <class F>
   void for_each_near(double x, double y, F&& f) const {
-    if (items_.empty()) return;
-    const int cx = static_cast<int>(std::floor((x - x0_) / cell_));
-    const int cy = static_cast<int>(std::floor((y - y0_) / cell_));
-    for (int j = std::max(cy - 1, 0); j <= std::min(cy + 1, ny_ - 1); ++j)
-      for (int i = std::max(cx - 1, 0); i <= std::min(cx + 1, nx_ - 1); ++i) {
-        const int c = cell_index(i, j);
-        for (int k = start_[c]; k < start_[c + 1]; ++k) f(items_[k]);
-      }
+    for_each_slot_near(x, y, [&](int slot) { f(items_[slot]); });
   }
   // The same cells, passing each point's slot: its place in the cell-sorted order (items()[slot]
   // is its index). Data laid out by slot is read in runs, not at random.
   template <class F>
   void for_each_slot_near(double x, double y, F&& f) const {
     if (items_.empty()) return;
-    const int cx = static_cast<int>(std::floor((x - x0_) / cell_));
-    const int cy = static_cast<int>(std::floor((y - y0_) / cell_));
+    // Clamped in double before the cast: a query far outside the grid visits no cell.
+    const int cx = static_cast<int>(std::clamp(std::floor((x - x0_) / cell_), -2.0, static_cast<double>(nx_) + 1));
+    const int cy = static_cast<int>(std::clamp(std::floor((y - y0_) / cell_), -2.0, static_cast<double>(ny_) + 1));
     for (int j = std::max(cy - 1, 0); j <= std::min(cy + 1, ny_ - 1); ++j)
       for (int i = std::max(cx - 1, 0); i <= std::min(cx + 1, nx_ - 1); ++i) {
         const int c = cell_index(i, j);
@@ -76,8 +74,8 @@ class PointGrid {
   double cell() const { return cell_; }
 
  private:
-  int cell_x(double x) const { return std::clamp(static_cast<int>((x - x0_) / cell_), 0, nx_ - 1); }
-  int cell_y(double y) const { return std::clamp(static_cast<int>((y - y0_) / cell_), 0, ny_ - 1); }
+  int cell_x(double x) const { return static_cast<int>(std::clamp((x - x0_) / cell_, 0.0, nx_ - 1.0)); }
+  int cell_y(double y) const { return static_cast<int>(std::clamp((y - y0_) / cell_, 0.0, ny_ - 1.0)); }
   int cell_index(int i, int j) const { return j * nx_ + i; }
   double x0_ = 0, y0_ = 0, cell_ = 1;
   int nx_ = 0, ny_ = 0;
