@@ -1,4 +1,5 @@
 // The overlapped decode/process pipeline (with a stand-in processor) and the overlays.
+#include <atomic>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -55,7 +56,7 @@ class FramePipelineTest : public ::testing::Test {
 TEST_F(FramePipelineTest, ResultsComeBackInFrameOrderWithTwoWorkers) {
   for (int k = 0; k < 7; ++k) cv::imwrite((dir_ / ("img" + std::to_string(k + 3) + ".png")).string(), make_frame(k));
   FrameSource src(dir_.string());
-  std::size_t calls = 0;
+  std::atomic<std::size_t> calls{0};  // the callback runs on the worker threads, concurrently
   const auto r = run_frame_pipeline(src, blobs, 2, [&](std::size_t, std::size_t) { ++calls; });
   ASSERT_EQ(r.frames.size(), 7u);
   EXPECT_EQ(calls, 7u);
