@@ -23,7 +23,9 @@ if [ ! -f "$dir/CMakeCache.txt" ]; then
 fi
 cmake --build "$dir" -j "${BIAX_TSAN_JOBS:-1}" --target biax_dem_tests biax_tracking_tests >/dev/null || exit 1
 export OMP_TOOL_LIBRARIES=$archer
-export TSAN_OPTIONS="suppressions=$PWD/.ci/tsan.supp:halt_on_error=0:second_deadlock_stack=1:history_size=4"
+# ignore_noninstrumented_modules: libomp, OpenCV (TBB), GDAL, libjpeg are not built with TSan; their
+# own accesses and locks are not checked (TSan itself asks for this with OpenMP).
+export TSAN_OPTIONS="suppressions=$PWD/.ci/tsan.supp:ignore_noninstrumented_modules=1:halt_on_error=0:second_deadlock_stack=1:history_size=4"
 if [ -x /usr/lib/llvm-14/bin/llvm-symbolizer ]; then export TSAN_OPTIONS="$TSAN_OPTIONS:external_symbolizer_path=/usr/lib/llvm-14/bin/llvm-symbolizer"; fi
 status=0
 for threads in 2 4; do
