@@ -45,11 +45,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
   for (const char* name : {"frame", "x", "y", "r", "particle"})
     biax::fuzz::expect_biax_errors_only("CsvTable::numbers", [&] { (void)table.numbers(name); });
-  // Known finding, open (see fuzz/README.md): link's point grid (tracking/src/link.cpp PointGrid)
-  // converts (x - x0) / cell to int unchecked, so a coordinate like 1e96 px is undefined
-  // behaviour there. Until it is fixed, link and evaluate see only tables whose x and y lie
-  // within any camera's field (|x|, |y| <= 1e6 px); the CSV reader sees every table.
-  if (!coordinates_within(table, 1e6)) return 0;
   biax::fuzz::expect_biax_errors_only("link_table", [&] {
     biax::tracking::LinkOptions options;
     options.search_range_px = 8;
@@ -57,6 +52,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     biax::tracking::LinkSummary summary;
     (void)biax::tracking::link_table(table, options, &summary);
   });
+  // Open finding (fuzz/README.md): evaluate's match grid (tracking/src/evaluate.cpp, key())
+  // converts floor(x / match radius) to long long unchecked, undefined for x = 1.9e62. Until it
+  // is fixed, evaluate sees only tables within any camera's field (|x|, |y| <= 1e6 px).
+  if (!coordinates_within(table, 1e6)) return 0;
   biax::fuzz::expect_biax_errors_only("evaluate_tracking", [&] {
     (void)biax::tracking::evaluate_tracking(table, table);
   });
