@@ -50,6 +50,8 @@ void run(const SimulateArgs& a) {
                         (fs::is_directory(a.resume_dir) ? "it has no " + std::string(fs::is_regular_file(fs::path(a.resume_dir) / "config.toml") ? "checkpoint/" : "config.toml")
                                                         : std::string("it does not exist")));
   } else if (!a.out_dir.empty()) {
+    // Refused or marked only once the configuration is known good: a bad one leaves no folder.
+    (void)load_biaxial_config(a.config.path, a.config.overrides);
     biax::cli::take_output_folder(a.out_dir, "simulate", a.force);
   }
   SimulateRequest request;

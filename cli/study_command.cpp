@@ -12,6 +12,7 @@
 #include "biax/study/collect.h"
 #include "biax/study/executor.h"
 #include "biax/study/status.h"
+#include "biax/study/run_table.h"
 #include "biax/study/study.h"
 #include "command.h"
 
@@ -55,8 +56,9 @@ void print_results(const biax::study::StudyResults& r, const std::string& dir) {
 void run(const StudyArgs& a) {
   if (a.study_file.empty()) throw biax::Error("biax study: expected a study file (e.g. examples/study.toml), or `biax study collect DIR`");
   if (a.out.empty()) throw biax::Error("biax study: --out: expected the study folder");
-  biax::cli::take_output_folder(a.out, "study", a.force);
   const biax::study::StudyConfig config = biax::study::load_study_config(a.study_file, a.overrides, a.calibration, a.boundaries);
+  (void)biax::study::build_run_table(config);  // its checks too, before any folder is made
+  biax::cli::take_output_folder(a.out, "study", a.force);  // after the study file is known good: a bad one starts nothing
   biax::study::StudyOptions options;
   options.out_dir = a.out;
   options.cores = a.cores;
