@@ -73,6 +73,16 @@ TEST(Evaluate, ErrorsSwitchesAndMisses) {
   EXPECT_EQ(r.identity_switches, 3);
 }
 
+TEST(Evaluate, HugeCoordinatesAreMatchedWithoutOverflow) {
+  // Fuzzing (fuzz/findings/): x = 1.9e62 overflowed the match grid's cell index (undefined
+  // behaviour). Far rows share the grid's edge cell and are still matched by distance.
+  const CsvTable truth = parse_csv("frame,particle,x,y,r,size,angle,theta\n0,1,1.9e62,5,10,0,0,0\n0,2,100,100,10,0,0,0\n", "truth.csv");
+  const CsvTable tracked = parse_csv("frame,x,y\n0,1.9e62,5\n0,100.5,100\n0,-4e61,7\n", "tracked.csv");
+  const EvaluateReport r = evaluate_tracking(tracked, truth);
+  EXPECT_EQ(r.matched, 2);
+  EXPECT_EQ(r.tracked_features, 3);
+}
+
 TEST(Evaluate, FeatureTableWithoutIds) {
   const CsvTable truth = parse_csv(kTruth, "truth.csv");
   const CsvTable features = parse_csv("frame,x,y\n0,100,100\n0,200.2,100\n", "f.csv");

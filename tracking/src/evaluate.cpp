@@ -135,9 +135,12 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
     const std::vector<std::size_t>& fids = it->second;
     // Grid of truth stickers with cell = match radius: candidates lie in the 3x3 neighbourhood.
     std::unordered_map<long long, std::vector<std::size_t>> grid;
-    auto key = [&](double x, double y) {
-      return (static_cast<long long>(std::floor(y / match_r)) << 32) ^ static_cast<long long>(std::floor(x / match_r) + (1LL << 30));
+    // Cells of match_r; the index is clamped in double before the cast (fuzzing: x = 1.9e62 made
+    // it overflow). Rows beyond 2^30 cells share the edge cell, which only adds candidates.
+    auto cell = [&](double v) {
+      return static_cast<long long>(std::clamp(std::floor(v / match_r), -1073741824.0, 1073741823.0)) + (1LL << 30);
     };
+    auto key = [&](double x, double y) { return static_cast<long long>((static_cast<unsigned long long>(cell(y)) << 32) | static_cast<unsigned long long>(cell(x))); };
     for (std::size_t t : tids) grid[key(truth[t].x, truth[t].y)].push_back(t);
     struct Pair { double d2; std::size_t f, t; };
     std::vector<Pair> pairs;
