@@ -11,23 +11,6 @@
 #include "biax/tracking/feature_io.h"
 #include "fuzz_util.h"
 
-namespace {
-
-bool coordinates_within(const biax::CsvTable& table, double bound) {
-  for (const char* name : {"x", "y"}) {
-    const auto col = table.find_column(name);
-    if (!col) continue;
-    for (std::size_t r = 0; r < table.size(); ++r) {
-      try {
-        if (std::fabs(table.number(r, *col)) > bound) return false;
-      } catch (const biax::Error&) {
-      }
-    }
-  }
-  return true;
-}
-
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
@@ -52,10 +35,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     biax::tracking::LinkSummary summary;
     (void)biax::tracking::link_table(table, options, &summary);
   });
-  // Open finding (fuzz/README.md): evaluate's match grid (tracking/src/evaluate.cpp, key())
-  // converts floor(x / match radius) to long long unchecked, undefined for x = 1.9e62. Until it
-  // is fixed, evaluate sees only tables within any camera's field (|x|, |y| <= 1e6 px).
-  if (!coordinates_within(table, 1e6)) return 0;
   biax::fuzz::expect_biax_errors_only("evaluate_tracking", [&] {
     (void)biax::tracking::evaluate_tracking(table, table);
   });
