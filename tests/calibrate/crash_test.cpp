@@ -1,0 +1,113 @@
+// Issue 16, crash consistency of `biax calibrate` and its run store: a calibration killed with
+// SIGKILL at seeded random moments and started again (the same command: the stored runs are
+// reused, a run cut short is run again) ends with the uninterrupted calibration's numbers.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "biax/biaxial/protocol.h"
+#include "biax/calibrate/experiment.h"
+#include "biax/common/atomic_file.h"
+#include "biax/common/config.h"
+
+namespace biax::calibrate {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+// The reduced calibration of dem_calibration_test: ~220 disks to eps_s = 8 %.
+const std::vector<std::string> kModel{"sample.box_width=0.1", "sample.box_height=0.1", "sample.seed=7",
+                                      "sample.generation_shear_modulus=26e9", "loading.final_shear_strain=0.08",
+                                      "output.cs_window_start=0.05", "output.cs_window_end=0.08",
+                                      "output.snapshot_strains=[]", "output.vtk=false", "output.figures=false"};
+
+pid_t start_biax(const std::string& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string cmd = "exec " + std::string(BIAX_BINARY) + " -q -j 1 " + args + " >/dev/null 2>&1";
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+// True when the process ended by itself with exit code 0 within `seconds`; else it is killed.
+bool wait_or_kill(pid_t pid, double seconds) {
+  const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
+  int status = 0;
+  while (Clock::now() < deadline) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return false;
+}
+
+TEST(CrashConsistency, CalibrateKilledAtRandomMomentsEndsWithTheSameResult) {
+  const fs::path root = fs::temp_directory_path() / ("biax_calibrate_crash_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  // The experiment: a DEM run at a hidden G, with its true rotations.
+  biaxial::BiaxialConfig lab;
+  ConfigSchema lab_schema;
+  biaxial::bind_biaxial_config(lab_schema, lab);
+  for (const auto& s : kModel) lab_schema.apply_override(s);
+  lab_schema.apply_override("material.shear_modulus=18e9");
+  lab_schema.apply_override("output.frame_interval=0.005");
+  biaxial::RunOptions run;
+  run.out_dir = root / "lab";
+  run.progress = false;
+  run.config_toml = lab_schema.to_toml();
+  run.config_json = lab_schema.to_json();
+  (void)biaxial::run_biaxial(lab, run);
+  write_experiment_from_simulation(run.out_dir, root / "experiment", "quick_disks");
+
+  std::string args = "calibrate " + (root / "experiment").string();
+  for (const auto& s : kModel) args += " --set " + s;
+  args += " --set output.frame_interval=0 --set calibration.grid_end=0.08 --set validation.cs_window_start=0.05"
+          " --set validation.cs_window_end=0.08 --out ";
+  const auto t0 = Clock::now();
+  ASSERT_TRUE(wait_or_kill(start_biax(args + (root / "clean").string()), 900));
+  const double clean_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  const nlohmann::json clean = nlohmann::json::parse(read_file(root / "clean" / "calibration.json"));
+
+  int kills = 0;
+  for (unsigned seed : {1u, 2u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> moment(0.1, 0.7);
+    const std::string out = (root / ("killed_" + std::to_string(seed))).string();
+    bool finished = false;
+    // Two kills at random moments, then the same command to the end.
+    for (int attempt = 0; attempt < 3 && !finished; ++attempt) {
+      finished = wait_or_kill(start_biax(args + out), attempt < 2 ? moment(rng) * clean_seconds : 900);
+      if (!finished) ++kills;
+      finished = finished || fs::exists(fs::path(out) / "calibration.json");
+    }
+    ASSERT_TRUE(finished);
+    const nlohmann::json killed = nlohmann::json::parse(read_file(fs::path(out) / "calibration.json"));
+    // The numbers, not the timings: the estimate, its sigma and every run's cost.
+    ASSERT_TRUE(clean.contains("G") && killed.contains("G")) << clean.dump().substr(0, 400);
+    EXPECT_EQ(killed["G"], clean["G"]);
+    EXPECT_EQ(killed["G_sigma"], clean["G_sigma"]);
+    ASSERT_EQ(killed["runs"].size(), clean["runs"].size());
+    for (std::size_t r = 0; r < clean["runs"].size(); ++r)
+      EXPECT_EQ(killed["runs"][r]["cost"], clean["runs"][r]["cost"]) << "run " << r;
+  }
+  EXPECT_GE(kills, 2) << "the kills came too late to interrupt anything";
+  fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace biax::calibrate
