@@ -50,12 +50,19 @@ std::vector<ParticleState> read_particle_states(const std::filesystem::path& pat
     s.x = t.number(i, c_x);
     s.y = t.number(i, c_y);
     s.angle = t.number(i, c_angle);
-    s.corners = static_cast<int>(t.integer(i, c_corners));
+    const long long corners = t.integer(i, c_corners);
+    // A polygon of more corners than this is a disk for every purpose of biax (the study's
+    // shapes have 5 to 20), and a reader of the file allocates by it: 1e9 corners is refused.
+    constexpr long long kMaxCorners = 1000;
+    if (corners != 0 && (corners < 3 || corners > kMaxCorners))
+      throw Error(path.string() + ":" + std::to_string(t.line_numbers[i]) +
+                  ": column 'corners': expected 0 (disk) or 3 to " + std::to_string(kMaxCorners) + ", got " +
+                  std::to_string(corners));
+    s.corners = static_cast<int>(corners);
     s.inscribed_radius = t.number(i, c_radius);
     s.size = static_cast<int>(t.integer(i, c_size));
     if (c_contacts) s.contacts = static_cast<int>(t.integer(i, *c_contacts));
     const std::string where = path.string() + ":" + std::to_string(t.line_numbers[i]);
-    if (s.corners != 0 && s.corners < 3) throw Error(where + ": column 'corners': expected 0 (disk) or >= 3, got " + std::to_string(s.corners));
     if (!(s.inscribed_radius > 0)) throw Error(where + ": column 'inscribed_radius': expected a positive radius in m");
     if (c_contacts && s.contacts < 0) throw Error(where + ": column 'contacts': expected a contact count >= 0");
     if (s.size != 0 && s.size != 1) throw Error(where + ": column 'size': expected 0 (small) or 1 (big)");
