@@ -2,6 +2,7 @@
 #include "biax/tracking/link.h"
 
 #include <algorithm>
+#include <map>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -566,29 +567,32 @@ namespace {
 // 24 candidates each, once ran past a minute and 1 GB): refused in milliseconds instead. Points
 // clustered inside their box have more neighbours than this estimate; candidate_bonds then
 // checks the real count.
-void check_density(const std::vector<LinkPoint>& points, const std::vector<std::size_t>& order,
-                   const LinkOptions& options) {
-  const double R = options.search_range_px;
-  for (std::size_t begin = 0; begin < order.size();) {
-    std::size_t end = begin;
+void check_density(const std::vector<LinkPoint>& points, const LinkOptions& options) {
+  struct Box {
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-    const long long frame = points[order[begin]].frame;
-    for (; end < order.size() && points[order[end]].frame == frame; ++end) {
-      const LinkPoint& p = points[order[end]];
-      x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
-    }
-    const double n = static_cast<double>(end - begin);
+    std::size_t n = 0;
+  };
+  std::map<long long, Box> boxes;
+  auto it = boxes.end();
+  for (const LinkPoint& p : points) {
+    if (it == boxes.end() || it->first != p.frame) it = boxes.try_emplace(p.frame).first;  // frames come in runs
+    Box& b = it->second;
+    b.x0 = std::min(b.x0, p.x), b.x1 = std::max(b.x1, p.x), b.y0 = std::min(b.y0, p.y), b.y1 = std::max(b.y1, p.y);
+    ++b.n;
+  }
+  const double R = options.search_range_px;
+  for (const auto& [frame, b] : boxes) {
+    const double n = static_cast<double>(b.n);
     // The box grown by R on each side: a few points far apart are not dense.
-    const double area = (x1 - x0 + 2 * R) * (y1 - y0 + 2 * R);
+    const double area = (b.x1 - b.x0 + 2 * R) * (b.y1 - b.y0 + 2 * R);
     const double expected = n * 3.14159265358979323846 * R * R / area;
     if (n >= 4 && expected > options.max_mean_candidates)
       throw Error("link.search_range_px: " + format_number(R) + " px gives about " + format_number(expected, 3) +
-                  " candidate points per track in frame " + std::to_string(frame) + " (" + std::to_string(end - begin) +
-                  " points over " + format_number(x1 - x0, 4) + " x " + format_number(y1 - y0, 4) +
+                  " candidate points per track in frame " + std::to_string(frame) + " (" + std::to_string(b.n) +
+                  " points over " + format_number(b.x1 - b.x0, 4) + " x " + format_number(b.y1 - b.y0, 4) +
                   " px), more than link.max_mean_candidates = " + format_number(options.max_mean_candidates) +
                   "; expected a search range below the particle spacing (about " +
                   format_number(std::sqrt(area / n), 3) + " px here)");
-    begin = end;
   }
 }
 
@@ -619,9 +623,14 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
       throw Error("link: point " + std::to_string(i) + " in frame " + std::to_string(points[i].frame) +
                   ": expected finite x and y");
 
-  // Steps: the sorted distinct frame numbers of the points and of the caller's list.
+  // Before any sorting: refused in milliseconds when the range is far above the spacing.
+  check_density(points, options);
+
+  // Steps: the sorted distinct frame numbers of the points and of the caller's list (points come
+  // in runs of one frame: a run adds its frame once).
   std::vector<long long> frames = frame_numbers;
-  for (const LinkPoint& p : points) frames.push_back(p.frame);
+  for (const LinkPoint& p : points)
+    if (frames.empty() || frames.back() != p.frame) frames.push_back(p.frame);
   std::sort(frames.begin(), frames.end());
   frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
 
@@ -630,8 +639,6 @@ std::vector<long long> link_positions(const std::vector<LinkPoint>& points,
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return points[a].frame < points[b].frame; });
-
-  check_density(points, order, options);
 
   Linker linker(options);
   std::vector<long long> ids(points.size(), -1);
