@@ -33,13 +33,19 @@ pid_t start_biax(const std::string& args) {
   return pid;
 }
 
-// Waits for the process; kills it with SIGKILL first if it is still running after `seconds`.
-// True when it ended by itself with exit code 0.
-bool wait_or_kill(pid_t pid, double seconds) {
-  const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
+// Waits for the process; kills it with SIGKILL first if it is still running after `seconds`,
+// counted from its start, or, with `after`, from when that file appears. True when it ended by
+// itself with exit code 0.
+bool wait_or_kill(pid_t pid, double seconds, const fs::path& after = {}) {
+  auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
+  bool counting = after.empty();
   int status = 0;
-  while (Clock::now() < deadline) {
+  while (!counting || Clock::now() < deadline) {
     if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    if (!counting && fs::exists(after)) {
+      counting = true;
+      deadline = Clock::now() + std::chrono::duration<double>(seconds);
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   kill(pid, SIGKILL);
@@ -69,7 +75,12 @@ TEST(CrashConsistency, SimulateKilledAtRandomMomentsResumesBitForBit) {
     const fs::path run = dir / ("killed_" + std::to_string(seed));
     // The first start, then resumes, each killed at a random moment of a clean run's length,
     // until one finishes (at most 8 kills: each resume gets further, from its last checkpoint).
-    bool finished = wait_or_kill(start_biax("simulate " + config + " --out " + run.string()), moment(rng) * clean_seconds);
+    // Seeds 1 and 2 kill the first start a random while after its first checkpoint (so that a
+    // resume is always tested, however loaded the machine); seed 3 at a random moment from its
+    // start (often before any checkpoint: the restart path).
+    const fs::path first_checkpoint = seed < 3 ? run / "checkpoint" / "protocol.json" : fs::path();
+    bool finished = wait_or_kill(start_biax("simulate " + config + " --out " + run.string()),
+                                 (seed < 3 ? 0.3 : 1.0) * moment(rng) * clean_seconds, first_checkpoint);
     int kills = finished ? 0 : 1;
     // Killed after its last file (summary.json) but before it exited: complete.
     auto complete = [&] { return fs::exists(run / "summary.json"); };
