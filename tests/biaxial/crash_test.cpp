@@ -15,43 +15,16 @@
 
 #include "biax/common/atomic_file.h"
 #include "../cli_run.h"
+#include "../cli_run.h"
 
 namespace biax::biaxial {
 namespace {
 
+using testing::start_biax;
+using testing::wait_or_kill;
+
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-// Starts `biax -q -j 1 ARGS` and returns its pid (stdout and stderr discarded).
-pid_t start_biax(const std::string& args) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const std::string cmd = "exec " + std::string(BIAX_BINARY) + " -q -j 1 " + args + " >/dev/null 2>&1";
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  return pid;
-}
-
-// Waits for the process; kills it with SIGKILL first if it is still running after `seconds`,
-// counted from its start, or, with `after`, from when that file appears. True when it ended by
-// itself with exit code 0.
-bool wait_or_kill(pid_t pid, double seconds, const fs::path& after = {}) {
-  auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
-  bool counting = after.empty();
-  int status = 0;
-  while (!counting || Clock::now() < deadline) {
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) && WEXITSTATUS(status) == 0;
-    if (!counting && fs::exists(after)) {
-      counting = true;
-      deadline = Clock::now() + std::chrono::duration<double>(seconds);
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, &status, 0);
-  return false;
-}
 
 TEST(CrashConsistency, SimulateKilledAtRandomMomentsResumesBitForBit) {
   const fs::path dir = fs::temp_directory_path() / ("biax_crash_" + std::to_string(::getpid()));

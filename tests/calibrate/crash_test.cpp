@@ -19,6 +19,7 @@
 #include "biax/calibrate/experiment.h"
 #include "biax/common/atomic_file.h"
 #include "biax/common/config.h"
+#include "../cli_run.h"
 
 namespace biax::calibrate {
 namespace {
@@ -32,28 +33,8 @@ const std::vector<std::string> kModel{"sample.box_width=0.1", "sample.box_height
                                       "output.cs_window_start=0.05", "output.cs_window_end=0.08",
                                       "output.snapshot_strains=[]", "output.vtk=false", "output.figures=false"};
 
-pid_t start_biax(const std::string& args) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const std::string cmd = "exec " + std::string(BIAX_BINARY) + " -q -j 1 " + args + " >/dev/null 2>&1";
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  return pid;
-}
-
-// True when the process ended by itself with exit code 0 within `seconds`; else it is killed.
-bool wait_or_kill(pid_t pid, double seconds) {
-  const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
-  int status = 0;
-  while (Clock::now() < deadline) {
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) && WEXITSTATUS(status) == 0;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, &status, 0);
-  return false;
-}
+using testing::start_biax;
+using testing::wait_or_kill;
 
 TEST(CrashConsistency, CalibrateKilledAtRandomMomentsEndsWithTheSameResult) {
   const fs::path root = fs::temp_directory_path() / ("biax_calibrate_crash_" + std::to_string(::getpid()));
