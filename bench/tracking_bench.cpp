@@ -96,6 +96,21 @@ void BM_DetectStickers(benchmark::State& s) {
   for (auto _ : s) f = detect_stickers(frame(), 0, geometry(), DetectOptions{});
   s.counters["stickers"] = static_cast<double>(f.size());
 }
+// The radius correction alone (detect.radius_method): class_profile fits 32 stickers per class
+// (and 32 for the blur), profile every sticker; from the crossing radii of detect_stickers.
+void BM_CorrectRadii(benchmark::State& s, RadiusMethod method) {
+  DetectOptions crossing;
+  crossing.radius_method = RadiusMethod::crossing;
+  const auto f0 = detect_stickers(frame(), 0, geometry(), crossing);
+  cv::Mat g;
+  sticker_gray(frame(), g);
+  DetectOptions o;
+  o.radius_method = method;
+  for (auto _ : s) {
+    auto f = f0;
+    benchmark::DoNotOptimize(correct_radii(g, f, o));
+  }
+}
 void BM_MeasureDots(benchmark::State& s) {
   const auto f0 = detect_stickers(frame(), 0, geometry(), DetectOptions{});
   for (auto _ : s) {
@@ -131,6 +146,8 @@ BENCHMARK_CAPTURE(BM_Candidates, hough_gradient, "hough", "gradient")->Unit(benc
 BENCHMARK_CAPTURE(BM_Candidates, hough_gradient_alt, "hough", "gradient_alt")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK(BM_Refine)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DetectStickers)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_CorrectRadii, class_profile, RadiusMethod::class_profile)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_CorrectRadii, profile, RadiusMethod::profile)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_MeasureDots)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_EstimateGeometry)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DecodeDetectDots)->Unit(benchmark::kMillisecond)->UseRealTime();

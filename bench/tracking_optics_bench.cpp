@@ -178,12 +178,26 @@ struct Bias {
 
 // Radius bias (found - true, px) of the matched stickers of one frame, per size.
 double g_response_gamma = 1.0;  // detect.response_gamma used by radius_bias
-void radius_bias(const cv::Mat& img, const std::vector<Feature>& truth, const StickerGeometry& geom, Bias b[2]) {
-  DetectOptions opt;
-  opt.response_gamma = g_response_gamma;
-  const auto found = detect_stickers(img, 0, geom, opt);
-  for (const Feature& t : truth)
-    if (const Feature* f = nearest(found, t.x, t.y, 0.5 * t.r)) b[t.size].add(f->r - t.r);
+// Per detect.radius_method, b[2 m + size]: m = 0 class_profile (the default), 1 profile, 2 crossing.
+constexpr RadiusMethod kMethods[] = {RadiusMethod::class_profile, RadiusMethod::profile, RadiusMethod::crossing};
+void radius_bias(const cv::Mat& img, const std::vector<Feature>& truth, const StickerGeometry& geom, Bias b[6]) {
+  for (int m = 0; m < 3; ++m) {
+    DetectOptions opt;
+    opt.response_gamma = g_response_gamma;
+    opt.radius_method = kMethods[m];
+    auto found = detect_stickers(img, 0, geom, opt);
+    for (const Feature& t : truth)
+      if (const Feature* f = nearest(found, t.x, t.y, 0.5 * t.r)) b[2 * m + t.size].add(f->r - t.r);
+    if (kMethods[m] == RadiusMethod::crossing && std::getenv("BIAX_OC_VERBOSE")) {
+      // What the class correction measured on these crossing radii.
+      cv::Mat gray;
+      sticker_gray(img, gray);
+      opt.radius_method = RadiusMethod::class_profile;
+      const RadiusCorrection rc = correct_radii(gray, found, opt);
+      std::printf("    blur sigma %.3f px; shifts small %+.3f big %+.3f px (fits %d, %d)\n", rc.sigma_px, rc.shift_px[0], rc.shift_px[1],
+                  rc.fitted[0], rc.fitted[1]);
+    }
+  }
 }
 
 // The other camera: a grid of both sizes at the 1600 px scale.
@@ -200,12 +214,13 @@ void radius_other(double blur, double defocus, double gamma, double sticker_lo, 
   OtherCameraOptions o;
   o.width_px = o.height_px = 1200;
   o.blur_sigma_px = blur, o.defocus_radius_px = defocus, o.gamma = gamma, o.jpeg_quality = jpeg, o.chroma_420 = c420;
-  Bias b[2];
+  Bias b[6];
   g_response_gamma = gamma;  // the detector told the camera's response
   radius_bias(render_other(rods, o), truth, {g.small_sticker_r_px, g.big_sticker_r_px, scale}, b);
   g_response_gamma = 1.0;
-  std::printf("  other  blur %.1f defocus %.1f gamma %.1f sticker refl %.2f-%.2f jpeg %3d%s | small %+.3f  big %+.3f  (n %d, %d)\n", blur,
-              defocus, gamma, sticker_lo, sticker_hi, jpeg, jpeg ? (c420 ? " 420" : " 444") : "    ", b[0].mean(), b[1].mean(), b[0].n, b[1].n);
+  std::printf("  other  blur %.1f defocus %.1f gamma %.1f refl %.2f-%.2f jpeg %3d%s | class_profile %+.3f %+.3f | profile %+.3f %+.3f | crossing %+.3f %+.3f (n %d, %d)\n",
+              blur, defocus, gamma, sticker_lo, sticker_hi, jpeg, jpeg ? (c420 ? " 420" : " 444") : "    ", b[0].mean(), b[1].mean(), b[2].mean(),
+              b[3].mean(), b[4].mean(), b[5].mean(), b[4].n, b[5].n);
 }
 
 // biax's own camera (render.h) on a grid of rods at the 2048 px scale.
@@ -237,15 +252,15 @@ void radius_own(double blur, int sticker_level, int jpeg) {
   std::map<long long, double> first;
   std::vector<Feature> truth;
   for (const auto& row : ground_truth(states, looks, first, cam, ro)) truth.push_back(row.truth.feature);
-  Bias b[2];
+  Bias b[6];
   const double s = cam.px_per_m / 1000;
   radius_bias(img, truth, {0.8 * 3 * s, 0.8 * 5 * s, s}, b);
-  std::printf("  own    blur %.1f sticker level %3d jpeg %3d | small %+.3f  big %+.3f  (n %d, %d)\n", blur, sticker_level, jpeg, b[0].mean(),
-              b[1].mean(), b[0].n, b[1].n);
+  std::printf("  own    blur %.1f level %3d                       jpeg %3d     | class_profile %+.3f %+.3f | profile %+.3f %+.3f | crossing %+.3f %+.3f (n %d, %d)\n",
+              blur, sticker_level, jpeg, b[0].mean(), b[1].mean(), b[2].mean(), b[3].mean(), b[4].mean(), b[5].mean(), b[4].n, b[5].n);
 }
 
 void radius_tables() {
-  std::printf("radius bias (found - true, px), mean over matched stickers\n");
+  std::printf("radius bias (found - true, px), mean over matched stickers, small and big, per detect.radius_method\n");
   for (double blur : {0.5, 0.8, 1.2, 1.5}) radius_own(blur, 26, 0);
   for (int level : {10, 60, 100}) radius_own(0.8, level, 0);
   for (int jpeg : {90, 70}) radius_own(0.8, 26, jpeg);
@@ -438,6 +453,10 @@ int main(int argc, char** argv) {
     phases(2048 / 350.0, 0, 0, 2);
   }
   if (what == "radius" || what == "all") radius_tables();
+  // One case of the radius table: other BLUR GAMMA JPEG [DEFOCUS] or own BLUR LEVEL JPEG.
+  if (what == "radius1" && argc > 5 && std::string(argv[2]) == "other")
+    radius_other(std::atof(argv[3]), argc > 6 ? std::atof(argv[6]) : 0.0, std::atof(argv[4]), 0.02, 0.06, std::atoi(argv[5]), true);
+  if (what == "radius1" && argc > 5 && std::string(argv[2]) == "own") radius_own(std::atof(argv[3]), std::atoi(argv[4]), std::atoi(argv[5]));
   if (what == "rm" || what == "all") {
     const int frames = argc > 2 ? std::atoi(argv[2]) : 10;
     std::vector<int> seeds{21};

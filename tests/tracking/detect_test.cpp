@@ -62,9 +62,14 @@ TEST(Detect, RecoversCentresRadiiAndSizesOnACleanRender) {
   // ~0.02-0.05 px, so the centre by ~0.01 px; 0.05 px is the clean target.
   EXPECT_LT(e.centre_rms, 0.05);
   EXPECT_LT(e.centre_max, 0.12);
-  // The half-level contour of a blurred disk lies ~sigma^2 / (2 r) inside it and the narrow
-  // silver ring lowers the bright level: a bias of about -0.1 px; 0.2 px is the target.
-  EXPECT_LT(e.radius_rms, 0.2);
+  // The rays' half-level contour of a blurred disk lies ~sigma^2 / (2 r) inside it and the
+  // narrow silver ring lowers the bright level: a bias of about -0.1 px, which the profile model
+  // (detect.radius_method = class_profile) removes; measured RMS 0.015 px. 0.05 px bounds the
+  // model's residual and the noise; the crossing radius alone is above it (0.077 px).
+  EXPECT_LT(e.radius_rms, 0.05);
+  DetectOptions crossing;
+  crossing.radius_method = RadiusMethod::crossing;
+  EXPECT_GT(compare(detect_stickers(s.image, 0, sample_geometry(), crossing), s.truth).radius_rms, 0.05);
   for (const auto& f : found) {
     EXPECT_EQ(f.frame, 0);
     EXPECT_LT(f.edge_residual, 0.3);
@@ -219,9 +224,11 @@ TEST(Detect, EstimatesTheTwoStickerRadii) {
   const Scene s = make_scene(o, 0, 11);
   const StickerGeometry g = estimate_sticker_geometry({s.image}, DetectOptions{});
   const StickerGeometry want = sample_geometry();
-  // Refined radii are biased by ~-0.1 px (see above); the estimate is their median per class.
-  EXPECT_NEAR(g.small_radius_px, want.small_radius_px, 0.3);
-  EXPECT_NEAR(g.big_radius_px, want.big_radius_px, 0.3);
+  // The estimate is the median per class of the radii corrected as the detection corrects them
+  // (measured -0.005 / -0.009 px; the crossing radii were ~0.1 px small and the tolerance was
+  // 0.3 px); 0.05 px as above.
+  EXPECT_NEAR(g.small_radius_px, want.small_radius_px, 0.05);
+  EXPECT_NEAR(g.big_radius_px, want.big_radius_px, 0.05);
   cv::Mat empty(200, 200, CV_8UC3, cv::Scalar(180, 180, 180));
   EXPECT_THROW(estimate_sticker_geometry({empty}, DetectOptions{}), Error);
 }

@@ -144,9 +144,10 @@ TEST(OtherCamera, SmallStickersBesideANeighboursFaceAreRefinedOnLinearFrames) {
 
 TEST(OtherCamera, TheResponseGammaPutsTheRadiusAtTheRadianceEdge) {
   // Gamma 2.2, blur sigma 0.8 px: the radiance step's mid-level is a darker pixel value than the
-  // mean of the two levels (power mean, detect.h), so read as linear the edge moves ~0.45 sigma
-  // into the sticker. Big stickers (their silver ring of 4.6 px keeps the face's outer edge
-  // out of the level windows): measured -0.41 px read as linear, -0.02 px told the gamma.
+  // mean of the two levels, so read as linear the edge moves ~0.45 sigma into the sticker, for
+  // the rays' crossings and for the profile model alike (both are models of radiance). Big
+  // stickers: measured -0.41 px (crossing) read as linear, -0.02 px (crossing) and 0.00 px
+  // (class_profile) told the gamma.
   // Tolerances: 0.1 px is the issue's goal; 200 stickers average the noise to ~0.005 px.
   OtherGrid g;
   g.phases = tenths();
@@ -171,6 +172,53 @@ TEST(OtherCamera, TheResponseGammaPutsTheRadiusAtTheRadianceEdge) {
   };
   EXPECT_LT(bias(1.0), -0.25);
   EXPECT_NEAR(bias(2.2), 0.0, 0.1);
+}
+
+// Issue 15 part 2: the radius independent of the blur, the contrast and JPEG (goal |bias| <= 0.1 px
+// for sigma 0.5-1.5). Both sizes on a grid at the 1600 px scale, gamma 2.2 (told), 400 rods.
+// Measured (bench/tracking_optics_bench radius), class_profile small / big: sigma 0.5 -0.006 /
+// -0.001, 1.5 -0.034 / -0.009; dim sticker (reflectance 0.10-0.12) -0.009 / -0.004; JPEG 70 4:2:0
+// +0.064 / +0.016. The crossing radius at sigma 1.5: -0.84 / -0.45.
+// Tolerances: 0.06 px clean (the model's residual ~0.035 at sigma 1.5, plus the median of 32 fits,
+// ~0.01), 0.1 px (the goal) on JPEG 70, whose blocks smear the small stickers' narrow ring.
+TEST(OtherCamera, TheRadiusIsIndependentOfBlurContrastAndJpeg) {
+  struct Case {
+    double blur, reflectance;
+    int jpeg;
+    double tolerance;
+  };
+  for (const Case& c : {Case{0.5, 0.02, 0, 0.06}, Case{1.5, 0.02, 0, 0.06}, Case{0.8, 0.10, 0, 0.06}, Case{0.8, 0.02, 70, 0.1}}) {
+    OtherGrid g;
+    g.phases = tenths();
+    g.small_sticker_r_px = geometry().small_radius_px, g.big_sticker_r_px = geometry().big_radius_px;
+    g.pitch_px = 56, g.nx = g.ny = 20, g.origin_px = 40;
+    g.sticker_reflectance_lo = c.reflectance, g.sticker_reflectance_hi = c.reflectance + 0.02;
+    const auto rods = other_grid(g);
+    OtherCameraOptions o;
+    o.width_px = o.height_px = 1200;
+    o.blur_sigma_px = c.blur, o.defocus_radius_px = 0, o.gamma = 2.2, o.jpeg_quality = c.jpeg, o.chroma_420 = true;
+    const cv::Mat img = render_other(rods, o);
+    for (RadiusMethod method : {RadiusMethod::class_profile, RadiusMethod::crossing}) {
+      DetectOptions d;
+      d.response_gamma = 2.2;
+      d.radius_method = method;
+      const auto found = detect_stickers(img, 0, geometry(), d);
+      double sum[2] = {0, 0};
+      int n[2] = {0, 0};
+      for (const OtherRod& r : rods)
+        if (const Feature* f = nearest(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) sum[r.size] += f->r - r.sticker_r_px, ++n[r.size];
+      const std::string what = "blur " + std::to_string(c.blur) + " reflectance " + std::to_string(c.reflectance) + " jpeg " + std::to_string(c.jpeg);
+      ASSERT_GT(n[0], 180) << what;
+      ASSERT_GT(n[1], 180) << what;
+      const double small = sum[0] / n[0], big = sum[1] / n[1];
+      if (method == RadiusMethod::class_profile) {
+        EXPECT_NEAR(small, 0.0, c.tolerance) << what;
+        EXPECT_NEAR(big, 0.0, c.tolerance) << what;
+      } else if (c.blur == 1.5) {
+        EXPECT_LT(small, -0.5) << "the crossing radius is this far off: " << what;  // what the profile mends
+      }
+    }
+  }
 }
 
 }  // namespace

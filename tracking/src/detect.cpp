@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
+#include <utility>
 
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
@@ -20,6 +22,27 @@ namespace {
 }
 
 constexpr std::size_t kEstimateStickersPerFrame = 600;
+
+// The small and big sticker radii from sorted radii: two classes by Otsu's criterion (maximal
+// between-class variance) and their medians; one class (both the median) when the split is not
+// clear (ratio < 1.2, or a class of < 2 %).
+std::pair<double, double> two_radii(const std::vector<double>& radii) {
+  const std::size_t n = radii.size();
+  if (n == 0) return {0, 0};
+  std::vector<double> prefix(n + 1, 0.0);
+  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + radii[i];
+  double best = -1;
+  std::size_t split = 0;
+  for (std::size_t k = 1; k < n; ++k) {
+    const double m0 = prefix[k] / k, m1 = (prefix[n] - prefix[k]) / (n - k);
+    const double v = static_cast<double>(k) * (n - k) * (m1 - m0) * (m1 - m0);
+    if (v > best) best = v, split = k;
+  }
+  auto median = [&](std::size_t a, std::size_t b) { return radii[a + (b - a) / 2]; };
+  if (split == 0 || median(split, n) / median(0, split) < 1.2 || split < n / 50 || n - split < n / 50)
+    return {median(0, n), median(0, n)};
+  return {median(0, split), median(split, n)};
+}
 
 }  // namespace
 
@@ -132,40 +155,32 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
     std::vector<cv::Vec3d> sample;
     for (std::size_t i = 0; i < candidates.size(); i += stride) sample.push_back(candidates[i]);
     candidates.swap(sample);
-    std::vector<double> found(candidates.size(), 0.0);
+    std::vector<Feature> found(candidates.size());
 #pragma omp parallel for schedule(dynamic, 16)
     for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
       const auto& c = candidates[static_cast<std::size_t>(i)];
       // A full-resolution blob: centroid and equivalent radius good to ~1 px.
       const RefineResult rr = refine_sticker(gray, c[0], c[1], c[2], options, 3.0);
-      if (rr.ok && rr.edge_residual <= options.max_edge_residual_px) found[static_cast<std::size_t>(i)] = rr.r;
+      if (rr.ok && rr.edge_residual <= options.max_edge_residual_px) found[static_cast<std::size_t>(i)] = {0, rr.x, rr.y, rr.r};
     }
-    for (double r : found)
-      if (r > 0) radii.push_back(r);
+    std::erase_if(found, [](const Feature& f) { return !(f.r > 0); });
+    // The crossing radii of this frame, split into classes, corrected by the profile model as the
+    // detection corrects them (detect.radius_method), so the nominal radii match the detected ones.
+    std::vector<double> frame_radii;
+    for (const Feature& f : found) frame_radii.push_back(f.r);
+    std::sort(frame_radii.begin(), frame_radii.end());
+    const auto [small_r, big_r] = two_radii(frame_radii);
+    for (Feature& f : found) f.size = big_r > small_r && f.r > std::sqrt(small_r * big_r) ? 1 : 0;
+    std::sort(found.begin(), found.end(), [](const Feature& a, const Feature& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
+    correct_radii(gray, found, options);
+    for (const Feature& f : found) radii.push_back(f.r);
   }
   if (radii.empty())
     throw Error("frames: expected dark circular stickers of radius " + format_number(options.min_radius_px) +
                 " to " + format_number(options.max_radius_px) + " px, found none (set the sticker radii in the config)");
   std::sort(radii.begin(), radii.end());
-  // Two classes by Otsu's criterion on the sorted radii (maximal between-class variance).
-  const std::size_t n = radii.size();
-  std::vector<double> prefix(n + 1, 0.0);
-  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + radii[i];
-  double best = -1;
-  std::size_t split = 0;
-  for (std::size_t k = 1; k < n; ++k) {
-    const double m0 = prefix[k] / k, m1 = (prefix[n] - prefix[k]) / (n - k);
-    const double v = static_cast<double>(k) * (n - k) * (m1 - m0) * (m1 - m0);
-    if (v > best) best = v, split = k;
-  }
   StickerGeometry g;
-  auto median = [&](std::size_t a, std::size_t b) { return radii[a + (b - a) / 2]; };
-  if (split == 0 || median(split, n) / median(0, split) < 1.2 || split < n / 50 || n - split < n / 50) {
-    g.small_radius_px = g.big_radius_px = median(0, n);
-  } else {
-    g.small_radius_px = median(0, split);
-    g.big_radius_px = median(split, n);
-  }
+  std::tie(g.small_radius_px, g.big_radius_px) = two_radii(radii);
   return g;
 }
 
@@ -410,7 +425,9 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
   refined.reserve(candidates.size());
   for (std::size_t i = 0; i < candidates.size(); ++i)
     if (ok[i]) refined.push_back(candidates[i]);
-  return classify_and_filter(std::move(refined), geometry, options);
+  std::vector<Feature> stickers = classify_and_filter(std::move(refined), geometry, options);
+  correct_radii(gray, stickers, options);
+  return stickers;
 }
 
 }  // namespace biax::tracking

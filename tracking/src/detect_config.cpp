@@ -15,6 +15,7 @@ void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
   s.add("detect.min_radius_px", &d.min_radius_px, "px", "Smallest sticker radius considered when estimating").positive();
   s.add("detect.max_radius_px", &d.max_radius_px, "px", "Largest sticker radius considered when estimating").positive();
   s.add("detect.refine_method", d.refine_method.text(), "-", "Sub-pixel refinement: rays (edge profiles, robust to shading) or moments (faster; round blobs only)").choices(Choice<RefineMethod>::names());
+  s.add("detect.radius_method", d.radius_method.text(), "-", "Radius: class_profile (each size class shifted by a blurred-edge model fitted to a sample's mean radial profiles), profile (every sticker fitted) or crossing (the rays' mid-level circle, biased by blur)").choices(Choice<RadiusMethod>::names());
   s.add("detect.refine_rays", &d.refine_rays, "-", "Radial edge profiles per sticker").range(8, 256);
   s.add("detect.refine_iterations", &d.refine_iterations, "-", "Refinement passes").range(1, 10);
   s.add("detect.refine_step_px", &d.refine_step_px, "px", "Sampling step along a ray").range(0.05, 2, false);

@@ -24,6 +24,7 @@ namespace biax::tracking {
 // (detect.fallback); see DetectOptions.
 enum class RefineMethod { rays, moments };
 enum class CandidateFallback { distance, hough, none };
+enum class RadiusMethod { class_profile, profile, crossing };
 
 // Each enum's TOML names, one table per enum: the configuration keys (their choices), the
 // echoed configuration and the error messages listing the choices all read them.
@@ -36,7 +37,10 @@ inline constexpr ChoiceName<RefineMethod> kRefineMethodNames[] = {{RefineMethod:
                                                                   {RefineMethod::moments, "moments"}};
 inline constexpr ChoiceName<CandidateFallback> kCandidateFallbackNames[] = {
     {CandidateFallback::distance, "distance"}, {CandidateFallback::hough, "hough"}, {CandidateFallback::none, "none"}};
+inline constexpr ChoiceName<RadiusMethod> kRadiusMethodNames[] = {
+    {RadiusMethod::class_profile, "class_profile"}, {RadiusMethod::profile, "profile"}, {RadiusMethod::crossing, "crossing"}};
 constexpr std::span<const ChoiceName<RefineMethod>> choice_names(RefineMethod) { return kRefineMethodNames; }
+constexpr std::span<const ChoiceName<RadiusMethod>> choice_names(RadiusMethod) { return kRadiusMethodNames; }
 constexpr std::span<const ChoiceName<CandidateFallback>> choice_names(CandidateFallback) { return kCandidateFallbackNames; }
 
 // Throws biax::Error "'<name>': expected one of <names>".
@@ -132,6 +136,15 @@ struct DetectOptions {
   int refine_rays = 32;          // radial profiles per sticker (48: centre RMS 0.011 vs 0.013 px clean, 1.4x the time)
   int refine_iterations = 1;     // fine passes after the coarse one (2: +0.2 ms per 100 stickers, no gain measured)
   double refine_step_px = 0.5;   // sampling step along a ray
+  // The radius. The rays' mid-level crossings (crossing) read it 0.1-0.8 px small under blurs of
+  // 0.8-1.5 px, by how far the narrow silver ring outside the sticker is from its plateau
+  // (bench/tracking_optics_bench radius). class_profile (default): a model of the blurred edge
+  // and ring is fitted to the mean radial profile of 32 stickers of each size class per frame
+  // (refine.h: correct_radii) and each class's radii are shifted by the median difference: the
+  // bias is set by the optics and the ring, common to a class; 4.6 ms of a 58 ms detection of
+  // 2645 stickers. profile: every sticker's own fit (148 ms). The centres are the rays' (or
+  // moments') either way.
+  Choice<RadiusMethod> radius_method = RadiusMethod::class_profile;
   // A refined circle is rejected when the RMS distance of its edge points to the circle
   // exceeds this (px): a true sticker edge fits to ~0.1 px, a false circle does not.
   double max_edge_residual_px = 0.8;
