@@ -188,6 +188,51 @@ TEST(Detect, StickerMergedWithADarkGapIsFoundByTheFallback) {
   }
 }
 
+TEST(Detect, StickersMergedWithAGapAreFoundAtEverySubPixelPhase) {
+  // Issue 15 part 1: small stickers centred near a pixel corner were missed on noisy frames. A
+  // suspect: a sticker whose ring is broken (here a dark gap runs into it) is found only from the
+  // distance transform of its component on the 2x downscaled image, whose peak must reach 0.9 of
+  // the downscaled radius, and a full-resolution corner lands on a downscaled half-pixel where a
+  // digitised disk is shallower. Not so: every phase is found at both scales (1600 px: r 11 px,
+  // 2048 px: r 14 px), and a threshold of 0.7 changes nothing where merged stickers are lost
+  // (blur 1.2-1.6 px with noise 6-10: lost in refinement, at phases spread all over). The test
+  // keeps the fallback honest at every phase: a threshold of 0.97 loses 41 of the 14 px stickers.
+  for (const double px_per_mm : {1600 / 350.0, 2048 / 350.0}) {
+    const StickerGeometry geometry{0.8 * 3 * px_per_mm, 0.8 * 5 * px_per_mm, px_per_mm};
+    const double r = geometry.small_radius_px;
+    const int pitch = static_cast<int>(std::ceil(5 * r));
+    cv::Mat frame(10 * pitch + 40, 10 * pitch + 40, CV_8UC3, cv::Scalar(190, 190, 190));
+    constexpr int kShift = 4, kScale = 1 << kShift;
+    std::vector<cv::Point2d> truth;
+    for (int j = 0; j < 10; ++j)
+      for (int i = 0; i < 10; ++i) {
+        const double cx = 20 + pitch * (i + 0.5) + 0.1 * i, cy = 20 + pitch * (j + 0.5) + 0.1 * j;
+        truth.push_back({cx, cy});
+        cv::circle(frame, {static_cast<int>(std::lround(cx * kScale)), static_cast<int>(std::lround(cy * kScale))},
+                   static_cast<int>(std::lround(r * kScale)), cv::Scalar(40, 40, 40), cv::FILLED, cv::LINE_AA, kShift);
+        // The gap: a dark strip from inside the sticker out past its ring.
+        cv::rectangle(frame, cv::Rect(static_cast<int>(cx + 0.5 * r), static_cast<int>(cy) - 3, static_cast<int>(1.6 * r), 7),
+                      cv::Scalar(30, 30, 30), cv::FILLED);
+      }
+    cv::GaussianBlur(frame, frame, cv::Size(0, 0), 0.8);
+    cv::Mat noise(frame.size(), CV_16SC3);
+    cv::RNG rng(15);
+    rng.fill(noise, cv::RNG::NORMAL, 0, 3);
+    cv::Mat noisy;
+    frame.convertTo(noisy, CV_16SC3);
+    noisy += noise;
+    noisy.convertTo(frame, CV_8UC3);
+    const auto found = detect_stickers(frame, 0, geometry, DetectOptions{});
+    std::string missed;
+    for (std::size_t k = 0; k < truth.size(); ++k) {
+      bool hit = false;
+      for (const Feature& f : found) hit = hit || std::hypot(f.x - truth[k].x, f.y - truth[k].y) < 0.5;
+      if (!hit) missed += " (" + std::to_string(k % 10) + "," + std::to_string(k / 10) + ")";
+    }
+    EXPECT_TRUE(missed.empty()) << "r " << r << " px, phases (x, y tenths) missed:" << missed;
+  }
+}
+
 TEST(Detect, BadOptionsNameTheField) {
   auto message = [](const DetectOptions& o) {
     try {
