@@ -28,6 +28,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "biax/tracking/detect.h"
+#include "biax/tracking/evaluate.h"
 #include "biax/tracking/dots.h"
 #include "biax/tracking/other_camera.h"
 #include "biax/tracking/refine.h"
@@ -39,16 +40,6 @@
 namespace {
 
 using namespace biax::tracking;
-
-const Feature* nearest(const std::vector<Feature>& found, double x, double y, double within) {
-  const Feature* best = nullptr;
-  double bd = within;
-  for (const Feature& f : found) {
-    const double d = std::hypot(f.x - x, f.y - y);
-    if (d < bd) bd = d, best = &f;
-  }
-  return best;
-}
 
 // Optional overrides of the optics for exploration: BIAX_OC_<FIELD>=value.
 void env_optics(OtherCameraOptions& o) {
@@ -110,11 +101,11 @@ void phases(double scale_px_per_mm, int corners, int jpeg, int frames) {
         continue;
       const int s = r.size;
       ++total[s];
-      if (nearest(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;
+      if (nearest_feature(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;
       const int px = static_cast<int>(std::lround(10 * (r.x_px - std::floor(r.x_px)))) % 10;
       const int py = static_cast<int>(std::lround(10 * (r.y_px - std::floor(r.y_px)))) % 10;
       ++miss_at[s][{px, py}];
-      const Feature* c = nearest(cands, r.x_px, r.y_px, 0.5 * r.sticker_r_px);
+      const Feature* c = nearest_feature(cands, r.x_px, r.y_px, 0.5 * r.sticker_r_px);
       if (!c) {
         ++miss_candidate[s];
         if (std::getenv("BIAX_OC_DEBUG")) {
@@ -187,7 +178,7 @@ void radius_bias(const cv::Mat& img, const std::vector<Feature>& truth, const St
     opt.radius_method = kMethods[m];
     auto found = detect_stickers(img, 0, geom, opt);
     for (const Feature& t : truth)
-      if (const Feature* f = nearest(found, t.x, t.y, 0.5 * t.r)) b[2 * m + t.size].add(f->r - t.r);
+      if (const Feature* f = nearest_feature(found, t.x, t.y, 0.5 * t.r)) b[2 * m + t.size].add(f->r - t.r);
     if (kMethods[m] == RadiusMethod::crossing && std::getenv("BIAX_OC_VERBOSE")) {
       // What the class correction measured on these crossing radii.
       cv::Mat gray;

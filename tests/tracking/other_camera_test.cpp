@@ -10,21 +10,12 @@
 #include <gtest/gtest.h>
 
 #include "biax/tracking/detect.h"
+#include "biax/tracking/evaluate.h"
 #include "biax/tracking/dots.h"
 #include "biax/tracking/scenario.h"
 
 namespace biax::tracking::testing {
 namespace {
-
-const Feature* nearest(const std::vector<Feature>& found, double x, double y, double within) {
-  const Feature* best = nullptr;
-  double bd = within;
-  for (const Feature& f : found) {
-    const double d = std::hypot(f.x - x, f.y - y);
-    if (d < bd) bd = d, best = &f;
-  }
-  return best;
-}
 
 // The scale of the camera on which the phase defect was found: 1600 px across the 350 mm box.
 constexpr double kPxPerMm = 1600 / 350.0;
@@ -92,7 +83,7 @@ void count(const PhaseFrame& f, const std::vector<Feature>& found, double interi
     const int px = static_cast<int>(std::lround(10 * (r.x_px - std::floor(r.x_px)))) % 10;
     const int py = static_cast<int>(std::lround(10 * (r.y_px - std::floor(r.y_px)))) % 10;
     ++rec.seen[r.size][px][py], ++rec.total[r.size];
-    if (nearest(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;
+    if (nearest_feature(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;
     ++rec.missed[r.size][px][py], ++rec.misses[r.size];
     rec.where += " (" + std::to_string(r.x_px) + ", " + std::to_string(r.y_px) + ")";
   }
@@ -166,7 +157,7 @@ TEST(OtherCamera, TheResponseGammaPutsTheRadiusAtTheRadianceEdge) {
     double sum = 0;
     int n = 0;
     for (const OtherRod& r : rods)
-      if (const Feature* f = nearest(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) sum += f->r - r.sticker_r_px, ++n;
+      if (const Feature* f = nearest_feature(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) sum += f->r - r.sticker_r_px, ++n;
     EXPECT_GT(n, 180);
     return sum / std::max(1, n);
   };
@@ -206,7 +197,7 @@ TEST(OtherCamera, TheRadiusIsIndependentOfBlurContrastAndJpeg) {
       double sum[2] = {0, 0};
       int n[2] = {0, 0};
       for (const OtherRod& r : rods)
-        if (const Feature* f = nearest(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) sum[r.size] += f->r - r.sticker_r_px, ++n[r.size];
+        if (const Feature* f = nearest_feature(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) sum[r.size] += f->r - r.sticker_r_px, ++n[r.size];
       const std::string what = "blur " + std::to_string(c.blur) + " reflectance " + std::to_string(c.reflectance) + " jpeg " + std::to_string(c.jpeg);
       ASSERT_GT(n[0], 180) << what;
       ASSERT_GT(n[1], 180) << what;

@@ -308,4 +308,14 @@ nlohmann::json EvaluateReport::to_json() const {
           {"position_max_mm", v(position_max_mm)}};
 }
 
+const Feature* nearest_feature(const std::vector<Feature>& found, double x, double y, double within) {
+  const Feature* best = nullptr;
+  double best_distance = within;
+  for (const Feature& f : found) {
+    const double d = std::hypot(f.x - x, f.y - y);
+    if (d < best_distance) best_distance = d, best = &f;
+  }
+  return best;
+}
+
 }  // namespace biax::tracking

@@ -10,10 +10,12 @@
 // within 1 px of the image border (column border_px) may or may not be found: see render.h.
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "biax/common/csv.h"
+#include "biax/tracking/features.h"
 
 namespace biax::tracking {
 
@@ -55,5 +57,9 @@ struct EvaluateReport {
 };
 
 EvaluateReport evaluate_tracking(const CsvTable& tracked, const CsvTable& truth, const EvaluateOptions& options = {});
+
+// The feature of `found` nearest (x, y) closer than `within` px, or nullptr: the one-frame
+// match of the tests and benches that compare detections with a known layout.
+const Feature* nearest_feature(const std::vector<Feature>& found, double x, double y, double within);
 
 }  // namespace biax::tracking
