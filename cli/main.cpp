@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <exception>
 
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include "biax/common/error.h"
@@ -106,6 +107,9 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "Log warnings and errors only");
   app.add_option("-j,--threads", threads, "OpenMP threads (default: all cores)")->check(biax::cli::non_negative_number());
   app.parse_complete_callback([&] {
+    // Log lines go to stderr, so a table written to stdout (`--out /dev/stdout`, `--out -`) stays
+    // clean; spdlog's default logger writes to stdout.
+    spdlog::set_default_logger(spdlog::stderr_color_mt("biax"));
     spdlog::set_pattern("%^[%l]%$ %v");
     spdlog::set_level(verbose ? spdlog::level::debug : quiet ? spdlog::level::warn : spdlog::level::info);
     if (threads > 0) omp_set_num_threads(threads);
