@@ -78,6 +78,8 @@ void phases(double scale_px_per_mm, int corners, int jpeg, int frames) {
     const auto states = make_scenario(so);
     OtherLook look;
     look.seed = 60 + frame;
+    // BIAX_OC_STICKER=lo: sticker reflectances lo .. lo + 0.02 (default 0.02-0.06), a less dark sticker.
+    if (const char* v = std::getenv("BIAX_OC_STICKER")) look.sticker_reflectance_lo = std::atof(v), look.sticker_reflectance_hi = std::atof(v) + 0.02;
     const int side = static_cast<int>(std::lround(350 * scale_px_per_mm));
     auto rods = other_rods_from_states(states, scale_px_per_mm * 1000, 0.35, look);
     snap_phases(rods, tenths());
