@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <limits>
 
 #include "biax/imageio/image_io.h"
@@ -224,6 +225,21 @@ cv::Mat ideal_coordinates(const CameraModel& camera) {
   return map;
 }
 
+// ideal_coordinates of the last camera asked for: a sequence renders every frame through one
+// camera, and the map is 4 M undistortions and ray casts per 2048 px frame. The Mat returned
+// shares the cached data (reference-counted), so replacing the cache never frees a caller's map.
+cv::Mat cached_ideal_coordinates(const CameraModel& camera) {
+  static std::mutex mutex;
+  static CameraModel last;
+  static cv::Mat map;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (map.empty() || !(last == camera)) {
+    map = ideal_coordinates(camera);
+    last = camera;
+  }
+  return map;
+}
+
 }  // namespace
 
 cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector<ParticleLook>& looks,
@@ -235,7 +251,7 @@ cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector
   const bool real = !camera.orthographic();
   // A real camera: the ideal-view coordinates each frame pixel sees (the shapes are drawn there,
   // their signed distances scaled to frame pixels), NaN where the ray misses the plane.
-  const cv::Mat ideal = real ? ideal_coordinates(camera) : cv::Mat();
+  const cv::Mat ideal = real ? cached_ideal_coordinates(camera) : cv::Mat();
   std::vector<Drawn> drawn;
   drawn.reserve(states.size());
   for (const ParticleState& p : states) {

@@ -61,6 +61,7 @@ struct CameraModel {
   cv::Point2d to_px(double x_m, double y_m) const;
   bool to_plane_m(cv::Point2d pixel, double& x_m, double& y_m) const;
   void validate() const;  // throws biax::Error "camera.<field>: expected ..."
+  bool operator==(const CameraModel&) const = default;
 };
 
 // Binds the real camera's keys (camera.distance_mm, camera.tilt_x_deg, camera.tilt_y_deg,
