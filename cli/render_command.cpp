@@ -161,6 +161,8 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   } else {
     if (a.scenario == "hexagon") a.scenario_options.corners = 6;
     else if (a.scenario != "disk") throw biax::Error("--scenario: expected disk or hexagon, got '" + a.scenario + "'");
+  }
+  if (a.states.empty() && !a.checkerboards) {  // the boards need only the box's size, not its rods
     biax::tracking::ScenarioSummary sum;
     states = biax::tracking::make_scenario(a.scenario_options, &sum);
     meta["source"] = {{"scenario", a.scenario},
