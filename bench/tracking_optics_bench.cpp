@@ -67,6 +67,8 @@ void phases(double scale_px_per_mm, int corners, int jpeg, int frames) {
   const double rs = 0.8 * 3 * scale_px_per_mm, rb = 0.8 * 5 * scale_px_per_mm;
   StickerGeometry geom{rs, rb, scale_px_per_mm};
   DetectOptions opt;
+  if (const char* m = std::getenv("BIAX_OC_RADIUS")) opt.radius_method = std::string(m);  // detect.radius_method
+  if (const char* v = std::getenv("BIAX_OC_RAYS")) opt.min_valid_ray_fraction = std::atof(v);  // detect.min_valid_ray_fraction
   std::printf("phases: scale %.2f px/mm, corners %d, jpeg %d, stickers r %.2f / %.2f px\n", scale_px_per_mm, corners, jpeg, rs, rb);
   long total[2] = {0, 0}, miss_candidate[2] = {0, 0}, miss_refine[2] = {0, 0}, miss_final[2] = {0, 0};
   std::map<std::pair<int, int>, int> miss_at[2];

@@ -113,6 +113,31 @@ TEST(OtherCamera, EverySubPixelPhaseIsDetectedAtBothSizes) {
   }
 }
 
+TEST(OtherCamera, HexagonsUnderABlurOf1_5PxAreAllFound) {
+  // Under a blur of 1.5 px the silver ring along a hexagon's flats (2.7 px wide for the small
+  // stickers here) is too narrow for the rays' bright level, and only 21-23 of 32 rays saw the
+  // edge: with 24 required, 0.4 % of the small and 1.1 % of the big stickers of this packing were
+  // lost, and r_m at the last frame of a tracked JPEG 85 sequence was 2.5 % low (110 of 2317
+  // tracks started late). Now a circle seen by fewer than 75 % of its rays is kept when its edge
+  // fits within 0.4 px (DetectOptions::partial_ray_fraction): recall 1 on this packing. One
+  // packing of ~2400 stickers, JPEG 85, noise ~5 levels.
+  OtherCameraOptions o;
+  o.electrons_at_white = 600;
+  o.blur_sigma_px = 1.5;
+  o.jpeg_quality = 85;
+  const PhaseFrame f = phase_frame(6, 300, o);
+  PhaseRecall rec;
+  count(f, detect_stickers(f.image, 0, geometry(), DetectOptions{}), 1.5, rec);
+  ASSERT_GT(rec.total[0] + rec.total[1], 2000);
+  EXPECT_EQ(rec.misses[0], 0) << "of " << rec.total[0] << ":" << rec.where;
+  EXPECT_EQ(rec.misses[1], 0) << "of " << rec.total[1] << ":" << rec.where;
+  DetectOptions strict;  // what the rays alone required before
+  strict.min_valid_ray_fraction = 0.75;
+  PhaseRecall before;
+  count(f, detect_stickers(f.image, 0, geometry(), strict), 1.5, before);
+  EXPECT_GT(before.misses[0] + before.misses[1], 0) << "the case the partial-ray rule mends";
+}
+
 TEST(OtherCamera, SmallStickersBesideANeighboursFaceAreRefinedOnLinearFrames) {
   // Linear response, hexagons: the gap -> face rise of a neighbour is as steep as the sticker's
   // own edge and lies inside a distance-peak candidate's search band (the small sticker's silver

@@ -401,6 +401,13 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
   std::vector<Feature> candidates = find_candidates(gray, geometry, options, &error_px);
   std::vector<char> ok(candidates.size(), 0);
   const bool moments = options.refine_method == RefineMethod::moments;
+  // A refined circle is a sticker when its edge fits; seen by fewer rays, it must fit tighter
+  // (DetectOptions::partial_ray_fraction).
+  const int rays = std::clamp(options.refine_rays, 8, 256);
+  const auto accepted = [&](const RefineResult& rr) {
+    return rr.ok && rr.edge_residual <= options.max_edge_residual_px &&
+           (rr.valid_rays >= options.partial_ray_fraction * rays || rr.edge_residual <= options.partial_edge_residual_px);
+  };
 #pragma omp parallel for schedule(dynamic, 32)
   for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
     Feature& ft = candidates[static_cast<std::size_t>(i)];
@@ -420,10 +427,10 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
     // Hough's radius vote can lock onto the face's outer edge or a neighbour: retry from the
     // nominal radii of both classes before giving up.
     for (double r_try : {geometry.small_radius_px, geometry.big_radius_px}) {
-      if (rr.ok && rr.edge_residual <= options.max_edge_residual_px) break;
+      if (accepted(rr)) break;
       if (std::abs(r_try - ft.r) > 0.1 * r_try) rr = refine_sticker(gray, ft.x, ft.y, r_try, options);
     }
-    if (!rr.ok || rr.edge_residual > options.max_edge_residual_px) continue;
+    if (!accepted(rr)) continue;
     ft.frame = frame;
     ft.x = rr.x, ft.y = rr.y, ft.r = rr.r;
     ft.edge_residual = rr.edge_residual;

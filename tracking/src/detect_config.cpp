@@ -23,6 +23,8 @@ void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
   s.add("detect.response_gamma", &d.response_gamma, "-", "Camera response exponent: value = radiance^(1/gamma); 1 linear, ~2.2 sRGB photographs").range(0.2, 5);
   s.add("detect.min_edge_contrast", &d.min_edge_contrast, "8-bit levels", "Minimum sticker-to-face brightness step on a ray").non_negative();
   s.add("detect.min_valid_ray_fraction", &d.min_valid_ray_fraction, "-", "Fraction of rays that must see the edge").range(0, 1, false);
+  s.add("detect.partial_ray_fraction", &d.partial_ray_fraction, "-", "Below this fraction of valid rays a circle must fit within detect.partial_edge_residual_px").range(0, 1);
+  s.add("detect.partial_edge_residual_px", &d.partial_edge_residual_px, "px", "Largest edge residual of a circle seen by fewer than detect.partial_ray_fraction of its rays").positive();
   s.add("detect.min_radius_factor", &d.min_radius_factor, "-", "Reject radii below this x the small radius").range(0, 1, false);
   s.add("detect.max_radius_factor", &d.max_radius_factor, "-", "Reject radii above this x the big radius").range(1, 10);
   s.add("detect.border_margin_px", &d.border_margin_px, "px", "Keep stickers inside the image by this margin").non_negative();

@@ -158,7 +158,15 @@ struct DetectOptions {
   // Minimum brightness step (8-bit levels) from sticker interior to the face around it.
   double min_edge_contrast = 25.0;
   // Minimum fraction of rays that must find a valid edge.
-  double min_valid_ray_fraction = 0.75;
+  // A circle whose rays see the edge on fewer than partial_ray_fraction of them must also fit
+  // within partial_edge_residual_px. Under a blur of 1.5 px the silver ring along a hexagon's flats
+  // (2.7 px wide on the 1600 px camera) is too narrow for a ray's bright level, and 22-23 of 32 rays
+  // remain: with 0.75 required, 0.4-1.1 % of the stickers were lost (bench/tracking_optics_bench
+  // phase1 with BIAX_OC_BLUR=1.5), with 0.65 none; the two false circles 0.65 alone let through
+  // on the hexagon samples fit to 0.73-0.78 px, true stickers to 0.03-0.3 px.
+  double min_valid_ray_fraction = 0.65;
+  double partial_ray_fraction = 0.75;
+  double partial_edge_residual_px = 0.4;
 
   // --- classification / rejection (classify.h) ---
   // A refined radius must lie in [min_radius_factor * small, max_radius_factor * big].
