@@ -11,40 +11,42 @@
 #include "biax/common/error.h"
 
 namespace biax {
-namespace {
 
-std::string format_double(double v) {
+std::string toml_number(double v, int digits) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   if (std::isnan(v)) return "nan";
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
   std::string s = buf;
   // TOML needs a '.' or exponent for a float.
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
   return s;
 }
 
-std::string quote(const std::string& s) {
+std::string toml_string(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
     if (c == '"' || c == '\\') out += '\\';
-    out += c;
+    if (c == '\n') out += "\\n";  // a basic string holds no raw newline
+    else out += c;
   }
   return out + "\"";
 }
+
+namespace {
 
 std::string value_text(const ConfigKey::Target& target) {
   return std::visit(
       [](auto* p) -> std::string {
         using T = std::remove_pointer_t<decltype(p)>;
-        if constexpr (std::is_same_v<T, double>) return format_double(*p);
+        if constexpr (std::is_same_v<T, double>) return toml_number(*p);
         else if constexpr (std::is_same_v<T, long long> || std::is_same_v<T, int>)
           return std::to_string(*p);
         else if constexpr (std::is_same_v<T, bool>) return *p ? "true" : "false";
-        else if constexpr (std::is_same_v<T, std::string>) return quote(*p);
+        else if constexpr (std::is_same_v<T, std::string>) return toml_string(*p);
         else {
           std::string s = "[";
-          for (std::size_t i = 0; i < p->size(); ++i) s += (i ? ", " : "") + format_double((*p)[i]);
+          for (std::size_t i = 0; i < p->size(); ++i) s += (i ? ", " : "") + toml_number((*p)[i]);
           return s + "]";
         }
       },
@@ -104,8 +106,8 @@ void check_key(const ConfigKey& key, const std::string& source) {
     return lo_ok && hi_ok && !std::isnan(v);
   };
   auto range_text = [&]() {
-    std::string lo = std::isinf(key.min_value) ? "" : (key.min_inclusive ? ">= " : "> ") + format_double(key.min_value);
-    std::string hi = std::isinf(key.max_value) ? "" : (key.max_inclusive ? "<= " : "< ") + format_double(key.max_value);
+    std::string lo = std::isinf(key.min_value) ? "" : (key.min_inclusive ? ">= " : "> ") + toml_number(key.min_value);
+    std::string hi = std::isinf(key.max_value) ? "" : (key.max_inclusive ? "<= " : "< ") + toml_number(key.max_value);
     if (!lo.empty() && !hi.empty()) return "a value " + lo + " and " + hi;
     return "a value " + lo + hi;
   };
@@ -128,7 +130,7 @@ void check_key(const ConfigKey& key, const std::string& source) {
           for (double v : *p)
             if (!in_range(v))
               throw Error(source + ": key '" + key.key + "': expected every element to be " + range_text() +
-                          ", got " + format_double(v));
+                          ", got " + toml_number(v));
         } else {
           const double v = static_cast<double>(*p);
           if (!in_range(v))

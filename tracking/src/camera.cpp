@@ -13,22 +13,9 @@
 namespace biax::tracking {
 namespace {
 
-std::string number(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  std::string s = buf;
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
+// Camera files keep every digit of a double (%.17g): a lens read back is the lens written.
+std::string toml_number17(double v) { return toml_number(v, 17); }
 
-std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c == '\n' ? ' ' : c;
-  }
-  return out + "\"";
-}
 
 // Twice the signed area of the triangle (a, b, c).
 double cross(cv::Point2d a, cv::Point2d b, cv::Point2d c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
@@ -216,7 +203,7 @@ void set_plane_from_board(CameraCalibration& camera, const std::vector<cv::Point
   camera.plane_rms_px = std::sqrt(sum / box.size());
   camera.has_plane = true;
   camera.plane_source = source + " (a " + std::to_string(nc) + " x " + std::to_string(nr) + " board, first inner corner at " +
-                        number(origin_mm.x) + ", " + number(origin_mm.y) + " mm)";
+                        toml_number17(origin_mm.x) + ", " + toml_number17(origin_mm.y) + " mm)";
 }
 
 void set_plane_from_box_corners(CameraCalibration& camera, const std::array<cv::Point2d, 4>& corners_px,
@@ -256,20 +243,20 @@ std::string camera_toml(const CameraCalibration& c) {
   s += "[camera]\n";
   s += "width_px = " + std::to_string(c.width_px) + "\n";
   s += "height_px = " + std::to_string(c.height_px) + "\n";
-  s += "fx = " + number(c.lens.fx) + "\nfy = " + number(c.lens.fy) + "\n";
-  s += "cx = " + number(c.lens.cx) + "\ncy = " + number(c.lens.cy) + "\n";
-  s += "k1 = " + number(c.lens.k1) + "\nk2 = " + number(c.lens.k2) + "\n";
-  s += "p1 = " + number(c.lens.p1) + "\np2 = " + number(c.lens.p2) + "\nk3 = " + number(c.lens.k3) + "\n";
+  s += "fx = " + toml_number17(c.lens.fx) + "\nfy = " + toml_number17(c.lens.fy) + "\n";
+  s += "cx = " + toml_number17(c.lens.cx) + "\ncy = " + toml_number17(c.lens.cy) + "\n";
+  s += "k1 = " + toml_number17(c.lens.k1) + "\nk2 = " + toml_number17(c.lens.k2) + "\n";
+  s += "p1 = " + toml_number17(c.lens.p1) + "\np2 = " + toml_number17(c.lens.p2) + "\nk3 = " + toml_number17(c.lens.k3) + "\n";
   s += "views = " + std::to_string(c.views) + "\n";
-  s += "rms_reprojection_px = " + number(c.rms_reprojection_px) + "\n";
+  s += "rms_reprojection_px = " + toml_number17(c.rms_reprojection_px) + "\n";
   if (c.has_plane) {
     s += "\n[plane]\nhomography = [";
-    for (int i = 0; i < 9; ++i) s += (i ? ", " : "") + number(c.plane_homography.val[i]);
-    s += "]\nsource = " + quoted(c.plane_source) + "\n";
-    s += "rms_px = " + number(c.plane_rms_px) + "\n";
-    s += "box_width_mm = " + number(c.box_width_mm) + "\nbox_height_mm = " + number(c.box_height_mm) + "\n";
+    for (int i = 0; i < 9; ++i) s += (i ? ", " : "") + toml_number17(c.plane_homography.val[i]);
+    s += "]\nsource = " + toml_string(c.plane_source) + "\n";
+    s += "rms_px = " + toml_number17(c.plane_rms_px) + "\n";
+    s += "box_width_mm = " + toml_number17(c.box_width_mm) + "\nbox_height_mm = " + toml_number17(c.box_height_mm) + "\n";
     const cv::Point2d centre(0.5 * (c.width_px - 1), 0.5 * (c.height_px - 1));
-    s += "# px per mm at the image centre: " + number(c.px_per_mm_at(centre)) + "\n";
+    s += "# px per mm at the image centre: " + toml_number17(c.px_per_mm_at(centre)) + "\n";
   }
   return s;
 }

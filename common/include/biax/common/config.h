@@ -17,6 +17,12 @@
 
 namespace biax {
 
+// A double as a TOML float (a '.' or exponent always; inf, nan) with `digits` significant digits,
+// and a string as a TOML basic string (quotes, backslashes and newlines escaped): what every
+// configuration and camera file biax writes uses.
+std::string toml_number(double v, int digits = 10);
+std::string toml_string(const std::string& s);
+
 struct ConfigKey {
   using Target = std::variant<double*, long long*, int*, bool*, std::string*, std::vector<double>*>;
   std::string key;   // dotted name
