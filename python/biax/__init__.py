@@ -159,7 +159,7 @@ def _is_path(x):
     return isinstance(x, (str, os.PathLike))
 
 
-def track(frames, out=None, channels="rgb", frame_numbers=None, progress=None, **options):
+def track(frames, out=None, channels="rgb", frame_numbers=None, progress=None, force=False, **options):
     """Tracks a photo sequence: (trajectories, rotation) DataFrames with the columns of
     trajectories.csv and rotation.csv (plus `track.features`, `track.summary` as attributes of
     the trajectories: .attrs["features"], .attrs["summary"]).
@@ -167,14 +167,16 @@ def track(frames, out=None, channels="rgb", frame_numbers=None, progress=None, *
     frames: a folder of images, a glob ("run/*.jpg"), a video file, or a sequence of uint8 arrays
     (grey or colour, `channels` "rgb" or "bgr"; numbered 0, 1, ... or by `frame_numbers`; they
     are handed to the tracker as lossless PNG files in a temporary folder).
-    out: a folder to write the CLI's outputs into as well (overlays, summary.json, ...).
+    out: a folder to write the CLI's outputs into as well (overlays, summary.json, ...); as with
+    `biax track --out`, another command's folder is refused unless force=True (which replaces
+    its contents; see the README's "Output folders").
     progress: callable(phase, done, total), called at most every 0.1 s.
     Options: every key of `biax track --print-config` (detect.*, dots.*, link.*, geometry.*,
     output.*, input.*), e.g. link_memory=3, **{"geometry.px_per_mm": 5.85}."""
     overrides = _overrides(options, _core.track_keys())
     out = "" if out is None else os.fspath(out)
     if _is_path(frames):
-        return _track_result(*_core.track(os.fspath(frames), overrides, out, progress))
+        return _track_result(*_core.track(os.fspath(frames), overrides, out, progress, bool(force)))
     images = [np.asarray(f) for f in frames]
     if not images:
         raise ValueError("frames: expected at least one image, got an empty sequence")
@@ -182,7 +184,7 @@ def track(frames, out=None, channels="rgb", frame_numbers=None, progress=None, *
     rgb = _rgb(channels)
     with tempfile.TemporaryDirectory(prefix="biax_frames_") as tmp:
         _core.write_frames(images, numbers, tmp, rgb)
-        return _track_result(*_core.track(tmp, overrides, out, progress))
+        return _track_result(*_core.track(tmp, overrides, out, progress, bool(force)))
 
 
 def _track_result(features, trajectories, rotation, summary):
@@ -193,14 +195,15 @@ def _track_result(features, trajectories, rotation, summary):
     return t, _frame(rotation)
 
 
-def simulate(config=None, out=None, resume=False, stop_at=None, progress=None, **overrides):
+def simulate(config=None, out=None, resume=False, stop_at=None, progress=None, force=False, **overrides):
     """Runs the biaxial test on the DEM as `biax simulate` does: (history DataFrame, summary dict).
 
     config: a TOML file (path), a dict of keys ({"loading": {"sigma3": 19.6e3}} or
     {"loading.sigma3": 19.6e3}), or None for the defaults; keyword arguments override it
     (loading_sigma3=19.6e3, **{"sample.seed": 3}). out: the run folder, with every output of
     the CLI (history.csv, summary.json, snapshots/, frames/, figures/, checkpoint/); None: a
-    temporary folder, removed afterwards. resume: continue the interrupted run in `out`.
+    temporary folder, removed afterwards. Another command's folder is refused unless
+    force=True, as with `biax simulate --out`. resume: continue the interrupted run in `out`.
     stop_at: stop with a checkpoint at this eps_s (the history so far is returned, summary None).
     progress: callable(phase, done, total) with phase "generate", "isotropic" (done 0..1) or
     "shear" (done = eps_s), called at most every 0.1 s. Ctrl-C stops the run at the next chunk
@@ -217,13 +220,13 @@ def simulate(config=None, out=None, resume=False, stop_at=None, progress=None, *
         if resume:
             raise ValueError("simulate: resume: expected out=DIR, the folder of the run to continue")
         with tempfile.TemporaryDirectory(prefix="biax_run_") as tmp:
-            return _simulate(config_path, settings, tmp, False, stop_at, progress)
-    return _simulate(config_path, settings, os.fspath(out), resume, stop_at, progress)
+            return _simulate(config_path, settings, tmp, False, stop_at, progress, False)
+    return _simulate(config_path, settings, os.fspath(out), resume, stop_at, progress, force)
 
 
-def _simulate(config_path, settings, out, resume, stop_at, progress):
+def _simulate(config_path, settings, out, resume, stop_at, progress, force):
     stopped, _ = _core.simulate(config_path, settings, out, bool(resume),
-                                -1.0 if stop_at is None else float(stop_at), progress)
+                                -1.0 if stop_at is None else float(stop_at), progress, bool(force))
     history_path = os.path.join(out, "history.csv")
     if stopped:
         return (read_history(history_path) if os.path.exists(history_path) else None), None
@@ -232,14 +235,15 @@ def _simulate(config_path, settings, out, resume, stop_at, progress):
     return read_history(history_path), summary
 
 
-def render(states, out=None, channels="rgb", **camera):
+def render(states, out=None, channels="rgb", force=False, **camera):
     """The synthetic camera on particle states (a DataFrame like read_state's): (frames, truth),
     frames a list of uint8 images (`channels` "rgb" or "bgr"), truth the ground-truth DataFrame
     (groundtruth.csv: the columns of trajectories.csv, border_px, x_mm, y_mm), as
     `biax render --states` makes them. truth.attrs["camera"] holds the camera model.
 
     Options: seed, camera.* and render.* keys (camera_width_px=1024, fov_width_mm=120,
-    render={"noise_sigma": 0}, ...). out: a folder to keep the frame files in (None: temporary)."""
+    render={"noise_sigma": 0}, ...). out: a folder to keep the frame files in (None: temporary);
+    another command's folder is refused unless force=True, as with `biax render --out`."""
     need = ["frame", "particle", "x", "y", "angle", "corners", "inscribed_radius", "size"]
     missing = [c for c in need if c not in states.columns]
     if missing:
@@ -248,7 +252,7 @@ def render(states, out=None, channels="rgb", **camera):
     rgb = _rgb(channels)
 
     def run(folder):
-        cam = _core.render(*(states[c].to_numpy() for c in need), overrides, folder)
+        cam = _core.render(*(states[c].to_numpy() for c in need), overrides, folder, bool(force))
         files = sorted(p for p in os.listdir(folder) if p.startswith("frame_"))
         frames = [_core.read_image(os.path.join(folder, p), rgb) for p in files]
         truth = pd.read_csv(os.path.join(folder, "groundtruth.csv"), float_precision="round_trip")

@@ -10,9 +10,11 @@
 #include <mutex>
 
 #include "bindings.h"
+#include "biax/biaxial/config.h"
 #include "biax/biaxial/history.h"
 #include "biax/biaxial/simulate.h"
 #include "biax/common/error.h"
+#include "biax/common/output_folder.h"
 #include "biax/imageio/image_io.h"
 #include "biax/tracking/feature_io.h"
 #include "biax/tracking/frames.h"
@@ -24,6 +26,21 @@ namespace fs = std::filesystem;
 
 namespace biax::python {
 namespace {
+
+// The CLI's rule for output folders (common/output_folder.h): another command's folder, or an
+// unmarked one holding a biax run, is refused unless `force`. The message names the keyword
+// argument, not the CLI's option.
+void claim_folder(const std::string& out, const std::string& command, bool force) {
+  try {
+    claim_output_folder(out, command, force, "out");
+  } catch (const Error& e) {
+    std::string m = e.what();
+    for (const auto& [from, to] : {std::pair<std::string, std::string>{"add --force", "pass force=True"}, {"--force", "force=True"}})
+      for (std::size_t at = m.find(from); at != std::string::npos; at = m.find(from, at + to.size())) m.replace(at, from.size(), to);
+    throw Error(m);
+  }
+}
+
 
 constexpr std::chrono::milliseconds kCallbackInterval{100};
 
@@ -81,8 +98,18 @@ py::list simulate_keys() {
 // Runs the biaxial test into `out`; returns (stopped_early, brief report). The caller reads
 // history.csv and summary.json from `out`, the files the CLI writes.
 py::tuple simulate(const std::string& config_path, const std::vector<std::string>& overrides, const std::string& out,
-                   bool resume, double stop_at, py::object progress) {
+                   bool resume, double stop_at, py::object progress, bool force) {
   if (!config_path.empty()) check_exists(config_path);
+  if (resume) {
+    const std::string made_by = output_folder_command(out);
+    if (!made_by.empty() && made_by != "simulate")
+      throw Error(out + ": resume: expected a run folder of `biax simulate`, it holds the outputs of `biax " + made_by + "`");
+  } else {
+    // As the CLI: the folder is refused or marked only once the configuration is known good.
+    (void)biaxial::load_biaxial_config(config_path, overrides);
+    claim_folder(out, "simulate", force);
+    mark_output_folder(out, "simulate");
+  }
   biaxial::SimulateRequest request;
   request.config_path = config_path;
   request.overrides = overrides;
@@ -176,7 +203,7 @@ void write_frames(const py::list& images, const std::vector<long long>& numbers,
 // Tracks the frames of `spec` (folder, glob, video); returns (features, trajectories, rotation
 // columns, summary JSON text). With `out`, also writes the CLI's outputs there.
 py::tuple track(const std::string& spec, const std::vector<std::string>& overrides, const std::string& out,
-                py::object progress) {
+                py::object progress, bool force) {
   ConfigSchema schema;
   tracking::TrackOptions options;
   tracking::add_track_config(schema, options);
@@ -186,6 +213,7 @@ py::tuple track(const std::string& spec, const std::vector<std::string>& overrid
   if (!glob) check_exists(spec);
   if (!options.loads_csv.empty()) check_exists(options.loads_csv);
   if (out.empty()) options.write_overlays = false;
+  if (!out.empty()) claim_folder(out, "track", force);  // refused before the run; marked when written
   ProgressRelay relay(std::move(progress));
   std::mutex relay_mutex;  // the tracker reports from its worker threads
   tracking::TrackResult result;
@@ -193,14 +221,16 @@ py::tuple track(const std::string& spec, const std::vector<std::string>& overrid
   {
     py::gil_scoped_release release;
     tracking::FrameSource source(spec);
-    if (!out.empty()) ensure_directory(out);
     const auto on_frame = [&](std::size_t done, std::size_t total) {
       std::lock_guard<std::mutex> lock(relay_mutex);
       relay("track", static_cast<double>(done), static_cast<double>(total));
     };
     result = tracking::track_frames(source, options, on_frame);
     if (!options.loads_csv.empty()) loads = tracking::read_load_log(options.loads_csv);
-    if (!out.empty()) tracking::write_track_outputs(out, result, options, schema.to_toml());
+    if (!out.empty()) {
+      mark_output_folder(out, "track");
+      tracking::write_track_outputs(out, result, options, schema.to_toml());
+    }
   }
   return py::make_tuple(feature_columns(result.features), trajectory_columns(result.trajectories),
                         rotation_columns(result.kinematics, options.loads_csv.empty() ? nullptr : &loads),
@@ -220,7 +250,7 @@ py::dict render(py::array_t<long long, py::array::forcecast> frame, py::array_t<
                 py::array_t<double, py::array::forcecast> x, py::array_t<double, py::array::forcecast> y,
                 py::array_t<double, py::array::forcecast> angle, py::array_t<long long, py::array::forcecast> corners,
                 py::array_t<double, py::array::forcecast> inscribed, py::array_t<long long, py::array::forcecast> size,
-                const std::vector<std::string>& overrides, const std::string& out) {
+                const std::vector<std::string>& overrides, const std::string& out, bool force) {
   ConfigSchema schema;
   tracking::CameraSettings settings;
   tracking::add_camera_config(schema, settings);
@@ -247,7 +277,8 @@ py::dict render(py::array_t<long long, py::array::forcecast> frame, py::array_t<
   {
     py::gil_scoped_release release;
     cam = tracking::fit_camera(settings, states);
-    ensure_directory(out);
+    claim_folder(out, "render", force);
+    mark_output_folder(out, "render");
     tracking::render_sequence(states, cam, settings.render, out);
   }
   py::dict d;
@@ -264,13 +295,14 @@ py::dict render(py::array_t<long long, py::array::forcecast> frame, py::array_t<
 void register_run_bindings(py::module_& m) {
   m.def("simulate_keys", &simulate_keys);
   m.def("simulate", &simulate, py::arg("config_path"), py::arg("overrides"), py::arg("out"), py::arg("resume"),
-        py::arg("stop_at"), py::arg("progress"));
+        py::arg("stop_at"), py::arg("progress"), py::arg("force") = false);
   m.def("read_history", &read_history, py::arg("path"));
   m.def("track_keys", &track_keys);
-  m.def("track", &track, py::arg("spec"), py::arg("overrides"), py::arg("out"), py::arg("progress"));
+  m.def("track", &track, py::arg("spec"), py::arg("overrides"), py::arg("out"), py::arg("progress"), py::arg("force") = false);
   m.def("render_keys", &render_keys);
   m.def("render", &render, py::arg("frame"), py::arg("particle"), py::arg("x"), py::arg("y"), py::arg("angle"),
-        py::arg("corners"), py::arg("inscribed_radius"), py::arg("size"), py::arg("overrides"), py::arg("out"));
+        py::arg("corners"), py::arg("inscribed_radius"), py::arg("size"), py::arg("overrides"), py::arg("out"),
+        py::arg("force") = false);
   m.def("write_frames", &write_frames, py::arg("images"), py::arg("frame_numbers"), py::arg("dir"), py::arg("rgb"));
 }
 

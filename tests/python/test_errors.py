@@ -63,3 +63,25 @@ def test_bad_images_and_tables():
         biax.locate(np.zeros((64, 64, 4), dtype=np.uint8))
     with pytest.raises(ValueError, match="column 'y'"):
         biax.link(pd.DataFrame({"frame": [0], "x": [1.0]}), 5)
+
+
+def test_output_folders_follow_the_cli_rule(tmp_path, source):
+    # Another command's folder is refused with the CLI's message (naming force=True, not --force)
+    # before anything runs; force=True replaces its contents; the same command continues in it.
+    frames = source / "sample_frames" / "disks"
+    states = pd.DataFrame({"frame": [0], "particle": [1], "x": [0.01], "y": [0.01], "angle": [0.0],
+                           "corners": [0], "inscribed_radius": [0.003], "size": [0]})
+    rendered = tmp_path / "rendered"
+    biax.render(states, out=rendered, camera_width_px=64, camera_height_px=64)
+    assert (rendered / ".biax-output.json").exists()
+    with pytest.raises(ValueError) as e:
+        biax.track(frames, out=rendered)
+    assert "holds the outputs of `biax render`" in str(e.value) and "force=True" in str(e.value)
+    assert "--force" not in str(e.value)
+    assert not (rendered / "trajectories.csv").exists()
+    with pytest.raises(ValueError) as e:
+        biax.simulate(source / "examples" / "biaxial_quick.toml", out=rendered, stop_at=0.0)
+    assert "holds the outputs of `biax render`" in str(e.value)
+    biax.render(states, out=rendered, camera_width_px=64, camera_height_px=64)  # its own folder
+    biax.track(frames, out=rendered, force=True)
+    assert (rendered / "trajectories.csv").exists() and not (rendered / "groundtruth.csv").exists()
