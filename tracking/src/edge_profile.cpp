@@ -144,7 +144,7 @@ EdgeProfileFit fit_edge_profile(const double* rho, const double* value, int n, d
   m.p = {A, B, r_guess, sigma_fixed ? fixed_sigma : s0, value[i_peak] - low,
          i_fall >= 0 ? 0.5 * (rho[i_fall] + rho[i_fall + 1]) : rho[n - 1] + 1.0};
   clamp(m);
-  // Levenberg-Marquardt on the 7 parameters (Marquardt's scaling by the normal matrix diagonal).
+  // Levenberg-Marquardt on the 6 parameters (Marquardt's scaling by the normal matrix diagonal).
   double c = cost(m, rho, value, n), lambda = 1e-3;
   bool converged = false;
   int it = 0;
