@@ -99,6 +99,14 @@ TEST_F(TrackEndToEnd, TrajectoriesMatchTheTruth) {
   for (std::size_t i = 0; i < truth.size(); ++i) rods.insert(static_cast<long long>(truth.number(i, truth.column("particle"))));
   EXPECT_EQ(result.summary.tracks, static_cast<long long>(rods.size()));
 
+  // The edge blur the radius model measured, reported as a focus check: the render's 0.7 px
+  // Gaussian with the pixel's area (variance 1/12) and bilinear interpolation (1/6) on top,
+  // sqrt(0.49 + 0.25) = 0.86 px. 0.1 px: noise and the 67 rods' few big stickers per frame.
+  ASSERT_TRUE(std::isfinite(result.summary.edge_blur_px_median));
+  EXPECT_NEAR(result.summary.edge_blur_px_median, std::sqrt(0.7 * 0.7 + 1.0 / 12 + 1.0 / 6), 0.1);
+  EXPECT_LE(result.summary.edge_blur_px_min, result.summary.edge_blur_px_median);
+  EXPECT_GE(result.summary.edge_blur_px_max, result.summary.edge_blur_px_median);
+
   // Positions: centre RMS within the budget for noisy frames, 0.15 px (this render has
   // sensor noise and flicker; the refinement averages detect.refine_rays = 32 edge rays).
   EXPECT_LT(e.centre_rms_px, 0.15);

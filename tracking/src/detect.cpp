@@ -391,7 +391,8 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
 }
 
 std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
-                                     const StickerGeometry& geometry, const DetectOptions& options) {
+                                     const StickerGeometry& geometry, const DetectOptions& options,
+                                     RadiusCorrection* radius_model) {
   options.validate();
   geometry.validate();
   thread_local cv::Mat tl_gray;  // reused across frames (see find_candidates)
@@ -444,7 +445,8 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
   for (std::size_t i = 0; i < candidates.size(); ++i)
     if (ok[i]) refined.push_back(candidates[i]);
   std::vector<Feature> stickers = classify_and_filter(std::move(refined), geometry, options);
-  correct_radii(gray, stickers, options);
+  const RadiusCorrection correction = correct_radii(gray, stickers, options);
+  if (radius_model) *radius_model = correction;
   return stickers;
 }
 

@@ -24,6 +24,7 @@
 #include "biax/tracking/detect_config.h"
 #include "biax/tracking/feature_io.h"
 #include "biax/tracking/frame_pipeline.h"
+#include "biax/tracking/refine.h"
 #include "biax/tracking/rotation.h"
 
 namespace biax::tracking {
@@ -249,6 +250,11 @@ std::string TrackSummary::brief_report() const {
     if (px_per_mm_uncertainty > 0) s << " +- " << px_per_mm_uncertainty;
     s << " (" << scale_source << ")";
   }
+  if (std::isfinite(edge_blur_px_median)) {
+    s.precision(2);
+    s << "; edge blur " << edge_blur_px_median << " px";
+    if (edge_blur_px_max - edge_blur_px_min >= 0.01) s << " (" << edge_blur_px_min << "-" << edge_blur_px_max << ")";
+  }
   if (features_outside_roi > 0) s << "; " << features_outside_roi << " stickers outside the region of interest dropped";
   if (!frames_suspect.empty()) s << "; " << frames_suspect.size() << " suspect frame(s) (summary.json frames_suspect)";
   return s.str();
@@ -275,6 +281,10 @@ nlohmann::json TrackSummary::to_json() const {
                    {"source", geometry_source}};
   j["scale"] = {{"px_per_mm", px_per_mm}, {"uncertainty_px_per_mm", px_per_mm_uncertainty}, {"source", scale_source}};
   j["features_outside_roi"] = features_outside_roi;
+  if (std::isfinite(edge_blur_px_median))
+    j["edge_blur_px"] = {{"median", edge_blur_px_median}, {"min", edge_blur_px_min}, {"max", edge_blur_px_max}};
+  else
+    j["edge_blur_px"] = nullptr;
   j["search_range_px"] = search_range_px;
   j["link"] = link_json(link);
   j["seconds"] = {{"decode_cpu", seconds.decode_cpu}, {"detect_cpu", seconds.detect_cpu},
@@ -340,6 +350,8 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
     roi.emplace_back(outline.begin(), outline.end());
   }
   std::atomic<long long> outside_roi{0};
+  std::mutex blur_mutex;
+  std::vector<double> edge_blur_px;  // per frame where the radius model measured it
 
   const DetectOptions detect = options.detect;
   const DotOptions dots = options.dots;
@@ -370,7 +382,12 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
     const StickerGeometry& geometry = geometry_future.get();  // rethrows an estimation error
     FrameOutput out;
     const auto t0 = Clock::now();
-    out.features = detect_stickers(frame.image, frame.frame, geometry, detect);
+    RadiusCorrection radius_model;
+    out.features = detect_stickers(frame.image, frame.frame, geometry, detect, &radius_model);
+    if (radius_model.ok) {
+      std::lock_guard<std::mutex> lock(blur_mutex);
+      edge_blur_px.push_back(radius_model.sigma_px);
+    }
     if (!roi.empty()) {
       const std::size_t before = out.features.size();
       std::erase_if(out.features, [&roi](const Feature& f) {
@@ -428,6 +445,12 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
     }
   }
   summary.features_outside_roi = outside_roi;
+  if (!edge_blur_px.empty()) {
+    std::sort(edge_blur_px.begin(), edge_blur_px.end());
+    summary.edge_blur_px_median = edge_blur_px[edge_blur_px.size() / 2];
+    summary.edge_blur_px_min = edge_blur_px.front();
+    summary.edge_blur_px_max = edge_blur_px.back();
+  }
   summary.frames_suspect = find_suspect_frames(per_frame, summary.features_per_frame);
   if (!summary.frames_suspect.empty()) {
     std::string list;

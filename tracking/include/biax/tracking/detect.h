@@ -20,6 +20,8 @@
 
 namespace biax::tracking {
 
+struct RadiusCorrection;  // refine.h
+
 // The sub-pixel refinement (detect.refine_method) and the blob finder's fallback
 // (detect.fallback); see DetectOptions.
 enum class RefineMethod { rays, moments };
@@ -213,7 +215,10 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
 // The whole detection of one frame: candidates, sub-pixel refinement, classification, false
 // circle rejection. A frame without stickers gives an empty vector (not an error). Features are
 // sorted by (y, x). angle/dot_confidence are left unmeasured (see dots.h).
+// radius_model, when given, receives what the radius correction measured (refine.h:
+// correct_radii): the frame's edge blur and the class shifts.
 std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
-                                     const StickerGeometry& geometry, const DetectOptions& options);
+                                     const StickerGeometry& geometry, const DetectOptions& options,
+                                     RadiusCorrection* radius_model = nullptr);
 
 }  // namespace biax::tracking

@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -122,6 +123,11 @@ struct TrackSummary {
   double px_per_mm = 0, px_per_mm_uncertainty = 0;
   std::string scale_source;
   long long features_outside_roi = 0;  // dropped by the region of interest
+  // The edges' blur sigma (px) the radius model measured (detect.radius_method), over the frames
+  // where it was measured: a focus check. NaN when never measured (crossing, too few stickers).
+  double edge_blur_px_median = std::numeric_limits<double>::quiet_NaN();
+  double edge_blur_px_min = std::numeric_limits<double>::quiet_NaN();
+  double edge_blur_px_max = std::numeric_limits<double>::quiet_NaN();
   int threads = 1;
   bool decode_only = false;
   std::vector<std::string> warnings;
