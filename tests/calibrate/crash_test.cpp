@@ -18,6 +18,7 @@
 #include "biax/biaxial/protocol.h"
 #include "biax/calibrate/experiment.h"
 #include "biax/common/atomic_file.h"
+#include "reduced_lab.h"
 #include "biax/common/config.h"
 #include "../cli_run.h"
 
@@ -27,12 +28,6 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-// The reduced calibration of dem_calibration_test: ~220 disks to eps_s = 8 %.
-const std::vector<std::string> kModel{"sample.box_width=0.1", "sample.box_height=0.1", "sample.seed=7",
-                                      "sample.generation_shear_modulus=26e9", "loading.final_shear_strain=0.08",
-                                      "output.cs_window_start=0.05", "output.cs_window_end=0.08",
-                                      "output.snapshot_strains=[]", "output.vtk=false", "output.figures=false"};
-
 using testing::start_biax;
 using testing::wait_or_kill;
 
@@ -40,22 +35,10 @@ TEST(CrashConsistency, CalibrateKilledAtRandomMomentsEndsWithTheSameResult) {
   const fs::path root = fs::temp_directory_path() / ("biax_calibrate_crash_" + std::to_string(::getpid()));
   fs::remove_all(root);
   // The experiment: a DEM run at a hidden G, with its true rotations.
-  biaxial::BiaxialConfig lab;
-  ConfigSchema lab_schema;
-  biaxial::bind_biaxial_config(lab_schema, lab);
-  for (const auto& s : kModel) lab_schema.apply_override(s);
-  lab_schema.apply_override("material.shear_modulus=18e9");
-  lab_schema.apply_override("output.frame_interval=0.005");
-  biaxial::RunOptions run;
-  run.out_dir = root / "lab";
-  run.progress = false;
-  run.config_toml = lab_schema.to_toml();
-  run.config_json = lab_schema.to_json();
-  (void)biaxial::run_biaxial(lab, run);
-  write_experiment_from_simulation(run.out_dir, root / "experiment", "quick_disks");
+  reduced_lab::make_reduced_experiment(root, 18e9);
 
   std::string args = "calibrate " + (root / "experiment").string();
-  for (const auto& s : kModel) args += " --set " + s;
+  for (const auto& s : reduced_lab::kReducedModel) args += " --set " + s;
   args += " --set output.frame_interval=0 --set calibration.grid_end=0.08 --set validation.cs_window_start=0.05"
           " --set validation.cs_window_end=0.08 --out ";
   const auto t0 = Clock::now();

@@ -14,41 +14,26 @@
 #include "biax/calibrate/setup.h"
 #include "biax/calibrate/workflow.h"
 #include "biax/common/atomic_file.h"
+#include "reduced_lab.h"
 
 namespace biax::calibrate {
 namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kModel{"sample.box_width=0.1", "sample.box_height=0.1", "sample.seed=7",
-                                      "sample.generation_shear_modulus=26e9", "loading.final_shear_strain=0.08",
-                                      "output.cs_window_start=0.05", "output.cs_window_end=0.08",
-                                      "output.snapshot_strains=[]", "output.vtk=false", "output.figures=false"};
 constexpr double kHiddenG = 18e9;
 
 TEST(DemCalibration, RecoversHiddenShearModulusOnTheSamePacking) {
   const fs::path root = fs::temp_directory_path() / ("biax_dem_calibration_" + std::to_string(::getpid()));
   fs::remove_all(root);
   // The laboratory.
-  biaxial::BiaxialConfig lab;
-  ConfigSchema lab_schema;
-  biaxial::bind_biaxial_config(lab_schema, lab);
-  for (const auto& s : kModel) lab_schema.apply_override(s);
-  lab_schema.apply_override("material.shear_modulus=18e9");
-  lab_schema.apply_override("output.frame_interval=0.005");
-  biaxial::RunOptions run;
-  run.out_dir = root / "lab";
-  run.progress = false;
-  run.config_toml = lab_schema.to_toml();
-  run.config_json = lab_schema.to_json();
-  (void)biaxial::run_biaxial(lab, run);
-  write_experiment_from_simulation(run.out_dir, root / "experiment", "quick_disks");
+  reduced_lab::make_reduced_experiment(root, kHiddenG);
 
   // The calibration, told nothing of G but its bounds.
   CalibrateRequest request;
   ConfigSchema schema;
   bind_calibration_setup(schema, request.setup);
-  for (const auto& s : kModel) schema.apply_override(s);
+  for (const auto& s : reduced_lab::kReducedModel) schema.apply_override(s);
   schema.apply_override("output.frame_interval=0");
   schema.apply_override("calibration.grid_end=0.08");
   schema.apply_override("validation.cs_window_start=0.05");
