@@ -13,6 +13,7 @@
 #include "biax/tracking/classify.h"
 #include "biax/tracking/detect_config.h"
 #include "biax/tracking/refine.h"
+#include "rays.h"
 
 namespace biax::tracking {
 namespace {
@@ -404,7 +405,7 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
   const bool moments = options.refine_method == RefineMethod::moments;
   // A refined circle is a sticker when its edge fits; seen by fewer rays, it must fit tighter
   // (DetectOptions::partial_ray_fraction).
-  const int rays = std::clamp(options.refine_rays, 8, 256);
+  const int rays = detail::ray_count(options);
   const auto accepted = [&](const RefineResult& rr) {
     return rr.ok && rr.edge_residual <= options.max_edge_residual_px &&
            (rr.valid_rays >= options.partial_ray_fraction * rays || rr.edge_residual <= options.partial_edge_residual_px);

@@ -1,5 +1,5 @@
 // The sticker radius from its mean radial profile, a model of the blurred edge fitted to it
-// (detect.radius_method = profile; refine.h).
+// (detect.radius_method = class_profile or profile; refine.h).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -7,6 +7,7 @@
 
 #include "biax/tracking/detect.h"
 #include "biax/tracking/refine.h"
+#include "rays.h"
 
 namespace biax::tracking {
 namespace {
@@ -213,7 +214,7 @@ EdgeProfileFit radius_from_profile(const cv::Mat& gray, double x, double y, doub
   // are dark in the sticker image too) to past the face's edge, 1.25 r for a sticker of 0.8 of
   // the face, by 4 px (2.7 blur sigmas at 1.5 px).
   const double rho0 = std::max(0.7 * r, r - 4.5), rho1 = 1.25 * r + 4.0;
-  const int rays = std::clamp(options.refine_rays, 8, 256);
+  const int rays = detail::ray_count(options);
   // Every ray is sampled at 0.5 px steps, the odd rays shifted by 0.25 px: the mean profile has
   // 0.25 px bins at the cost of 0.5 px sampling.
   constexpr double kStep = 0.5;
@@ -239,18 +240,11 @@ EdgeProfileFit radius_from_profile(const cv::Mat& gray, double x, double y, doub
   std::fill(sum.begin(), sum.begin() + bins, 0.0f);
   const uchar* data = gray.ptr<uchar>(0);
   const std::size_t stride = gray.step[0];
-  thread_local int cached_rays = 0;
-  thread_local std::array<double, 256> cosv, sinv;
-  if (cached_rays != rays) {
-    for (int k = 0; k < rays; ++k) {
-      cosv[static_cast<std::size_t>(k)] = std::cos(2 * M_PI * (k + 0.5) / rays);
-      sinv[static_cast<std::size_t>(k)] = std::sin(2 * M_PI * (k + 0.5) / rays);
-    }
-    cached_rays = rays;
-  }
+  const detail::RayDirections& dir = detail::ray_directions(rays);
+  const float* lut = lin ? linear.data() : nullptr;
   int per_bin[2] = {0, 0};  // rays per bin of each phase
   for (int k = 0; k < rays; ++k) {
-    const double c = cosv[static_cast<std::size_t>(k)], s = sinv[static_cast<std::size_t>(k)];
+    const double c = dir.cos[static_cast<std::size_t>(k)], s = dir.sin[static_cast<std::size_t>(k)];
     const int phase = k & 1;
     ++per_bin[phase];
     const double d0 = rho0 + 0.5 * phase * kStep;
@@ -258,16 +252,7 @@ EdgeProfileFit radius_from_profile(const cv::Mat& gray, double x, double y, doub
     float px = static_cast<float>(x + d0 * c), py = static_cast<float>(y + d0 * s);
     const float dx = static_cast<float>(kStep * c), dy = static_cast<float>(kStep * s);
     float* out_bin = sum.data() + phase;
-    for (int i = 0; i < per_ray; ++i, px += dx, py += dy) {
-      const int x0 = static_cast<int>(px), y0 = static_cast<int>(py);
-      const float fx = px - static_cast<float>(x0), fy = py - static_cast<float>(y0);
-      const uchar* r0 = data + static_cast<std::size_t>(y0) * stride + x0;
-      const uchar* r1 = r0 + stride;
-      float v00 = r0[0], v01 = r0[1], v10 = r1[0], v11 = r1[1];
-      if (lin) v00 = linear[r0[0]], v01 = linear[r0[1]], v10 = linear[r1[0]], v11 = linear[r1[1]];
-      const float top = v00 + fx * (v01 - v00), bottom = v10 + fx * (v11 - v10);
-      out_bin[2 * i] += top + fy * (bottom - top);
-    }
+    for (int i = 0; i < per_ray; ++i, px += dx, py += dy) out_bin[2 * i] += detail::sample_unchecked(data, stride, px, py, lut);
   }
   int n = 0;
   for (int b = 0; b < bins; ++b) {

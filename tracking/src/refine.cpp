@@ -5,11 +5,13 @@
 #include <cmath>
 
 #include "biax/tracking/detect.h"
+#include "rays.h"
 
 namespace biax::tracking {
 namespace {
 
-constexpr int kMaxRays = 256;
+using detail::kMaxRays;
+using detail::sample_unchecked;
 constexpr int kMaxSamples = 512;
 // The dark and bright levels of a ray are means over [guess - offset - width, guess - offset] and
 // [guess + offset, guess + offset + width] (px). With optical blur sigma <= ~0.8 px a blurred step
@@ -20,17 +22,6 @@ constexpr double kPlateauWidthPx = 1.0;
 // Edge points are trimmed only beyond max(this, 3 robust sigmas) px: JPEG and noise scatter a
 // single ray's crossing by a few tenths of a pixel, a neighbour's corner or a wrong rise by more.
 constexpr double kMinTrimPx = 0.6;
-
-// Unchecked bilinear sample at (x, y) >= 0 with (x + 1, y + 1) inside: truncation is floor.
-inline float sample_unchecked(const uchar* data, std::size_t stride, float x, float y) {
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-  const float fx = x - x0, fy = y - y0;
-  const uchar* r0 = data + static_cast<std::size_t>(y0) * stride + x0;
-  const uchar* r1 = r0 + stride;
-  const float top = r0[0] + fx * (r0[1] - r0[0]);
-  const float bottom = r1[0] + fx * (r1[1] - r1[0]);
-  return top + fy * (bottom - top);
-}
 
 inline float sample_bilinear(const cv::Mat& gray, double x, double y) {
   // x, y in the image convention: pixel (i, j) has its centre at (i, j). Outside the image the
@@ -128,22 +119,12 @@ bool fit_circle_geometric(const double* xs, const double* ys, int n, double& cx,
 RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0,
                             const DetectOptions& options, double initial_error_px) {
   RefineResult out;
-  const int rays = std::clamp(options.refine_rays, 8, kMaxRays);
+  const int rays = detail::ray_count(options);
   const double fine_step = options.refine_step_px;
   std::array<double, kMaxRays> ex, ey;
   std::array<double, kMaxRays> contrast;
   std::array<float, kMaxSamples> prof;
-  // Ray directions, computed once per thread for the ray count in use.
-  thread_local int cached_rays = 0;
-  thread_local std::array<double, kMaxRays> cosv, sinv;
-  if (cached_rays != rays) {
-    for (int k = 0; k < rays; ++k) {
-      const double a = 2 * M_PI * (k + 0.5) / rays;
-      cosv[static_cast<std::size_t>(k)] = std::cos(a);
-      sinv[static_cast<std::size_t>(k)] = std::sin(a);
-    }
-    cached_rays = rays;
-  }
+  const detail::RayDirections& dir = detail::ray_directions(rays);
   const uchar* data = gray.ptr<uchar>(0);
   const std::size_t stride = gray.step[0];
   const double gamma = options.response_gamma;
@@ -180,7 +161,7 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
     const bool inside = cx - reach >= 0 && cy - reach >= 0 && cx + reach <= gray.cols - 2 && cy + reach <= gray.rows - 2;
     int m = 0;
     for (int k = 0; k < rays; k += ray_stride) {
-      const double c = cosv[static_cast<std::size_t>(k)], s = sinv[static_cast<std::size_t>(k)];
+      const double c = dir.cos[static_cast<std::size_t>(k)], s = dir.sin[static_cast<std::size_t>(k)];
       if (inside) {
         float px = static_cast<float>(cx + s0 * c), py = static_cast<float>(cy + s0 * s);
         const float dx = static_cast<float>(step * c), dy = static_cast<float>(step * s);
