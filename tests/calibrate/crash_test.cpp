@@ -3,24 +3,18 @@
 // reused, a run cut short is run again) ends with the uninterrupted calibration's numbers.
 #include <gtest/gtest.h>
 
-#include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
 #include <random>
 #include <string>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
-#include "biax/biaxial/protocol.h"
-#include "biax/calibrate/experiment.h"
 #include "biax/common/atomic_file.h"
-#include "reduced_lab.h"
-#include "biax/common/config.h"
 #include "../cli_run.h"
+#include "reduced_lab.h"
 
 namespace biax::calibrate {
 namespace {
@@ -35,7 +29,7 @@ TEST(CrashConsistency, CalibrateKilledAtRandomMomentsEndsWithTheSameResult) {
   const fs::path root = fs::temp_directory_path() / ("biax_calibrate_crash_" + std::to_string(::getpid()));
   fs::remove_all(root);
   // The experiment: a DEM run at a hidden G, with its true rotations.
-  reduced_lab::make_reduced_experiment(root, 18e9);
+  reduced_lab::make_reduced_experiment(root, reduced_lab::kHiddenShearModulus);
 
   std::string args = "calibrate " + (root / "experiment").string();
   for (const auto& s : reduced_lab::kReducedModel) args += " --set " + s;

@@ -21,7 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kHiddenG = 18e9;
+constexpr double kHiddenG = reduced_lab::kHiddenShearModulus;
 
 TEST(DemCalibration, RecoversHiddenShearModulusOnTheSamePacking) {
   const fs::path root = fs::temp_directory_path() / ("biax_dem_calibration_" + std::to_string(::getpid()));

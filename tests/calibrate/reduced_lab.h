@@ -19,6 +19,9 @@ inline const std::vector<std::string> kReducedModel{
     "loading.final_shear_strain=0.08", "output.cs_window_start=0.05", "output.cs_window_end=0.08",
     "output.snapshot_strains=[]", "output.vtk=false", "output.figures=false"};
 
+// The shear modulus the calibration tests hide in the laboratory, Pa.
+inline constexpr double kHiddenShearModulus = 18e9;
+
 // Runs the laboratory at shear modulus g_pa into root/lab and writes root/experiment.
 inline void make_reduced_experiment(const std::filesystem::path& root, double g_pa) {
   biaxial::BiaxialConfig lab;
