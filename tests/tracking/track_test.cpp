@@ -101,7 +101,9 @@ TEST_F(TrackEndToEnd, TrajectoriesMatchTheTruth) {
 
   // The edge blur the radius model measured, reported as a focus check: the render's 0.7 px
   // Gaussian with the pixel's area (variance 1/12) and bilinear interpolation (1/6) on top,
-  // sqrt(0.49 + 0.25) = 0.86 px. 0.1 px: noise and the 67 rods' few big stickers per frame.
+  // sqrt(0.49 + 0.25) = 0.86 px; measured 0.826 (0.820-0.829 over the frames: interpolation
+  // averaged over the rays' sub-pixel positions smooths less than its 1/6 at one position).
+  // 0.1 px: that, noise, and the 67 rods' few big stickers per frame.
   ASSERT_TRUE(std::isfinite(result.summary.edge_blur_px_median));
   EXPECT_NEAR(result.summary.edge_blur_px_median, std::sqrt(0.7 * 0.7 + 1.0 / 12 + 1.0 / 6), 0.1);
   EXPECT_LE(result.summary.edge_blur_px_min, result.summary.edge_blur_px_median);
