@@ -162,7 +162,7 @@ struct DetectOptions {
   // Minimum fraction of rays that must find a valid edge.
   // A circle whose rays see the edge on fewer than partial_ray_fraction of them must also fit
   // within partial_edge_residual_px. Under a blur of 1.5 px the silver ring along a hexagon's flats
-  // (2.7 px wide on the 1600 px camera) is too narrow for a ray's bright level, and 22-23 of 32 rays
+  // (2.7 px wide on the 1600 px camera) is too narrow for a ray's bright level, and 21-23 of 32 rays
   // remain: with 0.75 required, 0.4-1.1 % of the stickers were lost (bench/tracking_optics_bench
   // phase1 with BIAX_OC_BLUR=1.5), with 0.65 none; the two false circles 0.65 alone let through
   // on the hexagon samples fit to 0.73-0.78 px, true stickers to 0.03-0.3 px.

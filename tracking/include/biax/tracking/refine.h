@@ -43,7 +43,7 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
 RefineResult refine_sticker_moments(const cv::Mat& gray, double x0, double y0, double r0,
                                     const DetectOptions& options);
 
-// The radius from the sticker's mean radial profile (detect.radius_method = profile). The rays'
+// The radius from the sticker's mean radial profile (detect.radius_method = class_profile, profile). The rays'
 // mid-level crossings give the centre, unbiased by anything that is the same all round, but their
 // radius depends on the optics: the silver ring outside a sticker of 0.8 of its face is 0.25 r
 // wide, and under a blur of sigma >= 1 px it never reaches its plateau, so the bright level read
