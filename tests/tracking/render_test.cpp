@@ -214,5 +214,27 @@ TEST(Render, PeriodicCellWrapsTheParticlesAndIsOutlined) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Render, ASequenceThroughARealCameraLeavesNoRayMapBehind) {
+  // render_frame caches a real camera's per-pixel ray map (a sequence sees one camera); the
+  // sequence drops it at its end, as a Python session rendering once would otherwise keep 64 MB
+  // (a 2048 px frame's map) for its life. The frame rendered alone shows the cache is there.
+  const fs::path dir = fs::temp_directory_path() / ("biax_render_cache_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  CameraModel cam = small_camera();
+  cam.distance_m = 0.3;
+  cam.k1 = -0.1;
+  RenderOptions o;
+  ParticleState p;
+  p.x = 0.02, p.y = 0.03, p.inscribed_radius = 0.004, p.particle = 1;
+  render_frame({p}, draw_looks({1}, o), cam, o, 0);
+  const std::size_t map_bytes = static_cast<std::size_t>(cam.width_px) * cam.height_px * 2 * sizeof(double);  // CV_64FC2
+  EXPECT_GE(render_cache_bytes(), map_bytes);
+  render_sequence({p}, cam, o, dir);
+  EXPECT_EQ(render_cache_bytes(), 0u);
+  EXPECT_TRUE(fs::exists(dir / "frame_00000.jpg") || fs::exists(dir / "frame_00000.png"));
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace biax::tracking::testing

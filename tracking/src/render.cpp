@@ -227,18 +227,39 @@ cv::Mat ideal_coordinates(const CameraModel& camera) {
 
 // ideal_coordinates of the last camera asked for: a sequence renders every frame through one
 // camera, and the map is 4 M undistortions and ray casts per 2048 px frame. The Mat returned
-// shares the cached data (reference-counted), so replacing the cache never frees a caller's map.
-cv::Mat cached_ideal_coordinates(const CameraModel& camera) {
-  static std::mutex mutex;
-  static CameraModel last;
-  static cv::Mat map;
-  std::lock_guard<std::mutex> lock(mutex);
-  if (map.empty() || !(last == camera)) {
-    map = ideal_coordinates(camera);
-    last = camera;
-  }
-  return map;
+// shares the cached data (reference-counted), so replacing or dropping the cache never frees a
+// caller's map. render_sequence drops it when it ends: the map of a 2048 px frame is 64 MB, which
+// a Python session calling biax.render held for its whole life.
+struct IdealCoordinatesCache {
+  std::mutex mutex;
+  CameraModel last;
+  cv::Mat map;
+};
+IdealCoordinatesCache& ideal_coordinates_cache() {
+  static IdealCoordinatesCache cache;
+  return cache;
 }
+cv::Mat cached_ideal_coordinates(const CameraModel& camera) {
+  IdealCoordinatesCache& c = ideal_coordinates_cache();
+  std::lock_guard<std::mutex> lock(c.mutex);
+  if (c.map.empty() || !(c.last == camera)) {
+    c.map = ideal_coordinates(camera);
+    c.last = camera;
+  }
+  return c.map;
+}
+std::size_t cached_ideal_coordinates_bytes() {
+  IdealCoordinatesCache& c = ideal_coordinates_cache();
+  std::lock_guard<std::mutex> lock(c.mutex);
+  return c.map.empty() ? 0 : c.map.total() * c.map.elemSize();
+}
+struct DropIdealCoordinatesCache {
+  ~DropIdealCoordinatesCache() {
+    IdealCoordinatesCache& c = ideal_coordinates_cache();
+    std::lock_guard<std::mutex> lock(c.mutex);
+    c.map.release();
+  }
+};
 
 }  // namespace
 
@@ -463,11 +484,14 @@ void draw_cell(cv::Mat& image, const CellFrame& cell, const CameraModel& camera)
 
 }  // namespace
 
+std::size_t render_cache_bytes() { return cached_ideal_coordinates_bytes(); }
+
 RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, const CameraModel& camera,
                                       const RenderOptions& options, const std::filesystem::path& out_dir,
                                       const std::vector<CellFrame>& cells) {
   camera.validate();
   options.validate();
+  const DropIdealCoordinatesCache drop_at_end;  // also when a frame throws
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<long long> ids;
   ids.reserve(states.size());
