@@ -257,21 +257,27 @@ std::string leaf_of(const std::string& key) {
   const auto dot = key.rfind('.');
   return dot == std::string::npos ? key : key.substr(dot + 1);
 }
+// The keys grouped by section, for describe() and to_toml(): keys keep registration order inside
+// a section; sections appear in first-use order.
+template <class Keys>
+std::vector<std::pair<std::string, std::vector<const ConfigKey*>>> keys_by_section(const Keys& keys) {
+  std::vector<std::pair<std::string, std::vector<const ConfigKey*>>> sections;
+  std::map<std::string, std::size_t> index;
+  for (const auto& k : keys) {
+    const std::string s = section_of(k->key);
+    const auto [it, added] = index.emplace(s, sections.size());
+    if (added) sections.push_back({s, {}});
+    sections[it->second].second.push_back(k.get());
+  }
+  return sections;
+}
 }  // namespace
 
 std::string ConfigSchema::describe() const {
-  // Keys keep registration order inside a section; sections appear in first-use order.
-  std::vector<std::string> sections;
-  std::map<std::string, std::vector<const ConfigKey*>> by_section;
-  for (const auto& k : keys_) {
-    const std::string s = section_of(k->key);
-    if (!by_section.count(s)) sections.push_back(s);
-    by_section[s].push_back(k.get());
-  }
   std::ostringstream out;
-  for (const auto& s : sections) {
+  for (const auto& [s, keys] : keys_by_section(keys_)) {
     if (!s.empty()) out << "\n[" << s << "]\n";
-    for (const ConfigKey* k : by_section[s]) {
+    for (const ConfigKey* k : keys) {
       out << leaf_of(k->key) << " = " << k->default_text << "  # [" << (k->unit.empty() ? "-" : k->unit) << "] " << k->help;
       if (!k->allowed.empty()) {
         out << " (one of:";
@@ -285,17 +291,10 @@ std::string ConfigSchema::describe() const {
 }
 
 std::string ConfigSchema::to_toml() const {
-  std::vector<std::string> sections;
-  std::map<std::string, std::vector<const ConfigKey*>> by_section;
-  for (const auto& k : keys_) {
-    const std::string s = section_of(k->key);
-    if (!by_section.count(s)) sections.push_back(s);
-    by_section[s].push_back(k.get());
-  }
   std::ostringstream out;
-  for (const auto& s : sections) {
+  for (const auto& [s, keys] : keys_by_section(keys_)) {
     if (!s.empty()) out << "\n[" << s << "]\n";
-    for (const ConfigKey* k : by_section[s]) out << leaf_of(k->key) << " = " << value_text(k->target) << '\n';
+    for (const ConfigKey* k : keys) out << leaf_of(k->key) << " = " << value_text(k->target) << '\n';
   }
   return out.str();
 }
