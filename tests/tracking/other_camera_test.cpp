@@ -53,13 +53,16 @@ struct PhaseFrame {
   std::vector<OtherRod> rods;
   cv::Mat image;
 };
-PhaseFrame phase_frame(int corners, std::uint64_t seed, const OtherCameraOptions& base) {
+// sticker_reflectance > 0: every sticker of that reflectance to +0.02 (the look's default is
+// 0.02-0.06, nearly black).
+PhaseFrame phase_frame(int corners, std::uint64_t seed, const OtherCameraOptions& base, double sticker_reflectance = -1) {
   ScenarioOptions so;
   so.corners = corners;
   so.frames = 1;
   so.seed = seed;
   OtherLook look;
   look.seed = seed + 1;
+  if (sticker_reflectance > 0) look.sticker_reflectance_lo = sticker_reflectance, look.sticker_reflectance_hi = sticker_reflectance + 0.02;
   PhaseFrame f;
   f.rods = other_rods_from_states(make_scenario(so), kPxPerMm * 1000, 0.35, look);
   snap_phases(f.rods, tenths());
@@ -156,6 +159,38 @@ TEST(OtherCamera, SmallStickersBesideANeighboursFaceAreRefinedOnLinearFrames) {
   // on such frames (not a phase effect; not yet understood): at most 2 here.
   EXPECT_LE(rec.misses[0], 2) << "of " << rec.total[0] << ":" << rec.where;
   EXPECT_EQ(rec.misses[1], 0) << "of " << rec.total[1] << ":" << rec.where;
+}
+
+TEST(OtherCamera, StickersLighterThanBlackAreRefined) {
+  // Grey stickers (reflectance 0.20-0.22 against faces of 0.55-0.85): in min(B, G, R) their red
+  // and green dots are darker than the sticker, and the coarse pass's rays that cross a dot took
+  // its outer rise for the edge. Those few rays dragged the coarse circle (radius 9.5 px for a
+  // true 11.0), the fine band placed from it missed the edge's outer plateau, and 37 stickers
+  // with a candidate were lost here (25 of 2133 small ones on the bench's packing). The coarse
+  // pass now drops edge points far from the median distance before its fit: every sticker with a
+  // candidate is found. The candidates themselves are not this test's subject: Otsu's global
+  // threshold, which stickers this light approach, misses 0.2-0.6 % of them here (the darker
+  // side of the frame), the open limit.
+  OtherCameraOptions o;
+  o.electrons_at_white = 600;  // noise ~5 levels
+  const PhaseFrame f = phase_frame(0, 410, o, 0.20);
+  cv::Mat gray;
+  sticker_gray(f.image, gray);
+  const std::vector<Feature> candidates = find_candidates(gray, geometry(), DetectOptions{});
+  const std::vector<Feature> found = detect_stickers(f.image, 0, geometry(), DetectOptions{});
+  int with_candidate = 0, lost = 0;
+  std::string where;
+  for (const OtherRod& r : f.rods) {
+    const double m = 1.5 + r.sticker_r_px;  // wholly inside the frame
+    if (r.x_px < m || r.y_px < m || r.x_px > f.image.cols - 1 - m || r.y_px > f.image.rows - 1 - m) continue;
+    if (!nearest_feature(candidates, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;
+    ++with_candidate;
+    if (nearest_feature(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;
+    ++lost;
+    where += " (" + std::to_string(r.x_px) + ", " + std::to_string(r.y_px) + ")";
+  }
+  ASSERT_GT(with_candidate, 2000);
+  EXPECT_EQ(lost, 0) << "of " << with_candidate << ":" << where;
 }
 
 TEST(OtherCamera, TheResponseGammaPutsTheRadiusAtTheRadianceEdge) {

@@ -220,6 +220,34 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
     }
     out.valid_rays = m;
     if (m < 3 || m < need) return out;  // (a circle needs 3 points; the fit checks it too)
+    if (iter == 0) {
+      // Before the coarse fit: drop the edge points far from the median distance to the
+      // candidate's centre, which is good to about a pixel (a blob's centroid) or a few (a
+      // distance peak). A minority of rays that found another rise (a neighbour's edge, or on a
+      // sticker lighter than black the outer rise of a dot, which min(B, G, R) shows darker than
+      // the sticker) otherwise drags the Kasa fit by a pixel or more, and the fine band, placed
+      // from it, then misses the edge's outer plateau: measured on the other camera with sticker
+      // reflectance 0.2, coarse radius 9.48 px for a true 10.97, 17 of 32 rays left.
+      std::array<double, kMaxRays> d, sorted;
+      for (int i = 0; i < m; ++i)
+        d[static_cast<std::size_t>(i)] = dist(ex[static_cast<std::size_t>(i)] - cx, ey[static_cast<std::size_t>(i)] - cy);
+      std::copy(d.begin(), d.begin() + m, sorted.begin());
+      std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
+      const double median = sorted[static_cast<std::size_t>(m / 2)];
+      // The tolerance holds the spread a centre error gives (|d - median| up to that error) and
+      // is well inside the dots, which end at ~0.65 r.
+      const double tolerance = std::max(0.3 * r, initial_error_px - 1.0);
+      int kept = 0;
+      for (int i = 0; i < m; ++i) {
+        if (std::abs(d[static_cast<std::size_t>(i)] - median) > tolerance) continue;
+        ex[static_cast<std::size_t>(kept)] = ex[static_cast<std::size_t>(i)];
+        ey[static_cast<std::size_t>(kept)] = ey[static_cast<std::size_t>(i)];
+        contrast[static_cast<std::size_t>(kept)] = contrast[static_cast<std::size_t>(i)];
+        ++kept;
+      }
+      m = kept;
+      if (m < 3 || m < need) return out;
+    }
     double fx, fy, fr;
     if (!fit_circle_algebraic(ex.data(), ey.data(), m, fx, fy, fr)) return out;
     // Kasa's fit of a full circle of edge points is within a few hundredths of a pixel of the
