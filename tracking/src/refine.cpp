@@ -228,15 +228,25 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
       // the sticker) otherwise drags the Kasa fit by a pixel or more, and the fine band, placed
       // from it, then misses the edge's outer plateau: measured on the other camera with sticker
       // reflectance 0.2, coarse radius 9.48 px for a true 10.97, 17 of 32 rays left.
-      std::array<double, kMaxRays> d, sorted;
-      for (int i = 0; i < m; ++i)
-        d[static_cast<std::size_t>(i)] = dist(ex[static_cast<std::size_t>(i)] - cx, ey[static_cast<std::size_t>(i)] - cy);
-      std::copy(d.begin(), d.begin() + m, sorted.begin());
-      std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
-      const double median = sorted[static_cast<std::size_t>(m / 2)];
+      std::array<double, kMaxRays> d;
+      double d_min = 1e300, d_max = 0;
+      for (int i = 0; i < m; ++i) {
+        const double di = dist(ex[static_cast<std::size_t>(i)] - cx, ey[static_cast<std::size_t>(i)] - cy);
+        d[static_cast<std::size_t>(i)] = di;
+        d_min = std::min(d_min, di), d_max = std::max(d_max, di);
+      }
       // The tolerance holds the spread a centre error gives (|d - median| up to that error) and
       // is well inside the dots, which end at ~0.65 r.
       const double tolerance = std::max(0.3 * r, initial_error_px - 1.0);
+      // Nothing to drop when all lie within the tolerance of each other (nearly every sticker):
+      // the median is taken only otherwise.
+      double median = d_min;
+      if (d_max - d_min > tolerance) {
+        std::array<double, kMaxRays> sorted;
+        std::copy(d.begin(), d.begin() + m, sorted.begin());
+        std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
+        median = sorted[static_cast<std::size_t>(m / 2)];
+      }
       int kept = 0;
       for (int i = 0; i < m; ++i) {
         if (std::abs(d[static_cast<std::size_t>(i)] - median) > tolerance) continue;
