@@ -41,7 +41,6 @@ void claim_folder(const std::string& out, const std::string& command, bool force
   }
 }
 
-
 constexpr std::chrono::milliseconds kCallbackInterval{100};
 
 // The GIL-side half of a run's progress: throttled, then PyErr_CheckSignals and the callable.

@@ -79,10 +79,14 @@ struct PhaseRecall {
   int total[2] = {0, 0}, misses[2] = {0, 0};
   std::string where;  // the misses, for the failure message
 };
+// Whether the rod's sticker lies inside the frame by interior_px at least.
+bool interior(const PhaseFrame& f, const OtherRod& r, double interior_px) {
+  const double m = interior_px + r.sticker_r_px;
+  return r.x_px >= m && r.y_px >= m && r.x_px <= f.image.cols - 1 - m && r.y_px <= f.image.rows - 1 - m;
+}
 void count(const PhaseFrame& f, const std::vector<Feature>& found, double interior_px, PhaseRecall& rec) {
   for (const OtherRod& r : f.rods) {
-    const double m = interior_px + r.sticker_r_px;
-    if (r.x_px < m || r.y_px < m || r.x_px > f.image.cols - 1 - m || r.y_px > f.image.rows - 1 - m) continue;
+    if (!interior(f, r, interior_px)) continue;
     const int px = static_cast<int>(std::lround(10 * (r.x_px - std::floor(r.x_px)))) % 10;
     const int py = static_cast<int>(std::lround(10 * (r.y_px - std::floor(r.y_px)))) % 10;
     ++rec.seen[r.size][px][py], ++rec.total[r.size];
@@ -181,8 +185,7 @@ TEST(OtherCamera, StickersLighterThanBlackAreRefined) {
   int with_candidate = 0, lost = 0;
   std::string where;
   for (const OtherRod& r : f.rods) {
-    const double m = 1.5 + r.sticker_r_px;  // wholly inside the frame
-    if (r.x_px < m || r.y_px < m || r.x_px > f.image.cols - 1 - m || r.y_px > f.image.rows - 1 - m) continue;
+    if (!interior(f, r, 1.5)) continue;  // wholly inside the frame
     if (!nearest_feature(candidates, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;
     ++with_candidate;
     if (nearest_feature(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;

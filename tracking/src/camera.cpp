@@ -16,7 +16,6 @@ namespace {
 // Camera files keep every digit of a double (%.17g): a lens read back is the lens written.
 std::string toml_number17(double v) { return toml_number(v, 17); }
 
-
 // Twice the signed area of the triangle (a, b, c).
 double cross(cv::Point2d a, cv::Point2d b, cv::Point2d c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
 

@@ -124,6 +124,19 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
   std::array<double, kMaxRays> ex, ey;
   std::array<double, kMaxRays> contrast;
   std::array<float, kMaxSamples> prof;
+  // Keeps the first m edge points (and their contrasts) for which keep(i) holds, in order;
+  // returns how many.
+  const auto keep_points = [&](int m, auto&& keep) {
+    int kept = 0;
+    for (int i = 0; i < m; ++i) {
+      if (!keep(static_cast<std::size_t>(i))) continue;
+      ex[static_cast<std::size_t>(kept)] = ex[static_cast<std::size_t>(i)];
+      ey[static_cast<std::size_t>(kept)] = ey[static_cast<std::size_t>(i)];
+      contrast[static_cast<std::size_t>(kept)] = contrast[static_cast<std::size_t>(i)];
+      ++kept;
+    }
+    return kept;
+  };
   const detail::RayDirections& dir = detail::ray_directions(rays);
   const uchar* data = gray.ptr<uchar>(0);
   const std::size_t stride = gray.step[0];
@@ -247,15 +260,7 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
         std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
         median = sorted[static_cast<std::size_t>(m / 2)];
       }
-      int kept = 0;
-      for (int i = 0; i < m; ++i) {
-        if (std::abs(d[static_cast<std::size_t>(i)] - median) > tolerance) continue;
-        ex[static_cast<std::size_t>(kept)] = ex[static_cast<std::size_t>(i)];
-        ey[static_cast<std::size_t>(kept)] = ey[static_cast<std::size_t>(i)];
-        contrast[static_cast<std::size_t>(kept)] = contrast[static_cast<std::size_t>(i)];
-        ++kept;
-      }
-      m = kept;
+      m = keep_points(m, [&](std::size_t i) { return std::abs(d[i] - median) <= tolerance; });
       if (m < 3 || m < need) return out;
     }
     double fx, fy, fr;
@@ -282,15 +287,7 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
       std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
       cut = std::max(kMinTrimPx, 3.0 * 1.4826 * sorted[static_cast<std::size_t>(m / 2)]);
     }
-    int kept = 0;
-    for (int i = 0; i < m; ++i) {
-      if (res[static_cast<std::size_t>(i)] <= cut) {
-        ex[static_cast<std::size_t>(kept)] = ex[static_cast<std::size_t>(i)];
-        ey[static_cast<std::size_t>(kept)] = ey[static_cast<std::size_t>(i)];
-        contrast[static_cast<std::size_t>(kept)] = contrast[static_cast<std::size_t>(i)];
-        ++kept;
-      }
-    }
+    const int kept = keep_points(m, [&](std::size_t i) { return res[i] <= cut; });
     // The ray count was checked before trimming; trimming may drop a minority more.
     if (2 * kept < m) return out;
     if (kept < m && !fit_circle_geometric(ex.data(), ey.data(), kept, fx, fy, fr, std::max(gn, 1))) return out;

@@ -248,11 +248,6 @@ cv::Mat cached_ideal_coordinates(const CameraModel& camera) {
   }
   return c.map;
 }
-std::size_t cached_ideal_coordinates_bytes() {
-  IdealCoordinatesCache& c = ideal_coordinates_cache();
-  std::lock_guard<std::mutex> lock(c.mutex);
-  return c.map.empty() ? 0 : c.map.total() * c.map.elemSize();
-}
 struct DropIdealCoordinatesCache {
   ~DropIdealCoordinatesCache() {
     IdealCoordinatesCache& c = ideal_coordinates_cache();
@@ -484,7 +479,11 @@ void draw_cell(cv::Mat& image, const CellFrame& cell, const CameraModel& camera)
 
 }  // namespace
 
-std::size_t render_cache_bytes() { return cached_ideal_coordinates_bytes(); }
+std::size_t render_cache_bytes() {
+  IdealCoordinatesCache& c = ideal_coordinates_cache();
+  std::lock_guard<std::mutex> lock(c.mutex);
+  return c.map.empty() ? 0 : c.map.total() * c.map.elemSize();
+}
 
 RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, const CameraModel& camera,
                                       const RenderOptions& options, const std::filesystem::path& out_dir,
