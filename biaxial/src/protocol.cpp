@@ -529,6 +529,7 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
   std::sort(snapshots.begin(), snapshots.end());
   const char* phase = phase_name(ProgressPhase::shear);
   ProgressBar bar(phase, c.final_shear_strain, run.show_progress());
+  if (o.on_progress) bar.set_observer([&](double done, const std::string&) { o.on_progress(phase, done, c.final_shear_strain); });
   const auto shear_loop_start = Clock::now();
   const long long shear_steps_before = run.world.step - run.st.shear_start_step;
   while (true) {
@@ -546,12 +547,10 @@ BiaxialSummary run_biaxial(const BiaxialConfig& c, const RunOptions& o) {
     }
     if (run.checkpointer.due()) run.checkpointer.save(run.world, run.st, run.seconds_now());
     shear_step(run, eps_s);
-    if (o.on_progress) o.on_progress(phase, eps_s, c.final_shear_strain);
-    if (bar.enabled() && !run.st.history.empty()) {
-      char status[96];
+    char status[96] = "";
+    if (bar.enabled() && !run.st.history.empty())
       std::snprintf(status, sizeof status, "eps_s %5.2f %%  q/p %.3f", 100 * eps_s, run.st.history.back().q_over_p);
-      bar.update(eps_s, status);
-    }
+    bar.update(eps_s, status);
   }
   bar.finish("shear done");
   const double shear_seconds = std::chrono::duration<double>(Clock::now() - shear_loop_start).count();

@@ -39,10 +39,14 @@ void ProgressBar::update(double done, const std::string& status) {
 }
 
 void ProgressBar::finish(const std::string& status) {
-  if (!enabled_ || finished_) return;
+  if (finished_) return;
+  finished_ = true;
+  // The observer always sees the end of the work (done == total), however its caller throttles
+  // the updates before it: "phase finished" is a fact, not a sample.
+  if (observer_) observer_(total_, status);
+  if (!enabled_) return;
   draw(total_, status);
   std::fputc('\n', stderr);
-  finished_ = true;
 }
 
 void ProgressBar::draw(double done, const std::string& status) {

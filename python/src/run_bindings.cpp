@@ -47,13 +47,17 @@ constexpr std::chrono::milliseconds kCallbackInterval{100};
 class ProgressRelay {
  public:
   explicit ProgressRelay(py::object callable) : callable_(std::move(callable)) {}
-  // Called without the GIL from the running thread; `force` skips the throttle.
-  void operator()(const std::string& phase, double done, double total, bool force = false) {
+  // Called without the GIL from the running thread. The throttle never drops a phase's first
+  // report nor its end (done >= total): a caller always sees every phase begin and finish,
+  // however fast the machine runs it.
+  void operator()(const std::string& phase, double done, double total) {
     const auto now = std::chrono::steady_clock::now();
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (!force && now - last_ < kCallbackInterval) return;
+      const bool boundary = phase != phase_ || (total > 0 && done >= total);
+      if (!boundary && now - last_ < kCallbackInterval) return;
       last_ = now;
+      phase_ = phase;
     }
     py::gil_scoped_acquire gil;
     if (PyErr_CheckSignals() != 0) throw py::error_already_set();
@@ -64,6 +68,7 @@ class ProgressRelay {
   py::object callable_;
   std::mutex mutex_;
   std::chrono::steady_clock::time_point last_{};
+  std::string phase_;
 };
 
 py::dict history_columns_of(const std::vector<biaxial::HistoryRow>& rows) {

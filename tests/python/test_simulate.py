@@ -26,13 +26,18 @@ def test_simulate_quick_equals_cli(tmp_path, source):
     cli_summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
     assert summary["particles"] == cli_summary["particles"]
     assert summary["critical_state"] == cli_summary["critical_state"]
-    # The progress callback saw the phases in order and the shear growing. It is throttled to one
-    # call per 0.1 s, so on a fast machine the quick run's shear may be reported only once or
-    # twice: how far it had got by then depends on the machine, not on biax.
+    # The progress callback saw every phase begin and end, in order, whatever the machine's
+    # speed: the 0.1 s throttle never drops a phase's first report nor its final one (done ==
+    # total), so the shear's last call is its end, eps_s = loading.final_shear_strain = 0.05.
     phases = [c[0] for c in calls]
-    assert "shear" in phases and phases.index("shear") > (phases.index("isotropic") if "isotropic" in phases else -1)
-    shear = [c[1] for c in calls if c[0] == "shear"]
-    assert shear == sorted(shear) and 0 < shear[-1] <= 0.05 + 1e-12
+    assert list(dict.fromkeys(phases)) == ["generate", "isotropic", "shear"]
+    for phase in ("generate", "isotropic", "shear"):
+        last = [c for c in calls if c[0] == phase][-1]
+        assert last[1] == last[2], (phase, last)
+    for phase in ("generate", "shear"):  # the isotropic fraction follows the unbalanced force
+        done = [c[1] for c in calls if c[0] == phase]
+        assert done == sorted(done), phase
+    assert calls[-1] == ("shear", 0.05, 0.05)
 
 
 def test_simulate_dict_and_keywords_equal_cli_set(tmp_path, source):

@@ -17,8 +17,9 @@ class ProgressBar {
   void update(double done, const std::string& status = "");
   void finish(const std::string& status = "");
   bool enabled() const { return enabled_; }
-  // Called on every update() (done, status), drawn or not, whether or not the bar is shown: a
-  // library caller's progress (the Python module's callback). It may throw to stop the work.
+  // Called on every update() (done, status), drawn or not, whether or not the bar is shown, and
+  // once by finish() with done == total: a library caller's progress (the Python module's
+  // callback), which can rely on seeing each phase end. It may throw to stop the work.
   void set_observer(std::function<void(double done, const std::string& status)> observer) {
     observer_ = std::move(observer);
   }
