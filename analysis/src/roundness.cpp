@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numeric>
 
@@ -659,6 +660,44 @@ PolygonRoundness polygon_roundness(int corners, double inscribed_diameter_px, in
   out.sd = out.values.size() > 1 ? std::sqrt(ss / (n - 1)) : 0.0;
   out.min = *std::min_element(out.values.begin(), out.values.end());
   out.max = *std::max_element(out.values.begin(), out.values.end());
+  return out;
+}
+
+RoundnessSpread polygon_roundness_spread(int corners, double inscribed_diameter_mm, const std::vector<double>& dpis,
+                                         int orientations, const RoundnessOptions& options) {
+  RoundnessSpread out;
+  out.dpi = dpis;
+  out.at.resize(dpis.size());
+  std::vector<std::string> why(dpis.size());
+  // One resolution per thread: the finest costs most (2400 dpi: ~0.7 s for 8 orientations).
+#pragma omp parallel for schedule(dynamic)
+  for (long k = 0; k < static_cast<long>(dpis.size()); ++k) {
+    const std::size_t i = static_cast<std::size_t>(k);
+    try {
+      out.at[i] = polygon_roundness(corners, inscribed_diameter_mm / 25.4 * dpis[i], orientations, options);
+    } catch (const std::exception& e) {
+      why[i] = e.what();
+    }
+  }
+  std::vector<double> all;
+  for (std::size_t i = 0; i < dpis.size(); ++i) {
+    if (!why[i].empty()) {
+      char dpi[32];
+      std::snprintf(dpi, sizeof dpi, "%g dpi: ", dpis[i]);
+      out.failures.push_back(dpi + why[i]);
+      continue;
+    }
+    all.insert(all.end(), out.at[i].values.begin(), out.at[i].values.end());
+  }
+  out.measurements = static_cast<int>(all.size());
+  if (all.empty()) return out;
+  const double n = static_cast<double>(all.size());
+  out.mean = std::accumulate(all.begin(), all.end(), 0.0) / n;
+  double ss = 0;
+  for (double v : all) ss += (v - out.mean) * (v - out.mean);
+  out.sd = all.size() > 1 ? std::sqrt(ss / (n - 1)) : 0.0;
+  out.min = *std::min_element(all.begin(), all.end());
+  out.max = *std::max_element(all.begin(), all.end());
   return out;
 }
 

@@ -35,6 +35,58 @@ constexpr int kRoundnessOrientations = 8;
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
+// The standard error of a mean (sample SD / sqrt(n)); NaN below two values.
+double standard_error_of(const std::vector<double>& v) {
+  std::vector<double> finite;
+  for (double x : v)
+    if (std::isfinite(x)) finite.push_back(x);
+  if (finite.size() < 2) return kNaN;
+  const double n = static_cast<double>(finite.size());
+  double m = 0, ss = 0;
+  for (double x : finite) m += x / n;
+  for (double x : finite) ss += (x - m) * (x - m);
+  return std::sqrt(ss / (n - 1) / n);
+}
+
+bool all_positive_finite(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x) && x > 0; });
+}
+
+// M_cs(R) (in the form the ordinary fit chose) and r_m(30 %)(R) fitted with R's spread as its
+// error and each y's standard error, started from the ordinary fits.
+void fit_with_errors_in_r(AcrossShapes& a, const std::vector<double>& R, const std::vector<double>& sR,
+                          const std::vector<double>& M, const std::vector<double>& sM, const std::vector<double>& RM,
+                          const std::vector<double>& sRM) {
+  if (a.fitted) {
+    if (!all_positive_finite(sM)) {
+      a.odr_note = "M_cs(R) with errors in R: not fitted, a shape's M_cs has no standard error (one run)";
+    } else {
+      const analysis::PowerLawFit& f = a.m_cs_vs_r.chosen();
+      const bool offset = f.form == analysis::PowerLawForm::offset;
+      try {
+        a.m_cs_vs_r_odr = analysis::fit_odr(offset ? analysis::OdrModel::power_law_offset : analysis::OdrModel::power_law, R, M,
+                                            sR, sM, offset ? std::vector<double>{f.a, f.b, f.c} : std::vector<double>{f.a, f.b});
+        a.m_cs_odr_fitted = true;
+      } catch (const std::exception& e) {
+        a.odr_note = std::string("M_cs(R) with errors in R: ") + e.what();
+      }
+    }
+  }
+  if (a.r_m30_fitted) {
+    if (!all_positive_finite(sRM)) {
+      if (a.odr_note.empty()) a.odr_note = "r_m(30 %)(R) with errors in R: not fitted, a shape has one run";
+    } else {
+      try {
+        a.r_m30_vs_r_odr = analysis::fit_odr(analysis::OdrModel::line, R, RM, sR, sRM,
+                                             {a.r_m30_vs_r.intercept, a.r_m30_vs_r.slope});
+        a.r_m30_odr_fitted = true;
+      } catch (const std::exception& e) {
+        a.odr_note = std::string("r_m(30 %)(R) with errors in R: ") + e.what();
+      }
+    }
+  }
+}
+
 double mean_of(const std::vector<double>& v) {
   double s = 0;
   int n = 0;
@@ -221,15 +273,17 @@ void write_study_csv(const fs::path& path, const std::vector<RunResult>& runs) {
 }
 
 void write_shapes_csv(const fs::path& path, const std::vector<ShapeResult>& shapes) {
-  CsvWriter w(path, {"shape", "corners", "boundary", "roundness", "roundness_sd", "runs_complete", "runs_expected", "m_cs",
-                     "m_cs_standard_error", "m_cs_r_squared", "m_cs_points", "r_m_30", "z_m_cs", "band_run", "band_eps_s_from",
+  CsvWriter w(path, {"shape", "corners", "boundary", "roundness", "roundness_sd", "roundness_spread", "roundness_min",
+                     "roundness_max", "runs_complete", "runs_expected", "m_cs", "m_cs_standard_error", "m_cs_r_squared",
+                     "m_cs_points", "r_m_30", "r_m_30_standard_error", "z_m_cs", "band_run", "band_eps_s_from",
                      "band_eps_s_to", "band_fraction", "r_m_end_in_band", "r_m_end_outside", "z_m_cs_in_band",
                      "z_m_cs_outside"});
   for (const auto& s : shapes) {
     const double nan = kNaN;
-    w << s.shape << s.corners << s.boundary << s.roundness << s.roundness_sd << s.runs_complete << s.runs_expected
-      << (s.m_cs_fitted ? s.m_cs.slope : nan) << (s.m_cs_fitted ? s.m_cs.slope_standard_error : nan)
-      << (s.m_cs_fitted ? s.m_cs.r_squared : nan) << s.m_cs.points << s.r_m30 << s.z_m_cs << s.band.run_id
+    w << s.shape << s.corners << s.boundary << s.roundness << s.roundness_sd << s.roundness_spread << s.roundness_min
+      << s.roundness_max << s.runs_complete << s.runs_expected << (s.m_cs_fitted ? s.m_cs.slope : nan)
+      << (s.m_cs_fitted ? s.m_cs.slope_standard_error : nan) << (s.m_cs_fitted ? s.m_cs.r_squared : nan) << s.m_cs.points
+      << s.r_m30 << s.r_m30_standard_error << s.z_m_cs << s.band.run_id
       << (s.band.measured ? s.band.eps_s_from : nan) << (s.band.measured ? s.band.eps_s_to : nan)
       << (s.band.measured ? s.band.band_fraction : nan) << (s.band.measured ? s.band.r_m_end_in : nan)
       << (s.band.measured ? s.band.r_m_end_out : nan) << (s.band.measured ? s.band.z_m_cs_in : nan)
@@ -272,11 +326,14 @@ nlohmann::json to_json(const ShapeResult& s) {
           {"corners", s.corners},
           {"boundary", s.boundary},
           {"roundness", {{"mean", s.roundness}, {"sd", s.roundness_sd}, {"dpi", kRoundnessDpi},
-                         {"inscribed_diameter_mm", kRoundnessDiameterMm}, {"orientations", kRoundnessOrientations}}},
+                         {"inscribed_diameter_mm", kRoundnessDiameterMm}, {"orientations", kRoundnessOrientations},
+                         {"spread", {{"dpi", kRoundnessSpreadDpi}, {"sd", num(s.roundness_spread)}, {"min", num(s.roundness_min)},
+                                     {"max", num(s.roundness_max)}, {"failures", s.roundness_failures}}}}},
           {"runs_complete", s.runs_complete},
           {"runs_expected", s.runs_expected},
           {"m_cs", s.m_cs_fitted ? analysis::to_json(s.m_cs) : nlohmann::json(nullptr)},
           {"r_m_30", num(s.r_m30)},
+          {"r_m_30_standard_error", num(s.r_m30_standard_error)},
           {"z_m_cs", num(s.z_m_cs)},
           {"band", band}};
 }
@@ -290,6 +347,9 @@ nlohmann::json to_json(const AcrossShapes& a) {
     j["r_m_end_in_band_vs_roundness"] = analysis::to_json(a.r_m_band_vs_r);
     j["z_m_cs_in_band_vs_roundness"] = analysis::to_json(a.z_m_band_vs_r);
   }
+  if (a.m_cs_odr_fitted) j["m_cs_vs_roundness_errors_in_both"] = analysis::to_json(a.m_cs_vs_r_odr);
+  if (a.r_m30_odr_fitted) j["r_m_30_vs_roundness_errors_in_both"] = analysis::to_json(a.r_m30_vs_r_odr);
+  if (!a.odr_note.empty()) j["errors_in_both_note"] = a.odr_note;
   return j;
 }
 
@@ -306,11 +366,15 @@ StudyResults collect_study(const fs::path& study_dir) {
   const fs::path figures = study_dir / "figures";
   ensure_directory(figures);
 
-  // R of each shape, measured on its raster (never typed in).
+  // R of each shape, measured on its raster (never typed in), at 600 dpi and over resolutions.
   std::map<int, analysis::PolygonRoundness> roundness;
+  std::map<int, analysis::RoundnessSpread> spread;
   const double diameter_px = kRoundnessDiameterMm / 25.4 * kRoundnessDpi;
-  for (const auto& shape : config.shapes)
+  for (const auto& shape : config.shapes) {
     roundness[shape.corners] = analysis::polygon_roundness(shape.corners, diameter_px, kRoundnessOrientations);
+    spread[shape.corners] = analysis::polygon_roundness_spread(
+        shape.corners, kRoundnessDiameterMm, {kRoundnessSpreadDpi.begin(), kRoundnessSpreadDpi.end()}, kRoundnessOrientations);
+  }
 
   for (const auto& boundary : config.boundaries) {
     for (const auto& shape : config.shapes) {
@@ -320,6 +384,11 @@ StudyResults collect_study(const fs::path& study_dir) {
       s.boundary = boundary;
       s.roundness = roundness[shape.corners].mean;
       s.roundness_sd = roundness[shape.corners].sd;
+      const analysis::RoundnessSpread& sp = spread[shape.corners];
+      s.roundness_spread = sp.sd;
+      s.roundness_min = sp.min;
+      s.roundness_max = sp.max;
+      s.roundness_failures = sp.failures;
       std::vector<double> p, q, r_m30, z_m;
       const RunResult* band_run = nullptr;
       for (const auto& r : results.runs) {
@@ -338,6 +407,7 @@ StudyResults collect_study(const fs::path& study_dir) {
         s.m_cs_fitted = true;
       }
       s.r_m30 = mean_of(r_m30);
+      s.r_m30_standard_error = standard_error_of(r_m30);
       s.z_m_cs = mean_of(z_m);
       if (band_run) {
         try {
@@ -355,13 +425,16 @@ StudyResults collect_study(const fs::path& study_dir) {
     }
     AcrossShapes a;
     a.boundary = boundary;
-    std::vector<double> R, M, RM, Z, Rb, RMb, Zb;
+    std::vector<double> R, M, RM, Z, Rb, RMb, Zb, sR, sM, sRM;
     for (const auto& s : results.shapes) {
       if (s.boundary != boundary || !s.m_cs_fitted || !(s.roundness > 0)) continue;
       R.push_back(s.roundness);
       M.push_back(s.m_cs.slope);
       RM.push_back(s.r_m30);
       Z.push_back(s.z_m_cs);
+      sR.push_back(s.roundness_spread);
+      sM.push_back(s.m_cs.slope_standard_error);
+      sRM.push_back(s.r_m30_standard_error);
       if (s.band.measured && std::isfinite(s.band.z_m_cs_in)) {
         Rb.push_back(s.roundness);
         RMb.push_back(s.band.r_m_end_in);
@@ -390,6 +463,7 @@ StudyResults collect_study(const fs::path& study_dir) {
       }
     };
     a.r_m30_fitted = fit_line(RM, a.r_m30_vs_r, "r_m(30 %)");
+    fit_with_errors_in_r(a, R, sR, M, sM, RM, sRM);
     a.z_m_fitted = fit_line(Z, a.z_m_vs_r, "Z^m");
     if (Rb.size() >= 3 && all_finite(RMb)) {
       try {

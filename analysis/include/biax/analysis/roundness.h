@@ -157,6 +157,21 @@ struct PolygonRoundness {
 PolygonRoundness polygon_roundness(int corners, double inscribed_diameter_px, int orientations,
                                    const RoundnessOptions& options = {});
 
+// R of a regular polygon over several resolutions and its orientations at each: how much the
+// raster moves it. The corners of a many-cornered polygon span a few pixels at 600 dpi, so its R
+// changes with the dpi by far more than its orientation scatter (13 corners: 0.89 at 600 dpi,
+// 0.48 at 1200); the study reports the spread beside R and fits with it. A resolution at which
+// the shape cannot be measured (no corner circle fits on too few pixels) is listed, not fatal.
+struct RoundnessSpread {
+  std::vector<double> dpi;                 // the resolutions asked for
+  std::vector<PolygonRoundness> at;        // per resolution; values empty where it failed
+  std::vector<std::string> failures;       // "300 dpi: <why>"
+  double mean = 0, sd = 0, min = 0, max = 0;  // over every orientation at every resolution measured
+  int measurements = 0;
+};
+RoundnessSpread polygon_roundness_spread(int corners, double inscribed_diameter_mm, const std::vector<double>& dpis,
+                                         int orientations, const RoundnessOptions& options = {});
+
 // The particle in grey with its smoothed boundary, the largest inscribed circle (blue) and the
 // corner circles (red), to check what was measured.
 cv::Mat draw_roundness(const cv::Mat& binary, const RoundnessResult& result);
