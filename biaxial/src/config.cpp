@@ -31,6 +31,24 @@ void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
         "G during generation; 0 = material.shear_modulus (fix it to share one packing across G values)")
       .non_negative();
 
+  s.add("box.stress_measure", &c.stress_measure, "-",
+        "how shear reads sigma_1 and sigma_3 in the box: loading_walls (top and right walls' forces), opposite_walls "
+        "(the mean of each pair of opposite walls) or central_region (Love-Weber inside a band of box.measure_margin)")
+      .choices({"loading_walls", "opposite_walls", "central_region"});
+  s.add("box.measure_margin", &c.measure_margin, "big diameters",
+        "band along each wall left out of the central_region measurement").non_negative();
+  s.add("box.lateral_servo", &c.lateral_servo, "-",
+        "what the lateral servo holds at sigma3 during shear: right_wall (its force) or opposite_walls (the mean of "
+        "left and right)")
+      .choices({"right_wall", "opposite_walls"});
+  s.add("box.side_walls", &c.side_walls, "-",
+        "side walls during shear: left_fixed (the right wall moves) or symmetric (both move, equally)")
+      .choices({"left_fixed", "symmetric"});
+  s.add("box.wall_surface", &c.wall_surface, "-",
+        "the walls' surfaces during shear: fixed (at rest along the wall) or follows_sample (moving along the wall with "
+        "the sample's affine deformation, so friction resists only the non-affine motion)")
+      .choices({"fixed", "follows_sample"});
+
   s.add("material.density", &c.density, "kg/m^3", "particle density").positive();
   s.add("material.shear_modulus", &c.shear_modulus, "Pa", "shear modulus G of the Hertz-Mindlin law").positive();
   s.add("material.poisson_ratio", &c.poisson_ratio, "-", "Poisson's ratio").range(0, 0.5, true, false);
@@ -173,6 +191,15 @@ void BiaxialConfig::validate(const std::string& source) const {
     throw Error(source + ": key 'output.cs_window_start': expected below loading.final_shear_strain");
   if (big_diameter > 0.25 * std::min(box_width, box_height))
     throw Error(source + ": key 'sample.big_diameter': expected at most a quarter of the box size");
+  if (stress_measure == "central_region") {
+    // The region must hold particles: at least two big diameters across at the end of shear.
+    const auto [width, height] = sample_box(*this);
+    const double across = std::min(width, height) * (1 - final_shear_strain) - 2 * measure_margin * big_diameter;
+    if (across < 2 * big_diameter)
+      throw Error(source + ": key 'box.measure_margin': expected a band that leaves at least two big diameters of the "
+                  "box inside it, got " + shortest(measure_margin) + " big diameters on a " + shortest(std::min(width, height)) +
+                  " m box");
+  }
   if (boundary == "periodic") {
     // The engine needs three grid cells of the largest reach across (dem PeriodicCell): the big
     // particles' bounding diameter plus the neighbour skin (0.3 small radius), three times over.

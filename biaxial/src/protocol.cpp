@@ -44,12 +44,16 @@ constexpr long long kShearChunk = 10;
 // velocity jitters from step to step, the sample's dilation rate changes over thousands.
 constexpr double kLateralRateSteps = 200;
 
-// The box's mean flow (dem::MeanFlow): the affine field that is zero at the fixed bottom-left
-// corner and moves with the top wall (its imposed velocity) and the right wall (the smoothed
-// lateral rate).
-dem::MeanFlow box_mean_flow(const dem::World& world, const detail::SampleFrame& box, double lateral_rate) {
+// The box's mean flow (dem::MeanFlow): the affine field that moves with the top wall (its imposed
+// velocity) and the side walls (the smoothed lateral rate). Local damping measures velocities from
+// it (material.damping_velocity = "fluctuation"), and with box.wall_surface = "follows_sample"
+// the walls' surfaces move with it.
+dem::MeanFlow box_mean_flow(const dem::World& world, const detail::SampleFrame& box, double lateral_rate,
+                            const BiaxialConfig& c) {
   dem::MeanFlow f;
-  f.origin = {box.x0, box.y0};
+  // Zero where the box stays put: the fixed bottom, and the fixed left wall or, with symmetric
+  // side walls, the centre line between them.
+  f.origin = {c.side_walls == "symmetric" ? box.x0 + 0.5 * box.width : box.x0, box.y0};
   f.l_xx = lateral_rate;
   f.l_yy = -world.walls[dem::kTop].velocity / box.height;  // the top wall's inward velocity is downward
   return f;
@@ -78,7 +82,14 @@ double mean_abs_rotation_deg(const dem::World& world, int size_class) {
   return n ? sum / static_cast<double>(n) * 180.0 / M_PI : 0.0;
 }
 
-HistoryRow measure_row(const dem::World& world, const ProtocolState& st, const BiaxialConfig& c) {
+// The boundary's reading for a history row: the average since the last row; the first row
+// (nothing averaged yet) reads the boundary now.
+detail::BoundarySample row_boundary(const dem::World& world, const ProtocolState& st, const BiaxialConfig& c) {
+  return st.average.samples > 0 ? st.average.mean() : detail::boundary_sample(world, c, {});
+}
+
+HistoryRow measure_row(const dem::World& world, const ProtocolState& st, const BiaxialConfig& c,
+                       const detail::BoundarySample& b) {
   const detail::SampleFrame box = detail::sample_frame(world);
   HistoryRow r;
   r.step = world.step - st.shear_start_step;
@@ -87,9 +98,6 @@ HistoryRow measure_row(const dem::World& world, const ProtocolState& st, const B
   r.eps_3 = (st.w0 - box.width) / st.w0;
   r.eps_v = r.eps_1 + r.eps_3;
   r.eps_s = r.eps_1 - r.eps_3;
-  // The average since the last row; the first row (nothing averaged yet) reads the walls now.
-  const detail::BoundarySample b =
-      st.average.samples > 0 ? st.average.mean() : detail::boundary_sample(world, c.thickness, {});
   r.sigma_1 = b.sigma_1;
   r.sigma_3 = b.sigma_3;
   r.p = 0.5 * (r.sigma_1 + r.sigma_3);
@@ -245,7 +253,15 @@ void begin_shear(Run& run) {
   world.walls[dem::kTop].velocity = run.st.rate * run.st.h0;
   detail::configure_servo(world.walls[dem::kRight], run.c, run.st.servo_speed);
   world.walls[dem::kBottom].mode = dem::WallMode::Fixed;
-  world.walls[dem::kLeft].mode = dem::WallMode::Fixed;
+  dem::Wall& left = world.walls[dem::kLeft];
+  if (run.c.side_walls == "symmetric") {
+    // Each side wall moves half as far as the right one alone would: the servo's speed cap halved.
+    left.mode = dem::WallMode::Mirror;
+    left.mirror_of = dem::kRight;
+    world.walls[dem::kRight].servo.max_speed = 0.5 * run.st.servo_speed;
+  } else {
+    left.mode = dem::WallMode::Fixed;
+  }
 }
 
 double shear_strain(const Run& run) {
@@ -261,10 +277,12 @@ void record(Run& run, double eps_s, bool finished, const std::vector<double>& sn
   ProtocolState& st = run.st;
   const dem::World& world = run.world;
   HistoryRow row;
+  detail::BoundarySample boundary;
   bool measured = false;
   auto measured_row = [&]() -> HistoryRow& {
     if (!measured) {
-      row = measure_row(world, st, c);
+      boundary = row_boundary(world, st, c);
+      row = measure_row(world, st, c, boundary);
       measured = true;
     }
     return row;
@@ -273,7 +291,9 @@ void record(Run& run, double eps_s, bool finished, const std::vector<double>& sn
     HistoryRow& r = measured_row();
     st.history.push_back(r);
     st.max_inertial = std::max(st.max_inertial, r.inertial_number);
-    if (r.eps_s > 0.01) st.max_sigma3_deviation = std::max(st.max_sigma3_deviation, std::abs(r.sigma_3 / c.sigma3 - 1));
+    // sigma3 held: the stress the servo acts on (the read sigma_3 may be another measure).
+    if (r.eps_s > 0.01)
+      st.max_sigma3_deviation = std::max(st.max_sigma3_deviation, std::abs(boundary.sigma_3_held / c.sigma3 - 1));
     while (st.next_history <= eps_s + 1e-12) st.next_history += c.history_interval;
     st.average.reset();
   }
@@ -314,9 +334,22 @@ void shear_step(Run& run, double eps_s) {
         detail::cell_servo_rate(world, 0, sigma_3 - target, kShearChunk, c.servo_relaxation, run.st.servo_speed);
     dem::set_cell_rates(world, width_rate, world.cell.height_rate);
   } else {
-    world.walls[dem::kRight].servo.target_force =
-        run.st.right_servo.target(c.sigma3 * box.height * c.thickness, world.walls[dem::kRight].normal_force);
-    if (c.damping_velocity == "fluctuation") world.mean_flow = box_mean_flow(world, box, run.st.lateral_rate);
+    // The lateral servo's target force. The engine's servo drives the right wall's force to it,
+    // or a mirrored pair's mean (dem/servo.h); holding the mean with the left wall fixed, the
+    // right wall's target is what brings the mean there, 2 T - F_left.
+    const double wanted = c.sigma3 * box.height * c.thickness;
+    dem::Wall& right = world.walls[dem::kRight];
+    const double left_force = world.walls[dem::kLeft].normal_force;
+    if (detail::holds_side_wall_mean(c)) {
+      const double mean_target = run.st.right_servo.target(wanted, 0.5 * (left_force + right.normal_force));
+      right.servo.target_force = c.side_walls == "symmetric" ? mean_target : 2 * mean_target - left_force;
+    } else {
+      right.servo.target_force = run.st.right_servo.target(wanted, right.normal_force);
+    }
+    const dem::MeanFlow flow = box_mean_flow(world, box, run.st.lateral_rate, c);
+    if (c.damping_velocity == "fluctuation") world.mean_flow = flow;
+    if (c.wall_surface == "follows_sample")
+      for (dem::Wall& wall : world.walls) wall.surface_flow = flow;
   }
   const double t0 = world.time;
   const dem::StepSummary s = dem::step(world, kShearChunk);
@@ -327,7 +360,7 @@ void shear_step(Run& run, double eps_s) {
     const double chunk_rate = (after.width - box.width) / (world.time - t0) / box.width;
     run.st.lateral_rate += (static_cast<double>(kShearChunk) / kLateralRateSteps) * (chunk_rate - run.st.lateral_rate);
   }
-  run.st.average.add(detail::boundary_sample(world, c.thickness, s.mean_damping_force));
+  run.st.average.add(detail::boundary_sample(world, c, s.mean_damping_force));
   if (s.status != dem::StepStatus::Ok)
     throw Error("shear at eps_s = " + format_number(100 * eps_s, 4) + " %: the run went unstable: " + s.diagnostic +
                 " (the last good checkpoint is in " + run.checkpoint_dir.string() + ")");

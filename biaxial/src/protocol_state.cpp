@@ -52,6 +52,7 @@ void visit_fields(State& s, Visit&& visit) {
   visit("right_servo_integral", s.right_servo.accumulated);
   visit("average.sigma_1", s.average.sum.sigma_1);
   visit("average.sigma_3", s.average.sum.sigma_3);
+  visit("average.sigma_3_held", s.average.sum.sigma_3_held);
   visit("average.normal_force", s.average.sum.normal_force);
   visit("average.tangential_force", s.average.sum.tangential_force);
   visit("average.damping_x", s.average.sum.damping_x);
@@ -71,11 +72,12 @@ void visit_fields(State& s, Visit&& visit) {
 
 }  // namespace
 
-BoundarySample boundary_sample(const dem::World& world, double thickness, dem::Vec2 damping) {
-  const LoadingStresses loads = loading_stresses(world, thickness);
+BoundarySample boundary_sample(const dem::World& world, const BiaxialConfig& config, dem::Vec2 damping) {
+  const LoadingStresses loads = shear_stresses(world, config);
   BoundarySample s;
   s.sigma_1 = loads.sigma_1;
   s.sigma_3 = loads.sigma_3;
+  s.sigma_3_held = held_lateral_stress(world, config);
   for (int k : {dem::kBottom, dem::kRight, dem::kTop, dem::kLeft}) {
     if (world.walls.empty()) break;  // a periodic cell: no walls, zero forces
     const dem::Wall& wall = world.walls[static_cast<std::size_t>(k)];
@@ -91,6 +93,7 @@ BoundarySample boundary_sample(const dem::World& world, double thickness, dem::V
 void BoundaryAverage::add(const BoundarySample& s) {
   sum.sigma_1 += s.sigma_1;
   sum.sigma_3 += s.sigma_3;
+  sum.sigma_3_held += s.sigma_3_held;
   for (std::size_t k = 0; k < 4; ++k) {
     sum.normal_force[k] += s.normal_force[k];
     sum.tangential_force[k] += s.tangential_force[k];
@@ -105,6 +108,7 @@ BoundarySample BoundaryAverage::mean() const {
   BoundarySample m;
   m.sigma_1 = sum.sigma_1 / n;
   m.sigma_3 = sum.sigma_3 / n;
+  m.sigma_3_held = sum.sigma_3_held / n;
   for (std::size_t k = 0; k < 4; ++k) {
     m.normal_force[k] = sum.normal_force[k] / n;
     m.tangential_force[k] = sum.tangential_force[k] / n;

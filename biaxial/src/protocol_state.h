@@ -18,12 +18,13 @@ enum class Phase { Start, Shear, Done };  // Shear: isotropic compression done, 
 
 // What the boundaries report after a chunk of steps.
 struct BoundarySample {
-  double sigma_1 = 0, sigma_3 = 0;                            // Pa, top and right walls
+  double sigma_1 = 0, sigma_3 = 0;                            // Pa, as box.stress_measure reads them
+  double sigma_3_held = 0;                                    // Pa, the stress the lateral servo holds
   std::array<double, 4> normal_force{}, tangential_force{};  // N, per wall in dem::BoxWall order
   double damping_x = 0, damping_y = 0;                        // N, the damping's net force
 };
 // `damping` is the step call's mean damping force (dem::StepSummary::mean_damping_force).
-BoundarySample boundary_sample(const dem::World& world, double thickness, dem::Vec2 damping);
+BoundarySample boundary_sample(const dem::World& world, const BiaxialConfig& config, dem::Vec2 damping);
 
 // The boundary samples averaged over the chunks since the last history row, as a load cell's
 // filtered reading: single-step values jump with every contact rearrangement (several percent in
@@ -64,7 +65,7 @@ struct ProtocolState {
 };
 
 // The checkpoint format this build writes and reads.
-inline constexpr const char* kCheckpointFormat = "biax-biaxial-checkpoint-2";
+inline constexpr const char* kCheckpointFormat = "biax-biaxial-checkpoint-3";
 
 nlohmann::json to_json(const ProtocolState& state);
 // Throws biax::Error naming `source` and the field on a missing or mistyped field.

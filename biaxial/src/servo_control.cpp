@@ -79,6 +79,26 @@ LoadingStresses loading_stresses(const dem::World& world, double thickness) {
           world.walls[dem::kRight].normal_force / (box.height * thickness), box.width, box.height};
 }
 
+LoadingStresses shear_stresses(const dem::World& world, const BiaxialConfig& c) {
+  if (world.cell.enabled || c.stress_measure == "loading_walls") return loading_stresses(world, c.thickness);
+  const dem::BoxMeasure box = dem::measure_box(world);
+  if (c.stress_measure == "opposite_walls") return {box.sigma_yy, box.sigma_xx, box.width, box.height};
+  const double margin = c.measure_margin * c.big_diameter;
+  const dem::Stress2 lw =
+      dem::love_weber_stress_in(world, {box.x0 + margin, box.y0 + margin, box.x1 - margin, box.y1 - margin});
+  return {lw.yy, lw.xx, box.width, box.height};
+}
+
+bool holds_side_wall_mean(const BiaxialConfig& c) {
+  return c.lateral_servo == "opposite_walls" || c.side_walls == "symmetric";
+}
+
+double held_lateral_stress(const dem::World& world, const BiaxialConfig& c) {
+  if (world.cell.enabled) return loading_stresses(world, c.thickness).sigma_3;
+  const dem::BoxMeasure box = dem::measure_box(world);
+  return holds_side_wall_mean(c) ? box.sigma_xx : box.sigma_right;
+}
+
 double cell_servo_rate(const dem::World& w, int axis, double stress_error, long long steps, double fraction,
                        double max_speed) {
   double stiffness = 0;  // Pa per unit strain along the axis

@@ -24,6 +24,18 @@ struct LoadingStresses {
 };
 LoadingStresses loading_stresses(const dem::World& world, double thickness);
 
+// The stresses the shear reads and records (history.csv's sigma_1 and sigma_3): in the box, as
+// box.stress_measure says (the loading walls, the mean of opposite walls, or the Love-Weber
+// stress of the central region); in a periodic cell, its Love-Weber stress.
+LoadingStresses shear_stresses(const dem::World& world, const BiaxialConfig& config);
+
+// The lateral stress that the shear's servo holds at sigma3 (Pa): the right wall's, or the mean
+// of the two side walls' (box.lateral_servo = "opposite_walls", or symmetric side walls); in a
+// periodic cell, its Love-Weber sigma_xx.
+double held_lateral_stress(const dem::World& world, const BiaxialConfig& config);
+// Whether the box's lateral servo holds the mean of the two side walls (above), not the right's.
+bool holds_side_wall_mean(const BiaxialConfig& config);
+
 // The sample's extent: the box between its walls, or the periodic cell. x0, y0 stay put.
 struct SampleFrame {
   double x0 = 0, y0 = 0, width = 0, height = 0;  // m

@@ -111,7 +111,8 @@ void visit(A& a, World& w) {
   w.walls.resize(nwalls);
   for (Wall& wall : w.walls) {
     a(wall.name);
-    a(wall.origin), a(wall.normal), a(wall.mode), a(wall.velocity), a(wall.servo), a(wall.force);
+    a(wall.origin), a(wall.normal), a(wall.mode), a(wall.velocity), a(wall.servo), a(wall.mirror_of), a(wall.surface_flow);
+    a(wall.force);
     a(wall.normal_force), a(wall.contact_stiffness), a(wall.contact_count), a(wall.displacement);
   }
   NeighbourList& nl = w.neighbours;

@@ -276,7 +276,10 @@ void wall_contacts(World& w, bool commit, double& max_ratio) {
       resolve_manifold(man, overlap, cp);
       const Vec2 nrm = man.normal, t = perp(nrm);  // particle -> wall
       const Vec2 r = cp - c;
-      const Vec2 vrel = wall.velocity * wall.normal - (Vec2{w.vx[i], w.vy[i]} + cross(w.omega[i], r));
+      // The wall's velocity at the contact: its normal motion, and its surface's along it.
+      const Vec2 surface = wall.surface_flow.at(cp);
+      const Vec2 along = dot(surface, t) * t;
+      const Vec2 vrel = wall.velocity * wall.normal + along - (Vec2{w.vx[i], w.vy[i]} + cross(w.omega[i], r));
       const LawResult f = apply_law(w.law, w.radius[i], overlap, wc.shear[idx], dot(vrel, t), dt, mu);
       const Vec2 on_wall = f.fn * nrm + f.fs * t;
       if (commit) wc.shear[idx] = f.fs;

@@ -119,11 +119,29 @@ void integrate_kernel(World& w, long long chunk_begin, long long chunk_end, Inte
   }
 }
 
+// The wall that mirrors wall k, or -1.
+int mirror_of_wall(const World& w, std::size_t k) {
+  for (std::size_t m = 0; m < w.walls.size(); ++m)
+    if (w.walls[m].mode == WallMode::Mirror && w.walls[m].mirror_of == static_cast<int>(k)) return static_cast<int>(m);
+  return -1;
+}
+
 void move_walls(World& w) {
+  // The velocities first (a mirror takes its partner's of this step, whatever their order), then
+  // the motion.
   for (std::size_t k = 0; k < w.walls.size(); ++k) {
     Wall& wall = w.walls[k];
     if (wall.mode == WallMode::Fixed) wall.velocity = 0;
-    else if (wall.mode == WallMode::Servo) wall.velocity = servo_velocity(wall, w.dt);
+    else if (wall.mode == WallMode::Servo) {
+      const int mirror = mirror_of_wall(w, k);
+      wall.velocity = mirror < 0 ? servo_velocity(wall, w.dt)
+                                 : servo_velocity(wall, w.walls[static_cast<std::size_t>(mirror)], w.dt);
+    }
+  }
+  for (Wall& wall : w.walls)
+    if (wall.mode == WallMode::Mirror) wall.velocity = w.walls[static_cast<std::size_t>(wall.mirror_of)].velocity;
+  for (std::size_t k = 0; k < w.walls.size(); ++k) {
+    Wall& wall = w.walls[k];
     const double d = wall.velocity * w.dt;
     wall.origin = wall.origin + d * wall.normal;
     wall.displacement += d;

@@ -82,6 +82,32 @@ Stress2 love_weber_stress(const World& w, double area) {
   return per_volume(s, area, w.material.thickness);
 }
 
+Stress2 love_weber_stress_in(const World& w, const Region& region) {
+  if (!(region.x1 > region.x0 && region.y1 > region.y0))
+    throw Error("love_weber_stress_in: expected a region with x1 > x0 and y1 > y0");
+  const auto inside = [&](std::size_t i) {
+    return w.x[i] >= region.x0 && w.x[i] <= region.x1 && w.y[i] >= region.y0 && w.y[i] <= region.y1;
+  };
+  Stress2 s;
+  const PairContacts& c = w.pairs;
+  for (std::size_t p = 0; p < w.neighbours.first.size(); ++p) {
+    if (!c.points[p]) continue;
+    const std::size_t i = w.neighbours.first[p], j = w.neighbours.second[p];
+    const bool in_i = inside(i), in_j = inside(j);
+    if (!in_i && !in_j) continue;
+    // The force F acts on `second` (j), -F on `first` (i). Particle j's share is -F (x) (c - x_j),
+    // i's is F (x) (c - x_i); j's arm is i's less the branch vector (j's periodic image).
+    const Vec2 f{c.fx[p], c.fy[p]};
+    const Vec2 arm_i = Vec2{c.cx[p], c.cy[p]} - Vec2{w.x[i], w.y[i]};
+    if (in_i) add_dyad(s, f, arm_i);
+    if (in_j) add_dyad(s, -f, arm_i - branch_vector(w, p));
+  }
+  for_each_wall_contact(w, [&](std::uint32_t i, Vec2 on_wall, Vec2 point) {
+    if (inside(i)) add_dyad(s, on_wall, point - Vec2{w.x[i], w.y[i]});
+  });
+  return per_volume(s, (region.x1 - region.x0) * (region.y1 - region.y0), w.material.thickness);
+}
+
 Stress2 boundary_stress(const World& w, double area) {
   Stress2 s;
   for_each_wall_contact(w, [&](std::uint32_t, Vec2 on_wall, Vec2 point) { add_dyad(s, on_wall, point); });

@@ -24,13 +24,27 @@ std::array<Wall, 4> make_box_walls(double x0, double y0, double x1, double y1) {
   return w;
 }
 
-double servo_velocity(const Wall& wall, double dt) {
-  const ServoControl& s = wall.servo;
-  const double error = s.target_force - wall.normal_force;  // > 0: push harder -> move inwards
+namespace {
+
+// v = alpha (F_target - F) / (k dt), capped; the wall's own force and stiffness or a mirrored
+// pair's means.
+double servo_velocity_for(const ServoControl& s, double force, double stiffness, double dt) {
+  const double error = s.target_force - force;  // > 0: push harder -> move inwards
   double v;
-  if (wall.contact_stiffness > 0) v = s.relaxation * error / (wall.contact_stiffness * dt);
+  if (stiffness > 0) v = s.relaxation * error / (stiffness * dt);
   else v = error > 0 ? s.max_speed : (error < 0 ? -s.max_speed : 0.0);
   return std::clamp(v, -s.max_speed, s.max_speed);
+}
+
+}  // namespace
+
+double servo_velocity(const Wall& wall, double dt) {
+  return servo_velocity_for(wall.servo, wall.normal_force, wall.contact_stiffness, dt);
+}
+
+double servo_velocity(const Wall& wall, const Wall& mirror, double dt) {
+  return servo_velocity_for(wall.servo, 0.5 * (wall.normal_force + mirror.normal_force),
+                            0.5 * (wall.contact_stiffness + mirror.contact_stiffness), dt);
 }
 
 }  // namespace biax::dem

@@ -30,6 +30,33 @@ struct BiaxialConfig {
   // so that every run starts from the identical packing, whatever G it tests.
   double generation_shear_modulus = 0;
 
+  // [box] The rigid box during shear (sample.boundary = "walls"): how it holds sigma3, how its
+  // walls move, and how the test reads sigma_1 and sigma_3. The isotropic compression is the same
+  // for every choice (top and right walls on servos to sigma3, bottom and left fixed, surfaces at
+  // rest), so the variants shear the same packing. docs/physics.md, "The box", gives the
+  // apparatus each one stands for and bench/boundary_variants.sh measures them. The default
+  // box is SPEC's (left fixed, right wall on the servo, stresses from the loading walls) with
+  // surfaces that follow the sample: of the variants measured, the one that reproduces the
+  // study's finding, a box slightly stronger than the periodic cell, on disks and hexagons;
+  // README's "Which box" has the table.
+  // "loading_walls": sigma_1 from the top platen's force, sigma_3 from the right wall's (their
+  // load cells); "opposite_walls": each the mean of the two opposite walls' forces (PFC's biaxial
+  // test); "central_region": the Love-Weber stress of the particles whose centres lie inside the
+  // box less a band of measure_margin big diameters along each wall (PFC's measurement circles).
+  std::string stress_measure = "loading_walls";
+  double measure_margin = 3;          // big diameters (central_region)
+  // The lateral servo holds sigma3 on "right_wall" (its own force) or on "opposite_walls" (the
+  // mean of the left and right walls' forces, PFC's servo). With side_walls = "symmetric" the two
+  // walls move as one and hold their mean either way.
+  std::string lateral_servo = "right_wall";
+  // "left_fixed": the left wall stays put, the right one is the servo (SPEC); "symmetric": both side
+  // walls move, equally and oppositely (the apparatus's side walls, which both move normally).
+  std::string side_walls = "left_fixed";
+  // "fixed": the walls' surfaces are at rest along the walls; "follows_sample": each wall's
+  // surface moves along it with the sample's affine deformation field (platens that stretch with
+  // the sample), so the wall friction resists only the non-affine motion at the walls.
+  std::string wall_surface = "follows_sample";
+
   // [material]
   double density = 2710;             // kg/m^3
   double shear_modulus = 26e9;       // Pa

@@ -11,7 +11,7 @@
 
 namespace biax::dem {
 
-inline constexpr int kCheckpointVersion = 6;  // 2: orientation instead of world normals; 3: pair lists per particle split by side; 4: no world outlines; 5: mean flow; 6: periodic cell
+inline constexpr int kCheckpointVersion = 7;  // 2: orientation instead of world normals; 3: pair lists per particle split by side; 4: no world outlines; 5: mean flow; 6: periodic cell; 7: wall mirror and surface flow
 
 // The 64-bit FNV-1a-style checksum the world file ends with (its own offset basis; changing it
 // would orphan every checkpoint written so far), for other checkpoint files to use the same.

@@ -31,6 +31,17 @@ BoxMeasure measure_box(const World& world);
 // compression positive). In static equilibrium it equals the boundary stress over the same area.
 Stress2 love_weber_stress(const World& world, double area);
 
+// Love–Weber over a rectangular region [x0, x1] x [y0, y1] (PFC's measurement circles, as a
+// rectangle): the particles whose centroids lie inside, each with the forces of its contacts on
+// it times their arms from its centroid, sigma_ij = -1 / (A t) sum_p sum_c f_i^c (x^c - x^p)_j, A
+// the region's area. Over a region that holds every centroid it is love_weber_stress(world, A);
+// on a homogeneous packing it estimates the same stress from the interior alone, away from the
+// walls' layering and friction.
+struct Region {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // m
+};
+Stress2 love_weber_stress_in(const World& world, const Region& region);
+
 // The average stress from the boundary tractions alone, sigma_ij = 1 / (A t) sum_w f_i x_j over
 // the wall contacts (f the particle's force on the wall, x the contact point; compression
 // positive). It counts the walls' friction as well as their normal forces, and in static

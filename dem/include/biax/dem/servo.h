@@ -9,5 +9,10 @@
 namespace biax::dem {
 
 double servo_velocity(const Wall& wall, double dt);
+// A servo wall that another mirrors (WallMode::Mirror) moves with it: both close by v dt per
+// step, so the mean of their forces changes by the mean of their stiffnesses times v dt. The
+// servo then drives that mean to the target, with the mean stiffness in the gain: one step
+// removes the fraction alpha of the mean's error.
+double servo_velocity(const Wall& wall, const Wall& mirror, double dt);
 
 }  // namespace biax::dem

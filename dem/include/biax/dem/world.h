@@ -11,6 +11,7 @@
 #include "biax/dem/broad_phase.h"
 #include "biax/dem/contact_law.h"
 #include "biax/dem/material.h"
+#include "biax/dem/mean_flow.h"
 #include "biax/dem/narrow_phase.h"
 #include "biax/dem/options.h"
 #include "biax/dem/shape.h"
@@ -18,21 +19,12 @@
 
 namespace biax::dem {
 
-// The mean velocity field of the deformation that the boundaries impose,
-//     v_mean(p) = velocity + L (p - origin),   L = [[l_xx, l_xy], [l_yx, l_yy]] = dv_i / dx_j.
-// Local damping acts on each particle's velocity relative to it (the fluctuation), as YADE's
-// NewtonIntegrator does in a deforming periodic cell: a particle that moves with the imposed
-// flow is then not damped for it. With the default (all zero) the damping sees the absolute
-// velocity, as PFC's local damping does. An input: the caller sets it between steps.
-struct MeanFlow {
-  Vec2 origin;                                    // m
-  Vec2 velocity;                                  // m/s, at origin
-  double l_xx = 0, l_xy = 0, l_yx = 0, l_yy = 0;  // 1/s
-  Vec2 at(Vec2 p) const {
-    const Vec2 d = p - origin;
-    return {velocity.x + l_xx * d.x + l_xy * d.y, velocity.y + l_yx * d.x + l_yy * d.y};
-  }
-};
+// World::mean_flow (mean_flow.h) is the mean velocity field of the deformation that the
+// boundaries impose. Local damping acts on each particle's velocity relative to it (the
+// fluctuation), as YADE's NewtonIntegrator does in a deforming periodic cell: a particle that
+// moves with the imposed flow is then not damped for it. With the default (all zero) the damping
+// sees the absolute velocity, as PFC's local damping does. An input: the caller sets it between
+// steps.
 
 // A rectangular periodic cell [origin.x, origin.x + width) x [origin.y, origin.y + height) that
 // deforms biaxially, in place of walls (SPEC "Boundary variants"): the corner `origin` stays put,
