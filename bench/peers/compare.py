@@ -6,8 +6,10 @@
 Each DIR holds a history.csv: a `biax simulate` run or a peer's (bench/peers/yade_biaxial.py).
 Prints one Markdown row per run, means over the critical-state window: q/p from the loading
 walls (top, right) and from the Love-Weber interior stress, the left/right wall force ratio,
-the unbalanced-force ratio, the damping's net force against the top wall's (biax only), eps_v
-at the end, r_m at eps_s = 20 %, Z^m, and the run's wall-clock time (from summary.json).
+the unbalanced-force ratio, the damping's net force against the top wall's (biax only), the
+tangential over the normal force on the top and on the right wall (the wall friction mobilised
+over the whole wall, signed: the force on the wall along +x, +y), eps_v at the end, r_m at
+eps_s = 20 %, Z^m, and the run's wall-clock time (from summary.json).
 """
 import csv
 import json
@@ -48,6 +50,14 @@ def left_right(r):
     return NAN
 
 
+def wall_shear(r, wall):
+    # tangential over normal force of a wall: biax writes both forces, yade_biaxial.py the ratio
+    if 'shear_' + wall in r:
+        return r['shear_' + wall]
+    n = r.get(wall + '_normal_force', 0)
+    return r[wall + '_tangential_force'] / n if n > 0 and wall + '_tangential_force' in r else NAN
+
+
 def damping_share(cs):
     # The damping's drag on the sample: its net force (x, y), averaged over the window so that
     # what remains is systematic, against the mean top wall force.
@@ -71,12 +81,13 @@ def figures(folder, lo, hi):
         seconds = s.get('run_seconds', s.get('seconds', NAN))
     return {'q/p walls': mean(lambda r: r['q_over_p']), 'q/p LW': mean(lw_q_over_p), 'left/right': mean(left_right),
             'unbalanced': mean(lambda r: r['unbalanced_force']), 'damping/top': damping_share(cs),
+            'F_t/F_n top': mean(lambda r: wall_shear(r, 'top')), 'F_t/F_n right': mean(lambda r: wall_shear(r, 'right')),
             'eps_v end %': 100 * rows[-1]['eps_v'], 'r_m(20 %) deg': interp(rows, 0.20, 'r_m'),
             'Z^m': mean(lambda r: r.get('z_m', NAN)), 'run s': seconds}
 
 
 FORMATS = {'q/p walls': '%.3f', 'q/p LW': '%.3f', 'left/right': '%.2f', 'unbalanced': '%.4f',
-           'damping/top': '%.4f', 'eps_v end %': '%.2f', 'r_m(20 %) deg': '%.1f', 'Z^m': '%.2f', 'run s': '%.0f'}
+           'damping/top': '%.4f', 'F_t/F_n top': '%+.3f', 'F_t/F_n right': '%+.3f', 'eps_v end %': '%.2f', 'r_m(20 %) deg': '%.1f', 'Z^m': '%.2f', 'run s': '%.0f'}
 
 
 def main(argv):
