@@ -44,31 +44,39 @@ std::vector<RunCell> build_run_table(const StudyConfig& c) {
   for (double s : c.sigma3) band_pressure_in_grid = band_pressure_in_grid || std::abs(s - c.band_sigma3) <= 1e-6 * s;
   if (!band_pressure_in_grid)
     throw Error(c.source + ": study.band_sigma3: expected one of study.sigma3 (the bands are measured on those runs)");
-  char sigma_text[32];
-  for (const auto& boundary : c.boundaries)
+  const auto add_cell = [&](const StudyShape& shape, double sigma3, const std::string& boundary, long long seed) {
+    char text[32];
+    RunCell cell;
+    cell.shape = shape;
+    cell.sigma3 = sigma3;
+    cell.boundary = boundary;
+    cell.seed = seed;
+    cell.id = shape.name + "_" + kilopascal_label(sigma3) + "_" + boundary + "_s" + std::to_string(seed);
+    std::snprintf(text, sizeof text, "%.9g", sigma3);
+    cell.overrides = {"sample.shape=\"" + std::string(shape.corners == 0 ? "disk" : "polygon") + "\"",
+                      "loading.sigma3=" + std::string(text), "sample.boundary=\"" + boundary + "\"",
+                      "sample.seed=" + std::to_string(seed)};
+    if (shape.corners > 0) cell.overrides.push_back("sample.corners=" + std::to_string(shape.corners));
+    if (c.box_size > 0) {
+      std::snprintf(text, sizeof text, "%.9g", c.box_size);
+      cell.overrides.push_back("sample.box_width=" + std::string(text));
+      cell.overrides.push_back("sample.box_height=" + std::string(text));
+    }
+    cell.overrides.insert(cell.overrides.end(), c.simulate_overrides.begin(), c.simulate_overrides.end());
+    cell.hash = stable_hash(cell_config_toml(cell, 0, c.source));
+    table.push_back(std::move(cell));
+  };
+  // The grid, then the replicates, each boundary's after the other's: a shape's grid runs (the
+  // band is measured on its first at band_sigma3) come before its replicates.
+  for (const auto& boundary : c.boundaries) {
     for (const auto& shape : c.shapes)
       for (double sigma3 : c.sigma3)
-        for (long long seed : c.seeds) {
-          RunCell cell;
-          cell.shape = shape;
-          cell.sigma3 = sigma3;
-          cell.boundary = boundary;
-          cell.seed = seed;
-          cell.id = shape.name + "_" + kilopascal_label(sigma3) + "_" + boundary + "_s" + std::to_string(seed);
-          std::snprintf(sigma_text, sizeof sigma_text, "%.9g", sigma3);
-          cell.overrides = {"sample.shape=\"" + std::string(shape.corners == 0 ? "disk" : "polygon") + "\"",
-                            "loading.sigma3=" + std::string(sigma_text), "sample.boundary=\"" + boundary + "\"",
-                            "sample.seed=" + std::to_string(seed)};
-          if (shape.corners > 0) cell.overrides.push_back("sample.corners=" + std::to_string(shape.corners));
-          if (c.box_size > 0) {
-            std::snprintf(sigma_text, sizeof sigma_text, "%.9g", c.box_size);
-            cell.overrides.push_back("sample.box_width=" + std::string(sigma_text));
-            cell.overrides.push_back("sample.box_height=" + std::string(sigma_text));
-          }
-          cell.overrides.insert(cell.overrides.end(), c.simulate_overrides.begin(), c.simulate_overrides.end());
-          cell.hash = stable_hash(cell_config_toml(cell, 0, c.source));
-          table.push_back(std::move(cell));
-        }
+        for (long long seed : c.seeds) add_cell(shape, sigma3, boundary, seed);
+    if (c.replicates.empty()) continue;
+    for (const auto& shape : c.replicates.shapes)
+      for (double sigma3 : c.replicates.sigma3)
+        for (long long seed : c.replicates.seeds) add_cell(shape, sigma3, boundary, seed);
+  }
   return table;
 }
 

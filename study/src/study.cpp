@@ -242,6 +242,12 @@ StoredStudy read_study(const fs::path& study_dir) {
     c.sigma3 = j.at("sigma3").get<std::vector<double>>();
     c.boundaries = j.at("boundaries").get<std::vector<std::string>>();
     c.seeds = j.at("seeds").get<std::vector<long long>>();
+    if (const auto r = j.find("replicates"); r != j.end() && !r->empty()) {  // absent before replicates
+      for (const auto& name : r->at("shapes"))
+        c.replicates.shapes.push_back(parse_shape(name.get<std::string>(), json_path.string(), "replicates.shapes"));
+      c.replicates.sigma3 = r->at("sigma3").get<std::vector<double>>();
+      c.replicates.seeds = r->at("seeds").get<std::vector<long long>>();
+    }
     c.box_size = j.at("box_size").get<double>();
     c.band_sigma3 = j.at("band_sigma3").get<double>();
     c.band_from = j.at("band_from").get<double>();

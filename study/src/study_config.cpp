@@ -82,6 +82,52 @@ std::string fmt(double v) {
   return b;
 }
 
+std::vector<long long> seed_list(const toml::node& node, const std::string& source, const std::string& field) {
+  std::vector<long long> seeds;
+  for (double s : numbers(node, source, field)) {
+    if (s < 0 || s != std::floor(s) || s > 9.0e15) bad(source, field, "an array of integer seeds >= 0");
+    seeds.push_back(static_cast<long long>(s));
+  }
+  return seeds;
+}
+
+bool same_pressure(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); }
+
+// [study.replicates]: its lists, each a part of the grid's (shapes, pressures) or outside it
+// (seeds), so that no replicate repeats a grid cell.
+StudyReplicates read_replicates(const toml::node& node, const StudyConfig& c, const std::string& src) {
+  const toml::table* table = node.as_table();
+  if (!table) bad(src, "study.replicates", "a table with shapes, sigma3 and seeds");
+  StudyReplicates r;
+  for (const auto& [key, value] : *table) {
+    const std::string k(key.str()), field = "study.replicates." + k;
+    if (k == "shapes") {
+      for (const auto& name : strings(value, src, field)) r.shapes.push_back(parse_shape(name, src, field));
+    } else if (k == "sigma3") {
+      r.sigma3 = numbers(value, src, field);
+    } else if (k == "seeds") {
+      r.seeds = seed_list(value, src, field);
+    } else {
+      bad(src, field, "a known key (shapes, sigma3, seeds)");
+    }
+  }
+  if (r.shapes.empty() || r.sigma3.empty() || r.seeds.empty())
+    bad(src, "study.replicates", "non-empty shapes, sigma3 and seeds");
+  for (const auto& shape : r.shapes)
+    if (std::none_of(c.shapes.begin(), c.shapes.end(), [&](const StudyShape& g) { return g.corners == shape.corners; }))
+      bad(src, "study.replicates.shapes", "shapes of study.shapes, got " + shape.name);
+  for (double s : r.sigma3)
+    if (std::none_of(c.sigma3.begin(), c.sigma3.end(), [&](double g) { return same_pressure(g, s); }))
+      bad(src, "study.replicates.sigma3", "pressures of study.sigma3, got " + fmt(s));
+  for (std::size_t i = 0; i < r.seeds.size(); ++i) {
+    if (std::find(c.seeds.begin(), c.seeds.end(), r.seeds[i]) != c.seeds.end())
+      bad(src, "study.replicates.seeds", "seeds not in study.seeds (a duplicated cell), " + std::to_string(r.seeds[i]) + " is there");
+    for (std::size_t j = 0; j < i; ++j)
+      if (r.seeds[i] == r.seeds[j]) bad(src, "study.replicates.seeds", "each seed once, " + std::to_string(r.seeds[i]) + " is twice");
+  }
+  return r;
+}
+
 }  // namespace
 
 StudyShape parse_shape(const std::string& text, const std::string& source, const std::string& field) {
@@ -133,11 +179,9 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
     } else if (k == "boundaries") {
       c.boundaries = strings(node, src, field);
     } else if (k == "seeds") {
-      c.seeds.clear();
-      for (double s : numbers(node, src, field)) {
-        if (s < 0 || s != std::floor(s) || s > 9.0e15) bad(src, field, "an array of integer seeds >= 0");
-        c.seeds.push_back(static_cast<long long>(s));
-      }
+      c.seeds = seed_list(node, src, field);
+    } else if (k == "replicates") {
+      continue;  // read once the grid's lists are known (below)
     } else if (k == "box_size") {
       c.box_size = number(node, src, field);
     } else if (k == "band_sigma3") {
@@ -149,8 +193,8 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
     } else if (k == "band_threshold") {
       c.band_threshold = number(node, src, field);
     } else {
-      bad(src, field, "a known key (name, shapes, sigma3, boundaries, seeds, box_size, band_sigma3, band_from, band_to, "
-                      "band_threshold)");
+      bad(src, field, "a known key (name, shapes, sigma3, boundaries, seeds, replicates, box_size, band_sigma3, band_from, "
+                      "band_to, band_threshold)");
     }
   }
   if (!have_shapes) bad(src, "study.shapes", "a list of shapes, e.g. [\"polygon_05\", \"disk\"]");
@@ -181,6 +225,7 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
   for (std::size_t i = 0; i < c.seeds.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (c.seeds[i] == c.seeds[j]) bad(src, "study.seeds", "each seed once, " + std::to_string(c.seeds[i]) + " is twice");
+  if (const toml::node* replicates = study->get("replicates")) c.replicates = read_replicates(*replicates, c, src);
   if (!(c.box_size >= 0)) bad(src, "study.box_size", "a side in m >= 0 (0: simulate's default)");
   if (!(c.band_sigma3 > 0)) bad(src, "study.band_sigma3", "a pressure > 0 Pa");
   if (!(c.band_from >= 0 && c.band_to > c.band_from))
@@ -243,11 +288,18 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
 nlohmann::json StudyConfig::to_json() const {
   nlohmann::json shapes = nlohmann::json::array();
   for (const auto& s : this->shapes) shapes.push_back(s.name);
+  nlohmann::json replicates_json = nlohmann::json::object();
+  if (!replicates.empty()) {
+    nlohmann::json names = nlohmann::json::array();
+    for (const auto& s : replicates.shapes) names.push_back(s.name);
+    replicates_json = {{"shapes", names}, {"sigma3", replicates.sigma3}, {"seeds", replicates.seeds}};
+  }
   return {{"name", name},
           {"shapes", shapes},
           {"sigma3", sigma3},
           {"boundaries", boundaries},
           {"seeds", seeds},
+          {"replicates", replicates_json},
           {"box_size", box_size},
           {"band_sigma3", band_sigma3},
           {"band_from", band_from},
@@ -279,7 +331,16 @@ std::string StudyConfig::to_toml() const {
   t << "seeds = ";
   list(seeds, [](long long s) { return std::to_string(s); });
   t << "box_size = " << fmt(box_size) << "\nband_sigma3 = " << fmt(band_sigma3) << "\nband_from = " << fmt(band_from)
-    << "\nband_to = " << fmt(band_to) << "\nband_threshold = " << fmt(band_threshold) << "\n\n[simulate]\n";
+    << "\nband_to = " << fmt(band_to) << "\nband_threshold = " << fmt(band_threshold) << "\n";
+  if (!replicates.empty()) {
+    t << "\n[study.replicates]\nshapes = ";
+    list(replicates.shapes, [](const StudyShape& s) { return "\"" + s.name + "\""; });
+    t << "sigma3 = ";
+    list(replicates.sigma3, [](double v) { return fmt(v); });
+    t << "seeds = ";
+    list(replicates.seeds, [](long long s) { return std::to_string(s); });
+  }
+  t << "\n[simulate]\n";
   for (const auto& o : simulate_overrides) {
     const auto eq = o.find('=');
     t << "\"" << o.substr(0, eq) << "\" = " << o.substr(eq + 1) << "\n";

@@ -72,6 +72,79 @@ PlotSeries curve(const std::string& title, double x0, double x1, F f, const std:
   return s;
 }
 
+// Every boundary's M_cs(R), r_m(30 %)(R) and Z^m(R) on one set of axes each, with its fits, and
+// a table of the shapes' values per boundary with their ratio to the last boundary's (the
+// periodic cell when both are run).
+void write_boundaries_side_by_side(HtmlReport& report, const fs::path& figures, const StudyResults& results) {
+  report.heading("Boundaries side by side");
+  PlotSpec mr = make_spec("M_{cs} against roundness", "R (Wadell, after Zheng and Hryciw)", "M_{cs}");
+  PlotSpec rmr = make_spec("r_m at eps_s = 30 % against roundness", "R", "r_m (deg)");
+  PlotSpec zr = make_spec("Z^m at CS against roundness", "R", "Z^m");
+  int k = 0;
+  for (const auto& across : results.across) {
+    ++k;
+    const std::string lc = " lc " + std::to_string(k);
+    PlotSeries m = make_series(across.boundary, "points pt " + std::to_string(5 + 2 * k) + " ps 1.3" + lc), r = m, z = m;
+    double lo = 1, hi = 0;
+    for (const auto& s : results.shapes) {
+      if (s.boundary != across.boundary || !s.m_cs_fitted) continue;
+      lo = std::min(lo, s.roundness), hi = std::max(hi, s.roundness);
+      m.x.push_back(s.roundness), m.y.push_back(s.m_cs.slope);
+      r.x.push_back(s.roundness), r.y.push_back(s.r_m30);
+      z.x.push_back(s.roundness), z.y.push_back(s.z_m_cs);
+    }
+    mr.series.push_back(m), rmr.series.push_back(r), zr.series.push_back(z);
+    if (across.fitted) {
+      const analysis::PowerLawFit f = across.m_cs_vs_r.chosen();
+      mr.series.push_back(curve(across.boundary + " fit", lo, hi, [f](double x) { return analysis::evaluate(f, x); }, "lines lw 2 dt 2" + lc));
+    }
+    const auto line = [](const analysis::LinearFit& l) { return [l](double x) { return l.intercept + l.slope * x; }; };
+    if (across.r_m30_fitted) rmr.series.push_back(curve(across.boundary + " fit", lo, hi, line(across.r_m30_vs_r), "lines lw 2 dt 2" + lc));
+    if (across.z_m_fitted) zr.series.push_back(curve(across.boundary + " fit", lo, hi, line(across.z_m_vs_r), "lines lw 2 dt 2" + lc));
+  }
+  report.figure(write_figure(figures, "m_cs_vs_roundness_boundaries", mr).svg, "M_cs against R, every boundary, with the power-law fits");
+  report.figure(write_figure(figures, "r_m_vs_roundness_boundaries", rmr).svg, "r_m at eps_s = 30 % against R, every boundary");
+  report.figure(write_figure(figures, "z_m_vs_roundness_boundaries", zr).svg, "Z^m at CS against R, every boundary");
+
+  const std::string& reference = results.across.back().boundary;
+  std::vector<std::string> header{"shape"};
+  for (const auto& a : results.across) header.push_back("M_cs " + a.boundary);
+  for (const auto& a : results.across)
+    if (a.boundary != reference) header.push_back("M_cs " + a.boundary + " / " + reference);
+  for (const auto& a : results.across) header.push_back("r_m 30 % " + a.boundary);
+  for (const auto& a : results.across) header.push_back("Z^m CS " + a.boundary);
+  std::vector<std::vector<std::string>> rows;
+  const auto find = [&](const std::string& shape, const std::string& boundary) -> const ShapeResult* {
+    for (const auto& s : results.shapes)
+      if (s.shape == shape && s.boundary == boundary) return &s;
+    return nullptr;
+  };
+  for (const auto& s : results.shapes) {
+    if (s.boundary != results.across.front().boundary) continue;
+    std::vector<std::string> row{shape_label(s.shape, s.corners)};
+    const ShapeResult* ref = find(s.shape, reference);
+    for (const auto& a : results.across) {
+      const ShapeResult* x = find(s.shape, a.boundary);
+      row.push_back(x && x->m_cs_fitted ? pm(x->m_cs.slope, x->m_cs.slope_standard_error) : "—");
+    }
+    for (const auto& a : results.across) {
+      if (a.boundary == reference) continue;
+      const ShapeResult* x = find(s.shape, a.boundary);
+      row.push_back(x && ref && x->m_cs_fitted && ref->m_cs_fitted ? fmt("%.3f", x->m_cs.slope / ref->m_cs.slope) : "—");
+    }
+    for (const auto& a : results.across) {
+      const ShapeResult* x = find(s.shape, a.boundary);
+      row.push_back(x ? fmt("%.1f", x->r_m30) : "—");
+    }
+    for (const auto& a : results.across) {
+      const ShapeResult* x = find(s.shape, a.boundary);
+      row.push_back(x ? fmt("%.2f", x->z_m_cs) : "—");
+    }
+    rows.push_back(row);
+  }
+  report.table(header, rows);
+}
+
 }  // namespace
 
 void write_study_report(const fs::path& dir, const StudyConfig& config, StudyResults& results) {
@@ -82,6 +155,14 @@ void write_study_report(const fs::path& dir, const StudyConfig& config, StudyRes
   {
     std::string seeds, pressures;
     for (auto s : config.seeds) seeds += (seeds.empty() ? "" : ", ") + std::to_string(s);
+    if (!config.replicates.empty()) {
+      std::string which, more;
+      for (const auto& shape : config.replicates.shapes) which += (which.empty() ? "" : ", ") + shape.name;
+      for (auto s : config.replicates.seeds) more += (more.empty() ? "" : ", ") + std::to_string(s);
+      std::string at;
+      for (double p : config.replicates.sigma3) at += (at.empty() ? "" : ", ") + fmt("%.1f", p / 1e3);
+      seeds += " (and " + more + " for " + which + " at " + at + " kPa)";
+    }
     for (double p : config.sigma3) pressures += (pressures.empty() ? "" : ", ") + fmt("%.1f", p / 1e3);
     std::string boundaries;
     for (const auto& b : config.boundaries) boundaries += (boundaries.empty() ? "" : ", ") + b;
@@ -176,6 +257,10 @@ void write_study_report(const fs::path& dir, const StudyConfig& config, StudyRes
       const std::string form = f.form == analysis::PowerLawForm::offset ? "M = c + a R^b" : "M = a R^b";
       mr.series.push_back(curve(form + ", R^2 = " + fmt("%.3f", f.r_squared), r_lo, r_hi, [f](double x) { return analysis::evaluate(f, x); }));
     }
+    if (across.m_cs_odr_fitted) {
+      const analysis::OdrFit& f = across.m_cs_vs_r_odr;
+      mr.series.push_back(curve("errors in R and M", r_lo, r_hi, [f](double x) { return analysis::evaluate(f, x); }, "lines lw 2 dt 3"));
+    }
     {
       const auto line = [](const analysis::LinearFit& l) { return [l](double x) { return l.intercept + l.slope * x; }; };
       if (across.r_m30_fitted)
@@ -231,13 +316,15 @@ void write_study_report(const fs::path& dir, const StudyConfig& config, StudyRes
     report.heading("Per shape", 3);
     std::vector<std::vector<std::string>> rows;
     for (const ShapeResult* s : shapes)
-      rows.push_back({shape_label(s->shape, s->corners), pm(s->roundness, s->roundness_sd), std::to_string(s->runs_complete) + "/" + std::to_string(s->runs_expected),
+      rows.push_back({shape_label(s->shape, s->corners), pm(s->roundness, s->roundness_sd),
+                      pm(s->roundness, s->roundness_spread) + " (" + fmt("%.2f", s->roundness_min) + "–" + fmt("%.2f", s->roundness_max) + ")",
+                      std::to_string(s->runs_complete) + "/" + std::to_string(s->runs_expected),
                       s->m_cs_fitted ? pm(s->m_cs.slope, s->m_cs.slope_standard_error) : "—",
                       s->m_cs_fitted ? fmt("%.4f", s->m_cs.r_squared) : "—", fmt("%.1f", s->r_m30), fmt("%.2f", s->z_m_cs),
                       s->band.measured ? fmt("%.2f", s->band.band_fraction) : "—", s->band.measured ? fmt("%.1f", s->band.r_m_end_in) : "—",
                       s->band.measured ? fmt("%.1f", s->band.r_m_end_out) : "—", s->band.measured ? fmt("%.2f", s->band.z_m_cs_in) : "—",
                       s->band.measured ? fmt("%.2f", s->band.z_m_cs_out) : "—"});
-    report.table({"shape", "R", "runs", "M_cs ± SE", "R² (q = M p)", "r_m 30 % (deg)", "Z^m CS", "band fraction", "r_m band",
+    report.table({"shape", "R (600 dpi)", "R over 300–2400 dpi", "runs", "M_cs ± SE", "R² (q = M p)", "r_m 30 % (deg)", "Z^m CS", "band fraction", "r_m band",
                   "r_m outside", "Z^m band", "Z^m outside"},
                  rows);
     if (across.fitted) {
@@ -260,11 +347,26 @@ void write_study_report(const fs::path& dir, const StudyConfig& config, StudyRes
         line_row("r_m(end) = a + b R, in the band", across.r_m_band_vs_r);
         line_row("Z^m(CS) = a + b R, in the band", across.z_m_band_vs_r);
       }
+      const auto odr_row = [&](const std::string& name, const analysis::OdrFit& o) {
+        static const char* const kNames[] = {"a", "b", "c"};
+        std::string parameters;
+        for (std::size_t k = 0; k < o.parameters.size(); ++k)
+          parameters += (k ? ", " : "") + std::string(kNames[k]) + " = " + pm(o.parameters[k], o.standard_errors[k]);
+        fits.push_back({name + " (errors in R and y)", parameters, "—",
+                        "orthogonal distance, reduced chi² " + fmt("%.3g", o.reduced_chi_squared) + (o.converged ? "" : ", not converged")});
+      };
+      if (across.m_cs_odr_fitted)
+        odr_row(across.m_cs_vs_r_odr.model == analysis::OdrModel::power_law_offset ? "M_cs = c + a R^b" : "M_cs = a R^b",
+                across.m_cs_vs_r_odr);
+      if (across.r_m30_odr_fitted) odr_row("r_m(30 %) = a + b R", across.r_m30_vs_r_odr);
       report.table({"fit", "parameters (± standard error)", "R²", "note"}, fits);
+      if (!across.odr_note.empty()) report.paragraph(across.odr_note);
     } else {
       report.paragraph("Fits across shapes need at least 3 shapes with a complete M_cs: " + std::to_string(across.shapes) + " here.");
     }
   }
+
+  if (results.across.size() > 1) write_boundaries_side_by_side(report, figures, results);
 
   report.heading("Runs");
   std::vector<std::vector<std::string>> rows;

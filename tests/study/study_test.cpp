@@ -140,6 +140,38 @@ TEST(RunTable, HashFollowsTheConfigurationNotTheThreads) {
   fs::remove_all(dir);
 }
 
+// [study.replicates]: more seeds for some cells, after the grid's cells of each boundary, kept in
+// study.json's configuration; a replicate outside the grid, or one that repeats a grid seed, is
+// refused before anything starts.
+TEST(RunTable, ReplicatesAddSeedsToSomeCells) {
+  const fs::path dir = scratch("replicates");
+  const std::string with = replace(kTinyStudy, "[simulate]",
+                                   "[study.replicates]\nshapes = [\"disk\", \"polygon_05\"]\nsigma3 = [39.2e3]\nseeds = [4, 5]\n\n[simulate]");
+  const StudyConfig config = load_study_config(write_study(dir, with), {}, {}, {"walls", "periodic"});
+  const auto cells = build_run_table(config);
+  ASSERT_EQ(cells.size(), 2u * (6 + 4));  // per boundary: the 6 grid cells, then 2 shapes x 2 seeds
+  EXPECT_EQ(cells[6].id, "disk_39.2kPa_walls_s4");
+  EXPECT_EQ(cells[9].id, "polygon_05_39.2kPa_walls_s5");
+  EXPECT_EQ(cells[10].id, "polygon_05_19.6kPa_periodic_s3");
+  EXPECT_EQ(cells.back().id, "polygon_05_39.2kPa_periodic_s5");
+  EXPECT_NE(cell_config_toml(cells[6], 1, "t").find("seed = 4"), std::string::npos);
+  // The study in force round-trips through its TOML.
+  const fs::path again = write_study(dir, config.to_toml(), "again.toml");
+  EXPECT_EQ(build_run_table(load_study_config(again)).size(), cells.size());
+  for (const auto& [text, needle] : std::vector<std::pair<std::string, std::string>>{
+           {replace(with, "shapes = [\"disk\", \"polygon_05\"]", "shapes = [\"polygon_07\"]"), "study.replicates.shapes"},
+           {replace(with, "seeds = [4, 5]", "seeds = [3, 4]"), "a duplicated cell"},
+           {replace(with, "sigma3 = [39.2e3]\nseeds", "sigma3 = [58.8e3]\nseeds"), "study.replicates.sigma3"}}) {
+    try {
+      (void)load_study_config(write_study(dir, text, "bad.toml"));
+      ADD_FAILURE() << "accepted: " << needle;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  }
+  fs::remove_all(dir);
+}
+
 double column_at(const CsvTable& t, const std::string& id, const std::string& column) {
   const std::size_t c_id = t.column("id"), c = t.column(column);
   for (std::size_t i = 0; i < t.size(); ++i)

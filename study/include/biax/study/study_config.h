@@ -14,6 +14,11 @@
 //   band_from = 0.24                        # eps_s interval of the band (SPEC)
 //   band_to = 0.30
 //
+//   [study.replicates]                      # optional: more seeds for some cells
+//   shapes = ["polygon_05", "disk"]         # of study.shapes
+//   sigma3 = [39.2e3]                       # of study.sigma3
+//   seeds = [2, 3]                          # not in study.seeds
+//
 //   [simulate]                              # any `biax simulate` key, for every run
 //   loading.final_shear_strain = 0.30
 //
@@ -45,12 +50,23 @@ struct ShearModulusSource {
   double sigma = 0;              // Pa, the calibration's 1-sigma (0: none)
 };
 
+// Replicates: each of `shapes` at each of `sigma3` runs again with each of `seeds`, at every
+// boundary, beside the grid's cells (the packings' scatter where it matters, without the whole
+// grid's cost). M_cs and the per-shape means take them with the grid's runs.
+struct StudyReplicates {
+  std::vector<StudyShape> shapes;
+  std::vector<double> sigma3;  // Pa
+  std::vector<long long> seeds;
+  bool empty() const { return shapes.empty() || sigma3.empty() || seeds.empty(); }
+};
+
 struct StudyConfig {
   std::string name = "roundness";
   std::vector<StudyShape> shapes;
   std::vector<double> sigma3;          // Pa
   std::vector<std::string> boundaries = {"walls"};
   std::vector<long long> seeds = {1};
+  StudyReplicates replicates;
   double box_size = 0;                 // m; 0: simulate's default
   double band_sigma3 = 39.2e3;         // Pa
   double band_from = 0.24, band_to = 0.30;
