@@ -147,7 +147,7 @@ void run(BandsArgs& a) {
 
   // Outputs only after every input was read, the strains computed and the map drawn.
   const std::filesystem::path out(a.out);
-  biax::cli::take_output_folder(a.out, "bands", a.force);
+  const auto folder = biax::cli::take_output_folder(a.out, "bands", a.force);
   {
     biax::CsvWriter w(out / "bands.csv", {"particle", "x", "y", "eps_s", "eps_d", "eps_v", "triangles", "in_band", "rotation_deg"});
     for (std::size_t i = 0; i < strains.particles.size(); ++i) {
@@ -187,13 +187,22 @@ void run(BandsArgs& a) {
                     {"z_m_outside", number_or_null(contacts.z_m_outside)}};
   j["run"] = biax::run_metadata();
   biax::write_file_atomic(out / "summary.json", j.dump(2) + "\n");
+  folder->commit();
 
   std::printf("frames %lld -> %lld: %zu particles, %d in the band (%.1f %%, eps_d > %g), mean local eps_s %.4f",
               from, to, strains.particles.size(), strains.particles_in_band, 100 * strains.band_fraction(),
               a.options.band_threshold, mean_eps_s);
   if (std::isfinite(turn.in_band) && std::isfinite(turn.outside))
     std::printf("; mean |rotation| %.2f deg in the band, %.2f deg outside", turn.in_band, turn.outside);
-  if (contacts.known) std::printf("; Z^m %.2f in the band, %.2f outside", contacts.z_m_in_band, contacts.z_m_outside);
+  if (contacts.known) {
+    // Z^m is undefined where no particle has two contacts or more (a band of rattlers, a tiny sample).
+    const auto z = [](double v) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.2f", v);
+      return std::isfinite(v) ? std::string(b) : std::string("undefined (no particle with 2+ contacts)");
+    };
+    std::printf("; Z^m %s in the band, %s outside", z(contacts.z_m_in_band).c_str(), z(contacts.z_m_outside).c_str());
+  }
   std::printf("\nwrote %s/{bands.csv, strain_map.png, summary.json}\n", a.out.c_str());
 }
 

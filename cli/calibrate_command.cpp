@@ -29,7 +29,7 @@ void run_calibrate(const CalibrateArgs& a) {
   if (a.experiments.empty()) throw biax::Error("calibrate: expected one or more EXPERIMENT folders");
   if (a.out_dir.empty()) throw biax::Error("calibrate: expected --out DIR");
   finish_calibration_setup(request.setup, source);
-  biax::cli::take_output_folder(a.out_dir, "calibrate", a.force);
+  const auto folder = biax::cli::take_output_folder(a.out_dir, "calibrate", a.force, biax::cli::Outputs::continue_existing);
   for (const auto& e : a.experiments) request.experiments.emplace_back(e);
   request.setup_toml = schema.to_toml();
   request.setup_json = schema.to_json();
@@ -50,7 +50,7 @@ struct ValidateArgs {
 void run_validate(const ValidateArgs& a) {
   using namespace biax::calibrate;
   if (a.out_dir.empty()) throw biax::Error("validate: expected --out DIR");
-  biax::cli::take_output_folder(a.out_dir, "validate", a.force);
+  const auto folder = biax::cli::take_output_folder(a.out_dir, "validate", a.force, biax::cli::Outputs::continue_existing);
   ValidateRequest request;
   for (const auto& e : a.experiments) request.experiments.emplace_back(e);
   request.calibration_dir = a.calibration_dir;

@@ -4,6 +4,7 @@
 // parses, calls a module's functions and prints; errors are thrown as biax::Error and reported
 // once by main().
 #include <functional>
+#include <memory>
 #include <vector>
 #include <string>
 #include <vector>
@@ -11,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include "biax/common/config.h"
+#include "biax/common/output_folder.h"
 
 namespace biax::cli {
 
@@ -53,8 +55,42 @@ bool print_config_if_asked(const ConfigArgs& args, const biax::ConfigSchema& sch
 // Output folders (biax/common/output_folder.h): every command that writes a folder marks it with
 // its name and refuses a folder marked by another command unless --force.
 void add_force_flag(CLI::App* sub, bool* force);
-// Claims `folder` for `command` (refusing it as output_folder.h says) and marks it, creating it.
-void take_output_folder(const std::string& folder, const std::string& command, bool force);
+// A command's output folder for as long as the command runs: claimed (refused as
+// output_folder.h says), marked (created) and locked against a second biax writing it. With
+// `fresh` the command replaces its outputs: its own earlier ones are removed first, and what it
+// wrote is removed again if it fails before commit() (the folder too, if it made it), but for
+// the entries keep_on_failure() names when the one it says is there (a checkpoint a failed run
+// resumes from, and the configuration that goes with it). Without `fresh`
+// (calibrate, study, demo: they continue what is there) nothing is removed.
+class OutputFolder {
+ public:
+  OutputFolder(const std::string& folder, const std::string& command, bool force, bool fresh);
+  ~OutputFolder();
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  void keep_on_failure(std::vector<std::string> names, std::string when_present) {
+    keep_ = std::move(names);
+    keep_when_ = std::move(when_present);
+  }
+  void commit() { committed_ = true; }
+
+ private:
+  std::string folder_;
+  bool fresh_ = false, created_ = false, marked_ = false, committed_ = false;  // marked_: by this command
+  std::vector<std::string> keep_;
+  std::string keep_when_;
+  std::unique_ptr<biax::OutputFolderLock> lock_;
+};
+enum class Outputs { replace, continue_existing };
+[[nodiscard]] std::unique_ptr<OutputFolder> take_output_folder(const std::string& folder, const std::string& command, bool force,
+                                                               Outputs outputs = Outputs::replace);
+
+// The exit status of a command whose result is not an error but must not pass for success: a
+// study that ends with cells failed or not run exits kExitIncomplete, so that a script sees it.
+// main() returns it; errors still exit 1 (internal errors 3).
+inline constexpr int kExitIncomplete = 2;
+void set_exit_status(int status);
+int exit_status();
 
 // Process-wide malloc policy for the image commands (track, detect): freed memory stays in the
 // process for the next frame instead of going back to the kernel. Measured: a tracking run of

@@ -83,7 +83,8 @@ void track_samples(const DemoArgs& a) {
 }
 
 void run(const DemoArgs& a) {
-  biax::cli::take_output_folder(a.out, "demo", a.force);  // the same command again reuses its runs
+  // The same command again reuses its runs.
+  const auto folder = biax::cli::take_output_folder(a.out, "demo", a.force, biax::cli::Outputs::continue_existing);
   if (!a.skip_samples) track_samples(a);
   if (a.samples_only) return;
   biax::demo::DemoOptions options;

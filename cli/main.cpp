@@ -69,12 +69,51 @@ void add_force_flag(CLI::App* sub, bool* force) {
                 "ever removed)");
 }
 
-void take_output_folder(const std::string& folder, const std::string& command, bool force) {
+OutputFolder::OutputFolder(const std::string& folder, const std::string& command, bool force, bool fresh)
+    : folder_(folder), fresh_(fresh) {
+  std::error_code ec;
+  created_ = !std::filesystem::exists(folder, ec);
   const biax::OutputFolderClaim claim = biax::claim_output_folder(folder, command, force);
   if (claim.replaced)
     spdlog::warn("--force: removed the earlier contents of {}{}", folder,
                  claim.previous_command.empty() ? "" : " (outputs of biax " + claim.previous_command + ")");
+  marked_ = claim.previous_command != command;
   biax::mark_output_folder(folder, command);
+  lock_ = std::make_unique<biax::OutputFolderLock>(folder);
+  // The earlier run's outputs go before this one writes anything (a run stopped part-way would
+  // otherwise leave its configuration beside the old results).
+  if (fresh_ && claim.previous_command == command) biax::remove_outputs(folder);
+}
+
+OutputFolder::~OutputFolder() {
+  if (!fresh_ || committed_) return;
+  // The command failed (an exception is unwinding through it): nothing half-written stays.
+  try {
+    std::error_code ec;
+    const bool kept = !keep_when_.empty() && std::filesystem::exists(std::filesystem::path(folder_) / keep_when_, ec);  // e.g. checkpoint/protocol.json
+    biax::remove_outputs(folder_, kept ? keep_ : std::vector<std::string>{});
+    lock_.reset();
+    if (marked_ && !kept) {
+      std::filesystem::remove(std::filesystem::path(folder_) / biax::kOutputMarker, ec);
+      std::filesystem::remove(std::filesystem::path(folder_) / biax::kOutputLock, ec);
+      // Only if empty: a user's file in it stays, and the folder with it.
+      if (created_) std::filesystem::remove(folder_, ec);
+    }
+  } catch (...) {
+    // Never throw from here: the command's own error is the one to report.
+  }
+}
+
+namespace {
+int g_exit_status = 0;
+}  // namespace
+
+void set_exit_status(int status) { g_exit_status = status; }
+int exit_status() { return g_exit_status; }
+
+std::unique_ptr<OutputFolder> take_output_folder(const std::string& folder, const std::string& command, bool force,
+                                                 Outputs outputs) {
+  return std::make_unique<OutputFolder>(folder, command, force, outputs == Outputs::replace);
 }
 
 void keep_freed_memory() {
@@ -131,5 +170,5 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "biax: internal error: %s\n", e.what());
     return 3;
   }
-  return 0;
+  return biax::cli::exit_status();
 }

@@ -186,9 +186,10 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   cam.top_m = cy + 0.5 * cam.height_px / cam.px_per_m;
   biax::tracking::apply_real_camera(a.camera.real, cam);
   cam.validate();
-  biax::cli::take_output_folder(a.out, "render", a.force);
+  const auto folder = biax::cli::take_output_folder(a.out, "render", a.force);
   if (a.checkerboards) {
     render_checkerboards(a, cam, schema);
+    folder->commit();
     return;
   }
   const std::filesystem::path out(a.out);
@@ -229,6 +230,7 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   meta["frames"] = summary.frames;
   meta["groundtruth_rows"] = summary.truth_rows;
   biax::write_file_atomic(out / "meta.json", meta.dump(2) + "\n");
+  folder->commit();
   spdlog::info("rendered {} frames ({} truth rows) into {} in {:.1f} s", summary.frames, summary.truth_rows, a.out,
                summary.seconds);
 }

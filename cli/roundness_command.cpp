@@ -55,6 +55,7 @@ void run(RoundnessArgs& a) {
   for (const auto& [key, value] : a.variants)
     if (!value.empty()) biax::analysis::set_roundness_option(a.options, key, value, "biax roundness");
   a.options.validate("biax roundness");
+  std::unique_ptr<biax::cli::OutputFolder> folder;  // taken once, before the first output
   if (!(a.dpi > 0 && std::isfinite(a.dpi))) throw biax::Error("biax roundness: --dpi: expected a finite resolution > 0");
   if (!(a.inscribed_diameter_mm > 0 && std::isfinite(a.inscribed_diameter_mm)))
     throw biax::Error("biax roundness: --inscribed-diameter-mm: expected a finite diameter > 0");
@@ -86,7 +87,7 @@ void run(RoundnessArgs& a) {
     if (a.write_shapes) {
       // The rasters measured above, particle white on black, one per orientation (K as in
       // polygon_roundness: angle K x symmetry / orientations).
-      biax::cli::take_output_folder(a.out, "roundness", a.force);
+      folder = biax::cli::take_output_folder(a.out, "roundness", a.force);
       for (int c : a.shapes) {
         const double symmetry = 2 * 3.14159265358979323846 / (c ? c : 1);
         const std::string name = c == 0 ? "disk" : "polygon_" + std::string(c < 10 ? "0" : "") + std::to_string(c);
@@ -127,7 +128,7 @@ void run(RoundnessArgs& a) {
   }
 
   const fs::path out(a.out);
-  biax::cli::take_output_folder(a.out, "roundness", a.force);
+  if (!folder) folder = biax::cli::take_output_folder(a.out, "roundness", a.force);
   // roundness: the mean over the orientations (a drawn shape) or the image's; the radii and
   // counts are those of the check image (angle 0).
   biax::CsvWriter w(out / "roundness.csv", {"name", "corners", "roundness", "roundness_sd", "roundness_min", "roundness_max",
@@ -188,6 +189,7 @@ void run(RoundnessArgs& a) {
                                }()}});
   j["run"] = biax::run_metadata();
   biax::write_file_atomic(out / "summary.json", j.dump(2) + "\n");
+  folder->commit();
   std::printf("wrote %s/{roundness.csv, <name>_roundness.png, %ssummary.json}\n", a.out.c_str(),
               series.x.size() >= 2 ? "roundness.{dat,gp,svg,png}, " : "");
 }

@@ -49,10 +49,18 @@ void run(const SimulateArgs& a) {
       throw biax::Error(a.resume_dir + ": --resume: expected a run folder of `biax simulate` (config.toml and checkpoint/), " +
                         (fs::is_directory(a.resume_dir) ? "it has no " + std::string(fs::is_regular_file(fs::path(a.resume_dir) / "config.toml") ? "checkpoint/" : "config.toml")
                                                         : std::string("it does not exist")));
+  }
+  std::unique_ptr<biax::cli::OutputFolder> folder;
+  std::unique_ptr<biax::OutputFolderLock> resume_lock;
+  if (!a.resume_dir.empty()) {
+    resume_lock = std::make_unique<biax::OutputFolderLock>(a.resume_dir);
   } else if (!a.out_dir.empty()) {
     // Refused or marked only once the configuration is known good: a bad one leaves no folder.
     (void)load_biaxial_config(a.config.path, a.config.overrides);
-    biax::cli::take_output_folder(a.out_dir, "simulate", a.force);
+    folder = biax::cli::take_output_folder(a.out_dir, "simulate", a.force);
+    // A run that fails after its first checkpoint keeps it (and the configuration it needs), so
+    // that --resume can continue it; before that, it leaves nothing.
+    folder->keep_on_failure({"checkpoint", "config.toml", "history.csv", "frames", "snapshots"}, "checkpoint/protocol.json");
   }
   SimulateRequest request;
   request.config_path = a.config.path;
@@ -62,6 +70,7 @@ void run(const SimulateArgs& a) {
   request.stop_at_eps_s = a.stop_at;
   const std::string out = request.out_dir.string();
   const SimulateOutcome outcome = simulate(request);
+  if (folder) folder->commit();
   const BiaxialConfig& config = outcome.config;
   const BiaxialSummary& summary = outcome.summary;
   if (summary.stopped_early) {

@@ -31,8 +31,11 @@ struct StudyArgs {
 void print_results(const biax::study::StudyResults& r, const std::string& dir) {
   for (const auto& s : r.shapes)
   {
-    char m[64] = "-", rm[32] = "-", band[32] = "-";
-    if (s.m_cs_fitted) std::snprintf(m, sizeof m, "%.3f ± %.3f", s.m_cs.slope, s.m_cs.slope_standard_error);
+    char m[80] = "-", rm[32] = "-", band[32] = "-";
+    if (s.m_cs_fitted && std::isfinite(s.m_cs.slope_standard_error))
+      std::snprintf(m, sizeof m, "%.3f ± %.3f", s.m_cs.slope, s.m_cs.slope_standard_error);
+    else if (s.m_cs_fitted)
+      std::snprintf(m, sizeof m, "%.3f (one run: no standard error)", s.m_cs.slope);
     if (std::isfinite(s.r_m30)) std::snprintf(rm, sizeof rm, "%.1f deg", s.r_m30);
     if (s.band.measured) std::snprintf(band, sizeof band, "%.0f %%", 100 * s.band.band_fraction);
     std::printf("  %-11s %-8s R = %.3f  M_cs = %s  r_m(30 %%) = %s  Z^m = %.2f  band %s\n", s.shape.c_str(), s.boundary.c_str(),
@@ -49,7 +52,11 @@ void print_results(const biax::study::StudyResults& r, const std::string& dir) {
     else
       std::printf("  %s: M_cs = %.3f R^%.3f (R^2 = %.3f)\n", a.boundary.c_str(), f.a, f.b, f.r_squared);
   }
-  if (!r.missing.empty()) std::printf("  INCOMPLETE: %zu cell(s) without a complete run (see runs.csv)\n", r.missing.size());
+  if (!r.missing.empty()) {
+    std::printf("  INCOMPLETE: %zu cell(s) without a complete run (see runs.csv); exit status %d\n", r.missing.size(),
+                biax::cli::kExitIncomplete);
+    biax::cli::set_exit_status(biax::cli::kExitIncomplete);
+  }
   std::printf("results in %s (study.csv, shapes.csv, summary.json, report.html, figures/)\n", dir.c_str());
 }
 
@@ -58,7 +65,9 @@ void run(const StudyArgs& a) {
   if (a.out.empty()) throw biax::Error("biax study: --out: expected the study folder");
   const biax::study::StudyConfig config = biax::study::load_study_config(a.study_file, a.overrides, a.calibration, a.boundaries);
   (void)biax::study::build_run_table(config);  // its checks too, before any folder is made
-  biax::cli::take_output_folder(a.out, "study", a.force);  // after the study file is known good: a bad one starts nothing
+  if (a.backend == "slurm") biax::study::validate_slurm_options(a.slurm, std::filesystem::absolute(a.out));
+  // After the study file and the options are known good: bad ones start nothing.
+  const auto folder = biax::cli::take_output_folder(a.out, "study", a.force, biax::cli::Outputs::continue_existing);
   biax::study::StudyOptions options;
   options.out_dir = a.out;
   options.cores = a.cores;
@@ -67,6 +76,7 @@ void run(const StudyArgs& a) {
     if (a.slurm_option_given) throw biax::Error("biax study: --partition, --time, --cpus-per-task, --max-parallel, --requeue, --dry-run: only with --backend slurm");
     const biax::study::StudySummary summary = biax::study::run_study(config, options);
     std::printf("%s\n", summary.brief_report().c_str());
+    if (summary.failed > 0) biax::cli::set_exit_status(biax::cli::kExitIncomplete);
     if (a.no_collect || summary.submitted > 0) return;
     print_results(biax::study::collect_study(a.out), a.out);
     return;
@@ -97,7 +107,13 @@ void run(const StudyArgs& a) {
 }
 
 void print_status(const std::string& dir) {
-  std::printf("%s: %s\n", dir.c_str(), biax::study::study_status(dir).brief_report().c_str());
+  const biax::study::StudyStatus status = biax::study::study_status(dir);
+  std::printf("%s: %s\n", dir.c_str(), status.brief_report().c_str());
+  if (status.failed > 0 || status.not_run > 0) {
+    std::printf("INCOMPLETE: %d failed, %d not run; `biax study` again runs them (exit status %d)\n", status.failed,
+                status.not_run, biax::cli::kExitIncomplete);
+    biax::cli::set_exit_status(biax::cli::kExitIncomplete);
+  }
 }
 
 biax::cli::CommandRegistration registration(60, [](CLI::App& app) {
@@ -123,12 +139,8 @@ biax::cli::CommandRegistration registration(60, [](CLI::App& app) {
       ->check(CLI::IsMember({"local", "slurm"}));
   auto slurm_given = [args](const auto&) { args->slurm_option_given = true; };
   sub->add_option("--partition", args->slurm.partition, "Slurm: the partition (default: the cluster's)")->each(slurm_given);
-  sub->add_option("--time", args->slurm.time, "Slurm: the time limit of each run's task, HH:MM:SS (or D-HH:MM:SS); a task killed at it resumes when resubmitted")
-      ->each(slurm_given)
-      ->check([](const std::string& t) {
-        static const std::regex form(R"(^(\d+-)?\d{1,2}:\d{2}:\d{2}$)");
-        return std::regex_match(t, form) ? std::string() : "expected HH:MM:SS or D-HH:MM:SS, got '" + t + "'";
-      });
+  sub->add_option("--time", args->slurm.time, "Slurm: the time limit of each run's task, HH:MM:SS (or M, M:S, D-H, D-H:M, D-HH:MM:SS); a task killed at it resumes when resubmitted")
+      ->each(slurm_given);  // checked with every value written into the scripts (slurm_executor.cpp)
   sub->add_option("--cpus-per-task", args->slurm.cpus_per_task, "Slurm: cpus of each task, which are the threads of its run (default 1)")
       ->check(biax::cli::positive_number())
       ->each(slurm_given);

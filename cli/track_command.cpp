@@ -25,7 +25,8 @@ struct TrackArgs {
   biax::cli::ConfigArgs config;
   bool decode_only = false, force = false;
   double search_range_px = std::nan("");  // NaN: not given
-  int memory = -1;
+  int memory = 0;
+  bool memory_given = false;
   biax::tracking::TrackOptions options;
 };
 
@@ -34,8 +35,10 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
   // Command-line options win over the config file.
   if (!a.loads.empty()) a.options.loads_csv = a.loads;
   if (!a.camera.empty()) a.options.camera_file = a.camera;
-  if (!std::isnan(a.search_range_px)) a.options.link.search_range_px = a.search_range_px;
-  if (a.memory >= 0) a.options.link.memory = a.memory;
+  // The flags are --set's keys by another name: the same checks, the same messages.
+  if (!std::isnan(a.search_range_px))
+    schema.apply_override("link.search_range_px=" + biax::toml_number(a.search_range_px, 17), "--search-range");
+  if (a.memory_given) schema.apply_override("link.memory=" + std::to_string(a.memory), "--memory");
   schema.validate(config_source);
   if (biax::cli::print_config_if_asked(a.config, schema, "track")) return;
   if (a.frames.empty()) throw biax::Error("biax track: FRAMES: expected a folder of images, a glob or a video");
@@ -74,8 +77,9 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
   auto result = biax::tracking::track_frames(source, a.options, result_progress);
   bar.finish();
   spdlog::info("{}", result.summary.link.brief_report());
-  biax::cli::take_output_folder(a.out, "track", a.force);
+  const auto folder = biax::cli::take_output_folder(a.out, "track", a.force);
   biax::tracking::write_track_outputs(a.out, result, a.options, schema.to_toml());
+  folder->commit();
   std::string written = "trajectories.csv, rotation.csv";
   if (a.options.write_features) written += ", features.csv";
   if (a.options.write_overlays) written += ", overlays/";
@@ -100,7 +104,8 @@ biax::cli::CommandRegistration reg(20, [](CLI::App& app) {
   sub->add_option("--loads", a->loads, "Load log CSV (frame, eps_1, eps_3, eps_v, eps_s, stresses) joined into rotation.csv");
   sub->add_option("--camera", a->camera, "camera.toml of `biax camera calibrate`: positions also in mm in the box frame (x_mm, y_mm), angles in the box frame");
   sub->add_option("--search-range", a->search_range_px, "Link search range [px] (default: 0.75 x small sticker radius)");
-  sub->add_option("--memory", a->memory, "Frames a sticker may be missing and keep its id [frames] (default 2)");
+  sub->add_option("--memory", a->memory, "Frames a sticker may be missing and keep its id [frames] (default 2; link.memory)")
+      ->each([a](const std::string&) { a->memory_given = true; });
   sub->add_flag("--decode-only", a->decode_only, "Only decode the frames (the throughput floor) and report the time");
   biax::cli::add_force_flag(sub, &a->force);
   sub->callback([a, schema] {

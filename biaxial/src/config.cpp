@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <unistd.h>
+
 #include "biax/common/error.h"
 #include "biax/dem/contact_law.h"
 #include "biax/dem/options.h"
@@ -167,6 +169,54 @@ std::vector<double> snapshots_past_end(const BiaxialConfig& c) {
   return past;
 }
 
+namespace {
+
+// Memory a run takes per particle: 3.3 KB measured (peak RSS of the quick example at 2000 and
+// 8000 disks: 24.0 and 43.7 MB), rounded up for polygons' caches and the checkpoint's copy.
+constexpr double kBytesPerParticle = 4096;
+// A force chain needs a few particles across the sample: fewer big diameters than this and the
+// "sample" is a handful of rods whose q/p means nothing.
+constexpr double kLeastBigDiametersAcross = 3;
+
+double physical_memory_bytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0;
+}
+
+std::string bytes_text(double b) {
+  char t[32];
+  if (b >= 1e12) std::snprintf(t, sizeof t, "%.3g TB", b / 1e12);
+  else if (b >= 1e9) std::snprintf(t, sizeof t, "%.3g GB", b / 1e9);
+  else std::snprintf(t, sizeof t, "%.3g MB", b / 1e6);
+  return t;
+}
+
+// Before anything is allocated: the particles the box (or sample.particle_count) makes must fit in
+// this machine's memory, and be enough to carry a force chain.
+void check_sample_size(const BiaxialConfig& c, const std::string& source) {
+  const auto [small, big] = particle_counts(c);
+  const double particles = static_cast<double>(small) + static_cast<double>(big);
+  const std::string key = c.particle_count > 0 ? "sample.particle_count" : "sample.box_width";
+  const double memory = physical_memory_bytes();
+  if (memory > 0 && particles * kBytesPerParticle > memory) {
+    char m[300];
+    std::snprintf(m, sizeof m, ": key '%s': the sample would hold %.3g rods, which need ~%s at ~4 KB each; this machine has %s",
+                  key.c_str(), particles, bytes_text(particles * kBytesPerParticle).c_str(), bytes_text(memory).c_str());
+    throw Error(source + m);
+  }
+  const auto [width, height] = sample_box(c);
+  if (std::min(width, height) < kLeastBigDiametersAcross * c.big_diameter) {
+    char m[300];
+    std::snprintf(m, sizeof m,
+                  ": key '%s': expected a sample at least %g big diameters across (%.3g m) to carry force chains; these "
+                  "%.0f rods fill %.3g x %.3g m",
+                  key.c_str(), kLeastBigDiametersAcross, kLeastBigDiametersAcross * c.big_diameter, particles, width, height);
+    throw Error(source + m);
+  }
+}
+
+}  // namespace
+
 void BiaxialConfig::validate(const std::string& source) const {
   const Sigma3Bounds bounds = sigma3_bounds(*this);
   if (!(sigma3 >= bounds.lowest && sigma3 <= bounds.highest)) {
@@ -191,6 +241,7 @@ void BiaxialConfig::validate(const std::string& source) const {
     throw Error(source + ": key 'output.cs_window_start': expected below loading.final_shear_strain");
   if (big_diameter > 0.25 * std::min(box_width, box_height))
     throw Error(source + ": key 'sample.big_diameter': expected at most a quarter of the box size");
+  check_sample_size(*this, source);
   if (stress_measure == "central_region") {
     // The region must hold particles: at least two big diameters across at the end of shear.
     const auto [width, height] = sample_box(*this);

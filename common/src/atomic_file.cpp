@@ -127,10 +127,14 @@ void ensure_directory(const std::filesystem::path& dir) {
 }
 
 std::string read_file(const std::filesystem::path& path) {
+  // A folder opens as a stream on Linux, and its "size" is then a huge number (std::bad_alloc).
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw Error(path.string() + ": is a directory, expected a file");
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw Error(path.string() + ": cannot open for reading");
   // One read of the whole file into its final buffer (frames are ~1 MB each, read per frame).
   const std::streamoff size = in.tellg();
+  if (size < 0) throw Error(path.string() + ": cannot tell the file's size (expected a regular file)");
   std::string bytes(size > 0 ? static_cast<std::size_t>(size) : 0, '\0');
   in.seekg(0);
   if (size > 0 && !in.read(bytes.data(), size)) throw Error(path.string() + ": cannot read the file");

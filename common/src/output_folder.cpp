@@ -1,7 +1,13 @@
 #include "biax/common/output_folder.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
+#include <cerrno>
+#include <cstring>
 #include <string_view>
 
 #include <nlohmann/json.hpp>
@@ -19,7 +25,7 @@ namespace {
 constexpr std::array<std::string_view, 12> kRunFiles = {
     "summary.json", "history.csv",      "trajectories.csv", "rotation.csv", "groundtruth.csv", "calibration.json",
     "study.json",   "validation.json",  "checkpoint",       "bands.csv",    "roundness.csv",   "features.csv"};
-constexpr std::array<std::string_view, 38> kOtherOutputs = {
+constexpr std::array<std::string_view, 39> kOtherOutputs = {
     "config.toml",      "track_config.toml", "meta.json",       "meta.toml",        "loads.csv",
     "snapshots",        "frames",            "figures",         "overlays",         "runs",
     "runs.csv",         "report.html",       "log.txt",         "logs",             "slurm",
@@ -27,7 +33,7 @@ constexpr std::array<std::string_view, 38> kOtherOutputs = {
     "study_array.sbatch", "collect.sbatch",  ".study.lock",     "calibration.toml", "validation.toml",
     "camera.toml",      "camera_truth.toml", "plane.png",       "strain_map.png",   "rotation_map.png",
     "force_chains.png", "shapes.csv",        "particles.pvd",   "contacts.pvd",     "protocol.json",
-    "experiments",      "tracks",            "renders"};
+    "experiments",      "tracks",            "renders",         ".biax-output.lock"};
 
 bool is_run_file(const std::string& name) {
   return std::find(kRunFiles.begin(), kRunFiles.end(), name) != kRunFiles.end();
@@ -106,6 +112,33 @@ OutputFolderClaim claim_output_folder(const fs::path& folder, const std::string&
   remove_contents(folder);
   claim.replaced = true;
   return claim;
+}
+
+OutputFolderLock::OutputFolderLock(const fs::path& folder) {
+  const fs::path path = folder / kOutputLock;
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw Error(path.string() + ": cannot create the output folder's lock (" + std::strerror(errno) + ")");
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd_);
+    fd_ = -1;
+    throw Error(folder.string() + ": another biax is writing this folder now; expected one command at a time in a folder "
+                "(wait for it, or choose another folder)");
+  }
+}
+
+OutputFolderLock::~OutputFolderLock() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void remove_outputs(const fs::path& folder, const std::vector<std::string>& keep) {
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) return;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    const std::string name = entry.path().filename().string();
+    if (name == kOutputMarker || name == kOutputLock || !is_biax_output(name)) continue;
+    if (std::find(keep.begin(), keep.end(), name) != keep.end()) continue;
+    fs::remove_all(entry.path(), ec);
+  }
 }
 
 void mark_output_folder(const fs::path& folder, const std::string& command) {

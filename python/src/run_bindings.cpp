@@ -30,15 +30,26 @@ namespace {
 // The CLI's rule for output folders (common/output_folder.h): another command's folder, or an
 // unmarked one holding a biax run, is refused unless `force`. The message names the keyword
 // argument, not the CLI's option.
-void claim_folder(const std::string& out, const std::string& command, bool force) {
+OutputFolderClaim claim_folder(const std::string& out, const std::string& command, bool force) {
   try {
-    claim_output_folder(out, command, force, "out");
+    return claim_output_folder(out, command, force, "out");
   } catch (const Error& e) {
     std::string m = e.what();
     for (const auto& [from, to] : {std::pair<std::string, std::string>{"add --force", "pass force=True"}, {"--force", "force=True"}})
       for (std::size_t at = m.find(from); at != std::string::npos; at = m.find(from, at + to.size())) m.replace(at, from.size(), to);
     throw Error(m);
   }
+}
+
+// The folder for a call that replaces its command's outputs, as the CLI takes it: claimed,
+// marked, locked against another biax writing it for the call's length, and emptied of the same
+// command's earlier outputs (nothing of an old run stays beside the new one).
+std::unique_ptr<OutputFolderLock> take_folder(const std::string& out, const std::string& command, bool force) {
+  const OutputFolderClaim claim = claim_folder(out, command, force);
+  mark_output_folder(out, command);
+  auto lock = std::make_unique<OutputFolderLock>(out);
+  if (claim.previous_command == command) remove_outputs(out);
+  return lock;
 }
 
 constexpr std::chrono::milliseconds kCallbackInterval{100};
@@ -104,15 +115,16 @@ py::list simulate_keys() {
 py::tuple simulate(const std::string& config_path, const std::vector<std::string>& overrides, const std::string& out,
                    bool resume, double stop_at, py::object progress, bool force) {
   if (!config_path.empty()) check_exists(config_path);
+  std::unique_ptr<OutputFolderLock> lock;
   if (resume) {
     const std::string made_by = output_folder_command(out);
     if (!made_by.empty() && made_by != "simulate")
       throw Error(out + ": resume: expected a run folder of `biax simulate`, it holds the outputs of `biax " + made_by + "`");
+    lock = std::make_unique<OutputFolderLock>(out);
   } else {
     // As the CLI: the folder is refused or marked only once the configuration is known good.
     (void)biaxial::load_biaxial_config(config_path, overrides);
-    claim_folder(out, "simulate", force);
-    mark_output_folder(out, "simulate");
+    lock = take_folder(out, "simulate", force);
   }
   biaxial::SimulateRequest request;
   request.config_path = config_path;
@@ -217,7 +229,7 @@ py::tuple track(const std::string& spec, const std::vector<std::string>& overrid
   if (!glob) check_exists(spec);
   if (!options.loads_csv.empty()) check_exists(options.loads_csv);
   if (out.empty()) options.write_overlays = false;
-  if (!out.empty()) claim_folder(out, "track", force);  // refused before the run; marked when written
+  if (!out.empty()) (void)claim_folder(out, "track", force);  // refused before the run; taken when written
   ProgressRelay relay(std::move(progress));
   std::mutex relay_mutex;  // the tracker reports from its worker threads
   tracking::TrackResult result;
@@ -232,7 +244,7 @@ py::tuple track(const std::string& spec, const std::vector<std::string>& overrid
     result = tracking::track_frames(source, options, on_frame);
     if (!options.loads_csv.empty()) loads = tracking::read_load_log(options.loads_csv);
     if (!out.empty()) {
-      mark_output_folder(out, "track");
+      const auto lock = take_folder(out, "track", force);
       tracking::write_track_outputs(out, result, options, schema.to_toml());
     }
   }
@@ -281,8 +293,7 @@ py::dict render(py::array_t<long long, py::array::forcecast> frame, py::array_t<
   {
     py::gil_scoped_release release;
     cam = tracking::fit_camera(settings, states);
-    claim_folder(out, "render", force);
-    mark_output_folder(out, "render");
+    const auto lock = take_folder(out, "render", force);
     tracking::render_sequence(states, cam, settings.render, out);
   }
   py::dict d;

@@ -262,6 +262,7 @@ void write_study_csv(const fs::path& path, const std::vector<RunResult>& runs) {
   for (const char* c : {"z_m_cs", "rotation_ratio_cs", "void_ratio", "particles", "max_inertial_number", "run_seconds"})
     columns.push_back(c);
   CsvWriter w(path, columns);
+  w.set_missing_text("");  // a value not measured is an empty cell (pandas and MATLAB read it as NaN), never "nan"
   for (const auto& r : runs) {
     w << r.id << r.shape << r.corners << r.boundary << r.sigma3 << r.seed << r.status << r.cs_from << r.cs_to << r.p_cs
       << r.q_cs << r.q_over_p_cs << r.eps_v_end;
@@ -278,6 +279,7 @@ void write_shapes_csv(const fs::path& path, const std::vector<ShapeResult>& shap
                      "m_cs_points", "r_m_30", "r_m_30_standard_error", "z_m_cs", "band_run", "band_eps_s_from",
                      "band_eps_s_to", "band_fraction", "r_m_end_in_band", "r_m_end_outside", "z_m_cs_in_band",
                      "z_m_cs_outside"});
+  w.set_missing_text("");
   for (const auto& s : shapes) {
     const double nan = kNaN;
     w << s.shape << s.corners << s.boundary << s.roundness << s.roundness_sd << s.roundness_spread << s.roundness_min

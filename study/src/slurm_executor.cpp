@@ -6,8 +6,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cstdio>
 #include <ctime>
+#include <regex>
 #include <set>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -44,6 +48,73 @@ fs::path own_program() {
   return p;
 }
 
+// `value` for a message on one line: control characters as \n, \t or \xNN.
+std::string printable(const std::string& value) {
+  std::string out;
+  for (unsigned char c : value) {
+    if (c == '\n') out += "\\n";
+    else if (c == '\t') out += "\\t";
+    else if (std::iscntrl(c)) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\x%02x", c);
+      out += b;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
+// A value written into an sbatch script (a directive's argument, a comment) must stay on its
+// line and be one word: a newline would start a shell command ahead of the #SBATCH lines, a space
+// would end the directive early. Slurm's own names are letters, digits and _ . - (comma-separated
+// lists for partitions).
+void check_script_value(const std::string& value, const std::string& field, const std::string& allowed_extra = "") {
+  for (unsigned char c : value)
+    if (!(std::isalnum(c) || c == '_' || c == '.' || c == '-' || allowed_extra.find(static_cast<char>(c)) != std::string::npos))
+      throw Error("biax study: " + field + ": expected letters, digits, '_', '.', '-'" +
+                  (allowed_extra.empty() ? "" : " or '" + allowed_extra + "'") + " (a Slurm name), got '" + printable(value) + "'");
+}
+
+// A path written into a script (#SBATCH --output, --chdir, the program): on one line, no space.
+void check_script_path(const fs::path& path, const std::string& field) {
+  for (unsigned char c : path.string())
+    if (std::iscntrl(c) || c == ' ' || c == '"' || c == '\'' || c == '\\' || c == '$' || c == '`')
+      throw Error("biax study: " + field + ": " + printable(path.string()) +
+                  ": expected a path without spaces, quotes, '$', '`' or control characters (it is written into the sbatch scripts)");
+}
+
+// Slurm's time formats (sbatch --time): M, M:S, H:M:S, D-H, D-H:M, D-H:M:S, with minutes and
+// seconds below 60 and, after days, hours below 24.
+bool valid_slurm_time(const std::string& t) {
+  static const std::regex form(R"(^(?:(\d+)-)?(\d+)(?::(\d+))?(?::(\d+))?$)");
+  std::smatch m;
+  if (!std::regex_match(t, m, form)) return false;
+  const bool days = m[1].matched;
+  std::vector<long> parts;
+  for (int k = 2; k <= 4; ++k)
+    if (m[k].matched) parts.push_back(std::stol(m[k].str()));
+  if (days) {
+    // D-H, D-H:M, D-H:M:S
+    if (parts[0] >= 24) return false;
+    for (std::size_t k = 1; k < parts.size(); ++k)
+      if (parts[k] >= 60) return false;
+    return true;
+  }
+  // M, M:S, H:M:S: all but the first field below 60.
+  for (std::size_t k = 1; k < parts.size(); ++k)
+    if (parts[k] >= 60) return false;
+  return true;
+}
+
+// A Slurm job name from the study's name: anything outside Slurm's word characters becomes '_'.
+std::string job_name(const std::string& study_name) {
+  std::string n = study_name;
+  for (char& c : n)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-')) c = '_';
+  return n;
+}
+
 // The #SBATCH lines every job of the study shares.
 std::string common_directives(const SlurmOptions& o) {
   std::string s;
@@ -61,9 +132,9 @@ struct Task {
 std::string array_script(const std::string& name, const SlurmOptions& o, const fs::path& program, const fs::path& logs,
                          const std::vector<Task>& tasks) {
   std::string s = "#!/bin/bash\n";
-  s += "# biax study " + name + ": one array task per cell to run. Written by `biax study --backend slurm`, which submits\n";
+  s += "# biax study " + job_name(name) + ": one array task per cell to run. Written by `biax study --backend slurm`, which submits\n";
   s += "# it with sbatch, and again (for what is missing or failed) when the same command is run again.\n";
-  s += "#SBATCH --job-name=biax-" + name + "\n";
+  s += "#SBATCH --job-name=biax-" + job_name(name) + "\n";
   s += "#SBATCH --array=0-" + std::to_string(tasks.size() - 1) + (o.max_parallel > 0 ? "%" + std::to_string(o.max_parallel) : "") + "\n";
   s += "#SBATCH --ntasks=1\n";
   s += "#SBATCH --cpus-per-task=" + std::to_string(o.cpus_per_task) + "\n";
@@ -98,8 +169,8 @@ std::string array_script(const std::string& name, const SlurmOptions& o, const f
 
 std::string collect_script(const std::string& name, const SlurmOptions& o, const fs::path& program, const fs::path& study_dir) {
   std::string s = "#!/bin/bash\n";
-  s += "# biax study " + name + ": gathers the results once the runs have ended (submitted with --dependency=afterany:<array>).\n";
-  s += "#SBATCH --job-name=biax-" + name + "-collect\n";
+  s += "# biax study " + job_name(name) + ": gathers the results once the runs have ended (submitted with --dependency=afterany:<array>).\n";
+  s += "#SBATCH --job-name=biax-" + job_name(name) + "-collect\n";
   s += "#SBATCH --ntasks=1\n";
   s += "#SBATCH --cpus-per-task=1\n";
   s += common_directives(o);
@@ -270,7 +341,19 @@ class SlurmExecutor final : public Executor {
 
 }  // namespace
 
+void validate_slurm_options(const SlurmOptions& o, const fs::path& study_dir) {
+  if (!o.partition.empty()) check_script_value(o.partition, "--partition", ",");
+  if (!o.time.empty() && !valid_slurm_time(o.time))
+    throw Error("biax study: --time: expected Slurm's M, M:S, H:M:S, D-H, D-H:M or D-H:M:S (minutes and seconds below 60, "
+                "hours below 24 after days), got '" + printable(o.time) + "'");
+  check_script_path(study_dir, "--out");
+  if (!o.program.empty()) check_script_path(o.program, "the biax program");
+  std::error_code ec;
+  check_script_path(fs::current_path(ec), "the working folder");
+}
+
 std::unique_ptr<Executor> make_slurm_executor(const SlurmOptions& options, const fs::path& study_dir, SlurmSubmission* submission) {
+  validate_slurm_options(options, study_dir);
   return std::make_unique<SlurmExecutor>(options, study_dir, submission);
 }
 

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "biax/biaxial/history.h"
 #include "biax/common/atomic_file.h"
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
@@ -74,6 +75,25 @@ fs::path superseded_name(const fs::path& dir, const std::string& old_hash) {
   return candidate;
 }
 
+// Why a run's finished outputs cannot be reused ("" when they can): summary.json must parse as
+// the summary simulate writes, history.csv must read as a history that reaches the end of shear
+// the summary states. A file cut short by a full disk or edited by hand is caught here, and the
+// run is run again instead of being reported as done (and left INCOMPLETE for ever).
+std::string unusable_outputs(const fs::path& dir) {
+  try {
+    const nlohmann::json summary = nlohmann::json::parse(read_file(dir / "summary.json"));
+    const double final_eps_s = summary.at("configuration").at("loading").at("final_shear_strain").get<double>();
+    (void)summary.at("critical_state").at("q_over_p");
+    const auto history = biaxial::read_history(dir / "history.csv");
+    if (history.empty()) return "history.csv has no rows";
+    if (history.back().eps_s < final_eps_s - 1e-6)
+      return "history.csv ends at eps_s = " + std::to_string(history.back().eps_s) + ", before the end of shear";
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
 }  // namespace
 
 const char* to_string(RunStatus s) {
@@ -134,6 +154,17 @@ StudySummary run_study(const StudyConfig& config, const StudyOptions& options) {
       fs::rename(dir, aside, ec);
       if (ec) throw Error(dir.string() + ": cannot move a run of another configuration aside to " + aside.string() + ": " + ec.message());
       spdlog::info("study: {} ran with another configuration; kept as {}", cell.id, aside.filename().string());
+    }
+    if (fs::exists(dir / "summary.json") && stored_hash == cell.hash) {
+      if (const std::string why = unusable_outputs(dir); !why.empty()) {
+        // Kept aside as evidence, and the cell runs afresh.
+        fs::path aside = dir.string() + ".unusable";
+        for (int k = 2; fs::exists(aside); ++k) aside = dir.string() + ".unusable-" + std::to_string(k);
+        fs::rename(dir, aside, ec);
+        if (ec) throw Error(dir.string() + ": cannot move an unusable run aside to " + aside.string() + ": " + ec.message());
+        spdlog::warn("study: {}: its outputs cannot be used ({}); kept as {}, running it again", cell.id, why,
+                     aside.filename().string());
+      }
     }
     if (fs::exists(dir / "summary.json") && stored_hash == cell.hash) {
       record.status = RunStatus::reused;

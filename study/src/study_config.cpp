@@ -1,6 +1,7 @@
 #include "biax/study/study_config.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -169,6 +170,9 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
     if (k == "name") {
       const auto s = node.value<std::string>();
       if (!s || s->empty()) bad(src, field, "a non-empty string");
+      // The name goes into file names, the report and Slurm's scripts: one line of printable text.
+      for (unsigned char ch : *s)
+        if (std::iscntrl(ch)) bad(src, field, "a name on one line, without control characters");
       c.name = *s;
     } else if (k == "shapes") {
       have_shapes = true;

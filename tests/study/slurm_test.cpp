@@ -435,7 +435,8 @@ TEST_F(SlurmStudy, ACancelledTaskIsTheOnlyOneResubmittedAndResumesFromItsCheckpo
 
   // biax study status names it, with its log's last line (Slurm's cancel message).
   const Shell status = biax("study status " + S.string());
-  ASSERT_EQ(status.exit_code, 0) << status.out;
+  ASSERT_EQ(status.exit_code, 2) << status.out;  // incomplete (issue 28)
+  EXPECT_NE(status.out.find("INCOMPLETE: 1 failed"), std::string::npos) << status.out;
   EXPECT_NE(status.out.find("3 done, 0 running, 0 pending, 1 failed"), std::string::npos) << status.out;
   EXPECT_NE(status.out.find("failed: " + victim + " (task " + task), std::string::npos) << status.out;
   EXPECT_NE(status.out.find("CANCELLED"), std::string::npos) << status.out;
@@ -487,6 +488,43 @@ TEST(SlurmScripts, ADryRunWritesTheScriptsAndSubmitsNothing) {
   biax::testing::expect_one_line_error(
       biax::testing::run_biax("study " + (dir / "study.toml").string() + " --time 00:20:00 --out " + (dir / "X").string(), dir),
       "only with --backend slurm");
+  fs::remove_all(dir);
+}
+
+// Issue 28, item 20: every value written into the scripts is checked first. A newline in a
+// partition or a study's name put a shell command ahead of the #SBATCH lines; a space ended a
+// directive early; an impossible time went to sbatch. Each is refused in one line, nothing made.
+TEST(SlurmScripts, ValuesThatWouldBreakTheScriptsAreRefused) {
+  const fs::path dir = fs::temp_directory_path() / ("biax_slurm_bad_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "study.toml") << kSlurmStudy;
+  std::string named = kSlurmStudy;
+  const std::string tiny_name = "name = \"tiny_slurm\"";
+  named.replace(named.find(tiny_name), tiny_name.size(), "name = \"x\\necho INJECTED\"");  // TOML's \n: a newline
+  std::ofstream(dir / "named.toml") << named;
+  const std::string study = (dir / "study.toml").string(), out = " --out " + (dir / "S").string();
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"study " + study + " --backend slurm --dry-run --partition $'short\\necho INJECTED'" + out, "--partition"},
+      {"study " + study + " --backend slurm --dry-run --partition 'short queue'" + out, "--partition"},
+      {"study " + study + " --backend slurm --dry-run --time 1-99:99:99" + out, "--time"},
+      {"study " + study + " --backend slurm --dry-run --time 12:75" + out, "--time"},
+      {"study " + (dir / "named.toml").string() + " --backend slurm --dry-run" + out, "study.name"},
+  };
+  for (const auto& [args, needle] : cases) {
+    SCOPED_TRACE(args);
+    const Shell r = shell("bash -c \"" + std::string(BIAX_BINARY) + " -q " + args + "\"");
+    EXPECT_NE(r.exit_code, 0) << r.out;
+    EXPECT_NE(r.out.find(needle), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("INJECTED\n"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(dir / "S")) << "something was made";
+  }
+  // Slurm's other formats are taken: D-H, M:S.
+  for (const char* t : {"2-12", "30:00", "90"}) {
+    const Shell r = shell(std::string(BIAX_BINARY) + " -q study " + study + " --backend slurm --dry-run --time " + t + out);
+    EXPECT_EQ(r.exit_code, 0) << t << ": " << r.out;
+    fs::remove_all(dir / "S");
+  }
   fs::remove_all(dir);
 }
 

@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "biax/common/atomic_file.h"
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
 #include "biax/study/collect.h"
@@ -119,6 +120,23 @@ TEST(StudyConfig, GComesFromACalibrationFolderAndIsRecorded) {
   fs::remove_all(dir);
 }
 
+// Issue 28, item 17: one pressure gives M_cs no standard error. The tables hold an empty cell
+// there (pandas and MATLAB read it as missing), never "nan", and the terminal says why.
+TEST(OnePressureStudy, HasNoStandardErrorAndSaysSo) {
+  const fs::path dir = scratch("one_pressure");
+  const std::string one = replace(replace(kTinyStudy, "sigma3 = [19.6e3, 39.2e3]", "sigma3 = [39.2e3]"),
+                                  "shapes = [\"polygon_05\", \"polygon_20\", \"disk\"]", "shapes = [\"disk\"]");
+  const fs::path S = dir / "S";
+  const std::string command = std::string(BIAX_BINARY) + " -q study " + write_study(dir, one).string() + " -j 1 --out " +
+                              S.string() + " > " + (dir / "out.txt").string() + " 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << read_file(dir / "out.txt");
+  EXPECT_NE(read_file(dir / "out.txt").find("(one run: no standard error)"), std::string::npos) << read_file(dir / "out.txt");
+  for (const char* table : {"shapes.csv", "study.csv"}) EXPECT_EQ(read_file(S / table).find("nan"), std::string::npos) << table;
+  const CsvTable shapes = read_csv(S / "shapes.csv");
+  EXPECT_EQ(shapes.rows[0][shapes.column("m_cs_standard_error")], "");
+  fs::remove_all(dir);
+}
+
 TEST(RunTable, HashFollowsTheConfigurationNotTheThreads) {
   const fs::path dir = scratch("hash");
   const StudyConfig config = load_study_config(write_study(dir, kTinyStudy));
@@ -195,7 +213,8 @@ class TinyStudy : public ::testing::Test {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
     for (;;) {
       first_ = new testing::RunResult(run_biax("study " + (*shared_ / "study.toml").string() + " -j 1 --out " + (*shared_ / "S").string(), *dir_));
-      if (first_->stderr_text.find("another biax study is running") == std::string::npos || std::chrono::steady_clock::now() > deadline) break;
+      // Another test process is running it: wait (the folder's lock, or the study's own).
+      if (first_->stderr_text.find("another biax") == std::string::npos || std::chrono::steady_clock::now() > deadline) break;
       delete first_;
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
     }
@@ -276,6 +295,36 @@ TEST_F(TinyStudy, TheSameCommandAgainRerunsNothing) {
   EXPECT_EQ(fs::last_write_time(S / "runs" / "disk_39.2kPa_walls_s3" / "history.csv"), mtime);
   const CsvTable after = read_csv(S / "study.csv");
   EXPECT_EQ(after.rows, before.rows);
+}
+
+// Issue 28, item 8: a reused run is checked first. A summary.json cut short and a history.csv that
+// stops before the end of shear are not "done": the cells run again (their folders kept aside as
+// <id>.unusable), the others are reused, and the study ends complete.
+TEST_F(TinyStudy, AReusedRunWithCorruptOutputsRunsAgain) {
+  ASSERT_EQ(first_->exit_code, 0) << first_->stderr_text;
+  const fs::path S = *dir_ / "S_corrupt";
+  fs::copy(*shared_ / "S", S, fs::copy_options::recursive);
+  const fs::path a = S / "runs" / "disk_19.6kPa_walls_s3", b = S / "runs" / "polygon_05_39.2kPa_walls_s3";
+  const std::string summary = read_file(a / "summary.json");
+  write_file_atomic(a / "summary.json", summary.substr(0, summary.size() / 2));
+  const std::string history = read_file(b / "history.csv");
+  write_file_atomic(b / "history.csv", history.substr(0, history.size() / 3));
+  const auto r = run_biax("study " + (*dir_ / "study.toml").string() + " -j 1 --out " + S.string(), *dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  const CsvTable runs = read_csv(S / "runs.csv");
+  int reused = 0;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const std::string id = runs.rows[i][runs.column("id")], status = runs.rows[i][runs.column("status")];
+    if (id == a.filename() || id == b.filename()) EXPECT_EQ(status, "done") << id;
+    else reused += status == "reused";
+  }
+  EXPECT_EQ(reused, 4);
+  EXPECT_TRUE(fs::exists(S / "runs" / "disk_19.6kPa_walls_s3.unusable"));
+  EXPECT_TRUE(nlohmann::json::parse(read_file(S / "summary.json"))["complete"].get<bool>());
+  // The status of a study with a cell not run says so, and exits 2.
+  fs::remove_all(a);
+  const auto status = run_biax("study status " + S.string(), *dir_);
+  EXPECT_EQ(status.exit_code, 2) << status.stderr_text;
 }
 
 TEST_F(TinyStudy, AChangedConfigurationRerunsAndKeepsTheOldRun) {

@@ -159,5 +159,19 @@ TEST(Messages, NumbersAreShortAndReadable) {
   fs::remove_all(dir);
 }
 
+// Issue 28, item 9: the link flags are link.* keys by another name, refused as --set refuses them
+// (--memory -1 was silently replaced by the default 2).
+TEST(TrackFlags, AreCheckedAsTheirConfigurationKeys) {
+  const fs::path dir = fs::temp_directory_path() / ("biax_track_flags_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string frames = std::string(BIAX_SOURCE_DIR) + "/sample_frames/disks --out " + (dir / "out").string();
+  biax::testing::expect_one_line_error(biax::testing::run_biax("track " + frames + " --memory -1", dir),
+                                       "--memory: key 'link.memory': expected a value >= 0");
+  biax::testing::expect_one_line_error(biax::testing::run_biax("track " + frames + " --search-range -3", dir),
+                                       "--search-range: key 'link.search_range_px'");
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace biax::tracking

@@ -16,10 +16,12 @@
 // mark_output_folder then creates the folder and writes the marker (atomically).
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace biax {
 
 inline constexpr const char* kOutputMarker = ".biax-output.json";
+inline constexpr const char* kOutputLock = ".biax-output.lock";
 
 struct OutputFolderClaim {
   bool existed = false;          // the folder existed (and was not empty) before the command
@@ -38,5 +40,27 @@ void mark_output_folder(const std::filesystem::path& folder, const std::string& 
 // The command recorded in the folder's marker; "" when the folder has none. Throws biax::Error
 // naming the marker when it exists but cannot be read.
 std::string output_folder_command(const std::filesystem::path& folder);
+
+// An exclusive lock on an output folder for as long as the object lives: flock on
+// <folder>/.biax-output.lock, which the kernel releases when the process ends however it ends,
+// so no stale lock is ever left. A second biax writing the same folder at once (two simulate runs
+// into one --out) is refused with one line instead of mixing its files with the first's. The
+// folder must exist (mark_output_folder creates it).
+class OutputFolderLock {
+ public:
+  explicit OutputFolderLock(const std::filesystem::path& folder);
+  ~OutputFolderLock();
+  OutputFolderLock(const OutputFolderLock&) = delete;
+  OutputFolderLock& operator=(const OutputFolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+// Removes every entry of `folder` that biax writes, but the marker and the lock: a fresh run
+// replacing its command's earlier outputs, so that nothing of the old run stays beside the new
+// configuration (a run stopped early would otherwise leave its config.toml beside the old
+// history.csv). `keep` names entries to leave (a checkpoint a failed run can resume from).
+void remove_outputs(const std::filesystem::path& folder, const std::vector<std::string>& keep = {});
 
 }  // namespace biax

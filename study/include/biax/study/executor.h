@@ -93,6 +93,10 @@ struct SlurmSubmission {
 // task of an earlier submission is still pending or running (squeue) is not submitted again.
 // `study_dir` should be absolute: the tasks run on other machines. `submission` (may be null)
 // receives what was submitted.
+// Every value the scripts will hold, checked before anything is written: partition names in
+// Slurm's charset, the time in one of Slurm's formats, paths on one line without spaces or
+// quotes (a newline in any would put a shell command into the scripts). Throws biax::Error.
+void validate_slurm_options(const SlurmOptions& options, const std::filesystem::path& study_dir);
 std::unique_ptr<Executor> make_slurm_executor(const SlurmOptions& options, const std::filesystem::path& study_dir,
                                               SlurmSubmission* submission = nullptr);
 
