@@ -105,7 +105,17 @@ void run(RoundnessArgs& a) {
       if (img.depth() != CV_8U) img.convertTo(img, CV_8U, img.depth() == CV_16U ? 1.0 / 257 : 1.0);
       // A binary image: particle white on black, or the reverse. The background is the colour of
       // most of the image's border (a particle image has a margin around the particle).
-      cv::Mat bin = img > 127;
+      constexpr int kThreshold = 127;  // of 255
+      cv::Mat bin = img > kThreshold;
+      if (cv::countNonZero(bin) == 0 || cv::countNonZero(bin) == static_cast<int>(bin.total()))
+        throw biax::Error(path + ": expected a particle on a plain background; thresholded at " + std::to_string(kThreshold) +
+                          " of 255 (its grey level) the image is all one colour");
+      // Grey pixels (neither within 32 of black nor of white) beyond a thin anti-aliased edge: not a
+      // binary image, and R depends on where the threshold cuts its blur.
+      const double grey = static_cast<double>(cv::countNonZero((img > 32) & (img < 223))) / static_cast<double>(img.total());
+      if (grey > 0.01)
+        spdlog::warn("{}: not a binary image ({:.1f} % of its pixels are grey); thresholded at {} of 255", path, 100 * grey,
+                     kThreshold);
       const int border = 2 * (bin.rows + bin.cols) - 4;
       const int white_border = cv::countNonZero(bin.row(0)) + cv::countNonZero(bin.row(bin.rows - 1)) +
                                cv::countNonZero(bin.col(0)) + cv::countNonZero(bin.col(bin.cols - 1));

@@ -89,7 +89,11 @@ void run(const StudyArgs& a) {
   const auto executor = biax::study::make_slurm_executor(a.slurm, options.out_dir, &submission);
   options.executor = executor.get();
   const biax::study::StudySummary summary = biax::study::run_study(config, options);
-  std::printf("%s\n", summary.brief_report().c_str());
+  if (a.slurm.dry_run)  // nothing started: the runs that would start went into the scripts
+    std::printf("%zu runs: %d reused, %d resumed and %d new written into the scripts (dry run: nothing started)\n",
+                summary.runs.size(), summary.reused, summary.resumed, summary.started);
+  else
+    std::printf("%s\n", summary.brief_report().c_str());
   if (!submission.still_queued.empty())
     std::printf("%zu cell(s) still in Slurm's queue from an earlier submission, left to it\n", submission.still_queued.size());
   if (submission.submitted) {

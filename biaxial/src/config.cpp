@@ -115,6 +115,22 @@ std::string shortest(double v) {
   return buf;
 }
 
+// The stable time step of the stiffest contact the run starts with: two small rods at the DEM's
+// expected overlap (dem::estimate_stable_time_step's formula with sigma3_bounds' assumptions).
+double stable_time_step_estimate(const BiaxialConfig& c) {
+  dem::Material material;
+  material.shear_modulus = c.shear_modulus;
+  material.poisson_ratio = c.poisson_ratio;
+  const dem::HertzMindlin law = dem::make_hertz_mindlin(material);
+  const double r = 0.5 * c.small_diameter;
+  const double mass = c.density * c.thickness * cross_section_area(c, c.small_diameter);
+  const dem::SimulationOptions defaults;
+  const double overlap = defaults.expected_overlap_ratio * r, z = defaults.expected_contacts;
+  const double kn = dem::hertz_normal_stiffness(law, r, overlap);
+  const double ks = dem::mindlin_tangential_stiffness(law, r, dem::hertz_normal_force(law, r, overlap));
+  return std::min(std::sqrt(mass / (z * (kn + ks))), std::sqrt(0.5 * mass / (z * ks)));
+}
+
 }  // namespace
 
 // The confining pressure a packing of these rods can be brought to, from the DEM's contact law.
@@ -144,15 +160,8 @@ Sigma3Bounds sigma3_bounds(const BiaxialConfig& c) {
   Sigma3Bounds b;
   b.highest = sigma_at(c.max_overlap_ratio * r);
 
-  double dt = c.time_step;
-  if (dt <= 0) {
-    // dem::estimate_stable_time_step for the small rods at the start (disk inertia m r^2 / 2).
-    const dem::SimulationOptions defaults;
-    const double overlap = defaults.expected_overlap_ratio * r, z = defaults.expected_contacts;
-    const double kn = dem::hertz_normal_stiffness(law, r, overlap);
-    const double ks = dem::mindlin_tangential_stiffness(law, r, dem::hertz_normal_force(law, r, overlap));
-    dt = c.time_step_safety * std::min(std::sqrt(mass / (z * (kn + ks))), std::sqrt(0.5 * mass / (z * ks)));
-  }
+  // dem::estimate_stable_time_step for the small rods at the start (disk inertia m r^2 / 2).
+  const double dt = c.time_step > 0 ? c.time_step : c.time_step_safety * stable_time_step_estimate(c);
   const double steps_per_period = static_cast<double>(detail::max_equilibrium_steps()) / kSettlingPeriods;
   // k_n(delta) = m (2 pi / (N dt))^2  ->  sqrt(R* delta) = m (2 pi / (N dt))^2 / (1.5 K).
   const double omega = 2 * M_PI / (steps_per_period * dt);
@@ -191,6 +200,21 @@ std::string bytes_text(double b) {
   return t;
 }
 
+// numerics.time_step above the stable step is refused here, naming the key the user set (the
+// engine's own check names its option, dem.time_step, which no configuration has).
+void check_time_step(const BiaxialConfig& c, const std::string& source) {
+  if (!(c.time_step > 0)) return;
+  const double stable = stable_time_step_estimate(c);
+  if (c.time_step > stable) {
+    char m[300];
+    std::snprintf(m, sizeof m,
+                  ": key 'numerics.time_step': expected at most %.3g s for these rods (the stable step of their stiffest "
+                  "contact), got %g s; 0 chooses it automatically",
+                  stable, c.time_step);
+    throw Error(source + m);
+  }
+}
+
 // Before anything is allocated: the particles the box (or sample.particle_count) makes must fit in
 // this machine's memory, and be enough to carry a force chain.
 void check_sample_size(const BiaxialConfig& c, const std::string& source) {
@@ -218,7 +242,21 @@ void check_sample_size(const BiaxialConfig& c, const std::string& source) {
 }  // namespace
 
 void BiaxialConfig::validate(const std::string& source) const {
+  check_time_step(*this, source);
   const Sigma3Bounds bounds = sigma3_bounds(*this);
+  if (time_step > 0 && sigma3 < bounds.lowest) {
+    // The bound comes from the time step: the lowest sigma3 grows as dt^-6 (sigma3_bounds: the
+    // settling overlap goes as omega^4 ~ dt^-4, the stress as its 1.5 power), so the step this
+    // sigma3 needs is dt (lowest / sigma3)^(1/6).
+    const double need = time_step * std::pow(bounds.lowest / sigma3, 1.0 / 6.0);
+    const double digit = std::pow(10.0, std::floor(std::log10(need)) - 2);  // rounded up to 3 figures: enough
+    char m[400];
+    std::snprintf(m, sizeof m,
+                  ": key 'numerics.time_step': %g s is too small for loading.sigma3 = %g Pa: no contact would settle "
+                  "within the isotropic phase's %lld steps; expected at least %.3g s (or 0: automatic)",
+                  time_step, sigma3, detail::max_equilibrium_steps(), std::ceil(need / digit) * digit);
+    throw Error(source + m);
+  }
   if (!(sigma3 >= bounds.lowest && sigma3 <= bounds.highest)) {
     char m[400];
     std::snprintf(m, sizeof m,

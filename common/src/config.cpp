@@ -103,6 +103,8 @@ void check_key(const ConfigKey& key, const std::string& source) {
   auto in_range = [&](double v) {
     const bool lo_ok = key.min_inclusive ? v >= key.min_value : v > key.min_value;
     const bool hi_ok = key.max_inclusive ? v <= key.max_value : v < key.max_value;
+    // Every number of a configuration is finite: an open range's bound is not a value to take
+    // (material.friction = inf reached the engine, which named its own field).
     return lo_ok && hi_ok && !std::isnan(v);
   };
   auto range_text = [&]() {
@@ -110,6 +112,10 @@ void check_key(const ConfigKey& key, const std::string& source) {
     std::string hi = std::isinf(key.max_value) ? "" : (key.max_inclusive ? "<= " : "< ") + toml_number(key.max_value);
     if (!lo.empty() && !hi.empty()) return "a value " + lo + " and " + hi;
     return "a value " + lo + hi;
+  };
+  const auto check_finite = [&](double v) {
+    if (!std::isnan(v) && !std::isfinite(v))
+      throw Error(source + ": key '" + key.key + "': expected a finite number, got " + toml_number(v));
   };
   std::visit(
       [&](auto* p) {
@@ -127,12 +133,14 @@ void check_key(const ConfigKey& key, const std::string& source) {
           }
         } else if constexpr (std::is_same_v<T, bool>) {
         } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+          for (double v : *p) check_finite(v);
           for (double v : *p)
             if (!in_range(v))
               throw Error(source + ": key '" + key.key + "': expected every element to be " + range_text() +
                           ", got " + toml_number(v));
         } else {
           const double v = static_cast<double>(*p);
+          check_finite(v);
           if (!in_range(v))
             throw Error(source + ": key '" + key.key + "': expected " + range_text() + ", got " +
                         value_text(key.target));

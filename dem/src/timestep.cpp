@@ -38,7 +38,7 @@ void set_time_step(World& w, double dt, bool force) {
   if (dt > w.dt_stable && !force) {
     std::ostringstream m;
     m << "dem.time_step: expected <= " << w.dt_stable << " s (the stability estimate), got " << dt
-      << " s; set dem.force_time_step = true to use it anyway";
+      << " s (SimulationOptions::force_time_step = true takes it anyway)";
     throw Error(m.str());
   }
   w.dt = dt;

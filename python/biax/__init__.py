@@ -73,6 +73,9 @@ def _overrides(options, keys):
             for sub, v in value.items():
                 add(f"{name}.{sub}", v)
             return
+        if name in sections and not isinstance(value, dict):
+            raise ValueError(f"{name}: expected a dict of {name}.* keys (e.g. {{'{name}': "
+                             f"{{...}}}} or '{name}.<key>'=...), got {value!r}")
         if name in keys:
             key = name
         elif name in by_underscore:
@@ -113,6 +116,8 @@ def locate(image, frame=0, channels="rgb", **options):
     grey image has no dots: angle is NaN. Options: the detect.* and dots.* keys of `biax detect`;
     without detect.small_radius_px the sticker radii are estimated from this image."""
     image = np.asarray(image)
+    if image.ndim not in (2, 3) or image.shape[0] == 0 or image.shape[1] == 0:
+        raise ValueError(f"image: expected a non-empty (H, W) or (H, W, 3) array, got shape {image.shape}")
     cols = _core.locate(image, int(frame), _overrides(options, _core.detect_keys()), _rgb(channels))
     return _frame(cols)
 
@@ -177,9 +182,16 @@ def track(frames, out=None, channels="rgb", frame_numbers=None, progress=None, f
     out = "" if out is None else os.fspath(out)
     if _is_path(frames):
         return _track_result(*_core.track(os.fspath(frames), overrides, out, progress, bool(force)))
+    frames = list(frames)
+    if frames and all(_is_path(f) for f in frames):
+        raise ValueError("frames: a list of file names: pass the folder or a glob instead "
+                         "(e.g. track('run') or track('run/*.jpg')), or the images as arrays")
     images = [np.asarray(f) for f in frames]
     if not images:
         raise ValueError("frames: expected at least one image, got an empty sequence")
+    for k, image in enumerate(images):
+        if image.shape != images[0].shape:
+            raise ValueError(f"frames[{k}]: expected the shape of frames[0], {images[0].shape}, got {image.shape}")
     numbers = list(range(len(images))) if frame_numbers is None else [int(n) for n in frame_numbers]
     rgb = _rgb(channels)
     with tempfile.TemporaryDirectory(prefix="biax_frames_") as tmp:
@@ -225,8 +237,28 @@ def simulate(config=None, out=None, resume=False, stop_at=None, progress=None, f
 
 
 def _simulate(config_path, settings, out, resume, stop_at, progress, force):
-    stopped, _ = _core.simulate(config_path, settings, out, bool(resume),
-                                -1.0 if stop_at is None else float(stop_at), progress, bool(force))
+    try:
+        stopped, _ = _core.simulate(config_path, settings, out, bool(resume),
+                                    -1.0 if stop_at is None else float(stop_at), progress, bool(force))
+        return _simulate_result(out, stopped)
+    except KeyboardInterrupt:
+        # A Ctrl-C that lands as the run ends (Python sees it once the call returns) must not
+        # throw a finished run away: resume=True would then refuse it as complete.
+        if stop_at is None and _run_complete(out):
+            return _simulate_result(out, False)
+        raise
+
+
+def _run_complete(out):
+    try:
+        with open(os.path.join(out, "checkpoint", "protocol.json"), encoding="utf-8") as f:
+            done = json.load(f).get("phase") == "done"
+        return done and os.path.exists(os.path.join(out, "summary.json"))
+    except (OSError, ValueError):
+        return False
+
+
+def _simulate_result(out, stopped):
     history_path = os.path.join(out, "history.csv")
     if stopped:
         return (read_history(history_path) if os.path.exists(history_path) else None), None

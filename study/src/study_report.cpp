@@ -102,9 +102,12 @@ void write_boundaries_side_by_side(HtmlReport& report, const fs::path& figures, 
     if (across.r_m30_fitted) rmr.series.push_back(curve(across.boundary + " fit", lo, hi, line(across.r_m30_vs_r), "lines lw 2 dt 2" + lc));
     if (across.z_m_fitted) zr.series.push_back(curve(across.boundary + " fit", lo, hi, line(across.z_m_vs_r), "lines lw 2 dt 2" + lc));
   }
-  report.figure(write_figure(figures, "m_cs_vs_roundness_boundaries", mr).svg, "M_cs against R, every boundary, with the power-law fits");
-  report.figure(write_figure(figures, "r_m_vs_roundness_boundaries", rmr).svg, "r_m at eps_s = 30 % against R, every boundary");
-  report.figure(write_figure(figures, "z_m_vs_roundness_boundaries", zr).svg, "Z^m at CS against R, every boundary");
+  report.figure(write_figure(figures, "m_cs_vs_roundness_boundaries", with_key_outside(mr)).svg,
+                "M_cs against R, every boundary, with the power-law fits");
+  report.figure(write_figure(figures, "r_m_vs_roundness_boundaries", with_key_outside(rmr)).svg,
+                "r_m at eps_s = 30 % against R, every boundary");
+  report.figure(write_figure(figures, "z_m_vs_roundness_boundaries", with_key_outside(zr)).svg,
+                "Z^m at CS against R, every boundary");
 
   const std::string& reference = results.across.back().boundary;
   std::vector<std::string> header{"shape"};

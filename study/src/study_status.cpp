@@ -2,6 +2,8 @@
 #include <set>
 
 #include "biax/common/csv.h"
+#include "biax/common/error.h"
+#include "biax/common/output_folder.h"
 #include "biax/study/executor.h"
 #include "biax/study/status.h"
 #include "slurm_tools.h"
@@ -36,6 +38,11 @@ std::string StudyStatus::brief_report() const {
 
 StudyStatus study_status(const fs::path& study_dir) {
   StudyStatus status;
+  std::error_code ec_study;
+  if (!fs::exists(study_dir / "runs.csv", ec_study) || !fs::exists(study_dir / "study.json", ec_study))
+    throw Error(study_dir.string() + ": expected a folder of `biax study` (runs.csv and study.json), " +
+                (output_folder_command(study_dir).empty() ? std::string("it is not one")
+                                                          : "it holds the outputs of `biax " + output_folder_command(study_dir) + "`"));
   const CsvTable runs = read_csv(study_dir / "runs.csv");
   const std::size_t c_id = runs.column("id"), c_dir = runs.column("dir"), c_status = runs.column("status"),
                     c_message = runs.column("message");

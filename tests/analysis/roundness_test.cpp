@@ -274,5 +274,30 @@ TEST(RoundnessCli, MeasuresAnImageAndRejectsAnEmptyOne) {
   fs::remove_all(dir);
 }
 
+// Issue 28, item 18 and its message: a grey (blurred) particle is measured but warned of, with the
+// threshold used; an image all one colour once thresholded (all white, pure red) says so instead
+// of "the image is empty".
+TEST(RoundnessCli, SaysWhatItThresholdedAndWhenTheImageIsNotBinary) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("biax_roundness_grey_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  cv::Mat disk(200, 200, CV_8UC1, cv::Scalar(0));
+  cv::circle(disk, {100, 100}, 50, cv::Scalar(255), -1);
+  cv::GaussianBlur(disk, disk, {0, 0}, 6);
+  cv::imwrite((dir / "blurred.png").string(), disk);
+  const auto grey = biax::testing::run_biax("roundness " + (dir / "blurred.png").string() + " --out " + (dir / "a").string(), dir);
+  EXPECT_EQ(grey.exit_code, 0) << grey.stderr_text;
+  EXPECT_NE(grey.stderr_text.find("blurred.png: not a binary image"), std::string::npos) << grey.stderr_text;
+  EXPECT_NE(grey.stderr_text.find("thresholded at 127 of 255"), std::string::npos) << grey.stderr_text;
+  cv::imwrite((dir / "white.png").string(), cv::Mat(60, 60, CV_8UC1, cv::Scalar(255)));
+  cv::imwrite((dir / "red.png").string(), cv::Mat(60, 60, CV_8UC3, cv::Scalar(0, 0, 255)));
+  for (const char* name : {"white.png", "red.png"})
+    biax::testing::expect_one_line_error(
+        biax::testing::run_biax("roundness " + (dir / name).string() + " --out " + (dir / "b").string(), dir),
+        std::string(name) + ": expected a particle on a plain background; thresholded at 127 of 255");
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace biax::analysis

@@ -53,7 +53,10 @@ TEST(Sigma3Bounds, FollowFromTheContactLawAndTheTimeStep) {
 }
 
 TEST(Sigma3Bounds, OutOfBoundsAndNonFiniteAreRefusedByValidation) {
-  for (const char* value : {"1e300", "inf", "1e-300", "1e8"}) {
+  // inf is not a number a configuration takes (the schema says so before any range).
+  EXPECT_NE(quick_error({"loading.sigma3=inf"}).find("key 'loading.sigma3': expected a finite number, got inf"),
+            std::string::npos);
+  for (const char* value : {"1e300", "1e-300", "1e8"}) {
     const std::string m = quick_error({std::string("loading.sigma3=") + value});
     EXPECT_NE(m.find("key 'loading.sigma3'"), std::string::npos) << value << ": " << m;
     EXPECT_NE(m.find("1.17e-09 to 8.63e+06 Pa"), std::string::npos) << value << ": " << m;
@@ -171,6 +174,25 @@ TEST(ProtocolCheckpoint, ATruncatedFileIsRefusedNamingTheFile) {
   EXPECT_EQ(resume_error(q), "");
   EXPECT_TRUE(fs::exists(q.options.out_dir / "history.csv"));
   fs::remove_all(q.options.out_dir);
+}
+
+// Issue 28, messages: each names a key that exists and a range that is one.
+TEST(Messages, NameTheKeyTheUserSetAndAPossibleRange) {
+  // inf reached the engine, which named its own field (material.friction_particle).
+  EXPECT_NE(quick_error({"material.friction=inf"}).find("key 'material.friction': expected a finite number, got inf"),
+            std::string::npos)
+      << quick_error({"material.friction=inf"});
+  // A step above the stable one advised dem.force_time_step, a key --set refuses.
+  const std::string big = quick_error({"numerics.time_step=1e-3"});
+  EXPECT_NE(big.find("key 'numerics.time_step': expected at most"), std::string::npos) << big;
+  EXPECT_EQ(big.find("dem."), std::string::npos) << big;
+  // A tiny step printed a sigma3 range whose bottom (9.07e34 Pa) was above its top.
+  const std::string tiny = quick_error({"numerics.time_step=1e-12"});
+  EXPECT_NE(tiny.find("key 'numerics.time_step': 1e-12 s is too small"), std::string::npos) << tiny;
+  EXPECT_NE(tiny.find("expected at least"), std::string::npos) << tiny;
+  // The step it names is enough: the quick example at that step validates.
+  const std::string at = tiny.substr(tiny.find("at least ") + 9);
+  EXPECT_EQ(quick_error({"numerics.time_step=" + at.substr(0, at.find(' '))}), "");
 }
 
 TEST(SimulateCli, ResumeWithAnotherOutIsRefused) {

@@ -85,3 +85,16 @@ def test_output_folders_follow_the_cli_rule(tmp_path, source):
     biax.render(states, out=rendered, camera_width_px=64, camera_height_px=64)  # its own folder
     biax.track(frames, out=rendered, force=True)
     assert (rendered / "trajectories.csv").exists() and not (rendered / "groundtruth.csv").exists()
+
+
+def test_messages_say_what_to_pass_instead():
+    """Issue 28: what each of these said before was an OpenCV assertion, an internal temporary
+    file, "got dtype <U24" and "key 'sample': unknown"."""
+    with pytest.raises(ValueError, match=r"image: expected a non-empty \(H, W\) or \(H, W, 3\) array, got shape \(0, 0\)"):
+        biax.locate(np.zeros((0, 0), np.uint8))
+    with pytest.raises(ValueError, match=r"frames\[1\]: expected the shape of frames\[0\], \(64, 64, 3\), got \(32, 64, 3\)"):
+        biax.track([np.zeros((64, 64, 3), np.uint8), np.zeros((32, 64, 3), np.uint8)])
+    with pytest.raises(ValueError, match="a list of file names: pass the folder or a glob"):
+        biax.track(["x.jpg"])
+    with pytest.raises(ValueError, match=r"sample: expected a dict of sample\.\* keys"):
+        biax.simulate({"sample": 5})

@@ -70,3 +70,45 @@ def test_ctrl_c_stops_a_long_run(tmp_path, source):
     assert time.monotonic() - sent[0] < 1.0
     assert (tmp_path / "run" / "checkpoint").is_dir()  # written at the start of shear: resumable
     assert not (tmp_path / "run" / "history.csv").exists()
+
+
+def test_ctrl_c_as_the_run_ends_returns_the_finished_run(tmp_path, source, monkeypatch):
+    """Issue 28, item 16: a SIGINT that lands once the run has finished returns the result instead
+    of raising KeyboardInterrupt over a complete run (which resume=True then refuses). Python
+    raises such a SIGINT at its next check after the call returns: here, as the results are read."""
+    toml = source / "examples" / "biaxial_quick.toml"
+    read_results = biax._simulate_result
+    raised = []
+
+    def interrupted_once(out, stopped):
+        if not raised:
+            raised.append(True)
+            raise KeyboardInterrupt
+        return read_results(out, stopped)
+
+    monkeypatch.setattr(biax, "_simulate_result", interrupted_once)
+    history, summary = biax.simulate(toml, out=tmp_path / "run")
+    assert raised and summary is not None and summary["critical_state"]["q_over_p"] > 0
+    assert history["eps_s"].iloc[-1] >= 0.05 - 1e-12
+    # An interrupted run that is not complete still raises (it resumes from its checkpoint).
+    raised.clear()
+    with pytest.raises(KeyboardInterrupt):
+        biax.simulate(toml, out=tmp_path / "partial", stop_at=0.01)
+
+
+@pytest.mark.parametrize("phase", ["generate", "isotropic"])
+def test_ctrl_c_stops_the_first_phases_too(tmp_path, source, phase):
+    """Issue 28, item 16: generation and isotropic compression check for Ctrl-C as they go, not at
+    their end (the full-size example: ~1 s each)."""
+    sent = []
+
+    def interrupt_in(p, done, total):
+        if p == phase and not sent:
+            sent.append(time.monotonic())
+            _thread.interrupt_main()
+
+    with pytest.raises(KeyboardInterrupt):
+        biax.simulate(source / "examples" / "biaxial_circle.toml", out=tmp_path / "run", progress=interrupt_in,
+                      output_frame_interval=0)
+    assert sent, "the phase was never reported"
+    assert time.monotonic() - sent[0] < 1.0

@@ -472,6 +472,8 @@ TEST(SlurmScripts, ADryRunWritesTheScriptsAndSubmitsNothing) {
                         S.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("dry run"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("4 new written into the scripts (dry run: nothing started)"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("started,"), std::string::npos) << r.out;  // not "4 started"
   const std::string array = read_text(S / "slurm" / "study_array.sbatch"), collect = read_text(S / "slurm" / "collect.sbatch");
   for (const char* line : {"#SBATCH --array=0-3%3\n", "#SBATCH --cpus-per-task=2\n", "#SBATCH --time=00:20:00\n",
                            "#SBATCH --partition=short\n", "#SBATCH --requeue\n", "#SBATCH --open-mode=append\n"})
@@ -484,6 +486,9 @@ TEST(SlurmScripts, ADryRunWritesTheScriptsAndSubmitsNothing) {
   EXPECT_NE(read_text(S / "runs" / "disk_19.6kPa_walls_s3" / "input.toml").find("threads = 2"), std::string::npos);
   const CsvTable runs = read_csv(S / "runs.csv");
   for (std::size_t i = 0; i < runs.size(); ++i) EXPECT_EQ(runs.rows[i][runs.column("status")], "pending");
+  // `study status` of a folder that is not a study says so.
+  biax::testing::expect_one_line_error(biax::testing::run_biax("study status " + dir.string(), dir),
+                                       "expected a folder of `biax study` (runs.csv and study.json), it is not one");
   // Options of the Slurm back end are refused on the local one.
   biax::testing::expect_one_line_error(
       biax::testing::run_biax("study " + (dir / "study.toml").string() + " --time 00:20:00 --out " + (dir / "X").string(), dir),
