@@ -100,7 +100,7 @@ void run(const DemoArgs& a) {
               "validation on hexagons: %s; %s\n",
               s.true_shear_modulus, s.shear_modulus, s.shear_modulus_sigma,
               100 * (s.shear_modulus / s.true_shear_modulus - 1), s.calibration_runs,
-              s.calibration_converged ? "converged" : "not converged", s.validation_pass ? "PASS" : "FAIL",
+              s.calibration_stop.c_str(), s.validation_pass ? "PASS" : "FAIL",
               biax::format_duration(s.seconds).c_str());
   std::printf("Reports: %s\n         %s\nSummary: %s/demo.json\n", s.calibration_report.c_str(),
               s.validation_report.c_str(), a.out.c_str());

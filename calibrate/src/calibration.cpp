@@ -828,6 +828,15 @@ CalibrationSummary calibrate(const std::vector<GridCurves>& experiments, const M
   return calibrator.run();
 }
 
+std::string CalibrationSummary::stop_text() const {
+  if (at_bound) return "not converged: at a bound of the search";
+  if (converged) return "converged";
+  char b[160];
+  std::snprintf(b, sizeof b, "stopped at the run budget of %zu runs, last step %.2g %%", runs.size(),
+                iterations.empty() ? std::nan("") : 100 * iterations.back().relative_step);
+  return b;
+}
+
 std::string CalibrationSummary::brief_report() const {
   std::ostringstream out;
   out << "Calibration " << (converged ? "converged" : "did not converge") << " after " << runs.size() << " runs, "

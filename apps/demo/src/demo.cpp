@@ -273,6 +273,14 @@ DemoSummary run_demo(const DemoOptions& o) {
   summary.shear_modulus_sigma = cal.sigma.front();
   summary.calibration_runs = static_cast<int>(cal.runs.size());
   summary.calibration_converged = cal.converged;
+  summary.calibration_stop = cal.stop_text();
+  // Really off (the demo knows the truth): the hidden G more than 3 sigma away.
+  const double off_sigmas = std::abs(summary.shear_modulus - o.true_shear_modulus) / summary.shear_modulus_sigma;
+  if (off_sigmas > 3) {
+    char off[160];
+    std::snprintf(off, sizeof off, "not converged: %.1f sigma from the hidden G", off_sigmas);
+    summary.calibration_stop = off;
+  }
   summary.calibration_report = request.out_dir / "report.html";
 
   // 5: validation on the hexagons, untouched.

@@ -121,6 +121,10 @@ struct CalibrationSummary {
   std::string brief_report() const;
   std::string full_report() const;
   nlohmann::json to_json() const;
+  // How it stopped, in a few words for a summary line: "converged", "stopped at the run budget of
+  // N runs, last step X %" (an estimate near its answer that ran out of runs), or "not converged:
+  // at a bound of the search".
+  std::string stop_text() const;
 };
 
 // Runs the model at `parameters` (natural units) for experiment `experiment`, returning its

@@ -30,6 +30,9 @@ struct DemoSummary {
   double true_shear_modulus = 0, shear_modulus = 0, shear_modulus_sigma = 0;
   int calibration_runs = 0;
   bool calibration_converged = false;
+  // How the calibration stopped, for the last line: "converged", or at the run budget with its
+  // last relative step (a calibration near its answer that ran out of runs is not "not converged").
+  std::string calibration_stop;
   bool validation_pass = false;
   double seconds = 0;
   std::filesystem::path calibration_report, validation_report;
