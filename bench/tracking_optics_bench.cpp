@@ -232,7 +232,7 @@ void radius_own(double blur, int sticker_level, int jpeg) {
       s.angle = 0.37 * id;
       states.push_back(s);
     }
-  CameraModel cam;
+  biax::camera::CameraModel cam;
   cam.width_px = cam.height_px = 1200;
   cam.top_m = 1200 / cam.px_per_m;
   RenderOptions ro;
@@ -300,7 +300,7 @@ RmCase rm_case(bool other, int jpeg, bool c420, int frames, int seed, bool verbo
   for (const auto& s : by_frame[0]) ids.push_back(s.particle);
   std::sort(ids.begin(), ids.end());
   const auto looks = draw_looks(ids, ro);
-  CameraModel cam;
+  biax::camera::CameraModel cam;
   cam.width_px = cam.height_px = side;
   cam.px_per_m = scale * 1000, cam.top_m = 0.35;
   for (int k = 0; k < frames; ++k) {

@@ -9,9 +9,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include "biax/camera/calibration.h"
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
-#include "biax/tracking/camera.h"
 #include "biax/tracking/frames.h"
 #include "command.h"
 
@@ -45,8 +45,8 @@ std::vector<double> numbers(const std::string& text, std::size_t count, const st
   return v;
 }
 
-biax::tracking::BoardSpec parse_board(const CameraArgs& a) {
-  biax::tracking::BoardSpec b;
+biax::camera::Checkerboard parse_board(const CameraArgs& a) {
+  biax::camera::Checkerboard b;
   const auto x = a.board.find_first_of("xX");
   try {
     if (x == std::string::npos) throw std::invalid_argument(a.board);
@@ -85,7 +85,7 @@ std::vector<fs::path> list_views(const std::vector<std::string>& inputs) {
 
 void run(CameraArgs& a) {
   if (a.out.empty()) throw biax::Error("--out: expected the camera file to write (camera.toml)");
-  const biax::tracking::BoardSpec board = parse_board(a);
+  const biax::camera::Checkerboard board = parse_board(a);
   // Every option is checked before the slow part.
   cv::Point2d origin;
   if (!a.plane_image.empty()) {
@@ -104,11 +104,11 @@ void run(CameraArgs& a) {
   if (!corners.empty()) {
     // Collinear corners are refused before the views are read (a distortion-free lens: the test
     // does not depend on it).
-    biax::tracking::CameraCalibration probe;
+    biax::camera::CameraCalibration probe;
     probe.lens.fx = probe.lens.fy = 1;
     std::array<cv::Point2d, 4> c;
     for (int i = 0; i < 4; ++i) c[static_cast<std::size_t>(i)] = {corners[2 * i], corners[2 * i + 1]};
-    biax::tracking::set_plane_from_box_corners(probe, c, box[0], box[1], "--box-corners-px");
+    biax::camera::set_plane_from_box_corners(probe, c, box[0], box[1], "--box-corners-px");
   }
   if (a.plane_image.empty() && corners.empty())
     spdlog::warn("no --plane image or --box-corners-px: camera.toml will hold the lens only, and `biax track --camera` needs the plane");
@@ -123,14 +123,14 @@ void run(CameraArgs& a) {
       throw biax::Error(f.string() + ": expected " + std::to_string(size.width) + "x" + std::to_string(size.height) +
                         " px like the first view (one camera, one resolution)");
     try {
-      found.push_back(biax::tracking::find_board_corners(image, board, f.string()));
+      found.push_back(biax::camera::find_board_corners(image, board, f.string()));
       spdlog::debug("{}: board found", f.string());
     } catch (const biax::Error& e) {
       if (!a.skip_unfound) throw;
       spdlog::warn("{} (skipped)", e.what());
     }
   }
-  biax::tracking::LensCalibrationOptions options;
+  biax::camera::LensCalibrationOptions options;
   options.fix_k3 = !a.free_k3;
   options.fix_tangential = a.zero_tangential;
   options.min_views = a.min_views;
@@ -138,7 +138,7 @@ void run(CameraArgs& a) {
     throw biax::Error((files.empty() ? std::string("checkerboard views") : files.front().parent_path().string()) +
                       ": expected at least " + std::to_string(a.min_views) + " views in which the " + a.board +
                       " board is found, got " + std::to_string(found.size()) + " of " + std::to_string(files.size()));
-  biax::tracking::CameraCalibration camera = biax::tracking::calibrate_lens(found, board, size, options);
+  biax::camera::CameraCalibration camera = biax::camera::calibrate_lens(found, board, size, options);
   spdlog::info("lens from {} views: RMS reprojection {:.3f} px, fx {:.1f} px, fy {:.1f} px, k1 {:.4f}, k2 {:.4f}",
                camera.views, camera.rms_reprojection_px, camera.lens.fx, camera.lens.fy, camera.lens.k1, camera.lens.k2);
   if (!a.plane_image.empty()) {
@@ -146,18 +146,18 @@ void run(CameraArgs& a) {
     if (image.size() != size)
       throw biax::Error(a.plane_image + ": expected " + std::to_string(size.width) + "x" + std::to_string(size.height) +
                         " px like the checkerboard views");
-    const auto plane_corners = biax::tracking::find_board_corners(image, board, a.plane_image);
-    biax::tracking::set_plane_from_board(camera, plane_corners, board, origin, a.plane_image);
+    const auto plane_corners = biax::camera::find_board_corners(image, board, a.plane_image);
+    biax::camera::set_plane_from_board(camera, plane_corners, board, origin, a.plane_image);
     if (!box.empty()) camera.box_width_mm = box[0], camera.box_height_mm = box[1];
   } else if (!corners.empty()) {
     std::array<cv::Point2d, 4> c;
     for (int i = 0; i < 4; ++i) c[static_cast<std::size_t>(i)] = {corners[2 * i], corners[2 * i + 1]};
-    biax::tracking::set_plane_from_box_corners(camera, c, box[0], box[1], "--box-corners-px");
+    biax::camera::set_plane_from_box_corners(camera, c, box[0], box[1], "--box-corners-px");
   }
   if (camera.has_plane)
     spdlog::info("plane from {}: residual {:.3f} px, {:.4f} px/mm at the image centre", camera.plane_source,
                  camera.plane_rms_px, camera.px_per_mm_at({0.5 * (size.width - 1), 0.5 * (size.height - 1)}));
-  biax::write_file_atomic(a.out, biax::tracking::camera_toml(camera));
+  biax::write_file_atomic(a.out, biax::camera::camera_toml(camera));
   spdlog::info("wrote {}", a.out);
 }
 

@@ -6,13 +6,15 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "biax/camera/calibration.h"
+#include "biax/camera/camera_model.h"
+#include "biax/camera/checkerboard.h"
 #include "biax/common/atomic_file.h"
 #include "biax/common/config.h"
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
 #include "biax/common/particle_state.h"
 #include "biax/common/run_info.h"
-#include "biax/tracking/camera.h"
 #include "biax/tracking/render.h"
 #include "biax/tracking/render_config.h"
 #include "biax/tracking/scenario.h"
@@ -69,11 +71,12 @@ void bind(biax::ConfigSchema& s, RenderArgs& a) {
 
 // Calibration targets for `biax camera calibrate`: board_NN.png tilted views, plane.png (the board
 // flat on the sample plane) and camera_truth.toml (the lens and plane a calibration should find).
-void render_checkerboards(RenderArgs& a, const biax::tracking::CameraModel& cam, biax::ConfigSchema& schema) {
+void render_checkerboards(RenderArgs& a, const biax::camera::CameraModel& cam, biax::ConfigSchema& schema) {
+  namespace bc = biax::camera;
   namespace bt = biax::tracking;
   if (cam.orthographic()) throw biax::Error("camera.distance_mm: expected > 0 with --checkerboards (a real camera)");
-  bt::CheckerboardOptions board;
-  board.inner_columns = a.board_columns, board.inner_rows = a.board_rows, board.square_m = a.board_square_mm * 1e-3;
+  bc::Checkerboard board;
+  board.inner_columns = a.board_columns, board.inner_rows = a.board_rows, board.square_mm = a.board_square_mm;
   board.validate();
   const std::filesystem::path out(a.out);
   const auto views = bt::checkerboard_views(cam, board, a.board_views, a.board_max_tilt_deg, static_cast<std::uint64_t>(a.camera.seed));
@@ -87,28 +90,28 @@ void render_checkerboards(RenderArgs& a, const biax::tracking::CameraModel& cam,
   // The plane board: centred on the field unless placed.
   const double field_w = cam.width_px / cam.px_per_m, field_h = cam.height_px / cam.px_per_m;
   const double ox = a.plane_origin_x_mm >= 0 ? a.plane_origin_x_mm * 1e-3
-                                             : cam.left_m + 0.5 * field_w - 0.5 * (board.inner_columns - 1) * board.square_m;
+                                             : cam.left_m + 0.5 * field_w - 0.5 * (board.inner_columns - 1) * board.square_m();
   const double oy = a.plane_origin_y_mm >= 0 ? a.plane_origin_y_mm * 1e-3
-                                             : cam.top_m - 0.5 * field_h - 0.5 * (board.inner_rows - 1) * board.square_m;
+                                             : cam.top_m - 0.5 * field_h - 0.5 * (board.inner_rows - 1) * board.square_m();
   bt::RenderOptions o = a.camera.render;
   o.jpeg_quality = 0;
   bt::write_frame((out / "plane.png").string(),
                   bt::render_checkerboard(cam, board, bt::board_on_sample_plane(ox, oy), o, static_cast<long long>(views.size())), o);
   // The truth: the lens, and the exact plane homography (undistorted px -> box mm) of this camera.
-  const bt::LensModel lens = cam.lens();
-  const bt::PlanePose pose = cam.sample_plane_pose();
+  const bc::LensModel lens = cam.lens();
+  const bc::PlanePose pose = cam.sample_plane_pose();
   // Undistorted pixel ~ K [r1 r2 t] (a, b, 1) with (a, b) in m; mm = 1e3 (a, b).
   const cv::Matx33d k = lens.camera_matrix();
   const cv::Matx33d rt(pose.rotation(0, 0), pose.rotation(0, 1), pose.translation[0], pose.rotation(1, 0), pose.rotation(1, 1),
                        pose.translation[1], pose.rotation(2, 0), pose.rotation(2, 1), pose.translation[2]);
   const cv::Matx33d to_mm = cv::Matx33d(1e3, 0, 0, 0, 1e3, 0, 0, 0, 1) * (k * rt).inv();
-  bt::CameraCalibration truth;
+  bc::CameraCalibration truth;
   truth.width_px = cam.width_px, truth.height_px = cam.height_px;
   truth.lens = lens;
   truth.has_plane = true;
   truth.plane_homography = to_mm * (1.0 / to_mm(2, 2));
   truth.plane_source = "the renderer's own camera (truth)";
-  biax::write_file_atomic(out / "camera_truth.toml", bt::camera_toml(truth));
+  biax::write_file_atomic(out / "camera_truth.toml", bc::camera_toml(truth));
   nlohmann::json meta;
   meta["run"] = biax::run_metadata();
   meta["config"] = schema.to_json();
@@ -174,7 +177,7 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
     spdlog::info("scenario: {} rods ({} small, {} big), packing fraction {:.3f}", sum.particles, sum.small, sum.big,
                  sum.packing_fraction_achieved);
   }
-  biax::tracking::CameraModel cam;
+  biax::camera::CameraModel cam;
   cam.width_px = a.camera.width_px, cam.height_px = a.camera.height_px;
   // By default the whole box fits the frame, whichever side is the longer.
   const double fov = a.camera.fov_width_mm > 0 ? a.camera.fov_width_mm * 1e-3
@@ -184,7 +187,7 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   const double cy = a.camera.center_y_mm >= 0 ? a.camera.center_y_mm * 1e-3 : box_y0 + 0.5 * box_h;
   cam.left_m = cx - 0.5 * cam.width_px / cam.px_per_m;
   cam.top_m = cy + 0.5 * cam.height_px / cam.px_per_m;
-  biax::tracking::apply_real_camera(a.camera.real, cam);
+  biax::camera::apply_real_camera(a.camera.real, cam);
   cam.validate();
   biax::cli::take_output_folder(a.out, "render", a.force);
   if (a.checkerboards) {

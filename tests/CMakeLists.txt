@@ -1,11 +1,14 @@
-# One GoogleTest executable per module: tests/<module>/*_test.cpp. Tests find shipped data
-# (sample_frames/, examples/) through BIAX_SOURCE_DIR.
+# One GoogleTest executable per module: tests/<module>/*_test.cpp, labelled with the module's name.
+# Tests find shipped data (sample_frames/, examples/) through BIAX_SOURCE_DIR. A module's tests
+# may draw on other libraries (BIAX_TEST_LIBS_<module>): the camera's are checked on frames and
+# checkerboards the renderer draws and the tracker reads.
 include(GoogleTest)
-foreach(module common imageio tracking dem biaxial calibrate analysis study)
+set(BIAX_TEST_LIBS_camera biax_tracking)
+foreach(module common imageio camera tracking dem biaxial calibrate analysis study)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(sources)
     add_executable(biax_${module}_tests ${sources})
-    target_link_libraries(biax_${module}_tests PRIVATE biax_${module} GTest::gtest GTest::gtest_main OpenMP::OpenMP_CXX)
+    target_link_libraries(biax_${module}_tests PRIVATE biax_${module} ${BIAX_TEST_LIBS_${module}} GTest::gtest GTest::gtest_main OpenMP::OpenMP_CXX)
     # Tests compare against OpenCV's own codecs and write test videos, which biax itself never links.
     target_link_libraries(biax_${module}_tests PRIVATE ${OpenCV_LIBS})
     target_compile_definitions(biax_${module}_tests PRIVATE

@@ -1,12 +1,30 @@
-# biax_tracking — see include/biax/tracking/ for the public headers.
-file(GLOB BIAX_TRACKING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-if(BIAX_TRACKING_SOURCES)
-  add_library(biax_tracking ${BIAX_TRACKING_SOURCES})
-  target_include_directories(biax_tracking PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-  target_link_libraries(biax_tracking PUBLIC biax_common biax_imageio opencv_core opencv_imgproc OpenMP::OpenMP_CXX PRIVATE PkgConfig::TOMLPP opencv_calib3d)
-  target_include_directories(biax_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-else()
-  add_library(biax_tracking INTERFACE)
-  target_include_directories(biax_tracking INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-  target_link_libraries(biax_tracking INTERFACE biax_common biax_imageio opencv_core opencv_imgproc)
-endif()
+# biax_tracking: from frames to trajectories and rotations — sticker detection and refinement,
+# dots, linking, kinematics, the frame pipeline. Public headers: include/biax/tracking/.
+add_library(biax_tracking
+  src/classify.cpp
+  src/detect.cpp
+  src/detect_config.cpp
+  src/dots.cpp
+  src/edge_profile.cpp
+  src/evaluate.cpp
+  src/feature_io.cpp
+  src/frame_pipeline.cpp
+  src/frames.cpp
+  src/kinematics.cpp
+  src/link.cpp
+  src/link_subnet.cpp
+  src/locate.cpp
+  src/other_camera.cpp
+  src/overlay.cpp
+  src/refine.cpp
+  src/refine_moments.cpp
+  src/render.cpp
+  src/render_config.cpp
+  src/rotation.cpp
+  src/scenario.cpp
+  src/track.cpp
+)
+target_include_directories(biax_tracking PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_include_directories(biax_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(biax_tracking PUBLIC biax_common biax_imageio biax_camera opencv_core opencv_imgproc OpenMP::OpenMP_CXX
+                      PRIVATE PkgConfig::TOMLPP)

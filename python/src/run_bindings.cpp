@@ -277,7 +277,7 @@ py::dict render(py::array_t<long long, py::array::forcecast> frame, py::array_t<
       throw Error("states: row " + std::to_string(i) +
                   ": expected finite x, y, angle, inscribed_radius > 0 and corners 0 or >= 3");
   }
-  tracking::CameraModel cam;
+  camera::CameraModel cam;
   {
     py::gil_scoped_release release;
     cam = tracking::fit_camera(settings, states);

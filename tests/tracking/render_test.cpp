@@ -21,7 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(Render, TruthFollowsTheImageConvention) {
-  CameraModel cam = small_camera();
+  camera::CameraModel cam = small_camera();
   RenderOptions o;
   ParticleState p;
   p.x = 0.01, p.y = 0.02, p.angle = 0.3, p.inscribed_radius = 0.005, p.size = 1, p.particle = 7;
@@ -183,7 +183,7 @@ TEST(Render, PeriodicCellWrapsTheParticlesAndIsOutlined) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("biax_render_cell_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  CameraModel cam = small_camera();
+  camera::CameraModel cam = small_camera();
   RenderOptions o;
   o.noise_sigma = 0;
   o.blur_sigma_px = 0;
@@ -221,7 +221,7 @@ TEST(Render, ASequenceThroughARealCameraLeavesNoRayMapBehind) {
   const fs::path dir = fs::temp_directory_path() / ("biax_render_cache_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  CameraModel cam = small_camera();
+  camera::CameraModel cam = small_camera();
   cam.distance_m = 0.3;
   cam.k1 = -0.1;
   RenderOptions o;

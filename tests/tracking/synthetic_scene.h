@@ -14,7 +14,7 @@ namespace biax::tracking::testing {
 
 struct Scene {
   std::vector<ParticleState> states;
-  CameraModel camera;
+  camera::CameraModel camera;
   std::vector<ParticleLook> looks;
   cv::Mat image;
   std::vector<GroundTruthRow> truth;
@@ -41,8 +41,8 @@ inline std::vector<ParticleState> grid_states(int corners, std::uint64_t seed, l
   return out;
 }
 
-inline CameraModel small_camera() {
-  CameraModel c;
+inline camera::CameraModel small_camera() {
+  camera::CameraModel c;
   c.width_px = c.height_px = 512;
   c.px_per_m = 2048 / 0.35;
   c.left_m = 0;

@@ -39,7 +39,7 @@ class TrackEndToEnd : public ::testing::Test {
     s.frames = 6;
     s.first_frame = 10;  // frame numbers that do not start at 0
     s.seed = 5;
-    CameraModel cam;
+    camera::CameraModel cam;
     cam.width_px = cam.height_px = 512;
     cam.px_per_m = 512 / 0.055;
     cam.left_m = 0;
@@ -243,7 +243,7 @@ TEST(TrackHarder, JpegDriftAndRodsCrossingTheEdge) {
   s.drift_x_m_per_frame = 0.0012;
   s.axial_strain_per_frame = 0.01;
   s.large_rotation_fraction = 0.1;
-  CameraModel cam;
+  camera::CameraModel cam;
   cam.width_px = cam.height_px = 640;
   cam.px_per_m = 640 / 0.07;  // a 70 mm view of the 90 mm box
   cam.left_m = 0.01;
@@ -296,7 +296,7 @@ TEST(TrackGeometry, ASampleOffTheCentreOfTheViewKeepsBothSizes) {
   s.box_width_m = s.box_height_m = 0.055;
   s.frames = 2;
   s.seed = 8;
-  CameraModel cam;
+  camera::CameraModel cam;
   cam.width_px = cam.height_px = 1024;
   cam.px_per_m = 512 / 0.055;
   cam.left_m = 0;

@@ -13,6 +13,14 @@
 #include "biax/common/error.h"
 
 namespace biax::tracking {
+
+using camera::backproject_pixel;
+using camera::CameraModel;
+using camera::Checkerboard;
+using camera::LensModel;
+using camera::PlanePose;
+using camera::project_plane_point;
+
 namespace {
 
 [[noreturn]] void bad(const std::string& field, const std::string& expected) {
@@ -62,84 +70,6 @@ double sticker_angle_rad(const ParticleState& s, const ParticleLook* look) {
 }
 
 }  // namespace
-
-void CameraModel::validate() const {
-  if (width_px < 8 || width_px > 32768) bad("camera.width_px", "a width in [8, 32768] px");
-  if (height_px < 8 || height_px > 32768) bad("camera.height_px", "a height in [8, 32768] px");
-  if (!(px_per_m > 0) || !std::isfinite(px_per_m)) bad("camera.px_per_m", "a positive scale in px/m");
-  if (!std::isfinite(left_m) || !std::isfinite(top_m)) bad("camera.left_m", "finite coordinates in m");
-  if (!(distance_m >= 0) || !std::isfinite(distance_m)) bad("camera.distance_m", "a distance >= 0 m (0: orthographic)");
-  const bool real = tilt_x_deg != 0 || tilt_y_deg != 0 || k1 != 0 || k2 != 0 || k3 != 0 || p1 != 0 || p2 != 0;
-  if (real && distance_m == 0) bad("camera.distance_m", "> 0 (a real camera) when a tilt or a distortion is given");
-  if (!(std::abs(tilt_x_deg) < 60) || !(std::abs(tilt_y_deg) < 60)) bad("camera.tilt_x_deg", "tilts in (-60, 60) deg");
-  for (double k : {k1, k2, k3, p1, p2})
-    if (!(std::abs(k) < 10)) bad("camera.k1", "distortion coefficients in (-10, 10)");
-  if (!orthographic()) {
-    // The whole frame must see the plane through an invertible lens.
-    for (const cv::Point2d c : {cv::Point2d(-0.5, -0.5), cv::Point2d(width_px - 0.5, -0.5),
-                                cv::Point2d(-0.5, height_px - 0.5), cv::Point2d(width_px - 0.5, height_px - 0.5)}) {
-      double x, y;
-      if (!to_plane_m(c, x, y)) bad("camera.k1", "a lens and tilt with which every pixel sees the sample plane");
-    }
-  }
-}
-
-LensModel CameraModel::lens() const {
-  LensModel l;
-  l.fx = l.fy = px_per_m * distance_m;
-  l.cx = 0.5 * (width_px - 1);
-  l.cy = 0.5 * (height_px - 1);
-  l.k1 = k1, l.k2 = k2, l.k3 = k3, l.p1 = p1, l.p2 = p2;
-  return l;
-}
-
-PlanePose CameraModel::plane_pose(const cv::Matx33d& rotation_in_box, const cv::Vec3d& origin_m) const {
-  // Camera coordinates of a physical point P (X, Y, Z towards the camera):
-  //   tilt * F * (P - C) + (0, 0, distance),  F = diag(1, -1, -1) (image y down, depth away),
-  // C the field centre on the sample plane.
-  const cv::Vec3d centre(left_m + 0.5 * width_px / px_per_m, top_m - 0.5 * height_px / px_per_m, 0);
-  const cv::Matx33d f(1, 0, 0, 0, -1, 0, 0, 0, -1);
-  const cv::Matx33d tf = tilt_rotation(tilt_x_deg * M_PI / 180, tilt_y_deg * M_PI / 180) * f;
-  PlanePose pose;
-  pose.rotation = tf * rotation_in_box;
-  pose.translation = tf * (origin_m - centre) + cv::Vec3d(0, 0, distance_m);
-  return pose;
-}
-
-PlanePose CameraModel::sample_plane_pose() const { return plane_pose(cv::Matx33d::eye(), cv::Vec3d(0, 0, 0)); }
-
-cv::Point2d CameraModel::to_px(double x_m, double y_m) const {
-  if (orthographic()) return {to_x_px(x_m), to_y_px(y_m)};
-  cv::Point2d p(std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN());
-  project_plane_point(sample_plane_pose(), lens(), x_m, y_m, p);
-  return p;
-}
-
-bool CameraModel::to_plane_m(cv::Point2d pixel, double& x_m, double& y_m) const {
-  if (orthographic()) {
-    x_m = left_m + (pixel.x + 0.5) / px_per_m;
-    y_m = top_m - (pixel.y + 0.5) / px_per_m;
-    return true;
-  }
-  return backproject_pixel(sample_plane_pose(), lens(), pixel, x_m, y_m);
-}
-
-void add_real_camera_config(ConfigSchema& s, RealCameraSettings& c) {
-  s.add("camera.distance_mm", &c.distance_mm, "mm", "A real camera (lens.h): lens centre to the field centre along the axis (0: orthographic, no lens)").non_negative();
-  s.add("camera.tilt_x_deg", &c.tilt_x_deg, "deg", "Camera rotated about its x axis (right) through the field centre (needs distance_mm)").range(-60, 60, false, false);
-  s.add("camera.tilt_y_deg", &c.tilt_y_deg, "deg", "Camera rotated about its y axis (down) through the field centre (needs distance_mm)").range(-60, 60, false, false);
-  s.add("camera.k1", &c.k1, "-", "Radial distortion k1, OpenCV's model on normalized coordinates (needs distance_mm)").range(-10, 10, false, false);
-  s.add("camera.k2", &c.k2, "-", "Radial distortion k2").range(-10, 10, false, false);
-  s.add("camera.k3", &c.k3, "-", "Radial distortion k3").range(-10, 10, false, false);
-  s.add("camera.p1", &c.p1, "-", "Tangential distortion p1").range(-10, 10, false, false);
-  s.add("camera.p2", &c.p2, "-", "Tangential distortion p2").range(-10, 10, false, false);
-}
-
-void apply_real_camera(const RealCameraSettings& c, CameraModel& camera) {
-  camera.distance_m = c.distance_mm * 1e-3;
-  camera.tilt_x_deg = c.tilt_x_deg, camera.tilt_y_deg = c.tilt_y_deg;
-  camera.k1 = c.k1, camera.k2 = c.k2, camera.k3 = c.k3, camera.p1 = c.p1, camera.p2 = c.p2;
-}
 
 void RenderOptions::validate() const {
   if (!(sticker_fraction > 0 && sticker_fraction < 1)) bad("render.sticker_fraction", "a fraction in (0, 1)");
@@ -561,20 +491,13 @@ void clipped_wave(double lo, double hi, double a0, double a1, double square, dou
 
 }  // namespace
 
-void CheckerboardOptions::validate() const {
-  if (inner_columns < 2 || inner_columns > 200) bad("board.inner_columns", "2..200 inner corners");
-  if (inner_rows < 2 || inner_rows > 200) bad("board.inner_rows", "2..200 inner corners");
-  if (!(square_m > 0) || !std::isfinite(square_m)) bad("board.square_mm", "a positive square size");
-  if (!(margin_squares >= 0.25 && margin_squares <= 10)) bad("board.margin_squares", "a white margin of 0.25..10 squares");
-}
-
 BoardPlacement board_on_sample_plane(double x_m, double y_m) {
   BoardPlacement b;
   b.origin_m = {x_m, y_m, 0};
   return b;
 }
 
-std::vector<cv::Point2d> board_corners_px(const CameraModel& camera, const CheckerboardOptions& board,
+std::vector<cv::Point2d> board_corners_px(const CameraModel& camera, const Checkerboard& board,
                                           const BoardPlacement& placement) {
   const PlanePose pose = camera.plane_pose(placement.rotation_in_box, placement.origin_m);
   const LensModel lens = camera.lens();
@@ -582,20 +505,20 @@ std::vector<cv::Point2d> board_corners_px(const CameraModel& camera, const Check
   for (int j = 0; j < board.inner_rows; ++j)
     for (int i = 0; i < board.inner_columns; ++i) {
       cv::Point2d p(std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN());
-      project_plane_point(pose, lens, i * board.square_m, j * board.square_m, p);
+      project_plane_point(pose, lens, i * board.square_m(), j * board.square_m(), p);
       out.push_back(p);
     }
   return out;
 }
 
-std::vector<BoardPlacement> checkerboard_views(const CameraModel& camera, const CheckerboardOptions& board, int views,
+std::vector<BoardPlacement> checkerboard_views(const CameraModel& camera, const Checkerboard& board, int views,
                                                double max_tilt_deg, std::uint64_t seed) {
   camera.validate();
   board.validate();
   if (camera.orthographic()) bad("camera.distance_m", "> 0: checkerboard views need a real camera");
   cv::RNG rng(mix(seed, 0x30000000ull));
-  const double bw = (board.inner_columns + 1 + 2 * board.margin_squares) * board.square_m;
-  const double bh = (board.inner_rows + 1 + 2 * board.margin_squares) * board.square_m;
+  const double bw = (board.inner_columns + 1 + 2 * board.margin_squares) * board.square_m();
+  const double bh = (board.inner_rows + 1 + 2 * board.margin_squares) * board.square_m();
   const double field_w = camera.width_px / camera.px_per_m, field_h = camera.height_px / camera.px_per_m;
   const cv::Vec3d centre(camera.left_m + 0.5 * field_w, camera.top_m - 0.5 * field_h, 0);
   // Board centres: the field centre, then its edges and corners, so the distortion is seen
@@ -619,14 +542,14 @@ std::vector<BoardPlacement> checkerboard_views(const CameraModel& camera, const 
       const double gy = grid[k % 9][1] * 0.5 * std::max(0.0, field_h - bh) * shrink;
       // Raised towards the camera by up to a tenth of the distance: depth helps fix the focal length.
       const cv::Vec3d board_centre = centre + cv::Vec3d(gx, gy, rng.uniform(0.0, 0.1) * camera.distance_m);
-      const cv::Vec3d half(0.5 * (board.inner_columns - 1) * board.square_m, 0.5 * (board.inner_rows - 1) * board.square_m, 0);
+      const cv::Vec3d half(0.5 * (board.inner_columns - 1) * board.square_m(), 0.5 * (board.inner_rows - 1) * board.square_m(), 0);
       BoardPlacement b;
       b.rotation_in_box = rot;
       b.origin_m = board_centre - rot * half;
       // Wholly in view, margin included, 2 % of the frame in from its edges.
       const PlanePose pose = camera.plane_pose(b.rotation_in_box, b.origin_m);
       const LensModel lens = camera.lens();
-      const double m = board.margin_squares * board.square_m + board.square_m;
+      const double m = board.margin_squares * board.square_m() + board.square_m();
       bool inside = true;
       for (int e = 0; e <= 40 && inside; ++e) {
         const double t = e / 40.0;
@@ -648,7 +571,7 @@ std::vector<BoardPlacement> checkerboard_views(const CameraModel& camera, const 
   return out;
 }
 
-cv::Mat render_checkerboard(const CameraModel& camera, const CheckerboardOptions& board, const BoardPlacement& placement,
+cv::Mat render_checkerboard(const CameraModel& camera, const Checkerboard& board, const BoardPlacement& placement,
                             const RenderOptions& o, long long frame) {
   camera.validate();
   board.validate();
@@ -668,7 +591,7 @@ cv::Mat render_checkerboard(const CameraModel& camera, const CheckerboardOptions
       row[x] = backproject_pixel(pose, lens, cv::Point2d(x, y), a, b) ? cv::Vec2d(a, b) : cv::Vec2d(nan, nan);
     }
   }
-  const double sq = board.square_m, m = board.margin_squares * sq;
+  const double sq = board.square_m(), m = board.margin_squares * sq;
   // Squares span [-sq, inner * sq]; the white board adds the margin around them.
   const double a0 = -sq, a1 = board.inner_columns * sq, b0 = -sq, b1 = board.inner_rows * sq;
   const float white = 215.f, black = 25.f;

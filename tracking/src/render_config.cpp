@@ -15,7 +15,7 @@ void add_camera_config(ConfigSchema& s, CameraSettings& a) {
   s.add("camera.fov_width_mm", &a.fov_width_mm, "mm", "Field of view across the frame width (0 = the whole box: the scenario's, or the extent of a state file's particles; smaller: rods cross the image edge)").non_negative();
   s.add("camera.center_x_mm", &a.center_x_mm, "mm", "Physical point at the image centre, x (< 0 = box centre)");
   s.add("camera.center_y_mm", &a.center_y_mm, "mm", "Physical point at the image centre, y up (< 0 = box centre)");
-  add_real_camera_config(s, a.real);
+  camera::add_real_camera_config(s, a.real);
   s.add("render.sticker_fraction", &r.sticker_fraction, "-", "Sticker diameter / inscribed face diameter").range(0, 1, false, false);
   s.add("render.dot_radius_fraction", &r.dot_radius_fraction, "-", "Dot radius / sticker radius").range(0, 0.5, false, false);
   s.add("render.dot_offset_fraction", &r.dot_offset_fraction, "-", "Dot centre distance from the sticker centre / sticker radius").range(0, 1, false, false);
@@ -28,7 +28,7 @@ void add_camera_config(ConfigSchema& s, CameraSettings& a) {
   s.add("render.jpeg_quality", &r.jpeg_quality, "-", "0 = PNG frames, 1..100 = JPEG quality").range(0, 100);
 }
 
-CameraModel fit_camera(const CameraSettings& a, const std::vector<ParticleState>& states,
+camera::CameraModel fit_camera(const CameraSettings& a, const std::vector<ParticleState>& states,
                        const std::vector<CellFrame>& cells) {
   if (states.empty()) throw Error("states: expected at least one particle state row");
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
@@ -42,7 +42,7 @@ CameraModel fit_camera(const CameraSettings& a, const std::vector<ParticleState>
     box_x0 = cells.front().x0, box_y0 = cells.front().y0, box_w = 0, box_h = 0;
     for (const auto& c : cells) box_w = std::max(box_w, c.width), box_h = std::max(box_h, c.height);
   }
-  CameraModel cam;
+  camera::CameraModel cam;
   cam.width_px = a.width_px, cam.height_px = a.height_px;
   const double fov = a.fov_width_mm > 0 ? a.fov_width_mm * 1e-3
                                         : std::max(box_w, box_h * static_cast<double>(cam.width_px) / cam.height_px);
@@ -51,7 +51,7 @@ CameraModel fit_camera(const CameraSettings& a, const std::vector<ParticleState>
   const double cy = a.center_y_mm >= 0 ? a.center_y_mm * 1e-3 : box_y0 + 0.5 * box_h;
   cam.left_m = cx - 0.5 * cam.width_px / cam.px_per_m;
   cam.top_m = cy + 0.5 * cam.height_px / cam.px_per_m;
-  apply_real_camera(a.real, cam);
+  camera::apply_real_camera(a.real, cam);
   cam.validate();
   return cam;
 }

@@ -16,11 +16,11 @@
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
+#include "biax/camera/calibration.h"
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
 #include "biax/common/figure.h"
 #include "biax/common/run_info.h"
-#include "biax/tracking/camera.h"
 #include "biax/tracking/detect_config.h"
 #include "biax/tracking/feature_io.h"
 #include "biax/tracking/frame_pipeline.h"
@@ -324,9 +324,9 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
       }).share();
 
   // The camera and the region of interest, read before any frame is decoded.
-  std::optional<CameraCalibration> camera;
+  std::optional<camera::CameraCalibration> camera;
   if (!options.camera_file.empty()) {
-    camera = read_camera_toml(options.camera_file);
+    camera = camera::read_camera_toml(options.camera_file);
     if (!camera->has_plane)
       throw_input_error(options.camera_file, "plane.homography",
                         "the sample plane (biax camera calibrate --plane or --box-corners-px) to report positions in mm");

@@ -85,7 +85,7 @@ fs::path render_frames(const DemoOptions& o, const fs::path& run_dir, const std:
     x_max = std::max(x_max, s.x + s.inscribed_radius / std::cos(M_PI / 6));
     y_max = std::max(y_max, s.y + s.inscribed_radius / std::cos(M_PI / 6));
   }
-  tracking::CameraModel camera;
+  camera::CameraModel camera;
   camera.px_per_m = o.px_per_mm * 1000;
   const double margin = 0.004;  // m of background around the box, so no rod touches the image edge
   camera.left_m = -margin;

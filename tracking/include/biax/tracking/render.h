@@ -21,59 +21,12 @@
 
 #include <opencv2/core.hpp>
 
+#include "biax/camera/camera_model.h"
+#include "biax/camera/checkerboard.h"
 #include "biax/common/particle_state.h"
 #include "biax/tracking/features.h"
-#include "biax/tracking/lens.h"
-
-namespace biax {
-class ConfigSchema;
-}
 
 namespace biax::tracking {
-
-// The camera. By default orthographic: physical (X, Y up, m) -> image (x right, y down, px; origin
-// at the centre of the top-left pixel). The image's top-left pixel CORNER sees (left_m, top_m):
-//   x_px = (X - left_m) * px_per_m - 0.5,   y_px = (top_m - Y) * px_per_m - 0.5.
-// With distance_m > 0 it is a real camera (lens.h): a pinhole distance_m above the field centre,
-// focal length px_per_m * distance_m px (so px_per_m is still the scale at the field centre),
-// principal point at the image centre, tilted about its own x and y axes through the field centre,
-// with OpenCV's radial (k1, k2, k3) and tangential (p1, p2) distortion. Without tilt and
-// distortion it sees exactly what the orthographic camera sees at the field centre.
-struct CameraModel {
-  int width_px = 2048, height_px = 2048;
-  double px_per_m = 2048 / 0.35;
-  double left_m = 0.0, top_m = 0.35;
-  double distance_m = 0;                  // 0: orthographic (telecentric, distortion-free)
-  double tilt_x_deg = 0, tilt_y_deg = 0;  // camera rotation about its x (right) / y (down) axis
-  double k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
-
-  double to_x_px(double x_m) const { return (x_m - left_m) * px_per_m - 0.5; }
-  double to_y_px(double y_m) const { return (top_m - y_m) * px_per_m - 0.5; }
-  bool orthographic() const { return distance_m == 0; }
-  // The lens and the pose of the sample plane (its (a, b) = the physical (X, Y), m), for a real
-  // camera; and of a plane through origin_m (X, Y, Z towards the camera) whose own axes are the
-  // columns of rotation_in_box (a checkerboard).
-  LensModel lens() const;
-  PlanePose sample_plane_pose() const;
-  PlanePose plane_pose(const cv::Matx33d& rotation_in_box, const cv::Vec3d& origin_m) const;
-  // Physical (m) -> pixel, and back (false where the ray misses the plane). Orthographic: the
-  // formulas above.
-  cv::Point2d to_px(double x_m, double y_m) const;
-  bool to_plane_m(cv::Point2d pixel, double& x_m, double& y_m) const;
-  void validate() const;  // throws biax::Error "camera.<field>: expected ..."
-  bool operator==(const CameraModel&) const = default;
-};
-
-// Binds the real camera's keys (camera.distance_mm, camera.tilt_x_deg, camera.tilt_y_deg,
-// camera.k1, k2, k3, p1, p2) to `camera`'s fields; distance_mm is held in `distance_mm` and turned
-// into camera.distance_m by apply_real_camera.
-struct RealCameraSettings {
-  double distance_mm = 0;
-  double tilt_x_deg = 0, tilt_y_deg = 0;
-  double k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
-};
-void add_real_camera_config(ConfigSchema& schema, RealCameraSettings& settings);
-void apply_real_camera(const RealCameraSettings& settings, CameraModel& camera);
 
 struct RenderOptions {
   double sticker_fraction = 0.8;       // sticker diameter / inscribed face diameter
@@ -110,16 +63,9 @@ std::vector<ParticleLook> draw_looks(const std::vector<long long>& particle_ids,
 // (draw_looks). Returns an 8-bit BGR image (before any JPEG compression). Deterministic for a
 // given seed and frame index, whatever the number of threads.
 cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector<ParticleLook>& looks,
-                     const CameraModel& camera, const RenderOptions& options, long long frame);
+                     const camera::CameraModel& camera, const RenderOptions& options, long long frame);
 
-// A printed checkerboard for calibrating a real camera: OpenCV's pattern of inner_columns x
-// inner_rows inner corners, square_m apart, inside a white margin of margin_squares squares.
-struct CheckerboardOptions {
-  int inner_columns = 9, inner_rows = 6;
-  double square_m = 0.025;
-  double margin_squares = 1.0;
-  void validate() const;  // throws biax::Error "board.<field>: expected ..."
-};
+// Checkerboards (camera/checkerboard.h) for calibrating a real camera.
 // Where a board lies: its first inner corner at origin_m (physical X, Y and Z towards the camera),
 // its columns along rotation_in_box.col(0), its rows along col(1).
 struct BoardPlacement {
@@ -130,13 +76,13 @@ struct BoardPlacement {
 BoardPlacement board_on_sample_plane(double x_m, double y_m);
 // `views` placements over the field in turn (centre, then the edges and corners), tilted by up to
 // max_tilt_deg, each wholly in view with a margin; deterministic for a seed.
-std::vector<BoardPlacement> checkerboard_views(const CameraModel& camera, const CheckerboardOptions& board, int views,
+std::vector<BoardPlacement> checkerboard_views(const camera::CameraModel& camera, const camera::Checkerboard& board, int views,
                                                double max_tilt_deg, std::uint64_t seed);
 // Renders a board (real camera only) with the frames' lighting, blur, noise; `frame` seeds them.
-cv::Mat render_checkerboard(const CameraModel& camera, const CheckerboardOptions& board, const BoardPlacement& placement,
+cv::Mat render_checkerboard(const camera::CameraModel& camera, const camera::Checkerboard& board, const BoardPlacement& placement,
                             const RenderOptions& options, long long frame);
 // The inner corners' pixel positions, row by row: corner (i, j) at index j * inner_columns + i.
-std::vector<cv::Point2d> board_corners_px(const CameraModel& camera, const CheckerboardOptions& board,
+std::vector<cv::Point2d> board_corners_px(const camera::CameraModel& camera, const camera::Checkerboard& board,
                                           const BoardPlacement& placement);
 
 // Ground truth of one frame in the trajectories.csv convention: x, y, r (sticker) in px, angle of
@@ -158,7 +104,7 @@ struct GroundTruthRow {
 std::vector<GroundTruthRow> ground_truth(const std::vector<ParticleState>& states,
                                          const std::vector<ParticleLook>& looks,
                                          std::map<long long, double>& first_angle_rad,
-                                         const CameraModel& camera, const RenderOptions& options);
+                                         const camera::CameraModel& camera, const RenderOptions& options);
 
 // Writes a frame: PNG when jpeg_quality == 0, else JPEG (atomically).
 void write_frame(const std::string& path, const cv::Mat& image, const RenderOptions& options);
@@ -190,7 +136,7 @@ std::vector<CellFrame> read_cell_frames(const std::filesystem::path& path);
 // the truth being 0 and 1; plus border_px, x_mm, y_mm, see GroundTruthRow). out_dir must exist.
 // With `cells` (a periodic run's), each frame's particles are wrapped into that frame's cell,
 // drawn and listed there, and the cell's outline is drawn over the frame.
-RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, const CameraModel& camera,
+RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, const camera::CameraModel& camera,
                                       const RenderOptions& options, const std::filesystem::path& out_dir,
                                       const std::vector<CellFrame>& cells = {});
 

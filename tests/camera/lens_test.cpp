@@ -1,5 +1,5 @@
-// The real camera's geometry (lens.h), the renderer's real camera and checkerboards (render.h),
-// and the calibration's pieces (camera.h) against OpenCV and against exact truth.
+// The real camera's geometry (lens.h, camera_model.h), the renderer's checkerboards (render.h),
+// and the calibration's pieces (calibration.h) against OpenCV and against exact truth.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -10,19 +10,22 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include "biax/camera/calibration.h"
+#include "biax/camera/camera_model.h"
+#include "biax/camera/checkerboard.h"
+#include "biax/camera/lens.h"
 #include "biax/common/error.h"
-#include "biax/tracking/camera.h"
 #include "biax/tracking/detect.h"
-#include "biax/tracking/lens.h"
 #include "biax/tracking/render.h"
-#include "synthetic_scene.h"
+#include "../tracking/synthetic_scene.h"
 
+namespace bc = biax::camera;
 namespace bt = biax::tracking;
 
 namespace {
 
-bt::LensModel strong_lens() {
-  bt::LensModel l;
+bc::LensModel strong_lens() {
+  bc::LensModel l;
   l.fx = 2100, l.fy = 2080, l.cx = 515.5, l.cy = 509.25;
   l.k1 = -0.12, l.k2 = 0.05, l.p1 = 8e-4, l.p2 = -5e-4, l.k3 = -0.01;
   return l;
@@ -30,8 +33,8 @@ bt::LensModel strong_lens() {
 
 // The test's real camera: a 150 mm field on 1024 px, 300 mm away (a 28 degree field of view,
 // like a 35 mm lens on the experiment's box), tilted, with barrel distortion: ~9 px at the corners.
-bt::CameraModel real_camera() {
-  bt::CameraModel c;
+bc::CameraModel real_camera() {
+  bc::CameraModel c;
   c.width_px = c.height_px = 1024;
   c.px_per_m = 1024 / 0.15;
   c.left_m = 0, c.top_m = 0.15;
@@ -46,7 +49,7 @@ bt::CameraModel real_camera() {
 
 TEST(Lens, DistortionIsOpenCvsModel) {
   // cv::projectPoints is the reference: the calibration (cv::calibrateCamera) estimates its model.
-  const bt::LensModel lens = strong_lens();
+  const bc::LensModel lens = strong_lens();
   cv::RNG rng(5);
   std::vector<cv::Point3d> points;
   for (int i = 0; i < 200; ++i) points.emplace_back(rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4), 1.0);
@@ -62,7 +65,7 @@ TEST(Lens, DistortionIsOpenCvsModel) {
 }
 
 TEST(Lens, UndistortionInvertsTheDistortionAndTheJacobianIsItsDerivative) {
-  const bt::LensModel lens = strong_lens();
+  const bc::LensModel lens = strong_lens();
   for (double x = -0.45; x <= 0.45; x += 0.05)
     for (double y = -0.45; y <= 0.45; y += 0.05) {
       const cv::Point2d pixel = lens.to_pixel({x, y});
@@ -83,7 +86,7 @@ TEST(Lens, UndistortionInvertsTheDistortionAndTheJacobianIsItsDerivative) {
 }
 
 TEST(Lens, BackprojectionInvertsProjectionOnATiltedPlane) {
-  const bt::CameraModel camera = real_camera();
+  const bc::CameraModel camera = real_camera();
   for (double x = 0.005; x < 0.15; x += 0.02)
     for (double y = 0.005; y < 0.15; y += 0.02) {
       const cv::Point2d p = camera.to_px(x, y);
@@ -101,7 +104,7 @@ TEST(RealCamera, WithoutTiltOrDistortionItSeesWhatTheOrthographicCameraSees) {
   bt::RenderOptions options;
   options.noise_sigma = 0;
   const bt::testing::Scene ortho = bt::testing::make_scene(options);
-  bt::CameraModel far = ortho.camera;
+  bc::CameraModel far = ortho.camera;
   far.distance_m = 0.3;
   const cv::Mat image = bt::render_frame(ortho.states, ortho.looks, far, options, 0);
   cv::Mat diff;
@@ -116,7 +119,7 @@ TEST(RealCamera, StickersAreFoundWhereTheLensAndTiltPutThem) {
   // The detector knows nothing of the lens: it must find each sticker at its projected centre.
   // The projected centre differs from the centre of the sticker's (nearly elliptical) image by
   // ~ r^2 tan(tilt) / distance, 1e-4 px here, so the clean-frame accuracy holds (render.h).
-  bt::CameraModel camera = real_camera();
+  bc::CameraModel camera = real_camera();
   std::vector<biax::ParticleState> states;
   long long id = 0;
   for (double x = 0.006; x < 0.15; x += 0.0125)
@@ -158,16 +161,15 @@ TEST(RealCamera, StickersAreFoundWhereTheLensAndTiltPutThem) {
 }
 
 TEST(Checkerboard, CornersAreFoundWhereTheyWereDrawn) {
-  const bt::CameraModel camera = real_camera();
-  bt::CheckerboardOptions board;
-  board.square_m = 0.008;
-  bt::BoardSpec spec{board.inner_columns, board.inner_rows, 8.0};
+  const bc::CameraModel camera = real_camera();
+  bc::Checkerboard board;
+  board.square_mm = 8;
   bt::RenderOptions options;
   const auto views = bt::checkerboard_views(camera, board, 4, 30, 7);
   ASSERT_EQ(views.size(), 4u);
   for (std::size_t k = 0; k < views.size(); ++k) {
     const cv::Mat image = bt::render_checkerboard(camera, board, views[k], options, static_cast<long long>(k));
-    const auto found = bt::find_board_corners(image, spec, "view " + std::to_string(k));
+    const auto found = bc::find_board_corners(image, board, "view " + std::to_string(k));
     const auto truth = bt::board_corners_px(camera, board, views[k]);
     ASSERT_EQ(found.size(), truth.size());
     // The detector may start the grid at any corner: each found corner against the nearest drawn
@@ -186,7 +188,7 @@ TEST(Checkerboard, CornersAreFoundWhereTheyWereDrawn) {
 TEST(Checkerboard, ABlankImageIsAnErrorNamingIt) {
   const cv::Mat blank(480, 640, CV_8UC3, cv::Scalar(128, 128, 128));
   try {
-    bt::find_board_corners(blank, bt::BoardSpec{}, "views/blank.png");
+    bc::find_board_corners(blank, bc::Checkerboard{}, "views/blank.png");
     FAIL() << "expected an error";
   } catch (const biax::Error& e) {
     EXPECT_NE(std::string(e.what()).find("views/blank.png"), std::string::npos) << e.what();
@@ -195,12 +197,12 @@ TEST(Checkerboard, ABlankImageIsAnErrorNamingIt) {
 }
 
 TEST(CameraCalibration, TooFewViewsAndCollinearCornersAreRefused) {
-  EXPECT_THROW(bt::calibrate_lens({{}, {}}, bt::BoardSpec{}, {640, 480}), biax::Error);
-  bt::CameraCalibration c;
+  EXPECT_THROW(bc::calibrate_lens({{}, {}}, bc::Checkerboard{}, {640, 480}), biax::Error);
+  bc::CameraCalibration c;
   c.width_px = 640, c.height_px = 480;
   c.lens.fx = c.lens.fy = 600, c.lens.cx = 319.5, c.lens.cy = 239.5;
   try {
-    bt::set_plane_from_box_corners(c, {cv::Point2d(10, 10), cv::Point2d(100, 100), cv::Point2d(200, 200), cv::Point2d(10, 300)}, 350,
+    bc::set_plane_from_box_corners(c, {cv::Point2d(10, 10), cv::Point2d(100, 100), cv::Point2d(200, 200), cv::Point2d(10, 300)}, 350,
                                    350, "--box-corners-px");
     FAIL() << "expected an error";
   } catch (const biax::Error& e) {
@@ -211,11 +213,11 @@ TEST(CameraCalibration, TooFewViewsAndCollinearCornersAreRefused) {
 TEST(CameraCalibration, BoxCornersGiveTheBoxFrameAndAnglesTurnWithThePlane) {
   // A camera rotated by 90 degrees about its axis (the box's x axis runs up the image): the box
   // corners say so, and an image angle turns by the same 90 degrees into the box frame.
-  bt::CameraCalibration c;
+  bc::CameraCalibration c;
   c.width_px = 1000, c.height_px = 1000;
   c.lens.fx = c.lens.fy = 1000, c.lens.cx = 499.5, c.lens.cy = 499.5;
   // Box (0,0) at the image's bottom right, (w,0) at top right, (w,h) top left, (0,h) bottom left.
-  bt::set_plane_from_box_corners(c, {cv::Point2d(900, 900), cv::Point2d(900, 100), cv::Point2d(100, 100), cv::Point2d(100, 900)},
+  bc::set_plane_from_box_corners(c, {cv::Point2d(900, 900), cv::Point2d(900, 100), cv::Point2d(100, 100), cv::Point2d(100, 900)},
                                  400, 400, "test");
   cv::Point2d mm;
   ASSERT_TRUE(c.to_box_mm({500, 500}, mm));
@@ -235,7 +237,7 @@ TEST(CameraCalibration, BoxCornersGiveTheBoxFrameAndAnglesTurnWithThePlane) {
 }
 
 TEST(CameraCalibration, TheCameraFileRoundTripsAndBadKeysAreNamed) {
-  bt::CameraCalibration c;
+  bc::CameraCalibration c;
   c.width_px = 2048, c.height_px = 1536;
   c.lens = strong_lens();
   c.views = 12, c.rms_reprojection_px = 0.0312;
@@ -247,9 +249,9 @@ TEST(CameraCalibration, TheCameraFileRoundTripsAndBadKeysAreNamed) {
   std::filesystem::create_directories(dir);
   {
     std::ofstream f(dir / "camera.toml");
-    f << bt::camera_toml(c);
+    f << bc::camera_toml(c);
   }
-  const bt::CameraCalibration back = bt::read_camera_toml(dir / "camera.toml");
+  const bc::CameraCalibration back = bc::read_camera_toml(dir / "camera.toml");
   EXPECT_EQ(back.width_px, 2048);
   EXPECT_EQ(back.lens.k1, c.lens.k1);  // %.17g: exact
   EXPECT_EQ(back.lens.p2, c.lens.p2);
@@ -260,7 +262,7 @@ TEST(CameraCalibration, TheCameraFileRoundTripsAndBadKeysAreNamed) {
     f << "[camera]\nwidth_px = 2048\nheight_px = 2048\nfx = -5\nfy = 100\n";
   }
   try {
-    bt::read_camera_toml(dir / "bad.toml");
+    bc::read_camera_toml(dir / "bad.toml");
     FAIL() << "expected an error";
   } catch (const biax::Error& e) {
     EXPECT_NE(std::string(e.what()).find("bad.toml"), std::string::npos) << e.what();

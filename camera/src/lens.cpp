@@ -1,9 +1,9 @@
-#include "biax/tracking/lens.h"
+#include "biax/camera/lens.h"
 
 #include <cmath>
 #include <limits>
 
-namespace biax::tracking {
+namespace biax::camera {
 
 cv::Point2d LensModel::distort(cv::Point2d n) const {
   const double x = n.x, y = n.y, r2 = x * x + y * y;
@@ -109,4 +109,4 @@ cv::Matx22d homography_jacobian(const cv::Matx33d& h, cv::Point2d p) {
           (h(1, 0) - v * h(2, 0)) / w, (h(1, 1) - v * h(2, 1)) / w};
 }
 
-}  // namespace biax::tracking
+}  // namespace biax::camera

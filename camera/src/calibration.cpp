@@ -1,4 +1,4 @@
-#include "biax/tracking/camera.h"
+#include "biax/camera/calibration.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include "biax/common/config.h"
 #include "biax/common/error.h"
 
-namespace biax::tracking {
+namespace biax::camera {
 namespace {
 
 // Camera files keep every digit of a double (%.17g): a lens read back is the lens written.
@@ -20,12 +20,6 @@ std::string toml_number17(double v) { return toml_number(v, 17); }
 double cross(cv::Point2d a, cv::Point2d b, cv::Point2d c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
 
 }  // namespace
-
-void BoardSpec::validate(const std::string& source) const {
-  if (inner_columns < 2 || inner_columns > 200) throw_input_error(source, "board", "at least 2 x 2 inner corners (e.g. 9x6)");
-  if (inner_rows < 2 || inner_rows > 200) throw_input_error(source, "board", "at least 2 x 2 inner corners (e.g. 9x6)");
-  if (!(square_mm > 0) || !std::isfinite(square_mm)) throw_input_error(source, "square_mm", "a positive square size in mm");
-}
 
 bool CameraCalibration::to_box_mm(cv::Point2d pixel, cv::Point2d& mm) const {
   cv::Point2d u;
@@ -92,7 +86,7 @@ void CameraCalibration::validate(const std::string& source) const {
   }
 }
 
-std::vector<cv::Point2f> find_board_corners(const cv::Mat& image, const BoardSpec& board, const std::string& image_name) {
+std::vector<cv::Point2f> find_board_corners(const cv::Mat& image, const Checkerboard& board, const std::string& image_name) {
   board.validate(image_name);
   cv::Mat gray;
   if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
@@ -126,7 +120,7 @@ std::vector<cv::Point2f> find_board_corners(const cv::Mat& image, const BoardSpe
   return corners;
 }
 
-CameraCalibration calibrate_lens(const std::vector<std::vector<cv::Point2f>>& view_corners, const BoardSpec& board,
+CameraCalibration calibrate_lens(const std::vector<std::vector<cv::Point2f>>& view_corners, const Checkerboard& board,
                                  cv::Size image_size, const LensCalibrationOptions& options) {
   board.validate();
   if (static_cast<int>(view_corners.size()) < options.min_views)
@@ -155,7 +149,7 @@ CameraCalibration calibrate_lens(const std::vector<std::vector<cv::Point2f>>& vi
   return c;
 }
 
-void set_plane_from_board(CameraCalibration& camera, const std::vector<cv::Point2f>& corners, const BoardSpec& board,
+void set_plane_from_board(CameraCalibration& camera, const std::vector<cv::Point2f>& corners, const Checkerboard& board,
                           cv::Point2d origin_mm, const std::string& source) {
   board.validate(source);
   const int nc = board.inner_columns, nr = board.inner_rows;
@@ -294,4 +288,4 @@ CameraCalibration read_camera_toml(const std::filesystem::path& path) {
   return c;
 }
 
-}  // namespace biax::tracking
+}  // namespace biax::camera

@@ -17,11 +17,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "biax/camera/calibration.h"
 #include "biax/common/csv.h"
-#include "biax/tracking/camera.h"
 #include "biax/tracking/evaluate.h"
 
 namespace fs = std::filesystem;
+namespace bc = biax::camera;
 namespace bt = biax::tracking;
 
 namespace {
@@ -115,8 +116,8 @@ fs::path RealCameraRun::own;
 }  // namespace
 
 TEST_F(RealCameraRun, TheCalibrationFindsTheLens) {
-  const bt::CameraCalibration c = bt::read_camera_toml(dir / "camera.toml");
-  const bt::CameraCalibration truth = bt::read_camera_toml(dir / "boards" / "camera_truth.toml");
+  const bc::CameraCalibration c = bc::read_camera_toml(dir / "camera.toml");
+  const bc::CameraCalibration truth = bc::read_camera_toml(dir / "boards" / "camera_truth.toml");
   EXPECT_EQ(c.views, 12);
   // Corners to a few hundredths of a pixel: the calibration's own residual says so.
   EXPECT_LT(c.rms_reprojection_px, 0.08);

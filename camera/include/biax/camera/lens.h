@@ -17,7 +17,7 @@
 
 #include <opencv2/core.hpp>
 
-namespace biax::tracking {
+namespace biax::camera {
 
 struct LensModel {
   double fx = 1, fy = 1, cx = 0, cy = 0;  // px
@@ -62,4 +62,4 @@ cv::Matx33d tilt_rotation(double ax_rad, double ay_rad);
 bool apply_homography(const cv::Matx33d& h, cv::Point2d p, cv::Point2d& out);
 cv::Matx22d homography_jacobian(const cv::Matx33d& h, cv::Point2d p);
 
-}  // namespace biax::tracking
+}  // namespace biax::camera

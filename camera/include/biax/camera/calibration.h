@@ -19,16 +19,10 @@
 
 #include <opencv2/core.hpp>
 
-#include "biax/tracking/lens.h"
+#include "biax/camera/checkerboard.h"
+#include "biax/camera/lens.h"
 
-namespace biax::tracking {
-
-// OpenCV's pattern: inner corners along the rows (columns) and down the columns (rows).
-struct BoardSpec {
-  int inner_columns = 9, inner_rows = 6;
-  double square_mm = 25;
-  void validate(const std::string& source = "board") const;
-};
+namespace biax::camera {
 
 struct CameraCalibration {
   int width_px = 0, height_px = 0;
@@ -60,7 +54,7 @@ struct CameraCalibration {
 
 // The inner corners of a board in one image, to ~0.02 px (findChessboardCorners, then
 // cornerSubPix), row by row. Throws biax::Error naming `image_name` when the board is not found.
-std::vector<cv::Point2f> find_board_corners(const cv::Mat& image, const BoardSpec& board, const std::string& image_name);
+std::vector<cv::Point2f> find_board_corners(const cv::Mat& image, const Checkerboard& board, const std::string& image_name);
 
 struct LensCalibrationOptions {
   bool fix_k3 = true;         // k3 only helps wide-angle lenses and is poorly determined otherwise
@@ -69,14 +63,14 @@ struct LensCalibrationOptions {
 };
 // Intrinsics and distortion from the corners of several views (cv::calibrateCamera). Throws
 // biax::Error when there are fewer than options.min_views views.
-CameraCalibration calibrate_lens(const std::vector<std::vector<cv::Point2f>>& view_corners, const BoardSpec& board,
+CameraCalibration calibrate_lens(const std::vector<std::vector<cv::Point2f>>& view_corners, const Checkerboard& board,
                                  cv::Size image_size, const LensCalibrationOptions& options = {});
 
 // The sample plane from a board lying on it, its first inner corner at origin_mm in the box frame
 // and its rows along the box's x axis. Which end of the board is "first" follows the image: the
 // box's x axis is taken as the board direction closest to the image's right, its y axis as the one
 // closest to the image's up (the camera looks at the box roughly square, within 45 degrees).
-void set_plane_from_board(CameraCalibration& camera, const std::vector<cv::Point2f>& corners, const BoardSpec& board,
+void set_plane_from_board(CameraCalibration& camera, const std::vector<cv::Point2f>& corners, const Checkerboard& board,
                           cv::Point2d origin_mm, const std::string& source);
 // The sample plane from the box's four inner corners in the image (px, in the order (0, 0),
 // (w, 0), (w, h), (0, h) of the box frame), the box w x h mm. Throws naming `source` when three of
@@ -90,4 +84,4 @@ std::string camera_toml(const CameraCalibration& camera);
 // Reads camera.toml; errors name the file and the key.
 CameraCalibration read_camera_toml(const std::filesystem::path& path);
 
-}  // namespace biax::tracking
+}  // namespace biax::camera
