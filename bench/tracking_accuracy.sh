@@ -50,8 +50,8 @@ for d in disks hexagons; do
       --out "$out/sample_${d}_track.json" | sed 's/^.*identity switches/identity switches/'
   fi
 done
-# The second synthetic camera (tracking/other_camera.h: area integration, defocus + Gaussian PSF,
-# gamma response, Poisson-Gaussian noise, JPEG with/without 4:2:0): recall per sub-pixel phase on
+# The supersampled camera (synthetic/supersampled_camera.h: area integration, defocus + Gaussian
+# PSF, gamma response, Poisson-Gaussian noise, JPEG with/without 4:2:0): recall per sub-pixel phase on
 # dense 1600 px packings, the radius bias against blur, contrast, response and JPEG on both
 # cameras, and r_m against JPEG quality x chroma (bench/tracking_optics_bench.cpp).
 optics="$build/bench/tracking_optics_bench"

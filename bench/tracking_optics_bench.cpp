@@ -1,5 +1,5 @@
-// Detection accuracy on a second synthetic camera (tracking/other_camera.h: super-sampled area
-// integration, defocus + Gaussian PSF in linear light, gamma response, Poisson-Gaussian noise,
+// Detection accuracy on the supersampled camera (synthetic/supersampled_camera.h: super-sampled
+// area integration, defocus + Gaussian PSF in linear light, gamma response, Poisson-Gaussian noise,
 // JPEG with or without 4:2:0 chroma), as tables: recall per sub-pixel phase with the stage that
 // lost each miss, and the radius bias against blur / contrast / response / JPEG on both cameras.
 // Run: build/bench/tracking_optics_bench [phases|radius|all] (bench/tracking_accuracy.sh);
@@ -27,22 +27,25 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "biax/camera/camera_model.h"
+#include "biax/synthetic/evaluate.h"
+#include "biax/synthetic/ground_truth.h"
+#include "biax/synthetic/render.h"
+#include "biax/synthetic/scenario.h"
+#include "biax/synthetic/supersampled_camera.h"
 #include "biax/tracking/detect.h"
-#include "biax/tracking/evaluate.h"
 #include "biax/tracking/dots.h"
-#include "biax/tracking/other_camera.h"
-#include "biax/tracking/refine.h"
-#include "biax/tracking/render.h"
-#include "biax/tracking/scenario.h"
 #include "biax/tracking/frames.h"
+#include "biax/tracking/refine.h"
 #include "biax/tracking/track.h"
 
 namespace {
 
+using namespace biax::synthetic;
 using namespace biax::tracking;
 
 // Optional overrides of the optics for exploration: BIAX_OC_<FIELD>=value.
-void env_optics(OtherCameraOptions& o) {
+void env_optics(SupersampledCameraOptions& o) {
   auto get = [](const char* k, double& v) { if (const char* e = std::getenv(k)) v = std::atof(e); };
   get("BIAX_OC_GAMMA", o.gamma);
   get("BIAX_OC_BLUR", o.blur_sigma_px);
@@ -78,27 +81,27 @@ void phases(double scale_px_per_mm, int corners, int jpeg, int frames) {
     so.frames = 1;
     so.seed = 300 + frame;
     const auto states = make_scenario(so);
-    OtherLook look;
+    SupersampledLook look;
     look.seed = 60 + frame;
     // BIAX_OC_STICKER=lo: sticker reflectances lo .. lo + 0.02 (default 0.02-0.06), a less dark sticker.
     if (const char* v = std::getenv("BIAX_OC_STICKER")) look.sticker_reflectance_lo = std::atof(v), look.sticker_reflectance_hi = std::atof(v) + 0.02;
     const int side = static_cast<int>(std::lround(350 * scale_px_per_mm));
-    auto rods = other_rods_from_states(states, scale_px_per_mm * 1000, 0.35, look);
+    auto rods = supersampled_rods_from_states(states, scale_px_per_mm * 1000, 0.35, look);
     snap_phases(rods, tenths());
-    OtherCameraOptions o;
+    SupersampledCameraOptions o;
     o.width_px = o.height_px = side;
     o.electrons_at_white = 600;  // sigma ~5 levels on the faces and stickers
     o.jpeg_quality = jpeg;
     o.seed = 40 + frame;
     env_optics(o);
     const auto t0 = std::chrono::steady_clock::now();
-    const cv::Mat img = render_other(rods, o, frame);
+    const cv::Mat img = render_supersampled(rods, o, frame);
     if (std::getenv("BIAX_OC_TIME")) std::printf("render %.2f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     cv::Mat gray;
     sticker_gray(img, gray);
     const auto cands = find_candidates(gray, geom, opt);
     const auto found = detect_stickers(img, frame, geom, opt);
-    for (const OtherRod& r : rods) {
+    for (const SupersampledRod& r : rods) {
       const double m = 1.5;  // wholly inside the frame
       if (r.x_px - r.sticker_r_px < m || r.y_px - r.sticker_r_px < m || r.x_px + r.sticker_r_px > side - 1 - m ||
           r.y_px + r.sticker_r_px > side - 1 - m)
@@ -195,23 +198,23 @@ void radius_bias(const cv::Mat& img, const std::vector<Feature>& truth, const St
   }
 }
 
-// The other camera: a grid of both sizes at the 1600 px scale.
-void radius_other(double blur, double defocus, double gamma, double sticker_lo, double sticker_hi, int jpeg, bool c420) {
+// The supersampled camera: a grid of both sizes at the 1600 px scale.
+void radius_supersampled(double blur, double defocus, double gamma, double sticker_lo, double sticker_hi, int jpeg, bool c420) {
   const double scale = 1600 / 350.0;
-  OtherGrid g;
+  SupersampledGrid g;
   g.phases = tenths();
   g.small_sticker_r_px = 0.8 * 3 * scale, g.big_sticker_r_px = 0.8 * 5 * scale;
   g.pitch_px = 56, g.nx = g.ny = 20, g.origin_px = 40;
   g.sticker_reflectance_lo = sticker_lo, g.sticker_reflectance_hi = sticker_hi;
-  const auto rods = other_grid(g);
+  const auto rods = supersampled_grid(g);
   std::vector<Feature> truth;
-  for (const auto& r : rods) truth.push_back(other_truth(r));
-  OtherCameraOptions o;
+  for (const auto& r : rods) truth.push_back(supersampled_truth(r));
+  SupersampledCameraOptions o;
   o.width_px = o.height_px = 1200;
   o.blur_sigma_px = blur, o.defocus_radius_px = defocus, o.gamma = gamma, o.jpeg_quality = jpeg, o.chroma_420 = c420;
   Bias b[6];
   g_response_gamma = gamma;  // the detector told the camera's response
-  radius_bias(render_other(rods, o), truth, {g.small_sticker_r_px, g.big_sticker_r_px, scale}, b);
+  radius_bias(render_supersampled(rods, o), truth, {g.small_sticker_r_px, g.big_sticker_r_px, scale}, b);
   g_response_gamma = 1.0;
   std::printf("  other  blur %.1f defocus %.1f gamma %.1f refl %.2f-%.2f jpeg %3d%s | class_profile %+.3f %+.3f | profile %+.3f %+.3f | crossing %+.3f %+.3f (n %d, %d)\n",
               blur, defocus, gamma, sticker_lo, sticker_hi, jpeg, jpeg ? (c420 ? " 420" : " 444") : "    ", b[0].mean(), b[1].mean(), b[2].mean(),
@@ -243,7 +246,7 @@ void radius_own(double blur, int sticker_level, int jpeg) {
   for (const auto& s : states) ids.push_back(s.particle);
   const auto looks = draw_looks(ids, ro);
   cv::Mat img = render_frame(states, looks, cam, ro, 0);
-  if (jpeg) img = jpeg_round_trip_other(img, jpeg, true);
+  if (jpeg) img = supersampled_jpeg_round_trip(img, jpeg, true);
   std::map<long long, double> first;
   std::vector<Feature> truth;
   for (const auto& row : ground_truth(states, looks, first, cam, ro)) truth.push_back(row.truth.feature);
@@ -260,11 +263,11 @@ void radius_tables() {
   for (int level : {10, 60, 100}) radius_own(0.8, level, 0);
   for (int jpeg : {90, 70}) radius_own(0.8, 26, jpeg);
   for (double gamma : {1.0, 2.2})
-    for (double blur : {0.5, 0.8, 1.2, 1.5}) radius_other(blur, 0.0, gamma, 0.02, 0.06, 0, true);
-  radius_other(0.6, 0.8, 2.2, 0.02, 0.06, 0, true);
-  for (double lo : {0.0, 0.1, 0.2}) radius_other(0.8, 0.0, 2.2, lo, lo + 0.02, 0, true);
+    for (double blur : {0.5, 0.8, 1.2, 1.5}) radius_supersampled(blur, 0.0, gamma, 0.02, 0.06, 0, true);
+  radius_supersampled(0.6, 0.8, 2.2, 0.02, 0.06, 0, true);
+  for (double lo : {0.0, 0.1, 0.2}) radius_supersampled(0.8, 0.0, 2.2, lo, lo + 0.02, 0, true);
   for (int jpeg : {90, 70, 50})
-    for (bool c : {true, false}) radius_other(0.8, 0.0, 2.2, 0.02, 0.06, jpeg, c);
+    for (bool c : {true, false}) radius_supersampled(0.8, 0.0, 2.2, 0.02, 0.06, jpeg, c);
 }
 
 
@@ -307,17 +310,17 @@ RmCase rm_case(bool other, int jpeg, bool c420, int frames, int seed, bool verbo
     const auto& st = by_frame[static_cast<std::size_t>(k)];
     cv::Mat img;
     if (other) {
-      OtherLook look;
+      SupersampledLook look;
       look.seed = static_cast<std::uint64_t>(seed) + 17;
-      const auto rods = other_rods_from_states(st, scale * 1000, 0.35, look);
-      OtherCameraOptions o;
+      const auto rods = supersampled_rods_from_states(st, scale * 1000, 0.35, look);
+      SupersampledCameraOptions o;
       o.width_px = o.height_px = side;
       o.electrons_at_white = 600;  // sigma ~5 levels
       o.flicker = 0.08;
       o.jpeg_quality = jpeg, o.chroma_420 = c420;
       o.seed = static_cast<std::uint64_t>(seed) + 3;
       env_optics(o);
-      img = render_other(rods, o, k);
+      img = render_supersampled(rods, o, k);
       for (std::size_t i = 0; i < rods.size(); ++i) {
         const auto& s = st[i];
         if (!k) first_angle[s.particle] = s.angle;
@@ -326,7 +329,7 @@ RmCase rm_case(bool other, int jpeg, bool c420, int frames, int seed, bool verbo
       }
     } else {
       img = render_frame(st, looks, cam, ro, k);
-      if (jpeg) img = jpeg_round_trip_other(img, jpeg, c420);
+      if (jpeg) img = supersampled_jpeg_round_trip(img, jpeg, c420);
       for (const auto& row : ground_truth(st, looks, first_angle, cam, ro))
         truth[static_cast<std::size_t>(k)][row.truth.particle] = {row.truth.feature.x, row.truth.feature.y, row.truth.feature.r,
                                                                  row.truth.theta};
@@ -450,7 +453,7 @@ int main(int argc, char** argv) {
   if (what == "radius" || what == "all") radius_tables();
   // One case of the radius table: other BLUR GAMMA JPEG [DEFOCUS] or own BLUR LEVEL JPEG.
   if (what == "radius1" && argc > 5 && std::string(argv[2]) == "other")
-    radius_other(std::atof(argv[3]), argc > 6 ? std::atof(argv[6]) : 0.0, std::atof(argv[4]), 0.02, 0.06, std::atoi(argv[5]), true);
+    radius_supersampled(std::atof(argv[3]), argc > 6 ? std::atof(argv[6]) : 0.0, std::atof(argv[4]), 0.02, 0.06, std::atoi(argv[5]), true);
   if (what == "radius1" && argc > 5 && std::string(argv[2]) == "own") radius_own(std::atof(argv[3]), std::atoi(argv[4]), std::atoi(argv[5]));
   if (what == "rm" || what == "all") {
     const int frames = argc > 2 ? std::atoi(argv[2]) : 10;

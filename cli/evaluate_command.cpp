@@ -6,14 +6,14 @@
 #include "biax/common/atomic_file.h"
 #include "biax/common/csv.h"
 #include "biax/common/run_info.h"
-#include "biax/tracking/evaluate.h"
+#include "biax/synthetic/evaluate.h"
 #include "command.h"
 
 namespace {
 
 struct EvaluateArgs {
   std::string tracked, truth, out;
-  biax::tracking::EvaluateOptions options;
+  biax::synthetic::EvaluateOptions options;
 };
 
 biax::cli::CommandRegistration reg(90, [](CLI::App& app) {
@@ -30,7 +30,7 @@ biax::cli::CommandRegistration reg(90, [](CLI::App& app) {
   sub->callback([a] {
     const biax::CsvTable tracked = biax::read_csv(a->tracked);
     const biax::CsvTable truth = biax::read_csv(a->truth);
-    const auto report = biax::tracking::evaluate_tracking(tracked, truth, a->options);
+    const auto report = biax::synthetic::evaluate_tracking(tracked, truth, a->options);
     std::printf("%s\n", report.brief_report().c_str());
     if (!a->out.empty()) {
       nlohmann::json j = report.to_json();

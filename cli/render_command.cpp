@@ -1,5 +1,5 @@
 // biax render: the synthetic camera. Renders a state file or the built-in kinematic scenario
-// into frames with ground truth (see tracking/render.h, tracking/scenario.h).
+// into frames with ground truth (see synthetic/render.h, synthetic/scenario.h).
 #include <cmath>
 #include <memory>
 
@@ -15,9 +15,11 @@
 #include "biax/common/error.h"
 #include "biax/common/particle_state.h"
 #include "biax/common/run_info.h"
-#include "biax/tracking/render.h"
-#include "biax/tracking/render_config.h"
-#include "biax/tracking/scenario.h"
+#include "biax/synthetic/checkerboard_render.h"
+#include "biax/synthetic/loads.h"
+#include "biax/synthetic/render.h"
+#include "biax/synthetic/render_config.h"
+#include "biax/synthetic/scenario.h"
 #include "command.h"
 
 namespace {
@@ -26,10 +28,10 @@ struct RenderArgs {
   std::string out, states, cell, scenario = "disk";
   biax::cli::ConfigArgs config;
   bool force = false;
-  // seed, camera.*, render.*: declared once, in tracking/render_config (the Python module's too).
-  biax::tracking::CameraSettings camera;
-  biax::tracking::ScenarioOptions scenario_options;
-  biax::tracking::LoadModel loads;
+  // seed, camera.*, render.*: declared once, in synthetic/render_config (the Python module's too).
+  biax::synthetic::RenderSettings settings;
+  biax::synthetic::ScenarioOptions scenario_options;
+  biax::synthetic::LoadModel loads;
   // --checkerboards: calibration targets instead of particles.
   bool checkerboards = false;
   int board_columns = 9, board_rows = 6, board_views = 15;
@@ -38,7 +40,7 @@ struct RenderArgs {
 
 void bind(biax::ConfigSchema& s, RenderArgs& a) {
   auto& c = a.scenario_options;
-  biax::tracking::add_camera_config(s, a.camera);
+  biax::synthetic::add_render_config(s, a.settings);
   s.add("board.inner_columns", &a.board_columns, "-", "--checkerboards: inner corners along a row").range(2, 200);
   s.add("board.inner_rows", &a.board_rows, "-", "--checkerboards: inner corners down a column").range(2, 200);
   s.add("board.square_mm", &a.board_square_mm, "mm", "--checkerboards: side of a square").positive();
@@ -73,19 +75,19 @@ void bind(biax::ConfigSchema& s, RenderArgs& a) {
 // flat on the sample plane) and camera_truth.toml (the lens and plane a calibration should find).
 void render_checkerboards(RenderArgs& a, const biax::camera::CameraModel& cam, biax::ConfigSchema& schema) {
   namespace bc = biax::camera;
-  namespace bt = biax::tracking;
+  namespace bs = biax::synthetic;
   if (cam.orthographic()) throw biax::Error("camera.distance_mm: expected > 0 with --checkerboards (a real camera)");
   bc::Checkerboard board;
   board.inner_columns = a.board_columns, board.inner_rows = a.board_rows, board.square_mm = a.board_square_mm;
   board.validate();
   const std::filesystem::path out(a.out);
-  const auto views = bt::checkerboard_views(cam, board, a.board_views, a.board_max_tilt_deg, static_cast<std::uint64_t>(a.camera.seed));
+  const auto views = bs::checkerboard_views(cam, board, a.board_views, a.board_max_tilt_deg, static_cast<std::uint64_t>(a.settings.seed));
   for (std::size_t k = 0; k < views.size(); ++k) {
     char name[32];
     std::snprintf(name, sizeof name, "board_%02zu.png", k);
-    bt::RenderOptions o = a.camera.render;
+    bs::RenderOptions o = a.settings.render;
     o.jpeg_quality = 0;
-    bt::write_frame((out / name).string(), bt::render_checkerboard(cam, board, views[k], o, static_cast<long long>(k)), o);
+    bs::write_frame((out / name).string(), bs::render_checkerboard(cam, board, views[k], o, static_cast<long long>(k)), o);
   }
   // The plane board: centred on the field unless placed.
   const double field_w = cam.width_px / cam.px_per_m, field_h = cam.height_px / cam.px_per_m;
@@ -93,10 +95,10 @@ void render_checkerboards(RenderArgs& a, const biax::camera::CameraModel& cam, b
                                              : cam.left_m + 0.5 * field_w - 0.5 * (board.inner_columns - 1) * board.square_m();
   const double oy = a.plane_origin_y_mm >= 0 ? a.plane_origin_y_mm * 1e-3
                                              : cam.top_m - 0.5 * field_h - 0.5 * (board.inner_rows - 1) * board.square_m();
-  bt::RenderOptions o = a.camera.render;
+  bs::RenderOptions o = a.settings.render;
   o.jpeg_quality = 0;
-  bt::write_frame((out / "plane.png").string(),
-                  bt::render_checkerboard(cam, board, bt::board_on_sample_plane(ox, oy), o, static_cast<long long>(views.size())), o);
+  bs::write_frame((out / "plane.png").string(),
+                  bs::render_checkerboard(cam, board, bs::board_on_sample_plane(ox, oy), o, static_cast<long long>(views.size())), o);
   // The truth: the lens, and the exact plane homography (undistorted px -> box mm) of this camera.
   const bc::LensModel lens = cam.lens();
   const bc::PlanePose pose = cam.sample_plane_pose();
@@ -127,11 +129,11 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   biax::cli::load_config(a.config, schema);
   if (biax::cli::print_config_if_asked(a.config, schema, "render")) return;
   if (a.out.empty()) throw biax::Error("--out: expected an output directory");
-  a.camera.render.seed = static_cast<std::uint64_t>(a.camera.seed);
-  a.scenario_options.seed = static_cast<std::uint64_t>(a.camera.seed);
-  a.camera.render.validate();
+  a.settings.render.seed = static_cast<std::uint64_t>(a.settings.seed);
+  a.scenario_options.seed = static_cast<std::uint64_t>(a.settings.seed);
+  a.settings.render.validate();
   std::vector<biax::ParticleState> states;
-  std::vector<biax::tracking::CellFrame> cells;
+  std::vector<biax::synthetic::CellFrame> cells;
   nlohmann::json meta;
   double box_w = a.scenario_options.box_width_m, box_h = a.scenario_options.box_height_m;
   double box_x0 = 0, box_y0 = 0;  // the view's default: this box, whole
@@ -155,7 +157,7 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
       if (std::filesystem::exists(beside)) a.cell = beside.string();
     }
     if (!a.cell.empty()) {
-      cells = biax::tracking::read_cell_frames(a.cell);
+      cells = biax::synthetic::read_cell_frames(a.cell);
       if (cells.empty()) throw biax::Error(a.cell + ": expected at least one cell row");
       box_x0 = cells.front().x0, box_y0 = cells.front().y0, box_w = 0, box_h = 0;
       for (const auto& c : cells) box_w = std::max(box_w, c.width), box_h = std::max(box_h, c.height);
@@ -166,8 +168,8 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
     else if (a.scenario != "disk") throw biax::Error("--scenario: expected disk or hexagon, got '" + a.scenario + "'");
   }
   if (a.states.empty() && !a.checkerboards) {  // the boards need only the box's size, not its rods
-    biax::tracking::ScenarioSummary sum;
-    states = biax::tracking::make_scenario(a.scenario_options, &sum);
+    biax::synthetic::ScenarioSummary sum;
+    states = biax::synthetic::make_scenario(a.scenario_options, &sum);
     meta["source"] = {{"scenario", a.scenario},
                       {"particles", sum.particles},
                       {"small", sum.small},
@@ -178,16 +180,16 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
                  sum.packing_fraction_achieved);
   }
   biax::camera::CameraModel cam;
-  cam.width_px = a.camera.width_px, cam.height_px = a.camera.height_px;
+  cam.width_px = a.settings.width_px, cam.height_px = a.settings.height_px;
   // By default the whole box fits the frame, whichever side is the longer.
-  const double fov = a.camera.fov_width_mm > 0 ? a.camera.fov_width_mm * 1e-3
+  const double fov = a.settings.fov_width_mm > 0 ? a.settings.fov_width_mm * 1e-3
                                         : std::max(box_w, box_h * static_cast<double>(cam.width_px) / cam.height_px);
   cam.px_per_m = cam.width_px / fov;
-  const double cx = a.camera.center_x_mm >= 0 ? a.camera.center_x_mm * 1e-3 : box_x0 + 0.5 * box_w;
-  const double cy = a.camera.center_y_mm >= 0 ? a.camera.center_y_mm * 1e-3 : box_y0 + 0.5 * box_h;
+  const double cx = a.settings.center_x_mm >= 0 ? a.settings.center_x_mm * 1e-3 : box_x0 + 0.5 * box_w;
+  const double cy = a.settings.center_y_mm >= 0 ? a.settings.center_y_mm * 1e-3 : box_y0 + 0.5 * box_h;
   cam.left_m = cx - 0.5 * cam.width_px / cam.px_per_m;
   cam.top_m = cy + 0.5 * cam.height_px / cam.px_per_m;
-  biax::camera::apply_real_camera(a.camera.real, cam);
+  biax::camera::apply_real_camera(a.settings.real, cam);
   cam.validate();
   biax::cli::take_output_folder(a.out, "render", a.force);
   if (a.checkerboards) {
@@ -195,11 +197,11 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
     return;
   }
   const std::filesystem::path out(a.out);
-  const auto summary = biax::tracking::render_sequence(states, cam, a.camera.render, out, cells);
+  const auto summary = biax::synthetic::render_sequence(states, cam, a.settings.render, out, cells);
   if (a.states.empty()) {
     biax::CsvWriter w(out / "loads.csv", {"frame", "top_displacement_m", "side_displacement_m", "top_force_n", "side_force_n",
                                           "eps_1", "eps_3", "eps_v", "eps_s", "sigma_1", "sigma_3"});
-    for (const auto& r : biax::tracking::synthetic_loads(a.scenario_options, a.loads)) {
+    for (const auto& r : biax::synthetic::synthetic_loads(a.scenario_options, a.loads)) {
       w << r.frame << r.top_displacement_m << r.side_displacement_m << r.top_force_n << r.side_force_n << r.eps_1
         << r.eps_3 << r.eps_v << r.eps_s << r.sigma_1_pa << r.sigma_3_pa;
       w.end_row();
@@ -224,11 +226,11 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
                                        : "a real camera (tracking/render.h, lens.h): pinhole distance_m above the field "
                                          "centre, focal px_per_m * distance_m px, OpenCV's distortion"}};
   const double small_d = a.scenario_options.small_inscribed_diameter_m, big_d = a.scenario_options.big_inscribed_diameter_m;
-  meta["sticker"] = {{"fraction_of_inscribed_diameter", a.camera.render.sticker_fraction},
-                     {"small_radius_px", 0.5 * a.camera.render.sticker_fraction * small_d * cam.px_per_m},
-                     {"big_radius_px", 0.5 * a.camera.render.sticker_fraction * big_d * cam.px_per_m},
-                     {"dot_radius_fraction", a.camera.render.dot_radius_fraction},
-                     {"dot_offset_fraction", a.camera.render.dot_offset_fraction}};
+  meta["sticker"] = {{"fraction_of_inscribed_diameter", a.settings.render.sticker_fraction},
+                     {"small_radius_px", 0.5 * a.settings.render.sticker_fraction * small_d * cam.px_per_m},
+                     {"big_radius_px", 0.5 * a.settings.render.sticker_fraction * big_d * cam.px_per_m},
+                     {"dot_radius_fraction", a.settings.render.dot_radius_fraction},
+                     {"dot_offset_fraction", a.settings.render.dot_offset_fraction}};
   meta["frames"] = summary.frames;
   meta["groundtruth_rows"] = summary.truth_rows;
   biax::write_file_atomic(out / "meta.json", meta.dump(2) + "\n");

@@ -1,14 +1,14 @@
 # Installation: the biax executable (bin/), its OpenCV I/O plugin where the loader looks
 # (lib/biax/, i.e. <exe>/../lib/biax; see imageio/src/plugin_loader.cpp), the libraries and their
-# headers with a CMake package (lib/cmake/biax: biax::camera, biax::tracking, biax::dem,
-# biax::biaxial, biax::calibrate), the Python package (python/CMakeLists.txt), and a .deb through CPack.
+# headers with a CMake package (lib/cmake/biax: biax::camera, biax::tracking, biax::synthetic,
+# biax::dem, biax::biaxial, biax::calibrate), the Python package (python/CMakeLists.txt), and a .deb through CPack.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 install(TARGETS biax RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 install(TARGETS biax_opencv_io LIBRARY DESTINATION lib/biax COMPONENT runtime)
 
-set(BIAX_EXPORTED common imageio camera tracking dem biaxial calibrate)
+set(BIAX_EXPORTED common imageio camera tracking synthetic dem biaxial calibrate)
 foreach(m ${BIAX_EXPORTED})
   set_target_properties(biax_${m} PROPERTIES EXPORT_NAME ${m})
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${m}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)

@@ -4,9 +4,9 @@
 # -fsanitize=address,undefined as .ci/sanitizers configures them. Seeds: corpus/<target>/.
 # Run one: build-san/fuzz/biax_fuzz_csv -max_total_time=60 fuzz/corpus/csv   (see fuzz/README.md)
 set(BIAX_FUZZ_TARGETS csv config state checkpoint protocol image)
-set(BIAX_FUZZ_LIBS_csv biax_common biax_tracking)
+set(BIAX_FUZZ_LIBS_csv biax_common biax_tracking biax_synthetic)
 set(BIAX_FUZZ_LIBS_config biax_common biax_biaxial)
-set(BIAX_FUZZ_LIBS_state biax_common biax_tracking biax_biaxial)
+set(BIAX_FUZZ_LIBS_state biax_common biax_tracking biax_synthetic biax_biaxial)
 set(BIAX_FUZZ_LIBS_checkpoint biax_dem)
 set(BIAX_FUZZ_LIBS_protocol biax_biaxial biax_dem)
 set(BIAX_FUZZ_LIBS_image biax_imageio)

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "biax/common/csv.h"
-#include "biax/tracking/evaluate.h"
+#include "biax/synthetic/evaluate.h"
 #include "biax/tracking/feature_io.h"
 #include "fuzz_util.h"
 
@@ -36,7 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     (void)biax::tracking::link_table(table, options, &summary);
   });
   biax::fuzz::expect_biax_errors_only("evaluate_tracking", [&] {
-    (void)biax::tracking::evaluate_tracking(table, table);
+    (void)biax::synthetic::evaluate_tracking(table, table);
   });
   return 0;
 }

@@ -7,16 +7,16 @@
 
 #include "biax/biaxial/history.h"
 #include "biax/common/particle_state.h"
+#include "biax/synthetic/render.h"
 #include "biax/tracking/feature_io.h"
 #include "biax/tracking/kinematics.h"
-#include "biax/tracking/render.h"
 #include "fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto path = biax::fuzz::scratch_file("state.csv", reinterpret_cast<const char*>(data), size);
   using biax::fuzz::expect_biax_errors_only;
   expect_biax_errors_only("read_particle_states", [&] { (void)biax::read_particle_states(path); });
-  expect_biax_errors_only("read_cell_frames", [&] { (void)biax::tracking::read_cell_frames(path); });
+  expect_biax_errors_only("read_cell_frames", [&] { (void)biax::synthetic::read_cell_frames(path); });
   expect_biax_errors_only("read_load_log", [&] { (void)biax::tracking::read_load_log(path); });
   expect_biax_errors_only("read_history", [&] { (void)biax::biaxial::read_history(path); });
   expect_biax_errors_only("read_features_csv", [&] { (void)biax::tracking::read_features_csv(path); });

@@ -7,7 +7,7 @@ set(PYBIND11_FINDPYTHON ON)
 find_package(pybind11 2.6 CONFIG REQUIRED)
 
 pybind11_add_module(biax_python MODULE src/module.cpp src/run_bindings.cpp)
-target_link_libraries(biax_python PRIVATE biax_common biax_imageio biax_tracking biax_dem biax_biaxial OpenMP::OpenMP_CXX)
+target_link_libraries(biax_python PRIVATE biax_common biax_imageio biax_camera biax_tracking biax_synthetic biax_dem biax_biaxial OpenMP::OpenMP_CXX)
 target_include_directories(biax_python SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 set_target_properties(biax_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/biax)

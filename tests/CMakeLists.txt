@@ -1,10 +1,12 @@
 # One GoogleTest executable per module: tests/<module>/*_test.cpp, labelled with the module's name.
 # Tests find shipped data (sample_frames/, examples/) through BIAX_SOURCE_DIR. A module's tests
-# may draw on other libraries (BIAX_TEST_LIBS_<module>): the camera's are checked on frames and
-# checkerboards the renderer draws and the tracker reads.
+# may draw on other libraries (BIAX_TEST_LIBS_<module>): the camera's and the tracker's are checked
+# on frames and checkerboards of the synthetic camera, whose truth is in the tracker's terms.
 include(GoogleTest)
-set(BIAX_TEST_LIBS_camera biax_tracking)
-foreach(module common imageio camera tracking dem biaxial calibrate analysis study)
+set(BIAX_TEST_LIBS_camera biax_synthetic biax_tracking)
+set(BIAX_TEST_LIBS_tracking biax_synthetic)
+set(BIAX_TEST_LIBS_synthetic biax_tracking)
+foreach(module common imageio camera tracking synthetic dem biaxial calibrate analysis study)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(sources)
     add_executable(biax_${module}_tests ${sources})

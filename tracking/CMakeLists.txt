@@ -6,7 +6,6 @@ add_library(biax_tracking
   src/detect_config.cpp
   src/dots.cpp
   src/edge_profile.cpp
-  src/evaluate.cpp
   src/feature_io.cpp
   src/frame_pipeline.cpp
   src/frames.cpp
@@ -14,17 +13,13 @@ add_library(biax_tracking
   src/link.cpp
   src/link_subnet.cpp
   src/locate.cpp
-  src/other_camera.cpp
   src/overlay.cpp
   src/refine.cpp
   src/refine_moments.cpp
-  src/render.cpp
-  src/render_config.cpp
   src/rotation.cpp
-  src/scenario.cpp
   src/track.cpp
 )
 target_include_directories(biax_tracking PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_include_directories(biax_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(biax_tracking PUBLIC biax_common biax_imageio biax_camera opencv_core opencv_imgproc OpenMP::OpenMP_CXX
-                      PRIVATE PkgConfig::TOMLPP)
+target_link_libraries(biax_tracking PUBLIC biax_common biax_imageio opencv_core opencv_imgproc OpenMP::OpenMP_CXX
+                      PRIVATE biax_camera PkgConfig::TOMLPP)

@@ -3,4 +3,4 @@
 # all; only the cli links it, and it is not installed or exported.
 add_library(biax_demo src/demo.cpp)
 target_include_directories(biax_demo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(biax_demo PUBLIC biax_common PRIVATE biax_tracking biax_biaxial biax_calibrate)
+target_link_libraries(biax_demo PUBLIC biax_common PRIVATE biax_camera biax_tracking biax_synthetic biax_biaxial biax_calibrate)

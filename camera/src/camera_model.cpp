@@ -13,10 +13,12 @@ void CameraModel::validate() const {
   if (height_px < 8 || height_px > 32768) throw_field_error("camera.height_px", "a height in [8, 32768] px");
   if (!(px_per_m > 0) || !std::isfinite(px_per_m)) throw_field_error("camera.px_per_m", "a positive scale in px/m");
   if (!std::isfinite(left_m) || !std::isfinite(top_m)) throw_field_error("camera.left_m", "finite coordinates in m");
-  if (!(distance_m >= 0) || !std::isfinite(distance_m)) throw_field_error("camera.distance_m", "a distance >= 0 m (0: orthographic)");
+  if (!(distance_m >= 0) || !std::isfinite(distance_m))
+    throw_field_error("camera.distance_m", "a distance >= 0 m (0: orthographic)");
   const bool real = tilt_x_deg != 0 || tilt_y_deg != 0 || k1 != 0 || k2 != 0 || k3 != 0 || p1 != 0 || p2 != 0;
   if (real && distance_m == 0) throw_field_error("camera.distance_m", "> 0 (a real camera) when a tilt or a distortion is given");
-  if (!(std::abs(tilt_x_deg) < 60) || !(std::abs(tilt_y_deg) < 60)) throw_field_error("camera.tilt_x_deg", "tilts in (-60, 60) deg");
+  if (!(std::abs(tilt_x_deg) < 60) || !(std::abs(tilt_y_deg) < 60))
+    throw_field_error("camera.tilt_x_deg", "tilts in (-60, 60) deg");
   for (double k : {k1, k2, k3, p1, p2})
     if (!(std::abs(k) < 10)) throw_field_error("camera.k1", "distortion coefficients in (-10, 10)");
   if (!orthographic()) {

@@ -16,10 +16,10 @@
 #include "biax/common/error.h"
 #include "biax/common/output_folder.h"
 #include "biax/imageio/image_io.h"
+#include "biax/synthetic/render_config.h"
 #include "biax/tracking/feature_io.h"
 #include "biax/tracking/frames.h"
 #include "biax/tracking/kinematics.h"
-#include "biax/tracking/render_config.h"
 #include "biax/tracking/track.h"
 
 namespace fs = std::filesystem;
@@ -242,9 +242,9 @@ py::tuple track(const std::string& spec, const std::vector<std::string>& overrid
 }
 
 py::list render_keys() {
-  tracking::CameraSettings settings;
+  synthetic::RenderSettings settings;
   ConfigSchema schema;
-  tracking::add_camera_config(schema, settings);
+  synthetic::add_render_config(schema, settings);
   return schema_keys(schema);
 }
 
@@ -256,8 +256,8 @@ py::dict render(py::array_t<long long, py::array::forcecast> frame, py::array_t<
                 py::array_t<double, py::array::forcecast> inscribed, py::array_t<long long, py::array::forcecast> size,
                 const std::vector<std::string>& overrides, const std::string& out, bool force) {
   ConfigSchema schema;
-  tracking::CameraSettings settings;
-  tracking::add_camera_config(schema, settings);
+  synthetic::RenderSettings settings;
+  synthetic::add_render_config(schema, settings);
   load_overrides(schema, overrides);
   settings.render.seed = static_cast<std::uint64_t>(settings.seed);
   settings.render.validate();
@@ -280,10 +280,10 @@ py::dict render(py::array_t<long long, py::array::forcecast> frame, py::array_t<
   camera::CameraModel cam;
   {
     py::gil_scoped_release release;
-    cam = tracking::fit_camera(settings, states);
+    cam = synthetic::fit_camera(settings, states);
     claim_folder(out, "render", force);
     mark_output_folder(out, "render");
-    tracking::render_sequence(states, cam, settings.render, out);
+    synthetic::render_sequence(states, cam, settings.render, out);
   }
   py::dict d;
   d["width_px"] = cam.width_px;

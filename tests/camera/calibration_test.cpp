@@ -19,11 +19,11 @@
 
 #include "biax/camera/calibration.h"
 #include "biax/common/csv.h"
-#include "biax/tracking/evaluate.h"
+#include "biax/synthetic/evaluate.h"
 
 namespace fs = std::filesystem;
 namespace bc = biax::camera;
-namespace bt = biax::tracking;
+namespace bs = biax::synthetic;
 
 namespace {
 
@@ -144,9 +144,9 @@ TEST_F(RealCameraRun, PositionsInMillimetresAtTheCornersOfTheField) {
   const biax::CsvTable tracked = biax::read_csv(dir / "track" / "trajectories.csv");
   const biax::CsvTable truth = biax::read_csv(dir / "frames" / "groundtruth.csv");
   ASSERT_TRUE(tracked.has_column("x_mm"));
-  const bt::EvaluateReport all = bt::evaluate_tracking(tracked, truth);
+  const bs::EvaluateReport all = bs::evaluate_tracking(tracked, truth);
   EXPECT_GT(all.recall, 0.999);
-  const bt::EvaluateReport corners = bt::evaluate_tracking(corners_only(tracked), corners_only(truth));
+  const bs::EvaluateReport corners = bs::evaluate_tracking(corners_only(tracked), corners_only(truth));
   ASSERT_GT(corners.matched, 40);
   // The target: 0.05 mm RMS at the corners of the field with k1 = -0.1.
   EXPECT_LT(corners.position_rms_mm, 0.05) << corners.brief_report();

@@ -1,5 +1,6 @@
-// The real camera's geometry (lens.h, camera_model.h), the renderer's checkerboards (render.h),
-// and the calibration's pieces (calibration.h) against OpenCV and against exact truth.
+// The real camera's geometry (lens.h, camera_model.h), the renderer's checkerboards
+// (synthetic/checkerboard_render.h) and the calibration's pieces (calibration.h) against OpenCV
+// and against exact truth.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -15,11 +16,14 @@
 #include "biax/camera/checkerboard.h"
 #include "biax/camera/lens.h"
 #include "biax/common/error.h"
+#include "biax/synthetic/checkerboard_render.h"
+#include "biax/synthetic/ground_truth.h"
+#include "biax/synthetic/render.h"
 #include "biax/tracking/detect.h"
-#include "biax/tracking/render.h"
-#include "../tracking/synthetic_scene.h"
+#include "../synthetic/synthetic_scene.h"
 
 namespace bc = biax::camera;
+namespace bs = biax::synthetic;
 namespace bt = biax::tracking;
 
 namespace {
@@ -101,12 +105,12 @@ TEST(RealCamera, WithoutTiltOrDistortionItSeesWhatTheOrthographicCameraSees) {
   // A pinhole looking square at a plane maps it by a similarity, exactly the orthographic view
   // at the same scale: the frames must agree to the last grey level (the real camera's pixels
   // find their plane point by back-projection, so round-off may tip a level here and there).
-  bt::RenderOptions options;
+  bs::RenderOptions options;
   options.noise_sigma = 0;
-  const bt::testing::Scene ortho = bt::testing::make_scene(options);
+  const bs::testing::Scene ortho = bs::testing::make_scene(options);
   bc::CameraModel far = ortho.camera;
   far.distance_m = 0.3;
-  const cv::Mat image = bt::render_frame(ortho.states, ortho.looks, far, options, 0);
+  const cv::Mat image = bs::render_frame(ortho.states, ortho.looks, far, options, 0);
   cv::Mat diff;
   cv::absdiff(image, ortho.image, diff);
   double max_diff = 0;
@@ -131,13 +135,13 @@ TEST(RealCamera, StickersAreFoundWhereTheLensAndTiltPutThem) {
       s.x = x, s.y = y, s.angle = 0.3 * id;
       states.push_back(s);
     }
-  bt::RenderOptions options;
+  bs::RenderOptions options;
   std::vector<long long> ids;
   for (const auto& s : states) ids.push_back(s.particle);
-  const auto looks = bt::draw_looks(ids, options);
-  const cv::Mat image = bt::render_frame(states, looks, camera, options, 0);
+  const auto looks = bs::draw_looks(ids, options);
+  const cv::Mat image = bs::render_frame(states, looks, camera, options, 0);
   std::map<long long, double> first;
-  const auto truth = bt::ground_truth(states, looks, first, camera, options);
+  const auto truth = bs::ground_truth(states, looks, first, camera, options);
   bt::DetectOptions detect;
   bt::StickerGeometry g;
   g.small_radius_px = 0.8 * 0.003 * camera.px_per_m;
@@ -164,13 +168,13 @@ TEST(Checkerboard, CornersAreFoundWhereTheyWereDrawn) {
   const bc::CameraModel camera = real_camera();
   bc::Checkerboard board;
   board.square_mm = 8;
-  bt::RenderOptions options;
-  const auto views = bt::checkerboard_views(camera, board, 4, 30, 7);
+  bs::RenderOptions options;
+  const auto views = bs::checkerboard_views(camera, board, 4, 30, 7);
   ASSERT_EQ(views.size(), 4u);
   for (std::size_t k = 0; k < views.size(); ++k) {
-    const cv::Mat image = bt::render_checkerboard(camera, board, views[k], options, static_cast<long long>(k));
+    const cv::Mat image = bs::render_checkerboard(camera, board, views[k], options, static_cast<long long>(k));
     const auto found = bc::find_board_corners(image, board, "view " + std::to_string(k));
-    const auto truth = bt::board_corners_px(camera, board, views[k]);
+    const auto truth = bs::board_corners_px(camera, board, views[k]);
     ASSERT_EQ(found.size(), truth.size());
     // The detector may start the grid at any corner: each found corner against the nearest drawn
     // one (the squares are 55 px apart, so the nearest is the one).

@@ -1,6 +1,6 @@
-// r_m through the whole tracker on 4:2:0 JPEG frames of the second synthetic camera
-// (tracking/other_camera.h): the magnitude of the cumulative rotations must not depend on the
-// chroma subsampling. A dot whose chroma peak 4:2:0 lowers below the dot threshold is flagged in
+// r_m through the whole tracker on 4:2:0 JPEG frames of the supersampled camera
+// (synthetic/supersampled_camera.h): the magnitude of the cumulative rotations must not depend on
+// the chroma subsampling. A dot whose chroma peak 4:2:0 lowers below the dot threshold is flagged in
 // that frame: in the first frame the track's theta then starts one frame late and misses that
 // frame's rotation, in the last frame the rod drops out of r_m; both bias r_m low.
 #include <unistd.h>
@@ -13,12 +13,14 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "biax/synthetic/supersampled_camera.h"
 #include "biax/tracking/frames.h"
-#include "biax/tracking/other_camera.h"
 #include "biax/tracking/track.h"
 
 namespace biax::tracking::testing {
 namespace {
+
+using namespace biax::synthetic;
 
 namespace fs = std::filesystem;
 
@@ -27,13 +29,13 @@ namespace fs = std::filesystem;
 constexpr double kPxPerMm = 1600 / 350.0;
 
 TEST(ChromaRotation, RmIsUnbiasedOnJpeg70With420Chroma) {
-  OtherGrid g;
+  SupersampledGrid g;
   for (int i = 0; i < 10; ++i) g.phases.push_back(0.1 * i);
   g.small_sticker_r_px = 0.8 * 3 * kPxPerMm, g.big_sticker_r_px = 0.8 * 5 * kPxPerMm;
   g.pitch_px = 56, g.nx = g.ny = 28, g.origin_px = 40;
   g.corners = 6;
   g.seed = 23;
-  const std::vector<OtherRod> rods0 = other_grid(g);
+  const std::vector<SupersampledRod> rods0 = supersampled_grid(g);
   // Each rod turns at its own rate, 8..16 deg per frame either way (well above the ~1.4 deg
   // orientation noise of these frames, well below the 180 deg unwrapping limit).
   std::vector<double> rate_rad(rods0.size());
@@ -46,16 +48,16 @@ TEST(ChromaRotation, RmIsUnbiasedOnJpeg70With420Chroma) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   for (int k = 0; k < kFrames; ++k) {
-    std::vector<OtherRod> rods = rods0;
+    std::vector<SupersampledRod> rods = rods0;
     for (std::size_t i = 0; i < rods.size(); ++i) rods[i].dot_angle_rad += k * rate_rad[i], rods[i].face_angle_rad += k * rate_rad[i];
-    OtherCameraOptions o;
+    SupersampledCameraOptions o;
     o.width_px = o.height_px = 1600;
     o.electrons_at_white = 600;  // sigma ~5 levels on faces and stickers
     o.flicker = 0.08;
     o.jpeg_quality = 70, o.chroma_420 = true;
     o.seed = 41;
     // The decoded JPEG stored losslessly: the tracker sees exactly the 4:2:0 pixels.
-    ASSERT_TRUE(cv::imwrite((dir / ("frame_" + std::to_string(k) + ".png")).string(), render_other(rods, o, k)));
+    ASSERT_TRUE(cv::imwrite((dir / ("frame_" + std::to_string(k) + ".png")).string(), render_supersampled(rods, o, k)));
   }
   TrackOptions opt;
   opt.px_per_mm = kPxPerMm;
@@ -76,8 +78,8 @@ TEST(ChromaRotation, RmIsUnbiasedOnJpeg70With420Chroma) {
   double sum = 0;
   long tracked = 0, without_angle[2] = {0, 0}, stickers[2] = {0, 0};
   for (const TrackedFeature& t : res.trajectories) {
-    const OtherRod* rod = nullptr;
-    for (const OtherRod& r : rods0)
+    const SupersampledRod* rod = nullptr;
+    for (const SupersampledRod& r : rods0)
       if (std::hypot(r.x_px - t.feature.x, r.y_px - t.feature.y) < 0.5 * g.small_sticker_r_px) rod = &r;
     ASSERT_NE(rod, nullptr) << "a sticker at " << t.feature.x << ", " << t.feature.y << " on no rod";
     ++stickers[rod->size];

@@ -2,7 +2,12 @@
 // option validation, geometry estimation.
 #include "biax/tracking/detect.h"
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -10,11 +15,13 @@
 
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
-#include "synthetic_scene.h"
+#include "../synthetic/synthetic_scene.h"
 
 namespace biax::tracking::testing {
-
 namespace {
+
+using namespace biax::synthetic;
+using namespace biax::synthetic::testing;
 
 StickerGeometry sample_geometry() {
   // Sticker = 0.8 of the 6 / 10 mm faces at 2048 px / 350 mm.
@@ -277,18 +284,6 @@ TEST(Detect, EstimatesTheTwoStickerRadii) {
   cv::Mat empty(200, 200, CV_8UC3, cv::Scalar(180, 180, 180));
   EXPECT_THROW(estimate_sticker_geometry({empty}, DetectOptions{}), Error);
 }
-
-}  // namespace
-}  // namespace biax::tracking::testing
-
-#include <cstdlib>
-#include <filesystem>
-#include <fstream>
-
-#include <unistd.h>
-
-namespace biax::tracking::testing {
-namespace {
 
 TEST(DetectCli, WritesFeaturesAndRejectsTruncatedFrames) {
   namespace fs = std::filesystem;

@@ -8,10 +8,13 @@
 
 #include "biax/common/error.h"
 #include "biax/tracking/detect.h"
-#include "synthetic_scene.h"
+#include "../synthetic/synthetic_scene.h"
 
 namespace biax::tracking::testing {
 namespace {
+
+using namespace biax::synthetic;
+using namespace biax::synthetic::testing;
 
 StickerGeometry geometry() { return {0.8 * 0.003 * 2048 / 0.35, 0.8 * 0.005 * 2048 / 0.35, 0}; }
 

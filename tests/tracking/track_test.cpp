@@ -11,18 +11,23 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "biax/camera/camera_model.h"
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
-#include "biax/tracking/evaluate.h"
+#include "biax/synthetic/evaluate.h"
+#include "biax/synthetic/ground_truth.h"
+#include "biax/synthetic/loads.h"
+#include "biax/synthetic/render.h"
+#include "biax/synthetic/scenario.h"
 #include "biax/tracking/feature_io.h"
-#include "biax/tracking/render.h"
 #include "biax/tracking/rotation.h"
-#include "biax/tracking/scenario.h"
 #include "biax/tracking/track.h"
 #include "../cli_run.h"
 
 namespace biax::tracking {
 namespace {
+
+using namespace biax::synthetic;
 namespace fs = std::filesystem;
 
 // A 512 x 512 px view of a 55 mm box (9.3 px/mm): ~67 rods, 6 frames, the default render

@@ -12,14 +12,15 @@
 #include "biax/common/html_report.h"
 #include "biax/calibrate/setup.h"
 #include "biax/calibrate/workflow.h"
+#include "biax/camera/camera_model.h"
 #include "biax/common/atomic_file.h"
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
 #include "biax/common/figure.h"
 #include "biax/common/particle_state.h"
 #include "biax/common/run_info.h"
+#include "biax/synthetic/render.h"
 #include "biax/tracking/frames.h"
-#include "biax/tracking/render.h"
 #include "biax/tracking/track.h"
 
 namespace biax::demo {
@@ -92,14 +93,14 @@ fs::path render_frames(const DemoOptions& o, const fs::path& run_dir, const std:
   camera.top_m = y_max + margin;
   camera.width_px = static_cast<int>(std::ceil((x_max + 2 * margin) * camera.px_per_m));
   camera.height_px = static_cast<int>(std::ceil((y_max + 2 * margin) * camera.px_per_m));
-  tracking::RenderOptions render;
+  synthetic::RenderOptions render;
   render.seed = 5;
   const fs::path staging = images.string() + ".partial";
   fs::remove_all(staging);
   ensure_directory(staging);
   spdlog::info("demo: rendering {} frames of {} x {} px for {}", states.empty() ? 0 : states.back().frame + 1,
                camera.width_px, camera.height_px, name);
-  (void)tracking::render_sequence(states, camera, render, staging);
+  (void)synthetic::render_sequence(states, camera, render, staging);
   fs::remove_all(images);
   fs::rename(staging, images);
   return images;
@@ -114,7 +115,7 @@ fs::path track_images(const DemoOptions& o, const fs::path& images, const std::s
   options.px_per_mm = o.px_per_mm;
   // Sticker diameters as rendered: sticker_fraction of the inscribed face diameters of the
   // demo's rods (render.h; the demo keeps the SPEC sizes of BiaxialConfig).
-  const double fraction = tracking::RenderOptions{}.sticker_fraction;
+  const double fraction = synthetic::RenderOptions{}.sticker_fraction;
   const biaxial::BiaxialConfig sizes;
   options.small_sticker_diameter_mm = fraction * sizes.small_diameter * 1000;
   options.big_sticker_diameter_mm = fraction * sizes.big_diameter * 1000;

@@ -59,7 +59,7 @@ struct TrackOptions {
   int estimate_crop_px = 1024;  // estimate on the central square of this side (0: whole frame)
   double link_search_range_factor = 0.75;
 
-  // A real camera (camera.h): camera.toml of `biax camera calibrate`. Positions are then also
+  // A real camera (camera/calibration.h): camera.toml of `biax camera calibrate`. Positions are then also
   // given in mm in the box frame (x_mm, y_mm in trajectories.csv) and every angle, hence theta
   // and r_m, is measured in the box frame (the image's local rotation removed).
   std::string camera_file;

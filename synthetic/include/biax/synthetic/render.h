@@ -14,19 +14,18 @@
 // coverage of a pixel by a straight edge aligned with the pixel grid and, for any orientation, an
 // odd-symmetric function of sd about the edge, so it does not shift an edge; with the blur on top
 // the sub-pixel position of every boundary is carried by the grey levels.
+#include <cstddef>
 #include <cstdint>
-#include <map>
+#include <filesystem>
 #include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
 #include "biax/camera/camera_model.h"
-#include "biax/camera/checkerboard.h"
 #include "biax/common/particle_state.h"
-#include "biax/tracking/features.h"
 
-namespace biax::tracking {
+namespace biax::synthetic {
 
 struct RenderOptions {
   double sticker_fraction = 0.8;       // sticker diameter / inscribed face diameter
@@ -65,55 +64,8 @@ std::vector<ParticleLook> draw_looks(const std::vector<long long>& particle_ids,
 cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector<ParticleLook>& looks,
                      const camera::CameraModel& camera, const RenderOptions& options, long long frame);
 
-// Checkerboards (camera/checkerboard.h) for calibrating a real camera.
-// Where a board lies: its first inner corner at origin_m (physical X, Y and Z towards the camera),
-// its columns along rotation_in_box.col(0), its rows along col(1).
-struct BoardPlacement {
-  cv::Matx33d rotation_in_box = cv::Matx33d::eye();
-  cv::Vec3d origin_m{0, 0, 0};
-};
-// The board flat on the sample plane, axes along the box's, first inner corner at (x_m, y_m).
-BoardPlacement board_on_sample_plane(double x_m, double y_m);
-// `views` placements over the field in turn (centre, then the edges and corners), tilted by up to
-// max_tilt_deg, each wholly in view with a margin; deterministic for a seed.
-std::vector<BoardPlacement> checkerboard_views(const camera::CameraModel& camera, const camera::Checkerboard& board, int views,
-                                               double max_tilt_deg, std::uint64_t seed);
-// Renders a board (real camera only) with the frames' lighting, blur, noise; `frame` seeds them.
-cv::Mat render_checkerboard(const camera::CameraModel& camera, const camera::Checkerboard& board, const BoardPlacement& placement,
-                            const RenderOptions& options, long long frame);
-// The inner corners' pixel positions, row by row: corner (i, j) at index j * inner_columns + i.
-std::vector<cv::Point2d> board_corners_px(const camera::CameraModel& camera, const camera::Checkerboard& board,
-                                          const BoardPlacement& placement);
-
-// Ground truth of one frame in the trajectories.csv convention: x, y, r (sticker) in px, angle of
-// red -> green in deg (-180, 180], theta = cumulative rotation in deg since the first frame in
-// which the particle's sticker was visible (what a tracker can know), size. Listed: stickers wholly
-// inside the image, and those cut by the border by less than kTruthBorderBandPx; border_px says
-// which (see GroundTruthRow). Call it frame by frame in order: `first_angle_rad` (particle ->
-// angle at first sight) is filled as stickers become wholly visible.
-constexpr double kTruthBorderBandPx = 1.0;
-struct GroundTruthRow {
-  TrackedFeature truth;
-  // Distance (px) from the sticker's edge to the image border (edge of the outer pixels):
-  // >= 0 wholly inside, < 0 cut. The detector keeps a sticker when this is >= its margin
-  // (0.5 px by default) as measured with its own (slightly biased) radius, so `biax evaluate`
-  // treats |border_px| < kTruthBorderBandPx as a band where either answer is right.
-  double border_px = 0;
-  double x_mm = 0, y_mm = 0;  // the physical position (box frame, y up), what a calibrated camera recovers
-};
-std::vector<GroundTruthRow> ground_truth(const std::vector<ParticleState>& states,
-                                         const std::vector<ParticleLook>& looks,
-                                         std::map<long long, double>& first_angle_rad,
-                                         const camera::CameraModel& camera, const RenderOptions& options);
-
 // Writes a frame: PNG when jpeg_quality == 0, else JPEG (atomically).
 void write_frame(const std::string& path, const cv::Mat& image, const RenderOptions& options);
-
-}  // namespace biax::tracking
-
-#include <filesystem>
-
-namespace biax::tracking {
 
 struct RenderSequenceSummary {
   long long frames = 0;
@@ -131,9 +83,7 @@ struct CellFrame {
 std::vector<CellFrame> read_cell_frames(const std::filesystem::path& path);
 
 // Renders every frame of `states` (grouped by frame, in frame order) into out_dir:
-// frame_<frame, 5 digits>.png|jpg and groundtruth.csv (frame, particle, x, y, r, size, angle,
-// theta, edge_residual, dot_confidence: the columns of trajectories.csv, the quality columns of
-// the truth being 0 and 1; plus border_px, x_mm, y_mm, see GroundTruthRow). out_dir must exist.
+// frame_<frame, 5 digits>.png|jpg and groundtruth.csv (ground_truth.h). out_dir must exist.
 // With `cells` (a periodic run's), each frame's particles are wrapped into that frame's cell,
 // drawn and listed there, and the cell's outline is drawn over the frame.
 RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, const camera::CameraModel& camera,
@@ -145,4 +95,4 @@ RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, 
 // render_frame alone keeps it until the process ends or another sequence is rendered.
 std::size_t render_cache_bytes();
 
-}  // namespace biax::tracking
+}  // namespace biax::synthetic

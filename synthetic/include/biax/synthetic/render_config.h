@@ -6,29 +6,30 @@
 #include <cstdint>
 #include <vector>
 
+#include "biax/camera/camera_model.h"
 #include "biax/common/config.h"
 #include "biax/common/particle_state.h"
-#include "biax/tracking/render.h"
+#include "biax/synthetic/render.h"
 
-namespace biax::tracking {
+namespace biax::synthetic {
 
-struct CameraSettings {
+struct RenderSettings {
   long long seed = 1;
   int width_px = 2048, height_px = 2048;
   double fov_width_mm = 0;                     // 0 = the particles' extent (or the cell's)
   double center_x_mm = -1, center_y_mm = -1;   // < 0 = the centre of that extent
-  camera::RealCameraSettings real;                     // a lens and a tilt (camera.distance_mm > 0)
+  camera::RealCameraSettings real;             // a lens and a tilt (camera.distance_mm > 0)
   RenderOptions render;
 };
 
-// Binds seed, camera.* (the real camera's keys too: camera/camera_model.h add_real_camera_config) and render.*
-// to `settings`.
-void add_camera_config(ConfigSchema& schema, CameraSettings& settings);
+// Binds seed, camera.* (the real camera's keys too: camera/camera_model.h add_real_camera_config)
+// and render.* to `settings`.
+void add_render_config(ConfigSchema& schema, RenderSettings& settings);
 
 // The camera of `settings` over `states` (wrapped into `cells` when given): by default the whole
 // extent of the particles over all frames (or the largest cell) fits the frame. Throws
 // biax::Error for an empty state list or a bad camera.
-camera::CameraModel fit_camera(const CameraSettings& settings, const std::vector<ParticleState>& states,
-                       const std::vector<CellFrame>& cells = {});
+camera::CameraModel fit_camera(const RenderSettings& settings, const std::vector<ParticleState>& states,
+                               const std::vector<CellFrame>& cells = {});
 
-}  // namespace biax::tracking
+}  // namespace biax::synthetic

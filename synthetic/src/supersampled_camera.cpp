@@ -1,4 +1,4 @@
-#include "biax/tracking/other_camera.h"
+#include "biax/synthetic/supersampled_camera.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,10 @@
 #include "biax/common/error.h"
 #include "biax/imageio/image_io.h"
 
-namespace biax::tracking {
+namespace biax::synthetic {
+
+using tracking::Feature;
+
 namespace {
 
 constexpr int kBandRows = 32;
@@ -27,7 +30,7 @@ std::uint64_t mix64(std::uint64_t a, std::uint64_t b) {
 double unit(std::uint64_t h) { return (h >> 11) * (1.0 / 9007199254740992.0); }
 
 struct Prepared {
-  OtherRod rod;
+  SupersampledRod rod;
   double reach;             // circumradius
   double nx[64], ny[64];    // outward face normals (image frame)
   double rx, ry, gx, gy, dot_r;
@@ -56,7 +59,7 @@ cv::Vec3d inside_colour(const Prepared& p, double x, double y) {
 
 }  // namespace
 
-Feature other_truth(const OtherRod& rod, long long frame) {
+Feature supersampled_truth(const SupersampledRod& rod, long long frame) {
   Feature f;
   f.frame = frame;
   f.x = rod.x_px, f.y = rod.y_px, f.r = rod.sticker_r_px, f.size = rod.size;
@@ -67,12 +70,12 @@ Feature other_truth(const OtherRod& rod, long long frame) {
   return f;
 }
 
-cv::Mat jpeg_round_trip_other(const cv::Mat& bgr, int quality, bool chroma_420) {
+cv::Mat supersampled_jpeg_round_trip(const cv::Mat& bgr, int quality, bool chroma_420) {
   imageio::EncodeOptions e;
   e.jpeg_quality = quality;
   if (chroma_420) {
     const auto bytes = imageio::encode(bgr, ".jpg", e);
-    return imageio::decode_bgr8(bytes.data(), bytes.size(), "other camera JPEG");
+    return imageio::decode_bgr8(bytes.data(), bytes.size(), "supersampled camera JPEG");
   }
   // 4:4:4: Y, Cr, Cb (JFIF full-range BT.601, as libjpeg converts) each coded as a grey JPEG.
   cv::Mat ycc;
@@ -81,7 +84,7 @@ cv::Mat jpeg_round_trip_other(const cv::Mat& bgr, int quality, bool chroma_420) 
   cv::split(ycc, planes);
   for (cv::Mat& p : planes) {
     const auto bytes = imageio::encode(p, ".jpg", e);
-    cv::Mat d = imageio::decode(bytes.data(), bytes.size(), "other camera JPEG plane");
+    cv::Mat d = imageio::decode(bytes.data(), bytes.size(), "supersampled camera JPEG plane");
     if (d.channels() != 1) cv::cvtColor(d, d, cv::COLOR_BGR2GRAY);
     p = d;
   }
@@ -91,15 +94,15 @@ cv::Mat jpeg_round_trip_other(const cv::Mat& bgr, int quality, bool chroma_420) 
   return out;
 }
 
-cv::Mat render_other(const std::vector<OtherRod>& rods, const OtherCameraOptions& o, long long frame) {
-  if (o.width_px < 8 || o.height_px < 8) throw Error("other camera: expected a frame of at least 8 x 8 px");
-  if (o.supersample < 1 || o.supersample > 32) throw Error("other camera: expected 1..32 sub-samples per axis");
-  if (!(o.gamma > 0)) throw Error("other camera: expected a positive gamma");
+cv::Mat render_supersampled(const std::vector<SupersampledRod>& rods, const SupersampledCameraOptions& o, long long frame) {
+  if (o.width_px < 8 || o.height_px < 8) throw Error("supersampled camera: expected a frame of at least 8 x 8 px");
+  if (o.supersample < 1 || o.supersample > 32) throw Error("supersampled camera: expected 1..32 sub-samples per axis");
+  if (!(o.gamma > 0)) throw Error("supersampled camera: expected a positive gamma");
   const int W = o.width_px, H = o.height_px;
   std::vector<Prepared> prepared;
   prepared.reserve(rods.size());
-  for (const OtherRod& r : rods) {
-    if (r.corners > 64 || (r.corners > 0 && r.corners < 3)) throw Error("other camera: expected 0 or 3..64 corners");
+  for (const SupersampledRod& r : rods) {
+    if (r.corners > 64 || (r.corners > 0 && r.corners < 3)) throw Error("supersampled camera: expected 0 or 3..64 corners");
     Prepared p{};
     p.rod = r;
     p.reach = r.corners ? r.face_r_px / std::cos(M_PI / r.corners) : r.face_r_px;
@@ -242,17 +245,17 @@ cv::Mat render_other(const std::vector<OtherRod>& rods, const OtherCameraOptions
         q[3 * x + c] = lut[static_cast<std::size_t>(std::lround(std::clamp(l, 0.0, 1.0) * kLutSteps))];
       }
   }
-  if (o.jpeg_quality > 0) return jpeg_round_trip_other(out, o.jpeg_quality, o.chroma_420);
+  if (o.jpeg_quality > 0) return supersampled_jpeg_round_trip(out, o.jpeg_quality, o.chroma_420);
   return out;
 }
 
-std::vector<OtherRod> other_grid(const OtherGrid& g) {
-  std::vector<OtherRod> rods;
+std::vector<SupersampledRod> supersampled_grid(const SupersampledGrid& g) {
+  std::vector<SupersampledRod> rods;
   const int np = std::max<int>(1, static_cast<int>(g.phases.size()));
   for (int j = 0; j < g.ny; ++j)
     for (int i = 0; i < g.nx; ++i) {
       const std::uint64_t h = mix64(g.seed, static_cast<std::uint64_t>(j) * 100003ull + static_cast<std::uint64_t>(i));
-      OtherRod r;
+      SupersampledRod r;
       // Whole-pixel jitter keeps the phase exact and the grid irregular.
       const int span = 2 * g.jitter_px + 1;
       const int jx = static_cast<int>(unit(mix64(h, 1)) * span) - g.jitter_px, jy = static_cast<int>(unit(mix64(h, 2)) * span) - g.jitter_px;
@@ -272,13 +275,13 @@ std::vector<OtherRod> other_grid(const OtherGrid& g) {
   return rods;
 }
 
-std::vector<OtherRod> other_rods_from_states(const std::vector<ParticleState>& states, double px_per_m, double top_m,
-                                             const OtherLook& look) {
-  std::vector<OtherRod> rods;
+std::vector<SupersampledRod> supersampled_rods_from_states(const std::vector<ParticleState>& states, double px_per_m,
+                                                          double top_m, const SupersampledLook& look) {
+  std::vector<SupersampledRod> rods;
   rods.reserve(states.size());
   for (const ParticleState& s : states) {
     const std::uint64_t h = mix64(look.seed, static_cast<std::uint64_t>(s.particle));
-    OtherRod r;
+    SupersampledRod r;
     r.x_px = s.x * px_per_m - 0.5;
     r.y_px = (top_m - s.y) * px_per_m - 0.5;
     r.face_r_px = s.inscribed_radius * px_per_m;
@@ -294,11 +297,7 @@ std::vector<OtherRod> other_rods_from_states(const std::vector<ParticleState>& s
   return rods;
 }
 
-}  // namespace biax::tracking
-
-namespace biax::tracking {
-
-void snap_phases(std::vector<OtherRod>& rods, const std::vector<double>& phases) {
+void snap_phases(std::vector<SupersampledRod>& rods, const std::vector<double>& phases) {
   const std::size_t n = phases.size();
   if (n == 0) return;
   for (std::size_t k = 0; k < rods.size(); ++k) {
@@ -307,4 +306,4 @@ void snap_phases(std::vector<OtherRod>& rods, const std::vector<double>& phases)
   }
 }
 
-}  // namespace biax::tracking
+}  // namespace biax::synthetic

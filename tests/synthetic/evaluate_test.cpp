@@ -1,5 +1,5 @@
 // biax evaluate's metrics on hand-made tables.
-#include "biax/tracking/evaluate.h"
+#include "biax/synthetic/evaluate.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -12,7 +12,7 @@
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
 
-namespace biax::tracking {
+namespace biax::synthetic {
 namespace {
 
 const char* kTruth =
@@ -143,4 +143,4 @@ TEST(Evaluate, TruthOrTracksWithoutAFinitePositionOrWithANonPositiveRadiusAreRef
 }
 
 }  // namespace
-}  // namespace biax::tracking
+}  // namespace biax::synthetic

@@ -1,7 +1,8 @@
-// The detector on a second synthetic camera (tracking/other_camera.h), whose optics differ from
-// biax's own renderer on purpose: super-sampled area integration, defocus + Gaussian PSF in linear
-// light, gamma 2.2 response, Poisson-Gaussian noise, per-rod contrast, JPEG with and without 4:2:0.
-#include "biax/tracking/other_camera.h"
+// The detector on the supersampled camera (synthetic/supersampled_camera.h), whose optics differ
+// from biax's own renderer on purpose: super-sampled area integration, defocus + Gaussian PSF in
+// linear light, gamma 2.2 response, Poisson-Gaussian noise, per-rod contrast, JPEG with and
+// without 4:2:0.
+#include "biax/tracking/detect.h"
 
 #include <cmath>
 #include <map>
@@ -9,37 +10,19 @@
 
 #include <gtest/gtest.h>
 
-#include "biax/tracking/detect.h"
-#include "biax/tracking/evaluate.h"
+#include "biax/synthetic/evaluate.h"
+#include "biax/synthetic/scenario.h"
+#include "biax/synthetic/supersampled_camera.h"
 #include "biax/tracking/dots.h"
-#include "biax/tracking/scenario.h"
 
 namespace biax::tracking::testing {
 namespace {
 
+using namespace biax::synthetic;
+
 // The scale of the camera on which the phase defect was found: 1600 px across the 350 mm box.
 constexpr double kPxPerMm = 1600 / 350.0;
 StickerGeometry geometry() { return {0.8 * 3 * kPxPerMm, 0.8 * 5 * kPxPerMm, kPxPerMm}; }
-
-TEST(OtherCamera, AreaIntegralOfADiskIsItsArea) {
-  // Linear response, no blur, no noise: the integrated darkness of a sticker is its area exactly
-  // (the super-sampling error of an 8 x 8 grid on a curved edge is ~1e-3 of the area).
-  OtherRod r;
-  r.x_px = 40.37, r.y_px = 39.81, r.sticker_r_px = 11.0, r.face_r_px = 30;
-  r.face_reflectance = 0.8, r.sticker_reflectance = 0.0;
-  OtherCameraOptions o;
-  o.width_px = o.height_px = 80;
-  o.gamma = 1, o.blur_sigma_px = 0, o.defocus_radius_px = 0, o.electrons_at_white = 0;
-  o.falloff = 0, o.side_light = 0, o.exposure = 1;
-  o.red_bgr = o.green_bgr = {0, 0, 0};  // dots as dark as the sticker: a plain disk
-  const cv::Mat img = render_other({r}, o);
-  double dark = 0;
-  for (int y = 0; y < img.rows; ++y)
-    for (int x = 0; x < img.cols; ++x)
-      if (std::hypot(x - r.x_px, y - r.y_px) < 20) dark += (0.8 * 255 * 0.97 - img.at<cv::Vec3b>(y, x)[0]) / (0.8 * 255 * 0.97);
-  // 8-bit rounding adds +-0.5 level per pixel (uncorrelated): ~0.01 px^2 over 1250 px.
-  EXPECT_NEAR(dark, M_PI * 11.0 * 11.0, 0.003 * M_PI * 121);
-}
 
 std::vector<double> tenths() {
   std::vector<double> p;
@@ -48,28 +31,28 @@ std::vector<double> tenths() {
 }
 
 // One dense packing (scenario.h) of the whole 350 mm box at kPxPerMm, rod centres snapped to
-// the 10 x 10 grid of sub-pixel phases, rendered by the other camera.
+// the 10 x 10 grid of sub-pixel phases, rendered by the supersampled camera.
 struct PhaseFrame {
-  std::vector<OtherRod> rods;
+  std::vector<SupersampledRod> rods;
   cv::Mat image;
 };
 // sticker_reflectance > 0: every sticker of that reflectance to +0.02 (the look's default is
 // 0.02-0.06, nearly black).
-PhaseFrame phase_frame(int corners, std::uint64_t seed, const OtherCameraOptions& base, double sticker_reflectance = -1) {
+PhaseFrame phase_frame(int corners, std::uint64_t seed, const SupersampledCameraOptions& base, double sticker_reflectance = -1) {
   ScenarioOptions so;
   so.corners = corners;
   so.frames = 1;
   so.seed = seed;
-  OtherLook look;
+  SupersampledLook look;
   look.seed = seed + 1;
   if (sticker_reflectance > 0) look.sticker_reflectance_lo = sticker_reflectance, look.sticker_reflectance_hi = sticker_reflectance + 0.02;
   PhaseFrame f;
-  f.rods = other_rods_from_states(make_scenario(so), kPxPerMm * 1000, 0.35, look);
+  f.rods = supersampled_rods_from_states(make_scenario(so), kPxPerMm * 1000, 0.35, look);
   snap_phases(f.rods, tenths());
-  OtherCameraOptions o = base;
+  SupersampledCameraOptions o = base;
   o.width_px = o.height_px = 1600;
   o.seed = seed + 2;
-  f.image = render_other(f.rods, o);
+  f.image = render_supersampled(f.rods, o);
   return f;
 }
 
@@ -80,12 +63,12 @@ struct PhaseRecall {
   std::string where;  // the misses, for the failure message
 };
 // Whether the rod's sticker lies inside the frame by interior_px at least.
-bool interior(const PhaseFrame& f, const OtherRod& r, double interior_px) {
+bool interior(const PhaseFrame& f, const SupersampledRod& r, double interior_px) {
   const double m = interior_px + r.sticker_r_px;
   return r.x_px >= m && r.y_px >= m && r.x_px <= f.image.cols - 1 - m && r.y_px <= f.image.rows - 1 - m;
 }
 void count(const PhaseFrame& f, const std::vector<Feature>& found, double interior_px, PhaseRecall& rec) {
-  for (const OtherRod& r : f.rods) {
+  for (const SupersampledRod& r : f.rods) {
     if (!interior(f, r, interior_px)) continue;
     const int px = static_cast<int>(std::lround(10 * (r.x_px - std::floor(r.x_px)))) % 10;
     const int py = static_cast<int>(std::lround(10 * (r.y_px - std::floor(r.y_px)))) % 10;
@@ -96,12 +79,12 @@ void count(const PhaseFrame& f, const std::vector<Feature>& found, double interi
   }
 }
 
-TEST(OtherCamera, EverySubPixelPhaseIsDetectedAtBothSizes) {
+TEST(SupersampledCamera, EverySubPixelPhaseIsDetectedAtBothSizes) {
   // Issue 15: small stickers centred near a pixel corner were missed on noisy frames of another
   // camera. Four dense 1600 px packings (disks and hexagons; ~10 500 stickers, ~105 per phase
   // pair), sensor noise ~5 levels, gamma 2.2, defocus + Gaussian PSF. A miss rate of 1e-4
   // would show as ~1 miss here; recall must be 1 at every phase and both sizes.
-  OtherCameraOptions o;
+  SupersampledCameraOptions o;
   o.electrons_at_white = 600;  // shot noise sigma ~5 levels on the faces and on the stickers
   PhaseRecall rec;
   for (int frame = 0; frame < 4; ++frame) {
@@ -120,7 +103,7 @@ TEST(OtherCamera, EverySubPixelPhaseIsDetectedAtBothSizes) {
   }
 }
 
-TEST(OtherCamera, HexagonsUnderABlurOf1_5PxAreAllFound) {
+TEST(SupersampledCamera, HexagonsUnderABlurOf1_5PxAreAllFound) {
   // Under a blur of 1.5 px the silver ring along a hexagon's flats (2.7 px wide for the small
   // stickers here) is too narrow for the rays' bright level, and only 21-23 of 32 rays saw the
   // edge: with 24 required, 0.4 % of the small and 1.1 % of the big stickers of this packing were
@@ -128,7 +111,7 @@ TEST(OtherCamera, HexagonsUnderABlurOf1_5PxAreAllFound) {
   // tracks started late). Now a circle seen by fewer than 75 % of its rays is kept when its edge
   // fits within 0.4 px (DetectOptions::partial_ray_fraction): recall 1 on this packing. One
   // packing of ~2400 stickers, JPEG 85, noise ~5 levels.
-  OtherCameraOptions o;
+  SupersampledCameraOptions o;
   o.electrons_at_white = 600;
   o.blur_sigma_px = 1.5;
   o.jpeg_quality = 85;
@@ -145,14 +128,14 @@ TEST(OtherCamera, HexagonsUnderABlurOf1_5PxAreAllFound) {
   EXPECT_GT(before.misses[0] + before.misses[1], 0) << "the case the partial-ray rule mends";
 }
 
-TEST(OtherCamera, SmallStickersBesideANeighboursFaceAreRefinedOnLinearFrames) {
+TEST(SupersampledCamera, SmallStickersBesideANeighboursFaceAreRefinedOnLinearFrames) {
   // Linear response, hexagons: the gap -> face rise of a neighbour is as steep as the sticker's
   // own edge and lies inside a distance-peak candidate's search band (the small sticker's silver
   // ring is 2.7 px here). Taking the steepest rise on each ray lost 3 % of the small stickers;
   // the innermost rise keeps them all. Interior stickers only (three big face radii from the
   // border): nearer the border a sticker may merge with the dark strip between the wall rods
   // and the frame edge, which is not this test's subject.
-  OtherCameraOptions o;
+  SupersampledCameraOptions o;
   o.gamma = 1;
   o.electrons_at_white = 2000;
   const PhaseFrame f = phase_frame(6, 300, o);
@@ -165,7 +148,7 @@ TEST(OtherCamera, SmallStickersBesideANeighboursFaceAreRefinedOnLinearFrames) {
   EXPECT_EQ(rec.misses[1], 0) << "of " << rec.total[1] << ":" << rec.where;
 }
 
-TEST(OtherCamera, StickersLighterThanBlackAreRefined) {
+TEST(SupersampledCamera, StickersLighterThanBlackAreRefined) {
   // Grey stickers (reflectance 0.20-0.22 against faces of 0.55-0.85): in min(B, G, R) their red
   // and green dots are darker than the sticker, and the coarse pass's rays that cross a dot took
   // its outer rise for the edge. Those few rays dragged the coarse circle (radius 9.5 px for a
@@ -175,7 +158,7 @@ TEST(OtherCamera, StickersLighterThanBlackAreRefined) {
   // candidate is found. The candidates themselves are not this test's subject: Otsu's global
   // threshold, which stickers this light approach, misses 0.2-0.6 % of them here (the darker
   // side of the frame), the open limit.
-  OtherCameraOptions o;
+  SupersampledCameraOptions o;
   o.electrons_at_white = 600;  // noise ~5 levels
   const PhaseFrame f = phase_frame(0, 410, o, 0.20);
   cv::Mat gray;
@@ -184,7 +167,7 @@ TEST(OtherCamera, StickersLighterThanBlackAreRefined) {
   const std::vector<Feature> found = detect_stickers(f.image, 0, geometry(), DetectOptions{});
   int with_candidate = 0, lost = 0;
   std::string where;
-  for (const OtherRod& r : f.rods) {
+  for (const SupersampledRod& r : f.rods) {
     if (!interior(f, r, 1.5)) continue;  // wholly inside the frame
     if (!nearest_feature(candidates, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;
     ++with_candidate;
@@ -196,30 +179,30 @@ TEST(OtherCamera, StickersLighterThanBlackAreRefined) {
   EXPECT_EQ(lost, 0) << "of " << with_candidate << ":" << where;
 }
 
-TEST(OtherCamera, TheResponseGammaPutsTheRadiusAtTheRadianceEdge) {
+TEST(SupersampledCamera, TheResponseGammaPutsTheRadiusAtTheRadianceEdge) {
   // Gamma 2.2, blur sigma 0.8 px: the radiance step's mid-level is a darker pixel value than the
   // mean of the two levels, so read as linear the edge moves ~0.45 sigma into the sticker, for
   // the rays' crossings and for the profile model alike (both are models of radiance). Big
   // stickers: measured -0.41 px (crossing) read as linear, -0.02 px (crossing) and 0.00 px
   // (class_profile) told the gamma.
   // Tolerances: 0.1 px is the issue's goal; 200 stickers average the noise to ~0.005 px.
-  OtherGrid g;
+  SupersampledGrid g;
   g.phases = tenths();
   g.size_only = 1;
   g.small_sticker_r_px = geometry().small_radius_px, g.big_sticker_r_px = geometry().big_radius_px;
   g.pitch_px = 56, g.nx = g.ny = 14, g.origin_px = 40;
-  const auto rods = other_grid(g);
-  OtherCameraOptions o;
+  const auto rods = supersampled_grid(g);
+  SupersampledCameraOptions o;
   o.width_px = o.height_px = 840;
   o.defocus_radius_px = 0;
-  const cv::Mat img = render_other(rods, o);
+  const cv::Mat img = render_supersampled(rods, o);
   auto bias = [&](double gamma) {
     DetectOptions d;
     d.response_gamma = gamma;
     const auto found = detect_stickers(img, 0, geometry(), d);
     double sum = 0;
     int n = 0;
-    for (const OtherRod& r : rods)
+    for (const SupersampledRod& r : rods)
       if (const Feature* f = nearest_feature(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) sum += f->r - r.sticker_r_px, ++n;
     EXPECT_GT(n, 180);
     return sum / std::max(1, n);
@@ -235,23 +218,23 @@ TEST(OtherCamera, TheResponseGammaPutsTheRadiusAtTheRadianceEdge) {
 // +0.064 / +0.016. The crossing radius at sigma 1.5: -0.84 / -0.45.
 // Tolerances: 0.06 px clean (the model's residual ~0.035 at sigma 1.5, plus the median of 32 fits,
 // ~0.01), 0.1 px (the goal) on JPEG 70, whose blocks smear the small stickers' narrow ring.
-TEST(OtherCamera, TheRadiusIsIndependentOfBlurContrastAndJpeg) {
+TEST(SupersampledCamera, TheRadiusIsIndependentOfBlurContrastAndJpeg) {
   struct Case {
     double blur, reflectance;
     int jpeg;
     double tolerance;
   };
   for (const Case& c : {Case{0.5, 0.02, 0, 0.06}, Case{1.5, 0.02, 0, 0.06}, Case{0.8, 0.10, 0, 0.06}, Case{0.8, 0.02, 70, 0.1}}) {
-    OtherGrid g;
+    SupersampledGrid g;
     g.phases = tenths();
     g.small_sticker_r_px = geometry().small_radius_px, g.big_sticker_r_px = geometry().big_radius_px;
     g.pitch_px = 56, g.nx = g.ny = 20, g.origin_px = 40;
     g.sticker_reflectance_lo = c.reflectance, g.sticker_reflectance_hi = c.reflectance + 0.02;
-    const auto rods = other_grid(g);
-    OtherCameraOptions o;
+    const auto rods = supersampled_grid(g);
+    SupersampledCameraOptions o;
     o.width_px = o.height_px = 1200;
     o.blur_sigma_px = c.blur, o.defocus_radius_px = 0, o.gamma = 2.2, o.jpeg_quality = c.jpeg, o.chroma_420 = true;
-    const cv::Mat img = render_other(rods, o);
+    const cv::Mat img = render_supersampled(rods, o);
     for (RadiusMethod method : {RadiusMethod::class_profile, RadiusMethod::crossing}) {
       DetectOptions d;
       d.response_gamma = 2.2;
@@ -259,7 +242,7 @@ TEST(OtherCamera, TheRadiusIsIndependentOfBlurContrastAndJpeg) {
       const auto found = detect_stickers(img, 0, geometry(), d);
       double sum[2] = {0, 0};
       int n[2] = {0, 0};
-      for (const OtherRod& r : rods)
+      for (const SupersampledRod& r : rods)
         if (const Feature* f = nearest_feature(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) sum[r.size] += f->r - r.sticker_r_px, ++n[r.size];
       const std::string what = "blur " + std::to_string(c.blur) + " reflectance " + std::to_string(c.reflectance) + " jpeg " + std::to_string(c.jpeg);
       ASSERT_GT(n[0], 180) << what;

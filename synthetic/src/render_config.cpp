@@ -1,13 +1,13 @@
-#include "biax/tracking/render_config.h"
+#include "biax/synthetic/render_config.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include "biax/common/error.h"
 
-namespace biax::tracking {
+namespace biax::synthetic {
 
-void add_camera_config(ConfigSchema& s, CameraSettings& a) {
+void add_render_config(ConfigSchema& s, RenderSettings& a) {
   auto& r = a.render;
   s.add("seed", &a.seed, "-", "Seed of every random choice (packing, rotations, dot offsets, flicker, noise)");
   s.add("camera.width_px", &a.width_px, "px", "Frame width").range(8, 32768);
@@ -28,8 +28,8 @@ void add_camera_config(ConfigSchema& s, CameraSettings& a) {
   s.add("render.jpeg_quality", &r.jpeg_quality, "-", "0 = PNG frames, 1..100 = JPEG quality").range(0, 100);
 }
 
-camera::CameraModel fit_camera(const CameraSettings& a, const std::vector<ParticleState>& states,
-                       const std::vector<CellFrame>& cells) {
+camera::CameraModel fit_camera(const RenderSettings& a, const std::vector<ParticleState>& states,
+                               const std::vector<CellFrame>& cells) {
   if (states.empty()) throw Error("states: expected at least one particle state row");
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
   for (const auto& p : states) {
@@ -56,4 +56,4 @@ camera::CameraModel fit_camera(const CameraSettings& a, const std::vector<Partic
   return cam;
 }
 
-}  // namespace biax::tracking
+}  // namespace biax::synthetic

@@ -1,6 +1,6 @@
 // The synthetic camera: conventions of the truth, determinism, the state-file path of the CLI,
 // the built-in scenario and its load log.
-#include "biax/tracking/render.h"
+#include "biax/synthetic/render.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -12,13 +12,16 @@
 
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
-#include "biax/tracking/scenario.h"
+#include "biax/synthetic/ground_truth.h"
+#include "biax/synthetic/loads.h"
+#include "biax/synthetic/scenario.h"
 #include "synthetic_scene.h"
 
-namespace biax::tracking::testing {
+namespace biax::synthetic::testing {
 namespace {
 
 namespace fs = std::filesystem;
+using tracking::Feature;
 
 TEST(Render, TruthFollowsTheImageConvention) {
   camera::CameraModel cam = small_camera();
@@ -170,11 +173,6 @@ TEST(Render, StateFileThroughTheCli) {
   fs::remove_all(dir);
 }
 
-}  // namespace
-}  // namespace biax::tracking::testing
-
-namespace biax::tracking::testing {
-namespace {
 
 TEST(Render, PeriodicCellWrapsTheParticlesAndIsOutlined) {
   // A periodic run's frame: one rod inside the cell and one past its right seam (unwrapped, as
@@ -237,4 +235,4 @@ TEST(Render, ASequenceThroughARealCameraLeavesNoRayMapBehind) {
 }
 
 }  // namespace
-}  // namespace biax::tracking::testing
+}  // namespace biax::synthetic::testing

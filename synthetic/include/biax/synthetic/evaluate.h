@@ -7,7 +7,7 @@
 // Matching: per frame, each tracked feature is paired with the nearest truth sticker within the
 // match radius (default half the smallest truth radius, far below half the closest sticker
 // spacing, so the nearest pair is unambiguous), one-to-one, closest pairs first. Truth stickers
-// within 1 px of the image border (column border_px) may or may not be found: see render.h.
+// within 1 px of the image border (column border_px) may or may not be found: see ground_truth.h.
 #include <limits>
 #include <string>
 #include <vector>
@@ -17,7 +17,7 @@
 #include "biax/common/csv.h"
 #include "biax/tracking/features.h"
 
-namespace biax::tracking {
+namespace biax::synthetic {
 
 struct EvaluateOptions {
   double match_radius_px = 0;  // 0 = half the smallest truth radius
@@ -26,7 +26,7 @@ struct EvaluateOptions {
 
 struct EvaluateReport {
   long long frames = 0;
-  // truth_features: required truth rows (not in the border band, see render.h GroundTruthRow);
+  // truth_features: required truth rows (not in the border band, see ground_truth.h GroundTruthRow);
   // optional_matched: tracked features matched to a truth sticker in the border band (neither
   // hits nor false positives).
   long long truth_features = 0, tracked_features = 0, matched = 0, optional_matched = 0;
@@ -60,6 +60,6 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked, const CsvTable& truth,
 
 // The feature of `found` nearest (x, y) closer than `within` px, or nullptr: the one-frame
 // match of the tests and benches that compare detections with a known layout.
-const Feature* nearest_feature(const std::vector<Feature>& found, double x, double y, double within);
+const tracking::Feature* nearest_feature(const std::vector<tracking::Feature>& found, double x, double y, double within);
 
-}  // namespace biax::tracking
+}  // namespace biax::synthetic

@@ -1,16 +1,19 @@
 #pragma once
-// Small synthetic scenes for the tracking tests: a jittered grid of rods in a 512 x 512 px frame at
-// the sample scale (2048 px per 350 mm), rendered by the synthetic camera, with its truth.
+// Small synthetic scenes for the synthetic, camera and tracking tests: a jittered grid of rods in
+// a 512 x 512 px frame at the sample scale (2048 px per 350 mm), rendered by the synthetic camera,
+// with its truth.
 #include <map>
 #include <vector>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "biax/camera/camera_model.h"
 #include "biax/common/particle_state.h"
-#include "biax/tracking/render.h"
+#include "biax/synthetic/ground_truth.h"
+#include "biax/synthetic/render.h"
 
-namespace biax::tracking::testing {
+namespace biax::synthetic::testing {
 
 struct Scene {
   std::vector<ParticleState> states;
@@ -70,4 +73,4 @@ inline cv::Mat jpeg_round_trip(const cv::Mat& image, int quality) {
   return cv::imdecode(buf, cv::IMREAD_COLOR);
 }
 
-}  // namespace biax::tracking::testing
+}  // namespace biax::synthetic::testing

@@ -1,6 +1,7 @@
 #pragma once
-// A second synthetic camera, independent of render.h, to test the detector on optics it was not
-// written against. Where render.h is linear, analytic and Gaussian, this one differs on purpose:
+// The supersampled camera: a second synthetic camera, independent of render.h, to test the detector
+// on optics it was not written against. Where render.h is linear, analytic and Gaussian, this one
+// differs on purpose:
 //   - pixel values are area integrals over n x n sub-samples of the scene (no analytic coverage);
 //   - the scene is in linear radiance; the point-spread function is a defocus disk (uniform, radius
 //     defocus_radius_px) convolved with a Gaussian (sigma blur_sigma_px), applied in linear light;
@@ -13,17 +14,18 @@
 //   - JPEG: real 4:2:0 (libjpeg-turbo as biax reads it), or 4:4:4 emulated by coding Y, Cb and Cr
 //     each as a full-resolution grey JPEG (the luma table for all three planes, so chroma is coded
 //     a little finer than a true 4:4:4 file would be; the point is no subsampling).
-// The truth is exact: centres, radii and red -> green angles (features.h conventions).
+// The truth is exact: centres, radii and red -> green angles (tracking/features.h conventions).
 #include <cstdint>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
+#include "biax/common/particle_state.h"
 #include "biax/tracking/features.h"
 
-namespace biax::tracking {
+namespace biax::synthetic {
 
-struct OtherRod {
+struct SupersampledRod {
   double x_px = 0, y_px = 0;   // centre, image convention (features.h)
   double face_r_px = 0;        // inscribed radius of the face
   int corners = 0;             // 0 disk, else a regular polygon
@@ -35,7 +37,7 @@ struct OtherRod {
   double sticker_reflectance = 0.03; // linear, 0..1, grey
 };
 
-struct OtherCameraOptions {
+struct SupersampledCameraOptions {
   int width_px = 1024, height_px = 1024;
   int supersample = 8;              // n x n sub-samples per pixel near edges
   double blur_sigma_px = 0.8;       // Gaussian part of the PSF
@@ -62,19 +64,20 @@ struct OtherCameraOptions {
 };
 
 // Renders one frame (8-bit BGR, after the optional JPEG round trip).
-cv::Mat render_other(const std::vector<OtherRod>& rods, const OtherCameraOptions& options, long long frame = 0);
+cv::Mat render_supersampled(const std::vector<SupersampledRod>& rods, const SupersampledCameraOptions& options,
+                            long long frame = 0);
 
-// The JPEG round trip alone (used by render_other).
-cv::Mat jpeg_round_trip_other(const cv::Mat& bgr, int quality, bool chroma_420);
+// The JPEG round trip alone (render_supersampled's last stage).
+cv::Mat supersampled_jpeg_round_trip(const cv::Mat& bgr, int quality, bool chroma_420);
 
 // The truth of a rod as a feature (x, y, r, size, angle in deg).
-Feature other_truth(const OtherRod& rod, long long frame = 0);
+tracking::Feature supersampled_truth(const SupersampledRod& rod, long long frame = 0);
 
 // A grid of rods for tests and bench: nx x ny cells of pitch_px; the sticker centre of cell (i, j)
 // at an integer position plus the sub-pixel phase (phase_x[i % n], phase_y[j % n]) cycled over
 // the given phases, jittered by whole pixels only; size class alternating in a checkerboard (or
 // fixed: size_only 0/1); random dot angles, face/sticker reflectances in the given ranges.
-struct OtherGrid {
+struct SupersampledGrid {
   int nx = 10, ny = 10;
   double pitch_px = 64;
   double origin_px = 40;
@@ -88,35 +91,25 @@ struct OtherGrid {
   double sticker_reflectance_lo = 0.02, sticker_reflectance_hi = 0.06;
   std::uint64_t seed = 11;
 };
-std::vector<OtherRod> other_grid(const OtherGrid& grid);
-
-}  // namespace biax::tracking
-
-#include "biax/common/particle_state.h"
-
-namespace biax::tracking {
+std::vector<SupersampledRod> supersampled_grid(const SupersampledGrid& grid);
 
 // Rods of one frame of particle states (scenario.h, SI, y up) seen by an orthographic camera of
 // px_per_m whose top-left pixel corner sees (0, top_m); sticker = sticker_fraction x the inscribed
 // radius; per-particle dot offset and reflectances drawn from the particle id and seed (so a rod
 // looks the same in every frame).
-struct OtherLook {
+struct SupersampledLook {
   double sticker_fraction = 0.8;
   double face_reflectance_lo = 0.55, face_reflectance_hi = 0.85;
   double sticker_reflectance_lo = 0.02, sticker_reflectance_hi = 0.06;
   std::uint64_t seed = 5;
 };
-std::vector<OtherRod> other_rods_from_states(const std::vector<ParticleState>& states, double px_per_m, double top_m,
-                                             const OtherLook& look);
-
-}  // namespace biax::tracking
-
-namespace biax::tracking {
+std::vector<SupersampledRod> supersampled_rods_from_states(const std::vector<ParticleState>& states, double px_per_m,
+                                                          double top_m, const SupersampledLook& look);
 
 // Moves rod k's centre (face, sticker and dots together) to the sub-pixel phase
 // (phases[k % n], phases[(k / n) % n]) within its pixel, n = phases.size(): a dense packing then
 // shows every phase pair on ~1/n^2 of its rods (faces move by < 1 px, overlapping neighbours by
 // at most that, which the renderer draws in order).
-void snap_phases(std::vector<OtherRod>& rods, const std::vector<double>& phases);
+void snap_phases(std::vector<SupersampledRod>& rods, const std::vector<double>& phases);
 
-}  // namespace biax::tracking
+}  // namespace biax::synthetic

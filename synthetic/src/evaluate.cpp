@@ -1,4 +1,4 @@
-#include "biax/tracking/evaluate.h"
+#include "biax/synthetic/evaluate.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,10 +7,13 @@
 #include <unordered_map>
 
 #include "biax/common/error.h"
+#include "biax/synthetic/ground_truth.h"
 #include "biax/tracking/features.h"
-#include "biax/tracking/render.h"
 
-namespace biax::tracking {
+namespace biax::synthetic {
+
+using tracking::Feature;
+using tracking::kNaN;
 namespace {
 
 struct Row {
@@ -19,7 +22,7 @@ struct Row {
   double x_mm = kNaN, y_mm = kNaN;  // a calibrated camera's (or the truth's) box-frame position
   int size = -1;
   long long particle = -1;
-  double border_px = 1e9;  // truth only: sticker edge to image border (render.h GroundTruthRow)
+  double border_px = 1e9;  // truth only: sticker edge to image border (ground_truth.h GroundTruthRow)
 };
 
 std::vector<Row> load(const CsvTable& t) {
@@ -318,4 +321,4 @@ const Feature* nearest_feature(const std::vector<Feature>& found, double x, doub
   return best;
 }
 
-}  // namespace biax::tracking
+}  // namespace biax::synthetic

@@ -1,0 +1,41 @@
+#pragma once
+// What the synthetic camera's files share (render.cpp, ground_truth.cpp, render_sequence.cpp,
+// checkerboard_render.cpp): the random streams, the per-particle look, the optics and sensor
+// stage, and the real camera's ray-map cache. Not installed.
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "biax/common/particle_state.h"
+#include "biax/synthetic/render.h"
+
+namespace biax::synthetic::detail {
+
+inline std::uint64_t mix(std::uint64_t a, std::uint64_t b) {
+  // splitmix64 finaliser over a combined key: independent streams per (seed, frame, row).
+  std::uint64_t z = a * 0x9E3779B97F4A7C15ull + b + 0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+inline const ParticleLook* find_look(const std::vector<ParticleLook>& looks, long long id) {
+  auto it = std::lower_bound(looks.begin(), looks.end(), id,
+                             [](const ParticleLook& l, long long v) { return l.particle < v; });
+  return it != looks.end() && it->particle == id ? &*it : nullptr;
+}
+
+inline double sticker_angle_rad(const ParticleState& s, const ParticleLook* look) {
+  return s.angle + (look ? look->dot_offset_rad : 0.0);
+}
+
+// The optics and the sensor over a linear scene (CV_32FC3, 8-bit levels): lighting, blur, noise,
+// 8-bit quantisation. Seeded by options.seed and the frame.
+cv::Mat finish_frame(cv::Mat& scene, const RenderOptions& options, long long frame);
+
+// Empties render_frame's ray-map cache (render_cache_bytes).
+void drop_ideal_coordinates_cache();
+
+}  // namespace biax::synthetic::detail
