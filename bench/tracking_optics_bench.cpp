@@ -221,7 +221,7 @@ void radius_supersampled(double blur, double defocus, double gamma, double stick
               b[3].mean(), b[4].mean(), b[5].mean(), b[4].n, b[5].n);
 }
 
-// biax's own camera (render.h) on a grid of rods at the 2048 px scale.
+// biax's own camera (synthetic/render.h) on a grid of rods at the 2048 px scale.
 void radius_own(double blur, int sticker_level, int jpeg) {
   std::vector<biax::ParticleState> states;
   long long id = 0;

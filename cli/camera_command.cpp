@@ -1,6 +1,6 @@
 // biax camera calibrate: a real camera's lens (from checkerboard views) and the sample plane (from
 // a board lying on it, or the box's four inner corners), written as camera.toml for
-// `biax track --camera` (tracking/camera.h).
+// `biax track --camera` (camera/calibration.h).
 #include <algorithm>
 #include <cmath>
 #include <filesystem>

@@ -268,7 +268,7 @@ TEST(TrackHarder, JpegDriftAndRodsCrossingTheEdge) {
               "r_m(last) tracked/truth %.5f, %lld tracks\n",
               c.matched, truth.size(), c.unmatched, c.switches, c.theta_rms, c.theta_max, c.rm_ratio, result.summary.tracks);
   // Recall over the stickers the detector must find: those not within kTruthBorderBandPx of the
-  // image border (render.h: in that band either answer is right).
+  // image border (synthetic/ground_truth.h: in that band either answer is right).
   const CsvTable truth_table = read_csv(dir / "groundtruth.csv");
   const auto c_border = truth_table.column("border_px");
   std::size_t required = 0, required_found = 0;

@@ -114,7 +114,7 @@ fs::path track_images(const DemoOptions& o, const fs::path& images, const std::s
   tracking::add_track_config(schema, options);
   options.px_per_mm = o.px_per_mm;
   // Sticker diameters as rendered: sticker_fraction of the inscribed face diameters of the
-  // demo's rods (render.h; the demo keeps the SPEC sizes of BiaxialConfig).
+  // demo's rods (synthetic/render.h; the demo keeps the SPEC sizes of BiaxialConfig).
   const double fraction = synthetic::RenderOptions{}.sticker_fraction;
   const biaxial::BiaxialConfig sizes;
   options.small_sticker_diameter_mm = fraction * sizes.small_diameter * 1000;
