@@ -11,18 +11,23 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "biax/camera/camera_model.h"
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
-#include "biax/tracking/evaluate.h"
+#include "biax/synthetic/evaluate.h"
+#include "biax/synthetic/ground_truth.h"
+#include "biax/synthetic/loads.h"
+#include "biax/synthetic/render.h"
+#include "biax/synthetic/scenario.h"
 #include "biax/tracking/feature_io.h"
-#include "biax/tracking/render.h"
 #include "biax/tracking/rotation.h"
-#include "biax/tracking/scenario.h"
 #include "biax/tracking/track.h"
 #include "../cli_run.h"
 
 namespace biax::tracking {
 namespace {
+
+using namespace biax::synthetic;
 namespace fs = std::filesystem;
 
 // A 512 x 512 px view of a 55 mm box (9.3 px/mm): ~67 rods, 6 frames, the default render
@@ -39,7 +44,7 @@ class TrackEndToEnd : public ::testing::Test {
     s.frames = 6;
     s.first_frame = 10;  // frame numbers that do not start at 0
     s.seed = 5;
-    CameraModel cam;
+    camera::CameraModel cam;
     cam.width_px = cam.height_px = 512;
     cam.px_per_m = 512 / 0.055;
     cam.left_m = 0;
@@ -243,7 +248,7 @@ TEST(TrackHarder, JpegDriftAndRodsCrossingTheEdge) {
   s.drift_x_m_per_frame = 0.0012;
   s.axial_strain_per_frame = 0.01;
   s.large_rotation_fraction = 0.1;
-  CameraModel cam;
+  camera::CameraModel cam;
   cam.width_px = cam.height_px = 640;
   cam.px_per_m = 640 / 0.07;  // a 70 mm view of the 90 mm box
   cam.left_m = 0.01;
@@ -263,7 +268,7 @@ TEST(TrackHarder, JpegDriftAndRodsCrossingTheEdge) {
               "r_m(last) tracked/truth %.5f, %lld tracks\n",
               c.matched, truth.size(), c.unmatched, c.switches, c.theta_rms, c.theta_max, c.rm_ratio, result.summary.tracks);
   // Recall over the stickers the detector must find: those not within kTruthBorderBandPx of the
-  // image border (render.h: in that band either answer is right).
+  // image border (synthetic/ground_truth.h: in that band either answer is right).
   const CsvTable truth_table = read_csv(dir / "groundtruth.csv");
   const auto c_border = truth_table.column("border_px");
   std::size_t required = 0, required_found = 0;
@@ -296,7 +301,7 @@ TEST(TrackGeometry, ASampleOffTheCentreOfTheViewKeepsBothSizes) {
   s.box_width_m = s.box_height_m = 0.055;
   s.frames = 2;
   s.seed = 8;
-  CameraModel cam;
+  camera::CameraModel cam;
   cam.width_px = cam.height_px = 1024;
   cam.px_per_m = 512 / 0.055;
   cam.left_m = 0;

@@ -17,12 +17,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "biax/camera/calibration.h"
 #include "biax/common/csv.h"
-#include "biax/tracking/camera.h"
-#include "biax/tracking/evaluate.h"
+#include "biax/synthetic/evaluate.h"
 
 namespace fs = std::filesystem;
-namespace bt = biax::tracking;
+namespace bc = biax::camera;
+namespace bs = biax::synthetic;
 
 namespace {
 
@@ -115,8 +116,8 @@ fs::path RealCameraRun::own;
 }  // namespace
 
 TEST_F(RealCameraRun, TheCalibrationFindsTheLens) {
-  const bt::CameraCalibration c = bt::read_camera_toml(dir / "camera.toml");
-  const bt::CameraCalibration truth = bt::read_camera_toml(dir / "boards" / "camera_truth.toml");
+  const bc::CameraCalibration c = bc::read_camera_toml(dir / "camera.toml");
+  const bc::CameraCalibration truth = bc::read_camera_toml(dir / "boards" / "camera_truth.toml");
   EXPECT_EQ(c.views, 12);
   // Corners to a few hundredths of a pixel: the calibration's own residual says so.
   EXPECT_LT(c.rms_reprojection_px, 0.08);
@@ -143,9 +144,9 @@ TEST_F(RealCameraRun, PositionsInMillimetresAtTheCornersOfTheField) {
   const biax::CsvTable tracked = biax::read_csv(dir / "track" / "trajectories.csv");
   const biax::CsvTable truth = biax::read_csv(dir / "frames" / "groundtruth.csv");
   ASSERT_TRUE(tracked.has_column("x_mm"));
-  const bt::EvaluateReport all = bt::evaluate_tracking(tracked, truth);
+  const bs::EvaluateReport all = bs::evaluate_tracking(tracked, truth);
   EXPECT_GT(all.recall, 0.999);
-  const bt::EvaluateReport corners = bt::evaluate_tracking(corners_only(tracked), corners_only(truth));
+  const bs::EvaluateReport corners = bs::evaluate_tracking(corners_only(tracked), corners_only(truth));
   ASSERT_GT(corners.matched, 40);
   // The target: 0.05 mm RMS at the corners of the field with k1 = -0.1.
   EXPECT_LT(corners.position_rms_mm, 0.05) << corners.brief_report();

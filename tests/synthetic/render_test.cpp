@@ -1,6 +1,6 @@
 // The synthetic camera: conventions of the truth, determinism, the state-file path of the CLI,
 // the built-in scenario and its load log.
-#include "biax/tracking/render.h"
+#include "biax/synthetic/render.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -12,16 +12,19 @@
 
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
-#include "biax/tracking/scenario.h"
+#include "biax/synthetic/ground_truth.h"
+#include "biax/synthetic/loads.h"
+#include "biax/synthetic/scenario.h"
 #include "synthetic_scene.h"
 
-namespace biax::tracking::testing {
+namespace biax::synthetic::testing {
 namespace {
 
 namespace fs = std::filesystem;
+using tracking::Feature;
 
 TEST(Render, TruthFollowsTheImageConvention) {
-  CameraModel cam = small_camera();
+  camera::CameraModel cam = small_camera();
   RenderOptions o;
   ParticleState p;
   p.x = 0.01, p.y = 0.02, p.angle = 0.3, p.inscribed_radius = 0.005, p.size = 1, p.particle = 7;
@@ -170,11 +173,6 @@ TEST(Render, StateFileThroughTheCli) {
   fs::remove_all(dir);
 }
 
-}  // namespace
-}  // namespace biax::tracking::testing
-
-namespace biax::tracking::testing {
-namespace {
 
 TEST(Render, PeriodicCellWrapsTheParticlesAndIsOutlined) {
   // A periodic run's frame: one rod inside the cell and one past its right seam (unwrapped, as
@@ -183,7 +181,7 @@ TEST(Render, PeriodicCellWrapsTheParticlesAndIsOutlined) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("biax_render_cell_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  CameraModel cam = small_camera();
+  camera::CameraModel cam = small_camera();
   RenderOptions o;
   o.noise_sigma = 0;
   o.blur_sigma_px = 0;
@@ -221,7 +219,7 @@ TEST(Render, ASequenceThroughARealCameraLeavesNoRayMapBehind) {
   const fs::path dir = fs::temp_directory_path() / ("biax_render_cache_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  CameraModel cam = small_camera();
+  camera::CameraModel cam = small_camera();
   cam.distance_m = 0.3;
   cam.k1 = -0.1;
   RenderOptions o;
@@ -237,4 +235,4 @@ TEST(Render, ASequenceThroughARealCameraLeavesNoRayMapBehind) {
 }
 
 }  // namespace
-}  // namespace biax::tracking::testing
+}  // namespace biax::synthetic::testing
