@@ -118,6 +118,15 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
   for (std::size_t i = 0; i < truth.size(); ++i) truth_by_frame[truth[i].frame].push_back(i);
   for (std::size_t i = 0; i < tracked.size(); ++i) tracked_by_frame[tracked[i].frame].push_back(i);
   rep.frames = static_cast<long long>(truth_by_frame.size());
+  // Tables of two different sequences (or a truth for other frames) share no frame: every truth
+  // sticker would count as missed, recall 0, exit 0. Refused, naming both ranges.
+  if (!tracked_by_frame.empty() && !truth_by_frame.empty() &&
+      std::none_of(tracked_by_frame.begin(), tracked_by_frame.end(),
+                   [&](const auto& f) { return truth_by_frame.count(f.first) > 0; }))
+    throw Error(tracked_table.source + ": column 'frame': expected frames in common with " + truth_table.source +
+                ", got frames " + std::to_string(tracked_by_frame.begin()->first) + "-" +
+                std::to_string(tracked_by_frame.rbegin()->first) + " against the truth's " +
+                std::to_string(truth_by_frame.begin()->first) + "-" + std::to_string(truth_by_frame.rbegin()->first));
   const bool have_r = tracked_table.has_column("r"), have_size = tracked_table.has_column("size") && truth_table.has_column("size");
   const bool have_angle = tracked_table.has_column("angle") && truth_table.has_column("angle");
   const bool have_ids = tracked_table.has_column("particle") && truth_table.has_column("particle");

@@ -42,6 +42,22 @@ TEST(Evaluate, PerfectTrackingScoresPerfectly) {
   EXPECT_NEAR(r.rotation_ratio_truth, 0.4, 1e-12);
 }
 
+// Issue 28, item 15: tracks of other frames than the truth's scored recall 0 with exit 0.
+TEST(Evaluate, TablesWithNoFrameInCommonAreRefusedNamingTheRanges) {
+  const CsvTable truth = parse_csv(kTruth, "truth.csv");
+  const CsvTable later = parse_csv("frame,particle,x,y,r,size,angle,theta\n"
+                                   "7,1,100,100,14,0,179,0\n"
+                                   "9,1,101,100,14,0,179,0\n",
+                                   "tracks.csv");
+  try {
+    (void)evaluate_tracking(later, truth);
+    ADD_FAILURE() << "scored tables with no frame in common";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "tracks.csv: column 'frame': expected frames in common with truth.csv, got frames 7-9 against the truth's 0-1");
+  }
+}
+
 TEST(Evaluate, ErrorsSwitchesAndMisses) {
   const CsvTable truth = parse_csv(kTruth, "truth.csv");
   // Track 10 follows truth 1 then jumps to truth 3 (a switch); truth 3's frame-1 sticker is also

@@ -173,5 +173,43 @@ TEST(TrackFlags, AreCheckedAsTheirConfigurationKeys) {
   fs::remove_all(dir);
 }
 
+// Issue 28, item 10 and a message: a load log whose frames do not match the tracked ones gave
+// blank strain columns and exit 0; an empty cell was refused where "nan" was taken.
+TEST(TrackLoads, FramesThatDoNotMatchAreAnErrorOrAWarning) {
+  const fs::path dir = fs::temp_directory_path() / ("biax_track_loads_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string frames = std::string(BIAX_SOURCE_DIR) + "/sample_frames/disks";
+  const std::string log = read_file(frames + "/loads.csv");
+  const std::string header = log.substr(0, log.find('\n') + 1);
+  std::vector<std::string> rows;
+  for (std::size_t at = header.size(); at < log.size();) {
+    const std::size_t end = log.find('\n', at);
+    rows.push_back(log.substr(at, end - at));
+    at = end + 1;
+  }
+  ASSERT_EQ(rows.size(), 10u);
+  // Another sequence's frames (100...): refused, naming both ranges; only a header: the same.
+  std::string other = header;
+  for (const auto& r : rows) other += "10" + r + "\n";
+  write_file_atomic(dir / "other.csv", other);
+  write_file_atomic(dir / "header.csv", header);
+  const std::string track = "track " + frames + " --out " + (dir / "out").string() + " --loads ";
+  biax::testing::expect_one_line_error(biax::testing::run_biax(track + (dir / "other.csv").string(), dir),
+                                       "other.csv: frame: expected the tracked frames (0-9), got frames 100-109");
+  biax::testing::expect_one_line_error(biax::testing::run_biax(track + (dir / "header.csv").string(), dir),
+                                       "header.csv: frame: expected the tracked frames (0-9), got no rows");
+  // Half of them, one with an empty cell: tracked, with a warning naming the frames without loads.
+  std::string half = header;
+  for (std::size_t k = 0; k < 5; ++k) half += rows[k] + "\n";
+  half.replace(half.rfind(",39200"), 6, ",");  // the last row's sigma_3: empty, as "nan" would be
+  write_file_atomic(dir / "half.csv", half);
+  const auto r = biax::testing::run_biax(track + (dir / "half.csv").string(), dir);
+  EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("no loads for tracked frame(s) 5, 6, 7, 8, 9"), std::string::npos) << r.stderr_text;
+  const auto summary = nlohmann::json::parse(read_file(dir / "out" / "summary.json"));
+  EXPECT_NE(summary.dump().find("no loads for tracked frame(s) 5"), std::string::npos);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace biax::tracking

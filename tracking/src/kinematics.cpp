@@ -4,6 +4,8 @@
 #include <cmath>
 #include <map>
 
+#include <spdlog/spdlog.h>
+
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
 
@@ -74,7 +76,7 @@ LoadLog read_load_log(const std::filesystem::path& path) {
   for (std::size_t i = 0; i < t.size(); ++i) {
     if (t.integer(i, c_frame) < 0) continue;  // a load-log entry between photographs
     std::vector<double> v;
-    for (std::size_t j : cols) v.push_back(t.number(i, j));
+    for (std::size_t j : cols) v.push_back(t.number_or_missing(i, j));  // an empty cell is NaN, as "nan" is
     rows.push_back({t.integer(i, c_frame), std::move(v)});
   }
   std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -85,6 +87,29 @@ LoadLog read_load_log(const std::filesystem::path& path) {
     log.values.push_back(std::move(rows[i].second));
   }
   return log;
+}
+
+void check_load_frames(const LoadLog& loads, const std::vector<FrameKinematics>& kinematics,
+                       std::vector<std::string>& warnings) {
+  if (kinematics.empty()) return;
+  std::vector<long long> missing;
+  for (const auto& k : kinematics)
+    if (loads.find(k.frame) < 0) missing.push_back(k.frame);
+  const auto range = [](long long a, long long b) { return std::to_string(a) + "-" + std::to_string(b); };
+  const std::string tracked = range(kinematics.front().frame, kinematics.back().frame);
+  if (missing.size() == kinematics.size())
+    throw_input_error(loads.source, "frame",
+                      "the tracked frames (" + tracked + "), got " +
+                          (loads.frames.empty() ? std::string("no rows")
+                                                : "frames " + range(loads.frames.front(), loads.frames.back())) +
+                          ": no tracked frame has loads");
+  if (missing.empty()) return;
+  std::string list;
+  for (std::size_t k = 0; k < missing.size() && k < 10; ++k) list += (k ? ", " : "") + std::to_string(missing[k]);
+  if (missing.size() > 10) list += ", ... (" + std::to_string(missing.size()) + " in all)";
+  const std::string w = loads.source + ": no loads for tracked frame(s) " + list + ": their strain columns in rotation.csv are empty";
+  spdlog::warn("{}", w);
+  warnings.push_back(w);
 }
 
 void write_rotation_csv(const std::filesystem::path& path, const std::vector<FrameKinematics>& kinematics,

@@ -306,7 +306,8 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
   TrackSummary& summary = result.summary;
   summary.frames_spec = frames.spec();
   summary.threads = worker_count(options);
-  if (!options.loads_csv.empty()) (void)read_load_log(options.loads_csv);  // fail before the work
+  LoadLog loads;
+  if (!options.loads_csv.empty()) loads = read_load_log(options.loads_csv);  // fail before the work
 
   // The geometry is estimated on its own thread while the workers already decode the first
   // frames (they wait for it before detecting), so the estimate costs little wall time.
@@ -532,6 +533,7 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
   for (long long id : ids) ++length[id];
   summary.tracks_spanning_all_frames = std::count(length.begin(), length.end(), summary.frames);
   summary.seconds.rotations = since(t);
+  if (!options.loads_csv.empty()) check_load_frames(loads, result.kinematics, summary.warnings);
   summary.seconds.total = since(t_start);
   return result;
 }

@@ -44,6 +44,12 @@ struct LoadLog {
 // experiment folders have) have no image to join and are skipped.
 LoadLog read_load_log(const std::filesystem::path& path);
 
+// The tracked frames against the log's: none of them in the log is an error (a log of another
+// sequence: its strain columns would all be blank), some of them missing is a warning naming
+// them (appended to `warnings` and logged).
+void check_load_frames(const LoadLog& loads, const std::vector<FrameKinematics>& kinematics,
+                       std::vector<std::string>& warnings);
+
 // rotation.csv: frame, features, tracked, tracked_small, tracked_big, r_m, r_m_small, r_m_big,
 // rotation_ratio (degrees), then the load log's columns (nan where the log has no such frame).
 void write_rotation_csv(const std::filesystem::path& path, const std::vector<FrameKinematics>& kinematics,
