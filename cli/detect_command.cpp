@@ -62,6 +62,17 @@ std::vector<fs::path> list_frames(const std::vector<std::string>& inputs) {
     const long long na = trailing_number(a), nb = trailing_number(b);
     return na != nb ? na < nb : a < b;
   });
+  // Each file is one frame, numbered by its name: the same file twice, or two files with the same
+  // number (a/frame_0.jpg and b/frame_0.jpg), would merge into one frame's rows.
+  for (std::size_t i = 1; i < files.size(); ++i) {
+    std::error_code ec;
+    if (fs::equivalent(files[i], files[i - 1], ec))
+      throw biax::Error(files[i].string() + ": expected each image once, it is given twice");
+    const long long n = trailing_number(files[i]);
+    if (n >= 0 && n == trailing_number(files[i - 1]))
+      throw biax::Error(files[i - 1].string() + ", " + files[i].string() + ": expected one image per frame number, both are frame " +
+                        std::to_string(n) + " (the number at the end of the name)");
+  }
   if (files.empty()) {
     std::string named;
     for (const auto& in : inputs) named += (named.empty() ? "" : ", ") + in;
@@ -119,7 +130,9 @@ biax::cli::CommandRegistration reg(15, [](CLI::App& app) {
   sub->add_option("FRAMES", a->inputs, "Image files or folders (png, jpg, tif, bmp; sorted by the number in the name)");
   sub->add_option("--out", a->out, "Output feature table (CSV)");
   biax::cli::add_config_options(sub, &a->config, "detect.hough_method=gradient_alt");
-  sub->add_option("--estimate-frames", a->estimate_frames, "Frames used to estimate the sticker radii when not given")->capture_default_str();
+  sub->add_option("--estimate-frames", a->estimate_frames, "Frames used to estimate the sticker radii when not given")
+      ->capture_default_str()
+      ->check(biax::cli::positive_number());
   sub->callback([a, schema] {
     biax::cli::keep_freed_memory();
     run(*a, *schema);

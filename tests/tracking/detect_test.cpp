@@ -10,6 +10,8 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+
+#include "../cli_run.h"
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -306,6 +308,29 @@ TEST(DetectCli, WritesFeaturesAndRejectsTruncatedFrames) {
   const std::string bad = base + (dir / "frames").string() + " --out " + (dir / "g.csv").string() + " 2> /dev/null";
   EXPECT_NE(std::system(bad.c_str()), 0);
   EXPECT_FALSE(fs::exists(dir / "g.csv"));
+  fs::remove_all(dir);
+}
+
+// Issue 28, item 11 and a message: the same file twice, or two files of the same frame number,
+// merged into one frame's rows; --estimate-frames 0 said "found none".
+TEST(DetectCli, EachImageIsOneFrameAndTheEstimateNeedsAFrame) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("biax_detect_once_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "a");
+  fs::create_directories(dir / "b");
+  const fs::path frame = fs::path(BIAX_SOURCE_DIR) / "sample_frames" / "disks" / "frame_00000.jpg";
+  fs::copy_file(frame, dir / "a" / "frame_0.jpg");
+  fs::copy_file(frame, dir / "b" / "frame_0.jpg");
+  const std::string a = (dir / "a" / "frame_0.jpg").string(), b = (dir / "b" / "frame_0.jpg").string();
+  const std::string out = " --out " + (dir / "f.csv").string();
+  biax::testing::expect_one_line_error(biax::testing::run_biax("detect " + a + " " + a + out, dir),
+                                       a + ": expected each image once, it is given twice");
+  biax::testing::expect_one_line_error(biax::testing::run_biax("detect " + a + " " + b + out, dir),
+                                       "expected one image per frame number, both are frame 0");
+  biax::testing::expect_one_line_error(biax::testing::run_biax("detect " + a + " --estimate-frames 0" + out, dir),
+                                       "--estimate-frames: expected a number > 0, got 0");
+  EXPECT_FALSE(fs::exists(dir / "f.csv"));
   fs::remove_all(dir);
 }
 
