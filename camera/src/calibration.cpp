@@ -206,6 +206,16 @@ void set_plane_from_box_corners(CameraCalibration& camera, const std::array<cv::
   for (int i = 0; i < 4; ++i)
     if (!std::isfinite(corners_px[i].x) || !std::isfinite(corners_px[i].y) || !camera.lens.undistort_pixel(corners_px[i], u[i]))
       throw_input_error(source, "box_corners_px", "four finite pixel positions the lens model can undistort");
+  // In the image (a margin of half its size allows a box corner just outside the field): a corner
+  // at -1e9 px is a typing error, not a plane.
+  if (camera.width_px > 0 && camera.height_px > 0)
+    for (int i = 0; i < 4; ++i)
+      if (std::abs(corners_px[i].x - 0.5 * camera.width_px) > camera.width_px ||
+          std::abs(corners_px[i].y - 0.5 * camera.height_px) > camera.height_px)
+        throw_input_error(source, "box_corners_px",
+                          "corners within the " + std::to_string(camera.width_px) + " x " + std::to_string(camera.height_px) +
+                              " px image (or half its size beyond it), got corner " + std::to_string(i + 1) + " at " +
+                              toml_number17(corners_px[i].x) + ", " + toml_number17(corners_px[i].y));
   // Any three (nearly) collinear and the homography is undetermined: each triangle's area must be
   // a fair part of the quadrilateral's scale.
   double scale = 0;
@@ -217,6 +227,18 @@ void set_plane_from_box_corners(CameraCalibration& camera, const std::array<cv::
     if (std::abs(cross(t[0], t[1], t[2])) < 1e-3 * scale * scale)
       throw_input_error(source, "box_corners_px", "four corners of which no three are collinear");
   }
+  // In order around the box: the turns at the four corners all the same way (a convex
+  // quadrilateral). Corners in crossing order make a bow tie, whose "homography" maps the box to
+  // a sliver (0.0003 px/mm instead of ~4).
+  int left = 0, right = 0;
+  for (int i = 0; i < 4; ++i) {
+    const double turn = cross(u[i], u[(i + 1) % 4], u[(i + 2) % 4]);
+    left += turn > 0, right += turn < 0;
+  }
+  if (left != 4 && right != 4)
+    throw_input_error(source, "box_corners_px",
+                      "the corners in order around the box, (0,0), (w,0), (w,h), (0,h) (a convex quadrilateral); these cross or "
+                      "fold");
   std::vector<cv::Point2d> s(u.begin(), u.end()), d = {{0, 0}, {box_width_mm, 0}, {box_width_mm, box_height_mm}, {0, box_height_mm}};
   const cv::Mat h = cv::findHomography(s, d, 0);
   if (h.empty()) throw_input_error(source, "box_corners_px", "four corners that define the plane");

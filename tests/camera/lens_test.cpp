@@ -214,6 +214,30 @@ TEST(CameraCalibration, TooFewViewsAndCollinearCornersAreRefused) {
   }
 }
 
+// Issue 28, item 13 and a message: corners in crossing order (a bow tie) gave 0.0003 px/mm with
+// exit 0; a corner at -1e9 px was called collinear.
+TEST(CameraCalibration, BoxCornersOutOfOrderOrOutsideTheImageAreRefused) {
+  bc::CameraCalibration c;
+  c.width_px = 1000, c.height_px = 1000;
+  c.lens.fx = c.lens.fy = 1000, c.lens.cx = 499.5, c.lens.cy = 499.5;
+  const auto error_of = [&](std::array<cv::Point2d, 4> corners) {
+    try {
+      bc::set_plane_from_box_corners(c, corners, 400, 400, "--box-corners-px");
+    } catch (const biax::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string crossing = error_of({cv::Point2d(100, 900), cv::Point2d(900, 100), cv::Point2d(900, 900), cv::Point2d(100, 100)});
+  EXPECT_NE(crossing.find("in order around the box"), std::string::npos) << crossing;
+  const std::string far = error_of({cv::Point2d(-1e9, 900), cv::Point2d(900, 900), cv::Point2d(900, 100), cv::Point2d(100, 100)});
+  EXPECT_NE(far.find("within the 1000 x 1000 px image"), std::string::npos) << far;
+  EXPECT_EQ(far.find("collinear"), std::string::npos) << far;
+  // Either way round the box is in order.
+  EXPECT_EQ(error_of({cv::Point2d(100, 900), cv::Point2d(900, 900), cv::Point2d(900, 100), cv::Point2d(100, 100)}), "");
+  EXPECT_EQ(error_of({cv::Point2d(900, 900), cv::Point2d(900, 100), cv::Point2d(100, 100), cv::Point2d(100, 900)}), "");
+}
+
 TEST(CameraCalibration, BoxCornersGiveTheBoxFrameAndAnglesTurnWithThePlane) {
   // A camera rotated by 90 degrees about its axis (the box's x axis runs up the image): the box
   // corners say so, and an image angle turns by the same 90 degrees into the box frame.
