@@ -143,13 +143,8 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
     meta["source"] = {{"state_file", a.states}};
     // The default view is the particles' extent over all frames (a state file does not carry its
     // box; the scenario's 350 mm would show a small sample in a corner of the frame).
-    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-    for (const auto& p : states) {
-      const double reach = p.corners >= 3 ? p.inscribed_radius / std::cos(M_PI / p.corners) : p.inscribed_radius;
-      x0 = std::min(x0, p.x - reach), x1 = std::max(x1, p.x + reach);
-      y0 = std::min(y0, p.y - reach), y1 = std::max(y1, p.y + reach);
-    }
-    box_x0 = x0, box_y0 = y0, box_w = x1 - x0, box_h = y1 - y0;
+    const biax::synthetic::StateExtent e = biax::synthetic::particle_extent(states, a.states);
+    box_x0 = e.x0, box_y0 = e.y0, box_w = e.x1 - e.x0, box_h = e.y1 - e.y0;
     // A periodic run's cell (frames/cell.csv beside its states, or --cell): particles are drawn
     // wrapped into it, the cell outlined, and the default view is the largest cell.
     if (a.cell.empty()) {

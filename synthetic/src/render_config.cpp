@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "biax/common/error.h"
 
@@ -28,16 +30,53 @@ void add_render_config(ConfigSchema& s, RenderSettings& a) {
   s.add("render.jpeg_quality", &r.jpeg_quality, "-", "0 = PNG frames, 1..100 = JPEG quality").range(0, 100);
 }
 
-camera::CameraModel fit_camera(const RenderSettings& a, const std::vector<ParticleState>& states,
-                               const std::vector<CellFrame>& cells) {
-  if (states.empty()) throw Error("states: expected at least one particle state row");
-  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+namespace {
+
+// A particle counts as far outside when it lies beyond the central 98 % of the particles by more
+// than this many times their span: a sample flowing out of its box over a test moves by a
+// fraction of its size, not by ten of them.
+constexpr double kFarOutsideSpans = 10;
+constexpr std::size_t kLeastForTheOutlierTest = 20;  // fewer: no percentiles to speak of
+
+double percentile(std::vector<double> v, double q) {
+  const std::size_t k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  return v[k];
+}
+
+}  // namespace
+
+StateExtent particle_extent(const std::vector<ParticleState>& states, const std::string& source) {
+  if (states.empty()) throw Error(source + ": expected at least one particle state row");
+  if (states.size() >= kLeastForTheOutlierTest) {
+    std::vector<double> xs, ys;
+    for (const auto& p : states) xs.push_back(p.x), ys.push_back(p.y);
+    const double ax = percentile(xs, 0.01), bx = percentile(xs, 0.99), ay = percentile(ys, 0.01), by = percentile(ys, 0.99);
+    const double span = std::max({bx - ax, by - ay, 1e-9});
+    for (const auto& p : states)
+      if (p.x < ax - kFarOutsideSpans * span || p.x > bx + kFarOutsideSpans * span || p.y < ay - kFarOutsideSpans * span ||
+          p.y > by + kFarOutsideSpans * span) {
+        char m[400];
+        std::snprintf(m, sizeof m,
+                      ": particle %lld of frame %lld at (%g, %g) m: expected particles of one sample; the others lie within "
+                      "(%.3g..%.3g, %.3g..%.3g) m",
+                      p.particle, p.frame, p.x, p.y, ax, bx, ay, by);
+        throw Error(source + m);
+      }
+  }
+  StateExtent e{1e300, 1e300, -1e300, -1e300};
   for (const auto& p : states) {
     const double reach = p.corners >= 3 ? p.inscribed_radius / std::cos(M_PI / p.corners) : p.inscribed_radius;
-    x0 = std::min(x0, p.x - reach), x1 = std::max(x1, p.x + reach);
-    y0 = std::min(y0, p.y - reach), y1 = std::max(y1, p.y + reach);
+    e.x0 = std::min(e.x0, p.x - reach), e.x1 = std::max(e.x1, p.x + reach);
+    e.y0 = std::min(e.y0, p.y - reach), e.y1 = std::max(e.y1, p.y + reach);
   }
-  double box_x0 = x0, box_y0 = y0, box_w = x1 - x0, box_h = y1 - y0;
+  return e;
+}
+
+camera::CameraModel fit_camera(const RenderSettings& a, const std::vector<ParticleState>& states,
+                               const std::vector<CellFrame>& cells) {
+  const StateExtent e = particle_extent(states);
+  double box_x0 = e.x0, box_y0 = e.y0, box_w = e.x1 - e.x0, box_h = e.y1 - e.y0;
   if (!cells.empty()) {
     box_x0 = cells.front().x0, box_y0 = cells.front().y0, box_w = 0, box_h = 0;
     for (const auto& c : cells) box_w = std::max(box_w, c.width), box_h = std::max(box_h, c.height);

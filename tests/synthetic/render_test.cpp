@@ -8,6 +8,8 @@
 #include <unistd.h>
 
 #include <gtest/gtest.h>
+
+#include "biax/synthetic/render_config.h"
 #include <opencv2/imgcodecs.hpp>
 
 #include "biax/common/csv.h"
@@ -22,6 +24,29 @@ namespace {
 
 namespace fs = std::filesystem;
 using tracking::Feature;
+
+// Issue 28, item 14: one row at x = 1e6 m stretched the default view until the frames were blank.
+TEST(Render, AParticleFarOutsideTheOthersIsRefusedNamingIt) {
+  std::vector<ParticleState> states;
+  for (int i = 0; i < 40; ++i) {
+    ParticleState p;
+    p.particle = i;
+    p.x = 0.01 * (i % 8), p.y = 0.01 * (i / 8);
+    p.inscribed_radius = 0.003;
+    states.push_back(p);
+  }
+  const StateExtent e = particle_extent(states, "states.csv");
+  EXPECT_NEAR(e.x0, -0.003, 1e-12);
+  EXPECT_NEAR(e.x1, 0.073, 1e-12);
+  states[17].x = 1e6;
+  states[17].frame = 3;
+  try {
+    (void)particle_extent(states, "states.csv");
+    ADD_FAILURE() << "a particle 1e6 m away was taken";
+  } catch (const Error& err) {
+    EXPECT_NE(std::string(err.what()).find("states.csv: particle 17 of frame 3 at (1e+06, 0.02) m"), std::string::npos) << err.what();
+  }
+}
 
 TEST(Render, TruthFollowsTheImageConvention) {
   camera::CameraModel cam = small_camera();

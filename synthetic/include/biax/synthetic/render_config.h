@@ -29,6 +29,14 @@ void add_render_config(ConfigSchema& schema, RenderSettings& settings);
 // The camera of `settings` over `states` (wrapped into `cells` when given): by default the whole
 // extent of the particles over all frames (or the largest cell) fits the frame. Throws
 // biax::Error for an empty state list or a bad camera.
+// The particles' extent over every frame, each with its reach (circumradius), m: the default
+// view of a state file. A particle far outside the others (x = 1e6 m, a typing error) would stretch
+// the view until the sample is a speck in blank frames: refused, naming it and the others' extent.
+struct StateExtent {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+StateExtent particle_extent(const std::vector<ParticleState>& states, const std::string& source = "states");
+
 camera::CameraModel fit_camera(const RenderSettings& settings, const std::vector<ParticleState>& states,
                                const std::vector<CellFrame>& cells = {});
 
