@@ -5,7 +5,9 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <string>
 
+#include "biax/common/error.h"
 #include "biax/dem/measure.h"
 #include "biax/dem/servo.h"
 #include "biax/dem/timestep.h"
@@ -173,6 +175,14 @@ void compute_forces(World& w) {
 }
 
 StepSummary step(World& w, long long steps) {
+  // A mirror must name another wall (WallMode::Mirror): checked before anything moves.
+  for (std::size_t k = 0; k < w.walls.size(); ++k)
+    if (w.walls[k].mode == WallMode::Mirror &&
+        (w.walls[k].mirror_of < 0 || w.walls[k].mirror_of >= static_cast<int>(w.walls.size()) ||
+         w.walls[k].mirror_of == static_cast<int>(k) ||
+         w.walls[static_cast<std::size_t>(w.walls[k].mirror_of)].mode == WallMode::Mirror))
+      throw Error("walls[" + std::to_string(k) + "].mirror_of: expected the index of another wall that is not a mirror itself, got " +
+                  std::to_string(w.walls[k].mirror_of));
   StepSummary s;
   const auto start = std::chrono::steady_clock::now();
   const long long builds0 = w.neighbours.builds;

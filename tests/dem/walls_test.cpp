@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "biax/common/error.h"
 #include "biax/dem/integrator.h"
 #include "biax/dem/measure.h"
 #include "biax/dem/servo.h"
@@ -143,6 +144,22 @@ TEST(WallMirror, TheTwoSideWallsMoveEquallyAndHoldTheirMean) {
   EXPECT_GT(right.displacement - right0, 0);  // they closed in
   // The pair's mean force is the servo's: within 1 % once quiet.
   EXPECT_NEAR(0.5 * (left.normal_force + right.normal_force) / target, 1, 0.01);
+}
+
+// A mirror of nothing (the default -1), of itself or of another mirror is refused before a step.
+TEST(WallMirror, AMirrorMustNameAnotherWall) {
+  World w = make_world(grid_in_box(make_disk(0.005), make_disk(0.003), 3, 3, 1));
+  w.walls[kLeft].mode = WallMode::Mirror;
+  for (int bad : {-1, static_cast<int>(kLeft), 7}) {
+    w.walls[kLeft].mirror_of = bad;
+    EXPECT_THROW(step(w, 1), biax::Error) << bad;
+  }
+  w.walls[kRight].mode = WallMode::Mirror;
+  w.walls[kRight].mirror_of = kLeft;
+  w.walls[kLeft].mirror_of = kRight;  // two mirrors of each other: nobody moves them
+  EXPECT_THROW(step(w, 1), biax::Error);
+  w.walls[kRight].mode = WallMode::Fixed;
+  EXPECT_EQ(step(w, 1).status, StepStatus::Ok);
 }
 
 // The mirrored pair's servo velocity is the single wall's with the pair's mean force and stiffness.
