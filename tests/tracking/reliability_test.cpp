@@ -13,6 +13,8 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
@@ -208,6 +210,35 @@ TEST(TrackLoads, FramesThatDoNotMatchAreAnErrorOrAWarning) {
   EXPECT_NE(r.stderr_text.find("no loads for tracked frame(s) 5, 6, 7, 8, 9"), std::string::npos) << r.stderr_text;
   const auto summary = nlohmann::json::parse(read_file(dir / "out" / "summary.json"));
   EXPECT_NE(summary.dump().find("no loads for tracked frame(s) 5"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// Issue 28, item 12 and a message: a grey frame in a colour sequence had its stickers but no
+// dots, an empty r_m and no warning; an all-grey sequence added "gnuplot failed on r_m.gp".
+TEST(GreyFrames, AreSuspectAndAnAllGreySequenceDrawsNoEmptyFigure) {
+  const fs::path dir = fs::temp_directory_path() / ("biax_grey_frames_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "mixed");
+  fs::create_directories(dir / "grey");
+  const fs::path samples = fs::path(BIAX_SOURCE_DIR) / "sample_frames" / "disks";
+  for (int k = 0; k < 4; ++k) {
+    const std::string name = "frame_0000" + std::to_string(k) + ".jpg";
+    cv::Mat img = cv::imread((samples / name).string(), cv::IMREAD_COLOR), grey;
+    cv::cvtColor(img, grey, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(grey, grey, cv::COLOR_GRAY2BGR);  // a colour file without colour
+    cv::imwrite((dir / "mixed" / name).string(), k == 3 ? grey : img, {cv::IMWRITE_JPEG_QUALITY, 95});
+    cv::imwrite((dir / "grey" / name).string(), grey, {cv::IMWRITE_JPEG_QUALITY, 95});
+  }
+  const auto mixed = biax::testing::run_biax("track " + (dir / "mixed").string() + " --out " + (dir / "m").string(), dir);
+  ASSERT_EQ(mixed.exit_code, 0) << mixed.stderr_text;
+  const auto summary = nlohmann::json::parse(read_file(dir / "m" / "summary.json"));
+  ASSERT_EQ(summary["frames_suspect"].size(), 1u) << summary["frames_suspect"].dump();
+  EXPECT_EQ(summary["frames_suspect"][0]["frame"].get<long long>(), 3);
+  EXPECT_NE(summary["frames_suspect"][0]["reason"].get<std::string>().find("a grey frame"), std::string::npos);
+  const auto grey = biax::testing::run_biax("track " + (dir / "grey").string() + " --out " + (dir / "g").string(), dir);
+  ASSERT_EQ(grey.exit_code, 0) << grey.stderr_text;
+  EXPECT_NE(grey.stderr_text.find("no sticker has a measured dot orientation"), std::string::npos) << grey.stderr_text;
+  EXPECT_EQ(grey.stderr_text.find("gnuplot failed"), std::string::npos) << grey.stderr_text;
   fs::remove_all(dir);
 }
 

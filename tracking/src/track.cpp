@@ -148,15 +148,27 @@ nlohmann::json link_json(const LinkSummary& s) {
           {"seconds", s.seconds}};
 }
 
-// Frames to report: damaged JPEG data, or fewer than half the median stickers per frame. The
-// median, not the mean, so that a few garbage frames do not lower the bar they are measured by.
+template <class T>
+double median_of(std::vector<T> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? static_cast<double>(v[v.size() / 2]) : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// Frames to report: damaged JPEG data, fewer than half the median stickers per frame, or fewer
+// than half the median share of stickers with a dot orientation (a grey frame in a colour
+// sequence: its stickers are found, their red and green dots are not). Medians, not means, so
+// that a few garbage frames do not lower the bar they are measured by.
 std::vector<SuspectFrame> find_suspect_frames(const FramePipelineResult& per_frame,
                                               const std::vector<long long>& stickers_per_frame) {
-  std::vector<long long> sorted = stickers_per_frame;
-  std::sort(sorted.begin(), sorted.end());
-  const double median = sorted.empty() ? 0
-                        : sorted.size() % 2 ? static_cast<double>(sorted[sorted.size() / 2])
-                                            : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+  const double median = median_of(stickers_per_frame);
+  std::vector<double> dotted(stickers_per_frame.size(), 0.0);  // share of stickers with an angle
+  for (std::size_t k = 0; k < dotted.size() && k < per_frame.features.size(); ++k) {
+    const auto& f = per_frame.features[k];
+    const auto with_angle = std::count_if(f.begin(), f.end(), [](const Feature& x) { return std::isfinite(x.angle); });
+    dotted[k] = f.empty() ? 0.0 : static_cast<double>(with_angle) / static_cast<double>(f.size());
+  }
+  const double median_dotted = median_of(dotted);
   std::vector<SuspectFrame> suspect;
   for (std::size_t k = 0; k < stickers_per_frame.size(); ++k) {
     std::string reason;
@@ -164,6 +176,9 @@ std::vector<SuspectFrame> find_suspect_frames(const FramePipelineResult& per_fra
     if (stickers_per_frame[k] < 0.5 * median)
       reason += (reason.empty() ? "" : "; ") + std::to_string(stickers_per_frame[k]) +
                 " stickers, fewer than half the median of " + format_number(median) + " per frame";
+    else if (median_dotted > 0.5 && dotted[k] < 0.5 * median_dotted)
+      reason += (reason.empty() ? "" : "; ") + format_number(100 * dotted[k]) + " % of its stickers with a dot orientation, " +
+                "against " + format_number(100 * median_dotted) + " % in the median frame (a grey frame, without colour?)";
     if (!reason.empty())
       suspect.push_back({per_frame.frames[k], per_frame.names[k], stickers_per_frame[k], reason});
   }
@@ -654,7 +669,11 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
         big.y.push_back(k.r_m_big_deg);
       }
       spec.series = {all, small, big};
-      write_figure(overlay_dir, "r_m", spec);
+      // No measured rotation at all (no dots: grey frames, or the dots.* keys): nothing to plot,
+      // and the warning "no sticker has a measured dot orientation" says why (gnuplot failed on
+      // an all-NaN series).
+      if (std::any_of(all.y.begin(), all.y.end(), [](double v) { return std::isfinite(v); }))
+        write_figure(overlay_dir, "r_m", spec);
     });
   }
 
