@@ -118,17 +118,20 @@ void run(CameraArgs& a) {
   cv::Size size;
   for (const fs::path& f : files) {
     const cv::Mat image = biax::tracking::read_image_checked(f);
-    if (size.area() == 0) size = image.size();
-    else if (image.size() != size)
-      throw biax::Error(f.string() + ": expected " + std::to_string(size.width) + "x" + std::to_string(size.height) +
-                        " px like the first view (one camera, one resolution)");
+    std::vector<cv::Point2f> corners;
     try {
-      found.push_back(biax::camera::find_board_corners(image, board, f.string()));
+      corners = biax::camera::find_board_corners(image, board, f.string());
       spdlog::debug("{}: board found", f.string());
     } catch (const biax::Error& e) {
       if (!a.skip_unfound) throw;
       spdlog::warn("{} (skipped)", e.what());
+      continue;  // a skipped view says nothing of the camera's resolution
     }
+    if (size.area() == 0) size = image.size();
+    else if (image.size() != size)
+      throw biax::Error(f.string() + ": expected " + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                        " px like the first view with a board (one camera, one resolution)");
+    found.push_back(std::move(corners));
   }
   biax::camera::LensCalibrationOptions options;
   options.fix_k3 = !a.free_k3;

@@ -6,6 +6,8 @@
 // and the recovered positions and orientations against the truth.
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
@@ -197,6 +199,15 @@ TEST_F(RealCameraRun, BadCalibrationInputIsAOneLineErrorNamingTheImage) {
                                            (own / "bad.toml").string());
   EXPECT_NE(collinear.find("collinear"), std::string::npos) << collinear;
   EXPECT_FALSE(fs::exists(own / "bad.toml"));
+  // Issue 28: with --skip-unfound, a skipped first view (another size, no board) does not set the
+  // resolution the others must have.
+  fs::create_directories(own / "views");
+  for (const auto& e : fs::directory_iterator(boards))
+    if (e.path().filename().string().rfind("board_", 0) == 0) fs::copy_file(e.path(), own / "views" / e.path().filename());
+  cv::imwrite((own / "views" / "a_blank.png").string(), cv::Mat(240, 320, CV_8UC3, cv::Scalar(128, 128, 128)));
+  const std::string skipped = run_output(biax_cmd() + " -q camera calibrate " + (own / "views").string() +
+                                         "/*.png --board 9x6 --square-mm 8 --skip-unfound --out " + (own / "skip.toml").string());
+  EXPECT_TRUE(fs::exists(own / "skip.toml")) << skipped;
   // Frames of another size than the camera's.
   const std::string ortho = (own / "ortho").string();
   ASSERT_EQ(run(biax_cmd() + " -q render --scenario disk --out " + ortho +
