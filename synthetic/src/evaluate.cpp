@@ -236,7 +236,14 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
     rep.identity_switches = rep.track_changes + rep.truth_splits;
   }
   if (!truth_by_frame.empty()) {
+    // r_m at the truth's last frame, or, if the tracks miss it, at the last frame both tables
+    // have (a missing frame is not a missing theta column).
     rep.last_frame = truth_by_frame.rbegin()->first;
+    for (auto f = truth_by_frame.rbegin(); f != truth_by_frame.rend(); ++f)
+      if (tracked_by_frame.count(f->first)) {
+        rep.last_frame = f->first;
+        break;
+      }
     if (have_theta) {
       const Rotation a = rotations_at(tracked, rep.last_frame), b = rotations_at(truth, rep.last_frame);
       rep.rm_last_deg = a.rm, rep.rm_last_truth_deg = b.rm;
@@ -275,7 +282,8 @@ std::string EvaluateReport::brief_report() const {
     add(", r_m(last) %.4f vs %.4f deg", rm_last_deg, rm_last_truth_deg);
     if (std::isfinite(rm_relative_error)) add(" (%+.3f %%)", 100 * rm_relative_error);
   } else {
-    out += ", rotations not scored (a `theta` column is missing or no rotation is measured)";
+    out += ", rotations not scored (a `theta` column is missing, or no rotation is measured at frame " +
+           std::to_string(last_frame) + ")";
   }
   if (std::isfinite(rotation_ratio) && std::isfinite(rotation_ratio_truth)) {
     add(", rotation ratio %.4f vs %.4f", rotation_ratio, rotation_ratio_truth);

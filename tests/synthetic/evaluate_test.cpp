@@ -58,6 +58,18 @@ TEST(Evaluate, TablesWithNoFrameInCommonAreRefusedNamingTheRanges) {
   }
 }
 
+// Issue 28, messages: tracks that miss the truth's last frame said "a `theta` column is missing";
+// r_m is compared at the last frame both tables have.
+TEST(Evaluate, TracksMissingTheLastFrameAreScoredAtTheLastCommonOne) {
+  const CsvTable truth = parse_csv(kTruth, "truth.csv");
+  std::string first_frame_only = "frame,particle,x,y,r,size,angle,theta,border_px\n";
+  first_frame_only += "0,1,100,100,14,0,179,0,50\n0,2,200,100,23,1,0,0,50\n0,3,300,100,14,0,90,0,50\n";
+  const EvaluateReport r = evaluate_tracking(parse_csv(first_frame_only, "tracks.csv"), truth);
+  EXPECT_EQ(r.last_frame, 0);
+  EXPECT_DOUBLE_EQ(r.rm_last_deg, 0.0);
+  EXPECT_EQ(r.brief_report().find("`theta` column is missing"), std::string::npos) << r.brief_report();
+}
+
 TEST(Evaluate, ErrorsSwitchesAndMisses) {
   const CsvTable truth = parse_csv(kTruth, "truth.csv");
   // Track 10 follows truth 1 then jumps to truth 3 (a switch); truth 3's frame-1 sticker is also
