@@ -58,7 +58,8 @@ void add_force_flag(CLI::App* sub, bool* force);
 // A command's output folder for as long as the command runs: claimed (refused as
 // output_folder.h says), marked (created) and locked against a second biax writing it. With
 // `fresh` the command replaces its outputs: its own earlier ones are removed first, and what it
-// wrote is removed again if it fails before commit() (the folder too, if it made it), but for
+// wrote is removed again if it fails before commit() (the folder too, if it made it): only what
+// it wrote, so a study's log.txt and input.toml beside a failed run stay; but for
 // the entries keep_on_failure() names when the one it says is there (a checkpoint a failed run
 // resumes from, and the configuration that goes with it). Without `fresh`
 // (calibrate, study, demo: they continue what is there) nothing is removed.
@@ -79,6 +80,7 @@ class OutputFolder {
   bool fresh_ = false, created_ = false, marked_ = false, committed_ = false;  // marked_: by this command
   std::vector<std::string> keep_;
   std::string keep_when_;
+  std::vector<std::string> before_;  // the folder's entries once taken: a failure removes only the others
   std::unique_ptr<biax::OutputFolderLock> lock_;
 };
 enum class Outputs { replace, continue_existing };

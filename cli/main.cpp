@@ -83,6 +83,7 @@ OutputFolder::OutputFolder(const std::string& folder, const std::string& command
   // The earlier run's outputs go before this one writes anything (a run stopped part-way would
   // otherwise leave its configuration beside the old results).
   if (fresh_ && claim.previous_command == command) biax::remove_outputs(folder);
+  for (const auto& e : std::filesystem::directory_iterator(folder, ec)) before_.push_back(e.path().filename().string());
 }
 
 OutputFolder::~OutputFolder() {
@@ -91,7 +92,9 @@ OutputFolder::~OutputFolder() {
   try {
     std::error_code ec;
     const bool kept = !keep_when_.empty() && std::filesystem::exists(std::filesystem::path(folder_) / keep_when_, ec);  // e.g. checkpoint/protocol.json
-    biax::remove_outputs(folder_, kept ? keep_ : std::vector<std::string>{});
+    std::vector<std::string> keep = before_;  // what was there before the command: not its to remove
+    if (kept) keep.insert(keep.end(), keep_.begin(), keep_.end());
+    biax::remove_outputs(folder_, keep);
     lock_.reset();
     if (marked_ && !kept) {
       std::filesystem::remove(std::filesystem::path(folder_) / biax::kOutputMarker, ec);

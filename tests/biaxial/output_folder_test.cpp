@@ -4,6 +4,7 @@
 // force chain is refused before anything is allocated.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -105,13 +106,15 @@ TEST(SimulateFolder, AFailedRunLeavesNothing) {
   const auto r = run_biax("simulate " + kQuick + " --out " + (dir / "run").string() + " --set loading.sigma3=8e6", dir);
   expect_one_line_error(r, "went unstable");
   EXPECT_FALSE(fs::exists(dir / "run"));
-  // Into a folder that held a user's file: the file stays, nothing of biax's does.
+  // Into a folder that held a user's file and what a study puts beside its runs (log.txt,
+  // input.toml: biax's names, but not this command's): they stay, nothing of the run does.
   fs::create_directories(dir / "mine");
-  write_file_atomic(dir / "mine" / "notes.txt", "mine");
+  for (const char* f : {"notes.txt", "log.txt", "input.toml"}) write_file_atomic(dir / "mine" / f, "mine");
   (void)run_biax("simulate " + kQuick + " --out " + (dir / "mine").string() + " --set loading.sigma3=8e6", dir);
   std::vector<std::string> left;
   for (const auto& e : fs::directory_iterator(dir / "mine")) left.push_back(e.path().filename().string());
-  EXPECT_EQ(left, (std::vector<std::string>{"notes.txt"}));
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"input.toml", "log.txt", "notes.txt"}));
   fs::remove_all(dir);
 }
 
