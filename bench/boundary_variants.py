@@ -15,26 +15,17 @@ the critical-state window unless said:
 - eps_v end %, r_m(20 %) deg, rotation ratio (small / big, at CS), Z^m, run s (summary.json).
 """
 import argparse
-import csv
 import json
 import math
 import os
 import statistics
+import sys
+
+# The history reader and interpolation of the peer comparison (one copy of each).
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "peers"))
+from compare import interp, read as read_history  # noqa: E402
 
 NAN = float('nan')
-
-
-def read_history(path):
-    with open(path) as f:
-        return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
-
-
-def interp(rows, eps, key):
-    for a, b in zip(rows, rows[1:]):
-        if b['eps_s'] >= eps:
-            s = (eps - a['eps_s']) / (b['eps_s'] - a['eps_s']) if b['eps_s'] > a['eps_s'] else 1
-            return a[key] + s * (b[key] - a[key])
-    return NAN
 
 
 def q_over_p(s1, s3):
