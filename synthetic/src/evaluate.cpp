@@ -29,7 +29,7 @@ std::vector<Row> load(const CsvTable& t) {
   const std::size_t cf = t.column("frame"), cx = t.column("x"), cy = t.column("y");
   const auto cr = t.find_column("r"), ca = t.find_column("angle"), ct = t.find_column("theta"),
              cs = t.find_column("size"), cp = t.find_column("particle"), cb = t.find_column("border_px"),
-             cxm = t.find_column("x_mm"), cym = t.find_column("y_mm");
+             cxm = t.find_column("x_mm"), cym = t.find_column("y_mm"), cv = t.find_column("visible");
   auto num = [&](std::size_t i, std::optional<std::size_t> c) {
     if (!c) return kNaN;
     const std::string& s = t.rows[i][*c];
@@ -54,9 +54,15 @@ std::vector<Row> load(const CsvTable& t) {
     r.theta = num(i, ct);
     r.x_mm = num(i, cxm);
     r.y_mm = num(i, cym);
-    if (cs) r.size = static_cast<int>(t.integer(i, *cs));
+    // Other generators' truth tables name the size class ("small" / "big") and flag stickers cut by
+    // the image border with visible = 1 (2 = fully inside) instead of biax's border_px.
+    if (cs) {
+      const std::string& s = t.rows[i][*cs];
+      r.size = s == "small" ? 0 : s == "big" ? 1 : static_cast<int>(t.integer(i, *cs));
+    }
     if (cp) r.particle = t.integer(i, *cp);
     if (cb) r.border_px = t.number(i, *cb);
+    else if (cv && t.integer(i, *cv) < 2) r.border_px = -1;
   }
   return rows;
 }

@@ -297,12 +297,13 @@ std::vector<SupersampledRod> supersampled_rods_from_states(const std::vector<Par
   return rods;
 }
 
-void snap_phases(std::vector<SupersampledRod>& rods, const std::vector<double>& phases) {
+void snap_phases(std::vector<SupersampledRod>& rods, const std::vector<double>& phases, double period_px) {
   const std::size_t n = phases.size();
   if (n == 0) return;
+  auto snap = [&](double v, double phase) { return period_px * std::floor(v / period_px) + phase; };
   for (std::size_t k = 0; k < rods.size(); ++k) {
-    rods[k].x_px = std::floor(rods[k].x_px) + phases[k % n];
-    rods[k].y_px = std::floor(rods[k].y_px) + phases[(k / n) % n];
+    rods[k].x_px = snap(rods[k].x_px, phases[k % n]);
+    rods[k].y_px = snap(rods[k].y_px, phases[(k / n) % n]);
   }
 }
 

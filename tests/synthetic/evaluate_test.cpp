@@ -70,6 +70,22 @@ TEST(Evaluate, TracksMissingTheLastFrameAreScoredAtTheLastCommonOne) {
   EXPECT_EQ(r.brief_report().find("`theta` column is missing"), std::string::npos) << r.brief_report();
 }
 
+// Issue 29: another generator's truth (the third camera's, ../shared/data) names the size class
+// and flags stickers cut by the image border with `visible` 1 instead of giving border_px.
+TEST(Evaluate, ATruthWithNamedSizesAndAVisibleFlagIsRead) {
+  const CsvTable truth = parse_csv("frame,particle,x,y,r,size,theta,visible,dots\n"
+                                   "0,1,100,100,9.6,small,0,2,3\n"
+                                   "0,2,200,100,16,big,0,2,3\n"
+                                   "0,3,2,100,9.6,small,0,1,3\n",  // cut by the border: optional
+                                   "truth.csv");
+  const CsvTable tracks = parse_csv("frame,x,y,r,size\n0,100.1,100,9.5,0\n0,200,100,16.1,0\n", "features.csv");
+  const EvaluateReport r = evaluate_tracking(tracks, truth);
+  EXPECT_EQ(r.truth_features, 2);  // the sticker cut by the border is not required
+  EXPECT_EQ(r.matched, 2);
+  EXPECT_DOUBLE_EQ(r.size_accuracy, 0.5);  // the big one was called small
+  EXPECT_NEAR(r.radius_bias_px, 0.0, 1e-12);
+}
+
 TEST(Evaluate, ErrorsSwitchesAndMisses) {
   const CsvTable truth = parse_csv(kTruth, "truth.csv");
   // Track 10 follows truth 1 then jumps to truth 3 (a switch); truth 3's frame-1 sticker is also

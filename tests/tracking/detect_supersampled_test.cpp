@@ -22,33 +22,60 @@ using namespace biax::synthetic;
 
 // The scale of the camera on which the phase defect was found: 1600 px across the 350 mm box.
 constexpr double kPxPerMm = 1600 / 350.0;
-StickerGeometry geometry() { return {0.8 * 3 * kPxPerMm, 0.8 * 5 * kPxPerMm, kPxPerMm}; }
+// Stickers of sticker_fraction x the face diameter (6 and 10 mm rods).
+StickerGeometry geometry(double sticker_fraction = 0.8) {
+  return {sticker_fraction * 3 * kPxPerMm, sticker_fraction * 5 * kPxPerMm, kPxPerMm};
+}
 
 std::vector<double> tenths() {
   std::vector<double> p;
   for (int i = 0; i < 10; ++i) p.push_back(0.1 * i);
   return p;
 }
+// Every tenth of a pixel of the 2x downscaled grid on which candidates are found: 0 ... 1.9 px.
+constexpr int kPhases = 20;
+constexpr double kPhasePeriodPx = 2;
+std::vector<double> downscaled_tenths() {
+  std::vector<double> p;
+  for (int i = 0; i < kPhases; ++i) p.push_back(0.1 * i);
+  return p;
+}
+// The phase index 0 ... kPhases - 1 of a coordinate on that grid.
+int phase_index(double v) { return static_cast<int>(std::lround(10 * (v - kPhasePeriodPx * std::floor(v / kPhasePeriodPx)))) % kPhases; }
 
 // One dense packing (scenario.h) of the whole 350 mm box at kPxPerMm, rod centres snapped to
-// the 10 x 10 grid of sub-pixel phases, rendered by the supersampled camera.
+// the 20 x 20 grid of sub-pixel phases of the downscaled grid, rendered by the supersampled camera.
 struct PhaseFrame {
   std::vector<SupersampledRod> rods;
   cv::Mat image;
 };
 // sticker_reflectance > 0: every sticker of that reflectance to +0.02 (the look's default is
 // 0.02-0.06, nearly black).
-PhaseFrame phase_frame(int corners, std::uint64_t seed, const SupersampledCameraOptions& base, double sticker_reflectance = -1) {
+// downscaled_grid: the rods snapped to the phases of the 2x downscaled grid (0 ... 1.9 px), each
+// size class on its own so that every phase pair holds its share of both sizes; otherwise to the
+// phases 0 ... 0.9 of a full-resolution pixel.
+PhaseFrame phase_frame(int corners, std::uint64_t seed, const SupersampledCameraOptions& base, double sticker_reflectance = -1,
+                       double sticker_fraction = 0.8, bool downscaled_grid = false) {
   ScenarioOptions so;
   so.corners = corners;
   so.frames = 1;
   so.seed = seed;
   SupersampledLook look;
   look.seed = seed + 1;
+  look.sticker_fraction = sticker_fraction;
   if (sticker_reflectance > 0) look.sticker_reflectance_lo = sticker_reflectance, look.sticker_reflectance_hi = sticker_reflectance + 0.02;
   PhaseFrame f;
   f.rods = supersampled_rods_from_states(make_scenario(so), kPxPerMm * 1000, 0.35, look);
-  snap_phases(f.rods, tenths());
+  if (!downscaled_grid) snap_phases(f.rods, tenths());
+  for (int size = 0; downscaled_grid && size < 2; ++size) {
+    std::vector<SupersampledRod> of_size;
+    for (const SupersampledRod& r : f.rods)
+      if (r.size == size) of_size.push_back(r);
+    snap_phases(of_size, downscaled_tenths(), kPhasePeriodPx);
+    std::size_t k = 0;
+    for (SupersampledRod& r : f.rods)
+      if (r.size == size) r = of_size[k++];
+  }
   SupersampledCameraOptions o = base;
   o.width_px = o.height_px = 1600;
   o.seed = seed + 2;
@@ -57,8 +84,8 @@ PhaseFrame phase_frame(int corners, std::uint64_t seed, const SupersampledCamera
 }
 
 struct PhaseRecall {
-  int seen[2][10][10] = {};
-  int missed[2][10][10] = {};
+  int seen[2][kPhases][kPhases] = {};
+  int missed[2][kPhases][kPhases] = {};
   int total[2] = {0, 0}, misses[2] = {0, 0};
   std::string where;  // the misses, for the failure message
 };
@@ -70,8 +97,7 @@ bool interior(const PhaseFrame& f, const SupersampledRod& r, double interior_px)
 void count(const PhaseFrame& f, const std::vector<Feature>& found, double interior_px, PhaseRecall& rec) {
   for (const SupersampledRod& r : f.rods) {
     if (!interior(f, r, interior_px)) continue;
-    const int px = static_cast<int>(std::lround(10 * (r.x_px - std::floor(r.x_px)))) % 10;
-    const int py = static_cast<int>(std::lround(10 * (r.y_px - std::floor(r.y_px)))) % 10;
+    const int px = phase_index(r.x_px), py = phase_index(r.y_px);
     ++rec.seen[r.size][px][py], ++rec.total[r.size];
     if (nearest_feature(found, r.x_px, r.y_px, 0.5 * r.sticker_r_px)) continue;
     ++rec.missed[r.size][px][py], ++rec.misses[r.size];
@@ -80,25 +106,31 @@ void count(const PhaseFrame& f, const std::vector<Feature>& found, double interi
 }
 
 TEST(SupersampledCamera, EverySubPixelPhaseIsDetectedAtBothSizes) {
-  // Issue 15: small stickers centred near a pixel corner were missed on noisy frames of another
-  // camera. Four dense 1600 px packings (disks and hexagons; ~10 500 stickers, ~105 per phase
-  // pair), sensor noise ~5 levels, gamma 2.2, defocus + Gaussian PSF. A miss rate of 1e-4
-  // would show as ~1 miss here; recall must be 1 at every phase and both sizes.
+  // Small stickers centred near a pixel corner of the 2x downscaled grid (full-resolution phase
+  // 1.3-1.7 in x and y) were missed on a third camera's frames: there a digitised sticker at the
+  // Otsu level fills more of its bounding box than the roundness test allowed, and its distance
+  // peak is too shallow for the fallback (detect.cpp: round_fill). Stickers of 0.7 of the face
+  // (small r 9.6 px, the third camera's; before the fix 29 of them were missed here, all at those
+  // phases) and of 0.8 (r 11.0 px, where the box test held). Six dense 1600 px packings (disks and
+  // hexagons; ~16 000 stickers, ~40 per phase pair of the 20 x 20 grid 0 ... 1.9 px, >= 8 of them
+  // big), sensor noise ~5 levels, gamma 2.2, defocus + Gaussian PSF. Recall must be 1 at every
+  // phase and both sizes.
   SupersampledCameraOptions o;
   o.electrons_at_white = 600;  // shot noise sigma ~5 levels on the faces and on the stickers
   PhaseRecall rec;
-  for (int frame = 0; frame < 4; ++frame) {
-    const PhaseFrame f = phase_frame(frame % 2 ? 6 : 0, 300 + frame, o);
+  for (int frame = 0; frame < 6; ++frame) {
+    const double fraction = frame < 4 ? 0.7 : 0.8;
+    const PhaseFrame f = phase_frame(frame % 2 ? 6 : 0, 300 + frame, o, -1, fraction, true);
     // Stickers wholly inside the frame by 1.5 px (the detector's border rule, with margin).
-    count(f, detect_stickers(f.image, frame, geometry(), DetectOptions{}), 1.5, rec);
+    count(f, detect_stickers(f.image, frame, geometry(fraction), DetectOptions{}), 1.5, rec);
   }
-  EXPECT_GT(rec.total[0] + rec.total[1], 10000);
+  EXPECT_GT(rec.total[0] + rec.total[1], 15000);
   for (int s = 0; s < 2; ++s) {
     EXPECT_EQ(rec.misses[s], 0) << (s ? "big" : "small") << " of " << rec.total[s] << ":" << rec.where;
-    for (int i = 0; i < 10; ++i)
-      for (int j = 0; j < 10; ++j) {
-        EXPECT_GT(rec.seen[s][i][j], 0);
-        EXPECT_EQ(rec.missed[s][i][j], 0) << "size " << s << " phase (0." << i << ", 0." << j << ")";
+    for (int i = 0; i < kPhases; ++i)
+      for (int j = 0; j < kPhases; ++j) {
+        EXPECT_GT(rec.seen[s][i][j], 0) << "size " << s << " phase (" << 0.1 * i << ", " << 0.1 * j << ")";
+        EXPECT_EQ(rec.missed[s][i][j], 0) << "size " << s << " phase (" << 0.1 * i << ", " << 0.1 * j << ")";
       }
   }
 }

@@ -18,6 +18,7 @@
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
 #include "../synthetic/synthetic_scene.h"
+#include "biax/synthetic/scenario.h"
 
 namespace biax::tracking::testing {
 namespace {
@@ -206,16 +207,21 @@ TEST(Detect, StickersMergedWithAGapAreFoundAtEverySubPixelPhase) {
   // 2048 px: r 14 px), and a threshold of 0.7 changes nothing where merged stickers are lost
   // (blur 1.2-1.6 px with noise 6-10: lost in refinement, at phases spread all over). The test
   // keeps the fallback honest at every phase: a threshold of 0.97 loses 41 of the 14 px stickers.
+  // The phases are those of the 2x downscaled grid on which the fallback runs, 0 ... 1.9 px in
+  // tenths: 400 stickers per scale.
   for (const double px_per_mm : {1600 / 350.0, 2048 / 350.0}) {
     const StickerGeometry geometry{0.8 * 3 * px_per_mm, 0.8 * 5 * px_per_mm, px_per_mm};
     const double r = geometry.small_radius_px;
     const int pitch = static_cast<int>(std::ceil(5 * r));
-    cv::Mat frame(10 * pitch + 40, 10 * pitch + 40, CV_8UC3, cv::Scalar(190, 190, 190));
+    constexpr int kPhases = 20;
+    cv::Mat frame(kPhases * pitch + 40, kPhases * pitch + 40, CV_8UC3, cv::Scalar(190, 190, 190));
     constexpr int kShift = 4, kScale = 1 << kShift;
     std::vector<cv::Point2d> truth;
-    for (int j = 0; j < 10; ++j)
-      for (int i = 0; i < 10; ++i) {
-        const double cx = 20 + pitch * (i + 0.5) + 0.1 * i, cy = 20 + pitch * (j + 0.5) + 0.1 * j;
+    for (int j = 0; j < kPhases; ++j)
+      for (int i = 0; i < kPhases; ++i) {
+        // An even pixel plus the phase 0.1 i (0.1 j) on the downscaled grid.
+        const double cx = 20 + 2 * std::round(pitch * (i + 0.5) / 2) + 0.1 * i;
+        const double cy = 20 + 2 * std::round(pitch * (j + 0.5) / 2) + 0.1 * j;
         truth.push_back({cx, cy});
         cv::circle(frame, {static_cast<int>(std::lround(cx * kScale)), static_cast<int>(std::lround(cy * kScale))},
                    static_cast<int>(std::lround(r * kScale)), cv::Scalar(40, 40, 40), cv::FILLED, cv::LINE_AA, kShift);
@@ -236,10 +242,66 @@ TEST(Detect, StickersMergedWithAGapAreFoundAtEverySubPixelPhase) {
     for (std::size_t k = 0; k < truth.size(); ++k) {
       bool hit = false;
       for (const Feature& f : found) hit = hit || std::hypot(f.x - truth[k].x, f.y - truth[k].y) < 0.5;
-      if (!hit) missed += " (" + std::to_string(k % 10) + "," + std::to_string(k / 10) + ")";
+      if (!hit) missed += " (" + std::to_string(k % kPhases) + "," + std::to_string(k / kPhases) + ")";
     }
     EXPECT_TRUE(missed.empty()) << "r " << r << " px, phases (x, y tenths) missed:" << missed;
   }
+}
+
+TEST(Detect, EveryPhaseOfTheDownscaledGridIsFoundOnBiaxsRenderer) {
+  // The phase test of detect_supersampled_test.cpp on biax's own renderer: dense packings of the
+  // whole box at 1600 px / 350 mm, every rod centre moved (by <= 1 px) to a phase of the 20 x 20
+  // grid 0 ... 1.9 px of the 2x downscaled image, each size class on its own so that each phase
+  // pair holds both sizes. Stickers of 0.7 of the face (small r 9.6 px; before the round-blob fix
+  // the small ones near phase (1.5, 1.5) were missed: detect.cpp round_fill) and of 0.8 (r 11 px).
+  // Default render (blur 0.7 px, noise 2 levels). Recall must be 1 at every phase and both sizes.
+  constexpr int kPhases = 20;
+  auto phase = [](double v) { return static_cast<int>(std::lround(10 * (v - 2 * std::floor(v / 2)))) % kPhases; };
+  int seen[2][kPhases][kPhases] = {}, total = 0;
+  std::string missed;
+  for (int frame = 0; frame < 4; ++frame) {
+    ScenarioOptions so;
+    so.corners = frame % 2 ? 6 : 0;
+    so.frames = 1;
+    so.seed = 500 + frame;
+    std::vector<ParticleState> states = make_scenario(so);
+    camera::CameraModel cam;
+    cam.width_px = cam.height_px = 1600;
+    cam.px_per_m = 1600 / 0.35;
+    long long k[2] = {0, 0};
+    for (ParticleState& st : states) {
+      const long long n = k[st.size]++;
+      const double px = cam.to_x_px(st.x), py = cam.to_y_px(st.y);
+      const double want_x = 0.1 * static_cast<double>(n % kPhases), want_y = 0.1 * static_cast<double>((n / kPhases) % kPhases);
+      st.x += (2 * std::round((px - want_x) / 2) + want_x - px) / cam.px_per_m;
+      st.y -= (2 * std::round((py - want_y) / 2) + want_y - py) / cam.px_per_m;
+    }
+    RenderOptions o;
+    o.sticker_fraction = frame < 2 ? 0.7 : 0.8;
+    o.seed = 40 + frame;
+    std::vector<long long> ids;
+    for (const ParticleState& st : states) ids.push_back(st.particle);
+    const std::vector<ParticleLook> looks = draw_looks(ids, o);
+    const cv::Mat image = render_frame(states, looks, cam, o, 0);
+    std::map<long long, double> first;
+    const std::vector<GroundTruthRow> truth = ground_truth(states, looks, first, cam, o);
+    const double px_per_mm = cam.px_per_m / 1000;
+    const StickerGeometry geometry{o.sticker_fraction * 3 * px_per_mm, o.sticker_fraction * 5 * px_per_mm, px_per_mm};
+    const auto found = detect_stickers(image, 0, geometry, DetectOptions{});
+    for (const GroundTruthRow& row : truth) {
+      const Feature& t = row.truth.feature;
+      if (row.border_px < 1.5) continue;  // wholly inside the frame, with margin
+      ++total, ++seen[t.size][phase(t.x)][phase(t.y)];
+      bool hit = false;
+      for (const Feature& f : found) hit = hit || std::hypot(f.x - t.x, f.y - t.y) < 0.5 * t.r;
+      if (!hit) missed += " (" + std::to_string(t.x) + ", " + std::to_string(t.y) + (t.size ? " big)" : " small)");
+    }
+  }
+  EXPECT_GT(total, 9000);
+  EXPECT_TRUE(missed.empty()) << "missed:" << missed;
+  for (int s = 0; s < 2; ++s)
+    for (int i = 0; i < kPhases; ++i)
+      for (int j = 0; j < kPhases; ++j) EXPECT_GT(seen[s][i][j], 0) << "size " << s << " phase (" << 0.1 * i << ", " << 0.1 * j << ")";
 }
 
 TEST(Detect, BadOptionsNameTheField) {

@@ -191,6 +191,18 @@ constexpr double kFallbackInscribedFraction = 0.9;
 // Largest extent (bounding-box side) of a component sent to the distance fallback, in big radii.
 constexpr double kFallbackMaxExtentRadii = 25.0;
 
+// Whether a component's area fills its bounding box as a disk does. A digitised disk of radius r
+// spans w = 2r - 1 ... 2r + 1 pixels, by its centre's phase on the pixel grid: centred on a pixel
+// corner, a small one is as wide as the pixels wholly inside it, and its area over the ellipse of
+// its box (pi w h / 4) reaches 1.2 (r 4.4 px: 60 px over an 8 x 8 box). The upper bound therefore
+// also admits any area up to the disk of the box grown by one pixel, w + 1: without it the small
+// stickers centred on a corner of the 2x downscaled grid (full-resolution phase 1.5, 1.5) were
+// not round blobs, and their distance peak (r - 0.7 px at that phase) missed the fallback's depth.
+bool round_fill(double area, double w, double h) {
+  const double fill = area / (M_PI * w * h / 4);
+  return fill > 0.75 && (fill < 1.15 || area <= M_PI * (w + 1) * (h + 1) / 4);
+}
+
 // A round blob's centroid is good to a fraction of a (downscaled) pixel and its equivalent radius
 // (area at the Otsu level, not the half level) to about one: its edge error bound in full-res px.
 double blob_error_px(double downscale) { return 1.5 * downscale + 1.0; }
@@ -268,8 +280,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
       const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
       const double area = stats.at<int>(i, cv::CC_STAT_AREA);
       if (area < a_min) continue;  // voids between rods, noise: smaller than any sticker
-      const double fill = area / (M_PI * w * h / 4);
-      const bool round = std::abs(w - h) <= 0.2 * std::max(w, h) + 2 && fill > 0.75 && fill < 1.15;
+      const bool round = std::abs(w - h) <= 0.2 * std::max(w, h) + 2 && round_fill(area, w, h);
       if (round && area >= a_min && area <= a_max) {
         circles.push_back({static_cast<float>(centroids.at<double>(i, 0)), static_cast<float>(centroids.at<double>(i, 1)),
                            static_cast<float>(std::sqrt(area / M_PI))});

@@ -106,10 +106,12 @@ struct SupersampledLook {
 std::vector<SupersampledRod> supersampled_rods_from_states(const std::vector<ParticleState>& states, double px_per_m,
                                                           double top_m, const SupersampledLook& look);
 
-// Moves rod k's centre (face, sticker and dots together) to the sub-pixel phase
-// (phases[k % n], phases[(k / n) % n]) within its pixel, n = phases.size(): a dense packing then
-// shows every phase pair on ~1/n^2 of its rods (faces move by < 1 px, overlapping neighbours by
-// at most that, which the renderer draws in order).
-void snap_phases(std::vector<SupersampledRod>& rods, const std::vector<double>& phases);
+// Moves rod k's centre (face, sticker and dots together) to the point of its period_px cell whose
+// coordinates modulo period_px are (phases[k % n], phases[(k / n) % n]), n = phases.size(): a
+// dense packing then shows every phase pair on ~1/n^2 of its rods. period_px 1 gives the phases
+// within a pixel, 2 those within a pixel of the 2x downscaled image (the candidate stage's grid).
+// Faces move by < period_px in x and in y, overlapping neighbours by at most that, which the
+// renderer draws in order.
+void snap_phases(std::vector<SupersampledRod>& rods, const std::vector<double>& phases, double period_px = 1);
 
 }  // namespace biax::synthetic
