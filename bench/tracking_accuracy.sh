@@ -50,6 +50,16 @@ for d in disks hexagons; do
       --out "$out/sample_${d}_track.json" | sed 's/^.*identity switches/identity switches/'
   fi
 done
+# The third camera (frames and truth from a camera model that is neither of biax's): the shared
+# data's three frames when present (THIRD_CAMERA=dir overrides), else the one kept in tests/data.
+third="${THIRD_CAMERA:-$here/../shared/data/third_camera_noisy}"
+[ -f "$third/groundtruth.csv" ] || third="$here/tests/data/third_camera"
+"$biax" -q detect "$third" --out "$out/third_camera.csv"
+printf '%-26s ' "third camera"
+"$biax" evaluate "$out/third_camera.csv" "$third/groundtruth.csv" --out "$out/third_camera.json" | cut -c1-260
+"$biax" -q track "$third" --out "$out/third_camera_track" > /dev/null 2>&1 || echo "third camera: biax track failed"
+printf '%-26s ' "third camera (track)"
+"$biax" evaluate "$out/third_camera_track/trajectories.csv" "$third/groundtruth.csv" --out "$out/third_camera_track.json" | sed 's/^.*identity switches/identity switches/'
 # The supersampled camera (synthetic/supersampled_camera.h: area integration, defocus + Gaussian
 # PSF, gamma response, Poisson-Gaussian noise, JPEG with/without 4:2:0): recall per sub-pixel phase on
 # dense 1600 px packings, the radius bias against blur, contrast, response and JPEG on both
@@ -57,6 +67,9 @@ done
 optics="$build/bench/tracking_optics_bench"
 if [ -x "$optics" ]; then
   "$optics" radius
+  # The detector's defaults on the three cameras: radius bias, centre RMS, recall against blur
+  # sigma 0.5-1.5 px and JPEG 95-70 (issue 29's table).
+  "$optics" defaults "$third"
   "$optics" phases
   # r_m at the last frame of a 10-frame hexagon sequence, both cameras, JPEG 95/85/70/50 with and
   # without 4:2:0, through the whole tracker (~8 min).

@@ -28,6 +28,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "biax/camera/camera_model.h"
+#include "biax/common/csv.h"
+#include "biax/common/srgb.h"
 #include "biax/synthetic/evaluate.h"
 #include "biax/synthetic/ground_truth.h"
 #include "biax/synthetic/render.h"
@@ -175,12 +177,15 @@ struct Bias {
 };
 
 // Radius bias (found - true, px) of the matched stickers of one frame, per size.
-double g_response_gamma = 1.0;  // detect.response_gamma used by radius_bias
+// The response the detector is told by radius_bias: the camera's own (srgb for biax's renderer).
+Response g_response = Response::srgb;
+double g_response_gamma = 2.2;
 // Per detect.radius_method, b[2 m + size]: m = 0 class_profile (the default), 1 profile, 2 crossing.
 constexpr RadiusMethod kMethods[] = {RadiusMethod::class_profile, RadiusMethod::profile, RadiusMethod::crossing};
 void radius_bias(const cv::Mat& img, const std::vector<Feature>& truth, const StickerGeometry& geom, Bias b[6]) {
   for (int m = 0; m < 3; ++m) {
     DetectOptions opt;
+    opt.response = g_response;
     opt.response_gamma = g_response_gamma;
     opt.radius_method = kMethods[m];
     auto found = detect_stickers(img, 0, geom, opt);
@@ -213,9 +218,10 @@ void radius_supersampled(double blur, double defocus, double gamma, double stick
   o.width_px = o.height_px = 1200;
   o.blur_sigma_px = blur, o.defocus_radius_px = defocus, o.gamma = gamma, o.jpeg_quality = jpeg, o.chroma_420 = c420;
   Bias b[6];
-  g_response_gamma = gamma;  // the detector told the camera's response
+  g_response = gamma == 1.0 ? Response::linear : Response::gamma;  // the detector told the camera's response
+  g_response_gamma = gamma;
   radius_bias(render_supersampled(rods, o), truth, {g.small_sticker_r_px, g.big_sticker_r_px, scale}, b);
-  g_response_gamma = 1.0;
+  g_response = Response::srgb;
   std::printf("  other  blur %.1f defocus %.1f gamma %.1f refl %.2f-%.2f jpeg %3d%s | class_profile %+.3f %+.3f | profile %+.3f %+.3f | crossing %+.3f %+.3f (n %d, %d)\n",
               blur, defocus, gamma, sticker_lo, sticker_hi, jpeg, jpeg ? (c420 ? " 420" : " 444") : "    ", b[0].mean(), b[1].mean(), b[2].mean(),
               b[3].mean(), b[4].mean(), b[5].mean(), b[4].n, b[5].n);
@@ -270,6 +276,123 @@ void radius_tables() {
     for (bool c : {true, false}) radius_supersampled(0.8, 0.0, 2.2, 0.02, 0.06, jpeg, c);
 }
 
+
+// Issue 29's table: the detector with its DEFAULT options (nothing told about the camera) on the
+// three cameras, for camera blurs of sigma 0.5-1.5 px and JPEG 95-70 (0: lossless): radius bias
+// (found - true, px) of the small and big stickers, centre RMS (px) and recall.
+struct Accuracy {
+  Bias radius[2];
+  double se_centre = 0;
+  long matched = 0, truth = 0;
+};
+void score_defaults(const cv::Mat& img, const std::vector<Feature>& truth, const StickerGeometry& geom, Accuracy& a) {
+  const auto found = detect_stickers(img, 0, geom, DetectOptions{});
+  for (const Feature& t : truth) {
+    ++a.truth;
+    const Feature* f = nearest_feature(found, t.x, t.y, 0.5 * t.r);
+    if (!f) continue;
+    ++a.matched;
+    a.radius[t.size].add(f->r - t.r);
+    a.se_centre += (f->x - t.x) * (f->x - t.x) + (f->y - t.y) * (f->y - t.y);
+  }
+}
+void print_defaults(const char* camera, double blur, int jpeg, const Accuracy& a) {
+  std::printf("  %-13s blur %.1f jpeg %3d | radius bias small %+.3f big %+.3f px | centre RMS %.4f px | recall %.5f (%ld of %ld)\n", camera,
+              blur, jpeg, a.radius[0].mean(), a.radius[1].mean(), a.matched ? std::sqrt(a.se_centre / a.matched) : NAN,
+              a.truth ? static_cast<double>(a.matched) / a.truth : NAN, a.matched, a.truth);
+}
+cv::Mat jpeg_if(const cv::Mat& img, int jpeg) { return jpeg ? supersampled_jpeg_round_trip(img, jpeg, true) : img; }
+
+// The third camera's frames (tests/data/third_camera or the shared data): its own blur (pillbox
+// 0.7 + Gaussian 0.39 px, about sigma 0.55) widened to sigma by a Gaussian in linear light (the
+// file decoded from sRGB, blurred, encoded again), then JPEG.
+void defaults_third(const std::string& dir, double blur, int jpeg) {
+  const biax::CsvTable t = biax::read_csv(std::filesystem::path(dir) / "groundtruth.csv");
+  std::map<long long, std::vector<Feature>> truth;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (t.integer(i, t.column("visible")) != 2) continue;
+    Feature f;
+    f.x = t.number(i, t.column("x")), f.y = t.number(i, t.column("y")), f.r = t.number(i, t.column("r"));
+    f.size = t.rows[i][t.column("size")] == "big" ? 1 : 0;
+    truth[t.integer(i, t.column("frame"))].push_back(f);
+  }
+  constexpr double kOwnSigmaPx = 0.55;
+  Accuracy a;
+  for (const auto& [frame, rows] : truth) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%04lld.png", frame);
+    cv::Mat img = cv::imread((std::filesystem::path(dir) / name).string(), cv::IMREAD_COLOR);
+    if (img.empty()) continue;
+    if (blur > kOwnSigmaPx) {
+      cv::Mat lin(img.size(), CV_32FC3);
+      img.convertTo(lin, CV_32FC3, 1 / 255.0);
+      lin.forEach<cv::Vec3f>([](cv::Vec3f& p, const int*) { for (int c = 0; c < 3; ++c) p[c] = static_cast<float>(biax::srgb_to_linear(p[c])); });
+      const double extra = std::sqrt(blur * blur - kOwnSigmaPx * kOwnSigmaPx);
+      cv::GaussianBlur(lin, lin, cv::Size(), extra, extra, cv::BORDER_REFLECT);
+      lin.forEach<cv::Vec3f>([](cv::Vec3f& p, const int*) { for (int c = 0; c < 3; ++c) p[c] = static_cast<float>(255 * biax::linear_to_srgb(p[c])); });
+      lin.convertTo(img, CV_8UC3);
+    }
+    img = jpeg_if(img, jpeg);
+    const StickerGeometry geom = estimate_sticker_geometry({img}, DetectOptions{});
+    score_defaults(img, rows, geom, a);
+  }
+  print_defaults("third camera", std::max(blur, kOwnSigmaPx), jpeg, a);
+}
+
+void defaults_table(const std::string& third_dir) {
+  std::printf("defaults (detector told nothing; sticker radii estimated where the camera is not ours):\n");
+  for (int jpeg : {0, 95, 85, 70})
+    for (double blur : {0.5, 1.0, 1.5}) {
+      {  // biax's renderer (sRGB-encoded), a 16 x 16 grid of rods at the 2048 px scale
+        std::vector<biax::ParticleState> states;
+        long long id = 0;
+        for (int j = 0; j < 16; ++j)
+          for (int i = 0; i < 16; ++i) {
+            biax::ParticleState st;
+            st.particle = id++;
+            st.size = (i + j) % 2;
+            st.inscribed_radius = st.size ? 0.005 : 0.003;
+            st.x = 0.007 + i * 0.0125 + 0.0001 * (id % 7), st.y = 0.007 + j * 0.0125 + 0.00013 * (id % 5);
+            st.angle = 0.37 * static_cast<double>(id);
+            states.push_back(st);
+          }
+        biax::camera::CameraModel cam;
+        cam.width_px = cam.height_px = 1200;
+        cam.top_m = 1200 / cam.px_per_m;
+        RenderOptions ro;
+        ro.blur_sigma_px = blur;
+        std::vector<long long> ids;
+        for (const auto& st : states) ids.push_back(st.particle);
+        const auto looks = draw_looks(ids, ro);
+        const cv::Mat img = jpeg_if(render_frame(states, looks, cam, ro, 0), jpeg);
+        std::map<long long, double> first;
+        std::vector<Feature> truth;
+        for (const auto& row : ground_truth(states, looks, first, cam, ro)) truth.push_back(row.truth.feature);
+        const double s = cam.px_per_m / 1000;
+        Accuracy a;
+        score_defaults(img, truth, {0.8 * 3 * s, 0.8 * 5 * s, s}, a);
+        print_defaults("biax render", blur, jpeg, a);
+      }
+      for (bool srgb : {true, false}) {  // the supersampled camera, sRGB or a pure power 2.2, 400 rods at 1600 px
+        const double scale = 1600 / 350.0;
+        SupersampledGrid g;
+        g.phases = tenths();
+        g.small_sticker_r_px = 0.8 * 3 * scale, g.big_sticker_r_px = 0.8 * 5 * scale;
+        g.pitch_px = 56, g.nx = g.ny = 20, g.origin_px = 40;
+        const auto rods = supersampled_grid(g);
+        std::vector<Feature> truth;
+        for (const auto& r : rods) truth.push_back(supersampled_truth(r));
+        SupersampledCameraOptions o;
+        o.width_px = o.height_px = 1200;
+        o.blur_sigma_px = blur, o.defocus_radius_px = 0;
+        o.jpeg_quality = jpeg, o.chroma_420 = true, o.srgb = srgb;
+        Accuracy a;
+        score_defaults(render_supersampled(rods, o), truth, {g.small_sticker_r_px, g.big_sticker_r_px, scale}, a);
+        print_defaults(srgb ? "supersampled" : "  (gamma 2.2)", blur, jpeg, a);
+      }
+      if (!third_dir.empty()) defaults_third(third_dir, blur, jpeg);
+    }
+}
 
 // r_m at the last frame of a hexagon scenario sequence (scenario.h: shear, persistent rotations,
 // 3 % of rods turning 10..25 deg per frame), rendered by either camera, JPEG q with or without
@@ -342,7 +465,7 @@ RmCase rm_case(bool other, int jpeg, bool c420, int frames, int seed, bool verbo
   opt.px_per_mm = scale;
   opt.small_sticker_diameter_mm = 0.8 * 6, opt.big_sticker_diameter_mm = 0.8 * 10;
   opt.write_overlays = false;
-  if (other) opt.detect.response_gamma = 2.2;
+  if (other) opt.detect.response = Response::gamma, opt.detect.response_gamma = 2.2;
   if (const char* e = std::getenv("BIAX_RM_MINCONF")) opt.dots.min_confidence = std::atof(e);
   if (const char* e = std::getenv("BIAX_RM_MINPEAK")) opt.dots.min_peak_chroma = std::atof(e);
   if (const char* e = std::getenv("BIAX_RM_LUMA")) opt.dots.luma_centroid = std::atoi(e) != 0;
@@ -451,6 +574,8 @@ int main(int argc, char** argv) {
     phases(2048 / 350.0, 0, 0, 2);
   }
   if (what == "radius" || what == "all") radius_tables();
+  // defaults [third camera dir]: the radius bias, centre RMS and recall with the detector's defaults.
+  if (what == "defaults") defaults_table(argc > 2 ? argv[2] : "");
   // One case of the radius table: other BLUR GAMMA JPEG [DEFOCUS] or own BLUR LEVEL JPEG.
   if (what == "radius1" && argc > 5 && std::string(argv[2]) == "other")
     radius_supersampled(std::atof(argv[3]), argc > 6 ? std::atof(argv[6]) : 0.0, std::atof(argv[4]), 0.02, 0.06, std::atoi(argv[5]), true);

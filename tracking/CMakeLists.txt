@@ -16,6 +16,7 @@ add_library(biax_tracking
   src/overlay.cpp
   src/refine.cpp
   src/refine_moments.cpp
+  src/response_curve.cpp
   src/rotation.cpp
   src/track.cpp
 )

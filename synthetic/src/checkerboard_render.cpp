@@ -142,9 +142,11 @@ cv::Mat render_checkerboard(const CameraModel& camera, const Checkerboard& board
   const double sq = board.square_m(), m = board.margin_squares * sq;
   // Squares span [-sq, inner * sq]; the white board adds the margin around them.
   const double a0 = -sq, a1 = board.inner_columns * sq, b0 = -sq, b1 = board.inner_rows * sq;
-  const float white = 215.f, black = 25.f;
-  const float bg[3] = {static_cast<float>(o.background_bgr[0]), static_cast<float>(o.background_bgr[1]),
-                       static_cast<float>(o.background_bgr[2])};
+  // Linear levels of the scene (render.encoding): the squares' 215 and 25 and the background as
+  // the values a camera would write.
+  const float white = detail::scene_level(215, o), black = detail::scene_level(25, o);
+  const float bg[3] = {detail::scene_level(o.background_bgr[0], o), detail::scene_level(o.background_bgr[1], o),
+                       detail::scene_level(o.background_bgr[2], o)};
   cv::Mat scene(H, W, CV_32FC3);
 #pragma omp parallel for schedule(static)
   for (int y = 0; y < H; ++y) {

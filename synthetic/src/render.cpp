@@ -1,6 +1,7 @@
 #include "biax/synthetic/render.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -9,6 +10,7 @@
 
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
+#include "biax/common/srgb.h"
 #include "biax/imageio/image_io.h"
 #include "render_internal.h"
 
@@ -102,6 +104,7 @@ void RenderOptions::validate() const {
   if (!(blur_sigma_px >= 0 && blur_sigma_px <= 10)) throw_field_error("render.blur_sigma_px", "a blur in [0, 10] px");
   if (!(noise_sigma >= 0 && noise_sigma <= 100)) throw_field_error("render.noise_sigma", "a level in [0, 100]");
   if (jpeg_quality < 0 || jpeg_quality > 100) throw_field_error("render.jpeg_quality", "0 (PNG) or a JPEG quality in 1..100");
+  if (encoding != "srgb" && encoding != "linear") throw_field_error("render.encoding", "srgb or linear, got '" + encoding + "'");
 }
 
 std::vector<ParticleLook> draw_looks(const std::vector<long long>& particle_ids, const RenderOptions& options) {
@@ -123,7 +126,37 @@ std::vector<ParticleLook> draw_looks(const std::vector<long long>& particle_ids,
   return looks;
 }
 
-// The optics and the sensor over a linear scene: lighting, blur, noise, 8-bit quantisation.
+float detail::scene_level(double value, const RenderOptions& options) {
+  return options.encoding == "srgb" ? static_cast<float>(255.0 * srgb_to_linear(value / 255.0)) : static_cast<float>(value);
+}
+
+namespace {
+
+// The sRGB encoding of linear levels 0 ... 255 (radiance) into values 0 ... 255, tabulated: a
+// frame has millions of values, std::pow per value would cost more than the rest of the stage.
+// Linear interpolation between 4096 nodes is within 0.003 levels of the curve (its linear
+// segment below 0.8 is exact).
+class SrgbEncoder {
+ public:
+  SrgbEncoder() {
+    for (int i = 0; i <= kNodes; ++i) table_[static_cast<std::size_t>(i)] = static_cast<float>(255.0 * linear_to_srgb(static_cast<double>(i) / kNodes));
+  }
+  float operator()(float level) const {
+    const float t = std::clamp(level, 0.0f, 255.0f) * (kNodes / 255.0f);
+    const int i = std::min(static_cast<int>(t), kNodes - 1);
+    const float f = t - static_cast<float>(i);
+    return table_[static_cast<std::size_t>(i)] + f * (table_[static_cast<std::size_t>(i) + 1] - table_[static_cast<std::size_t>(i)]);
+  }
+
+ private:
+  static constexpr int kNodes = 4096;
+  std::array<float, kNodes + 1> table_;
+};
+
+}  // namespace
+
+// The optics and the sensor over a linear scene: lighting, blur, encoding, noise, 8-bit
+// quantisation. Noise is added to the encoded values (render.noise_sigma is in the file's levels).
 cv::Mat detail::finish_frame(cv::Mat& scene, const RenderOptions& o, long long frame) {
   const int W = scene.cols, H = scene.rows;
   // Lighting: flicker x (1 + gradient along the diagonal) x (1 - vignetting * rho^2).
@@ -141,6 +174,8 @@ cv::Mat detail::finish_frame(cv::Mat& scene, const RenderOptions& o, long long f
     }
   }
   if (o.blur_sigma_px > 0) cv::GaussianBlur(scene, scene, cv::Size(), o.blur_sigma_px, o.blur_sigma_px, cv::BORDER_REFLECT);
+  static const SrgbEncoder encode;
+  const bool srgb = o.encoding == "srgb";
   cv::Mat out(H, W, CV_8UC3);
 #pragma omp parallel for schedule(static)
   for (int y = 0; y < H; ++y) {
@@ -148,7 +183,7 @@ cv::Mat detail::finish_frame(cv::Mat& scene, const RenderOptions& o, long long f
     const float* in = scene.ptr<float>(y);
     uchar* q = out.ptr<uchar>(y);
     for (int i = 0; i < 3 * W; ++i) {
-      const double v = in[i] + (o.noise_sigma > 0 ? rng.gaussian(o.noise_sigma) : 0.0);
+      const double v = (srgb ? encode(in[i]) : in[i]) + (o.noise_sigma > 0 ? rng.gaussian(o.noise_sigma) : 0.0);
       q[i] = cv::saturate_cast<uchar>(v);
     }
   }
@@ -214,7 +249,8 @@ cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector
     d.gx = d.cx + off * std::cos(a), d.gy = d.cy - off * std::sin(a);
     d.dot_r = o.dot_radius_fraction * d.sticker_r;
     const double b = look ? look->brightness : 1.0;
-    for (int c = 0; c < 3; ++c) d.face[c] = static_cast<float>(o.face_bgr[c] * b);
+    // The brightness factor scales the face's radiance (its reflectance).
+    for (int c = 0; c < 3; ++c) d.face[c] = static_cast<float>(detail::scene_level(o.face_bgr[c], o) * b);
     d.y0 = std::max(0, static_cast<int>(std::floor(d.oy - reach_out - kEdgeGuardPx)));
     d.y1 = std::min(H - 1, static_cast<int>(std::ceil(d.oy + reach_out + kEdgeGuardPx)));
     drawn.push_back(d);
@@ -226,13 +262,12 @@ cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector
       in_band[static_cast<std::size_t>(b)].push_back(i);
 
   cv::Mat scene(H, W, CV_32FC3);
-  const float bg[3] = {static_cast<float>(o.background_bgr[0]), static_cast<float>(o.background_bgr[1]),
-                       static_cast<float>(o.background_bgr[2])};
-  const float st[3] = {static_cast<float>(o.sticker_bgr[0]), static_cast<float>(o.sticker_bgr[1]),
-                       static_cast<float>(o.sticker_bgr[2])};
-  const float red[3] = {static_cast<float>(o.red_bgr[0]), static_cast<float>(o.red_bgr[1]), static_cast<float>(o.red_bgr[2])};
-  const float green[3] = {static_cast<float>(o.green_bgr[0]), static_cast<float>(o.green_bgr[1]),
-                          static_cast<float>(o.green_bgr[2])};
+  // The colours as linear levels of the scene (render.encoding).
+  auto level = [&](const cv::Scalar& c, int ch) { return detail::scene_level(c[ch], o); };
+  const float bg[3] = {level(o.background_bgr, 0), level(o.background_bgr, 1), level(o.background_bgr, 2)};
+  const float st[3] = {level(o.sticker_bgr, 0), level(o.sticker_bgr, 1), level(o.sticker_bgr, 2)};
+  const float red[3] = {level(o.red_bgr, 0), level(o.red_bgr, 1), level(o.red_bgr, 2)};
+  const float green[3] = {level(o.green_bgr, 0), level(o.green_bgr, 1), level(o.green_bgr, 2)};
   auto blend = [](float* px, const float* col, float a) {
     if (a <= 0) return;
     for (int c = 0; c < 3; ++c) px[c] += a * (col[c] - px[c]);

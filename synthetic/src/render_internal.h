@@ -31,8 +31,13 @@ inline double sticker_angle_rad(const ParticleState& s, const ParticleLook* look
   return s.angle + (look ? look->dot_offset_rad : 0.0);
 }
 
-// The optics and the sensor over a linear scene (CV_32FC3, 8-bit levels): lighting, blur, noise,
-// 8-bit quantisation. Seeded by options.seed and the frame.
+// A colour's 8-bit value (RenderOptions) as the scene's linear level, 0 ... 255: decoded by the
+// sRGB curve when options.encoding is "srgb", itself when "linear".
+float scene_level(double value, const RenderOptions& options);
+
+// The optics and the sensor over a linear scene (CV_32FC3, levels 0 ... 255 of radiance):
+// lighting, blur, encoding (options.encoding), noise, 8-bit quantisation. Seeded by
+// options.seed and the frame.
 cv::Mat finish_frame(cv::Mat& scene, const RenderOptions& options, long long frame);
 
 // Empties render_frame's ray-map cache (render_cache_bytes).

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "biax/common/error.h"
+#include "biax/common/srgb.h"
 #include "biax/imageio/image_io.h"
 
 namespace biax::synthetic {
@@ -225,7 +226,8 @@ cv::Mat render_supersampled(const std::vector<SupersampledRod>& rods, const Supe
   constexpr int kLutSteps = 1 << 16;
   std::vector<uchar> lut(kLutSteps + 1);
   for (int i = 0; i <= kLutSteps; ++i) {
-    double v = std::pow(static_cast<double>(i) / kLutSteps, 1.0 / o.gamma);
+    const double l = static_cast<double>(i) / kLutSteps;
+    double v = o.srgb ? linear_to_srgb(l) : std::pow(l, 1.0 / o.gamma);
     if (o.contrast_s > 0) v = (1 - o.contrast_s) * v + o.contrast_s * v * v * (3 - 2 * v);
     lut[static_cast<std::size_t>(i)] = static_cast<uchar>(std::lround(255.0 * v));
   }

@@ -63,6 +63,7 @@ TEST(ChromaRotation, RmIsUnbiasedOnJpeg70With420Chroma) {
   opt.px_per_mm = kPxPerMm;
   opt.small_sticker_diameter_mm = 0.8 * 6, opt.big_sticker_diameter_mm = 0.8 * 10;
   opt.write_overlays = false;
+  opt.detect.response = Response::gamma;  // the supersampled camera's pure power 2.2
   opt.detect.response_gamma = 2.2;
   FrameSource source(dir.string());
   const TrackResult res = track_frames(source, opt);

@@ -228,9 +228,10 @@ TEST(SupersampledCamera, TheResponseGammaPutsTheRadiusAtTheRadianceEdge) {
   o.width_px = o.height_px = 840;
   o.defocus_radius_px = 0;
   const cv::Mat img = render_supersampled(rods, o);
-  auto bias = [&](double gamma) {
+  auto bias = [&](Response response) {
     DetectOptions d;
-    d.response_gamma = gamma;
+    d.response = response;
+    d.response_gamma = 2.2;
     const auto found = detect_stickers(img, 0, geometry(), d);
     double sum = 0;
     int n = 0;
@@ -239,8 +240,11 @@ TEST(SupersampledCamera, TheResponseGammaPutsTheRadiusAtTheRadianceEdge) {
     EXPECT_GT(n, 180);
     return sum / std::max(1, n);
   };
-  EXPECT_LT(bias(1.0), -0.25);
-  EXPECT_NEAR(bias(2.2), 0.0, 0.1);
+  EXPECT_LT(bias(Response::linear), -0.25);
+  EXPECT_NEAR(bias(Response::gamma), 0.0, 0.1);
+  // The default, sRGB, on this camera's pure power 2.2: the two curves differ most near black,
+  // below the stickers' edge levels, and the radius agrees to the same tolerance.
+  EXPECT_NEAR(bias(Response::srgb), 0.0, 0.1);
 }
 
 // Issue 15 part 2: the radius independent of the blur, the contrast and JPEG (goal |bias| <= 0.1 px
@@ -269,6 +273,7 @@ TEST(SupersampledCamera, TheRadiusIsIndependentOfBlurContrastAndJpeg) {
     const cv::Mat img = render_supersampled(rods, o);
     for (RadiusMethod method : {RadiusMethod::class_profile, RadiusMethod::crossing}) {
       DetectOptions d;
+      d.response = Response::gamma;
       d.response_gamma = 2.2;
       d.radius_method = method;
       const auto found = detect_stickers(img, 0, geometry(), d);

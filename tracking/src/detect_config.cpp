@@ -15,12 +15,13 @@ void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
   s.add("detect.min_radius_px", &d.min_radius_px, "px", "Smallest sticker radius considered when estimating").positive();
   s.add("detect.max_radius_px", &d.max_radius_px, "px", "Largest sticker radius considered when estimating").positive();
   s.add("detect.refine_method", d.refine_method.text(), "-", "Sub-pixel refinement: rays (edge profiles, robust to shading) or moments (faster; round blobs only)").choices(Choice<RefineMethod>::names());
-  s.add("detect.radius_method", d.radius_method.text(), "-", "Radius: class_profile (each size class shifted by a blurred-edge model fitted to a sample's mean radial profiles), profile (every sticker fitted) or crossing (the rays' mid-level circle, biased by blur)").choices(Choice<RadiusMethod>::names());
+  s.add("detect.radius_method", d.radius_method.text(), "-", "Radius: class_profile (each size class shifted by a blurred-edge model fitted to a sample's mean radial profiles), profile (every sticker fitted) or crossing (the rays' mid-value circle, biased by blur and by a non-linear response)").choices(Choice<RadiusMethod>::names());
   s.add("detect.refine_rays", &d.refine_rays, "-", "Radial edge profiles per sticker").range(8, 256);
   s.add("detect.refine_iterations", &d.refine_iterations, "-", "Refinement passes").range(1, 10);
   s.add("detect.refine_step_px", &d.refine_step_px, "px", "Sampling step along a ray").range(0.05, 2, false);
   s.add("detect.max_edge_residual_px", &d.max_edge_residual_px, "px", "Reject circles whose edge fits worse (RMS)").positive();
-  s.add("detect.response_gamma", &d.response_gamma, "-", "Camera response exponent: value = radiance^(1/gamma); 1 linear, ~2.2 sRGB photographs").range(0.2, 5);
+  s.add("detect.response", d.response.text(), "-", "How pixel values map to radiance: srgb (camera JPEG/PNG files), linear (raw or scientific sensors) or gamma (detect.response_gamma)").choices(Choice<Response>::names());
+  s.add("detect.response_gamma", &d.response_gamma, "-", "With detect.response = gamma: value = radiance^(1/gamma)").range(0.2, 5);
   s.add("detect.min_edge_contrast", &d.min_edge_contrast, "8-bit levels", "Minimum sticker-to-face brightness step on a ray").non_negative();
   s.add("detect.min_valid_ray_fraction", &d.min_valid_ray_fraction, "-", "Fraction of rays that must see the edge").range(0, 1, false);
   s.add("detect.partial_ray_fraction", &d.partial_ray_fraction, "-", "Below this fraction of valid rays a circle must fit within detect.partial_edge_residual_px").range(0, 1);

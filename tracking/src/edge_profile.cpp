@@ -8,6 +8,7 @@
 #include "biax/tracking/detect.h"
 #include "biax/tracking/refine.h"
 #include "rays.h"
+#include "response_curve.h"
 
 namespace biax::tracking {
 namespace {
@@ -223,25 +224,18 @@ EdgeProfileFit radius_from_profile(const cv::Mat& gray, double x, double y, doub
   if (bins > kMaxBins) return out;
   const double reach = rho1 + kStep + 1;
   if (x - reach < 0 || y - reach < 0 || x + reach > gray.cols - 2 || y + reach > gray.rows - 2) return out;
-  // Radiance per pixel value (response v = L^(1 / gamma)): the model is one of blurred radiance,
-  // so pixel values are linearised, before interpolation. (Fitting the response-mapped model to
-  // the pixel values instead was worse: the mean of the rays' mapped profiles is not the mapped
-  // mean, and rays differ in level; +0.04-0.07 px against 0.00 at gamma 2.2.)
-  const double gamma = options.response_gamma;
-  const bool lin = gamma != 1.0;
-  thread_local double cached_gamma = 0;
-  thread_local std::array<float, 256> linear;
-  if (lin && cached_gamma != gamma) {
-    for (int v = 0; v < 256; ++v) linear[static_cast<std::size_t>(v)] = static_cast<float>(255.0 * std::pow(v / 255.0, gamma));
-    cached_gamma = gamma;
-  }
+  // Radiance per pixel value (detect.response): the model is one of blurred radiance, so pixel
+  // values are linearised, before interpolation. (Fitting the response-mapped model to the pixel
+  // values instead was worse: the mean of the rays' mapped profiles is not the mapped mean, and
+  // rays differ in level; +0.04-0.07 px against 0.00 at gamma 2.2.)
+  const detail::ResponseCurve& response = detail::response_curve(options);
   std::array<double, kMaxBins> rho, mean;
   std::array<float, kMaxBins> sum;
   std::fill(sum.begin(), sum.begin() + bins, 0.0f);
   const uchar* data = gray.ptr<uchar>(0);
   const std::size_t stride = gray.step[0];
   const detail::RayDirections& dir = detail::ray_directions(rays);
-  const float* lut = lin ? linear.data() : nullptr;
+  const float* lut = response.linear ? nullptr : response.radiance.data();
   int per_bin[2] = {0, 0};  // rays per bin of each phase
   for (int k = 0; k < rays; ++k) {
     const double c = dir.cos[static_cast<std::size_t>(k)], s = dir.sin[static_cast<std::size_t>(k)];

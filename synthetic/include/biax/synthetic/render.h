@@ -7,7 +7,7 @@
 // red and a green dot on opposite sides of the sticker centre, the red -> green direction at the
 // particle angle plus a per-particle random offset. Background: dark grey. Then a smooth lighting
 // field (linear gradient + vignetting) times a per-frame flicker factor, a Gaussian optical blur,
-// Gaussian sensor noise, 8-bit quantisation.
+// sRGB encoding (render.encoding), Gaussian sensor noise, 8-bit quantisation.
 //
 // Anti-aliasing is analytic coverage: each layer's pixel coverage is clamp(0.5 - sd, 0, 1) with sd
 // the signed distance (px) from the pixel centre to the shape's boundary. This is the exact area
@@ -31,6 +31,12 @@ struct RenderOptions {
   double sticker_fraction = 0.8;       // sticker diameter / inscribed face diameter
   double dot_radius_fraction = 0.2;    // dot radius / sticker radius
   double dot_offset_fraction = 0.45;   // dot centre distance from the sticker centre / sticker radius
+  // How the frame's values relate to radiance. "srgb" (default), as a camera writes JPEG and PNG
+  // files: the colours below are the values it would write under uniform light, the scene is
+  // composed, lit and blurred in linear radiance, then encoded by the sRGB curve
+  // (common/srgb.h) before noise and quantisation. "linear": values are radiance (a raw or
+  // scientific sensor), composed and blurred as they are.
+  std::string encoding = "srgb";
   // Colours, 8-bit B, G, R before lighting.
   cv::Scalar background_bgr{48, 46, 44};
   cv::Scalar face_bgr{192, 188, 184};

@@ -6,7 +6,8 @@
 //   - the scene is in linear radiance; the point-spread function is a defocus disk (uniform, radius
 //     defocus_radius_px) convolved with a Gaussian (sigma blur_sigma_px), applied in linear light;
 //   - the sensor adds Poisson-Gaussian noise (shot noise of electrons_at_white at full scale, plus
-//     read noise), then a non-linear response: v = 255 x L^(1 / gamma) (gamma 1: linear), optionally
+//     read noise), then a non-linear response: v = 255 x L^(1 / gamma) (gamma 1: linear) or the
+//     sRGB curve (srgb), optionally
 //     an S-curve on top (contrast_s > 0);
 //   - the lighting is a radial fall-off about an off-centre point times a side light (a linear
 //     ramp along a chosen direction) times a per-frame flicker gain;
@@ -43,6 +44,7 @@ struct SupersampledCameraOptions {
   double blur_sigma_px = 0.8;       // Gaussian part of the PSF
   double defocus_radius_px = 0.6;   // uniform-disk part of the PSF (0: none)
   double gamma = 2.2;               // response v = L^(1/gamma); 1 = linear
+  bool srgb = false;                // response: the exact sRGB curve (common/srgb.h) instead of the power
   double contrast_s = 0.0;          // S-curve strength on top of the gamma (0: none)
   double background_reflectance = 0.04;
   double dot_offset_fraction = 0.45;  // dot centre distance / sticker radius

@@ -27,6 +27,9 @@ struct RadiusCorrection;  // refine.h
 enum class RefineMethod { rays, moments };
 enum class CandidateFallback { distance, hough, none };
 enum class RadiusMethod { class_profile, profile, crossing };
+// How pixel values relate to radiance (detect.response): the sRGB curve of camera JPEG and PNG
+// files (common/srgb.h), linear (raw or scientific sensors), or a pure power (response_gamma).
+enum class Response { srgb, linear, gamma };
 
 // Each enum's TOML names, one table per enum: the configuration keys (their choices), the
 // echoed configuration and the error messages listing the choices all read them.
@@ -41,7 +44,10 @@ inline constexpr ChoiceName<CandidateFallback> kCandidateFallbackNames[] = {
     {CandidateFallback::distance, "distance"}, {CandidateFallback::hough, "hough"}, {CandidateFallback::none, "none"}};
 inline constexpr ChoiceName<RadiusMethod> kRadiusMethodNames[] = {
     {RadiusMethod::class_profile, "class_profile"}, {RadiusMethod::profile, "profile"}, {RadiusMethod::crossing, "crossing"}};
+inline constexpr ChoiceName<Response> kResponseNames[] = {
+    {Response::srgb, "srgb"}, {Response::linear, "linear"}, {Response::gamma, "gamma"}};
 constexpr std::span<const ChoiceName<RefineMethod>> choice_names(RefineMethod) { return kRefineMethodNames; }
+constexpr std::span<const ChoiceName<Response>> choice_names(Response) { return kResponseNames; }
 constexpr std::span<const ChoiceName<RadiusMethod>> choice_names(RadiusMethod) { return kRadiusMethodNames; }
 constexpr std::span<const ChoiceName<CandidateFallback>> choice_names(CandidateFallback) { return kCandidateFallbackNames; }
 
@@ -150,13 +156,16 @@ struct DetectOptions {
   // A refined circle is rejected when the RMS distance of its edge points to the circle
   // exceeds this (px): a true sticker edge fits to ~0.1 px, a false circle does not.
   double max_edge_residual_px = 0.8;
-  // The camera's response exponent: pixel value = 255 x (linear radiance)^(1 / gamma). 1: linear
-  // (biax render, raw sensor data); ~2.2 for sRGB-encoded photographs. The edge is where the
-  // blurred step of radiance crosses its mid-level, which in pixel values is the power mean
-  // ((lo^gamma + hi^gamma) / 2)^(1 / gamma) of the two levels: with gamma 2.2 read as linear,
-  // radii come out ~0.45 sigma (blur) small. The response cannot be told from the edge profiles
-  // (its effect is nearly a pure shift of the edge), so it is an input.
-  double response_gamma = 1.0;
+  // The camera's response: how a pixel value maps to radiance. The radius is that of the blurred
+  // step of radiance (the edge profile model, refine.h, and the moments are read in radiance), so
+  // the response must be known: a sRGB frame read as linear gives radii ~0.45 sigma (blur) small
+  // (-0.29 px on the third camera's frames, ../shared/data). It cannot be told from the edge
+  // profiles (its effect is nearly a pure shift of the edge), so it is an input. srgb (default):
+  // the exact sRGB curve, what cameras write into JPEG and PNG files; linear: raw or scientific
+  // sensors (and `biax render --set render.encoding=linear`); gamma: value =
+  // 255 x radiance^(1 / response_gamma).
+  Choice<Response> response = Response::srgb;
+  double response_gamma = 2.2;
   // Minimum brightness step (8-bit levels) from sticker interior to the face around it.
   double min_edge_contrast = 25.0;
   // Minimum fraction of rays that must find a valid edge.
