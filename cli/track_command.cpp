@@ -78,6 +78,11 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
   bar.finish();
   spdlog::info("{}", result.summary.link.brief_report());
   const auto folder = biax::cli::take_output_folder(a.out, "track", a.force);
+  // The threshold chosen for this sequence (detect.candidate_threshold = auto) is written into
+  // track_config.toml, so that the file reruns the same detection.
+  schema.apply_override(std::string("detect.candidate_threshold=\"") +
+                            biax::tracking::Choice<biax::tracking::CandidateThreshold>::name_of(result.summary.geometry.candidate_threshold) + "\"",
+                        "the sequence's first frame");
   biax::tracking::write_track_outputs(a.out, result, a.options, schema.to_toml());
   folder->commit();
   std::string written = "trajectories.csv, rotation.csv";

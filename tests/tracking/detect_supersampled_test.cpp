@@ -297,3 +297,52 @@ TEST(SupersampledCamera, TheRadiusIsIndependentOfBlurContrastAndJpeg) {
 
 }  // namespace
 }  // namespace biax::tracking::testing
+
+namespace biax::tracking::testing {
+namespace {
+
+TEST(SupersampledCamera, StickersOfReflectance0_30AreFoundOnlyAtTheBrightThreshold) {
+  // Stickers lighter than black: at reflectance 0.30 Otsu's global level puts every one with the
+  // faces (no candidate at all). The second level, the upper of a three-class Otsu split (gaps,
+  // stickers, faces), separates them, and auto chooses it on the first frame by the number of
+  // round blobs. What it reaches is measured, not the goal of issue 29 (recall >= 0.999): on this
+  // packing 0.78 for disks and hexagons (585 of 2645 disk stickers missed: 354 without a
+  // candidate where the lighting fall-off and the per-rod face contrast take a global level
+  // across the narrow blurred rings, 231 lost in refinement). At 0.25 Otsu's level still wins
+  // (recall 0.994 against 0.90) and auto keeps it. Noise ~5 levels.
+  SupersampledCameraOptions o;
+  o.electrons_at_white = 600;
+  for (const int corners : {0, 6}) {
+    const PhaseFrame f = phase_frame(corners, 420 + corners, o, 0.30);
+    StickerGeometry g = geometry();
+    PhaseRecall at_otsu;
+    count(f, detect_stickers(f.image, 0, g, DetectOptions{}), 1.5, at_otsu);
+    g.candidate_threshold = choose_candidate_threshold(f.image, g, DetectOptions{});
+    EXPECT_EQ(g.candidate_threshold, CandidateThreshold::bright) << corners;
+    PhaseRecall rec;
+    count(f, detect_stickers(f.image, 0, g, DetectOptions{}), 1.5, rec);
+    const int total = rec.total[0] + rec.total[1];
+    ASSERT_GT(total, 2000);
+    EXPECT_EQ(at_otsu.misses[0] + at_otsu.misses[1], total) << "Otsu's level finds none of them";
+    EXPECT_GT(1.0 - static_cast<double>(rec.misses[0] + rec.misses[1]) / total, 0.72) << "corners " << corners;
+  }
+  const PhaseFrame f = phase_frame(0, 420, o, 0.25);
+  EXPECT_EQ(choose_candidate_threshold(f.image, geometry(), DetectOptions{}), CandidateThreshold::otsu);
+}
+
+TEST(SupersampledCamera, DarkStickersKeepOtsusThreshold) {
+  // The default look (reflectance 0.02-0.06): auto keeps Otsu's level, with which every phase
+  // test above was measured; the estimate of the radii makes the same choice.
+  SupersampledCameraOptions o;
+  o.electrons_at_white = 600;
+  for (const int corners : {0, 6}) {
+    const PhaseFrame f = phase_frame(corners, 430 + corners, o);
+    EXPECT_EQ(choose_candidate_threshold(f.image, geometry(), DetectOptions{}), CandidateThreshold::otsu);
+    EXPECT_EQ(estimate_sticker_geometry({f.image}, DetectOptions{}).candidate_threshold, CandidateThreshold::otsu);
+  }
+  const PhaseFrame light = phase_frame(0, 440, o, 0.30);
+  EXPECT_EQ(estimate_sticker_geometry({light.image}, DetectOptions{}).candidate_threshold, CandidateThreshold::bright);
+}
+
+}  // namespace
+}  // namespace biax::tracking::testing

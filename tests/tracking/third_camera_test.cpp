@@ -1,7 +1,6 @@
 // The detector with its defaults on a frame of a third camera (tests/data/third_camera): neither
 // biax's renderer nor its supersampled camera made it, and it writes sRGB-encoded values.
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -14,10 +13,7 @@
 namespace biax::tracking::testing {
 namespace {
 
-std::filesystem::path data_dir() {
-  const char* src = std::getenv("BIAX_SOURCE_DIR");
-  return std::filesystem::path(src ? src : ".") / "tests" / "data" / "third_camera";
-}
+std::filesystem::path data_dir() { return std::filesystem::path(BIAX_SOURCE_DIR) / "tests" / "data" / "third_camera"; }
 
 TEST(ThirdCamera, EveryStickerIsFoundWithAnUnbiasedRadiusByDefault) {
   const cv::Mat frame = cv::imread((data_dir() / "frame_0000.png").string(), cv::IMREAD_COLOR);

@@ -1,6 +1,7 @@
 #include "biax/tracking/detect.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <tuple>
 #include <utility>
@@ -43,6 +44,48 @@ std::pair<double, double> two_radii(const std::vector<double>& radii) {
   if (split == 0 || median(split, n) / median(0, split) < 1.2 || split < n / 50 || n - split < n / 50)
     return {median(0, n), median(0, n)};
   return {median(0, split), median(split, n)};
+}
+
+// The upper of the two levels that split an 8-bit image into three classes by maximal
+// between-class variance (Otsu's criterion with three classes: dark gaps, stickers lighter than
+// black, silver faces), over its 256-bin histogram.
+double upper_of_three_classes(const cv::Mat& img) {
+  std::array<double, 257> n{}, m{};  // prefix counts and level sums
+  {
+    std::array<double, 256> hist{};
+    for (int y = 0; y < img.rows; ++y) {
+      const uchar* p = img.ptr<uchar>(y);
+      for (int x = 0; x < img.cols; ++x) hist[p[x]] += 1;
+    }
+    for (int v = 0; v < 256; ++v) n[v + 1] = n[v] + hist[v], m[v + 1] = m[v] + v * hist[v];
+  }
+  // Classes [0, a], (a, b], (b, 255]; the between-class variance up to constants is
+  // sum over classes of (level sum)^2 / count.
+  auto term = [&](int lo, int hi) {  // levels lo .. hi - 1
+    const double c = n[hi] - n[lo];
+    return c > 0 ? (m[hi] - m[lo]) * (m[hi] - m[lo]) / c : 0.0;
+  };
+  double best = -1;
+  int upper = 128;
+  for (int a = 1; a < 255; ++a)
+    for (int b = a + 1; b < 256; ++b) {
+      const double v = term(0, a) + term(a, b) + term(b, 256);
+      if (v > best) best = v, upper = b - 1;
+    }
+  return upper;
+}
+
+// Whether the bright threshold's round blobs are clearly more than Otsu's: by 10 % and 20 blobs,
+// so that a frame of dark stickers (where the two find about as many, the bright one fewer as it
+// cuts into the faces' shading) keeps Otsu's, the level all the measurements were made with.
+bool clearly_more(std::size_t bright, std::size_t otsu) { return bright > otsu + otsu / 10 + 20; }
+
+// The dark components of an 8-bit sticker image (255 in `mask`) at the candidate threshold.
+void dark_mask(const cv::Mat& img, CandidateThreshold which, cv::Mat& mask) {
+  if (which == CandidateThreshold::bright)
+    cv::threshold(img, mask, upper_of_three_classes(img), 255, cv::THRESH_BINARY_INV);
+  else
+    cv::threshold(img, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
 }
 
 }  // namespace
@@ -118,6 +161,8 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
                                           const DetectOptions& options) {
   options.validate();
   std::vector<double> radii;
+  CandidateThreshold threshold = CandidateThreshold::otsu;
+  bool threshold_chosen = false;
   for (const cv::Mat& frame : first_frames_bgr) {
     thread_local cv::Mat tl_gray;
     cv::Mat& gray = tl_gray;  // shared by the OpenMP threads below
@@ -126,14 +171,14 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
     // components isolated by the silver ring around them; voids between rods are irregular.
     // Components are found at half resolution on large frames (4x less to label); if that finds
     // too few round blobs (stickers too small for it), at full resolution.
-    auto round_blobs = [&](double f) {
+    auto round_blobs = [&](double f, CandidateThreshold which) {
       thread_local cv::Mat tl_small, mask, labels, stats, centroids;  // reused (no OpenMP here)
       cv::Mat small = gray;
       if (f > 1) {
         cv::resize(gray, tl_small, cv::Size(), 1 / f, 1 / f, cv::INTER_AREA);
         small = tl_small;
       }
-      cv::threshold(small, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+      dark_mask(small, which, mask);
       const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
       std::vector<cv::Vec3d> found;
       for (int i = 1; i < n; ++i) {
@@ -148,9 +193,27 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
       }
       return found;
     };
+    // The threshold: as given, or (auto) decided on the first frame by which finds more round
+    // blobs, a clear gain needed for the bright one (choose_candidate_threshold's rule).
+    auto blobs_at = [&](CandidateThreshold which) {
+      std::vector<cv::Vec3d> found;
+      if (std::min(gray.cols, gray.rows) >= 1024) found = round_blobs(2.0, which);
+      if (found.size() < 20) found = round_blobs(1.0, which);
+      return found;
+    };
     std::vector<cv::Vec3d> candidates;
-    if (std::min(gray.cols, gray.rows) >= 1024) candidates = round_blobs(2.0);
-    if (candidates.size() < 20) candidates = round_blobs(1.0);
+    if (!threshold_chosen) {
+      candidates = blobs_at(CandidateThreshold::otsu);
+      if (options.candidate_threshold == CandidateThreshold::automatic) {
+        std::vector<cv::Vec3d> bright = blobs_at(CandidateThreshold::bright);
+        if (clearly_more(bright.size(), candidates.size())) candidates.swap(bright), threshold = CandidateThreshold::bright;
+      } else if (options.candidate_threshold == CandidateThreshold::bright) {
+        candidates = blobs_at(CandidateThreshold::bright), threshold = CandidateThreshold::bright;
+      }
+      threshold_chosen = true;
+    } else {
+      candidates = blobs_at(threshold);
+    }
     // A few hundred stickers per frame fix the two radii to ~0.01 px; refine an even sample.
     const std::size_t stride = std::max<std::size_t>(1, candidates.size() / kEstimateStickersPerFrame);
     std::vector<cv::Vec3d> sample;
@@ -182,6 +245,7 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
   std::sort(radii.begin(), radii.end());
   StickerGeometry g;
   std::tie(g.small_radius_px, g.big_radius_px) = two_radii(radii);
+  g.candidate_threshold = threshold;
   return g;
 }
 
@@ -270,7 +334,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     // Dark components: Otsu splits the dark levels (sticker, background) from the silver faces,
     // whatever the exposure of the frame; a sticker is a round component of its own because the
     // silver ring of its face surrounds it.
-    cv::threshold(small, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+    dark_mask(small, geometry.candidate_threshold, mask);
     const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
     const double a_min = M_PI * std::pow(options.min_radius_factor * rs, 2);
     const double a_max = M_PI * std::pow(options.max_radius_factor * rb, 2);
@@ -400,6 +464,21 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     for (std::size_t i = blob_count; i < blob_count + distance_count; ++i) (*error_px)[i] = 2.0 * f + 2.0;
   }
   return out;
+}
+
+CandidateThreshold choose_candidate_threshold(const cv::Mat& first_frame_bgr, const StickerGeometry& geometry,
+                                              const DetectOptions& options) {
+  if (options.candidate_threshold != CandidateThreshold::automatic) return options.candidate_threshold;
+  cv::Mat gray;
+  sticker_gray(first_frame_bgr, gray);
+  DetectOptions blobs_only = options;
+  blobs_only.fallback = CandidateFallback::none;  // round blobs only
+  StickerGeometry g = geometry;
+  g.candidate_threshold = CandidateThreshold::otsu;
+  const std::size_t otsu = find_candidates(gray, g, blobs_only).size();
+  g.candidate_threshold = CandidateThreshold::bright;
+  const std::size_t bright = find_candidates(gray, g, blobs_only).size();
+  return clearly_more(bright, otsu) ? CandidateThreshold::bright : CandidateThreshold::otsu;
 }
 
 std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,

@@ -7,6 +7,7 @@ StickerGeometry resolve_detect_geometry(const DetectOptions& detect, const std::
     StickerGeometry g;
     g.small_radius_px = detect.small_radius_px;
     g.big_radius_px = detect.big_radius_px > 0 ? detect.big_radius_px : detect.small_radius_px;
+    if (!first_frames.empty()) g.candidate_threshold = choose_candidate_threshold(first_frames[0], g, detect);
     return g;
   }
   return estimate_sticker_geometry(first_frames, detect);

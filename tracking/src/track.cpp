@@ -41,11 +41,13 @@ StickerGeometry choose_geometry(FrameSource& frames, const TrackOptions& o, std:
     g.small_radius_px = 0.5 * o.small_sticker_diameter_mm * o.px_per_mm;
     g.big_radius_px = 0.5 * o.big_sticker_diameter_mm * o.px_per_mm;
     g.px_per_mm = o.px_per_mm;
+    g.candidate_threshold = choose_candidate_threshold(frames.first_image(), g, o.detect);
     *source = "given in mm";
   } else if (o.detect.small_radius_px > 0 && o.detect.big_radius_px > 0) {
     g.small_radius_px = o.detect.small_radius_px;
     g.big_radius_px = o.detect.big_radius_px;
     g.px_per_mm = o.px_per_mm;
+    g.candidate_threshold = choose_candidate_threshold(frames.first_image(), g, o.detect);
     *source = "given in px";
   } else {
     std::vector<cv::Mat> first;
@@ -293,7 +295,8 @@ nlohmann::json TrackSummary::to_json() const {
   j["geometry"] = {{"small_radius_px", geometry.small_radius_px},
                    {"big_radius_px", geometry.big_radius_px},
                    {"px_per_mm", geometry.px_per_mm},
-                   {"source", geometry_source}};
+                   {"source", geometry_source},
+                   {"candidate_threshold", Choice<CandidateThreshold>::name_of(geometry.candidate_threshold)}};
   j["scale"] = {{"px_per_mm", px_per_mm}, {"uncertainty_px_per_mm", px_per_mm_uncertainty}, {"source", scale_source}};
   j["features_outside_roi"] = features_outside_roi;
   if (std::isfinite(edge_blur_px_median))
@@ -334,8 +337,8 @@ TrackResult track_frames(FrameSource& frames, const TrackOptions& options, const
         omp_set_num_threads(1);
         StickerGeometry g = choose_geometry(frames, options, &summary.geometry_source);
         summary.seconds.geometry = since(t);
-        spdlog::info("sticker radii {:.2f} px (small) and {:.2f} px (big), {}", g.small_radius_px,
-                     g.big_radius_px, summary.geometry_source);
+        spdlog::info("sticker radii {:.2f} px (small) and {:.2f} px (big), {}; candidates at the {} threshold", g.small_radius_px,
+                     g.big_radius_px, summary.geometry_source, Choice<CandidateThreshold>::name_of(g.candidate_threshold));
         return g;
       }).share();
 

@@ -30,6 +30,11 @@ enum class RadiusMethod { class_profile, profile, crossing };
 // How pixel values relate to radiance (detect.response): the sRGB curve of camera JPEG and PNG
 // files (common/srgb.h), linear (raw or scientific sensors), or a pure power (response_gamma).
 enum class Response { srgb, linear, gamma };
+// The level that splits the sticker image into dark components (detect.candidate_threshold):
+// Otsu's over the whole frame, or Otsu's within its bright class (stickers lighter than black,
+// which the first puts with the faces); automatic: the one that gives more round blobs on the
+// sequence's first frame (choose_candidate_threshold).
+enum class CandidateThreshold { automatic, otsu, bright };
 
 // Each enum's TOML names, one table per enum: the configuration keys (their choices), the
 // echoed configuration and the error messages listing the choices all read them.
@@ -48,6 +53,9 @@ inline constexpr ChoiceName<Response> kResponseNames[] = {
     {Response::srgb, "srgb"}, {Response::linear, "linear"}, {Response::gamma, "gamma"}};
 constexpr std::span<const ChoiceName<RefineMethod>> choice_names(RefineMethod) { return kRefineMethodNames; }
 constexpr std::span<const ChoiceName<Response>> choice_names(Response) { return kResponseNames; }
+inline constexpr ChoiceName<CandidateThreshold> kCandidateThresholdNames[] = {
+    {CandidateThreshold::automatic, "auto"}, {CandidateThreshold::otsu, "otsu"}, {CandidateThreshold::bright, "bright"}};
+constexpr std::span<const ChoiceName<CandidateThreshold>> choice_names(CandidateThreshold) { return kCandidateThresholdNames; }
 constexpr std::span<const ChoiceName<RadiusMethod>> choice_names(RadiusMethod) { return kRadiusMethodNames; }
 constexpr std::span<const ChoiceName<CandidateFallback>> choice_names(CandidateFallback) { return kCandidateFallbackNames; }
 
@@ -114,6 +122,13 @@ struct DetectOptions {
   // cost: bench/README.md); none skips them (and loses the stickers merged with gaps;
   // tests/tracking/detect_test.cpp makes one).
   Choice<CandidateFallback> fallback = CandidateFallback::distance;
+  // The dark components' level. otsu: Otsu's threshold of the whole (downscaled) sticker image,
+  // between the dark levels (stickers, gaps) and the silver faces. bright: Otsu's threshold within
+  // the bright class of the first, which separates stickers lighter than black (grey, reflectance
+  // >= 0.25) from the faces where the first puts them together. auto (default): chosen once per
+  // sequence, on its first frame, as the one that gives more round sticker-sized blobs
+  // (choose_candidate_threshold); `biax track` writes the choice into track_config.toml.
+  Choice<CandidateThreshold> candidate_threshold = CandidateThreshold::automatic;
   // "gradient" (cv::HOUGH_GRADIENT) or "gradient_alt" (cv::HOUGH_GRADIENT_ALT). Chosen by
   // measurement on the sample sequences; see the comment in detect.cpp for the figures.
   std::string hough_method = "gradient";
@@ -196,6 +211,9 @@ struct StickerGeometry {
   double small_radius_px = 0;
   double big_radius_px = 0;
   double px_per_mm = 0;  // 0 when unknown
+  // The candidates' threshold for this sequence (detect.candidate_threshold, resolved: otsu or
+  // bright), chosen with the radii.
+  CandidateThreshold candidate_threshold = CandidateThreshold::otsu;
   // Radius separating small from big (geometric mean of the two).
   double split_radius_px() const;
   void validate() const;  // throws biax::Error naming the bad field
@@ -209,13 +227,22 @@ StickerGeometry geometry_from_mm(double px_per_mm, double small_diameter_mm, dou
 // silver face stays bright. A one-channel input is copied.
 void sticker_gray(const cv::Mat& frame, cv::Mat& gray);
 
-// Estimates the two sticker radii from a few frames: dark compact blobs of the Otsu-thresholded
+// Estimates the two sticker radii from a few frames: dark compact blobs of the thresholded
 // sticker image, refined, clustered into two sizes (if the radii are unimodal, small == big).
+// With detect.candidate_threshold auto, the blobs are those of whichever threshold finds more
+// (otsu or bright), and that choice is the result's candidate_threshold.
 // Throws biax::Error if no sticker is found.
 StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_frames_bgr,
                                           const DetectOptions& options);
 
-// Rough circles (x, y, r in full-res px; size unset) from the downscaled sticker image. If
+// detect.candidate_threshold resolved for a sequence whose sticker radii are `geometry`'s: the
+// threshold itself when not automatic, else otsu or bright, whichever gives more round blobs of
+// sticker size on `first_frame_bgr` (bright only when it finds clearly more: 10 % and 20 blobs).
+CandidateThreshold choose_candidate_threshold(const cv::Mat& first_frame_bgr, const StickerGeometry& geometry,
+                                              const DetectOptions& options);
+
+// Rough circles (x, y, r in full-res px; size unset) from the downscaled sticker image, its dark
+// components split at geometry.candidate_threshold. If
 // error_px is given it receives, per candidate, a bound on its edge error in px (0 = unknown:
 // Hough circles), which lets the refinement search a narrower band around blob candidates.
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,

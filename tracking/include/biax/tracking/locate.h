@@ -13,7 +13,8 @@
 
 namespace biax::tracking {
 
-// The sticker radii given in `detect`, or estimated from `first_frames` (1- or 3-channel 8 bit).
+// The sticker radii given in `detect`, or estimated from `first_frames` (1- or 3-channel 8 bit),
+// with the sequence's candidate threshold (detect.candidate_threshold resolved on the first frame).
 // Throws biax::Error when neither is possible (no sticker found).
 StickerGeometry resolve_detect_geometry(const DetectOptions& detect, const std::vector<cv::Mat>& first_frames);
 
