@@ -39,17 +39,21 @@ CLI::Validator positive_number();
 // then each override, then the schema validated; --print-config then prints the configuration in
 // force (defaults, the file and --set applied) with each key's unit and meaning, and the command
 // exits. (Before, `track` and `render` printed the loaded values while `simulate` and
-// `calibrate` printed the defaults before reading anything.)
+// `calibrate` printed the defaults before reading anything.) --print-schema prints the schema
+// itself as JSON instead (every key's type, default, range, choices, unit and meaning): what the
+// documentation's configuration reference is generated from (docs/_ext/biax_config.py).
 struct ConfigArgs {
   std::string path;
   std::vector<std::string> overrides;
   bool print = false;
+  bool schema = false;  // --print-schema (sets `print` too)
 };
 // `positional`: the file is the command's first argument (biax simulate CONFIG), not --config.
 void add_config_options(CLI::App* sub, ConfigArgs* args, const std::string& set_example, bool positional = false);
 // Loads `args` into `schema`; returns the source named in messages (the file, or "configuration").
 std::string load_config(const ConfigArgs& args, biax::ConfigSchema& schema);
-// With --print-config: prints `schema` under a header naming `command`, and returns true.
+// With --print-config: prints `schema` under a header naming `command`, and returns true; with
+// --print-schema, the schema as JSON.
 bool print_config_if_asked(const ConfigArgs& args, const biax::ConfigSchema& schema, const std::string& command);
 
 // Output folders (biax/common/output_folder.h): every command that writes a folder marks it with

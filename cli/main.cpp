@@ -4,10 +4,13 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cmath>
 #include <exception>
+#include <type_traits>
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include "biax/common/error.h"
 #include "biax/common/output_folder.h"
@@ -51,12 +54,49 @@ void add_config_options(CLI::App* sub, ConfigArgs* args, const std::string& set_
   sub->add_option("--set", args->overrides, "Override a key, e.g. --set " + set_example + " (repeatable)")->type_name("KEY=VALUE");
   sub->add_flag("--print-config", args->print,
                 "Print every key with its value in force (default, file, --set), unit and meaning, then exit");
+  sub->add_flag_callback(
+      "--print-schema", [args] { args->print = args->schema = true; },
+      "Print the configuration's schema as JSON (every key's type, default, range, choices, unit and meaning), then exit");
 }
 
 std::string load_config(const ConfigArgs& args, biax::ConfigSchema& schema) { return schema.load(args.path, args.overrides); }
 
+namespace {
+// One key of --print-schema: its type, the default (TOML text), the range (null where open) and
+// the accepted values of a string key.
+nlohmann::json schema_key_json(const biax::ConfigKey& k) {
+  const char* type = std::visit(
+      [](auto* p) -> const char* {
+        using T = std::remove_pointer_t<decltype(p)>;
+        if constexpr (std::is_same_v<T, double>) return "float";
+        else if constexpr (std::is_same_v<T, bool>) return "bool";
+        else if constexpr (std::is_same_v<T, std::string>) return "string";
+        else if constexpr (std::is_same_v<T, std::vector<double>>) return "list of floats";
+        else return "integer";
+      },
+      k.target);
+  const auto bound = [](double v) { return std::isinf(v) ? nlohmann::json(nullptr) : nlohmann::json(v); };
+  return {{"key", k.key},
+          {"type", type},
+          {"default", k.default_text},
+          {"unit", k.unit.empty() ? "-" : k.unit},
+          {"help", k.help},
+          {"min", bound(k.min_value)},
+          {"min_inclusive", k.min_inclusive},
+          {"max", bound(k.max_value)},
+          {"max_inclusive", k.max_inclusive},
+          {"choices", k.allowed}};
+}
+}  // namespace
+
 bool print_config_if_asked(const ConfigArgs& args, const biax::ConfigSchema& schema, const std::string& command) {
   if (!args.print) return false;
+  if (args.schema) {
+    nlohmann::json keys = nlohmann::json::array();
+    for (const auto& k : schema.keys()) keys.push_back(schema_key_json(*k));
+    std::printf("%s\n", nlohmann::json{{"command", command}, {"keys", keys}}.dump(1).c_str());
+    return true;
+  }
   std::printf("# biax %s: every key with its value in force%s, [unit] and meaning\n%s", command.c_str(),
               args.path.empty() && args.overrides.empty() ? " (the defaults)" : " (defaults, the file and --set applied)",
               schema.describe().c_str());

@@ -13,7 +13,7 @@ set_target_properties(biax_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/biax)
 
 # The pure-Python part, copied beside the module at build time (edits are picked up by a build).
-set(BIAX_PY_SOURCES biax/__init__.py)
+set(BIAX_PY_SOURCES biax/__init__.py biax/__main__.py biax/_cli.py)
 set(BIAX_PY_OUTPUTS)
 foreach(f ${BIAX_PY_SOURCES})
   add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/python/${f}

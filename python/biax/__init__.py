@@ -2,8 +2,8 @@
 
 Each function is a thin layer over biax's C++ libraries (the module biax._core): numpy arrays in,
 pandas DataFrames out. Options are keyword arguments named like the TOML keys of the matching
-`biax` command (`biax track --print-config`, `biax simulate --print-config`), written in any of
-three ways::
+`biax` command (`biax track --print-config`, `biax simulate --print-config`; every key is in the
+documentation's configuration reference), written in any of four ways::
 
     biax.locate(image, **{"detect.refine_method": "moments"})   # the dotted key itself
     biax.locate(image, detect_refine_method="moments")          # dots as underscores
@@ -26,7 +26,7 @@ from . import _core
 
 __version__ = _core.__version__
 
-__all__ = ["locate", "link", "track", "simulate", "read_state", "read_image", "render", "__version__"]
+__all__ = ["locate", "link", "track", "simulate", "read_state", "read_history", "read_image", "render", "__version__"]
 
 # The OpenCV I/O plugin (TIFF, BMP, video) installed beside the package, if the caller has not
 # chosen one (the library also finds the one of the build tree it was built in).
@@ -96,8 +96,38 @@ def _frame(columns, index=None):
 
 
 def read_image(path, channels="rgb"):
-    """Decodes an image file as biax does (8 bit; channels "rgb", as matplotlib and imageio give
-    them, or "bgr", as OpenCV does). Truncated PNG/JPEG/BMP files are refused."""
+    """Decode an image file as biax does.
+
+    PNG and JPEG through libjpeg-turbo and libpng, other formats (TIFF, BMP) through OpenCV's
+    codecs in biax's plugin. Truncated or damaged PNG, JPEG and BMP files are refused.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The image file.
+    channels : {"rgb", "bgr"}
+        The order of the colour channels: "rgb" as matplotlib and imageio give them, "bgr" as
+        OpenCV does.
+
+    Returns
+    -------
+    numpy.ndarray
+        uint8, (H, W) for a grey image, (H, W, 3) for a colour one.
+
+    Raises
+    ------
+    FileNotFoundError
+        The file does not exist.
+    ValueError
+        The file is not an image biax can decode, with the CLI's one-line message.
+
+    Examples
+    --------
+    >>> import biax
+    >>> img = biax.read_image("sample_frames/disks/frame_00000.jpg")
+    >>> img.shape, img.dtype
+    ((2048, 2048, 3), dtype('uint8'))
+    """
     return _core.read_image(os.fspath(path), _rgb(channels))
 
 
@@ -108,13 +138,49 @@ def _rgb(channels):
 
 
 def locate(image, frame=0, channels="rgb", **options):
-    """Every sticker of one image: a DataFrame with the columns of features.csv (frame, x, y, r
-    [px, origin at the centre of the top-left pixel, y down], size, edge_residual, angle [deg,
-    red -> green, CCW in the image], dot_confidence).
+    """Find every sticker of one image, with its dots' orientation.
 
-    image: uint8 array (H, W) grey or (H, W, 3) colour, `channels` "rgb" (default) or "bgr". A
-    grey image has no dots: angle is NaN. Options: the detect.* and dots.* keys of `biax detect`;
-    without detect.small_radius_px the sticker radii are estimated from this image."""
+    The stages of `biax detect` on one frame: Hough detection of the stickers, sub-pixel
+    refinement of centre and radius, small/big classification, and the red and green dots.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        uint8, (H, W) grey or (H, W, 3) colour. A grey image has no dots: its angles are NaN.
+    frame : int
+        The frame number written in the `frame` column.
+    channels : {"rgb", "bgr"}
+        The order of a colour image's channels.
+    **options
+        The detect.* and dots.* keys of `biax detect` (e.g. ``refine_method="moments"``,
+        ``detect_small_radius_px=11``). Without detect.small_radius_px the sticker radii are
+        estimated from this image.
+
+    Returns
+    -------
+    pandas.DataFrame
+        A row per sticker, with the columns of features.csv: frame, x, y, r [px, origin at the
+        centre of the top-left pixel, y down], size ("small" or "big"), edge_residual [px],
+        angle [deg, red to green, counter-clockwise in the image], dot_confidence.
+
+    Raises
+    ------
+    ValueError
+        A bad image or option, with the CLI's one-line message.
+
+    See Also
+    --------
+    track : the whole sequence, linked, with rotations.
+
+    Examples
+    --------
+    >>> import biax
+    >>> features = biax.locate(biax.read_image("sample_frames/disks/frame_00000.jpg"))
+    >>> list(features.columns)
+    ['frame', 'x', 'y', 'r', 'size', 'edge_residual', 'angle', 'dot_confidence']
+    >>> len(features) > 2000
+    True
+    """
     image = np.asarray(image)
     if image.ndim not in (2, 3) or image.shape[0] == 0 or image.shape[1] == 0:
         raise ValueError(f"image: expected a non-empty (H, W) or (H, W, 3) array, got shape {image.shape}")
@@ -123,12 +189,45 @@ def locate(image, frame=0, channels="rgb", **options):
 
 
 def link(f, search_range, memory=0, pos_columns=None, t_column="frame", **options):
-    """trackpy.link's drop-in: a copy of the feature table `f` with a `particle` column (ids 0, 1,
-    2, ... in order of first appearance), rows and index as given.
+    """Link a feature table into trajectories (Crocker–Grier): trackpy.link's drop-in.
 
-    search_range [px], memory [frames] as in trackpy; other options are the link.* keys of
-    `biax track` (predict, bootstrap, neighbour_radius_px, max_exact_subnet_tracks,
-    max_mean_candidates)."""
+    Parameters
+    ----------
+    f : pandas.DataFrame
+        The features: a frame column and two position columns; other columns are carried
+        through.
+    search_range : float
+        The largest displacement between two frames [px].
+    memory : int
+        How many frames a feature may be missing and keep its identity.
+    pos_columns : list of str, optional
+        The two position columns (default ``["x", "y"]``).
+    t_column : str
+        The frame column.
+    **options
+        The link.* keys of `biax track`: predict, bootstrap, neighbour_radius_px,
+        max_exact_subnet_tracks, max_mean_candidates.
+
+    Returns
+    -------
+    pandas.DataFrame
+        A copy of `f` (rows and index as given) with a `particle` column, ids 0, 1, 2, ... in
+        order of first appearance; ``.attrs["link_summary"]`` holds the linker's counts.
+
+    Raises
+    ------
+    ValueError
+        A missing column, non-integer frames, or a search range far above the spacing of the
+        points (refused before any work, with the frame and the estimate named).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> import biax
+    >>> f = pd.DataFrame({"frame": [0, 0, 1, 1], "x": [10.0, 50.0, 11.0, 51.0], "y": [10.0, 10.0, 10.5, 9.5]})
+    >>> biax.link(f, search_range=5).particle.tolist()
+    [0, 1, 0, 1]
+    """
     pos_columns = list(pos_columns) if pos_columns is not None else ["x", "y"]
     if len(pos_columns) != 2:
         raise ValueError(f"pos_columns: expected two columns (x, y), got {pos_columns}")
@@ -150,13 +249,68 @@ def link(f, search_range, memory=0, pos_columns=None, t_column="frame", **option
 
 
 def read_state(path):
-    """A particle state file (common/particle_state.h: frame, particle, x, y [m, y up], angle
-    [rad], corners, inscribed_radius [m], size, contacts (-1 when the file has none))."""
+    """Read a particle state file (``biax simulate``'s frames/states.csv and snapshots).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The state file (common/particle_state.h).
+
+    Returns
+    -------
+    pandas.DataFrame
+        A row per particle and frame: frame, particle, x, y [m, y up], angle [rad], corners,
+        inscribed_radius [m], size, contacts (-1 when the file has none).
+
+    Raises
+    ------
+    FileNotFoundError
+        The file does not exist.
+    ValueError
+        The file is not a state file, with the line and column named.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> import biax
+    >>> run = os.path.join(tempfile.mkdtemp(), "quick")
+    >>> _ = biax.simulate("examples/biaxial_quick.toml", out=run)
+    >>> states = biax.read_state(os.path.join(run, "frames", "states.csv"))
+    >>> list(states.columns)
+    ['frame', 'particle', 'x', 'y', 'angle', 'corners', 'inscribed_radius', 'size', 'contacts']
+    """
     return _frame(_core.read_state(os.fspath(path)))
 
 
 def read_history(path):
-    """A run's history.csv (biax simulate) as a DataFrame, every value as written."""
+    """Read a run's history.csv (``biax simulate``), every value as written.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The history file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        A row every output.history_interval of ε_s: step, time, eps_1, eps_3, eps_v, eps_s,
+        sigma_1, sigma_3, p, q, q_over_p, void_ratio, r_m, z_m, rotation_ratio, inertial_number,
+        ... (SI; r_m in degrees).
+
+    Raises
+    ------
+    FileNotFoundError
+        The file does not exist.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> import biax
+    >>> run = os.path.join(tempfile.mkdtemp(), "quick")
+    >>> history, _ = biax.simulate("examples/biaxial_quick.toml", out=run)
+    >>> biax.read_history(os.path.join(run, "history.csv")).equals(history)
+    True
+    """
     return _frame(_core.read_history(os.fspath(path)))
 
 
@@ -165,19 +319,57 @@ def _is_path(x):
 
 
 def track(frames, out=None, channels="rgb", frame_numbers=None, progress=None, force=False, **options):
-    """Tracks a photo sequence: (trajectories, rotation) DataFrames with the columns of
-    trajectories.csv and rotation.csv (plus `track.features`, `track.summary` as attributes of
-    the trajectories: .attrs["features"], .attrs["summary"]).
+    """Track a photo sequence: trajectories and rotations, as ``biax track`` does.
 
-    frames: a folder of images, a glob ("run/*.jpg"), a video file, or a sequence of uint8 arrays
-    (grey or colour, `channels` "rgb" or "bgr"; numbered 0, 1, ... or by `frame_numbers`; they
-    are handed to the tracker as lossless PNG files in a temporary folder).
-    out: a folder to write the CLI's outputs into as well (overlays, summary.json, ...); as with
-    `biax track --out`, another command's folder is refused unless force=True (which replaces
-    its contents; see the README's "Output folders").
-    progress: callable(phase, done, total), called at most every 0.1 s.
-    Options: every key of `biax track --print-config` (detect.*, dots.*, link.*, geometry.*,
-    output.*, input.*), e.g. link_memory=3, **{"geometry.px_per_mm": 5.85}."""
+    Detection, dots, Crocker–Grier linking and cumulative rotations over the whole sequence.
+
+    Parameters
+    ----------
+    frames : str, os.PathLike or sequence of numpy.ndarray
+        A folder of images, a glob ("run/*.jpg"), a video file, or a sequence of uint8 arrays
+        (grey or colour), handed to the tracker as lossless PNG files in a temporary folder.
+    out : str or os.PathLike, optional
+        A folder to write the command's outputs into as well (overlays, summary.json, ...); as
+        with ``biax track --out``, another command's folder is refused unless `force`.
+    channels : {"rgb", "bgr"}
+        The order of the channels of colour arrays.
+    frame_numbers : sequence of int, optional
+        The frame numbers of arrays (default 0, 1, ...).
+    progress : callable, optional
+        ``progress(phase, done, total)``, called at most every 0.1 s.
+    force : bool
+        Replace the contents of an `out` folder that holds another command's outputs (only
+        biax's files are removed; see "Output folders" in the guide).
+    **options
+        Every key of ``biax track --print-config`` (detect.*, dots.*, link.*, geometry.*, roi.*,
+        output.*, input.*), e.g. ``link_memory=3``, ``loads="run/loads.csv"``,
+        ``**{"geometry.px_per_mm": 5.85}``.
+
+    Returns
+    -------
+    trajectories : pandas.DataFrame
+        The columns of trajectories.csv (frame, particle, x, y, r [px], size, angle, theta
+        [deg, cumulative, counter-clockwise in the image], edge_residual, dot_confidence), rows by
+        frame then particle; ``.attrs["features"]`` holds the feature table and
+        ``.attrs["summary"]`` summary.json.
+    rotation : pandas.DataFrame
+        The columns of rotation.csv: per frame r_m, r_m_small, r_m_big [deg], rotation_ratio,
+        and the load log's strains and stresses when input.loads is given.
+
+    Raises
+    ------
+    ValueError
+        Bad frames or options, or a sequence with no sticker, with the CLI's one-line message.
+
+    Examples
+    --------
+    >>> import biax
+    >>> traj, rotation = biax.track("sample_frames/disks", loads="sample_frames/disks/loads.csv")
+    >>> traj.frame.nunique(), traj.particle.nunique() > 2000
+    (10, True)
+    >>> bool(rotation.r_m.iloc[-1] > 0)
+    True
+    """
     overrides = _overrides(options, _core.track_keys())
     out = "" if out is None else os.fspath(out)
     if _is_path(frames):
@@ -208,18 +400,61 @@ def _track_result(features, trajectories, rotation, summary):
 
 
 def simulate(config=None, out=None, resume=False, stop_at=None, progress=None, force=False, **overrides):
-    """Runs the biaxial test on the DEM as `biax simulate` does: (history DataFrame, summary dict).
+    """Run the biaxial test on the DEM, as ``biax simulate`` does.
 
-    config: a TOML file (path), a dict of keys ({"loading": {"sigma3": 19.6e3}} or
-    {"loading.sigma3": 19.6e3}), or None for the defaults; keyword arguments override it
-    (loading_sigma3=19.6e3, **{"sample.seed": 3}). out: the run folder, with every output of
-    the CLI (history.csv, summary.json, snapshots/, frames/, figures/, checkpoint/); None: a
-    temporary folder, removed afterwards. Another command's folder is refused unless
-    force=True, as with `biax simulate --out`. resume: continue the interrupted run in `out`.
-    stop_at: stop with a checkpoint at this eps_s (the history so far is returned, summary None).
-    progress: callable(phase, done, total) with phase "generate", "isotropic" (done 0..1) or
-    "shear" (done = eps_s), called at most every 0.1 s. Ctrl-C stops the run at the next chunk
-    of steps with KeyboardInterrupt; `out` keeps its last checkpoint (resume=True continues)."""
+    Sample generation by radius expansion, isotropic compression to σ3, then shear at constant
+    σ3 to loading.final_shear_strain. The run writes exactly the command's files (history.csv is
+    byte-identical). Ctrl-C stops it at the next chunk of steps with KeyboardInterrupt; `out`
+    keeps its last checkpoint, and ``resume=True`` continues.
+
+    Parameters
+    ----------
+    config : str, os.PathLike or dict, optional
+        A TOML file, a dict of keys (``{"loading": {"sigma3": 19.6e3}}`` or
+        ``{"loading.sigma3": 19.6e3}``), or None for the defaults.
+    out : str or os.PathLike, optional
+        The run folder, with every output of the command (history.csv, summary.json,
+        snapshots/, frames/, figures/, checkpoint/); None: a temporary folder, removed
+        afterwards. Another command's folder is refused unless `force`.
+    resume : bool
+        Continue the interrupted run in `out`.
+    stop_at : float, optional
+        Stop with a checkpoint at this ε_s (the history so far is returned, the summary is None).
+    progress : callable, optional
+        ``progress(phase, done, total)`` with phase "generate", "isotropic" (done 0..1) or
+        "shear" (done = ε_s), called at most every 0.1 s.
+    force : bool
+        Replace the contents of an `out` folder that holds another command's outputs.
+    **overrides
+        Keys of ``biax simulate --print-config`` over `config`: ``loading_sigma3=19.6e3``,
+        ``**{"sample.seed": 3}``, ``output={"vtk": False}``.
+
+    Returns
+    -------
+    history : pandas.DataFrame
+        history.csv: a row every output.history_interval of ε_s (strains, stresses, p, q, q/p, e,
+        r_m, Z^m, rotation ratio, I, wall forces, ...).
+    summary : dict or None
+        summary.json (configuration and seed, the critical-state window and means, r_m at 7.5,
+        15, 20, 22.5 and 30 %, steps, run time, ...); None when stopped by `stop_at`.
+
+    Raises
+    ------
+    ValueError
+        A bad configuration (the key and what it expects named), or a run that cannot go on
+        (isotropic compression not converged, an unstable overlap).
+    KeyboardInterrupt
+        Ctrl-C, at the next chunk of steps.
+
+    Examples
+    --------
+    >>> import biax
+    >>> history, summary = biax.simulate("examples/biaxial_quick.toml", loading_sigma3=19.6e3)
+    >>> round(float(history.eps_s.iloc[-1]), 3)
+    0.05
+    >>> 0 < summary["critical_state"]["q_over_p"] < 2
+    True
+    """
     keys = _core.simulate_keys()
     config_path = ""
     settings = []
@@ -268,14 +503,51 @@ def _simulate_result(out, stopped):
 
 
 def render(states, out=None, channels="rgb", force=False, **camera):
-    """The synthetic camera on particle states (a DataFrame like read_state's): (frames, truth),
-    frames a list of uint8 images (`channels` "rgb" or "bgr"), truth the ground-truth DataFrame
-    (groundtruth.csv: the columns of trajectories.csv, border_px, x_mm, y_mm), as
-    `biax render --states` makes them. truth.attrs["camera"] holds the camera model.
+    """Render particle states into camera frames with their exact truth (the synthetic camera).
 
-    Options: seed, camera.* and render.* keys (camera_width_px=1024, fov_width_mm=120,
-    render={"noise_sigma": 0}, ...). out: a folder to keep the frame files in (None: temporary);
-    another command's folder is refused unless force=True, as with `biax render --out`."""
+    As ``biax render --states`` does: silver rod faces, a dark sticker with a red and a green
+    dot, lighting, noise, blur, optionally JPEG, through a camera model with a lens.
+
+    Parameters
+    ----------
+    states : pandas.DataFrame
+        Particle states as `read_state` gives them (frame, particle, x, y, angle, corners,
+        inscribed_radius, size), one frame or several.
+    out : str or os.PathLike, optional
+        A folder to keep the frame files in (None: a temporary one); another command's folder is
+        refused unless `force`.
+    channels : {"rgb", "bgr"}
+        The order of the returned images' channels.
+    force : bool
+        Replace the contents of an `out` folder that holds another command's outputs.
+    **camera
+        The seed, camera.* and render.* keys of ``biax render --print-config``
+        (``camera_width_px=1024``, ``fov_width_mm=120``, ``render={"noise_sigma": 0}``, ...).
+
+    Returns
+    -------
+    frames : list of numpy.ndarray
+        uint8 images, one per frame of `states`.
+    truth : pandas.DataFrame
+        groundtruth.csv: the columns of trajectories.csv, border_px, x_mm, y_mm;
+        ``.attrs["camera"]`` holds the camera model.
+
+    Raises
+    ------
+    ValueError
+        Missing columns or a bad option, with the CLI's one-line message.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> import biax
+    >>> run = os.path.join(tempfile.mkdtemp(), "quick")
+    >>> _ = biax.simulate("examples/biaxial_quick.toml", out=run)
+    >>> states = biax.read_state(os.path.join(run, "frames", "states.csv"))
+    >>> frames, truth = biax.render(states[states.frame == 0], camera_width_px=512, camera_height_px=512)
+    >>> len(frames), frames[0].shape
+    (1, (512, 512, 3))
+    """
     need = ["frame", "particle", "x", "y", "angle", "corners", "inscribed_radius", "size"]
     missing = [c for c in need if c not in states.columns]
     if missing:
