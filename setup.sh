@@ -10,7 +10,11 @@
 # python3-dev, pybind11-dev and the python3-* packages are for `import biax` (python/), its tests
 # and examples/quickstart.py; zlib1g-dev for the compressed VTK snapshots. slurm-wlm and munge are
 # for the tests of `biax study --backend slurm`, which start a one-node Slurm cluster on this
-# machine (tests/study/slurm_test.cpp); nothing else needs them.
+# machine (tests/study/slurm_test.cpp); nothing else needs them. The documentation site (docs/,
+# ctest -L docs): Sphinx with Breathe, Doxygen, MyST, nbsphinx (and pandoc, which it converts the
+# notebooks' text with), numpydoc and the furo theme; the notebooks (examples/notebooks, ctest -L
+# notebooks): jupyter-core, jupyter-nbconvert and python3-ipykernel; `pip install .` (ctest -L
+# pip): python3-venv, -pip, -setuptools, -wheel; python3-pil for docs/make_figures.py.
 # Safe to run again: it installs only what is missing and rebuilds only what changed.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -24,6 +28,9 @@ packages=(
   gnuplot-nox chromium
   python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest python3-matplotlib zlib1g-dev
   slurm-wlm munge
+  python3-sphinx python3-breathe doxygen python3-myst-parser python3-nbsphinx pandoc python3-numpydoc furo
+  jupyter-core jupyter-nbconvert python3-nbconvert python3-ipykernel python3-pil
+  python3-venv python3-pip python3-setuptools python3-wheel
 )
 deps_only=0
 for arg in "$@"; do

@@ -61,3 +61,4 @@ html_copy_source = False
 # require.js is not needed (no widgets). tests/docs/check_site.py fails a page that loads a
 # script, style sheet or image from elsewhere.
 nbsphinx_requirejs_path = ""
+nbsphinx_assume_equations = False  # MathJax (from a CDN) only on a page with equations: none has

@@ -21,7 +21,8 @@ def png(image, path, width=None, colours=256):
     image = image.convert("RGB")
     if width and image.width > width:
         image = image.resize((width, round(image.height * width / image.width)), Image.LANCZOS)
-    image.quantize(colours, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(path, optimize=True)
+    # Octree keeps the few saturated colours of a map (median cut turns them grey).
+    image.quantize(colours, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE).save(path, optimize=True)
 
 
 def main():
@@ -34,12 +35,12 @@ def main():
     # A tracked frame with its overlay: a 500 x 350 px crop of the last sample frame, full scale.
     png(Image.open(os.path.join(disks, "frame_9_annotated.jpg")).crop((800, 800, 1300, 1150)),
         os.path.join(out, "tracked_frame.png"))
-    png(Image.open(os.path.join(disks, "rotation_map_frame_9.png")), os.path.join(out, "tracked_rotation_map.png"), 700, 64)
+    png(Image.open(os.path.join(disks, "rotation_map_frame_9.png")), os.path.join(out, "tracked_rotation_map.png"), 560, 64)
     shutil.copy(os.path.join(disks, "r_m.svg"), os.path.join(out, "tracked_r_m.svg"))
 
     # The DEM: the demo's circular-rod run.
     png(Image.open(os.path.join(lab, "circles", "figures", "rotation_map.png")), os.path.join(out, "rotation_map.png"), 800, 64)
-    png(Image.open(os.path.join(lab, "circles", "figures", "force_chains.png")), os.path.join(out, "force_chains.png"), 800, 64)
+    png(Image.open(os.path.join(lab, "circles", "figures", "force_chains.png")), os.path.join(out, "force_chains.png"), 640, 64)
     png(Image.open(os.path.join(lab, "circles", "figures", "stress_strain.png")), os.path.join(out, "stress_strain.png"), None, 64)
 
     # q/p against eps_s, disks and hexagons.
@@ -62,7 +63,7 @@ def main():
     shutil.copy(os.path.join(work, "study", "figures", "m_cs_vs_roundness_walls.svg"), os.path.join(out, "m_cs_vs_roundness.svg"))
 
     # A rendered checkerboard view.
-    png(Image.open(os.path.join(work, "boards", "board_00.png")), os.path.join(out, "checkerboard.png"), 480, 32)
+    png(Image.open(os.path.join(work, "boards", "board_00.png")), os.path.join(out, "checkerboard.png"), 400, 16)
 
     for f in sorted(os.listdir(out)):
         print(f"make_figures: {out}/{f}: {os.path.getsize(os.path.join(out, f))} bytes")

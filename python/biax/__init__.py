@@ -152,7 +152,7 @@ def locate(image, frame=0, channels="rgb", **options):
     channels : {"rgb", "bgr"}
         The order of a colour image's channels.
     **options
-        The detect.* and dots.* keys of `biax detect` (e.g. ``refine_method="moments"``,
+        The ``detect.*`` and ``dots.*`` keys of `biax detect` (e.g. ``refine_method="moments"``,
         ``detect_small_radius_px=11``). Without detect.small_radius_px the sticker radii are
         estimated from this image.
 
@@ -205,7 +205,7 @@ def link(f, search_range, memory=0, pos_columns=None, t_column="frame", **option
     t_column : str
         The frame column.
     **options
-        The link.* keys of `biax track`: predict, bootstrap, neighbour_radius_px,
+        The ``link.*`` keys of `biax track`: predict, bootstrap, neighbour_radius_px,
         max_exact_subnet_tracks, max_mean_candidates.
 
     Returns
@@ -326,7 +326,7 @@ def track(frames, out=None, channels="rgb", frame_numbers=None, progress=None, f
     Parameters
     ----------
     frames : str, os.PathLike or sequence of numpy.ndarray
-        A folder of images, a glob ("run/*.jpg"), a video file, or a sequence of uint8 arrays
+        A folder of images, a glob (``"run/*.jpg"``), a video file, or a sequence of uint8 arrays
         (grey or colour), handed to the tracker as lossless PNG files in a temporary folder.
     out : str or os.PathLike, optional
         A folder to write the command's outputs into as well (overlays, summary.json, ...); as
@@ -341,9 +341,9 @@ def track(frames, out=None, channels="rgb", frame_numbers=None, progress=None, f
         Replace the contents of an `out` folder that holds another command's outputs (only
         biax's files are removed; see "Output folders" in the guide).
     **options
-        Every key of ``biax track --print-config`` (detect.*, dots.*, link.*, geometry.*, roi.*,
-        output.*, input.*), e.g. ``link_memory=3``, ``loads="run/loads.csv"``,
-        ``**{"geometry.px_per_mm": 5.85}``.
+        Every key of ``biax track --print-config`` (``detect.*``, ``dots.*``, ``link.*``,
+        ``geometry.*``, ``roi.*``, ``output.*``, ``input.*``), e.g. ``link_memory=3``,
+        ``loads="run/loads.csv"``, ``**{"geometry.px_per_mm": 5.85}``.
 
     Returns
     -------
@@ -521,7 +521,7 @@ def render(states, out=None, channels="rgb", force=False, **camera):
     force : bool
         Replace the contents of an `out` folder that holds another command's outputs.
     **camera
-        The seed, camera.* and render.* keys of ``biax render --print-config``
+        The seed, ``camera.*`` and ``render.*`` keys of ``biax render --print-config``
         (``camera_width_px=1024``, ``fov_width_mm=120``, ``render={"noise_sigma": 0}``, ...).
 
     Returns

@@ -174,7 +174,7 @@ def check_chromium(root, names, screenshots):
     problems, checked = [], 0
     with tempfile.TemporaryDirectory(prefix="biax_docs_chromium_") as profile:
         for name in names:
-            page = os.path.join(root, name)
+            page = os.path.abspath(os.path.join(root, name))
             if not os.path.exists(page):
                 problems.append(f"{name}: no such page")
                 continue
