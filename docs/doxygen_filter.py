@@ -20,11 +20,29 @@ TRAILING = re.compile(r"^(.*?[;,{}]\s*)//(?![/<])(.*)$")
 
 
 def _text(comment):
-    """A comment's text as Doxygen should read it literally: backslashes, @, < and > escaped (the
-    headers write "<out>/history.csv", "\\r", "a -> b"; Doxygen would take them for commands and
-    HTML tags)."""
-    return (comment.replace("\\", "\\\\").replace("@", "\\@").replace("<", "\\<").replace(">", "\\>")
-            .replace("&", "\\&").replace("$", "\\$").replace("#", "\\#"))
+    """A comment's text as Doxygen should read it literally: backslashes, @, <, >, &, $, # and
+    dashes escaped (the headers write "<out>/history.csv", "\\r", "a -> b", "--set"; Doxygen would
+    take them for commands, HTML tags and entities, and "--" for a dash)."""
+    text = (comment.replace("\\", "\\\\").replace("@", "\\@").replace("<", "\\<").replace(">", "\\>")
+            .replace("&", "\\&").replace("$", "\\$").replace("#", "\\#")).replace("--", "\x00")
+    return re.sub("\x00+-?", lambda m: "\\" + "-" * (2 * m.group(0).count("\x00") + m.group(0).endswith("-")), text)
+
+
+def _block(texts):
+    """The text of a block of comment lines. A run of lines indented by two spaces or more beyond
+    the block's own text ("//   frames --decode--> BGR") after an empty comment line is a diagram
+    or an example: it becomes a Markdown code block (indented four spaces, left as it is), the
+    rest is escaped text."""
+    out, verbatim = [], False
+    for k, t in enumerate(texts):
+        indented = t.startswith("   ") and t.strip()
+        if indented and (verbatim or (k > 0 and not texts[k - 1].strip())):
+            verbatim = True
+            out.append("   " + t)
+        else:
+            verbatim = False
+            out.append(_text(t))
+    return out
 
 
 def _in_string(code):
@@ -54,15 +72,11 @@ def filter_lines(lines):
         while j < n and COMMENT.match(lines[j]):
             j += 1
         following = lines[j].strip() if j < n else ""
-        if not seen_code:
-            # The header's own description.
-            for k in range(i, j):
-                c = COMMENT.match(lines[k])
-                out[k] = c.group(1) + "///" + _text(c.group(2))
-        elif following and not following.startswith("#") and not following.startswith("}"):
-            for k in range(i, j):
-                c = COMMENT.match(lines[k])
-                out[k] = c.group(1) + "///" + _text(c.group(2))
+        if not seen_code or (following and not following.startswith("#") and not following.startswith("}")):
+            # The header's own description, or a declaration's.
+            matches = [COMMENT.match(lines[k]) for k in range(i, j)]
+            for k, text in zip(range(i, j), _block([c.group(2) for c in matches])):
+                out[k] = matches[k - i].group(1) + "///" + text
         i = j
     return out
 

@@ -110,8 +110,8 @@ class BiaxConfig(Directive):
             section = key["key"].rsplit(".", 1)[0] if "." in key["key"] else ""
             sections.setdefault(section, []).append(key)
         result = []
-        headers = ["key", "type", "default", "accepted", "unit", "meaning"]
-        widths = [18, 8, 12, 14, 8, 40]
+        headers = ["key", "value", "meaning"]
+        widths = [30, 28, 42]
         for section, keys in sections.items():
             result.append(nodes.rubric(text=f"[{section}]" if section else "top level"))
             table = nodes.table(classes=["biax-config"])
@@ -128,11 +128,17 @@ class BiaxConfig(Directive):
             body = nodes.tbody()
             for key in keys:
                 row = nodes.row(ids=[anchor(command, key["key"])])
-                row += _cell(nodes.paragraph("", "", nodes.literal(text=key["key"])))
-                row += _cell(key["type"])
-                row += _cell(nodes.paragraph("", "", nodes.literal(text=key["default"])))
-                row += _cell(range_text(key))
-                row += _cell(key["unit"])
+                name = nodes.entry()
+                name += nodes.paragraph("", "", nodes.literal(text=key["key"]))
+                name += nodes.paragraph(text=key["type"])
+                row += name
+                value = nodes.entry()
+                value += nodes.paragraph("", "", nodes.Text("default "), nodes.literal(text=key["default"]))
+                accepted = range_text(key)
+                if accepted:
+                    value += nodes.paragraph(text="accepted " + accepted)
+                value += nodes.paragraph(text="unit " + key["unit"])
+                row += value
                 row += _cell(key["help"])
                 body += row
             group += body
