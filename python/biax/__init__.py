@@ -351,7 +351,8 @@ def track(frames, out=None, channels="rgb", frame_numbers=None, progress=None, f
         The columns of trajectories.csv (frame, particle, x, y, r [px], size, angle, theta
         [deg, cumulative, counter-clockwise in the image], edge_residual, dot_confidence), rows by
         frame then particle; ``.attrs["features"]`` holds the feature table and
-        ``.attrs["summary"]`` summary.json.
+        ``.attrs["summary"]`` summary.json. With a camera file (``camera=...``) the box-frame
+        ``x_mm, y_mm`` are in `out`'s trajectories.csv only, not in this table.
     rotation : pandas.DataFrame
         The columns of rotation.csv: per frame r_m, r_m_small, r_m_big [deg], rotation_ratio,
         and the load log's strains and stresses when input.loads is given.

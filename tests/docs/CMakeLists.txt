@@ -7,8 +7,8 @@
 #   docs.build             docs/build_docs.py: Doxygen, then sphinx-build -W into build/docs/html
 #   docs.links             every internal link, anchor and resource of the site resolves offline
 #   docs.config_reference  every key of every --print-config is in the configuration reference
-#   docs.chromium          headless Chromium renders the figures of the landing page and of a
-#                          tutorial (screenshots in build/docs/screenshots/)
+#   docs.chromium          headless Chromium renders the figures of the landing page, of a
+#                          tutorial and of a notebook (screenshots in build/docs/screenshots/)
 #   docs.doctest           the Examples of the Python docstrings run (doctest)
 #   docs.readme            README.md is a landing page that stays true (tests/docs/check_readme.py)
 #   pip.install            pip install . in a fresh venv, biax --version and biax.track from
@@ -36,7 +36,7 @@ add_test(NAME docs.config_reference
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_site.py config ${BIAX_DOCS_OUT}/html $<TARGET_FILE:biax>)
 add_test(NAME docs.chromium
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_site.py chromium ${BIAX_DOCS_OUT}/html
-                 index.html guide/track.html --screenshots ${BIAX_DOCS_OUT}/screenshots)
+                 index.html guide/track.html notebooks/quick_simulation.html --screenshots ${BIAX_DOCS_OUT}/screenshots)
 set_tests_properties(docs.links docs.config_reference docs.chromium PROPERTIES LABELS docs TIMEOUT 300
                      FIXTURES_REQUIRED biax_docs_site)
 
