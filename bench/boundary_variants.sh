@@ -2,7 +2,7 @@
 # The study's rigid box, variant by variant (issue 27, docs/physics.md "The box"): every variant
 # of the config's [box] section alone and in combinations, beside the periodic cell and the
 # frictionless box, for disks and hexagons at full size over several seeds. Prints the Markdown
-# tables of README's "Which box" section (bench/boundary_variants.py).
+# tables of docs/guide/simulate.md's "Which box" section (bench/boundary_variants.py).
 #
 #   bench/boundary_variants.sh OUT [SEEDS] [SHAPES]
 #     e.g. bench/boundary_variants.sh /tmp/variants "1 2 3" "circle hexagon"

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Which part of a biaxial test carries the shear modulus G, and how well one experiment of another
-# packing can pin it: the study behind the demo's calibration grid (README, "Which part of the test
+# packing can pin it: the study behind the demo's calibration grid (docs/guide/calibrate.md, "Which part of the test
 # carries G"). Runs the full-size circular-rod test (2686 disks, 39.2 kPa, to eps_s = 10 %) on
 # PACKINGS sample seeds x 3 values of G (10, 18, 30 GPa; loads logged every 0.02 % of eps_s), then
 # prints, with python3's standard library only:

@@ -2,7 +2,7 @@
 # ThreadSanitizer on the tests whose code runs OpenMP parallel regions (the DEM's force and
 # integration loops, tracking's per-frame and per-sticker loops, the synthetic camera's bands), with
 # 2 and 4 threads. Not in CI:
-# the TSan build and run take longer than CI's budget on 2 cores (see the README's CI section).
+# the TSan build and run take longer than CI's budget on 2 cores (see docs/development.md, CI).
 #   bench/tsan_openmp.sh [gtest filter for dem] [gtest filter for tracking] [gtest filter for synthetic]
 # Builds build-tsan/ (clang -fsanitize=thread -O1) once, without the biax binary: the tests that
 # run it (*Cli*) are left out. OpenMP synchronisation is made visible to

@@ -40,7 +40,7 @@
 // RoundnessOptions::former() sets them all). The reference table (R 0.17-0.26 for 5-7
 // corners) is the wadell_rs port's loess, which fits the windows unweighted: that one step
 // (LoessWeights::uniform) takes biax from 0.130-0.182 to 0.188-0.259; RoundnessOptions::wadell_rs()
-// sets the port's steps (README: the side-by-side table, bench/roundness/compare_peer.sh). Not reproduced: the original converts the polar
+// sets the port's steps (docs/guide/study.md: the side-by-side table, bench/roundness/compare_peer.sh). Not reproduced: the original converts the polar
 // boundary back about the unrounded centroid (a shift of up to 0.7 px against the image); biax
 // uses the rounded centroid both ways. biax fills holes and refuses particles that touch the
 // image edge or are not star-shaped about the centroid (rho(phi) must be a function).
@@ -96,7 +96,7 @@ struct RoundnessOptions {
   // >= 3 points, the key-point test, the algebraic (Coope) fit. Its window (the +-ceil(span n / 2)
   // neighbours in trace order, clipped at the trace's start) and its trace's start (the top-left
   // pixel) are not reproduced. R 0.19, 0.22, 0.26, 0.44 for 5, 6, 7, 11 corners (the port: 0.18,
-  // 0.22, 0.26, 0.44 on the same rasters; README).
+  // 0.22, 0.26, 0.44 on the same rasters; docs/guide/study.md).
   static RoundnessOptions wadell_rs();
 
   // Throws biax::Error "<source>: <field>: expected ..." naming the first bad field.

@@ -38,7 +38,7 @@ struct BiaxialConfig {
   // box is SPEC's (left fixed, right wall on the servo, stresses from the loading walls) with
   // surfaces that follow the sample: of the variants measured, the one that reproduces the
   // study's finding, a box slightly stronger than the periodic cell, on disks and hexagons;
-  // README's "Which box" has the table.
+  // docs/guide/simulate.md, "Which box", has the table.
   // "loading_walls": sigma_1 from the top platen's force, sigma_3 from the right wall's (their
   // load cells); "opposite_walls": each the mean of the two opposite walls' forces (PFC's biaxial
   // test); "central_region": the Love-Weber stress of the particles whose centres lie inside the
