@@ -1,11 +1,15 @@
 # biax_calibrate — see include/biax/calibrate/ for the public headers.
-file(GLOB BIAX_CALIBRATE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-if(BIAX_CALIBRATE_SOURCES)
-  add_library(biax_calibrate ${BIAX_CALIBRATE_SOURCES})
-  target_include_directories(biax_calibrate PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-  target_link_libraries(biax_calibrate PUBLIC biax_common biax_dem biax_biaxial Ceres::ceres PRIVATE PkgConfig::TOMLPP)
-else()
-  add_library(biax_calibrate INTERFACE)
-  target_include_directories(biax_calibrate INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-  target_link_libraries(biax_calibrate INTERFACE biax_common biax_dem biax_biaxial)
-endif()
+add_library(biax_calibrate
+  src/calibration.cpp
+  src/curves.cpp
+  src/dem_model.cpp
+  src/experiment.cpp
+  src/residuals.cpp
+  src/run_store.cpp
+  src/setup.cpp
+  src/surrogate.cpp
+  src/validation.cpp
+  src/workflow.cpp
+)
+target_include_directories(biax_calibrate PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(biax_calibrate PUBLIC biax_common biax_dem biax_biaxial Ceres::ceres PRIVATE PkgConfig::TOMLPP)

@@ -1,7 +1,20 @@
 # The single `biax` executable. Subcommands are cli/*_command.cpp files that register
-# themselves (see command.h); the glob picks up a new one without editing this file.
-file(GLOB BIAX_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_command.cpp)
-add_executable(biax main.cpp ${BIAX_COMMAND_SOURCES})
+# themselves (see command.h); a new one is added to this list.
+add_executable(biax
+  main.cpp
+  bands_command.cpp
+  calibrate_command.cpp
+  camera_command.cpp
+  demo_command.cpp
+  detect_command.cpp
+  evaluate_command.cpp
+  link_command.cpp
+  render_command.cpp
+  roundness_command.cpp
+  simulate_command.cpp
+  study_command.cpp
+  track_command.cpp
+)
 target_link_libraries(biax PRIVATE biax_common biax_imageio biax_camera biax_tracking biax_synthetic biax_dem biax_biaxial biax_calibrate biax_demo biax_analysis biax_study CLI11::CLI11 OpenMP::OpenMP_CXX)
 set_target_properties(biax PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_compile_definitions(biax PRIVATE BIAX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # biax demo finds sample_frames/

@@ -1,12 +1,21 @@
 # biax_dem — see include/biax/dem/ for the public headers.
-file(GLOB BIAX_DEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 find_package(ZLIB REQUIRED)  # VTK snapshots: zlib-compressed binary arrays (src/vtk.cpp)
-if(BIAX_DEM_SOURCES)
-  add_library(biax_dem ${BIAX_DEM_SOURCES})
-  target_include_directories(biax_dem PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-  target_link_libraries(biax_dem PUBLIC biax_common Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE PkgConfig::TOMLPP ZLIB::ZLIB)
-else()
-  add_library(biax_dem INTERFACE)
-  target_include_directories(biax_dem INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-  target_link_libraries(biax_dem INTERFACE biax_common Eigen3::Eigen)
-endif()
+add_library(biax_dem
+  src/broad_phase.cpp
+  src/checkpoint.cpp
+  src/contact_law.cpp
+  src/forces.cpp
+  src/integrator.cpp
+  src/material.cpp
+  src/measure.cpp
+  src/narrow_phase.cpp
+  src/shape.cpp
+  src/state_file.cpp
+  src/threads.cpp
+  src/timestep.cpp
+  src/vtk.cpp
+  src/walls.cpp
+  src/world.cpp
+)
+target_include_directories(biax_dem PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(biax_dem PUBLIC biax_common Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE PkgConfig::TOMLPP ZLIB::ZLIB)
