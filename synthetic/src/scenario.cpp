@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "biax/common/config.h"
 #include "biax/common/error.h"
 
 namespace biax::synthetic {
@@ -76,23 +77,40 @@ void relax(std::vector<Disk>& disks, double width, double height, int iterations
 
 }  // namespace
 
+void add_scenario_config(ConfigSchema& s, ScenarioOptions& c) {
+  s.add("scenario.corners", &c.corners, "-", "0 = disks, >= 3 = regular polygons (6 = hexagonal rods)").range(0, 64);
+  s.add("scenario.frames", &c.frames, "-", "Number of frames").range(1, 1e6);
+  s.add("scenario.first_frame", &c.first_frame, "-", "Number of the first frame");
+  s.add("scenario.box_width_m", &c.box_width_m, "m", "Box inner width").positive();
+  s.add("scenario.box_height_m", &c.box_height_m, "m", "Box inner height").positive();
+  s.add("scenario.big_inscribed_diameter_m", &c.big_inscribed_diameter_m, "m", "Big rod (inscribed) diameter").positive();
+  s.add("scenario.small_inscribed_diameter_m", &c.small_inscribed_diameter_m, "m", "Small rod (inscribed) diameter").positive();
+  s.add("scenario.big_mass_fraction", &c.big_mass_fraction, "-", "Mass fraction of big rods (2:3 -> 0.4)").range(0, 1);
+  s.add("scenario.packing_fraction", &c.packing_fraction, "-", "Area fraction of the relaxation disks").range(0, 0.9, false, false);
+  s.add("scenario.polygon_relax_factor", &c.polygon_relax_factor, "-", "Polygons relax as disks of this x inscribed radius").range(1, 2);
+  s.add("scenario.relax_iterations", &c.relax_iterations, "-", "Overlap relaxation sweeps").range(0, 1e6);
+  s.add("scenario.axial_strain_per_frame", &c.axial_strain_per_frame, "-", "d eps_1 per frame (compression positive)").range(-0.05, 0.05, false, false);
+  s.add("scenario.lateral_ratio", &c.lateral_ratio, "-", "d eps_3 = -lateral_ratio * d eps_1");
+  s.add("scenario.drift_x_m_per_frame", &c.drift_x_m_per_frame, "m/frame", "Rigid drift of all rods along x (edge crossings)");
+  s.add("scenario.big_rotation_sigma_deg", &c.big_rotation_sigma_deg, "deg/frame", "Spread of the big rods' rotation rates").non_negative();
+  s.add("scenario.rotation_ratio", &c.rotation_ratio, "-", "Small/big rotation-rate spread ratio").non_negative();
+  s.add("scenario.large_rotation_fraction", &c.large_rotation_fraction, "-", "Fraction of rods turning 10..25 deg per frame").range(0, 1);
+}
+
 void ScenarioOptions::validate() const {
+  // The ranges, as declared once in add_scenario_config, on a copy; then what a range cannot say.
+  ScenarioOptions copy = *this;
+  ConfigSchema schema;
+  add_scenario_config(schema, copy);
+  schema.validate("scenario options");
   if (corners != 0 && corners < 3) bad("scenario.corners", "0 (disks) or >= 3");
-  if (!(box_width_m > 0)) bad("scenario.box_width_m", "a positive width in m");
-  if (!(box_height_m > 0)) bad("scenario.box_height_m", "a positive height in m");
-  if (!(small_inscribed_diameter_m > 0)) bad("scenario.small_inscribed_diameter_m", "a positive diameter in m");
   if (!(big_inscribed_diameter_m >= small_inscribed_diameter_m)) bad("scenario.big_inscribed_diameter_m", "a diameter >= the small one in m");
-  if (!(big_mass_fraction >= 0 && big_mass_fraction <= 1)) bad("scenario.big_mass_fraction", "a fraction in [0, 1]");
-  if (!(packing_fraction > 0 && packing_fraction < 0.9)) bad("scenario.packing_fraction", "a fraction in (0, 0.9)");
-  if (!(polygon_relax_factor >= 1)) bad("scenario.polygon_relax_factor", "a factor >= 1");
-  if (relax_iterations < 0) bad("scenario.relax_iterations", "a count >= 0");
-  if (frames < 1) bad("scenario.frames", "at least 1 frame");
-  if (!(std::abs(axial_strain_per_frame) < 0.05)) bad("scenario.axial_strain_per_frame", "|d eps_1| < 0.05 per frame");
+  if (!std::isfinite(box_width_m)) bad("scenario.box_width_m", "a positive width in m");
+  if (!std::isfinite(box_height_m)) bad("scenario.box_height_m", "a positive height in m");
   if (!std::isfinite(lateral_ratio)) bad("scenario.lateral_ratio", "a finite ratio");
   if (!std::isfinite(drift_x_m_per_frame)) bad("scenario.drift_x_m_per_frame", "a finite drift in m/frame");
-  if (!(big_rotation_sigma_deg >= 0)) bad("scenario.big_rotation_sigma_deg", "a spread >= 0 deg/frame");
-  if (!(rotation_ratio >= 0)) bad("scenario.rotation_ratio", "a ratio >= 0");
-  if (!(large_rotation_fraction >= 0 && large_rotation_fraction <= 1)) bad("scenario.large_rotation_fraction", "a fraction in [0, 1]");
+  if (!std::isfinite(big_rotation_sigma_deg)) bad("scenario.big_rotation_sigma_deg", "a spread >= 0 deg/frame");
+  if (!std::isfinite(rotation_ratio)) bad("scenario.rotation_ratio", "a ratio >= 0");
 }
 
 AffineStrain scenario_strain(const ScenarioOptions& o, int k) {
