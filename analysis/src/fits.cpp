@@ -40,30 +40,26 @@ std::string str(double v) {
   return os.str();
 }
 
-[[noreturn]] void fail(const char* function, const std::string& field, const std::string& expected) {
-  throw_input_error(function, field, expected);
-}
-
 // Sizes, finiteness, x > 0 (power law), enough points and distinct x for `parameters`.
 void validate(const char* function, const std::vector<double>& x, const std::vector<double>& y,
               int parameters, const char* model, bool positive_x) {
   if (x.size() != y.size())
-    fail(function, "y", "as many values as x (" + std::to_string(x.size()) + "), got " + std::to_string(y.size()));
+    throw_input_error(function, "y", "as many values as x (" + std::to_string(x.size()) + "), got " + std::to_string(y.size()));
   if (static_cast<int>(x.size()) < parameters)
-    fail(function, "x", "at least " + std::to_string(parameters) + " points for " + model + ", got " +
+    throw_input_error(function, "x", "at least " + std::to_string(parameters) + " points for " + model + ", got " +
                             std::to_string(x.size()));
   for (std::size_t i = 0; i < x.size(); ++i) {
-    if (!std::isfinite(x[i])) fail(function, "x[" + std::to_string(i) + "]", "a finite value, got " + str(x[i]));
-    if (!std::isfinite(y[i])) fail(function, "y[" + std::to_string(i) + "]", "a finite value, got " + str(y[i]));
+    if (!std::isfinite(x[i])) throw_input_error(function, "x[" + std::to_string(i) + "]", "a finite value, got " + str(x[i]));
+    if (!std::isfinite(y[i])) throw_input_error(function, "y[" + std::to_string(i) + "]", "a finite value, got " + str(y[i]));
     if (positive_x && !(x[i] > 0))
-      fail(function, "x[" + std::to_string(i) + "]", std::string("> 0 for ") + model + ", got " + str(x[i]));
+      throw_input_error(function, "x[" + std::to_string(i) + "]", std::string("> 0 for ") + model + ", got " + str(x[i]));
   }
 }
 
 void require_distinct_x(const char* function, const std::vector<double>& x, int needed, const char* model) {
   const std::set<double> distinct(x.begin(), x.end());
   if (static_cast<int>(distinct.size()) < needed)
-    fail(function, "x", "at least " + std::to_string(needed) + " distinct values for " + model + ", got " +
+    throw_input_error(function, "x", "at least " + std::to_string(needed) + " distinct values for " + model + ", got " +
                             std::to_string(distinct.size()));
 }
 
@@ -216,7 +212,7 @@ LineThroughOrigin fit_through_origin(const std::vector<double>& x, const std::ve
   validate(fn, x, y, 1, "a line through the origin", false);
   double sxx = 0, sxy = 0;
   for (std::size_t i = 0; i < x.size(); ++i) sxx += x[i] * x[i], sxy += x[i] * y[i];
-  if (!(sxx > 0)) fail(fn, "x", "at least one non-zero value for a line through the origin");
+  if (!(sxx > 0)) throw_input_error(fn, "x", "at least one non-zero value for a line through the origin");
   LineThroughOrigin fit;
   fit.points = static_cast<int>(x.size());
   fit.slope = sxy / sxx;
@@ -302,7 +298,7 @@ PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double
     t << pure.a, pure.b, 0.0;
     consider(t);
   }
-  if (!std::isfinite(best_cost)) fail(fn, "y", "values a power law can fit (no finite starting point)");
+  if (!std::isfinite(best_cost)) throw_input_error(fn, "y", "values a power law can fit (no finite starting point)");
 
   const LmResult lm = levenberg_marquardt(problem, best);
   PowerLawFit fit;
@@ -404,7 +400,7 @@ double f_distribution_upper_tail(double f, double d1, double d2) {
 PowerLawChoice choose_power_law_form(const std::vector<double>& x, const std::vector<double>& y,
                                      const PowerLawChoiceOptions& options) {
   if (!(options.alpha > 0 && options.alpha < 1))
-    fail("choose_power_law_form", "alpha", "a value in (0, 1), got " + str(options.alpha));
+    throw_input_error("choose_power_law_form", "alpha", "a value in (0, 1), got " + str(options.alpha));
   PowerLawChoice choice;
   choice.alpha = options.alpha;
   choice.pure = fit_power_law(x, y, PowerLawForm::pure);  // validates the input

@@ -12,18 +12,14 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-[[noreturn]] void bad(const std::string& source, const std::string& field, const std::string& expected) {
-  throw Error(source + ": " + field + ": expected " + expected);
-}
-
 double length(const Point2& a, const Point2& b) { return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y)); }
 
 }  // namespace
 
 void LocalStrainOptions::validate(const std::string& source) const {
-  if (!(band_threshold > 0)) bad(source, "bands.threshold", "a strain > 0 (e.g. 0.05)");
-  if (!(max_edge_factor > 1)) bad(source, "bands.max_edge_factor", "a factor > 1");
-  if (!(min_triangle_quality >= 0 && min_triangle_quality < 1)) bad(source, "bands.min_triangle_quality", "a value in [0, 1)");
+  if (!(band_threshold > 0)) throw_input_error(source, "bands.threshold", "a strain > 0 (e.g. 0.05)");
+  if (!(max_edge_factor > 1)) throw_input_error(source, "bands.max_edge_factor", "a factor > 1");
+  if (!(min_triangle_quality >= 0 && min_triangle_quality < 1)) throw_input_error(source, "bands.min_triangle_quality", "a value in [0, 1)");
 }
 
 double LocalStrainResult::band_fraction() const {

@@ -51,26 +51,22 @@ struct ExactXResidual {
   }
 };
 
-[[noreturn]] void bad(const std::string& field, const std::string& what) {
-  throw Error("fit_odr: " + field + ": expected " + what);
-}
-
 void validate(OdrModel model, const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& sx,
               const std::vector<double>& sy, const std::vector<double>& start) {
   const std::size_t n = x.size();
-  if (y.size() != n || sx.size() != n || sy.size() != n) bad("x, y, sx, sy", "the same length");
+  if (y.size() != n || sx.size() != n || sy.size() != n) throw_input_error("fit_odr", "x, y, sx, sy", "the same length");
   const int p = parameter_count(model);
-  if (static_cast<int>(n) < p) bad("points", "at least " + std::to_string(p) + " for " + to_string(model));
-  if (static_cast<int>(start.size()) != p) bad("start", std::to_string(p) + " parameters for " + to_string(model));
+  if (static_cast<int>(n) < p) throw_input_error("fit_odr", "points", "at least " + std::to_string(p) + " for " + to_string(model));
+  if (static_cast<int>(start.size()) != p) throw_input_error("fit_odr", "start", std::to_string(p) + " parameters for " + to_string(model));
   for (std::size_t i = 0; i < n; ++i) {
     const std::string at = "[" + std::to_string(i) + "]";
-    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) bad("x, y" + at, "finite values");
-    if (!(sx[i] >= 0) || !std::isfinite(sx[i])) bad("sx" + at, "a finite standard deviation >= 0");
-    if (!(sy[i] > 0) || !std::isfinite(sy[i])) bad("sy" + at, "a finite standard deviation > 0");
-    if (model != OdrModel::line && !(x[i] > 0)) bad("x" + at, "x > 0 for a power law");
+    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) throw_input_error("fit_odr", "x, y" + at, "finite values");
+    if (!(sx[i] >= 0) || !std::isfinite(sx[i])) throw_input_error("fit_odr", "sx" + at, "a finite standard deviation >= 0");
+    if (!(sy[i] > 0) || !std::isfinite(sy[i])) throw_input_error("fit_odr", "sy" + at, "a finite standard deviation > 0");
+    if (model != OdrModel::line && !(x[i] > 0)) throw_input_error("fit_odr", "x" + at, "x > 0 for a power law");
   }
   for (double v : start)
-    if (!std::isfinite(v)) bad("start", "finite values");
+    if (!std::isfinite(v)) throw_input_error("fit_odr", "start", "finite values");
 }
 
 }  // namespace

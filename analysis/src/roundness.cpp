@@ -17,10 +17,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kMinCirclePoints = 3;  // Zheng & Hryciw's minPoints: a run fp..lp with lp >= fp + 3
 
-[[noreturn]] void bad(const std::string& source, const std::string& field, const std::string& expected) {
-  throw Error(source + ": " + field + ": expected " + expected);
-}
-
 double distance(const Point2& a, const Point2& b) { return std::hypot(a.x - b.x, a.y - b.y); }
 double cross(const Point2& a, const Point2& b) { return a.x * b.y - a.y * b.x; }
 Point2 operator-(const Point2& a, const Point2& b) { return {a.x - b.x, a.y - b.y}; }
@@ -251,12 +247,12 @@ RoundnessOptions RoundnessOptions::former() {
 }
 
 void RoundnessOptions::validate(const std::string& source) const {
-  if (!(loess_span > 0 && loess_span < 0.5)) bad(source, "roundness.loess_span", "a fraction in (0, 0.5)");
-  if (!(line_tolerance_px > 0)) bad(source, "roundness.line_tolerance_px", "a distance > 0 px");
-  if (!(circle_factor > 0 && circle_factor <= 1)) bad(source, "roundness.circle_factor", "a factor in (0, 1]");
+  if (!(loess_span > 0 && loess_span < 0.5)) throw_input_error(source, "roundness.loess_span", "a fraction in (0, 0.5)");
+  if (!(line_tolerance_px > 0)) throw_input_error(source, "roundness.line_tolerance_px", "a distance > 0 px");
+  if (!(circle_factor > 0 && circle_factor <= 1)) throw_input_error(source, "roundness.circle_factor", "a factor in (0, 1]");
   for (const auto& v : variant_table()) {
     const int value = v.get(*this);
-    if (value < 0 || value >= static_cast<int>(v.names.size())) bad(source, std::string("roundness.") + v.key, "a known variant");
+    if (value < 0 || value >= static_cast<int>(v.names.size())) throw_input_error(source, std::string("roundness.") + v.key, "a known variant");
   }
 }
 
@@ -268,11 +264,11 @@ void set_roundness_option(RoundnessOptions& options, const std::string& key, con
       if (value == v.names[i]) return v.set(options, static_cast<int>(i));
       choices += (i ? ", " : "") + std::string(v.names[i]);
     }
-    bad(source, "roundness." + key, "one of " + choices + ", got '" + value + "'");
+    throw_input_error(source, "roundness." + key, "one of " + choices + ", got '" + value + "'");
   }
   std::string keys;
   for (const auto& v : variant_table()) keys += (keys.empty() ? "" : ", ") + std::string(v.key);
-  bad(source, "roundness." + key, "a variant key (" + keys + ")");
+  throw_input_error(source, "roundness." + key, "a variant key (" + keys + ")");
 }
 
 std::vector<std::pair<std::string, std::string>> roundness_option_names(const RoundnessOptions& options) {

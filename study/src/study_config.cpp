@@ -19,10 +19,6 @@ namespace biax::study {
 namespace fs = std::filesystem;
 namespace {
 
-[[noreturn]] void bad(const std::string& source, const std::string& field, const std::string& expected) {
-  throw Error(source + ": " + field + ": expected " + expected);
-}
-
 // The keys a cell of the grid sets: a study's [simulate] table or --set may not.
 const std::set<std::string>& grid_keys() {
   static const std::set<std::string> keys = {"sample.shape", "sample.corners", "loading.sigma3", "sample.boundary",
@@ -49,11 +45,11 @@ void walk(const toml::table& table, const std::string& prefix,
 
 std::vector<double> numbers(const toml::node& node, const std::string& source, const std::string& field) {
   const toml::array* arr = node.as_array();
-  if (!arr) bad(source, field, "an array of numbers, e.g. [19.6e3, 39.2e3]");
+  if (!arr) throw_input_error(source, field, "an array of numbers, e.g. [19.6e3, 39.2e3]");
   std::vector<double> out;
   for (const auto& v : *arr) {
     const auto x = v.value<double>();
-    if (!x || !std::isfinite(*x)) bad(source, field, "an array of finite numbers");
+    if (!x || !std::isfinite(*x)) throw_input_error(source, field, "an array of finite numbers");
     out.push_back(*x);
   }
   return out;
@@ -61,11 +57,11 @@ std::vector<double> numbers(const toml::node& node, const std::string& source, c
 
 std::vector<std::string> strings(const toml::node& node, const std::string& source, const std::string& field) {
   const toml::array* arr = node.as_array();
-  if (!arr) bad(source, field, "an array of strings");
+  if (!arr) throw_input_error(source, field, "an array of strings");
   std::vector<std::string> out;
   for (const auto& v : *arr) {
     const auto s = v.value<std::string>();
-    if (!s) bad(source, field, "an array of strings");
+    if (!s) throw_input_error(source, field, "an array of strings");
     out.push_back(*s);
   }
   return out;
@@ -73,7 +69,7 @@ std::vector<std::string> strings(const toml::node& node, const std::string& sour
 
 double number(const toml::node& node, const std::string& source, const std::string& field) {
   const auto x = node.value<double>();
-  if (!x || !std::isfinite(*x)) bad(source, field, "a finite number");
+  if (!x || !std::isfinite(*x)) throw_input_error(source, field, "a finite number");
   return *x;
 }
 
@@ -86,7 +82,7 @@ std::string fmt(double v) {
 std::vector<long long> seed_list(const toml::node& node, const std::string& source, const std::string& field) {
   std::vector<long long> seeds;
   for (double s : numbers(node, source, field)) {
-    if (s < 0 || s != std::floor(s) || s > 9.0e15) bad(source, field, "an array of integer seeds >= 0");
+    if (s < 0 || s != std::floor(s) || s > 9.0e15) throw_input_error(source, field, "an array of integer seeds >= 0");
     seeds.push_back(static_cast<long long>(s));
   }
   return seeds;
@@ -98,7 +94,7 @@ bool same_pressure(double a, double b) { return std::abs(a - b) <= 1e-9 * std::m
 // (seeds), so that no replicate repeats a grid cell.
 StudyReplicates read_replicates(const toml::node& node, const StudyConfig& c, const std::string& src) {
   const toml::table* table = node.as_table();
-  if (!table) bad(src, "study.replicates", "a table with shapes, sigma3 and seeds");
+  if (!table) throw_input_error(src, "study.replicates", "a table with shapes, sigma3 and seeds");
   StudyReplicates r;
   for (const auto& [key, value] : *table) {
     const std::string k(key.str()), field = "study.replicates." + k;
@@ -109,22 +105,22 @@ StudyReplicates read_replicates(const toml::node& node, const StudyConfig& c, co
     } else if (k == "seeds") {
       r.seeds = seed_list(value, src, field);
     } else {
-      bad(src, field, "a known key (shapes, sigma3, seeds)");
+      throw_input_error(src, field, "a known key (shapes, sigma3, seeds)");
     }
   }
   if (r.shapes.empty() || r.sigma3.empty() || r.seeds.empty())
-    bad(src, "study.replicates", "non-empty shapes, sigma3 and seeds");
+    throw_input_error(src, "study.replicates", "non-empty shapes, sigma3 and seeds");
   for (const auto& shape : r.shapes)
     if (std::none_of(c.shapes.begin(), c.shapes.end(), [&](const StudyShape& g) { return g.corners == shape.corners; }))
-      bad(src, "study.replicates.shapes", "shapes of study.shapes, got " + shape.name);
+      throw_input_error(src, "study.replicates.shapes", "shapes of study.shapes, got " + shape.name);
   for (double s : r.sigma3)
     if (std::none_of(c.sigma3.begin(), c.sigma3.end(), [&](double g) { return same_pressure(g, s); }))
-      bad(src, "study.replicates.sigma3", "pressures of study.sigma3, got " + fmt(s));
+      throw_input_error(src, "study.replicates.sigma3", "pressures of study.sigma3, got " + fmt(s));
   for (std::size_t i = 0; i < r.seeds.size(); ++i) {
     if (std::find(c.seeds.begin(), c.seeds.end(), r.seeds[i]) != c.seeds.end())
-      bad(src, "study.replicates.seeds", "seeds not in study.seeds (a duplicated cell), " + std::to_string(r.seeds[i]) + " is there");
+      throw_input_error(src, "study.replicates.seeds", "seeds not in study.seeds (a duplicated cell), " + std::to_string(r.seeds[i]) + " is there");
     for (std::size_t j = 0; j < i; ++j)
-      if (r.seeds[i] == r.seeds[j]) bad(src, "study.replicates.seeds", "each seed once, " + std::to_string(r.seeds[i]) + " is twice");
+      if (r.seeds[i] == r.seeds[j]) throw_input_error(src, "study.replicates.seeds", "each seed once, " + std::to_string(r.seeds[i]) + " is twice");
   }
   return r;
 }
@@ -145,7 +141,7 @@ StudyShape parse_shape(const std::string& text, const std::string& source, const
       }
     }
   }
-  bad(source, field, "a shape \"disk\" or \"polygon_NN\" (NN >= 3 corners, e.g. \"polygon_05\"), got \"" + text + "\"");
+  throw_input_error(source, field, "a shape \"disk\" or \"polygon_NN\" (NN >= 3 corners, e.g. \"polygon_05\"), got \"" + text + "\"");
 }
 
 StudyConfig load_study_config(const fs::path& path, const std::vector<std::string>& cli_overrides,
@@ -161,18 +157,18 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
   }
   for (const auto& [k, node] : root)
     if (k.str() != "study" && k.str() != "simulate")
-      bad(src, std::string(k.str()), "only the tables [study] and [simulate]");
+      throw_input_error(src, std::string(k.str()), "only the tables [study] and [simulate]");
   const toml::table* study = root["study"].as_table();
-  if (!study) bad(src, "[study]", "a [study] table with shapes and sigma3");
+  if (!study) throw_input_error(src, "[study]", "a [study] table with shapes and sigma3");
   bool have_shapes = false, have_sigma3 = false;
   for (const auto& [key, node] : *study) {
     const std::string k(key.str()), field = "study." + k;
     if (k == "name") {
       const auto s = node.value<std::string>();
-      if (!s || s->empty()) bad(src, field, "a non-empty string");
+      if (!s || s->empty()) throw_input_error(src, field, "a non-empty string");
       // The name goes into file names, the report and Slurm's scripts: one line of printable text.
       for (unsigned char ch : *s)
-        if (std::iscntrl(ch)) bad(src, field, "a name on one line, without control characters");
+        if (std::iscntrl(ch)) throw_input_error(src, field, "a name on one line, without control characters");
       c.name = *s;
     } else if (k == "shapes") {
       have_shapes = true;
@@ -197,50 +193,50 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
     } else if (k == "band_threshold") {
       c.band_threshold = number(node, src, field);
     } else {
-      bad(src, field, "a known key (name, shapes, sigma3, boundaries, seeds, replicates, box_size, band_sigma3, band_from, "
+      throw_input_error(src, field, "a known key (name, shapes, sigma3, boundaries, seeds, replicates, box_size, band_sigma3, band_from, "
                       "band_to, band_threshold)");
     }
   }
-  if (!have_shapes) bad(src, "study.shapes", "a list of shapes, e.g. [\"polygon_05\", \"disk\"]");
-  if (!have_sigma3) bad(src, "study.sigma3", "a list of confining pressures in Pa, e.g. [19.6e3, 39.2e3, 58.8e3]");
+  if (!have_shapes) throw_input_error(src, "study.shapes", "a list of shapes, e.g. [\"polygon_05\", \"disk\"]");
+  if (!have_sigma3) throw_input_error(src, "study.sigma3", "a list of confining pressures in Pa, e.g. [19.6e3, 39.2e3, 58.8e3]");
   if (!boundaries.empty()) c.boundaries = boundaries;
 
   // Every list non-empty, without repeats: a repeated entry would be a duplicated cell.
-  if (c.shapes.empty()) bad(src, "study.shapes", "at least one shape");
-  if (c.sigma3.empty()) bad(src, "study.sigma3", "at least one pressure");
-  if (c.boundaries.empty()) bad(src, "study.boundaries", "at least one of \"walls\", \"periodic\"");
-  if (c.seeds.empty()) bad(src, "study.seeds", "at least one seed");
+  if (c.shapes.empty()) throw_input_error(src, "study.shapes", "at least one shape");
+  if (c.sigma3.empty()) throw_input_error(src, "study.sigma3", "at least one pressure");
+  if (c.boundaries.empty()) throw_input_error(src, "study.boundaries", "at least one of \"walls\", \"periodic\"");
+  if (c.seeds.empty()) throw_input_error(src, "study.seeds", "at least one seed");
   for (std::size_t i = 0; i < c.shapes.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (c.shapes[i].corners == c.shapes[j].corners)
-        bad(src, "study.shapes", "each shape once, " + c.shapes[i].name + " is twice (a duplicated cell)");
+        throw_input_error(src, "study.shapes", "each shape once, " + c.shapes[i].name + " is twice (a duplicated cell)");
   for (double s : c.sigma3)
-    if (!(s > 0)) bad(src, "study.sigma3", "pressures > 0 Pa");
+    if (!(s > 0)) throw_input_error(src, "study.sigma3", "pressures > 0 Pa");
   for (std::size_t i = 0; i < c.sigma3.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (std::abs(c.sigma3[i] - c.sigma3[j]) <= 1e-9 * c.sigma3[i])
-        bad(src, "study.sigma3", "each pressure once, " + fmt(c.sigma3[i]) + " is twice (a duplicated cell)");
+        throw_input_error(src, "study.sigma3", "each pressure once, " + fmt(c.sigma3[i]) + " is twice (a duplicated cell)");
   for (std::size_t i = 0; i < c.boundaries.size(); ++i) {
     if (c.boundaries[i] != "walls" && c.boundaries[i] != "periodic")
-      bad(src, "study.boundaries", "\"walls\" or \"periodic\", got \"" + c.boundaries[i] + "\"");
+      throw_input_error(src, "study.boundaries", "\"walls\" or \"periodic\", got \"" + c.boundaries[i] + "\"");
     for (std::size_t j = 0; j < i; ++j)
-      if (c.boundaries[i] == c.boundaries[j]) bad(src, "study.boundaries", "each boundary once, " + c.boundaries[i] + " is twice");
+      if (c.boundaries[i] == c.boundaries[j]) throw_input_error(src, "study.boundaries", "each boundary once, " + c.boundaries[i] + " is twice");
   }
   for (std::size_t i = 0; i < c.seeds.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
-      if (c.seeds[i] == c.seeds[j]) bad(src, "study.seeds", "each seed once, " + std::to_string(c.seeds[i]) + " is twice");
+      if (c.seeds[i] == c.seeds[j]) throw_input_error(src, "study.seeds", "each seed once, " + std::to_string(c.seeds[i]) + " is twice");
   if (const toml::node* replicates = study->get("replicates")) c.replicates = read_replicates(*replicates, c, src);
-  if (!(c.box_size >= 0)) bad(src, "study.box_size", "a side in m >= 0 (0: simulate's default)");
-  if (!(c.band_sigma3 > 0)) bad(src, "study.band_sigma3", "a pressure > 0 Pa");
+  if (!(c.box_size >= 0)) throw_input_error(src, "study.box_size", "a side in m >= 0 (0: simulate's default)");
+  if (!(c.band_sigma3 > 0)) throw_input_error(src, "study.band_sigma3", "a pressure > 0 Pa");
   if (!(c.band_from >= 0 && c.band_to > c.band_from))
-    bad(src, "study.band_from, study.band_to", "0 <= band_from < band_to");
-  if (!(c.band_threshold > 0)) bad(src, "study.band_threshold", "a strain > 0 (SPEC: 0.05)");
+    throw_input_error(src, "study.band_from, study.band_to", "0 <= band_from < band_to");
+  if (!(c.band_threshold > 0)) throw_input_error(src, "study.band_threshold", "a strain > 0 (SPEC: 0.05)");
 
   // [simulate]: any biax simulate key, checked against simulate's schema now so that a typo stops
   // the study before any run starts.
   if (const toml::node* sim = root.get("simulate")) {
     const toml::table* table = sim->as_table();
-    if (!table) bad(src, "simulate", "a table of biax simulate keys");
+    if (!table) throw_input_error(src, "simulate", "a table of biax simulate keys");
     walk(*table, "", [&](const std::string& dotted, const toml::node& node) {
       c.simulate_overrides.push_back(dotted + "=" + node_toml(node));
     });
@@ -281,7 +277,7 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
   for (const auto& o : c.simulate_overrides) {
     const std::string key = o.substr(0, o.find('='));
     if (grid_keys().count(key))
-      bad(src, key, "no value here: the study's grid sets it for each cell (study.shapes, sigma3, boundaries, seeds)");
+      throw_input_error(src, key, "no value here: the study's grid sets it for each cell (study.shapes, sigma3, boundaries, seeds)");
     schema.apply_override(o, src + " [simulate]");
   }
   schema.validate(src + " [simulate]");

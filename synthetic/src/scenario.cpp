@@ -11,10 +11,6 @@
 namespace biax::synthetic {
 namespace {
 
-[[noreturn]] void bad(const std::string& field, const std::string& expected) {
-  throw Error(field + ": expected " + expected);
-}
-
 struct Disk {
   double x, y, r;
 };
@@ -103,14 +99,14 @@ void ScenarioOptions::validate() const {
   ConfigSchema schema;
   add_scenario_config(schema, copy);
   schema.validate("scenario options");
-  if (corners != 0 && corners < 3) bad("scenario.corners", "0 (disks) or >= 3");
-  if (!(big_inscribed_diameter_m >= small_inscribed_diameter_m)) bad("scenario.big_inscribed_diameter_m", "a diameter >= the small one in m");
-  if (!std::isfinite(box_width_m)) bad("scenario.box_width_m", "a positive width in m");
-  if (!std::isfinite(box_height_m)) bad("scenario.box_height_m", "a positive height in m");
-  if (!std::isfinite(lateral_ratio)) bad("scenario.lateral_ratio", "a finite ratio");
-  if (!std::isfinite(drift_x_m_per_frame)) bad("scenario.drift_x_m_per_frame", "a finite drift in m/frame");
-  if (!std::isfinite(big_rotation_sigma_deg)) bad("scenario.big_rotation_sigma_deg", "a spread >= 0 deg/frame");
-  if (!std::isfinite(rotation_ratio)) bad("scenario.rotation_ratio", "a ratio >= 0");
+  if (corners != 0 && corners < 3) throw_field_error("scenario.corners", "0 (disks) or >= 3");
+  if (!(big_inscribed_diameter_m >= small_inscribed_diameter_m)) throw_field_error("scenario.big_inscribed_diameter_m", "a diameter >= the small one in m");
+  if (!std::isfinite(box_width_m)) throw_field_error("scenario.box_width_m", "a positive width in m");
+  if (!std::isfinite(box_height_m)) throw_field_error("scenario.box_height_m", "a positive height in m");
+  if (!std::isfinite(lateral_ratio)) throw_field_error("scenario.lateral_ratio", "a finite ratio");
+  if (!std::isfinite(drift_x_m_per_frame)) throw_field_error("scenario.drift_x_m_per_frame", "a finite drift in m/frame");
+  if (!std::isfinite(big_rotation_sigma_deg)) throw_field_error("scenario.big_rotation_sigma_deg", "a spread >= 0 deg/frame");
+  if (!std::isfinite(rotation_ratio)) throw_field_error("scenario.rotation_ratio", "a ratio >= 0");
 }
 
 AffineStrain scenario_strain(const ScenarioOptions& o, int k) {

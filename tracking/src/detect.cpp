@@ -19,10 +19,6 @@
 namespace biax::tracking {
 namespace {
 
-[[noreturn]] void bad(const std::string& field, const std::string& expected) {
-  throw Error(field + ": expected " + expected);
-}
-
 constexpr std::size_t kEstimateStickersPerFrame = 600;
 
 // The small and big sticker radii from sorted radii: two classes by Otsu's criterion (maximal
@@ -104,22 +100,22 @@ void DetectOptions::validate() const {
   ConfigSchema schema;
   add_detect_config(schema, copy, dots);
   schema.validate("detect options");
-  if (big_radius_px > 0 && small_radius_px > big_radius_px) bad("detect.big_radius_px", "a radius >= detect.small_radius_px");
-  if (!(max_radius_px > min_radius_px)) bad("detect.max_radius_px", "a radius > detect.min_radius_px");
+  if (big_radius_px > 0 && small_radius_px > big_radius_px) throw_field_error("detect.big_radius_px", "a radius >= detect.small_radius_px");
+  if (!(max_radius_px > min_radius_px)) throw_field_error("detect.max_radius_px", "a radius > detect.min_radius_px");
 }
 
 double StickerGeometry::split_radius_px() const { return std::sqrt(small_radius_px * big_radius_px); }
 
 void StickerGeometry::validate() const {
-  if (!(small_radius_px > 0)) bad("geometry.small_radius_px", "a positive radius in px");
-  if (!(big_radius_px >= small_radius_px)) bad("geometry.big_radius_px", "a radius >= the small radius in px");
-  if (!(px_per_mm >= 0)) bad("geometry.px_per_mm", "a scale >= 0 (0 = unknown)");
+  if (!(small_radius_px > 0)) throw_field_error("geometry.small_radius_px", "a positive radius in px");
+  if (!(big_radius_px >= small_radius_px)) throw_field_error("geometry.big_radius_px", "a radius >= the small radius in px");
+  if (!(px_per_mm >= 0)) throw_field_error("geometry.px_per_mm", "a scale >= 0 (0 = unknown)");
 }
 
 StickerGeometry geometry_from_mm(double px_per_mm, double small_diameter_mm, double big_diameter_mm) {
-  if (!(px_per_mm > 0)) bad("geometry.px_per_mm", "a positive scale in px/mm");
-  if (!(small_diameter_mm > 0)) bad("geometry.small_sticker_diameter_mm", "a positive diameter in mm");
-  if (!(big_diameter_mm >= small_diameter_mm)) bad("geometry.big_sticker_diameter_mm", "a diameter >= the small one in mm");
+  if (!(px_per_mm > 0)) throw_field_error("geometry.px_per_mm", "a positive scale in px/mm");
+  if (!(small_diameter_mm > 0)) throw_field_error("geometry.small_sticker_diameter_mm", "a positive diameter in mm");
+  if (!(big_diameter_mm >= small_diameter_mm)) throw_field_error("geometry.big_sticker_diameter_mm", "a diameter >= the small one in mm");
   StickerGeometry g;
   g.small_radius_px = 0.5 * small_diameter_mm * px_per_mm;
   g.big_radius_px = 0.5 * big_diameter_mm * px_per_mm;

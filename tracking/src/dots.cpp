@@ -15,10 +15,6 @@
 namespace biax::tracking {
 namespace {
 
-[[noreturn]] void bad(const std::string& field, const std::string& expected) {
-  throw Error(field + ": expected " + expected);
-}
-
 constexpr int kPrefetchAhead = 2;
 
 struct DotEstimate {
@@ -257,7 +253,7 @@ void DotOptions::validate() const {
   ConfigSchema schema;
   add_detect_config(schema, detect, copy);
   schema.validate("dot options");
-  if (!(max_separation_fraction > min_separation_fraction)) bad("dots.max_separation_fraction", "a fraction > dots.min_separation_fraction");
+  if (!(max_separation_fraction > min_separation_fraction)) throw_field_error("dots.max_separation_fraction", "a fraction > dots.min_separation_fraction");
 }
 
 void measure_dots(const cv::Mat& frame_bgr, std::vector<Feature>& features, const DotOptions& options) {
