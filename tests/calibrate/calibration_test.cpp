@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../temp_dir.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -149,7 +151,7 @@ TEST(Calibration, NoiseFreeRecoveryIsTight) {
 }
 
 TEST(Calibration, StoredRunsAreReusedNotRecomputed) {
-  const auto dir = std::filesystem::temp_directory_path() / "biax_calibration_store_test";
+  const auto dir = biax::testing::temp_path("calibration_store");
   std::filesystem::remove_all(dir);
   const auto grid = make_grid(0.005, 0.30, 40);
   const std::vector<GridCurves> experiment{stand_in(kTrueG, grid, 99u, 1.0)};

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../temp_dir.h"
+
 #include <cmath>
 #include <filesystem>
 
@@ -18,7 +20,7 @@ const char* kMeta =
     "rod_length = 0.05\n";
 
 fs::path make_folder(const std::string& name, const std::string& meta, const std::string& loads, const std::string& rotation) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_experiment_test_" + name);
+  const fs::path dir = biax::testing::temp_path("experiment_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   if (!meta.empty()) write_file_atomic(dir / "meta.toml", meta);

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../temp_dir.h"
+
 #include <filesystem>
 
 #include "biax/common/error.h"
@@ -9,7 +11,7 @@
 namespace {
 
 TEST(Csv, WriteThenReadRoundTrips) {
-  const auto dir = std::filesystem::temp_directory_path() / "biax_csv_test";
+  const auto dir = biax::testing::temp_path("csv");
   std::filesystem::create_directories(dir);
   const auto path = dir / "t.csv";
   std::filesystem::remove(path);
@@ -30,7 +32,7 @@ TEST(Csv, WriteThenReadRoundTrips) {
 }
 
 TEST(Csv, UncommittedWriterLeavesNoFile) {
-  const auto path = std::filesystem::temp_directory_path() / "biax_csv_uncommitted.csv";
+  const auto path = biax::testing::temp_path("csv_uncommitted") += ".csv";
   std::filesystem::remove(path);
   {
     biax::CsvWriter w(path, {"a"});

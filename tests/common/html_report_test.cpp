@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../temp_dir.h"
+
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -24,9 +26,8 @@ TEST(HtmlReport, EscapesText) { EXPECT_EQ(html_escape("a<b & \"c\">"), "a&lt;b &
 TEST(HtmlReport, RendersEveryFigureInChromium) {
   if (std::system("command -v chromium >/dev/null 2>&1") != 0) GTEST_SKIP() << "chromium not installed (setup.sh installs it)";
   if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) GTEST_SKIP() << "gnuplot not installed (setup.sh installs it)";
-  const fs::path dir = fs::temp_directory_path() / "biax_report_test";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const biax::testing::TempDir tmp("report");  // removed when the test ends
+  const fs::path& dir = tmp.path();
   HtmlReport report("Calibration report (test)");
   report.paragraph("G = 2.6e10 +/- 1e9 Pa <unescaped?>");
   report.table({"metric", "value", "pass"}, {{"q/p", "0.41", "yes"}, {"eps_v", "0.02", "no"}}, {"pass", "fail"});

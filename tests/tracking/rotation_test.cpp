@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../temp_dir.h"
+
 #include "biax/common/atomic_file.h"
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
@@ -102,7 +104,7 @@ TEST(Kinematics, MeansRatioAndLoadJoin) {
   EXPECT_EQ(k[2].features, 0);  // a listed frame without rows
   EXPECT_TRUE(std::isnan(k[2].r_m_deg));
 
-  const auto dir = std::filesystem::temp_directory_path() / "biax_rotation_test";
+  const auto dir = biax::testing::temp_path("rotation");
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   // Rows with frame -1 are load-log entries between photographs: skipped, even repeated.
