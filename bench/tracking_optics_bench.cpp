@@ -4,7 +4,7 @@
 // lost each miss, and the radius bias against blur / contrast / response / JPEG on both cameras.
 // Run: build/bench/tracking_optics_bench [phases|radius|all] (bench/tracking_accuracy.sh);
 // "phase1 <px/mm> <corners> <jpeg> <frames>" runs one phase case; "rm [frames] [seed]" the r_m
-// table (BIAX_RM_ONLY=<jpeg>, BIAX_RM_CAMERA=own|other, BIAX_RM_CHROMA=420|444 select cases;
+// table (BIAX_RM_ONLY=<jpeg>, BIAX_RM_CAMERA=own|supersampled, BIAX_RM_CHROMA=420|444 select cases;
 // BIAX_RM_MINPEAK, BIAX_RM_MINCONF, BIAX_RM_LUMA override dots options; BIAX_RM_VERBOSE lists
 // the rods off by > 3 deg or tracked late). BIAX_OC_<FIELD> (GAMMA, BLUR,
 // DEFOCUS, ELECTRONS, SCURVE, EXPOSURE, JPEG) override the optics of the phase cases, BIAX_OC_DEBUG
@@ -222,7 +222,7 @@ void radius_supersampled(double blur, double defocus, double gamma, double stick
   g_response_gamma = gamma;
   radius_bias(render_supersampled(rods, o), truth, {g.small_sticker_r_px, g.big_sticker_r_px, scale}, b);
   g_response = Response::srgb;
-  std::printf("  other  blur %.1f defocus %.1f gamma %.1f refl %.2f-%.2f jpeg %3d%s | class_profile %+.3f %+.3f | profile %+.3f %+.3f | crossing %+.3f %+.3f (n %d, %d)\n",
+  std::printf("  supersampled blur %.1f defocus %.1f gamma %.1f refl %.2f-%.2f jpeg %3d%s | class_profile %+.3f %+.3f | profile %+.3f %+.3f | crossing %+.3f %+.3f (n %d, %d)\n",
               blur, defocus, gamma, sticker_lo, sticker_hi, jpeg, jpeg ? (c420 ? " 420" : " 444") : "    ", b[0].mean(), b[1].mean(), b[2].mean(),
               b[3].mean(), b[4].mean(), b[5].mean(), b[4].n, b[5].n);
 }
@@ -404,8 +404,8 @@ struct RmCase {
   double rel = 0, pair_rel = 0, sel_rel = 0, orient_rms = 0;
   long late = 0, wrapped = 0, big_errors = 0, pairs = 0, truth = 0, nan_last = 0;
 };
-RmCase rm_case(bool other, int jpeg, bool c420, int frames, int seed, bool verbose) {
-  const double scale = (other ? 1600 : 2048) / 350.0;  // px/mm
+RmCase rm_case(bool supersampled, int jpeg, bool c420, int frames, int seed, bool verbose) {
+  const double scale = (supersampled ? 1600 : 2048) / 350.0;  // px/mm
   const int side = static_cast<int>(std::lround(350 * scale));
   ScenarioOptions so;
   so.corners = 6;
@@ -432,7 +432,7 @@ RmCase rm_case(bool other, int jpeg, bool c420, int frames, int seed, bool verbo
   for (int k = 0; k < frames; ++k) {
     const auto& st = by_frame[static_cast<std::size_t>(k)];
     cv::Mat img;
-    if (other) {
+    if (supersampled) {
       SupersampledLook look;
       look.seed = static_cast<std::uint64_t>(seed) + 17;
       const auto rods = supersampled_rods_from_states(st, scale * 1000, 0.35, look);
@@ -465,7 +465,7 @@ RmCase rm_case(bool other, int jpeg, bool c420, int frames, int seed, bool verbo
   opt.px_per_mm = scale;
   opt.small_sticker_diameter_mm = 0.8 * 6, opt.big_sticker_diameter_mm = 0.8 * 10;
   opt.write_overlays = false;
-  if (other) opt.detect.response = Response::gamma, opt.detect.response_gamma = 2.2;
+  if (supersampled) opt.detect.response = Response::gamma, opt.detect.response_gamma = 2.2;
   if (const char* e = std::getenv("BIAX_RM_MINCONF")) opt.dots.min_confidence = std::atof(e);
   if (const char* e = std::getenv("BIAX_RM_MINPEAK")) opt.dots.min_peak_chroma = std::atof(e);
   if (const char* e = std::getenv("BIAX_RM_LUMA")) opt.dots.luma_centroid = std::atoi(e) != 0;
@@ -541,22 +541,22 @@ void rm_table(int frames, const std::vector<int>& seeds) {
               "|theta| error on matched rods, sel = truth r_m of the tracked rods vs all; late = tracks starting after frame 0, wrap = "
               "|theta error| >= 90 deg, nan = matched without theta\n", frames);
   const bool verbose = std::getenv("BIAX_RM_VERBOSE") != nullptr;
-  for (bool other : {false, true})
+  for (bool supersampled : {false, true})
     for (int jpeg : {0, 95, 85, 70, 50})
       for (bool c420 : {true, false}) {
         if (!jpeg && !c420) continue;
         if (const char* only = std::getenv("BIAX_RM_ONLY"); only && std::atoi(only) != jpeg) continue;
-        if (const char* cam = std::getenv("BIAX_RM_CAMERA"); cam && std::string(cam) != (other ? "other" : "own")) continue;
+        if (const char* cam = std::getenv("BIAX_RM_CAMERA"); cam && std::string(cam) != (supersampled ? "supersampled" : "own")) continue;
         if (const char* ch = std::getenv("BIAX_RM_CHROMA"); ch && std::atoi(ch) != (c420 ? 420 : 444)) continue;
         RmCase sum;
         for (int seed : seeds) {
-          const RmCase c = rm_case(other, jpeg, c420, frames, seed, verbose);
+          const RmCase c = rm_case(supersampled, jpeg, c420, frames, seed, verbose);
           sum.rel += c.rel / seeds.size(), sum.pair_rel += c.pair_rel / seeds.size(), sum.sel_rel += c.sel_rel / seeds.size();
           sum.orient_rms += c.orient_rms / seeds.size();
           sum.late += c.late, sum.wrapped += c.wrapped, sum.big_errors += c.big_errors, sum.pairs += c.pairs, sum.truth += c.truth, sum.nan_last += c.nan_last;
         }
         std::printf("  %-5s jpeg %3d%s | r_m %+7.3f %%  (pairs %+7.3f %%, sel %+7.3f %%)  theta RMS %.3f deg | >10 deg %ld late %ld wrap %ld nan %ld of %ld\n",
-                    other ? "other" : "own", jpeg, jpeg ? (c420 ? " 420" : " 444") : "    ", 100 * sum.rel, 100 * sum.pair_rel,
+                    supersampled ? "supersampled" : "own", jpeg, jpeg ? (c420 ? " 420" : " 444") : "    ", 100 * sum.rel, 100 * sum.pair_rel,
                     100 * sum.sel_rel, sum.orient_rms, sum.big_errors, sum.late, sum.wrapped, sum.nan_last, sum.truth);
         std::fflush(stdout);
       }
@@ -576,8 +576,8 @@ int main(int argc, char** argv) {
   if (what == "radius" || what == "all") radius_tables();
   // defaults [third camera dir]: the radius bias, centre RMS and recall with the detector's defaults.
   if (what == "defaults") defaults_table(argc > 2 ? argv[2] : "");
-  // One case of the radius table: other BLUR GAMMA JPEG [DEFOCUS] or own BLUR LEVEL JPEG.
-  if (what == "radius1" && argc > 5 && std::string(argv[2]) == "other")
+  // One case of the radius table: supersampled (or supersampled) BLUR GAMMA JPEG [DEFOCUS] or own BLUR LEVEL JPEG.
+  if (what == "radius1" && argc > 5 && (std::string(argv[2]) == "supersampled" || std::string(argv[2]) == "other"))
     radius_supersampled(std::atof(argv[3]), argc > 6 ? std::atof(argv[6]) : 0.0, std::atof(argv[4]), 0.02, 0.06, std::atoi(argv[5]), true);
   if (what == "radius1" && argc > 5 && std::string(argv[2]) == "own") radius_own(std::atof(argv[3]), std::atoi(argv[4]), std::atoi(argv[5]));
   if (what == "rm" || what == "all") {

@@ -203,7 +203,7 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
                     {"convention", cam.orthographic()
                                        ? "x_px = (X - left_m) * px_per_m - 0.5, y_px = (top_m - Y) * px_per_m - 0.5; "
                                          "pixel centres at integers, y down"
-                                       : "a real camera (tracking/render.h, lens.h): pinhole distance_m above the field "
+                                       : "a real camera (camera/camera_model.h, camera/lens.h): pinhole distance_m above the field "
                                          "centre, focal px_per_m * distance_m px, OpenCV's distortion"}};
   const double small_d = a.scenario_options.small_inscribed_diameter_m, big_d = a.scenario_options.big_inscribed_diameter_m;
   meta["sticker"] = {{"fraction_of_inscribed_diameter", a.settings.render.sticker_fraction},
