@@ -140,8 +140,8 @@ void sticker_gray(const cv::Mat& frame, cv::Mat& gray) {
     int x = 0;
 #if CV_SIMD
     // OpenCV's universal intrinsics: de-interleave B, G, R and take the lane-wise minimum (the
-    // scalar loop over interleaved bytes does not vectorise; 2.8 ms -> well under 1 ms per
-    // 2048 x 2048 frame). Same result as the scalar tail below.
+    // scalar loop over interleaved bytes does not vectorise; bench/README.md). Same result as the
+    // scalar tail below.
     constexpr int lanes = cv::v_uint8::nlanes;
     for (; x + lanes <= cols; x += lanes) {
       cv::v_uint8 b, g, r;
@@ -272,12 +272,10 @@ constexpr double kMomentsMaxAnisotropyPx = 0.4;
 // band. A single wide band [small, big] lets the face's own outer edge (1.25 x the sticker radius
 // for a sticker of 0.8 of the face) and the neighbours' edges win the radius vote: measured on a
 // 2048 px disk render, candidate recall 0.58 with one wide band, 1.00 with two narrow ones.
-// Method: HOUGH_GRADIENT (default) vs HOUGH_GRADIENT_ALT, measured whole-frame at downscale 2:
-// on a 2645-sticker disk frame GRADIENT puts 100 % of the stickers among its candidates in
-// 33 ms CPU (87-270 ms real on the loaded VM), ALT 64 % in ~1 s CPU (~3 s real); after
-// refinement on 3 JPEG-90 hexagon frames recall 0.9997 vs 0.68, precision 1.0 for both. ALT's
-// Scharr + contour-arc voting is slow on thousands of touching rings and rejects stickers
-// whose edge arc is broken by a contact. Hence GRADIENT, also for the fallback crops.
+// Method: HOUGH_GRADIENT (default) rather than HOUGH_GRADIENT_ALT, whose Scharr + contour-arc
+// voting is far slower on thousands of touching rings and rejects stickers whose edge arc is
+// broken by a contact (bench/README.md has the recall and the cost of both). Hence GRADIENT,
+// also for the fallback crops.
 // inscribed > 0: only the size class whose radius band holds it (a crop around one blob).
 void hough(const cv::Mat& img, double rs, double rb, const DetectOptions& options, std::vector<cv::Vec3f>& circles,
            double inscribed = 0) {
@@ -369,7 +367,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
                          stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
       // The component alone with a 1 px dark border, in per-thread buffers viewed at its size
       // (~400 such components per 2048 px frame). One transform of the whole mask instead costs
-      // more than all of these together (9 vs 3 ms), as the components cover a fifth of it.
+      // more than all of these together, as the components cover a fifth of it.
       thread_local cv::Mat tl_only, tl_dist;
       const cv::Size padded(own.width + 2, own.height + 2);
       if (tl_only.rows < padded.height || tl_only.cols < padded.width) {
@@ -393,8 +391,8 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
       // The peaks, highest first, each outside the disks blocked by those before it: one pass
       // over the pixels of sticker-sized depth in descending order (ties in scan order) picks
       // what repeated whole-crop scans for the unblocked maximum picked (candidates identical on
-      // the sample frames), without rescanning the crop per peak: the blob stage 21.1 -> 18.1 ms
-      // per 2048 px frame on one thread (bench/tracking_bench BM_Candidates/blobs).
+      // the sample frames), without rescanning the crop per peak (bench/README.md, the blob
+      // stage).
       thread_local std::vector<std::pair<float, int>> tl_deep;
       std::vector<std::pair<float, int>>& deep = tl_deep;
       deep.clear();

@@ -156,17 +156,17 @@ struct DetectOptions {
   // area of the sticker's darkness, for round-blob candidates inside the frame (others use rays);
   // faster, less robust to shading (refine.h).
   Choice<RefineMethod> refine_method = RefineMethod::rays;
-  int refine_rays = 32;          // radial profiles per sticker (48: centre RMS 0.011 vs 0.013 px clean, 1.4x the time)
-  int refine_iterations = 1;     // fine passes after the coarse one (2: +0.2 ms per 100 stickers, no gain measured)
+  int refine_rays = 32;          // radial profiles per sticker (bench/README.md: rays and passes)
+  int refine_iterations = 1;     // fine passes after the coarse one
   double refine_step_px = 0.5;   // sampling step along a ray
   // The radius. The rays' mid-level crossings (crossing) read it 0.1-0.8 px small under blurs of
   // 0.8-1.5 px, by how far the narrow silver ring outside the sticker is from its plateau
   // (bench/tracking_optics_bench radius). class_profile (default): a model of the blurred edge
   // and ring is fitted to the mean radial profile of 32 stickers of each size class per frame
   // (refine.h: correct_radii) and each class's radii are shifted by the median difference: the
-  // bias is set by the optics and the ring, common to a class; 4.6 ms of a 58 ms detection of
-  // 2645 stickers. profile: every sticker's own fit (148 ms). The centres are the rays' (or
-  // moments') either way.
+  // bias is set by the optics and the ring, common to a class, and the class fit costs a small
+  // part of a detection. profile: every sticker's own fit, about 30 times the class fit and no
+  // more accurate on average (bench/README.md). The centres are the rays' (or moments') either way.
   Choice<RadiusMethod> radius_method = RadiusMethod::class_profile;
   // A refined circle is rejected when the RMS distance of its edge points to the circle
   // exceeds this (px): a true sticker edge fits to ~0.1 px, a false circle does not.
