@@ -203,24 +203,71 @@ void radius_bias(const cv::Mat& img, const std::vector<Feature>& truth, const St
   }
 }
 
-// The supersampled camera: a grid of both sizes at the 1600 px scale.
-void radius_supersampled(double blur, double defocus, double gamma, double sticker_lo, double sticker_hi, int jpeg, bool c420) {
+// The supersampled camera's radius grid: 400 rods of both sizes at the 1600 px scale, sub-pixel
+// phases in tenths, stickers of reflectance lo ... hi; with its truth and geometry.
+struct RadiusGrid {
+  SupersampledGrid spec;
+  std::vector<SupersampledRod> rods;
+  std::vector<Feature> truth;
+  StickerGeometry geometry;
+};
+RadiusGrid supersampled_radius_grid(double sticker_lo = 0.02, double sticker_hi = 0.06) {
   const double scale = 1600 / 350.0;
-  SupersampledGrid g;
+  RadiusGrid grid;
+  SupersampledGrid& g = grid.spec;
   g.phases = tenths();
   g.small_sticker_r_px = 0.8 * 3 * scale, g.big_sticker_r_px = 0.8 * 5 * scale;
   g.pitch_px = 56, g.nx = g.ny = 20, g.origin_px = 40;
   g.sticker_reflectance_lo = sticker_lo, g.sticker_reflectance_hi = sticker_hi;
-  const auto rods = supersampled_grid(g);
-  std::vector<Feature> truth;
-  for (const auto& r : rods) truth.push_back(supersampled_truth(r));
+  grid.rods = supersampled_grid(g);
+  for (const auto& r : grid.rods) grid.truth.push_back(supersampled_truth(r));
+  grid.geometry = {g.small_sticker_r_px, g.big_sticker_r_px, scale};
+  return grid;
+}
+
+// biax's own camera's radius grid: 16 x 16 rods of both sizes at the 2048 px scale in a 1200 px
+// frame, rendered with `ro` (then JPEG `jpeg`, 0 none); `truth` and `geometry` receive theirs.
+cv::Mat own_radius_grid(const RenderOptions& ro, int jpeg, std::vector<Feature>& truth, StickerGeometry& geometry) {
+  std::vector<biax::ParticleState> states;
+  long long id = 0;
+  for (int j = 0; j < 16; ++j)
+    for (int i = 0; i < 16; ++i) {
+      biax::ParticleState st;
+      st.particle = id++;
+      st.size = (i + j) % 2;
+      st.inscribed_radius = st.size ? 0.005 : 0.003;
+      st.x = 0.007 + i * 0.0125 + 0.0001 * (id % 7), st.y = 0.007 + j * 0.0125 + 0.00013 * (id % 5);
+      st.angle = 0.37 * static_cast<double>(id);
+      states.push_back(st);
+    }
+  biax::camera::CameraModel cam;
+  cam.width_px = cam.height_px = 1200;
+  cam.top_m = 1200 / cam.px_per_m;
+  std::vector<long long> ids;
+  for (const auto& st : states) ids.push_back(st.particle);
+  const auto looks = draw_looks(ids, ro);
+  cv::Mat img = render_frame(states, looks, cam, ro, 0);
+  if (jpeg) img = supersampled_jpeg_round_trip(img, jpeg, true);
+  std::map<long long, double> first;
+  truth.clear();
+  for (const auto& row : ground_truth(states, looks, first, cam, ro)) truth.push_back(row.truth.feature);
+  const double s = cam.px_per_m / 1000;
+  geometry = {ro.sticker_fraction * 3 * s, ro.sticker_fraction * 5 * s, s};
+  return img;
+}
+
+// The supersampled camera: a grid of both sizes at the 1600 px scale.
+void radius_supersampled(double blur, double defocus, double gamma, double sticker_lo, double sticker_hi, int jpeg, bool c420) {
+  const RadiusGrid grid = supersampled_radius_grid(sticker_lo, sticker_hi);
+  const auto& rods = grid.rods;
+  const auto& truth = grid.truth;
   SupersampledCameraOptions o;
   o.width_px = o.height_px = 1200;
   o.blur_sigma_px = blur, o.defocus_radius_px = defocus, o.gamma = gamma, o.jpeg_quality = jpeg, o.chroma_420 = c420;
   Bias b[6];
   g_response = gamma == 1.0 ? Response::linear : Response::gamma;  // the detector told the camera's response
   g_response_gamma = gamma;
-  radius_bias(render_supersampled(rods, o), truth, {g.small_sticker_r_px, g.big_sticker_r_px, scale}, b);
+  radius_bias(render_supersampled(rods, o), truth, grid.geometry, b);
   g_response = Response::srgb;
   std::printf("  supersampled blur %.1f defocus %.1f gamma %.1f refl %.2f-%.2f jpeg %3d%s | class_profile %+.3f %+.3f | profile %+.3f %+.3f | crossing %+.3f %+.3f (n %d, %d)\n",
               blur, defocus, gamma, sticker_lo, sticker_hi, jpeg, jpeg ? (c420 ? " 420" : " 444") : "    ", b[0].mean(), b[1].mean(), b[2].mean(),
@@ -229,36 +276,14 @@ void radius_supersampled(double blur, double defocus, double gamma, double stick
 
 // biax's own camera (synthetic/render.h) on a grid of rods at the 2048 px scale.
 void radius_own(double blur, int sticker_level, int jpeg) {
-  std::vector<biax::ParticleState> states;
-  long long id = 0;
-  for (int j = 0; j < 16; ++j)
-    for (int i = 0; i < 16; ++i) {
-      biax::ParticleState s;
-      s.particle = id++;
-      s.size = (i + j) % 2;
-      s.inscribed_radius = s.size ? 0.005 : 0.003;
-      s.x = 0.007 + i * 0.0125 + 0.0001 * (id % 7), s.y = 0.007 + j * 0.0125 + 0.00013 * (id % 5);
-      s.angle = 0.37 * id;
-      states.push_back(s);
-    }
-  biax::camera::CameraModel cam;
-  cam.width_px = cam.height_px = 1200;
-  cam.top_m = 1200 / cam.px_per_m;
   RenderOptions ro;
   ro.blur_sigma_px = blur;
   ro.sticker_bgr = cv::Scalar(sticker_level, sticker_level, sticker_level + 2);
-  ro.jpeg_quality = jpeg;
-  std::vector<long long> ids;
-  for (const auto& s : states) ids.push_back(s.particle);
-  const auto looks = draw_looks(ids, ro);
-  cv::Mat img = render_frame(states, looks, cam, ro, 0);
-  if (jpeg) img = supersampled_jpeg_round_trip(img, jpeg, true);
-  std::map<long long, double> first;
   std::vector<Feature> truth;
-  for (const auto& row : ground_truth(states, looks, first, cam, ro)) truth.push_back(row.truth.feature);
+  StickerGeometry geometry;
+  const cv::Mat img = own_radius_grid(ro, jpeg, truth, geometry);
   Bias b[6];
-  const double s = cam.px_per_m / 1000;
-  radius_bias(img, truth, {0.8 * 3 * s, 0.8 * 5 * s, s}, b);
+  radius_bias(img, truth, geometry, b);
   std::printf("  own    blur %.1f level %3d                       jpeg %3d     | class_profile %+.3f %+.3f | profile %+.3f %+.3f | crossing %+.3f %+.3f (n %d, %d)\n",
               blur, sticker_level, jpeg, b[0].mean(), b[1].mean(), b[2].mean(), b[3].mean(), b[4].mean(), b[5].mean(), b[4].n, b[5].n);
 }
@@ -343,51 +368,24 @@ void defaults_table(const std::string& third_dir) {
   std::printf("defaults (detector told nothing; sticker radii estimated where the camera is not ours):\n");
   for (int jpeg : {0, 95, 85, 70})
     for (double blur : {0.5, 1.0, 1.5}) {
-      {  // biax's renderer (sRGB-encoded), a 16 x 16 grid of rods at the 2048 px scale
-        std::vector<biax::ParticleState> states;
-        long long id = 0;
-        for (int j = 0; j < 16; ++j)
-          for (int i = 0; i < 16; ++i) {
-            biax::ParticleState st;
-            st.particle = id++;
-            st.size = (i + j) % 2;
-            st.inscribed_radius = st.size ? 0.005 : 0.003;
-            st.x = 0.007 + i * 0.0125 + 0.0001 * (id % 7), st.y = 0.007 + j * 0.0125 + 0.00013 * (id % 5);
-            st.angle = 0.37 * static_cast<double>(id);
-            states.push_back(st);
-          }
-        biax::camera::CameraModel cam;
-        cam.width_px = cam.height_px = 1200;
-        cam.top_m = 1200 / cam.px_per_m;
+      {  // biax's renderer (sRGB-encoded)
         RenderOptions ro;
         ro.blur_sigma_px = blur;
-        std::vector<long long> ids;
-        for (const auto& st : states) ids.push_back(st.particle);
-        const auto looks = draw_looks(ids, ro);
-        const cv::Mat img = jpeg_if(render_frame(states, looks, cam, ro, 0), jpeg);
-        std::map<long long, double> first;
         std::vector<Feature> truth;
-        for (const auto& row : ground_truth(states, looks, first, cam, ro)) truth.push_back(row.truth.feature);
-        const double s = cam.px_per_m / 1000;
+        StickerGeometry geometry;
+        const cv::Mat img = own_radius_grid(ro, jpeg, truth, geometry);
         Accuracy a;
-        score_defaults(img, truth, {0.8 * 3 * s, 0.8 * 5 * s, s}, a);
+        score_defaults(img, truth, geometry, a);
         print_defaults("biax render", blur, jpeg, a);
       }
-      for (bool srgb : {true, false}) {  // the supersampled camera, sRGB or a pure power 2.2, 400 rods at 1600 px
-        const double scale = 1600 / 350.0;
-        SupersampledGrid g;
-        g.phases = tenths();
-        g.small_sticker_r_px = 0.8 * 3 * scale, g.big_sticker_r_px = 0.8 * 5 * scale;
-        g.pitch_px = 56, g.nx = g.ny = 20, g.origin_px = 40;
-        const auto rods = supersampled_grid(g);
-        std::vector<Feature> truth;
-        for (const auto& r : rods) truth.push_back(supersampled_truth(r));
+      for (bool srgb : {true, false}) {  // the supersampled camera, sRGB or a pure power 2.2
+        const RadiusGrid grid = supersampled_radius_grid();
         SupersampledCameraOptions o;
         o.width_px = o.height_px = 1200;
         o.blur_sigma_px = blur, o.defocus_radius_px = 0;
         o.jpeg_quality = jpeg, o.chroma_420 = true, o.srgb = srgb;
         Accuracy a;
-        score_defaults(render_supersampled(rods, o), truth, {g.small_sticker_r_px, g.big_sticker_r_px, scale}, a);
+        score_defaults(render_supersampled(grid.rods, o), grid.truth, grid.geometry, a);
         print_defaults(srgb ? "supersampled" : "  (gamma 2.2)", blur, jpeg, a);
       }
       if (!third_dir.empty()) defaults_third(third_dir, blur, jpeg);

@@ -18,6 +18,7 @@
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
 #include "../synthetic/synthetic_scene.h"
+#include "biax/synthetic/evaluate.h"
 #include "biax/synthetic/scenario.h"
 
 namespace biax::tracking::testing {
@@ -292,9 +293,7 @@ TEST(Detect, EveryPhaseOfTheDownscaledGridIsFoundOnBiaxsRenderer) {
       const Feature& t = row.truth.feature;
       if (row.border_px < 1.5) continue;  // wholly inside the frame, with margin
       ++total, ++seen[t.size][phase(t.x)][phase(t.y)];
-      bool hit = false;
-      for (const Feature& f : found) hit = hit || std::hypot(f.x - t.x, f.y - t.y) < 0.5 * t.r;
-      if (!hit) missed += " (" + std::to_string(t.x) + ", " + std::to_string(t.y) + (t.size ? " big)" : " small)");
+      if (!nearest_feature(found, t.x, t.y, 0.5 * t.r)) missed += " (" + std::to_string(t.x) + ", " + std::to_string(t.y) + (t.size ? " big)" : " small)");
     }
   }
   EXPECT_GT(total, 9000);
