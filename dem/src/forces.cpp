@@ -13,7 +13,10 @@ namespace {
 
 
 // Particle i as the narrow phase sees it, at its position plus `offset` (a periodic image).
-PolygonView polygon_view(const World& w, std::size_t i, Vec2 offset = {}) {
+// Inlined into the pair loop, with collide_pair: as calls, the view's and the offset's doubles
+// went through the stack in halves and were read back whole, a store-forwarding stall on every
+// polygon pair.
+[[gnu::always_inline]] inline PolygonView polygon_view(const World& w, std::size_t i, Vec2 offset = {}) {
   const Shape& shape = w.shapes[static_cast<std::size_t>(w.shape_index[i])];
   const Vec2 o = w.orientation[i];
   const Vec2 c{w.x[i] + offset.x, w.y[i] + offset.y};
@@ -29,7 +32,7 @@ PolygonView polygon_view(const World& w, std::size_t i, Vec2 offset = {}) {
 }
 
 // Pair p of particles i and j, j's image shifted by `offset_j`.
-Manifold collide_pair(World& w, std::size_t p, std::size_t i, std::size_t j, Vec2 offset_j) {
+[[gnu::always_inline]] inline Manifold collide_pair(World& w, std::size_t p, std::size_t i, std::size_t j, Vec2 offset_j) {
   const bool pi = w.vertex_offset[i + 1] > w.vertex_offset[i], pj = w.vertex_offset[j + 1] > w.vertex_offset[j];
   const Vec2 ci{w.x[i], w.y[i]}, cj{w.x[j] + offset_j.x, w.y[j] + offset_j.y};
   if (!pi && !pj) return collide_disks(ci, w.radius[i], cj, w.radius[j]);
