@@ -15,6 +15,7 @@
 #include "biax/tracking/detect_config.h"
 #include "biax/tracking/refine.h"
 #include "rays.h"
+#include "response_curve.h"
 
 namespace biax::tracking {
 namespace {
@@ -76,9 +77,51 @@ double upper_of_three_classes(const cv::Mat& img) {
 // cuts into the faces' shading) keeps Otsu's, the level all the measurements were made with.
 bool clearly_more(std::size_t bright, std::size_t otsu) { return bright > otsu + otsu / 10 + 20; }
 
+// Stickers lighter than black, each against its own face: the image's local face level is its
+// closing (max, then min) over a square wider than the largest sticker, which fills every sticker
+// and thin gap with the level of the faces around it; each pixel's radiance over that level's is
+// then near 1 on the faces whatever the lighting's fall-off and a rod's own contrast, ~0.3-0.6
+// on a grey sticker, ~0 in a gap; Otsu splits that ratio. Where the face level itself is dark
+// (a void wider than the square, the frame outside the box) the ratio is 1: no candidates.
+void face_relative_mask(const cv::Mat& img, double largest_radius_px, const DetectOptions& options, cv::Mat& mask) {
+  thread_local cv::Mat tl_face, tl_ratio;
+  cv::Mat &face = tl_face, &ratio = tl_ratio;
+  const int side = 2 * static_cast<int>(std::ceil(largest_radius_px)) + 3;
+  cv::morphologyEx(img, face, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, {side, side}));
+  // ratio[face level][value], 0 ... 255 for 0 ... 1, per response curve (one per thread).
+  thread_local std::vector<uchar> tl_lut;
+  thread_local const detail::ResponseCurve* tl_lut_curve = nullptr;
+  const detail::ResponseCurve& curve = detail::response_curve(options);
+  if (tl_lut_curve != &curve || tl_lut.empty()) {
+    tl_lut.assign(256 * 256, 255);
+    const double darkest_face = 0.1 * curve.radiance[255];
+    for (int fv = 0; fv < 256; ++fv) {
+      const double fr = curve.radiance[static_cast<std::size_t>(fv)];
+      if (fr < darkest_face) continue;
+      for (int v = 0; v < 256; ++v)
+        tl_lut[static_cast<std::size_t>(fv * 256 + v)] =
+            static_cast<uchar>(std::lround(255 * std::min(1.0, curve.radiance[static_cast<std::size_t>(v)] / fr)));
+    }
+    tl_lut_curve = &curve;
+  }
+  ratio.create(img.size(), CV_8UC1);
+  for (int y = 0; y < img.rows; ++y) {
+    const uchar *v = img.ptr<uchar>(y), *fv = face.ptr<uchar>(y);
+    uchar* r = ratio.ptr<uchar>(y);
+    for (int x = 0; x < img.cols; ++x) r[x] = tl_lut[static_cast<std::size_t>(fv[x]) * 256 + v[x]];
+  }
+  cv::threshold(ratio, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+}
+
 // The dark components of an 8-bit sticker image (255 in `mask`) at the candidate threshold.
-void dark_mask(const cv::Mat& img, CandidateThreshold which, cv::Mat& mask) {
-  if (which == CandidateThreshold::bright)
+// largest_radius_px: the largest sticker's radius in img's pixels when known (the bright
+// threshold is then each pixel against its own face), 0 before the radii are estimated (the
+// bright threshold is then the upper level of three classes over the whole image).
+void dark_mask(const cv::Mat& img, CandidateThreshold which, cv::Mat& mask, double largest_radius_px = 0,
+               const DetectOptions* options = nullptr) {
+  if (which == CandidateThreshold::bright && largest_radius_px > 0 && options)
+    face_relative_mask(img, largest_radius_px, *options, mask);
+  else if (which == CandidateThreshold::bright)
     cv::threshold(img, mask, upper_of_three_classes(img), 255, cv::THRESH_BINARY_INV);
   else
     cv::threshold(img, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
@@ -263,6 +306,14 @@ bool round_fill(double area, double w, double h) {
   return fill > 0.75 && (fill < 1.15 || area <= M_PI * (w + 1) * (h + 1) / 4);
 }
 
+// The factor by which find_candidates shrinks the sticker image. Light stickers (the bright
+// threshold) at full resolution: a small one's silver ring (~2.7 px, blurred) falls below the
+// face-relative level at half resolution and the sticker merges with the gaps (reflectance 0.30:
+// 178 of 2645 small stickers without a candidate at half resolution, 4 at full).
+double candidate_downscale(const StickerGeometry& geometry, const DetectOptions& options) {
+  return geometry.candidate_threshold == CandidateThreshold::bright ? 1.0 : options.hough_downscale;
+}
+
 // A round blob's centroid is good to a fraction of a (downscaled) pixel and its equivalent radius
 // (area at the Otsu level, not the half level) to about one: its edge error bound in full-res px.
 double blob_error_px(double downscale) { return 1.5 * downscale + 1.0; }
@@ -305,7 +356,7 @@ void hough(const cv::Mat& img, double rs, double rb, const DetectOptions& option
 
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
                                      const DetectOptions& options, std::vector<double>* error_px) {
-  const double f = options.hough_downscale;
+  const double f = candidate_downscale(geometry, options);
   // Per-thread work images, reused frame after frame: a fresh 4 MB allocation per frame costs
   // page faults that, on a virtual machine, weigh as much as the labelling itself.
   // (References, so the OpenMP threads below see this thread's buffers, not their own.)
@@ -328,7 +379,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     // Dark components: Otsu splits the dark levels (sticker, background) from the silver faces,
     // whatever the exposure of the frame; a sticker is a round component of its own because the
     // silver ring of its face surrounds it.
-    dark_mask(small, geometry.candidate_threshold, mask);
+    dark_mask(small, geometry.candidate_threshold, mask, options.max_radius_factor * rb, &options);
     const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
     const double a_min = M_PI * std::pow(options.min_radius_factor * rs, 2);
     const double a_max = M_PI * std::pow(options.max_radius_factor * rb, 2);
@@ -485,6 +536,9 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
   sticker_gray(frame_bgr, gray);
   std::vector<double> error_px;
   std::vector<Feature> candidates = find_candidates(gray, geometry, options, &error_px);
+  DetectOptions refine_options = options;
+  if (geometry.candidate_threshold == CandidateThreshold::bright)
+    refine_options.min_edge_contrast = std::min(options.min_edge_contrast, options.bright_min_edge_contrast);
   std::vector<char> ok(candidates.size(), 0);
   const bool moments = options.refine_method == RefineMethod::moments;
   // A refined circle is a sticker when its edge fits; seen by fewer rays, it must fit tighter
@@ -498,23 +552,23 @@ std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,
   for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
     Feature& ft = candidates[static_cast<std::size_t>(i)];
     RefineResult rr;
-    const bool blob = error_px[static_cast<std::size_t>(i)] == blob_error_px(options.hough_downscale);
+    const bool blob = error_px[static_cast<std::size_t>(i)] == blob_error_px(candidate_downscale(geometry, options));
     if (moments && blob) {
       // Start from the class's nominal radius (the blob's is at the Otsu level, ~1-2 px off).
       const double r0 = std::abs(ft.r - geometry.small_radius_px) < std::abs(ft.r - geometry.big_radius_px)
                             ? geometry.small_radius_px : geometry.big_radius_px;
-      rr = refine_sticker_moments(gray, ft.x, ft.y, r0, options);
+      rr = refine_sticker_moments(gray, ft.x, ft.y, r0, refine_options);
       // A neighbour's dark gap or sticker in the window skews the moments (measured on the hard
       // hexagon render: the stickers off by more than 0.3 px had anisotropies of 0.4-0.8 px, the
       // rest 0.17 median, 0.40 at the 99.9th percentile): those go to the rays.
       if (rr.ok && rr.edge_residual > kMomentsMaxAnisotropyPx) rr.ok = false;
     }
-    if (!rr.ok) rr = refine_sticker(gray, ft.x, ft.y, ft.r, options, error_px[static_cast<std::size_t>(i)]);
+    if (!rr.ok) rr = refine_sticker(gray, ft.x, ft.y, ft.r, refine_options, error_px[static_cast<std::size_t>(i)]);
     // Hough's radius vote can lock onto the face's outer edge or a neighbour: retry from the
     // nominal radii of both classes before giving up.
     for (double r_try : {geometry.small_radius_px, geometry.big_radius_px}) {
       if (accepted(rr)) break;
-      if (std::abs(r_try - ft.r) > 0.1 * r_try) rr = refine_sticker(gray, ft.x, ft.y, r_try, options);
+      if (std::abs(r_try - ft.r) > 0.1 * r_try) rr = refine_sticker(gray, ft.x, ft.y, r_try, refine_options);
     }
     if (!accepted(rr)) continue;
     ft.frame = frame;

@@ -5,7 +5,7 @@ namespace biax::tracking {
 void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
   s.add("detect.candidates", &d.candidates, "-", "Candidate finder: blobs (Otsu components, detect.fallback on ambiguous ones) or hough (whole frame)").choices({"blobs", "hough"});
   s.add("detect.fallback", d.fallback.text(), "-", "blobs: components that are not round but hold a sticker-sized disk: distance (transform maxima), hough (crops) or none").choices(Choice<CandidateFallback>::names());
-  s.add("detect.candidate_threshold", d.candidate_threshold.text(), "-", "blobs: dark components split at otsu (the whole frame's Otsu level), bright (Otsu within its bright class: stickers lighter than black) or auto (the one with more round blobs on the first frame)").choices(Choice<CandidateThreshold>::names());
+  s.add("detect.candidate_threshold", d.candidate_threshold.text(), "-", "blobs: dark components split at otsu (the whole frame's Otsu level), bright (each pixel against its own face level: stickers lighter than black) or auto (the one with more round blobs on the first frame)").choices(Choice<CandidateThreshold>::names());
   s.add("detect.hough_method", &d.hough_method, "-", "cv::HoughCircles method: gradient or gradient_alt").choices({"gradient", "gradient_alt"});
   s.add("detect.hough_downscale", &d.hough_downscale, "-", "Hough runs on the image shrunk by this factor").range(1, 8);
   s.add("detect.hough_canny_threshold", &d.hough_canny_threshold, "8-bit levels", "Canny upper threshold (param1)").positive();
@@ -24,6 +24,8 @@ void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
   s.add("detect.response", d.response.text(), "-", "How pixel values map to radiance: srgb (camera JPEG/PNG files), linear (raw or scientific sensors) or gamma (detect.response_gamma)").choices(Choice<Response>::names());
   s.add("detect.response_gamma", &d.response_gamma, "-", "With detect.response = gamma: value = radiance^(1/gamma)").range(0.2, 5);
   s.add("detect.min_edge_contrast", &d.min_edge_contrast, "8-bit levels", "Minimum sticker-to-face brightness step on a ray").non_negative();
+  s.add("detect.bright_min_edge_contrast", &d.bright_min_edge_contrast, "8-bit levels",
+        "Minimum sticker-to-face brightness step on a ray on sequences of stickers lighter than black (candidate threshold bright)").non_negative();
   s.add("detect.min_valid_ray_fraction", &d.min_valid_ray_fraction, "-", "Fraction of rays that must see the edge").range(0, 1, false);
   s.add("detect.partial_ray_fraction", &d.partial_ray_fraction, "-", "Below this fraction of valid rays a circle must fit within detect.partial_edge_residual_px").range(0, 1);
   s.add("detect.partial_edge_residual_px", &d.partial_edge_residual_px, "px", "Largest edge residual of a circle seen by fewer than detect.partial_ray_fraction of its rays").positive();

@@ -123,11 +123,14 @@ struct DetectOptions {
   // tests/tracking/detect_test.cpp makes one).
   Choice<CandidateFallback> fallback = CandidateFallback::distance;
   // The dark components' level. otsu: Otsu's threshold of the whole (downscaled) sticker image,
-  // between the dark levels (stickers, gaps) and the silver faces. bright: Otsu's threshold within
-  // the bright class of the first, which separates stickers lighter than black (grey, reflectance
-  // >= 0.25) from the faces where the first puts them together. auto (default): chosen once per
-  // sequence, on its first frame, as the one that gives more round sticker-sized blobs
-  // (choose_candidate_threshold); `biax track` writes the choice into track_config.toml.
+  // between the dark levels (stickers, gaps) and the silver faces. bright, for stickers lighter
+  // than black (grey, reflectance >= 0.25) that the first puts with the faces: each pixel against
+  // its own face's level (a closing wider than the largest sticker), split by Otsu, at full
+  // resolution (a light small sticker's blurred silver ring is too faint at half resolution);
+  // before the radii are known, the upper level of a three-class Otsu split of the whole image.
+  // auto (default): chosen once per sequence, on its first frame, as the one that gives clearly
+  // more round sticker-sized blobs (choose_candidate_threshold); `biax track` writes the choice
+  // into track_config.toml.
   Choice<CandidateThreshold> candidate_threshold = CandidateThreshold::automatic;
   // "gradient" (cv::HOUGH_GRADIENT) or "gradient_alt" (cv::HOUGH_GRADIENT_ALT). Chosen by
   // measurement on the sample sequences; see the comment in detect.cpp for the figures.
@@ -183,6 +186,11 @@ struct DetectOptions {
   double response_gamma = 2.2;
   // Minimum brightness step (8-bit levels) from sticker interior to the face around it.
   double min_edge_contrast = 25.0;
+  // The same on a sequence of stickers lighter than black (candidate threshold bright), whose
+  // whole step to the face is 30-60 levels: at 25, a small sticker on a dim face kept too few
+  // rays (reflectance 0.30: 62 more of 2645 lost than at 12). 12 is still > 2 x the sensor's
+  // noise on a plateau (~5 levels a pixel, averaged over the plateau's samples).
+  double bright_min_edge_contrast = 12.0;
   // Minimum fraction of rays that must find a valid edge.
   // A circle whose rays see the edge on fewer than partial_ray_fraction of them must also fit
   // within partial_edge_residual_px. Under a blur of 1.5 px the silver ring along a hexagon's flats
