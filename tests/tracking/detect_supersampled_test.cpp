@@ -305,12 +305,14 @@ TEST(SupersampledCamera, StickersOfReflectance0_30AreFoundOnlyAtTheBrightThresho
   // Stickers lighter than black: at reflectance 0.30 Otsu's global level puts every one with the
   // faces (no candidate at all). The bright threshold sets each pixel against its own face's
   // level, at full resolution, and its rays accept a smaller step (detect.bright_min_edge_contrast);
-  // auto chooses it on the first frame by the number of round blobs. Measured on this packing:
-  // recall 0.9924 for disks (20 of 2645 missed, all small: 4 without a candidate, the rest with
-  // too few rays on a dim face) and 0.9962 for hexagons (9 of 2397); it was 0.78 with the upper
-  // level of three classes over the whole frame. Issue 29's goal, 0.999, is not reached. The
-  // bound 0.99 fails with either part undone (0.894 without full resolution, 0.911 without the
-  // smaller step). At 0.25 Otsu's level still wins and auto keeps it. Noise ~5 levels.
+  // auto chooses it on the first frame by the number of round blobs; a ray's edge is the first
+  // rise before the profile falls into the gap beyond the sticker's ring (refine.cpp). Measured
+  // on this packing: recall 0.9981 for disks (5 of 2645 missed, all small, 4 of them without a
+  // candidate) and 0.9987 for hexagons (3 of 2397); it was 0.78 with the upper level of three
+  // classes over the whole frame. Issue 29's goal, 0.999, is not quite reached. The bound 0.995
+  // fails with any part undone (0.894 without full resolution, 0.911 without the smaller step,
+  // 0.992 with the steepest rise searched past the ring). At 0.25 Otsu's level still wins and
+  // auto keeps it. Noise ~5 levels.
   SupersampledCameraOptions o;
   o.electrons_at_white = 600;
   for (const int corners : {0, 6}) {
@@ -325,7 +327,7 @@ TEST(SupersampledCamera, StickersOfReflectance0_30AreFoundOnlyAtTheBrightThresho
     const int total = rec.total[0] + rec.total[1];
     ASSERT_GT(total, 2000);
     EXPECT_EQ(at_otsu.misses[0] + at_otsu.misses[1], total) << "Otsu's level finds none of them";
-    EXPECT_GT(1.0 - static_cast<double>(rec.misses[0] + rec.misses[1]) / total, 0.99) << "corners " << corners;
+    EXPECT_GT(1.0 - static_cast<double>(rec.misses[0] + rec.misses[1]) / total, 0.995) << "corners " << corners;
   }
   const PhaseFrame f = phase_frame(0, 420, o, 0.25);
   EXPECT_EQ(choose_candidate_threshold(f.image, geometry(), DetectOptions{}), CandidateThreshold::otsu);

@@ -191,8 +191,26 @@ RefineResult refine_sticker(const cv::Mat& gray, double x0, double y0, double r0
       // own edge (both are dark -> silver). The steepest rise then picked the neighbour on many
       // rays: measured on the other camera (linear response, hexagons, 1600 px frames), 3 % of
       // the small stickers failed so, at whatever sub-pixel phase the distance peaks sat.
+      // The rises compared end where the profile falls back by the minimum contrast from the
+      // highest level so far: past the sticker's silver ring, in the gap beyond it. A light
+      // sticker's own rise to its face (30-60 levels) is less than half the gap -> face rise
+      // of the neighbour beyond, which otherwise won on most rays of a small sticker (whose ring
+      // is ~2.7 px): 1-2 % of them lost at reflectance 0.30.
+      int search_end = n;
+      {
+        float high = prof[0];
+        const float fall = static_cast<float>(options.min_edge_contrast);
+        for (int i = 1; i < n; ++i) {
+          const float v = prof[static_cast<std::size_t>(i)];
+          if (v < high - fall) {
+            search_end = i + 1;
+            break;
+          }
+          high = std::max(high, v);
+        }
+      }
       float gmax = -1e9f;
-      for (int i = 0; i + 1 < n; ++i) gmax = std::max(gmax, prof[static_cast<std::size_t>(i + 1)] - prof[static_cast<std::size_t>(i)]);
+      for (int i = 0; i + 1 < search_end; ++i) gmax = std::max(gmax, prof[static_cast<std::size_t>(i + 1)] - prof[static_cast<std::size_t>(i)]);
       int imax = 0;
       while (imax + 2 < n && prof[static_cast<std::size_t>(imax + 1)] - prof[static_cast<std::size_t>(imax)] < 0.5f * gmax) ++imax;
       // Then up that rise to its steepest step (the local maximum of the derivative).
