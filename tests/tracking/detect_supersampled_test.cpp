@@ -311,8 +311,7 @@ TEST(SupersampledCamera, StickersOfReflectance0_30AreFoundOnlyAtTheBrightThresho
   // candidate) and 0.9987 for hexagons (3 of 2397); it was 0.78 with the upper level of three
   // classes over the whole frame. Issue 29's goal, 0.999, is not quite reached. The bound 0.995
   // fails with any part undone (0.894 without full resolution, 0.911 without the smaller step,
-  // 0.992 with the steepest rise searched past the ring). At 0.25 Otsu's level still wins and
-  // auto keeps it. Noise ~5 levels.
+  // 0.992 with the steepest rise searched past the ring). Noise ~5 levels.
   SupersampledCameraOptions o;
   o.electrons_at_white = 600;
   for (const int corners : {0, 6}) {
@@ -329,8 +328,23 @@ TEST(SupersampledCamera, StickersOfReflectance0_30AreFoundOnlyAtTheBrightThresho
     EXPECT_EQ(at_otsu.misses[0] + at_otsu.misses[1], total) << "Otsu's level finds none of them";
     EXPECT_GT(1.0 - static_cast<double>(rec.misses[0] + rec.misses[1]) / total, 0.995) << "corners " << corners;
   }
-  const PhaseFrame f = phase_frame(0, 420, o, 0.25);
-  EXPECT_EQ(choose_candidate_threshold(f.image, geometry(), DetectOptions{}), CandidateThreshold::otsu);
+}
+
+TEST(SupersampledCamera, GreyStickersAreAllFoundAtTheBrightThresholdWhichAutoChooses) {
+  // Reflectance 0.20 and 0.25: Otsu's level still finds most (it missed 14 and 20 of 2645 small
+  // disk stickers, 1 and 4 of 2397 hexagon ones), the bright threshold every one; auto chooses it
+  // where it finds more than a tie's scatter (0.2 %, 3 stickers), so on the disks.
+  SupersampledCameraOptions o;
+  o.electrons_at_white = 600;
+  for (const double reflectance : {0.20, 0.25}) {
+    const PhaseFrame f = phase_frame(0, 420, o, reflectance);
+    StickerGeometry g = geometry();
+    g.candidate_threshold = CandidateThreshold::bright;
+    PhaseRecall rec;
+    count(f, detect_stickers(f.image, 0, g, DetectOptions{}), 1.5, rec);
+    EXPECT_EQ(rec.misses[0] + rec.misses[1], 0) << "reflectance " << reflectance << ":" << rec.where;
+    EXPECT_EQ(choose_candidate_threshold(f.image, geometry(), DetectOptions{}), CandidateThreshold::bright) << reflectance;
+  }
 }
 
 TEST(SupersampledCamera, DarkStickersKeepOtsusThreshold) {

@@ -75,7 +75,14 @@ double upper_of_three_classes(const cv::Mat& img) {
 // Whether the bright threshold's round blobs are clearly more than Otsu's: by 10 % and 20 blobs,
 // so that a frame of dark stickers (where the two find about as many, the bright one fewer as it
 // cuts into the faces' shading) keeps Otsu's, the level all the measurements were made with.
+// (Before the radii are known: estimate_sticker_geometry's sample.)
 bool clearly_more(std::size_t bright, std::size_t otsu) { return bright > otsu + otsu / 10 + 20; }
+
+// Whether the bright threshold's detected stickers are more than Otsu's by more than a tie's
+// scatter (a sticker or two at the frame's border, 0.2 %): on dark stickers the two find the same
+// (six 1600 px packings of the supersampled camera: equal counts, or one apart), on grey ones
+// (reflectance 0.20-0.25) Otsu's loses 14-20 of 2645 small stickers that the bright one finds.
+bool more_detected(std::size_t bright, std::size_t otsu) { return bright > otsu + std::max<std::size_t>(3, otsu / 500); }
 
 // Stickers lighter than black, each against its own face: the image's local face level is its
 // closing (max, then min) over a square wider than the largest sticker, which fills every sticker
@@ -284,7 +291,11 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
   std::sort(radii.begin(), radii.end());
   StickerGeometry g;
   std::tie(g.small_radius_px, g.big_radius_px) = two_radii(radii);
-  g.candidate_threshold = threshold;
+  // With the radii known, auto's choice is made again by the stickers each threshold detects
+  // (choose_candidate_threshold): the round blobs above only had to give a sample for the radii.
+  g.candidate_threshold = options.candidate_threshold == CandidateThreshold::automatic
+                              ? choose_candidate_threshold(first_frames_bgr.front(), g, options)
+                              : threshold;
   return g;
 }
 
@@ -514,16 +525,13 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
 CandidateThreshold choose_candidate_threshold(const cv::Mat& first_frame_bgr, const StickerGeometry& geometry,
                                               const DetectOptions& options) {
   if (options.candidate_threshold != CandidateThreshold::automatic) return options.candidate_threshold;
-  cv::Mat gray;
-  sticker_gray(first_frame_bgr, gray);
-  DetectOptions blobs_only = options;
-  blobs_only.fallback = CandidateFallback::none;  // round blobs only
+  // The stickers each threshold detects (candidates and refinement both), once per sequence.
   StickerGeometry g = geometry;
   g.candidate_threshold = CandidateThreshold::otsu;
-  const std::size_t otsu = find_candidates(gray, g, blobs_only).size();
+  const std::size_t otsu = detect_stickers(first_frame_bgr, 0, g, options).size();
   g.candidate_threshold = CandidateThreshold::bright;
-  const std::size_t bright = find_candidates(gray, g, blobs_only).size();
-  return clearly_more(bright, otsu) ? CandidateThreshold::bright : CandidateThreshold::otsu;
+  const std::size_t bright = detect_stickers(first_frame_bgr, 0, g, options).size();
+  return more_detected(bright, otsu) ? CandidateThreshold::bright : CandidateThreshold::otsu;
 }
 
 std::vector<Feature> detect_stickers(const cv::Mat& frame_bgr, long long frame,

@@ -31,8 +31,8 @@ enum class RadiusMethod { class_profile, profile, crossing };
 // files (common/srgb.h), linear (raw or scientific sensors), or a pure power (response_gamma).
 enum class Response { srgb, linear, gamma };
 // The level that splits the sticker image into dark components (detect.candidate_threshold):
-// Otsu's over the whole frame, or Otsu's within its bright class (stickers lighter than black,
-// which the first puts with the faces); automatic: the one that gives more round blobs on the
+// Otsu's over the whole frame, or each pixel against its own face (stickers lighter than black,
+// which the first puts with the faces); automatic: the one that detects more stickers on the
 // sequence's first frame (choose_candidate_threshold).
 enum class CandidateThreshold { automatic, otsu, bright };
 
@@ -128,9 +128,8 @@ struct DetectOptions {
   // its own face's level (a closing wider than the largest sticker), split by Otsu, at full
   // resolution (a light small sticker's blurred silver ring is too faint at half resolution);
   // before the radii are known, the upper level of a three-class Otsu split of the whole image.
-  // auto (default): chosen once per sequence, on its first frame, as the one that gives clearly
-  // more round sticker-sized blobs (choose_candidate_threshold); `biax track` writes the choice
-  // into track_config.toml.
+  // auto (default): chosen once per sequence, on its first frame, as the one that detects more
+  // stickers (choose_candidate_threshold); `biax track` writes the choice into track_config.toml.
   Choice<CandidateThreshold> candidate_threshold = CandidateThreshold::automatic;
   // "gradient" (cv::HOUGH_GRADIENT) or "gradient_alt" (cv::HOUGH_GRADIENT_ALT). Chosen by
   // measurement on the sample sequences; see the comment in detect.cpp for the figures.
@@ -244,8 +243,9 @@ StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_fram
                                           const DetectOptions& options);
 
 // detect.candidate_threshold resolved for a sequence whose sticker radii are `geometry`'s: the
-// threshold itself when not automatic, else otsu or bright, whichever gives more round blobs of
-// sticker size on `first_frame_bgr` (bright only when it finds clearly more: 10 % and 20 blobs).
+// threshold itself when not automatic, else otsu or bright, whichever detects more stickers on
+// `first_frame_bgr` (bright only when it finds more than a tie's scatter: 0.2 % and 3 stickers).
+// Two detections of the frame, once per sequence.
 CandidateThreshold choose_candidate_threshold(const cv::Mat& first_frame_bgr, const StickerGeometry& geometry,
                                               const DetectOptions& options);
 
