@@ -19,6 +19,7 @@ add_library(biax_tracking
   src/response_curve.cpp
   src/rotation.cpp
   src/track.cpp
+  src/track_frames.cpp
 )
 target_include_directories(biax_tracking PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_include_directories(biax_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
