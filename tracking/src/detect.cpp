@@ -365,14 +365,165 @@ void hough(const cv::Mat& img, double rs, double rb, const DetectOptions& option
 
 }  // namespace
 
+namespace {
+
+// The candidates' search scale: radii in the (downscaled) image find_candidates works on.
+struct CandidateScale {
+  double f;       // downscale factor (>= 1)
+  double rs, rb;  // small and big sticker radii, downscaled px
+};
+
+// The dark components of `small` that are round sticker-sized blobs (their centroid and the
+// radius of their area), and the others a sticker may hide in (`ambiguous`, by label).
+void blobs_and_ambiguous(const cv::Mat& small, const StickerGeometry& geometry, const DetectOptions& options, const CandidateScale& sc,
+                 cv::Mat& labels, cv::Mat& stats, std::vector<cv::Vec3f>& circles, std::vector<int>& ambiguous) {
+  // Dark components: Otsu splits the dark levels (sticker, background) from the silver faces,
+  // whatever the exposure of the frame; a sticker is a round component of its own because the
+  // silver ring of its face surrounds it.
+  thread_local cv::Mat tl_mask, tl_centroids;
+  cv::Mat &mask = tl_mask, &centroids = tl_centroids;
+  dark_mask(small, geometry.candidate_threshold, mask, options.max_radius_factor * sc.rb, &options);
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  const double a_min = M_PI * std::pow(options.min_radius_factor * sc.rs, 2);
+  const double a_max = M_PI * std::pow(options.max_radius_factor * sc.rb, 2);
+  const CandidateFallback fallback = options.fallback;
+  for (int i = 1; i < n; ++i) {
+    const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+    const double area = stats.at<int>(i, cv::CC_STAT_AREA);
+    if (area < a_min) continue;  // voids between rods, noise: smaller than any sticker
+    const bool round = std::abs(w - h) <= 0.2 * std::max(w, h) + 2 && round_fill(area, w, h);
+    if (round && area >= a_min && area <= a_max) {
+      circles.push_back({static_cast<float>(centroids.at<double>(i, 0)), static_cast<float>(centroids.at<double>(i, 1)),
+                         static_cast<float>(std::sqrt(area / M_PI))});
+      continue;
+    }
+    // Not one round blob: a sticker may be merged with a dark gap (or with a neighbour's
+    // sticker through a broken ring). Voids between rods are far more common and are thin
+    // (concave triangles): only a component whose largest inscribed disk (distance transform)
+    // is of sticker size goes to Hough, on a box around that disk.
+    // The dark region around a sparse layout, or a frame margin outside the box, is one huge
+    // component: skipped. Components touching the frame border are kept: along a wall the
+    // gaps between the rods and the border form strips of a few rods' length, and a sticker
+    // wholly inside the frame merged with one (a broken ring) was lost with them (measured on
+    // the other camera, 1600 px hexagon frames: 1 % of the small stickers, all within a face
+    // of the border). A sticker cut by the border is dropped after refinement.
+    if (fallback == CandidateFallback::none || std::max(w, h) > kFallbackMaxExtentRadii * sc.rb) continue;
+    ambiguous.push_back(i);
+  }
+}
+
+// The stickers hidden in component `label` (not a round blob): its distance transform's peaks
+// of sticker depth ("distance"), or a Hough search around the deepest ("hough").
+// The distance transform of component `label` alone with a 1 px dark border (the crop of its
+// bounding box `own`, grown by that border), in per-thread buffers viewed at its size (~400 such
+// components per 2048 px frame). One transform of the whole mask instead costs more than all of
+// these together, as the components cover a fifth of it.
+cv::Mat component_depth(const cv::Mat& labels, int label, const cv::Rect& own) {
+  thread_local cv::Mat tl_only, tl_dist;
+  const cv::Size padded(own.width + 2, own.height + 2);
+  if (tl_only.rows < padded.height || tl_only.cols < padded.width) {
+    tl_only.create(std::max(tl_only.rows, padded.height), std::max(tl_only.cols, padded.width), CV_8UC1);
+    tl_dist.create(tl_only.size(), CV_32FC1);
+  }
+  cv::Mat only = tl_only(cv::Rect({0, 0}, padded)), dist = tl_dist(cv::Rect({0, 0}, padded));
+  only.setTo(0);
+  cv::Mat inner = only(cv::Rect(1, 1, own.width, own.height));
+  cv::compare(labels(own), label, inner, cv::CMP_EQ);
+  cv::distanceTransform(only, dist, cv::DIST_L2, 3);
+  return dist;
+}
+
+std::vector<cv::Vec3f> component_stickers(const cv::Mat& small, const cv::Mat& labels, const cv::Mat& stats, int label,
+                                          const DetectOptions& options, const CandidateScale& sc) {
+  const double rs = sc.rs, rb = sc.rb;
+  const bool use_hough = options.fallback == CandidateFallback::hough;
+  const cv::Rect own(stats.at<int>(label, cv::CC_STAT_LEFT), stats.at<int>(label, cv::CC_STAT_TOP),
+                     stats.at<int>(label, cv::CC_STAT_WIDTH), stats.at<int>(label, cv::CC_STAT_HEIGHT));
+  const cv::Mat dist = component_depth(labels, label, own);
+  // The mask holds a sticker out to its Otsu-level edge, so a sticker inside the component
+  // gives an inscribed radius of ~r (>= 0.9 r with the 3x3 distance approximation).
+  // "distance": every such peak is a candidate (two stickers joined by a gap give two), the
+  // next searched outside the disks of 1.8 x the radius around those found. A peak wider
+  // than any sticker (a dark corner of the box, a large void) is no candidate and blocks only
+  // its own inscribed disk: blocking 1.8 x its radius hid the stickers merged with it.
+  std::vector<cv::Vec3f> found_here;
+  std::vector<cv::Vec3f> blocked;  // x, y, reach (downscaled px)
+  const float oversize = static_cast<float>(options.max_radius_factor * rb);
+  // The peaks, highest first, each outside the disks blocked by those before it: one pass
+  // over the pixels of sticker-sized depth in descending order (ties in scan order) picks
+  // what repeated whole-crop scans for the unblocked maximum picked (candidates identical on
+  // the sample frames), without rescanning the crop per peak (bench/README.md, the blob
+  // stage).
+  thread_local std::vector<std::pair<float, int>> tl_deep;
+  std::vector<std::pair<float, int>>& deep = tl_deep;
+  deep.clear();
+  const double deep_enough = kFallbackInscribedFraction * rs;
+  for (int y = 0; y < dist.rows; ++y) {
+    const float* d = dist.ptr<float>(y);
+    for (int x = 0; x < dist.cols; ++x)
+      if (d[x] >= deep_enough) deep.emplace_back(d[x], y * dist.cols + x);
+  }
+  std::sort(deep.begin(), deep.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+  int peak = 0, tries = 0;
+  for (const auto& [depth, index] : deep) {
+    if (peak >= (use_hough ? 1 : 8) || tries >= 16) break;
+    cv::Point at(index % dist.cols, index / dist.cols);  // in the padded crop
+    bool taken = false;
+    for (const cv::Vec3f& c : blocked) {
+      const float dx = at.x + own.x - 1 - c[0], dy = at.y + own.y - 1 - c[1];
+      taken = taken || dx * dx + dy * dy < c[2] * c[2];
+    }
+    if (taken) continue;
+    ++tries;
+    const float dist_max = depth;
+    at += cv::Point(own.x - 1, own.y - 1);  // in the downscaled frame
+    if (dist_max > oversize) {
+      blocked.push_back({static_cast<float>(at.x), static_cast<float>(at.y), dist_max});
+      continue;
+    }
+    ++peak;
+    blocked.push_back({static_cast<float>(at.x), static_cast<float>(at.y), 1.8f * dist_max});
+    if (!use_hough) {
+      found_here.push_back({static_cast<float>(at.x), static_cast<float>(at.y), dist_max});
+      continue;
+    }
+    const int half = static_cast<int>(std::ceil(1.3 * std::max<double>(dist_max, rs))) + 3;
+    const cv::Rect box = cv::Rect(at.x - half, at.y - half, 2 * half + 1, 2 * half + 1) & cv::Rect(0, 0, small.cols, small.rows);
+    std::vector<cv::Vec3f> found;
+    hough(small(box), rs, rb, options, found, dist_max);
+    for (auto c : found) {
+      c[0] += box.x, c[1] += box.y;
+      if (own.contains(cv::Point(static_cast<int>(c[0]), static_cast<int>(c[1])))) found_here.push_back(c);
+    }
+  }
+  return found_here;
+}
+
+// Downscaled candidate circles in full-resolution coordinates: INTER_AREA maps full-res
+// coordinate u to (u + 0.5) / f - 0.5.
+std::vector<Feature> full_resolution(const std::vector<cv::Vec3f>& circles, double f) {
+  std::vector<Feature> out;
+  out.reserve(circles.size());
+  for (const auto& c : circles) {
+    Feature ft;
+    ft.x = (c[0] + 0.5) * f - 0.5;
+    ft.y = (c[1] + 0.5) * f - 0.5;
+    ft.r = c[2] * f;
+    out.push_back(ft);
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
                                      const DetectOptions& options, std::vector<double>* error_px) {
   const double f = candidate_downscale(geometry, options);
   // Per-thread work images, reused frame after frame: a fresh 4 MB allocation per frame costs
   // page faults that, on a virtual machine, weigh as much as the labelling itself.
   // (References, so the OpenMP threads below see this thread's buffers, not their own.)
-  thread_local cv::Mat tl_small, tl_mask, tl_labels, tl_stats, tl_centroids;
-  cv::Mat &mask = tl_mask, &labels = tl_labels, &stats = tl_stats, &centroids = tl_centroids;
+  thread_local cv::Mat tl_small, tl_labels, tl_stats;
+  cv::Mat &labels = tl_labels, &stats = tl_stats;
   cv::Mat small;
   if (f > 1.0) {
     cv::resize(gray, tl_small, cv::Size(), 1.0 / f, 1.0 / f, cv::INTER_AREA);
@@ -380,137 +531,24 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
   } else {
     small = gray;
   }
-  const double rs = geometry.small_radius_px / f, rb = geometry.big_radius_px / f;
+  const CandidateScale sc{f, geometry.small_radius_px / f, geometry.big_radius_px / f};
   std::vector<cv::Vec3f> circles;
   std::size_t blob_count = 0;      // the first blob_count circles are round blobs,
   std::size_t distance_count = 0;  // the next distance_count distance-transform peaks
   if (options.candidates == "hough") {
-    hough(small, rs, rb, options, circles);
+    hough(small, sc.rs, sc.rb, options, circles);
   } else {
-    // Dark components: Otsu splits the dark levels (sticker, background) from the silver faces,
-    // whatever the exposure of the frame; a sticker is a round component of its own because the
-    // silver ring of its face surrounds it.
-    dark_mask(small, geometry.candidate_threshold, mask, options.max_radius_factor * rb, &options);
-    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
-    const double a_min = M_PI * std::pow(options.min_radius_factor * rs, 2);
-    const double a_max = M_PI * std::pow(options.max_radius_factor * rb, 2);
     std::vector<int> ambiguous;
-    const CandidateFallback fallback = options.fallback;
-    for (int i = 1; i < n; ++i) {
-      const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
-      const double area = stats.at<int>(i, cv::CC_STAT_AREA);
-      if (area < a_min) continue;  // voids between rods, noise: smaller than any sticker
-      const bool round = std::abs(w - h) <= 0.2 * std::max(w, h) + 2 && round_fill(area, w, h);
-      if (round && area >= a_min && area <= a_max) {
-        circles.push_back({static_cast<float>(centroids.at<double>(i, 0)), static_cast<float>(centroids.at<double>(i, 1)),
-                           static_cast<float>(std::sqrt(area / M_PI))});
-        continue;
-      }
-      // Not one round blob: a sticker may be merged with a dark gap (or with a neighbour's
-      // sticker through a broken ring). Voids between rods are far more common and are thin
-      // (concave triangles): only a component whose largest inscribed disk (distance transform)
-      // is of sticker size goes to Hough, on a box around that disk.
-      // The dark region around a sparse layout, or a frame margin outside the box, is one huge
-      // component: skipped. Components touching the frame border are kept: along a wall the
-      // gaps between the rods and the border form strips of a few rods' length, and a sticker
-      // wholly inside the frame merged with one (a broken ring) was lost with them (measured on
-      // the other camera, 1600 px hexagon frames: 1 % of the small stickers, all within a face
-      // of the border). A sticker cut by the border is dropped after refinement.
-      if (fallback == CandidateFallback::none || std::max(w, h) > kFallbackMaxExtentRadii * rb) continue;
-      ambiguous.push_back(i);
-    }
+    blobs_and_ambiguous(small, geometry, options, sc, labels, stats, circles, ambiguous);
     blob_count = circles.size();
     std::vector<std::vector<cv::Vec3f>> extra(ambiguous.size());
-    const bool use_hough = fallback == CandidateFallback::hough;
 #pragma omp parallel for schedule(dynamic, 4)
-    for (int k = 0; k < static_cast<int>(ambiguous.size()); ++k) {
-      const int i = ambiguous[static_cast<std::size_t>(k)];
-      const cv::Rect own(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
-                         stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
-      // The component alone with a 1 px dark border, in per-thread buffers viewed at its size
-      // (~400 such components per 2048 px frame). One transform of the whole mask instead costs
-      // more than all of these together, as the components cover a fifth of it.
-      thread_local cv::Mat tl_only, tl_dist;
-      const cv::Size padded(own.width + 2, own.height + 2);
-      if (tl_only.rows < padded.height || tl_only.cols < padded.width) {
-        tl_only.create(std::max(tl_only.rows, padded.height), std::max(tl_only.cols, padded.width), CV_8UC1);
-        tl_dist.create(tl_only.size(), CV_32FC1);
-      }
-      cv::Mat only = tl_only(cv::Rect({0, 0}, padded)), dist = tl_dist(cv::Rect({0, 0}, padded));
-      only.setTo(0);
-      cv::Mat inner = only(cv::Rect(1, 1, own.width, own.height));
-      cv::compare(labels(own), i, inner, cv::CMP_EQ);
-      cv::distanceTransform(only, dist, cv::DIST_L2, 3);
-      // The mask holds a sticker out to its Otsu-level edge, so a sticker inside the component
-      // gives an inscribed radius of ~r (>= 0.9 r with the 3x3 distance approximation).
-      // "distance": every such peak is a candidate (two stickers joined by a gap give two), the
-      // next searched outside the disks of 1.8 x the radius around those found. A peak wider
-      // than any sticker (a dark corner of the box, a large void) is no candidate and blocks only
-      // its own inscribed disk: blocking 1.8 x its radius hid the stickers merged with it.
-      std::vector<cv::Vec3f>& found_here = extra[static_cast<std::size_t>(k)];
-      std::vector<cv::Vec3f> blocked;  // x, y, reach (downscaled px)
-      const float oversize = static_cast<float>(options.max_radius_factor * rb);
-      // The peaks, highest first, each outside the disks blocked by those before it: one pass
-      // over the pixels of sticker-sized depth in descending order (ties in scan order) picks
-      // what repeated whole-crop scans for the unblocked maximum picked (candidates identical on
-      // the sample frames), without rescanning the crop per peak (bench/README.md, the blob
-      // stage).
-      thread_local std::vector<std::pair<float, int>> tl_deep;
-      std::vector<std::pair<float, int>>& deep = tl_deep;
-      deep.clear();
-      const double deep_enough = kFallbackInscribedFraction * rs;
-      for (int y = 0; y < dist.rows; ++y) {
-        const float* d = dist.ptr<float>(y);
-        for (int x = 0; x < dist.cols; ++x)
-          if (d[x] >= deep_enough) deep.emplace_back(d[x], y * dist.cols + x);
-      }
-      std::sort(deep.begin(), deep.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
-      int peak = 0, tries = 0;
-      for (const auto& [depth, index] : deep) {
-        if (peak >= (use_hough ? 1 : 8) || tries >= 16) break;
-        cv::Point at(index % dist.cols, index / dist.cols);  // in the padded crop
-        bool taken = false;
-        for (const cv::Vec3f& c : blocked) {
-          const float dx = at.x + own.x - 1 - c[0], dy = at.y + own.y - 1 - c[1];
-          taken = taken || dx * dx + dy * dy < c[2] * c[2];
-        }
-        if (taken) continue;
-        ++tries;
-        const float dist_max = depth;
-        at += cv::Point(own.x - 1, own.y - 1);  // in the downscaled frame
-        if (dist_max > oversize) {
-          blocked.push_back({static_cast<float>(at.x), static_cast<float>(at.y), dist_max});
-          continue;
-        }
-        ++peak;
-        blocked.push_back({static_cast<float>(at.x), static_cast<float>(at.y), 1.8f * dist_max});
-        if (!use_hough) {
-          found_here.push_back({static_cast<float>(at.x), static_cast<float>(at.y), dist_max});
-          continue;
-        }
-        const int half = static_cast<int>(std::ceil(1.3 * std::max<double>(dist_max, rs))) + 3;
-        const cv::Rect box = cv::Rect(at.x - half, at.y - half, 2 * half + 1, 2 * half + 1) & cv::Rect(0, 0, small.cols, small.rows);
-        std::vector<cv::Vec3f> found;
-        hough(small(box), rs, rb, options, found, dist_max);
-        for (auto c : found) {
-          c[0] += box.x, c[1] += box.y;
-          if (own.contains(cv::Point(static_cast<int>(c[0]), static_cast<int>(c[1])))) found_here.push_back(c);
-        }
-      }
-    }
+    for (int k = 0; k < static_cast<int>(ambiguous.size()); ++k)
+      extra[static_cast<std::size_t>(k)] = component_stickers(small, labels, stats, ambiguous[static_cast<std::size_t>(k)], options, sc);
     for (const auto& e : extra) circles.insert(circles.end(), e.begin(), e.end());
-    distance_count = use_hough ? 0 : circles.size() - blob_count;
+    distance_count = options.fallback == CandidateFallback::hough ? 0 : circles.size() - blob_count;
   }
-  std::vector<Feature> out;
-  out.reserve(circles.size());
-  for (const auto& c : circles) {
-    Feature ft;
-    // Downscaling by f with INTER_AREA maps full-res coordinate u to (u + 0.5) / f - 0.5.
-    ft.x = (c[0] + 0.5) * f - 0.5;
-    ft.y = (c[1] + 0.5) * f - 0.5;
-    ft.r = c[2] * f;
-    out.push_back(ft);
-  }
+  std::vector<Feature> out = full_resolution(circles, f);
   if (error_px) {
     error_px->assign(out.size(), 0.0);
     for (std::size_t i = 0; i < blob_count; ++i) (*error_px)[i] = blob_error_px(f);
