@@ -174,8 +174,10 @@ void compute_forces(World& w) {
   w.max_overlap_ratio = max_ratio;
 }
 
-StepSummary step(World& w, long long steps) {
-  // A mirror must name another wall (WallMode::Mirror): checked before anything moves.
+namespace {
+
+// A mirror must name another wall (WallMode::Mirror): checked before anything moves.
+void check_mirrors(const World& w) {
   for (std::size_t k = 0; k < w.walls.size(); ++k)
     if (w.walls[k].mode == WallMode::Mirror &&
         (w.walls[k].mirror_of < 0 || w.walls[k].mirror_of >= static_cast<int>(w.walls.size()) ||
@@ -183,14 +185,101 @@ StepSummary step(World& w, long long steps) {
          w.walls[static_cast<std::size_t>(w.walls[k].mirror_of)].mode == WallMode::Mirror))
       throw Error("walls[" + std::to_string(k) + "].mirror_of: expected the index of another wall that is not a mirror itself, got " +
                   std::to_string(w.walls[k].mirror_of));
+}
+
+// The per-chunk sums of the integration pass (kinetic energy, damping force), added in order.
+struct ChunkSums {
+  std::vector<double> kinetic;
+  std::vector<Vec2> damping;
+};
+
+// One step's contact forces and integration on `threads` threads: the pair loop (thread 0 also
+// does the wall contacts), one barrier, then the integration, each on its measured share.
+void forces_and_motion(World& w, int threads, bool last_step, IntegrateStats& stats, double& max_ratio, ChunkSums& sums) {
+  double wall_work = 0;  // wall contacts, in pairs (about one each): thread 0 takes them
+  for (const auto& candidates : w.internal->wall_candidates) wall_work += static_cast<double>(candidates.size());
+  detail::prepare_split(w.internal->pair_split, threads, static_cast<long long>(w.neighbours.first.size()), wall_work);
+  detail::prepare_split(w.internal->integrate_split, threads, static_cast<long long>(sums.kinetic.size()), 0.0);
+#pragma omp parallel num_threads(threads)
+  {
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+    // A team smaller than asked for (OMP_DYNAMIC, nesting): the last member takes the rest.
+    auto range = [&](const detail::WorkSplit& split) {
+      return std::pair<long long, long long>{split.bounds[t], t + 1 == team ? split.bounds.back() : split.bounds[t + 1]};
+    };
+    double t0 = omp_get_wtime();
+    const auto [p_begin, p_end] = range(w.internal->pair_split);
+    // The measurement-only arrays are written on the last step of the call, the state that
+    // callers measure (writing them every step cost 3-5 % of a hexagon step, dem_bench --measure 6 2).
+    detail::pair_kernel(w, p_begin, p_end, true, last_step, max_ratio);
+    if (t == 0) detail::wall_contacts(w, true, max_ratio);
+    w.internal->pair_split.seconds[t] = omp_get_wtime() - t0;
+#pragma omp barrier
+    t0 = omp_get_wtime();
+    const auto [c_begin, c_end] = range(w.internal->integrate_split);
+    integrate_kernel(w, c_begin, c_end, stats, sums.kinetic, sums.damping);
+    w.internal->integrate_split.seconds[t] = omp_get_wtime() - t0;
+  }
+  detail::rebalance_split(w.internal->pair_split);
+  detail::rebalance_split(w.internal->integrate_split);
+}
+
+// Whether the neighbour list must be rebuilt before the next step: a particle drifted by half
+// the skin (less the cell's change). An image across a seam moves with the cell's size: a pair's
+// distance changes by at most both particles' drift plus the change of the cell since the build.
+// (A corner image moves by both changes at once: their hypotenuse.)
+bool neighbour_list_expired(const World& w, const IntegrateStats& stats) {
+  const double cell_change = w.cell.enabled ? std::hypot(w.cell.width - w.neighbours.cell_width,
+                                                         w.cell.height - w.neighbours.cell_height)
+                                            : 0.0;
+  const double reach = 0.5 * (w.neighbours.skin - cell_change) - w.neighbours.growth;
+  return reach <= 0 || stats.max_drift2 > reach * reach;
+}
+
+// Stop test: a periodic cell compressed below three grid cells of the largest reach would lose
+// pairs (broad_phase.h). The diagnostic, or empty.
+std::string cell_too_narrow(const World& w) {
+  if (!w.cell.enabled || std::min(w.cell.width, w.cell.height) >= w.internal->least_cell_size) return {};
+  return "step " + std::to_string(w.step) + ": the periodic cell (" + std::to_string(w.cell.width) + " x " +
+         std::to_string(w.cell.height) + " m) became narrower than three big particles (" +
+         std::to_string(w.internal->least_cell_size) + " m): start from a larger cell";
+}
+
+// Stop test: a non-finite state, an overlap beyond dem.max_overlap_ratio, or a step displacement
+// beyond dem.max_step_displacement_ratio. The diagnostic, or empty.
+std::string instability(const World& w, const IntegrateStats& stats, double max_ratio) {
+  const bool bad_value = !std::isfinite(stats.kinetic) || !std::isfinite(stats.max_disp_ratio);
+  if (!bad_value && max_ratio <= w.options.max_overlap_ratio && stats.max_disp_ratio <= w.options.max_step_displacement_ratio)
+    return {};
+  std::ostringstream why;
+  if (bad_value) {
+    why << "step " << w.step << ": non-finite state (particle " << stats.worst << ")";
+  } else if (max_ratio > w.options.max_overlap_ratio) {
+    why << "step " << w.step << ": an overlap reached " << max_ratio
+        << " x the smaller radius (limit dem.max_overlap_ratio = " << w.options.max_overlap_ratio
+        << "): the time step " << w.dt << " s is too large, or particles were pushed together too fast";
+  } else {
+    why << "step " << w.step << ": particle " << stats.worst << " moved " << stats.max_disp_ratio
+        << " x its radius in one step (limit dem.max_step_displacement_ratio = "
+        << w.options.max_step_displacement_ratio << "): kinetic energy exploding";
+  }
+  return why.str();
+}
+
+}  // namespace
+
+StepSummary step(World& w, long long steps) {
+  check_mirrors(w);
   StepSummary s;
   const auto start = std::chrono::steady_clock::now();
   const long long builds0 = w.neighbours.builds;
   const int threads = detail::thread_count(w);
   double max_ratio = 0;
   IntegrateStats stats;
-  std::vector<double> chunk_kinetic((w.size() + kIntegrateChunk - 1) / kIntegrateChunk, 0.0);  // once per call
-  std::vector<Vec2> chunk_damping(chunk_kinetic.size());
+  ChunkSums sums;  // once per call
+  sums.kinetic.assign((w.size() + kIntegrateChunk - 1) / kIntegrateChunk, 0.0);
+  sums.damping.assign(sums.kinetic.size(), Vec2{});
   Vec2 damping_sum;
   detail::orientations_kernel(w);  // the integrate pass keeps them current from here on
   for (long long k = 0; k < steps; ++k) {
@@ -200,74 +289,20 @@ StepSummary step(World& w, long long steps) {
     detail::ensure_polygon_cache(w);
     max_ratio = 0;
     stats = IntegrateStats{};
-    double wall_work = 0;  // wall contacts, in pairs (about one each): thread 0 takes them
-    for (const auto& candidates : w.internal->wall_candidates) wall_work += static_cast<double>(candidates.size());
-    detail::prepare_split(w.internal->pair_split, threads, static_cast<long long>(w.neighbours.first.size()), wall_work);
-    detail::prepare_split(w.internal->integrate_split, threads, static_cast<long long>(chunk_kinetic.size()), 0.0);
-#pragma omp parallel num_threads(threads)
-    {
-      const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-      const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
-      // A team smaller than asked for (OMP_DYNAMIC, nesting): the last member takes the rest.
-      auto range = [&](const detail::WorkSplit& split) {
-        return std::pair<long long, long long>{split.bounds[t], t + 1 == team ? split.bounds.back() : split.bounds[t + 1]};
-      };
-      double t0 = omp_get_wtime();
-      const auto [p_begin, p_end] = range(w.internal->pair_split);
-      // The measurement-only arrays are written on the last step of the call, the state that
-      // callers measure (writing them every step cost 3-5 % of a hexagon step, dem_bench --measure 6 2).
-      detail::pair_kernel(w, p_begin, p_end, true, k + 1 == steps, max_ratio);
-      if (t == 0) detail::wall_contacts(w, true, max_ratio);
-      w.internal->pair_split.seconds[t] = omp_get_wtime() - t0;
-#pragma omp barrier
-      t0 = omp_get_wtime();
-      const auto [c_begin, c_end] = range(w.internal->integrate_split);
-      integrate_kernel(w, c_begin, c_end, stats, chunk_kinetic, chunk_damping);
-      w.internal->integrate_split.seconds[t] = omp_get_wtime() - t0;
-    }
-    detail::rebalance_split(w.internal->pair_split);
-    detail::rebalance_split(w.internal->integrate_split);
-    for (double e : chunk_kinetic) stats.kinetic += e;
-    for (const Vec2& d : chunk_damping) damping_sum = damping_sum + d;
+    forces_and_motion(w, threads, k + 1 == steps, stats, max_ratio, sums);
+    for (double e : sums.kinetic) stats.kinetic += e;
+    for (const Vec2& d : sums.damping) damping_sum = damping_sum + d;
     move_walls(w);
     move_cell(w);
     w.max_overlap_ratio = max_ratio;
     w.time += w.dt;
     ++w.step;
     ++s.steps;
-    // An image across a seam moves with the cell's size: a pair's distance changes by at most
-    // both particles' drift plus the change of the cell since the build.
-    // (A corner image moves by both changes at once: their hypotenuse.)
-    const double cell_change = w.cell.enabled ? std::hypot(w.cell.width - w.neighbours.cell_width,
-                                                           w.cell.height - w.neighbours.cell_height)
-                                              : 0.0;
-    const double reach = 0.5 * (w.neighbours.skin - cell_change) - w.neighbours.growth;
-    if (reach <= 0 || stats.max_drift2 > reach * reach) w.neighbours_stale = true;
-    const bool bad_value = !std::isfinite(stats.kinetic) || !std::isfinite(stats.max_disp_ratio);
-    // A cell compressed below three grid cells of the largest reach would lose pairs (broad_phase.h).
-    if (w.cell.enabled && std::min(w.cell.width, w.cell.height) < w.internal->least_cell_size) {
+    if (neighbour_list_expired(w, stats)) w.neighbours_stale = true;
+    s.diagnostic = cell_too_narrow(w);
+    if (s.diagnostic.empty()) s.diagnostic = instability(w, stats, max_ratio);
+    if (!s.diagnostic.empty()) {
       s.status = StepStatus::Unstable;
-      s.diagnostic = "step " + std::to_string(w.step) + ": the periodic cell (" + std::to_string(w.cell.width) + " x " +
-                     std::to_string(w.cell.height) + " m) became narrower than three big particles (" +
-                     std::to_string(w.internal->least_cell_size) + " m): start from a larger cell";
-      break;
-    }
-    if (bad_value || max_ratio > w.options.max_overlap_ratio ||
-        stats.max_disp_ratio > w.options.max_step_displacement_ratio) {
-      std::ostringstream why;
-      if (bad_value) {
-        why << "step " << w.step << ": non-finite state (particle " << stats.worst << ")";
-      } else if (max_ratio > w.options.max_overlap_ratio) {
-        why << "step " << w.step << ": an overlap reached " << max_ratio
-            << " x the smaller radius (limit dem.max_overlap_ratio = " << w.options.max_overlap_ratio
-            << "): the time step " << w.dt << " s is too large, or particles were pushed together too fast";
-      } else {
-        why << "step " << w.step << ": particle " << stats.worst << " moved " << stats.max_disp_ratio
-            << " x its radius in one step (limit dem.max_step_displacement_ratio = "
-            << w.options.max_step_displacement_ratio << "): kinetic energy exploding";
-      }
-      s.status = StepStatus::Unstable;
-      s.diagnostic = why.str();
       break;
     }
   }

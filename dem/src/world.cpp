@@ -36,13 +36,10 @@ void layout_polygons(World& w) {
 
 }  // namespace
 
-World make_world(const WorldSetup& setup) {
-  setup.material.validate();
-  setup.options.validate();
-  World w;
-  w.material = setup.material;
-  w.law = make_hertz_mindlin(w.material);
-  w.options = setup.options;
+namespace {
+
+// The shapes, checked ("shapes[k]"); whether the world holds only disks.
+void add_shapes(World& w, const WorldSetup& setup) {
   w.shapes = setup.shapes;
   for (std::size_t k = 0; k < w.shapes.size(); ++k) {
     const Shape& s = w.shapes[k];
@@ -55,6 +52,10 @@ World make_world(const WorldSetup& setup) {
     if (s.kind == ShapeKind::Polygon && s.corners > 255) throw_field_error(f, "at most 255 corners");
     if (s.kind == ShapeKind::Polygon) w.all_disks = false;
   }
+}
+
+// The particles' state and shape data, each spec checked ("particles[i].field").
+void add_particles(World& w, const WorldSetup& setup) {
   const std::size_t n = setup.particles.size();
   auto resize = [n](auto&... v) { (v.assign(n, {}), ...); };
   resize(w.shape_index, w.size_class, w.x, w.y, w.angle, w.vx, w.vy, w.omega, w.radius, w.bounding_radius, w.mass,
@@ -78,6 +79,10 @@ World make_world(const WorldSetup& setup) {
     w.omega[i] = p.angular_velocity;
     set_particle_shape_data(w, i);
   }
+}
+
+// The walls, checked ("walls[k].field"), their normals made unit.
+void add_walls(World& w, const WorldSetup& setup) {
   for (std::size_t k = 0; k < setup.walls.size(); ++k) {
     Wall wall = setup.walls[k];
     const std::string f = "walls[" + std::to_string(k) + "]";
@@ -93,32 +98,32 @@ World make_world(const WorldSetup& setup) {
     if (!std::isfinite(wall.velocity)) throw_field_error(f + ".velocity", "a finite velocity in m/s");
     w.walls.push_back(wall);
   }
-  double rmin = INFINITY;
-  for (double r : w.radius) rmin = std::min(rmin, r);
-  w.neighbours.skin = w.options.neighbour_skin > 0 ? w.options.neighbour_skin : 0.3 * (n ? rmin : 1.0);
-  if (setup.cell.enabled) {
-    const PeriodicCell& cell = setup.cell;
-    if (!w.walls.empty()) throw_field_error("walls", "no walls with a periodic cell (cell.enabled)");
-    if (!std::isfinite(cell.origin.x) || !std::isfinite(cell.origin.y)) throw_field_error("cell.origin", "a finite point");
-    if (!std::isfinite(cell.width_rate) || !std::isfinite(cell.height_rate))
-      throw_field_error("cell.width_rate", "finite edge velocities in m/s");
-    // Three grid cells of the largest reach across: every pair then has one nearest image.
-    const double least = minimum_periodic_cell_size(w.bounding_radius, w.neighbours.skin);
-    for (auto [name, size] : {std::pair{"cell.width", cell.width}, std::pair{"cell.height", cell.height}})
-      if (!(size >= least) || !std::isfinite(size)) {
-        std::ostringstream m;
-        m << "a periodic cell at least three big particles across (3 x (2 x largest bounding radius + skin) = " << least
-          << " m), got " << size << " m";
-        throw_field_error(name, m.str());
-      }
-    w.cell = cell;
-    w.mean_flow = cell_mean_flow(cell);
-  }
-  layout_polygons(w);
-  w.neighbours_stale = true;
-  compute_forces(w);
+}
 
-  // Starting overlaps beyond tolerance are refused: they would release a burst of elastic energy.
+// The periodic cell, checked against the particles' size ("cell.*").
+void add_cell(World& w, const WorldSetup& setup) {
+  if (!setup.cell.enabled) return;
+  const PeriodicCell& cell = setup.cell;
+  if (!w.walls.empty()) throw_field_error("walls", "no walls with a periodic cell (cell.enabled)");
+  if (!std::isfinite(cell.origin.x) || !std::isfinite(cell.origin.y)) throw_field_error("cell.origin", "a finite point");
+  if (!std::isfinite(cell.width_rate) || !std::isfinite(cell.height_rate))
+    throw_field_error("cell.width_rate", "finite edge velocities in m/s");
+  // Three grid cells of the largest reach across: every pair then has one nearest image.
+  const double least = minimum_periodic_cell_size(w.bounding_radius, w.neighbours.skin);
+  for (auto [name, size] : {std::pair{"cell.width", cell.width}, std::pair{"cell.height", cell.height}})
+    if (!(size >= least) || !std::isfinite(size)) {
+      std::ostringstream m;
+      m << "a periodic cell at least three big particles across (3 x (2 x largest bounding radius + skin) = " << least
+        << " m), got " << size << " m";
+      throw_field_error(name, m.str());
+    }
+  w.cell = cell;
+  w.mean_flow = cell_mean_flow(cell);
+}
+
+// Starting overlaps beyond tolerance are refused: they would release a burst of elastic energy.
+void refuse_starting_overlaps(const World& w) {
+  const std::size_t n = w.size();
   for (std::size_t p = 0; p < w.neighbours.first.size(); ++p) {
     if (!w.pairs.points[p]) continue;
     const std::size_t i = w.neighbours.first[p], j = w.neighbours.second[p];
@@ -144,6 +149,28 @@ World make_world(const WorldSetup& setup) {
         throw Error(m.str());
       }
     }
+}
+
+}  // namespace
+
+World make_world(const WorldSetup& setup) {
+  setup.material.validate();
+  setup.options.validate();
+  World w;
+  w.material = setup.material;
+  w.law = make_hertz_mindlin(w.material);
+  w.options = setup.options;
+  add_shapes(w, setup);
+  add_particles(w, setup);
+  add_walls(w, setup);
+  double rmin = INFINITY;
+  for (double r : w.radius) rmin = std::min(rmin, r);
+  w.neighbours.skin = w.options.neighbour_skin > 0 ? w.options.neighbour_skin : 0.3 * (w.size() ? rmin : 1.0);
+  add_cell(w, setup);
+  layout_polygons(w);
+  w.neighbours_stale = true;
+  compute_forces(w);
+  refuse_starting_overlaps(w);
   if (w.options.time_step > 0) {
     w.dt_stable = estimate_stable_time_step(w);
     set_time_step(w, w.options.time_step, w.options.force_time_step);
