@@ -203,87 +203,102 @@ void sticker_gray(const cv::Mat& frame, cv::Mat& gray) {
   }
 }
 
+namespace {
+
+// The round sticker-sized blobs of the sticker image `gray` at `which` threshold, searched at
+// 1/f resolution: centres and equivalent radii in full-resolution px (good to ~1 px). Stickers
+// are dark components isolated by the silver ring around them; voids between rods are irregular.
+std::vector<cv::Vec3d> estimate_blobs(const cv::Mat& gray, double f, CandidateThreshold which, const DetectOptions& options) {
+  thread_local cv::Mat tl_small, mask, labels, stats, centroids;  // reused (no OpenMP here)
+  cv::Mat small = gray;
+  if (f > 1) {
+    cv::resize(gray, tl_small, cv::Size(), 1 / f, 1 / f, cv::INTER_AREA);
+    small = tl_small;
+  }
+  dark_mask(small, which, mask);
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  std::vector<cv::Vec3d> found;
+  for (int i = 1; i < n; ++i) {
+    const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+    const double area = stats.at<int>(i, cv::CC_STAT_AREA);
+    const double r_eq = std::sqrt(area / M_PI) * f;
+    if (r_eq < options.min_radius_px || r_eq > options.max_radius_px) continue;
+    if (std::abs(w - h) > 0.15 * std::max(w, h) + 2) continue;
+    const double fill = area / (M_PI * w * h / 4);
+    if (fill < 0.85 || fill > 1.15) continue;
+    found.push_back({(centroids.at<double>(i, 0) + 0.5) * f - 0.5, (centroids.at<double>(i, 1) + 0.5) * f - 0.5, r_eq});
+  }
+  return found;
+}
+
+// Components are found at half resolution on large frames (4x less to label); if that finds
+// too few round blobs (stickers too small for it), at full resolution.
+std::vector<cv::Vec3d> estimate_blobs(const cv::Mat& gray, CandidateThreshold which, const DetectOptions& options) {
+  std::vector<cv::Vec3d> found;
+  if (std::min(gray.cols, gray.rows) >= 1024) found = estimate_blobs(gray, 2.0, which, options);
+  if (found.size() < 20) found = estimate_blobs(gray, 1.0, which, options);
+  return found;
+}
+
+// The first frame's blobs and the threshold they were found at: as given, or (auto) whichever
+// finds more round blobs, a clear gain needed for the bright one (clearly_more).
+std::vector<cv::Vec3d> first_frame_blobs(const cv::Mat& gray, const DetectOptions& options, CandidateThreshold& threshold) {
+  threshold = CandidateThreshold::otsu;
+  std::vector<cv::Vec3d> candidates = estimate_blobs(gray, CandidateThreshold::otsu, options);
+  if (options.candidate_threshold == CandidateThreshold::automatic) {
+    std::vector<cv::Vec3d> bright = estimate_blobs(gray, CandidateThreshold::bright, options);
+    if (clearly_more(bright.size(), candidates.size())) candidates.swap(bright), threshold = CandidateThreshold::bright;
+  } else if (options.candidate_threshold == CandidateThreshold::bright) {
+    candidates = estimate_blobs(gray, CandidateThreshold::bright, options), threshold = CandidateThreshold::bright;
+  }
+  return candidates;
+}
+
+// The radii of an even sample of the blobs, refined and corrected as the detection does.
+std::vector<double> sample_radii(const cv::Mat& gray, std::vector<cv::Vec3d> candidates, const DetectOptions& options) {
+  // A few hundred stickers per frame fix the two radii to ~0.01 px; refine an even sample.
+  const std::size_t stride = std::max<std::size_t>(1, candidates.size() / kEstimateStickersPerFrame);
+  std::vector<cv::Vec3d> sample;
+  for (std::size_t i = 0; i < candidates.size(); i += stride) sample.push_back(candidates[i]);
+  candidates.swap(sample);
+  std::vector<Feature> found(candidates.size());
+#pragma omp parallel for schedule(dynamic, 16)
+  for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
+    const auto& c = candidates[static_cast<std::size_t>(i)];
+    // A full-resolution blob: centroid and equivalent radius good to ~1 px.
+    const RefineResult rr = refine_sticker(gray, c[0], c[1], c[2], options, 3.0);
+    if (rr.ok && rr.edge_residual <= options.max_edge_residual_px) found[static_cast<std::size_t>(i)] = {0, rr.x, rr.y, rr.r};
+  }
+  std::erase_if(found, [](const Feature& f) { return !(f.r > 0); });
+  // The crossing radii of this frame, split into classes, corrected by the profile model as the
+  // detection corrects them (detect.radius_method), so the nominal radii match the detected ones.
+  std::vector<double> frame_radii;
+  for (const Feature& f : found) frame_radii.push_back(f.r);
+  std::sort(frame_radii.begin(), frame_radii.end());
+  const auto [small_r, big_r] = two_radii(frame_radii);
+  for (Feature& f : found) f.size = big_r > small_r && f.r > std::sqrt(small_r * big_r) ? 1 : 0;
+  std::sort(found.begin(), found.end(), [](const Feature& a, const Feature& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
+  correct_radii(gray, found, options);
+  std::vector<double> radii;
+  for (const Feature& f : found) radii.push_back(f.r);
+  return radii;
+}
+
+}  // namespace
+
 StickerGeometry estimate_sticker_geometry(const std::vector<cv::Mat>& first_frames_bgr,
                                           const DetectOptions& options) {
   options.validate();
   std::vector<double> radii;
   CandidateThreshold threshold = CandidateThreshold::otsu;
-  bool threshold_chosen = false;
-  for (const cv::Mat& frame : first_frames_bgr) {
+  for (std::size_t k = 0; k < first_frames_bgr.size(); ++k) {
     thread_local cv::Mat tl_gray;
-    cv::Mat& gray = tl_gray;  // shared by the OpenMP threads below
-    sticker_gray(frame, gray);
-    // Otsu splits dark (sticker, background) from bright (silver face). Stickers are dark
-    // components isolated by the silver ring around them; voids between rods are irregular.
-    // Components are found at half resolution on large frames (4x less to label); if that finds
-    // too few round blobs (stickers too small for it), at full resolution.
-    auto round_blobs = [&](double f, CandidateThreshold which) {
-      thread_local cv::Mat tl_small, mask, labels, stats, centroids;  // reused (no OpenMP here)
-      cv::Mat small = gray;
-      if (f > 1) {
-        cv::resize(gray, tl_small, cv::Size(), 1 / f, 1 / f, cv::INTER_AREA);
-        small = tl_small;
-      }
-      dark_mask(small, which, mask);
-      const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
-      std::vector<cv::Vec3d> found;
-      for (int i = 1; i < n; ++i) {
-        const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
-        const double area = stats.at<int>(i, cv::CC_STAT_AREA);
-        const double r_eq = std::sqrt(area / M_PI) * f;
-        if (r_eq < options.min_radius_px || r_eq > options.max_radius_px) continue;
-        if (std::abs(w - h) > 0.15 * std::max(w, h) + 2) continue;
-        const double fill = area / (M_PI * w * h / 4);
-        if (fill < 0.85 || fill > 1.15) continue;
-        found.push_back({(centroids.at<double>(i, 0) + 0.5) * f - 0.5, (centroids.at<double>(i, 1) + 0.5) * f - 0.5, r_eq});
-      }
-      return found;
-    };
-    // The threshold: as given, or (auto) decided on the first frame by which finds more round
-    // blobs, a clear gain needed for the bright one (choose_candidate_threshold's rule).
-    auto blobs_at = [&](CandidateThreshold which) {
-      std::vector<cv::Vec3d> found;
-      if (std::min(gray.cols, gray.rows) >= 1024) found = round_blobs(2.0, which);
-      if (found.size() < 20) found = round_blobs(1.0, which);
-      return found;
-    };
-    std::vector<cv::Vec3d> candidates;
-    if (!threshold_chosen) {
-      candidates = blobs_at(CandidateThreshold::otsu);
-      if (options.candidate_threshold == CandidateThreshold::automatic) {
-        std::vector<cv::Vec3d> bright = blobs_at(CandidateThreshold::bright);
-        if (clearly_more(bright.size(), candidates.size())) candidates.swap(bright), threshold = CandidateThreshold::bright;
-      } else if (options.candidate_threshold == CandidateThreshold::bright) {
-        candidates = blobs_at(CandidateThreshold::bright), threshold = CandidateThreshold::bright;
-      }
-      threshold_chosen = true;
-    } else {
-      candidates = blobs_at(threshold);
-    }
-    // A few hundred stickers per frame fix the two radii to ~0.01 px; refine an even sample.
-    const std::size_t stride = std::max<std::size_t>(1, candidates.size() / kEstimateStickersPerFrame);
-    std::vector<cv::Vec3d> sample;
-    for (std::size_t i = 0; i < candidates.size(); i += stride) sample.push_back(candidates[i]);
-    candidates.swap(sample);
-    std::vector<Feature> found(candidates.size());
-#pragma omp parallel for schedule(dynamic, 16)
-    for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
-      const auto& c = candidates[static_cast<std::size_t>(i)];
-      // A full-resolution blob: centroid and equivalent radius good to ~1 px.
-      const RefineResult rr = refine_sticker(gray, c[0], c[1], c[2], options, 3.0);
-      if (rr.ok && rr.edge_residual <= options.max_edge_residual_px) found[static_cast<std::size_t>(i)] = {0, rr.x, rr.y, rr.r};
-    }
-    std::erase_if(found, [](const Feature& f) { return !(f.r > 0); });
-    // The crossing radii of this frame, split into classes, corrected by the profile model as the
-    // detection corrects them (detect.radius_method), so the nominal radii match the detected ones.
-    std::vector<double> frame_radii;
-    for (const Feature& f : found) frame_radii.push_back(f.r);
-    std::sort(frame_radii.begin(), frame_radii.end());
-    const auto [small_r, big_r] = two_radii(frame_radii);
-    for (Feature& f : found) f.size = big_r > small_r && f.r > std::sqrt(small_r * big_r) ? 1 : 0;
-    std::sort(found.begin(), found.end(), [](const Feature& a, const Feature& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
-    correct_radii(gray, found, options);
-    for (const Feature& f : found) radii.push_back(f.r);
+    cv::Mat& gray = tl_gray;  // shared by the OpenMP threads of sample_radii
+    sticker_gray(first_frames_bgr[k], gray);
+    const std::vector<cv::Vec3d> candidates =
+        k == 0 ? first_frame_blobs(gray, options, threshold) : estimate_blobs(gray, threshold, options);
+    const std::vector<double> frame_radii = sample_radii(gray, candidates, options);
+    radii.insert(radii.end(), frame_radii.begin(), frame_radii.end());
   }
   if (radii.empty())
     throw Error("frames: expected dark circular stickers of radius " + format_number(options.min_radius_px) +

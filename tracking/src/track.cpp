@@ -183,120 +183,118 @@ nlohmann::json TrackSummary::to_json() const {
 
 
 
-void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
-                         const TrackOptions& options, const std::string& config_toml) {
-  const auto t_start = Clock::now();
-  TrackSummary& summary = result.summary;
-  ensure_directory(dir);
-  LoadLog loads;
-  const bool have_loads = !options.loads_csv.empty();
-  if (have_loads) loads = read_load_log(options.loads_csv);
+namespace {
 
-  // Independent jobs (each writes its own files), run on the workers: the overlays' decoding,
-  // drawing and encoding would otherwise dominate the tail of a short run.
-  std::vector<std::function<void()>> jobs;
-  if (options.write_features) jobs.push_back([&] { write_features_csv(dir / "features.csv", result.features); });
-  jobs.push_back([&] {
-    write_trajectories_csv(dir / "trajectories.csv", result.trajectories,
-                           result.positions_mm.empty() ? nullptr : &result.positions_mm);
-  });
-  jobs.push_back([&] { write_rotation_csv(dir / "rotation.csv", result.kinematics, have_loads ? &loads : nullptr); });
+using OutputJobs = std::vector<std::function<void()>>;
 
-  const auto overlay_dir = dir / "overlays";
+// The overlay frames asked for (output.overlay_frames, or the first and last); those not in the
+// sequence are said.
+std::set<long long> overlay_frame_numbers(const TrackOptions& options, TrackSummary& summary) {
   std::set<long long> wanted;
-  std::unique_ptr<FrameSource> source;
-  if (options.write_overlays && !summary.frame_numbers.empty()) {
-    const cv::Size frame_size = summary.frame_size;
-    ensure_directory(overlay_dir);
-    if (options.overlay_frames.empty()) {
-      wanted = {summary.frame_numbers.front(), summary.frame_numbers.back()};
-    } else {
-      for (double f : options.overlay_frames) wanted.insert(static_cast<long long>(f));
+  if (options.overlay_frames.empty()) {
+    wanted = {summary.frame_numbers.front(), summary.frame_numbers.back()};
+  } else {
+    for (double f : options.overlay_frames) wanted.insert(static_cast<long long>(f));
+  }
+  for (long long f : wanted)
+    if (!std::binary_search(summary.frame_numbers.begin(), summary.frame_numbers.end(), f)) {
+      const std::string w = "output.overlay_frames: frame " + std::to_string(f) + " is not in the sequence";
+      spdlog::warn("{}", w);
+      summary.warnings.push_back(w);
     }
-    for (long long f : wanted)
-      if (!std::binary_search(summary.frame_numbers.begin(), summary.frame_numbers.end(), f)) {
-        const std::string w = "output.overlay_frames: frame " + std::to_string(f) + " is not in the sequence";
-        spdlog::warn("{}", w);
-        summary.warnings.push_back(w);
-      }
-    auto annotate = [&, overlay_dir](const DecodedFrame& frame) {
-      imageio::write_image_atomic(overlay_dir / ("frame_" + std::to_string(frame.frame) + "_annotated.jpg"),
-                         draw_annotated_frame(frame.image, result.trajectories, frame.frame, options.overlay));
-    };
-    std::set<long long> to_decode;
-    for (long long f : wanted) {
-      auto kept = result.kept_frames.find(f);
-      if (kept == result.kept_frames.end()) {
-        to_decode.insert(f);
-        continue;
-      }
-      jobs.push_back([&, annotate, f] {
-        DecodedFrame frame;
-        frame.frame = f;
-        frame.image = result.kept_frames.at(f);
-        annotate(frame);
-      });
+  return wanted;
+}
+
+// r_m against eps_s when the load log has it for every tracked frame, else against frame.
+void write_r_m_figure(const std::filesystem::path& overlay_dir, const TrackResult& result, const LoadLog* loads) {
+  PlotSpec spec;
+  spec.title = "Mean absolute rotation";
+  spec.ylabel = "r_m = mean |theta| [deg]";
+  const int eps_col = loads ? loads->column("eps_s") : -1;
+  std::vector<double> x;
+  bool use_eps = eps_col >= 0;
+  for (const auto& k : result.kinematics) {
+    double v = static_cast<double>(k.frame);
+    if (eps_col >= 0) {
+      const long long row = loads->find(k.frame);
+      v = row >= 0 ? 100.0 * loads->values[row][eps_col] : kNaN;
+      if (!std::isfinite(v)) use_eps = false;
     }
-    if (!to_decode.empty()) source = std::make_unique<FrameSource>(summary.frames_spec);
-    if (to_decode.empty()) {
-      // every overlay frame was kept
-    } else if (source->random_access()) {
-      for (std::size_t i = 0; i < summary.frame_numbers.size(); ++i)
-        if (to_decode.count(summary.frame_numbers[i])) jobs.push_back([&source, annotate, i] { annotate(source->read(i)); });
-    } else {
-      jobs.push_back([&source, annotate, to_decode] {  // by value: the jobs run after this block
-        DecodedFrame frame;
-        std::size_t seen = 0;
-        while (seen < to_decode.size() && source->next(frame))
-          if (to_decode.count(frame.frame)) annotate(frame), ++seen;
-      });
+    x.push_back(v);
+  }
+  if (!use_eps)
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] = static_cast<double>(result.kinematics[i].frame);
+  spec.xlabel = use_eps ? "deviatoric strain eps_s [%]" : "frame";
+  PlotSeries all{"all", x, {}, "linespoints lw 2 pt 7 ps 0.6"}, small{"small", x, {}, "lines lw 1.5 dt 2"},
+      big{"big", x, {}, "lines lw 1.5 dt 3"};
+  for (const auto& k : result.kinematics) {
+    all.y.push_back(k.r_m_deg);
+    small.y.push_back(k.r_m_small_deg);
+    big.y.push_back(k.r_m_big_deg);
+  }
+  spec.series = {all, small, big};
+  // No measured rotation at all (no dots: grey frames, or the dots.* keys): nothing to plot,
+  // and the warning "no sticker has a measured dot orientation" says why (gnuplot failed on
+  // an all-NaN series).
+  if (std::any_of(all.y.begin(), all.y.end(), [](double v) { return std::isfinite(v); }))
+    write_figure(overlay_dir, "r_m", spec);
+}
+
+// The overlays' jobs: each wanted frame annotated (from the frames kept during the run, else
+// decoded again from `source`), the rotation map of the last frame and the r_m figure.
+void add_overlay_jobs(const std::filesystem::path& overlay_dir, TrackResult& result, const TrackOptions& options,
+                      const LoadLog* loads, std::unique_ptr<FrameSource>& source, OutputJobs& jobs) {
+  TrackSummary& summary = result.summary;
+  const cv::Size frame_size = summary.frame_size;
+  ensure_directory(overlay_dir);
+  const std::set<long long> wanted = overlay_frame_numbers(options, summary);
+  auto annotate = [&result, &options, overlay_dir](const DecodedFrame& frame) {
+    imageio::write_image_atomic(overlay_dir / ("frame_" + std::to_string(frame.frame) + "_annotated.jpg"),
+                                draw_annotated_frame(frame.image, result.trajectories, frame.frame, options.overlay));
+  };
+  std::set<long long> to_decode;
+  for (long long f : wanted) {
+    auto kept = result.kept_frames.find(f);
+    if (kept == result.kept_frames.end()) {
+      to_decode.insert(f);
+      continue;
     }
-    jobs.push_back([&, overlay_dir, frame_size] {
-      const long long last = summary.frame_numbers.back();
-      imageio::write_image_atomic(overlay_dir / ("rotation_map_frame_" + std::to_string(last) + ".png"),
-                         draw_rotation_map(frame_size, result.trajectories, last, options.overlay));
-    });
-    jobs.push_back([&, overlay_dir] {
-      // r_m against eps_s when the load log has it for every tracked frame, else against frame.
-      PlotSpec spec;
-      spec.title = "Mean absolute rotation";
-      spec.ylabel = "r_m = mean |theta| [deg]";
-      const int eps_col = have_loads ? loads.column("eps_s") : -1;
-      std::vector<double> x;
-      bool use_eps = eps_col >= 0;
-      for (const auto& k : result.kinematics) {
-        double v = static_cast<double>(k.frame);
-        if (eps_col >= 0) {
-          const long long row = loads.find(k.frame);
-          v = row >= 0 ? 100.0 * loads.values[row][eps_col] : kNaN;
-          if (!std::isfinite(v)) use_eps = false;
-        }
-        x.push_back(v);
-      }
-      if (!use_eps)
-        for (std::size_t i = 0; i < x.size(); ++i) x[i] = static_cast<double>(result.kinematics[i].frame);
-      spec.xlabel = use_eps ? "deviatoric strain eps_s [%]" : "frame";
-      PlotSeries all{"all", x, {}, "linespoints lw 2 pt 7 ps 0.6"}, small{"small", x, {}, "lines lw 1.5 dt 2"},
-          big{"big", x, {}, "lines lw 1.5 dt 3"};
-      for (const auto& k : result.kinematics) {
-        all.y.push_back(k.r_m_deg);
-        small.y.push_back(k.r_m_small_deg);
-        big.y.push_back(k.r_m_big_deg);
-      }
-      spec.series = {all, small, big};
-      // No measured rotation at all (no dots: grey frames, or the dots.* keys): nothing to plot,
-      // and the warning "no sticker has a measured dot orientation" says why (gnuplot failed on
-      // an all-NaN series).
-      if (std::any_of(all.y.begin(), all.y.end(), [](double v) { return std::isfinite(v); }))
-        write_figure(overlay_dir, "r_m", spec);
+    jobs.push_back([&result, annotate, f] {
+      DecodedFrame frame;
+      frame.frame = f;
+      frame.image = result.kept_frames.at(f);
+      annotate(frame);
     });
   }
+  if (!to_decode.empty()) source = std::make_unique<FrameSource>(summary.frames_spec);
+  if (to_decode.empty()) {
+    // every overlay frame was kept
+  } else if (source->random_access()) {
+    for (std::size_t i = 0; i < summary.frame_numbers.size(); ++i)
+      if (to_decode.count(summary.frame_numbers[i])) jobs.push_back([&source, annotate, i] { annotate(source->read(i)); });
+  } else {
+    jobs.push_back([&source, annotate, to_decode] {  // by value: the jobs run after this call
+      DecodedFrame frame;
+      std::size_t seen = 0;
+      while (seen < to_decode.size() && source->next(frame))
+        if (to_decode.count(frame.frame)) annotate(frame), ++seen;
+    });
+  }
+  jobs.push_back([&result, &options, &summary, overlay_dir, frame_size] {
+    const long long last = summary.frame_numbers.back();
+    imageio::write_image_atomic(overlay_dir / ("rotation_map_frame_" + std::to_string(last) + ".png"),
+                                draw_rotation_map(frame_size, result.trajectories, last, options.overlay));
+  });
+  jobs.push_back([&result, overlay_dir, loads] { write_r_m_figure(overlay_dir, result, loads); });
+}
 
-  // Longest first (the figure starts gnuplot, an outside process, so it goes first of all).
+// Independent jobs (each writes its own files) on the workers, longest first (the figure starts
+// gnuplot, an outside process, so it goes first of all); the first error is rethrown.
+void run_output_jobs(OutputJobs& jobs, int threads) {
   std::reverse(jobs.begin(), jobs.end());
   std::exception_ptr error;
   std::mutex error_mutex;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(worker_count(options))
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
   for (std::size_t k = 0; k < jobs.size(); ++k) {
     try {
       const auto t0 = Clock::now();
@@ -308,6 +306,32 @@ void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
     }
   }
   if (error) std::rethrow_exception(error);
+}
+
+}  // namespace
+
+void write_track_outputs(const std::filesystem::path& dir, TrackResult& result,
+                         const TrackOptions& options, const std::string& config_toml) {
+  const auto t_start = Clock::now();
+  TrackSummary& summary = result.summary;
+  ensure_directory(dir);
+  LoadLog loads;
+  const bool have_loads = !options.loads_csv.empty();
+  if (have_loads) loads = read_load_log(options.loads_csv);
+
+  // Run on the workers: the overlays' decoding, drawing and encoding would otherwise dominate
+  // the tail of a short run.
+  OutputJobs jobs;
+  if (options.write_features) jobs.push_back([&] { write_features_csv(dir / "features.csv", result.features); });
+  jobs.push_back([&] {
+    write_trajectories_csv(dir / "trajectories.csv", result.trajectories,
+                           result.positions_mm.empty() ? nullptr : &result.positions_mm);
+  });
+  jobs.push_back([&] { write_rotation_csv(dir / "rotation.csv", result.kinematics, have_loads ? &loads : nullptr); });
+  std::unique_ptr<FrameSource> source;  // frames decoded again for the overlays
+  if (options.write_overlays && !summary.frame_numbers.empty())
+    add_overlay_jobs(dir / "overlays", result, options, have_loads ? &loads : nullptr, source, jobs);
+  run_output_jobs(jobs, worker_count(options));
 
   write_file_atomic(dir / "track_config.toml", config_toml);
   // The camera file beside the results it produced (the config names it by a path that may move).
