@@ -13,6 +13,9 @@ foreach(module common imageio camera tracking synthetic dem biaxial calibrate an
     target_link_libraries(biax_${module}_tests PRIVATE biax_${module} ${BIAX_TEST_LIBS_${module}} GTest::gtest GTest::gtest_main OpenMP::OpenMP_CXX)
     # Tests compare against OpenCV's own codecs and write test videos, which biax itself never links.
     target_link_libraries(biax_${module}_tests PRIVATE ${OpenCV_LIBS})
+    # A module's tests may reach its internal headers (src/*.h), as the fuzz targets do; the
+    # installed headers (include/) are only what users call.
+    target_include_directories(biax_${module}_tests PRIVATE ${PROJECT_SOURCE_DIR}/${module}/src)
     target_compile_definitions(biax_${module}_tests PRIVATE
       BIAX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" BIAX_BINARY="$<TARGET_FILE:biax>")
     gtest_discover_tests(biax_${module}_tests DISCOVERY_TIMEOUT 120 WORKING_DIRECTORY ${PROJECT_BINARY_DIR}

@@ -1,6 +1,7 @@
 # biax_tracking: from frames to trajectories and rotations — sticker detection and refinement,
 # dots, linking, kinematics, the frame pipeline. Public headers: include/biax/tracking/.
 add_library(biax_tracking
+  src/circle_fit.cpp
   src/classify.cpp
   src/detect.cpp
   src/detect_config.cpp

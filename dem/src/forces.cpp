@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "biax/dem/narrow_phase.h"
-#include "biax/dem/trig.h"
+#include "narrow_phase.h"
+#include "trig.h"
 #include "world_internal.h"
 
 namespace biax::dem::detail {

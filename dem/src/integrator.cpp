@@ -9,9 +9,9 @@
 
 #include "biax/common/error.h"
 #include "biax/dem/measure.h"
-#include "biax/dem/servo.h"
+#include "servo.h"
 #include "biax/dem/timestep.h"
-#include "biax/dem/trig.h"
+#include "trig.h"
 #include "world_internal.h"
 
 namespace biax::dem {

@@ -1,4 +1,4 @@
-#include "biax/dem/narrow_phase.h"
+#include "narrow_phase.h"
 
 #include <algorithm>
 #include <cfloat>

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "biax/dem/servo.h"
+#include "servo.h"
 
 namespace biax::dem {
 

@@ -4,6 +4,8 @@
 // they run serially; either way every result is written to its own slot, so the outcome does not
 // depend on the thread count.
 #include "biax/dem/world.h"
+#include "broad_phase.h"
+#include "narrow_phase.h"
 
 namespace biax::dem::detail {
 

@@ -13,7 +13,7 @@
 #include <random>
 #include <vector>
 
-#include "biax/dem/narrow_phase.h"
+#include "narrow_phase.h"
 #include "biax/dem/shape.h"
 
 using namespace biax::dem;

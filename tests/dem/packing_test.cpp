@@ -8,7 +8,7 @@
 #include <set>
 
 #include "biax/common/error.h"
-#include "biax/dem/broad_phase.h"
+#include "broad_phase.h"
 #include "biax/dem/integrator.h"
 #include "biax/dem/measure.h"
 #include "test_worlds.h"

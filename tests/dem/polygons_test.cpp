@@ -7,7 +7,7 @@
 
 #include "biax/dem/integrator.h"
 #include "biax/dem/measure.h"
-#include "biax/dem/narrow_phase.h"
+#include "narrow_phase.h"
 #include "biax/dem/timestep.h"
 #include "test_worlds.h"
 

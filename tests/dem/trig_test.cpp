@@ -1,5 +1,5 @@
 // sin_cos (trig.h) against the C library: within 2 ulp over the angles particles reach.
-#include "biax/dem/trig.h"
+#include "trig.h"
 
 #include <gtest/gtest.h>
 

@@ -9,7 +9,7 @@
 #include "biax/common/error.h"
 #include "biax/dem/integrator.h"
 #include "biax/dem/measure.h"
-#include "biax/dem/servo.h"
+#include "servo.h"
 #include "test_worlds.h"
 
 using namespace biax::dem;

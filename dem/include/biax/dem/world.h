@@ -8,11 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "biax/dem/broad_phase.h"
 #include "biax/dem/contact_law.h"
 #include "biax/dem/material.h"
 #include "biax/dem/mean_flow.h"
-#include "biax/dem/narrow_phase.h"
+#include "biax/dem/neighbour_list.h"
 #include "biax/dem/options.h"
 #include "biax/dem/shape.h"
 #include "biax/dem/walls.h"

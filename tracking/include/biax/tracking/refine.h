@@ -83,9 +83,4 @@ struct RadiusCorrection {
 };
 RadiusCorrection correct_radii(const cv::Mat& gray, std::vector<Feature>& stickers, const DetectOptions& options);
 
-// Circle fits over point sets (exposed for tests). Return false if degenerate.
-bool fit_circle_algebraic(const double* xs, const double* ys, int n, double& cx, double& cy, double& r);
-bool fit_circle_geometric(const double* xs, const double* ys, int n, double& cx, double& cy, double& r,
-                          int iterations = 5);
-
 }  // namespace biax::tracking

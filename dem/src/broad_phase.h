@@ -1,11 +1,12 @@
 #pragma once
-// Broad phase: a Verlet neighbour list of pairs (i < j) whose bounding circles come within
+// Broad phase (internal): builds the Verlet neighbour list (neighbour_list.h) of pairs (i < j) whose bounding circles come within
 // `skin`, built in O(N) with a uniform cell grid, and rebuilt only when some particle has moved
 // more than skin/2 since the last build (then no pair can have come into contact unseen). Pairs
 // are sorted by (i, j), so the list, and with it every force sum, is deterministic.
 #include <cstdint>
 #include <vector>
 
+#include "biax/dem/neighbour_list.h"
 #include "biax/dem/vec2.h"
 
 namespace biax::dem {
@@ -15,17 +16,6 @@ namespace biax::dem {
 struct PeriodicBounds {
   Vec2 origin;
   double width = 0, height = 0;  // m
-};
-
-struct NeighbourList {
-  double skin = 0;                         // m
-  std::vector<std::uint32_t> first, second;  // pairs, first < second, sorted
-  // Periodic lists only (else empty): `second`'s image is at x + shift_x W, y + shift_y H.
-  std::vector<std::int8_t> shift_x, shift_y;
-  double cell_width = 0, cell_height = 0;  // m, the cell's size at the build
-  std::vector<double> reference_x, reference_y;  // positions at the last build
-  long long builds = 0;
-  double growth = 0;                       // m, largest bounding-radius growth since the build
 };
 
 // Rebuilds `list` for centres (x, y) and bounding radii; keeps its skin. With `cell`, the centres

@@ -16,7 +16,7 @@
 // times the pair's size, so that near-parallel faces do not swap roles from step to step.
 #include <cstdint>
 
-#include "biax/dem/manifold.h"
+#include "manifold.h"
 #include "biax/dem/walls.h"
 
 namespace biax::dem {
