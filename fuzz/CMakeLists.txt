@@ -19,6 +19,12 @@ foreach(target ${BIAX_FUZZ_TARGETS})
 endforeach()
 # protocol.json's reader is internal to biax_biaxial (biaxial/src/checkpointer.h).
 target_include_directories(biax_fuzz_protocol PRIVATE ${PROJECT_SOURCE_DIR}/biaxial/src)
+# Each target as a ctest test (label fuzz) that fuzzes it for BIAX_FUZZ_SECONDS from its seeds.
+foreach(target ${BIAX_FUZZ_TARGETS})
+  add_test(NAME fuzz.${target} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_target.sh $<TARGET_FILE:biax_fuzz_${target}> ${target}
+           ${CMAKE_CURRENT_BINARY_DIR}/fuzz-run/${target})
+  set_tests_properties(fuzz.${target} PROPERTIES LABELS fuzz)
+endforeach()
 add_custom_target(biax_fuzz)
 foreach(target ${BIAX_FUZZ_TARGETS})
   add_dependencies(biax_fuzz biax_fuzz_${target})

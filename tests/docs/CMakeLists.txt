@@ -1,6 +1,6 @@
 # The documentation, the notebooks and `pip install .` (issue 32): ctest labels docs, notebooks,
 # pip. Added from the top-level CMakeLists.txt after python/ (they need the module and
-# Python3_EXECUTABLE). None of them is in .ci/sanitizer_tests: that stage runs gtest executables.
+# Python3_EXECUTABLE). None of them carries a module label, so the sanitizer stage (.ci/sanitizers) never selects them.
 #   notebook.<name>        jupyter nbconvert --execute of examples/notebooks/<name>.ipynb, its
 #                          figures and numbers checked (tests/docs/run_notebook.py); the executed
 #                          notebooks go to build/docs/notebooks/, which the site includes
