@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The study's rigid box, variant by variant (issue 27, docs/physics.md "The box"): every variant
+# The study's rigid box, variant by variant (docs/physics.md, "The box"): every variant
 # of the config's [box] section alone and in combinations, beside the periodic cell and the
 # frictionless box, for disks and hexagons at full size over several seeds. Prints the Markdown
 # tables of docs/guide/simulate.md's "Which box" section (bench/boundary_variants.py).

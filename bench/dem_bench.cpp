@@ -6,7 +6,7 @@
 //   build/bench/dem_bench --export-lammps DIR   # writes DIR/{disks,hexagons}.{data,params}
 //   build/bench/dem_bench --measure CORNERS THREADS STEPS REPEATS [periodic]   # prints the median rate
 // "periodic" (and the *Periodic benchmarks): the same particles in a periodic cell the size of
-// the box instead of its walls (issue 13: a periodic run must reach 90 % of the box's rate).
+// the box instead of its walls (a periodic run should reach 90 % of the box's rate).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 #pragma once
-// The benchmark packings (issue 3 "Speed"): the biaxial box of SPEC, 350 mm square, bidisperse
+// The benchmark packings (bench/README.md): the biaxial box of docs/physics.md, 350 mm square, bidisperse
 // 10 / 6 mm (inscribed) diameters mixed 2:3 by mass, about 2700 disks or 2400 hexagons, made
 // dense by radius expansion at zero friction and confined by servo walls at 40 kPa. Built once
 // and cached as a checkpoint (it takes a minute).

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# biax link on a large dense table (issue 16): 1 M points, 500 k per frame in a 2048 x 2048 px
+# biax link on a large dense table: 1 M points, 500 k per frame in a 2048 x 2048 px
 # field, each point moved by a Gaussian step (sigma 0.3 px) between the frames.
-#   - --search-range 8 (about 24 candidates per track, the issue's case): refused, and how fast;
+#   - --search-range 8 (about 24 candidates per track): refused, and how fast;
 #   - --search-range 1.5 (below the spacing of ~2.9 px): linked, with time and peak memory.
 # Prints wall time (median of RUNS) and the peak resident memory per point.
 #   bash bench/link_large.sh [build/biax] [RUNS]

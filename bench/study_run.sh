@@ -3,7 +3,7 @@
 # time, then the run time per shape (median over its pressures and seeds, from study.csv) so that
 # the expensive shapes stand out. With BASELINE=/path/to/other/biax the same study runs with that
 # binary too (into OUT.baseline), one after the other, and the ratio is printed.
-#   bench/study_run.sh examples/study_quick.toml /tmp/study_quick 2      # the target: <= 3 min
+#   bench/study_run.sh examples/study_quick.toml /tmp/study_quick 2      # target: <= 3 min
 #   bench/study_run.sh examples/study.toml /tmp/study_full 2             # target: <= 20 min
 set -euo pipefail
 study=${1:?usage: study_run.sh STUDY.toml OUT [CORES]}

@@ -68,7 +68,7 @@ optics="$build/bench/tracking_optics_bench"
 if [ -x "$optics" ]; then
   "$optics" radius
   # The detector's defaults on the three cameras: radius bias, centre RMS, recall against blur
-  # sigma 0.5-1.5 px and JPEG 95-70 (issue 29's table).
+  # sigma 0.5-1.5 px and JPEG 95-70 (the table in bench/README.md).
   "$optics" defaults "$third"
   "$optics" phases
   # r_m at the last frame of a 10-frame hexagon sequence, both cameras, JPEG 95/85/70/50 with and

@@ -1,5 +1,5 @@
 // biax bands TABLE --out DIR: local strains between two states (Delaunay triangulation of the
-// centres), shear-band membership (SPEC: eps_s above 0.05) and how much more the band's
+// centres), shear-band membership (docs/physics.md "Definitions": eps_d above 0.05) and how much more the band's
 // particles rotate. TABLE is a particle state file (`biax simulate`'s frames/states.csv) or a
 // trajectory table (`biax track`'s trajectories.csv).
 #include <algorithm>
@@ -103,7 +103,7 @@ void run(BandsArgs& a) {
   if (by_frame) {
     from = a.from, to = a.to;
   } else if (loads) {
-    // SPEC: two states near the end of shear, e.g. eps_s = 24 % and 30 %.
+    // docs/physics.md: two states near the end of shear, e.g. eps_s = 24 % and 30 %.
     const double e0 = std::isnan(a.from_eps_s) ? 0.24 : a.from_eps_s, e1 = std::isnan(a.to_eps_s) ? 0.30 : a.to_eps_s;
     from = biax::analysis::frame_nearest_strain(*loads, frames, e0);
     to = biax::analysis::frame_nearest_strain(*loads, frames, e1);
@@ -211,7 +211,7 @@ biax::cli::CommandRegistration reg(45, [](CLI::App& app) {
   auto* sub = app.add_subcommand(
       "bands",
       "Shear bands between two states: local nominal strains from a Delaunay triangulation of the "
-      "particle centres, each particle in the band when its deviatoric invariant eps_d = eps_s / 2 exceeds the threshold (SPEC), "
+      "particle centres, each particle in the band when its deviatoric invariant eps_d = eps_s / 2 exceeds the threshold (docs/physics.md), "
       "and the band's rotations against the rest. Writes bands.csv, strain_map.png and summary.json");
   sub->add_option("TABLE", a->table,
                   "A particle state file (biax simulate's frames/states.csv: x, y [m], angle [rad]) or a "
@@ -225,7 +225,7 @@ biax::cli::CommandRegistration reg(45, [](CLI::App& app) {
       ->check(CLI::ExistingFile);
   sub->add_option("--from-eps-s", a->from_eps_s, "Deviatoric strain of the first state [-] (with --loads; default 0.24)");
   sub->add_option("--to-eps-s", a->to_eps_s, "Deviatoric strain of the second state [-] (with --loads; default 0.30)");
-  sub->add_option("--threshold", a->options.band_threshold, "Local eps_d (= eps_s / 2, SPEC) above which a particle is in the band [-] (default 0.05)");
+  sub->add_option("--threshold", a->options.band_threshold, "Local eps_d (= eps_s / 2, docs/physics.md) above which a particle is in the band [-] (default 0.05)");
   sub->add_option("--max-edge-factor", a->options.max_edge_factor,
                   "Drop triangles with an edge longer than this x the median Delaunay edge [-] (default 2.5)");
   sub->add_option("--min-quality", a->options.min_triangle_quality,

@@ -38,8 +38,7 @@ CLI::Validator positive_number();
 // --print-config, handled alike by every command that has a configuration: the file is read,
 // then each override, then the schema validated; --print-config then prints the configuration in
 // force (defaults, the file and --set applied) with each key's unit and meaning, and the command
-// exits. (Before, `track` and `render` printed the loaded values while `simulate` and
-// `calibrate` printed the defaults before reading anything.) --print-schema prints the schema
+// exits. --print-schema prints the schema
 // itself as JSON instead (every key's type, default, range, choices, unit and meaning): what the
 // documentation's configuration reference is generated from (docs/_ext/biax_config.py).
 struct ConfigArgs {
@@ -99,9 +98,9 @@ void set_exit_status(int status);
 int exit_status();
 
 // Process-wide malloc policy for the image commands (track, detect): freed memory stays in the
-// process for the next frame instead of going back to the kernel. Measured: a tracking run of
-// sample_frames 10-16 % faster. Not for every command: the same policy made `biax demo` (mostly
-// DEM runs and their outputs) 8-10 % slower, for reasons not pinned down.
+// process for the next frame instead of going back to the kernel, which would fault it in again
+// page by page. Not for every command: the DEM-heavy ones ran slower with it (bench/README.md,
+// "Output writing and memory").
 void keep_freed_memory();
 
 }  // namespace biax::cli

@@ -112,12 +112,12 @@ biax::cli::CommandRegistration reg(100, [](CLI::App& app) {
       "demo",
       "End-to-end demo on synthetic frames: DEM experiments at a hidden G (circles, hexagons) -> render -> track -> "
       "calibrate G on the circles -> validate on the hexagons; also tracks sample_frames/. Reduced size by default "
-      "(about a minute); --full for the SPEC box");
+      "(about a minute); --full for the experiment's 350 mm box");
   sub->add_option("--out", a->out, "Output folder (default demo_out)");
   sub->add_flag("--full", a->full, "Full-size samples (~2700 disks, ~2400 hexagons) instead of reduced ones");
   sub->add_flag("--other-seed", a->other_seed, "Calibrate with a packing seed the experiment did not use");
   sub->add_flag("--three-pressures", a->three_pressures,
-                "Circular-rod experiments at 19.6, 39.2 and 58.8 kPa (SPEC), one packing each (seeds +0, +10, +20), "
+                "Circular-rod experiments at 19.6, 39.2 and 58.8 kPa (docs/physics.md), one packing each (seeds +0, +10, +20), "
                 "calibrated together (else one at 39.2 kPa)");
   sub->add_option("--true-G", a->true_G, "Hidden shear modulus of the synthetic experiments (Pa)")->check(biax::cli::positive_number());
   sub->add_option("--particles", a->particles, "Particles of the reduced-size samples")->check(CLI::Range(50, 100000));

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The peer comparison of issue 19: one biax disk packing sheared by biax and by YADE with the
+# The peer comparison with YADE: one biax disk packing sheared by biax and by YADE with the
 # same protocol, at frictional (0.2) and frictionless walls and at the default shear rate and a
 # quarter of it; prints the side-by-side table of bench/peers/README.md.
 #

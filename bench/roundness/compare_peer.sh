@@ -7,7 +7,7 @@
 #
 # PEER_DIR, a checkout of one of (found by its files):
 #   PaPieta/wadell_rs: run with smoothing_method="loess", span 0.07, max_dev_thresh 0.3,
-#     circle_fit_thresh 0.98 (the reference port: it gives the reference table);
+#     circle_fit_thresh 0.98 (the reference port's setting: it gives the reference table);
 #     biax's variant: --wadell-rs. Needs python3-skimage python3-sklearn python3-scipy
 #     python3-opencv (the distance transform by scipy's distance_transform_edt, which is what
 #     its README's `edt.edt` computes).

@@ -192,7 +192,7 @@ void isotropic(Run& run) {
   const char* phase = phase_name(ProgressPhase::isotropic);
   ProgressBar iso(phase, 1.0, run.show_progress());
   if (run.o.on_progress) iso.set_observer([&](double done, const std::string&) { run.o.on_progress(phase, done, 1.0); });
-  // Friction on at the void ratio of the generation, then servo walls to sigma3 (SPEC). A
+  // Friction on at the void ratio of the generation, then servo walls to sigma3 (docs/physics.md, "The protocol"). A
   // frictionless consolidation first would let the packing collapse to its frictionless
   // jamming density (e ~ 0.18 for these disks) instead of keeping the generated e.
   if (world.material.shear_modulus != c.shear_modulus) {

@@ -46,8 +46,8 @@ constexpr const char* vtk_type() {
 // Uncompressed bytes per zlib block (VTK's vtkZLibDataCompressor layout: the header lists the
 // block count, the block size, the last block's size and each block's compressed size).
 constexpr std::size_t kZlibBlock = 1 << 20;
-// zlib level: 1 (fastest). Measured on a 3000-particle mixture's particle file: level 1 1.45 MB
-// in 257-264 ms per write, level 6 1.44 MB in 415-480 ms (ASCII was 2.27 MB in 421-478 ms).
+// zlib level: 1 (fastest); level 6 makes the files less than 1 % smaller and takes ~1.7x as
+// long (bench/README.md, "Output writing and memory").
 constexpr int kZlibLevel = 1;
 
 // One DataArray, format="binary", zlib-compressed: base64(UInt64 header) + base64(compressed

@@ -74,8 +74,8 @@ TEST(LocalStrain, SimpleShearDeviatoricStrainIsGamma) {
     ASSERT_TRUE(std::isfinite(p.eps_s));
     EXPECT_NEAR(p.eps_s, 0.08, 1e-12);
     EXPECT_NEAR(p.eps_v, 0.0, 1e-12);
-    EXPECT_NEAR(p.eps_d, 0.04, 1e-12);  // SPEC's band measure, half of eps_s
-    EXPECT_FALSE(p.in_band);  // eps_d 0.04 < 0.05: below the SPEC's threshold
+    EXPECT_NEAR(p.eps_d, 0.04, 1e-12);  // docs/physics.md's band measure, half of eps_s
+    EXPECT_FALSE(p.in_band);  // eps_d 0.04 < 0.05: below docs/physics.md's threshold
   }
   // A larger shear, eps_d 0.06 > 0.05: the whole sample is in the band.
   after.clear();

@@ -22,7 +22,7 @@
 namespace biax::analysis {
 namespace {
 
-constexpr double kStudyDiameterPx = 10.0 / 25.4 * 600;  // 10 mm at 600 dpi (SPEC): 236 px
+constexpr double kStudyDiameterPx = 10.0 / 25.4 * 600;  // 10 mm at 600 dpi (docs/physics.md): 236 px
 constexpr double kPi5 = 3.14159265358979323846 / 5;
 
 cv::Mat rounded_square(double half_side, double corner_radius) {
@@ -124,7 +124,7 @@ TEST(Roundness, QuadraticLoessShavesAPentagonVertexLessThanLinear) {
 }
 
 TEST(Roundness, StudyPolygonsAgainstTheReferencePortTable) {
-  // The reference port's table (issue): R = 0.17, 0.21, 0.26, 0.49 for 5, 6, 7, 11 corners on
+  // The reference port's table: R = 0.17, 0.21, 0.26, 0.49 for 5, 6, 7, 11 corners on
   // the same rasters. That port is wadell_rs with smoothing_method="loess" (run side by side,
   // bench/roundness/compare_peer.sh: 0.183, 0.215, 0.256, 0.443 over the 8 orientations). Its
   // loess fits unweighted local quadratics where MATLAB's smooth weights them by the tricube:

@@ -26,7 +26,7 @@ std::string error_of(const std::string& toml, const std::vector<std::string>& ov
 TEST(BiaxialConfig, SpecBoxHoldsAbout2700DisksOr2400Hexagons) {
   BiaxialConfig disks;
   const auto [small_d, big_d] = particle_counts(disks);
-  // SPEC: about 2700 circular rods; 2:3 by mass.
+  // docs/physics.md: about 2700 circular rods; 2:3 by mass.
   EXPECT_NEAR(static_cast<double>(small_d + big_d), 2700, 100);
   const double big_mass = big_d * cross_section_area(disks, disks.big_diameter);
   const double small_mass = small_d * cross_section_area(disks, disks.small_diameter);
@@ -35,7 +35,7 @@ TEST(BiaxialConfig, SpecBoxHoldsAbout2700DisksOr2400Hexagons) {
   hexagons.shape = "polygon";
   hexagons.corners = 6;
   const auto [small_h, big_h] = particle_counts(hexagons);
-  EXPECT_NEAR(static_cast<double>(small_h + big_h), 2400, 100);  // SPEC: about 2400 hexagonal rods
+  EXPECT_NEAR(static_cast<double>(small_h + big_h), 2400, 100);  // docs/physics.md: about 2400 hexagonal rods
   // A hexagon of inscribed radius r has area 2 sqrt(3) r^2.
   EXPECT_NEAR(cross_section_area(hexagons, 0.01), 2 * std::sqrt(3.0) * 25e-6, 1e-12);
 }

@@ -1,4 +1,4 @@
-// The biaxial test in a periodic cell (sample.boundary = "periodic", SPEC "Boundary variants"),
+// The biaxial test in a periodic cell (sample.boundary = "periodic", docs/physics.md, "The box"),
 // on the quick example's packing size: the isotropic state holds the servo's target in the
 // cell's own Love-Weber stress, shear holds sigma3 and mobilises strength, resume is
 // bit-identical, a cell too small is refused.

@@ -64,7 +64,7 @@ TEST_F(QuickRun, Sigma3HeldAndStrainMonotone) {
     const HistoryRow& r = (*history_)[i];
     EXPECT_GT(r.eps_s, (*history_)[i - 1].eps_s) << "row " << i;
     EXPECT_GE(r.eps_1, (*history_)[i - 1].eps_1) << "row " << i;  // the top wall only moves down
-    // The servo with integral action keeps sigma_3 within 2 % (issue: warn beyond 1 %); the
+    // The servo with integral action keeps sigma_3 within 2 % (a warning beyond 1 %); the
     // residual is the wall's response to individual contact rearrangements in a small sample.
     if (r.eps_s > 0.01) EXPECT_NEAR(r.sigma_3 / 39.2e3, 1.0, 0.02) << "row " << i;
   }

@@ -1,4 +1,4 @@
-// Stress bookkeeping of the biaxial box (issue "DEM fidelity"): in static equilibrium the
+// Stress bookkeeping of the biaxial box (docs/physics.md, "The box"): in static equilibrium the
 // Love–Weber stress of the contacts equals the boundary stress, per wall when the walls are
 // frictionless, and the four walls' forces balance; before the start of shear and in a hold in
 // mid-shear. The packings come from the protocol itself (the quick example, ~220 disks), relaxed
@@ -128,7 +128,7 @@ namespace biax::biaxial {
 namespace {
 
 TEST(StressBookkeeping, DampingTakesNoLoadDuringShear) {
-  // The artefact of issue 19: local damping on absolute velocities pushed on the sample against
+  // The artefact: local damping on absolute velocities pushed on the sample against
   // the imposed flow, a body force of ~10 % of the top wall's force in the full-size box (1.4 %
   // in this 220-disk one). Damping the fluctuation (the default), its net force over the shear
   // is ~0.1 % here: below 0.5 %, which the absolute damping fails by a factor of three.

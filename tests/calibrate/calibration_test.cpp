@@ -182,7 +182,7 @@ TEST(Calibration, BudgetTooSmallSaysSo) {
   const auto summary = calibrate(experiment, model, options, nullptr);
   EXPECT_FALSE(summary.converged);
   EXPECT_NE(summary.termination.find("run budget of 3 spent"), std::string::npos) << summary.termination;
-  // The summary line (biax demo's) says it stopped at the budget, with its last step (issue 28),
+  // The summary line (biax demo's) says it stopped at the budget, with its last step,
   // not "not converged", which is kept for an estimate at a bound.
   EXPECT_EQ(summary.stop_text().rfind("stopped at the run budget of 3 runs, last step ", 0), 0u) << summary.stop_text();
 }

@@ -1,4 +1,4 @@
-// A real camera end to end, through the commands a user runs (issue: lens, perspective, mm):
+// A real camera end to end, through the commands a user runs (lens, perspective, mm):
 //   biax render --checkerboards   (a lens with k1 = -0.1 and a tilted camera; boards and plane.png)
 //   biax camera calibrate         (-> camera.toml)
 //   biax render                   (the rods, through the same camera, with their truth in mm)

@@ -1,4 +1,4 @@
-// Outputs replace only regular files (issue 16, defect 1): a symbolic link is followed, a device
+// Outputs replace only regular files: a symbolic link is followed, a device
 // or a FIFO is written in place, anything else is refused; a regular file is still replaced
 // atomically and never left half-written.
 #include <gtest/gtest.h>

@@ -60,7 +60,7 @@ TEST(Csv, ErrorsNameFileLineAndColumn) {
 }  // namespace
 
 TEST(Csv, AByteOrderMarkIsNotPartOfTheFirstColumn) {
-  // Spreadsheets save "UTF-8 CSV" with a BOM; the issue saw it reported as a missing `frame`.
+  // Spreadsheets save "UTF-8 CSV" with a BOM; it was once reported as a missing `frame`.
   const biax::CsvTable t = biax::parse_csv("\xEF\xBB\xBF" "frame,x,y\n0,1,2\n", "bom.csv");
   ASSERT_TRUE(t.has_column("frame"));
   EXPECT_EQ(t.integer(0, t.column("frame")), 0);

@@ -9,7 +9,7 @@
 using namespace biax::dem;
 
 TEST(ApiExample, BoxWithServoWallsReachesItsTargetStress) {
-  WorldSetup setup;  // Material and SimulationOptions carry the SPEC defaults
+  WorldSetup setup;  // Material and SimulationOptions carry the defaults of docs/physics.md
   setup.shapes = {make_regular_polygon(6, 0.003), make_regular_polygon(6, 0.005)};  // size class 0, 1
   for (int j = 0; j < 10; ++j)
     for (int i = 0; i < 10; ++i) {

@@ -56,7 +56,7 @@ TEST(Disks, DiskOnWallUsesTheFlatLimit) {
 TEST(Disks, HeadOnCollisionConservesEnergyAndMatchesHertzImpact) {
   // Two equal disks approach at +-v. Without damping and friction the collision is elastic; the
   // leapfrog scheme is symplectic, so the energy after the contact equals the energy before up to
-  // an error of order (dt / t_c)^2: with 200 steps per contact that is ~1e-5, inside the 1e-4.
+  // an error of order (dt / t_c)^2: with 200 steps per contact that is ~1e-5, inside the 1e-4 asked of the integrator.
   // Hertz impact (Johnson, Contact Mechanics 11.4): max overlap from 1/2 m* v_rel^2 =
   // 2/5 K d_max^2.5, contact time t_c = 2.9432 d_max / v_rel.
   WorldSetup s;

@@ -1,4 +1,4 @@
-# The documentation, the notebooks and `pip install .` (issue 32): ctest labels docs, notebooks,
+# The documentation, the notebooks and `pip install .`: ctest labels docs, notebooks,
 # pip. Added from the top-level CMakeLists.txt after python/ (they need the module and
 # Python3_EXECUTABLE). None of them carries a module label, so the sanitizer stage (.ci/sanitizers) never selects them.
 #   notebook.<name>        jupyter nbconvert --execute of examples/notebooks/<name>.ipynb, its

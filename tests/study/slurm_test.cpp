@@ -435,7 +435,7 @@ TEST_F(SlurmStudy, ACancelledTaskIsTheOnlyOneResubmittedAndResumesFromItsCheckpo
 
   // biax study status names it, with its log's last line (Slurm's cancel message).
   const Shell status = biax("study status " + S.string());
-  ASSERT_EQ(status.exit_code, 2) << status.out;  // incomplete (issue 28)
+  ASSERT_EQ(status.exit_code, 2) << status.out;  // incomplete
   EXPECT_NE(status.out.find("INCOMPLETE: 1 failed"), std::string::npos) << status.out;
   EXPECT_NE(status.out.find("3 done, 0 running, 0 pending, 1 failed"), std::string::npos) << status.out;
   EXPECT_NE(status.out.find("failed: " + victim + " (task " + task), std::string::npos) << status.out;

@@ -249,7 +249,7 @@ TEST_F(TinyStudy, EveryCellRunsAndIsCollected) {
   ASSERT_EQ(runs.size(), 6u);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     EXPECT_EQ(runs.rows[i][runs.column("status")], "complete");
-    // SPEC's quantities are there and physical: q > 0 at CS, p near sigma3 + q/2.
+    // docs/physics.md's quantities are there and physical: q > 0 at CS, p near sigma3 + q/2.
     const double p = runs.number(i, runs.column("p_cs")), q = runs.number(i, runs.column("q_cs")),
                  s3 = runs.number(i, runs.column("sigma3"));
     EXPECT_GT(q, 0);

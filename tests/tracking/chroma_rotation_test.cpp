@@ -24,7 +24,7 @@ using namespace biax::synthetic;
 
 namespace fs = std::filesystem;
 
-// The camera of issue 15 (1600 px across the 350 mm box: small stickers of 11 px radius, dots of
+// A camera of 1600 px across the 350 mm box: small stickers of 11 px radius, dots of
 // 2.2 px), hexagonal faces, JPEG 70 with 4:2:0, per-frame flicker, noise ~5 levels.
 constexpr double kPxPerMm = 1600 / 350.0;
 
@@ -94,7 +94,7 @@ TEST(ChromaRotation, RmIsUnbiasedOnJpeg70With420Chroma) {
   // judged by its sum, 4:2:0 left ~4 % of the small stickers without an angle.
   EXPECT_LE(without_angle[0], 0.002 * stickers[0]) << "small stickers without an angle";
   EXPECT_LE(without_angle[1], 0.002 * stickers[1]) << "big stickers without an angle";
-  // Tolerance: the issue's goal, 0.5 %. The orientation noise (~1.4 deg RMS per frame, twice in a
+  // Tolerance: the goal, 0.5 %. The orientation noise (~1.4 deg RMS per frame, twice in a
   // theta) moves the mean of 784 |theta| ~ 24 deg by ~0.07 deg, 0.3 %, not biased at this size.
   ASSERT_GT(tracked, 0);
   const double rm = sum / static_cast<double>(tracked);

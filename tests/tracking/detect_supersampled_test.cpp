@@ -217,7 +217,7 @@ TEST(SupersampledCamera, TheResponseGammaPutsTheRadiusAtTheRadianceEdge) {
   // the rays' crossings and for the profile model alike (both are models of radiance). Big
   // stickers: measured -0.41 px (crossing) read as linear, -0.02 px (crossing) and 0.00 px
   // (class_profile) told the gamma.
-  // Tolerances: 0.1 px is the goal; 200 stickers average the noise to ~0.005 px.
+  // Tolerances: 0.1 px is the goal; 200 stickers average the noise to ~0.005 px.
   SupersampledGrid g;
   g.phases = tenths();
   g.size_only = 1;

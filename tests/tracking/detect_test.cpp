@@ -70,7 +70,7 @@ TEST(Detect, RecoversCentresRadiiAndSizesOnACleanRender) {
   EXPECT_EQ(e.matched, 49);
   EXPECT_EQ(e.wrong_size, 0);
   // Noise 2 levels on a ~160-level edge step, 48 rays of ~3 samples: a ray's crossing scatters by
-  // ~0.02-0.05 px, so the centre by ~0.01 px; 0.05 px is the clean target.
+  // ~0.02-0.05 px, so the centre by ~0.01 px; 0.05 px is the clean-frame target.
   EXPECT_LT(e.centre_rms, 0.05);
   EXPECT_LT(e.centre_max, 0.12);
   // The rays' half-level contour of a blurred disk lies ~sigma^2 / (2 r) inside it and the
@@ -97,7 +97,7 @@ TEST(Detect, HexagonalFacesAndJpeg) {
   const Errors e = compare(found, s.truth);
   EXPECT_EQ(e.matched, static_cast<int>(s.truth.size()));
   EXPECT_EQ(e.wrong_size, 0);
-  // JPEG 80 block noise adds ~0.05-0.1 px per ray crossing; the noisy/JPEG target.
+  // JPEG 80 block noise adds ~0.05-0.1 px per ray crossing; the noisy/JPEG target.
   EXPECT_LT(e.centre_rms, 0.15);
   EXPECT_LT(e.radius_rms, 0.2);
 }
@@ -117,7 +117,7 @@ TEST(Detect, MomentsRefinementOnCleanAndJpegRenders) {
   const Errors e = compare(found, s.truth);
   EXPECT_EQ(e.matched, 49);
   EXPECT_EQ(e.wrong_size, 0);
-  EXPECT_LT(e.centre_rms, 0.05);   // the clean target
+  EXPECT_LT(e.centre_rms, 0.05);   // the clean-frame target
   EXPECT_LT(e.radius_rms, 0.05);   // well below the rays' ~0.1 px bias
   o.noise_sigma = 3.0;
   const Scene h = make_scene(o, 6, 5);
@@ -125,7 +125,7 @@ TEST(Detect, MomentsRefinementOnCleanAndJpegRenders) {
   EXPECT_EQ(jpeg_found.size(), h.truth.size());
   const Errors j = compare(jpeg_found, h.truth);
   EXPECT_EQ(j.matched, static_cast<int>(h.truth.size()));
-  EXPECT_LT(j.centre_rms, 0.15);  // the JPEG target
+  EXPECT_LT(j.centre_rms, 0.15);  // the JPEG target
   EXPECT_LT(j.radius_rms, 0.2);
 }
 

@@ -57,7 +57,7 @@ TEST(Dots, OrientationOnACleanRender) {
   angle_errors(f, s.truth, rms, max, flagged);
   EXPECT_EQ(flagged, 0);
   // Dot centroids from ~25-70 px each with 2-level noise: ~0.01 px each; over the 12-21 px
-  // separation that is ~0.05 deg (0.05 deg RMS measured on 2048 px frames); the clean
+  // separation that is ~0.05 deg (0.05 deg RMS measured on 2048 px frames); the clean-frame
   // target is 0.5 deg RMS.
   EXPECT_LT(rms, 0.3);
   EXPECT_LT(max, 1.0);
@@ -77,7 +77,7 @@ TEST(Dots, OrientationOnNoisyJpeg) {
   // 4:2:0 chroma subsampling halves the chroma resolution of the 3-5 px dots, but the final
   // centroid is taken in luma, stored at full resolution: noise 5 over a 60-100 level dot of
   // 25-70 px gives ~0.03 px, i.e. ~0.2-0.3 deg (0.22 deg RMS measured on 2048 px frames); 0.8 deg
-  // leaves room for the scatter over 49 stickers; the target is 2 deg.
+  // leaves room for the scatter over 49 stickers; the target is 2 deg.
   EXPECT_LT(rms, 0.8);
 }
 

@@ -96,7 +96,7 @@ TEST_F(TrackEndToEnd, TrajectoriesMatchTheTruth) {
   std::printf("e2e: %s, %lld tracks\n", e.brief_report().c_str(), result.summary.tracks);
   // Every detection is a true sticker (precision 1; a sticker in the border band is one too).
   EXPECT_EQ(e.matched + e.optional_matched, e.tracked_features);
-  // Recall: the issue's 99.9 %; on this small render that means every sticker, border band
+  // Recall: the goal is 99.9 %; on this small render that means every sticker, border band
   // included. Each rod is then one track: the number of tracks equals the number of rods.
   EXPECT_GE(static_cast<double>(e.matched + e.optional_matched), 0.999 * truth.size());
   EXPECT_GE(e.recall, 0.999);
@@ -114,7 +114,7 @@ TEST_F(TrackEndToEnd, TrajectoriesMatchTheTruth) {
   EXPECT_LE(result.summary.edge_blur_px_min, result.summary.edge_blur_px_median);
   EXPECT_GE(result.summary.edge_blur_px_max, result.summary.edge_blur_px_median);
 
-  // Positions: centre RMS within the issue's budget for noisy frames, 0.15 px (this render has
+  // Positions: centre RMS within the budget for noisy frames, 0.15 px (this render has
   // sensor noise and flicker; the refinement averages detect.refine_rays = 32 edge rays).
   EXPECT_LT(e.centre_rms_px, 0.15);
 
@@ -127,13 +127,13 @@ TEST_F(TrackEndToEnd, TrajectoriesMatchTheTruth) {
   // Rotation: theta starts at 0 on each track's first row and each truth particle's first frame,
   // and every track starts in the first frame (no split, full recall), so theta against the
   // truth's is the increment since the same frame. Each increment is a difference of two
-  // orientations (issue budget 0.5 deg RMS each on clean frames), so sqrt(2) x 0.5 ~ 0.7 deg RMS.
+  // orientations (budget 0.5 deg RMS each on clean frames), so sqrt(2) x 0.5 ~ 0.7 deg RMS.
   // No orientation may be off by 10 deg (a dot mistaken); an unwrapping error would put one
   // increment ~360 deg off, which the RMS over the ~400 increments excludes.
   ASSERT_GT(e.angle_pairs, 0);
   EXPECT_LT(e.theta_rms_deg, 0.7);
   EXPECT_LT(e.orientation_max_deg, 10.0);
-  // r_m at the last frame: within the issue's 1 %.
+  // r_m at the last frame: within the goal of 1 %.
   ASSERT_GT(e.rm_last_truth_deg, 0);
   EXPECT_EQ(e.last_frame, 15);
   EXPECT_NEAR(e.rm_relative_error, 0.0, 0.01);
@@ -282,10 +282,10 @@ TEST(TrackHarder, JpegDriftAndRodsCrossingTheEdge) {
   EXPECT_EQ(c.unmatched, 0u);  // precision
   EXPECT_EQ(c.switches, 0);
   EXPECT_EQ(c.unexplained_splits, 0);
-  // JPEG frames: the issue's orientation budget is 2 deg RMS, so 2 x sqrt(2) for an increment.
+  // JPEG frames: the orientation budget is 2 deg RMS, so 2 x sqrt(2) for an increment.
   EXPECT_LT(c.theta_rms, 2.8);
   EXPECT_LT(c.theta_max, 20.0);  // no unwrapping error (those are ~360 deg)
-  EXPECT_NEAR(c.rm_ratio, 1.0, 0.02);  // the issue's 2 % on hard frames
+  EXPECT_NEAR(c.rm_ratio, 1.0, 0.02);  // the goal: 2 % on hard frames
   fs::remove_all(dir);
 }
 
@@ -335,7 +335,7 @@ void expect_clean_failure(const RunResult& r, const std::string& needle, const f
   biax::testing::expect_one_line_error(r, needle);
   EXPECT_FALSE(fs::exists(out / "trajectories.csv"));
   EXPECT_FALSE(fs::exists(out / "summary.json"));
-  // Nor an empty folder that was not there before (issue 16): it is made only to write results.
+  // Nor an empty folder that was not there before: it is made only to write results.
   EXPECT_FALSE(fs::exists(out)) << out;
 }
 

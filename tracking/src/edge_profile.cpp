@@ -42,7 +42,7 @@ inline void normal(double u, double& density, double& distribution) {
 //                                        neighbour's face continues the ring.
 // The ring between R and F is only 0.25 R wide for a sticker of 0.8 of the face: under a blur
 // of 1.5 px it never reaches its plateau, which is why one mid-level per ray reads the edge
-// too far in (issue 15: -0.8 px at sigma 1.5) and why the model holds both edges. Both edges
+// too far in (-0.8 px at sigma 1.5) and why the model holds both edges. Both edges
 // share the blur: with a width of its own the outer edge traded off against R and the fit
 // wandered (a third of the small stickers at sigma 1.5 did not converge).
 struct EdgeModel {

@@ -114,7 +114,7 @@ fs::path track_images(const DemoOptions& o, const fs::path& images, const std::s
   tracking::add_track_config(schema, options);
   options.px_per_mm = o.px_per_mm;
   // Sticker diameters as rendered: sticker_fraction of the inscribed face diameters of the
-  // demo's rods (synthetic/render.h; the demo keeps the SPEC sizes of BiaxialConfig).
+  // demo's rods (synthetic/render.h; the demo keeps the experiment's sizes of BiaxialConfig).
   const double fraction = synthetic::RenderOptions{}.sticker_fraction;
   const biaxial::BiaxialConfig sizes;
   options.small_sticker_diameter_mm = fraction * sizes.small_diameter * 1000;
@@ -254,7 +254,7 @@ DemoSummary run_demo(const DemoOptions& o) {
   } else {
     setup.grid_end = 0.10;
     // Validation tolerances at the packing-noise floor of 700 rods, where the defaults (set for
-    // the SPEC size) fail a correct model (bench/README.md).
+    // the experiment's size) fail a correct model (bench/README.md).
     setup.validation.tolerance_cs_q_over_p = 0.16;
     setup.validation.tolerance_final_eps_v = 0.015;
     setup.validation.tolerance_rms_q_over_p = 0.18;

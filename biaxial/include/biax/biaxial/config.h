@@ -1,6 +1,6 @@
 #pragma once
-// The biaxial test's configuration (SPEC "The DEM model"): sample, material, loading, numerics
-// and output. Every key has a default from SPEC; `biax simulate --print-config` lists them with
+// The biaxial test's configuration (docs/physics.md, "The DEM model"): sample, material, loading, numerics
+// and output. Every key has a default from docs/physics.md; `biax simulate --print-config` lists them with
 // units, a TOML file and `--set key=value` override them, and the values in force are written
 // next to every output (config.toml, summary.json).
 #include <string>
@@ -35,7 +35,7 @@ struct BiaxialConfig {
   // for every choice (top and right walls on servos to sigma3, bottom and left fixed, surfaces at
   // rest), so the variants shear the same packing. docs/physics.md, "The box", gives the
   // apparatus each one stands for and bench/boundary_variants.sh measures them. The default
-  // box is SPEC's (left fixed, right wall on the servo, stresses from the loading walls) with
+  // box is the experiment's (docs/physics.md, "The box") (left fixed, right wall on the servo, stresses from the loading walls) with
   // surfaces that follow the sample: of the variants measured, the one that reproduces the
   // study's finding, a box slightly stronger than the periodic cell, on disks and hexagons;
   // docs/guide/simulate.md, "Which box", has the table.
@@ -49,7 +49,7 @@ struct BiaxialConfig {
   // mean of the left and right walls' forces, PFC's servo). With side_walls = "symmetric" the two
   // walls move as one and hold their mean either way.
   std::string lateral_servo = "right_wall";
-  // "left_fixed": the left wall stays put, the right one is the servo (SPEC); "symmetric": both side
+  // "left_fixed": the left wall stays put, the right one is the servo (the experiment's); "symmetric": both side
   // walls move, equally and oppositely (the apparatus's side walls, which both move normally).
   std::string side_walls = "left_fixed";
   // "fixed": the walls' surfaces are at rest along the walls; "follows_sample": each wall's

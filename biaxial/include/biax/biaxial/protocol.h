@@ -1,5 +1,5 @@
 #pragma once
-// The biaxial test on the DEM (SPEC "The DEM model", issue "Biaxial test simulation"):
+// The biaxial test on the DEM (docs/physics.md, "The DEM model" and "The protocol"):
 //   1. generation: random placement, radius expansion at zero friction (sample.h);
 //   2. consolidation: still frictionless, top and right walls servo-controlled to sigma3 until
 //      the stresses are within tolerance and the packing is in equilibrium -> achieved e;

@@ -1,5 +1,5 @@
 #pragma once
-// Sample generation (SPEC "Sample generation"): particles placed at random, without overlap, at a
+// Sample generation (docs/physics.md, "The protocol", step 1): particles placed at random, without overlap, at a
 // reduced size in the box, then grown by radius expansion at zero friction until the solids fill
 // the box at the target void ratio. The random placement is seeded (sample.seed).
 #include <random>

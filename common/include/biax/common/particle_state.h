@@ -13,7 +13,7 @@
 //     inscribed_radius m (for a disk, its radius)
 //     size             0 small, 1 big
 //     contacts         optional: the particle's particle-particle contacts (the DEM writes it;
-//                      SPEC's Z^m counts these), -1 in memory when the source has none
+//                      Z^m counts these, docs/physics.md), -1 in memory when the source has none
 //
 // Regular polygon convention (shared by dem/, tracking/render and every map we draw): the outward
 // normal of face k points at angle + 2*pi*k/Nc, so vertex k sits at circumradius

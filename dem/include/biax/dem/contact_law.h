@@ -18,7 +18,7 @@
 // the mass, the inertia and every stress (force / (length * t)), not the force law. G is thus the
 // constant of this law, calibrated against the experiment.
 //
-// Polygons. R_A, R_B are the INSCRIBED radii (SPEC sizes polygons by their inscribed diameter), so
+// Polygons. R_A, R_B are the INSCRIBED radii (the study sizes polygons by their inscribed diameter, docs/physics.md "The experiment"), so
 // an Nc-gon with Nc -> infinity tends to the disk of the same radius and G means the same for
 // disks and polygons. A pair is ONE contact with one shear spring, whatever its manifold: with
 // overlaps delta_k (k = 1..2, deepest delta_max) the pair's normal force is K delta_max^1.5,

@@ -1,5 +1,5 @@
 #pragma once
-// Material constants of the contact law and the dynamics, with the SPEC defaults (aluminium rods,
+// Material constants of the contact law and the dynamics, with the defaults of docs/physics.md ("The DEM model") (aluminium rods,
 // calibrated G). validate() throws biax::Error naming the first bad field.
 #include <string>
 
@@ -12,7 +12,7 @@ struct Material {
   double friction_particle = 0.2;  // mu particle-particle
   double friction_wall = 0.2;      // mu particle-wall
   double damping = 0.2;            // Cundall local damping alpha on forces and moments, in [0, 1)
-  double thickness = 1.0;          // m, prism thickness t for mass and stress (SPEC)
+  double thickness = 1.0;          // m, prism thickness t for mass and stress (docs/physics.md)
 
   // `prefix` is prepended to field names in messages (e.g. "material.").
   void validate(const std::string& prefix = "material.") const;

@@ -1,7 +1,7 @@
 #pragma once
 // Measurements of a world after a step (or compute_forces): boundary stresses, the Love–Weber
 // average stress from the contacts, energies, the unbalanced-force ratio, coordination numbers and
-// the void ratio. Compression positive throughout (SPEC "Definitions").
+// the void ratio. Compression positive throughout (docs/physics.md, "Definitions").
 #include "biax/dem/world.h"
 
 namespace biax::dem {
@@ -61,7 +61,7 @@ struct Coordination {
   double z_mechanical = 0;  // Z^m = (2 Nc - N1) / (Np - N0 - N1)
   double z_mean = 0;        // 2 Nc / Np
 };
-// SPEC counts particle-particle contacts only. With include_wall_contacts a particle's wall
+// Z^m counts particle-particle contacts only (docs/physics.md, "Definitions"). With include_wall_contacts a particle's wall
 // contacts count towards its contact number too (2 Nc becomes the sum of per-particle counts), so
 // that particles held by a wall are not taken for rattlers in small boxes.
 Coordination coordination(const World& world, bool include_wall_contacts = false);

@@ -4,7 +4,7 @@
 // area, centroid and polar second moment are exact for the true outline (the narrow phase uses
 // sharp corners, so outline, mass, output and rendering all agree). Mass and inertia follow as
 // density * thickness * area and density * thickness * polar_moment (a prism of thickness t,
-// SPEC "The DEM model").
+// docs/physics.md, "The DEM model").
 //
 // Regular polygon convention (shared with common/particle_state.h and biax render): the outward
 // normal of face k points at angle + 2*pi*k/Nc. Face k runs from vertex k to vertex k+1, so

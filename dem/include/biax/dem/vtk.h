@@ -10,9 +10,8 @@
 // size, last block size, each block's compressed size) followed by base64 of the compressed
 // blocks, the inline form of VTK's own writer, so the file is still well-formed XML (Python's
 // xml.etree, base64 and zlib read it: tests/python/test_vtk.py). Connectivity and offsets are
-// Int32. Measured on a 3000-particle hexagon/disk mixture (2 cores, loaded machine; one write of
-// the particle file): ASCII with 10 digits 2.27 MB in 421-478 ms, this 1.45 MB (-36 %) in
-// 257-264 ms (-40 %), full double precision instead of 10 digits.
+// Int32. A third smaller than ASCII and faster to write, at full double precision
+// (bench/README.md, "Output writing and memory").
 //
 // A .pvd collection (write_pvd) lists the snapshots of a run with a time value each (the biaxial
 // protocol uses eps_s), so ParaView opens the whole test as one time series.

@@ -26,7 +26,7 @@ namespace biax::dem {
 // steps.
 
 // A rectangular periodic cell [origin.x, origin.x + width) x [origin.y, origin.y + height) that
-// deforms biaxially, in place of walls (SPEC "Boundary variants"): the corner `origin` stays put,
+// deforms biaxially, in place of walls (docs/physics.md, "The box"): the corner `origin` stays put,
 // the far edges move at width_rate = dW/dt and height_rate = dH/dt, as the box's right and top
 // walls do. A particle interacts with the images of the others shifted by whole cells; across a
 // seam the relative velocity includes the cell's (the image of j moves with v_j + (s_x dW/dt,

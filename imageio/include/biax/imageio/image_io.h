@@ -8,9 +8,9 @@
 // libbiax_opencv_io.so the first time one is needed.
 //
 // Why: Debian's imgcodecs and videoio link about 240 shared libraries (GDAL, GDCM, PROJ, FFmpeg,
-// GStreamer, ...). Loading them and running their initialisers cost ~0.25 s at every start of
-// `biax` and ~0.1 s more at the first imdecode (GDAL registering its drivers): a third of a
-// 10-frame tracking run, and a pause before every `--help`.
+// GStreamer, ...). Loading them and running their initialisers at every start of `biax`, and
+// GDAL registering its drivers at the first imdecode, took a third of a 10-frame tracking run
+// and put a pause before every `--help`.
 #include <cstddef>
 #include <memory>
 #include <filesystem>
@@ -53,8 +53,8 @@ std::vector<unsigned char> encode(const cv::Mat& image, const std::string& exten
 
 // Encodes `image` by the path's extension (.png, .jpg, .jpeg) and writes it atomically (a
 // temporary name, then rename), the one way every map, overlay and check image is written.
-// The default options are the fast ones: PNG level 1 (a 2048 x 2048 PNG takes ~0.3 s at the
-// default level), JPEG quality 92. Throws biax::Error naming the path for another extension.
+// The default options are the fast ones: PNG level 1 (zlib's default level is several times
+// slower on a 2048 x 2048 frame for a few per cent of size), JPEG quality 92. Throws biax::Error naming the path for another extension.
 EncodeOptions fast_encode_options();
 void write_image_atomic(const std::filesystem::path& path, const cv::Mat& image,
                         const EncodeOptions& options = fast_encode_options());

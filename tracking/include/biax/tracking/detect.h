@@ -3,7 +3,9 @@
 // sub-pixel centre and radius, its size class, and false circles rejected.
 //
 //   frame (BGR) --sticker_gray--> one-channel image in which the sticker is a uniform dark disk
-//               --find_candidates (cv::HoughCircles, on a downscaled copy)--> rough circles
+//               --find_candidates (dark round blobs of a downscaled copy, and the distance
+//                 peaks of the other dark components; cv::HoughCircles with
+//                 detect.candidates = "hough")--> rough circles
 //               --refine_sticker (refine.h: sub-pixel radial edges + circle fit)--> x, y, r
 //               --classify_and_filter (classify.h)--> size 0/1, duplicates/false circles dropped
 //

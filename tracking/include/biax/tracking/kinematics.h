@@ -1,5 +1,5 @@
 #pragma once
-// Per-frame rotation statistics of an assembly (SPEC "Definitions"): r_m = sum |theta_i| / N over
+// Per-frame rotation statistics of an assembly (docs/physics.md, "Definitions"): r_m = sum |theta_i| / N over
 // the particles with a measured theta in that frame; the same over small (size 0) and big
 // (size 1) particles; rotation ratio = small mean / big mean. Optionally joined, frame by frame,
 // with a load log (loads.csv: a `frame` column plus any numeric columns, e.g. eps_1, eps_3,

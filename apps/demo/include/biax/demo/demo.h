@@ -6,7 +6,7 @@
 //   3. `biax track` recovers the rotations from the images;
 //   4. `biax calibrate` fits G on the circles, `biax validate` predicts the hexagons untouched;
 //   5. the calibration report also shows tracked against true kinematics.
-// Reduced-size settings by default (a few minutes on two cores); full_size = the SPEC box.
+// Reduced-size settings by default (a few minutes on two cores); full_size = the experiment's 350 mm box.
 #include <filesystem>
 #include <string>
 
@@ -21,7 +21,7 @@ struct DemoOptions {
   long long reduced_particles = 700;  // particles of the reduced-size samples
   double px_per_mm = 6.0;             // camera resolution (the study's camera: ~5.9 px/mm)
   int max_runs = 12;                  // calibration budget
-  // Circular-rod experiments at the three confining pressures of SPEC (19.6, 39.2, 58.8 kPa), each
+  // Circular-rod experiments at the three confining pressures of docs/physics.md (19.6, 39.2, 58.8 kPa), each
   // its own packing (seeds experiment_seed, +10, +20), calibrated together; else one at 39.2 kPa.
   bool three_pressures = false;
 };
