@@ -442,12 +442,17 @@ std::vector<CornerCircle> greedy_corner_circles(const CornerContext& ctx, const 
   return circles;
 }
 
-}  // namespace
+// Steps 0 to 6 of the header, one function each.
 
-RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& options) {
-  options.validate();
-  if (binary.empty() || binary.type() != CV_8UC1) throw Error("roundness: expected an 8-bit one-channel binary image");
-  // The largest component, on a zero border so the image edge counts as outside.
+// The particle: the largest component of the image, holes filled, with its outer boundary.
+struct IsolatedParticle {
+  cv::Mat padded_mask;              // 8-bit, 255 inside, on a one-pixel zero border
+  std::vector<cv::Point> contour;   // outer boundary pixels, input coordinates
+  double centroid_x = 0, centroid_y = 0;  // input coordinates
+};
+
+// The largest component, on a zero border so the image edge counts as outside.
+IsolatedParticle isolate_particle(const cv::Mat& binary) {
   cv::Mat padded;
   cv::copyMakeBorder(binary > 0, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
   cv::Mat labels, stats, centroids;
@@ -467,11 +472,21 @@ RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& 
   if (largest == contours.end() || largest->size() < 12)
     throw Error("roundness: expected a particle of at least a few pixels across, the largest has a boundary of " +
                 std::to_string(largest == contours.end() ? 0 : largest->size()) + " pixels");
+  IsolatedParticle particle;
   // The particle without its holes (a hole would shrink the inscribed circle).
-  cv::Mat mask(padded.size(), CV_8UC1, cv::Scalar(0));
-  cv::drawContours(mask, contours, static_cast<int>(largest - contours.begin()), cv::Scalar(255), cv::FILLED);
+  particle.padded_mask = cv::Mat(padded.size(), CV_8UC1, cv::Scalar(0));
+  cv::drawContours(particle.padded_mask, contours, static_cast<int>(largest - contours.begin()), cv::Scalar(255), cv::FILLED);
+  particle.contour = *largest;
+  for (auto& p : particle.contour) p -= cv::Point(1, 1);
+  particle.centroid_x = centroids.at<double>(best, 0) - 1, particle.centroid_y = centroids.at<double>(best, 1) - 1;
+  return particle;
+}
+
+// Step 6's denominator: the largest distance transform value (bwdist) and where it is, into
+// out.inscribed_*; returns the radius.
+double inscribed_circle(const cv::Mat& padded_mask, const RoundnessOptions& options, RoundnessResult& out) {
   cv::Mat dist;
-  cv::distanceTransform(mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  cv::distanceTransform(padded_mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   double r_max = 0;
   cv::minMaxLoc(dist, nullptr, &r_max);
   // The inscribed centre: the first maximum in MATLAB's (column-major) pixel order.
@@ -482,49 +497,90 @@ RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& 
         at = {x, y};
         break;
       }
-  RoundnessResult out;
   // bwdist gives the distance to the nearest outside pixel's centre; biax's former radius took
   // the particle's edge, half a pixel nearer.
   if (options.inscribed == InscribedRadius::pixel_edges) r_max -= 0.5;
   out.inscribed_radius_px = r_max;
   out.inscribed_x = at.x - 1, out.inscribed_y = at.y - 1;  // padded -> input coordinates
-  const cv::Mat particle = mask(cv::Rect(1, 1, binary.cols, binary.rows));
+  return r_max;
+}
 
-  std::vector<cv::Point> contour = *largest;
-  for (auto& p : contour) p -= cv::Point(1, 1);
-  const double cx = centroids.at<double>(best, 0) - 1, cy = centroids.at<double>(best, 1) - 1;
-  // The smoothing works on the radius as a function of the angle about the centroid, so each ray
-  // from the centroid must cross the boundary once: along the contour the angle may not turn
-  // back by more than the pixel staircase does (a notch, an L, a crescent would be scrambled).
-  {
-    double forward = 0, backward = 0;
-    for (std::size_t i = 0; i < contour.size(); ++i) {
-      const cv::Point& a = contour[i];
-      const cv::Point& b = contour[(i + 1) % contour.size()];
-      const double step = std::remainder(std::atan2(b.y - cy, b.x - cx) - std::atan2(a.y - cy, a.x - cx), 2 * kPi);
-      (step > 0 ? forward : backward) += std::abs(step);
-    }
-    if (std::min(forward, backward) > 0.02 * (forward + backward))
-      throw Error("roundness: expected a particle star-shaped about its centroid (every ray from the centroid crossing its "
-                  "boundary once); this one's boundary turns back by " +
-                  std::to_string(static_cast<int>(std::lround(180 / kPi * std::min(forward, backward)))) + " degrees");
+// The smoothing works on the radius as a function of the angle about the centroid, so each ray
+// from the centroid must cross the boundary once: along the contour the angle may not turn
+// back by more than the pixel staircase does (a notch, an L, a crescent would be scrambled).
+void require_star_shaped(const IsolatedParticle& particle) {
+  const std::vector<cv::Point>& contour = particle.contour;
+  const double cx = particle.centroid_x, cy = particle.centroid_y;
+  double forward = 0, backward = 0;
+  for (std::size_t i = 0; i < contour.size(); ++i) {
+    const cv::Point& a = contour[i];
+    const cv::Point& b = contour[(i + 1) % contour.size()];
+    const double step = std::remainder(std::atan2(b.y - cy, b.x - cx) - std::atan2(a.y - cy, a.x - cx), 2 * kPi);
+    (step > 0 ? forward : backward) += std::abs(step);
   }
+  if (std::min(forward, backward) > 0.02 * (forward + backward))
+    throw Error("roundness: expected a particle star-shaped about its centroid (every ray from the centroid crossing its "
+                "boundary once); this one's boundary turns back by " +
+                std::to_string(static_cast<int>(std::lround(180 / kPi * std::min(forward, backward)))) + " degrees");
+}
 
-  // Step 1: counterclockwise on screen (negative shoelace area with y down), from the leftmost
-  // boundary pixel in the rounded centroid's row (discrete_boundary), closed.
+// Step 1: counterclockwise on screen (negative shoelace area with y down), from the leftmost
+// boundary pixel in the rounded centroid's row (discrete_boundary), closed.
+std::vector<cv::Point> ordered_boundary(const IsolatedParticle& particle) {
+  std::vector<cv::Point> contour = particle.contour;
   double area2 = 0;
   for (std::size_t i = 0; i < contour.size(); ++i) area2 += cross({double(contour[i].x), double(contour[i].y)},
                                                                   {double(contour[(i + 1) % contour.size()].x), double(contour[(i + 1) % contour.size()].y)});
   if (area2 > 0) std::reverse(contour.begin(), contour.end());
-  const long rcx = std::lround(cx), rcy = std::lround(cy);
+  const long rcy = std::lround(particle.centroid_y);
   std::size_t start = 0;
   for (std::size_t i = 0; i < contour.size(); ++i)
     if (contour[i].y == rcy && (contour[start].y != rcy || contour[i].x < contour[start].x)) start = i;
   std::rotate(contour.begin(), contour.begin() + static_cast<long>(start), contour.end());
   contour.push_back(contour.front());
-  const int n = static_cast<int>(contour.size());
+  return contour;
+}
 
-  // Step 2: rho(phi), phi from the west, counterclockwise on screen (mycarte2polar's start 2).
+// Step 2's smoothing over the closed boundary's points (the repeated last one included), as
+// MATLAB's smooth does: the data sorted by angle, not periodic.
+std::vector<double> smooth_radii_nearest(const std::vector<double>& phi, const std::vector<double>& rho,
+                                         const RoundnessOptions& options) {
+  const int n = static_cast<int>(phi.size());
+  std::vector<double> smooth_rho(static_cast<std::size_t>(n));
+  std::vector<int> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return phi[a] < phi[b]; });
+  std::vector<double> xs(static_cast<std::size_t>(n)), ys(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) xs[i] = phi[order[i]], ys[i] = rho[order[i]];
+  const int k = static_cast<int>(std::ceil(options.loess_span * n));  // MATLAB: span < 1 is ceil(span n) points
+  const std::vector<double> s = loess_smooth(xs, ys, k, options.smoothing, options.loess_weights);
+  for (int i = 0; i < n; ++i) smooth_rho[order[i]] = s[i];
+  return smooth_rho;
+}
+
+// biax's former step 2 smoothing: a periodic window; the last value is left for the caller.
+std::vector<double> smooth_radii_periodic(const std::vector<double>& phi, const std::vector<double>& rho,
+                                          const RoundnessOptions& options) {
+  const int n = static_cast<int>(phi.size());
+  std::vector<double> smooth_rho(static_cast<std::size_t>(n));
+  // Sorted by angle for the window; the repeated last point left out of the data.
+  std::vector<int> order(static_cast<std::size_t>(n - 1));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return phi[a] < phi[b]; });
+  std::vector<double> xs(order.size()), ys(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) xs[i] = phi[order[i]], ys[i] = rho[order[i]];
+  const std::vector<double> s = periodic_smooth(xs, ys, options.loess_span, options.smoothing, options.loess_weights);
+  for (std::size_t i = 0; i < order.size(); ++i) smooth_rho[order[i]] = s[i];
+  return smooth_rho;
+}
+
+// Step 2: rho(phi), phi from the west, counterclockwise on screen (mycarte2polar's start 2),
+// smoothed, back to x, y, closed.
+std::vector<Point2> smoothed_boundary(const std::vector<cv::Point>& contour, const IsolatedParticle& particle,
+                                      const RoundnessOptions& options) {
+  const double cx = particle.centroid_x, cy = particle.centroid_y;
+  const long rcx = std::lround(cx), rcy = std::lround(cy);
+  const int n = static_cast<int>(contour.size());
   const bool nearest = options.loess_window == LoessWindow::nearest;
   const double pcx = nearest ? static_cast<double>(rcx) : cx, pcy = nearest ? static_cast<double>(rcy) : cy;
   std::vector<double> phi(static_cast<std::size_t>(n)), rho(static_cast<std::size_t>(n));
@@ -535,78 +591,100 @@ RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& 
     phi[i] = a, rho[i] = std::hypot(dx, dy);
   }
   if (phi[n - 1] == 0) phi[n - 1] = 2 * kPi;
-  std::vector<double> smooth_rho(static_cast<std::size_t>(n));
-  if (nearest) {
-    std::vector<int> order(static_cast<std::size_t>(n));
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return phi[a] < phi[b]; });
-    std::vector<double> xs(static_cast<std::size_t>(n)), ys(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) xs[i] = phi[order[i]], ys[i] = rho[order[i]];
-    const int k = static_cast<int>(std::ceil(options.loess_span * n));  // MATLAB: span < 1 is ceil(span n) points
-    const std::vector<double> s = loess_smooth(xs, ys, k, options.smoothing, options.loess_weights);
-    for (int i = 0; i < n; ++i) smooth_rho[order[i]] = s[i];
-  } else {
-    // Sorted by angle for the window; the repeated last point left out of the data.
-    std::vector<int> order(static_cast<std::size_t>(n - 1));
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return phi[a] < phi[b]; });
-    std::vector<double> xs(order.size()), ys(order.size());
-    for (std::size_t i = 0; i < order.size(); ++i) xs[i] = phi[order[i]], ys[i] = rho[order[i]];
-    const std::vector<double> s = periodic_smooth(xs, ys, options.loess_span, options.smoothing, options.loess_weights);
-    for (std::size_t i = 0; i < order.size(); ++i) smooth_rho[order[i]] = s[i];
-  }
-  out.boundary.resize(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) out.boundary[i] = {pcx - smooth_rho[i] * std::cos(phi[i]), pcy + smooth_rho[i] * std::sin(phi[i])};
-  out.boundary[n - 1] = out.boundary[0];
+  const std::vector<double> smooth_rho = nearest ? smooth_radii_nearest(phi, rho, options) : smooth_radii_periodic(phi, rho, options);
+  std::vector<Point2> boundary(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) boundary[i] = {pcx - smooth_rho[i] * std::cos(phi[i]), pcy + smooth_rho[i] * std::sin(phi[i])};
+  boundary[n - 1] = boundary[0];
+  return boundary;
+}
 
-  // Step 3: key points.
+// Step 3: key points.
+std::vector<Point2> key_points(const std::vector<Point2>& boundary, const RoundnessOptions& options) {
   const std::vector<int> key_index = options.segmentation == Segmentation::kovesi
-                                         ? kovesi_key_points(out.boundary, options.line_tolerance_px)
-                                         : douglas_peucker_key_points(out.boundary, options.line_tolerance_px);
-  for (int k : key_index) out.key_points.push_back(out.boundary[static_cast<std::size_t>(k)]);
-  const int nk = static_cast<int>(out.key_points.size());
+                                         ? kovesi_key_points(boundary, options.line_tolerance_px)
+                                         : douglas_peucker_key_points(boundary, options.line_tolerance_px);
+  std::vector<Point2> keys;
+  for (int k : key_index) keys.push_back(boundary[static_cast<std::size_t>(k)]);
+  const int nk = static_cast<int>(keys.size());
   if (nk < 3) throw Error("roundness: expected a particle with a boundary that turns, found " + std::to_string(nk) + " key points");
+  return keys;
+}
 
-  // Step 4: convex key points. The turn at each, positive where it turns with the boundary.
-  const Point2 centre{out.inscribed_x, out.inscribed_y};
+// Step 4's test of each key point, with the turn at each (positive where it turns with the
+// boundary).
+struct KeyPointShape {
+  std::vector<double> turn;
+  std::vector<bool> is_convex;
+};
+KeyPointShape classify_key_points(const std::vector<Point2>& keys, const Point2& centre, const RoundnessOptions& options) {
+  const int nk = static_cast<int>(keys.size());
   double key_area2 = 0;
-  for (int i = 0; i < nk; ++i) key_area2 += cross(out.key_points[i], out.key_points[(i + 1) % nk]);
-  std::vector<double> turn(static_cast<std::size_t>(nk));
-  std::vector<bool> is_convex(static_cast<std::size_t>(nk));
+  for (int i = 0; i < nk; ++i) key_area2 += cross(keys[i], keys[(i + 1) % nk]);
+  KeyPointShape shape;
+  shape.turn.resize(static_cast<std::size_t>(nk));
+  shape.is_convex.resize(static_cast<std::size_t>(nk));
   for (int i = 0; i < nk; ++i) {
-    const Point2& a = out.key_points[(i + nk - 1) % nk];
-    const Point2& p = out.key_points[i];
-    const Point2& c = out.key_points[(i + 1) % nk];
-    turn[i] = std::atan2(cross(p - a, c - p), (p.x - a.x) * (c.x - p.x) + (p.y - a.y) * (c.y - p.y)) * (key_area2 < 0 ? -1 : 1);
+    const Point2& a = keys[(i + nk - 1) % nk];
+    const Point2& p = keys[i];
+    const Point2& c = keys[(i + 1) % nk];
+    shape.turn[i] = std::atan2(cross(p - a, c - p), (p.x - a.x) * (c.x - p.x) + (p.y - a.y) * (c.y - p.y)) * (key_area2 < 0 ? -1 : 1);
     if (options.convexity == Convexity::turn) {
-      is_convex[i] = turn[i] > 0;
+      shape.is_convex[i] = shape.turn[i] > 0;
     } else {
       // The ray centre -> p meets the chord a-c at centre + t (p - centre); p is convex when it
       // lies beyond the chord, |t| < 1 (parallel lines: convex, as MATLAB's NaN comparison).
       const double denom = cross(p - centre, c - a);
-      is_convex[i] = std::abs(denom) < 1e-12 || std::abs(cross(a - centre, c - a) / denom) < 1;
+      shape.is_convex[i] = std::abs(denom) < 1e-12 || std::abs(cross(a - centre, c - a) / denom) < 1;
     }
   }
-  std::vector<Point2> convex;
+  return shape;
+}
+
+// Step 4: the convex key points in boundary order, from the point the corner search starts at.
+std::vector<Point2> convex_key_points(const std::vector<Point2>& keys, const Point2& centre, const RoundnessOptions& options) {
+  const int nk = static_cast<int>(keys.size());
+  const KeyPointShape shape = classify_key_points(keys, centre, options);
   int first_key = 0;
   if (options.corner_search == CornerSearch::greedy) {
     // Start at a concave point, or (all convex) at the flattest: a corner is never cut by the start.
     first_key = -1;
     for (int i = 0; i < nk && first_key < 0; ++i)
-      if (!is_convex[i]) first_key = i;
-    if (first_key < 0) first_key = static_cast<int>(std::min_element(turn.begin(), turn.end()) - turn.begin());
+      if (!shape.is_convex[i]) first_key = i;
+    if (first_key < 0) first_key = static_cast<int>(std::min_element(shape.turn.begin(), shape.turn.end()) - shape.turn.begin());
   }
+  std::vector<Point2> convex;
   for (int k = 0; k < nk; ++k)
-    if (is_convex[(first_key + k) % nk]) convex.push_back(out.key_points[(first_key + k) % nk]);
-  out.convex_key_points = static_cast<int>(convex.size());
+    if (shape.is_convex[(first_key + k) % nk]) convex.push_back(keys[(first_key + k) % nk]);
+  return convex;
+}
 
-  // Step 5: corner circles.
-  const CornerContext ctx{options, out.boundary, out.key_points, particle, r_max, centre};
-  out.corners = options.corner_search == CornerSearch::zheng ? zheng_corner_circles(ctx, convex) : greedy_corner_circles(ctx, convex);
-  if (out.corners.empty())
+// Step 5: corner circles.
+std::vector<CornerCircle> corner_circles(const CornerContext& ctx, const std::vector<Point2>& convex) {
+  std::vector<CornerCircle> circles = ctx.options.corner_search == CornerSearch::zheng ? zheng_corner_circles(ctx, convex)
+                                                                                       : greedy_corner_circles(ctx, convex);
+  if (circles.empty())
     throw Error("roundness: expected corner circles, none fitted (" + std::to_string(convex.size()) +
                 " convex key points; corners this sharp may hold fewer than the 4 key points a circle needs: a wider "
                 "loess_span or biax's former variants fit some)");
+  return circles;
+}
+
+}  // namespace
+
+RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& options) {
+  options.validate();
+  if (binary.empty() || binary.type() != CV_8UC1) throw Error("roundness: expected an 8-bit one-channel binary image");
+  const IsolatedParticle particle = isolate_particle(binary);
+  RoundnessResult out;
+  const double r_max = inscribed_circle(particle.padded_mask, options, out);
+  require_star_shaped(particle);
+  out.boundary = smoothed_boundary(ordered_boundary(particle), particle, options);
+  out.key_points = key_points(out.boundary, options);
+  const Point2 centre{out.inscribed_x, out.inscribed_y};
+  const std::vector<Point2> convex = convex_key_points(out.key_points, centre, options);
+  out.convex_key_points = static_cast<int>(convex.size());
+  const cv::Mat mask = particle.padded_mask(cv::Rect(1, 1, binary.cols, binary.rows));
+  out.corners = corner_circles({options, out.boundary, out.key_points, mask, r_max, centre}, convex);
   // Step 6.
   double sum = 0;
   for (const auto& c : out.corners) sum += c.r;
