@@ -1,6 +1,7 @@
 # biax_analysis — kinematics of particle assemblies from any source (DEM states, tracked
 # trajectories): local strains from a Delaunay triangulation of the centres, shear-band membership,
-# strain maps; Wadell roundness; curve fits (the errors-in-both-variables one with Ceres, src/odr.cpp).
+# strain maps; Wadell roundness (and a particle image binarised for it); curve fits (the
+# errors-in-both-variables one with Ceres, src/odr.cpp).
 # CGAL's headers stay in src/delaunay.cpp (they are slow to compile).
 find_package(CGAL REQUIRED)
 add_library(biax_analysis
@@ -8,6 +9,7 @@ add_library(biax_analysis
   src/fits.cpp
   src/local_strain.cpp
   src/odr.cpp
+  src/particle_image.cpp
   src/roundness.cpp
   src/state_pairs.cpp
   src/strain_map.cpp

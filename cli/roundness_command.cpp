@@ -6,9 +6,9 @@
 #include <sstream>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
+#include "biax/analysis/particle_image.h"
 #include "biax/analysis/roundness.h"
 #include "biax/common/atomic_file.h"
 #include "biax/common/csv.h"
@@ -44,7 +44,12 @@ struct Measured {
   cv::Mat image;
 };
 
-void run(RoundnessArgs& a) {
+std::string shape_name(int corners) {
+  return corners == 0 ? "disk" : "polygon_" + std::string(corners < 10 ? "0" : "") + std::to_string(corners);
+}
+
+// --former or --wadell-rs as the base (keeping --span, --tolerance, --factor), then each variant flag.
+void resolve_options(RoundnessArgs& a) {
   if (a.former && a.wadell_rs) throw biax::Error("biax roundness: --former, --wadell-rs: expected one of them, not both");
   if (a.former || a.wadell_rs) {
     const auto numbers = a.options;
@@ -55,7 +60,10 @@ void run(RoundnessArgs& a) {
   for (const auto& [key, value] : a.variants)
     if (!value.empty()) biax::analysis::set_roundness_option(a.options, key, value, "biax roundness");
   a.options.validate("biax roundness");
-  std::unique_ptr<biax::cli::OutputFolder> folder;  // taken once, before the first output
+}
+
+// The drawn shapes' inscribed diameter in pixels.
+double check_drawing_args(const RoundnessArgs& a) {
   if (!(a.dpi > 0 && std::isfinite(a.dpi))) throw biax::Error("biax roundness: --dpi: expected a finite resolution > 0");
   if (!(a.inscribed_diameter_mm > 0 && std::isfinite(a.inscribed_diameter_mm)))
     throw biax::Error("biax roundness: --inscribed-diameter-mm: expected a finite diameter > 0");
@@ -67,78 +75,71 @@ void run(RoundnessArgs& a) {
   for (std::size_t i = 0; i < a.shapes.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (a.shapes[i] == a.shapes[j]) throw biax::Error("biax roundness: --shapes: expected each shape once, " + std::to_string(a.shapes[i]) + " is twice");
-  std::vector<Measured> measured;
-  if (a.images.empty()) {
-    const double d_px = a.inscribed_diameter_mm / 25.4 * a.dpi;
-    for (int c : a.shapes) {
-      Measured m;
-      m.corners = c;
-      m.name = c == 0 ? "disk" : "polygon_" + std::string(c < 10 ? "0" : "") + std::to_string(c);
-      try {
-        auto p = biax::analysis::polygon_roundness(c, d_px, a.orientations, a.options);
-        m.mean = p.mean, m.sd = p.sd, m.min = p.min, m.max = p.max;
-        m.result = std::move(p.first);
-        m.image = p.first_image;
-      } catch (const biax::Error& e) {
-        throw biax::Error(m.name + ": " + e.what());
-      }
-      measured.push_back(std::move(m));
-    }
-    if (a.write_shapes) {
-      // The rasters measured above, particle white on black, one per orientation (K as in
-      // polygon_roundness: angle K x symmetry / orientations).
-      folder = biax::cli::take_output_folder(a.out, "roundness", a.force);
-      for (int c : a.shapes) {
-        const double symmetry = 2 * 3.14159265358979323846 / (c ? c : 1);
-        const std::string name = c == 0 ? "disk" : "polygon_" + std::string(c < 10 ? "0" : "") + std::to_string(c);
-        for (int k = 0; k < a.orientations; ++k)
-          biax::imageio::write_image_atomic(fs::path(a.out) / (name + "_a" + std::to_string(k) + ".png"),
-                                             biax::analysis::polygon_image(c, d_px, symmetry * k / a.orientations));
-      }
-    }
-  } else {
-    for (const auto& path : a.images) {
-      const std::string bytes = biax::read_file(path);
-      cv::Mat img = biax::imageio::decode(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), path);
-      if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
-      if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2GRAY);
-      if (img.depth() != CV_8U) img.convertTo(img, CV_8U, img.depth() == CV_16U ? 1.0 / 257 : 1.0);
-      // A binary image: particle white on black, or the reverse. The background is the colour of
-      // most of the image's border (a particle image has a margin around the particle).
-      constexpr int kThreshold = 127;  // of 255
-      cv::Mat bin = img > kThreshold;
-      if (cv::countNonZero(bin) == 0 || cv::countNonZero(bin) == static_cast<int>(bin.total()))
-        throw biax::Error(path + ": expected a particle on a plain background; thresholded at " + std::to_string(kThreshold) +
-                          " of 255 (its grey level) the image is all one colour");
-      // Grey pixels (neither within 32 of black nor of white) beyond a thin anti-aliased edge: not a
-      // binary image, and R depends on where the threshold cuts its blur.
-      const double grey = static_cast<double>(cv::countNonZero((img > 32) & (img < 223))) / static_cast<double>(img.total());
-      if (grey > 0.01)
-        spdlog::warn("{}: not a binary image ({:.1f} % of its pixels are grey); thresholded at {} of 255", path, 100 * grey,
-                     kThreshold);
-      const int border = 2 * (bin.rows + bin.cols) - 4;
-      const int white_border = cv::countNonZero(bin.row(0)) + cv::countNonZero(bin.row(bin.rows - 1)) +
-                               cv::countNonZero(bin.col(0)) + cv::countNonZero(bin.col(bin.cols - 1));
-      if (2 * white_border > border) bin = ~bin;
-      Measured m;
-      m.name = fs::path(path).stem().string();
-      for (const auto& other : measured)
-        if (other.name == m.name)
-          throw biax::Error(path + ": expected image names that differ (their outputs are named after them), " + m.name +
-                            " is twice");
-      m.image = bin;
-      try {
-        m.result = biax::analysis::wadell_roundness(bin, a.options);
-        m.mean = m.min = m.max = m.result.roundness;
-      } catch (const biax::Error& e) {
-        throw biax::Error(path + ": " + e.what());
-      }
-      measured.push_back(std::move(m));
-    }
-  }
+  return drawn_px;
+}
 
+std::vector<Measured> measure_shapes(const RoundnessArgs& a, double d_px) {
+  std::vector<Measured> measured;
+  for (int c : a.shapes) {
+    Measured m;
+    m.corners = c;
+    m.name = shape_name(c);
+    try {
+      auto p = biax::analysis::polygon_roundness(c, d_px, a.orientations, a.options);
+      m.mean = p.mean, m.sd = p.sd, m.min = p.min, m.max = p.max;
+      m.result = std::move(p.first);
+      m.image = p.first_image;
+    } catch (const biax::Error& e) {
+      throw biax::Error(m.name + ": " + e.what());
+    }
+    measured.push_back(std::move(m));
+  }
+  return measured;
+}
+
+// The rasters measure_shapes measured, particle white on black, one per orientation (K as in
+// polygon_roundness: angle K x symmetry / orientations).
+void write_shape_rasters(const RoundnessArgs& a, double d_px) {
+  for (int c : a.shapes) {
+    const double symmetry = 2 * 3.14159265358979323846 / (c ? c : 1);
+    const std::string name = shape_name(c);
+    for (int k = 0; k < a.orientations; ++k)
+      biax::imageio::write_image_atomic(fs::path(a.out) / (name + "_a" + std::to_string(k) + ".png"),
+                                         biax::analysis::polygon_image(c, d_px, symmetry * k / a.orientations));
+  }
+}
+
+std::vector<Measured> measure_images(const RoundnessArgs& a) {
+  std::vector<Measured> measured;
+  for (const auto& path : a.images) {
+    const std::string bytes = biax::read_file(path);
+    const cv::Mat img = biax::imageio::decode(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), path);
+    const biax::analysis::BinaryParticleImage bin = biax::analysis::binarise_particle_image(img, path);
+    if (bin.grey_fraction > 0.01)
+      spdlog::warn("{}: not a binary image ({:.1f} % of its pixels are grey); thresholded at {} of 255", path,
+                   100 * bin.grey_fraction, bin.threshold);
+    Measured m;
+    m.name = fs::path(path).stem().string();
+    for (const auto& other : measured)
+      if (other.name == m.name)
+        throw biax::Error(path + ": expected image names that differ (their outputs are named after them), " + m.name +
+                          " is twice");
+    m.image = bin.binary;
+    try {
+      m.result = biax::analysis::wadell_roundness(bin.binary, a.options);
+      m.mean = m.min = m.max = m.result.roundness;
+    } catch (const biax::Error& e) {
+      throw biax::Error(path + ": " + e.what());
+    }
+    measured.push_back(std::move(m));
+  }
+  return measured;
+}
+
+// roundness.csv, the check images and a line each on stdout; the figure's series (R against the
+// corners of the drawn polygons).
+biax::PlotSeries write_table(const RoundnessArgs& a, const std::vector<Measured>& measured) {
   const fs::path out(a.out);
-  if (!folder) folder = biax::cli::take_output_folder(a.out, "roundness", a.force);
   // roundness: the mean over the orientations (a drawn shape) or the image's; the radii and
   // counts are those of the check image (angle 0).
   biax::CsvWriter w(out / "roundness.csv", {"name", "corners", "roundness", "roundness_sd", "roundness_min", "roundness_max",
@@ -158,22 +159,28 @@ void run(RoundnessArgs& a) {
                   m.mean, m.result.corners.size(), m.result.mean_corner_radius_px, m.result.inscribed_radius_px);
   }
   w.commit();
-  if (series.x.size() >= 2) {
-    biax::PlotSpec spec;
-    spec.title = "Wadell roundness of regular polygons";
-    spec.xlabel = "corners N_c";
-    spec.ylabel = "R";
-    spec.series = {series};
-    for (const auto& m : measured)
-      if (m.corners == 0) {
-        std::ostringstream line;
-        line << "set arrow from graph 0, first " << m.mean << " to graph 1, first " << m.mean
-             << " nohead dt 2 lw 1.5 lc rgb '#555555'";
-        spec.extra_commands.push_back(line.str());
-        spec.extra_commands.push_back("set label 'disk' at graph 0.02, first " + std::to_string(m.mean) + " offset 0, 0.7");
-      }
-    biax::write_figure(out, "roundness", spec);
-  }
+  return series;
+}
+
+// roundness.{dat,gp,svg,png}: R against the corners, the disk's R as a dashed line.
+void write_roundness_figure(const fs::path& out, const biax::PlotSeries& series, const std::vector<Measured>& measured) {
+  biax::PlotSpec spec;
+  spec.title = "Wadell roundness of regular polygons";
+  spec.xlabel = "corners N_c";
+  spec.ylabel = "R";
+  spec.series = {series};
+  for (const auto& m : measured)
+    if (m.corners == 0) {
+      std::ostringstream line;
+      line << "set arrow from graph 0, first " << m.mean << " to graph 1, first " << m.mean
+           << " nohead dt 2 lw 1.5 lc rgb '#555555'";
+      spec.extra_commands.push_back(line.str());
+      spec.extra_commands.push_back("set label 'disk' at graph 0.02, first " + std::to_string(m.mean) + " offset 0, 0.7");
+    }
+  biax::write_figure(out, "roundness", spec);
+}
+
+void write_summary(const RoundnessArgs& a, const std::vector<Measured>& measured) {
   nlohmann::json j;
   j["configuration"] = {{"loess_span", a.options.loess_span},
                         {"line_tolerance_px", a.options.line_tolerance_px},
@@ -198,7 +205,27 @@ void run(RoundnessArgs& a) {
                                  return r;
                                }()}});
   j["run"] = biax::run_metadata();
-  biax::write_file_atomic(out / "summary.json", j.dump(2) + "\n");
+  biax::write_file_atomic(fs::path(a.out) / "summary.json", j.dump(2) + "\n");
+}
+
+void run(RoundnessArgs& a) {
+  resolve_options(a);
+  const double drawn_px = check_drawing_args(a);
+  std::unique_ptr<biax::cli::OutputFolder> folder;  // taken once, before the first output
+  std::vector<Measured> measured;
+  if (a.images.empty()) {
+    measured = measure_shapes(a, drawn_px);
+    if (a.write_shapes) {
+      folder = biax::cli::take_output_folder(a.out, "roundness", a.force);
+      write_shape_rasters(a, drawn_px);
+    }
+  } else {
+    measured = measure_images(a);
+  }
+  if (!folder) folder = biax::cli::take_output_folder(a.out, "roundness", a.force);
+  const biax::PlotSeries series = write_table(a, measured);
+  if (series.x.size() >= 2) write_roundness_figure(a.out, series, measured);
+  write_summary(a, measured);
   folder->commit();
   std::printf("wrote %s/{roundness.csv, <name>_roundness.png, %ssummary.json}\n", a.out.c_str(),
               series.x.size() >= 2 ? "roundness.{dat,gp,svg,png}, " : "");
