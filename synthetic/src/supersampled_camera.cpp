@@ -95,33 +95,39 @@ cv::Mat supersampled_jpeg_round_trip(const cv::Mat& bgr, int quality, bool chrom
   return out;
 }
 
-cv::Mat render_supersampled(const std::vector<SupersampledRod>& rods, const SupersampledCameraOptions& o, long long frame) {
+namespace {
+
+// The stages of render_supersampled, in order: scene, light, PSF, sensor (then the JPEG).
+
+void check_options(const SupersampledCameraOptions& o) {
   if (o.width_px < 8 || o.height_px < 8) throw Error("supersampled camera: expected a frame of at least 8 x 8 px");
   if (o.supersample < 1 || o.supersample > 32) throw Error("supersampled camera: expected 1..32 sub-samples per axis");
   if (!(o.gamma > 0)) throw Error("supersampled camera: expected a positive gamma");
-  const int W = o.width_px, H = o.height_px;
-  std::vector<Prepared> prepared;
-  prepared.reserve(rods.size());
-  for (const SupersampledRod& r : rods) {
-    if (r.corners > 64 || (r.corners > 0 && r.corners < 3)) throw Error("supersampled camera: expected 0 or 3..64 corners");
-    Prepared p{};
-    p.rod = r;
-    p.reach = r.corners ? r.face_r_px / std::cos(M_PI / r.corners) : r.face_r_px;
-    for (int k = 0; k < r.corners; ++k) {
-      const double a = r.face_angle_rad + 2 * M_PI * k / r.corners;
-      p.nx[k] = std::cos(a), p.ny[k] = -std::sin(a);
-    }
-    const double off = o.dot_offset_fraction * r.sticker_r_px;
-    const double ca = std::cos(r.dot_angle_rad), sa = std::sin(r.dot_angle_rad);
-    p.rx = r.x_px - off * ca, p.ry = r.y_px + off * sa;  // y down: direction (cos a, -sin a)
-    p.gx = r.x_px + off * ca, p.gy = r.y_px - off * sa;
-    p.dot_r = o.dot_radius_fraction * r.sticker_r_px;
-    // Brushed aluminium is slightly warm; the sticker's black slightly blue.
-    p.face = cv::Vec3d(0.97, 0.99, 1.0) * r.face_reflectance;
-    p.sticker = cv::Vec3d(1.06, 1.0, 0.96) * r.sticker_reflectance;
-    p.red = o.red_bgr, p.green = o.green_bgr;
-    prepared.push_back(p);
+}
+
+Prepared prepare_rod(const SupersampledRod& r, const SupersampledCameraOptions& o) {
+  if (r.corners > 64 || (r.corners > 0 && r.corners < 3)) throw Error("supersampled camera: expected 0 or 3..64 corners");
+  Prepared p{};
+  p.rod = r;
+  p.reach = r.corners ? r.face_r_px / std::cos(M_PI / r.corners) : r.face_r_px;
+  for (int k = 0; k < r.corners; ++k) {
+    const double a = r.face_angle_rad + 2 * M_PI * k / r.corners;
+    p.nx[k] = std::cos(a), p.ny[k] = -std::sin(a);
   }
+  const double off = o.dot_offset_fraction * r.sticker_r_px;
+  const double ca = std::cos(r.dot_angle_rad), sa = std::sin(r.dot_angle_rad);
+  p.rx = r.x_px - off * ca, p.ry = r.y_px + off * sa;  // y down: direction (cos a, -sin a)
+  p.gx = r.x_px + off * ca, p.gy = r.y_px - off * sa;
+  p.dot_r = o.dot_radius_fraction * r.sticker_r_px;
+  // Brushed aluminium is slightly warm; the sticker's black slightly blue.
+  p.face = cv::Vec3d(0.97, 0.99, 1.0) * r.face_reflectance;
+  p.sticker = cv::Vec3d(1.06, 1.0, 0.96) * r.sticker_reflectance;
+  p.red = o.red_bgr, p.green = o.green_bgr;
+  return p;
+}
+
+// Per band of kBandRows rows, the rods that reach into it.
+std::vector<std::vector<int>> rods_by_band(const std::vector<Prepared>& prepared, int H) {
   const int bands = (H + kBandRows - 1) / kBandRows;
   std::vector<std::vector<int>> in_band(static_cast<std::size_t>(bands));
   for (int i = 0; i < static_cast<int>(prepared.size()); ++i) {
@@ -130,6 +136,50 @@ cv::Mat render_supersampled(const std::vector<SupersampledRod>& rods, const Supe
     const int y1 = std::min(H - 1, static_cast<int>(std::ceil(p.rod.y_px + p.reach + 2)));
     for (int b = y0 / kBandRows; b <= y1 / kBandRows && y0 <= y1; ++b) in_band[static_cast<std::size_t>(b)].push_back(i);
   }
+  return in_band;
+}
+
+// Rod p drawn over pixel (x, y) of the scene, `pixel` its linear reflectance so far.
+void draw_rod_pixel(const Prepared& p, int x, int y, int n, cv::Vec3d& pixel) {
+  const double px = x - p.rod.x_px, py = y - p.rod.y_px;
+  const double sdf = face_sd(p, px, py);
+  if (sdf > kHalfDiagonalPx) return;
+  const double ds = std::sqrt(px * px + py * py) - p.rod.sticker_r_px;
+  const double dr = std::hypot(x - p.rx, y - p.ry) - p.dot_r, dg = std::hypot(x - p.gx, y - p.gy) - p.dot_r;
+  // Which boundaries cross this pixel; the others are on one known side for all its sub-samples.
+  const bool face_edge = sdf >= -kHalfDiagonalPx, sticker_edge = std::abs(ds) <= kHalfDiagonalPx;
+  const bool red_edge = std::abs(dr) <= kHalfDiagonalPx, green_edge = std::abs(dg) <= kHalfDiagonalPx;
+  if (!face_edge && !sticker_edge && !red_edge && !green_edge) {
+    pixel = inside_colour(p, x, y);
+    return;
+  }
+  // Area integral: n x n sub-samples at the centres of an n x n split of the pixel.
+  const double r2 = p.rod.sticker_r_px * p.rod.sticker_r_px, d2 = p.dot_r * p.dot_r;
+  cv::Vec3d sum(0, 0, 0);
+  int inside = 0;
+  for (int j = 0; j < n; ++j) {
+    const double sy = y - 0.5 + (j + 0.5) / n;
+    for (int i = 0; i < n; ++i) {
+      const double sx = x - 0.5 + (i + 0.5) / n;
+      if (face_edge && face_sd(p, sx - p.rod.x_px, sy - p.rod.y_px) > 0) continue;
+      ++inside;
+      const double qx = sx - p.rod.x_px, qy = sy - p.rod.y_px;
+      const bool in_sticker = sticker_edge ? qx * qx + qy * qy < r2 : ds < 0;
+      if (!in_sticker) { sum += p.face; continue; }
+      if (red_edge ? (sx - p.rx) * (sx - p.rx) + (sy - p.ry) * (sy - p.ry) < d2 : dr < 0) { sum += p.red; continue; }
+      if (green_edge ? (sx - p.gx) * (sx - p.gx) + (sy - p.gy) * (sy - p.gy) < d2 : dg < 0) { sum += p.green; continue; }
+      sum += p.sticker;
+    }
+  }
+  const double cover = static_cast<double>(inside) / (n * n);
+  pixel = pixel * (1.0 - cover) + sum * (1.0 / (n * n));
+}
+
+// The scene in linear reflectance: the background, the rods drawn in order over it.
+cv::Mat draw_scene(const std::vector<Prepared>& prepared, const SupersampledCameraOptions& o) {
+  const int W = o.width_px, H = o.height_px;
+  const std::vector<std::vector<int>> in_band = rods_by_band(prepared, H);
+  const int bands = static_cast<int>(in_band.size());
   cv::Mat scene(H, W, CV_64FC3, cv::Scalar::all(o.background_reflectance));
   const int n = o.supersample;
 #pragma omp parallel for schedule(dynamic, 1)
@@ -143,44 +193,16 @@ cv::Mat render_supersampled(const std::vector<SupersampledRod>& rods, const Supe
       const int xb = std::min(W - 1, static_cast<int>(std::ceil(p.rod.x_px + p.reach + 2)));
       for (int y = ya; y <= yb; ++y) {
         cv::Vec3d* row = scene.ptr<cv::Vec3d>(y);
-        for (int x = xa; x <= xb; ++x) {
-          const double px = x - p.rod.x_px, py = y - p.rod.y_px;
-          const double sdf = face_sd(p, px, py);
-          if (sdf > kHalfDiagonalPx) continue;
-          const double ds = std::sqrt(px * px + py * py) - p.rod.sticker_r_px;
-          const double dr = std::hypot(x - p.rx, y - p.ry) - p.dot_r, dg = std::hypot(x - p.gx, y - p.gy) - p.dot_r;
-          // Which boundaries cross this pixel; the others are on one known side for all its sub-samples.
-          const bool face_edge = sdf >= -kHalfDiagonalPx, sticker_edge = std::abs(ds) <= kHalfDiagonalPx;
-          const bool red_edge = std::abs(dr) <= kHalfDiagonalPx, green_edge = std::abs(dg) <= kHalfDiagonalPx;
-          if (!face_edge && !sticker_edge && !red_edge && !green_edge) {
-            row[x] = inside_colour(p, x, y);
-            continue;
-          }
-          // Area integral: n x n sub-samples at the centres of an n x n split of the pixel.
-          const double r2 = p.rod.sticker_r_px * p.rod.sticker_r_px, d2 = p.dot_r * p.dot_r;
-          cv::Vec3d sum(0, 0, 0);
-          int inside = 0;
-          for (int j = 0; j < n; ++j) {
-            const double sy = y - 0.5 + (j + 0.5) / n;
-            for (int i = 0; i < n; ++i) {
-              const double sx = x - 0.5 + (i + 0.5) / n;
-              if (face_edge && face_sd(p, sx - p.rod.x_px, sy - p.rod.y_px) > 0) continue;
-              ++inside;
-              const double qx = sx - p.rod.x_px, qy = sy - p.rod.y_px;
-              const bool in_sticker = sticker_edge ? qx * qx + qy * qy < r2 : ds < 0;
-              if (!in_sticker) { sum += p.face; continue; }
-              if (red_edge ? (sx - p.rx) * (sx - p.rx) + (sy - p.ry) * (sy - p.ry) < d2 : dr < 0) { sum += p.red; continue; }
-              if (green_edge ? (sx - p.gx) * (sx - p.gx) + (sy - p.gy) * (sy - p.gy) < d2 : dg < 0) { sum += p.green; continue; }
-              sum += p.sticker;
-            }
-          }
-          const double cover = static_cast<double>(inside) / (n * n);
-          row[x] = row[x] * (1.0 - cover) + sum * (1.0 / (n * n));
-        }
+        for (int x = xa; x <= xb; ++x) draw_rod_pixel(p, x, y, n, row[x]);
       }
     }
   }
-  // Lighting in linear light.
+  return scene;
+}
+
+// Lighting in linear light: the frame's flicker gain, the radial fall-off, the side light.
+void light_scene(cv::Mat& scene, const SupersampledCameraOptions& o, long long frame) {
+  const int W = o.width_px, H = o.height_px;
   std::mt19937_64 frame_rng(mix64(o.seed, 0xF1000000ull + static_cast<std::uint64_t>(frame)));
   std::normal_distribution<double> unit_normal(0.0, 1.0);
   const double gain = o.exposure * std::max(0.2, 1.0 + o.flicker * unit_normal(frame_rng));
@@ -199,31 +221,39 @@ cv::Mat render_supersampled(const std::vector<SupersampledRod>& rods, const Supe
       row[x] *= gain * (1.0 - o.falloff * rho2) * (1.0 + o.side_light * 0.5 * ramp);
     }
   }
-  // PSF in linear light: a uniform defocus disk (its kernel itself an area integral), then a Gaussian.
-  if (o.defocus_radius_px > 0) {
-    const double a = o.defocus_radius_px;
-    const int h = static_cast<int>(std::ceil(a + 1));
-    cv::Mat k(2 * h + 1, 2 * h + 1, CV_64FC1, cv::Scalar(0));
-    constexpr int kSub = 16;
-    for (int y = -h; y <= h; ++y)
-      for (int x = -h; x <= h; ++x) {
-        int in = 0;
-        for (int j = 0; j < kSub; ++j)
-          for (int i = 0; i < kSub; ++i) {
-            const double sx = x - 0.5 + (i + 0.5) / kSub, sy = y - 0.5 + (j + 0.5) / kSub;
-            in += sx * sx + sy * sy <= a * a;
-          }
-        k.at<double>(y + h, x + h) = in;
-      }
-    k /= cv::sum(k)[0];
-    cv::filter2D(scene, scene, -1, k, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
-  }
+}
+
+// The uniform defocus disk of radius a px as a normalised kernel, itself an area integral.
+cv::Mat defocus_kernel(double a) {
+  const int h = static_cast<int>(std::ceil(a + 1));
+  cv::Mat k(2 * h + 1, 2 * h + 1, CV_64FC1, cv::Scalar(0));
+  constexpr int kSub = 16;
+  for (int y = -h; y <= h; ++y)
+    for (int x = -h; x <= h; ++x) {
+      int in = 0;
+      for (int j = 0; j < kSub; ++j)
+        for (int i = 0; i < kSub; ++i) {
+          const double sx = x - 0.5 + (i + 0.5) / kSub, sy = y - 0.5 + (j + 0.5) / kSub;
+          in += sx * sx + sy * sy <= a * a;
+        }
+      k.at<double>(y + h, x + h) = in;
+    }
+  k /= cv::sum(k)[0];
+  return k;
+}
+
+// PSF in linear light: a uniform defocus disk, then a Gaussian.
+void blur_scene(cv::Mat& scene, const SupersampledCameraOptions& o) {
+  if (o.defocus_radius_px > 0)
+    cv::filter2D(scene, scene, -1, defocus_kernel(o.defocus_radius_px), cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
   if (o.blur_sigma_px > 0) cv::GaussianBlur(scene, scene, cv::Size(), o.blur_sigma_px, o.blur_sigma_px, cv::BORDER_REFLECT);
-  // Sensor: Poisson-Gaussian noise on the electron count (the Gaussian limit of the shot noise,
-  // variance = mean, good above ~10 electrons: the darkest sticker holds ~40), then the response.
-  // The response as a table over L in steps of 2^-16 (a step moves v by < 0.02 level even on the
-  // darkest sticker, where the gamma curve is steepest).
-  constexpr int kLutSteps = 1 << 16;
+}
+
+constexpr int kLutSteps = 1 << 16;
+
+// The response as a table over L in steps of 2^-16 (a step moves v by < 0.02 level even on the
+// darkest sticker, where the gamma curve is steepest).
+std::vector<uchar> response_table(const SupersampledCameraOptions& o) {
   std::vector<uchar> lut(kLutSteps + 1);
   for (int i = 0; i <= kLutSteps; ++i) {
     const double l = static_cast<double>(i) / kLutSteps;
@@ -231,6 +261,14 @@ cv::Mat render_supersampled(const std::vector<SupersampledRod>& rods, const Supe
     if (o.contrast_s > 0) v = (1 - o.contrast_s) * v + o.contrast_s * v * v * (3 - 2 * v);
     lut[static_cast<std::size_t>(i)] = static_cast<uchar>(std::lround(255.0 * v));
   }
+  return lut;
+}
+
+// Sensor: Poisson-Gaussian noise on the electron count (the Gaussian limit of the shot noise,
+// variance = mean, good above ~10 electrons: the darkest sticker holds ~40), then the response.
+cv::Mat expose_sensor(const cv::Mat& scene, const SupersampledCameraOptions& o, long long frame) {
+  const int W = o.width_px, H = o.height_px;
+  const std::vector<uchar> lut = response_table(o);
   cv::Mat out(H, W, CV_8UC3);
 #pragma omp parallel for schedule(static)
   for (int y = 0; y < H; ++y) {
@@ -247,6 +285,20 @@ cv::Mat render_supersampled(const std::vector<SupersampledRod>& rods, const Supe
         q[3 * x + c] = lut[static_cast<std::size_t>(std::lround(std::clamp(l, 0.0, 1.0) * kLutSteps))];
       }
   }
+  return out;
+}
+
+}  // namespace
+
+cv::Mat render_supersampled(const std::vector<SupersampledRod>& rods, const SupersampledCameraOptions& o, long long frame) {
+  check_options(o);
+  std::vector<Prepared> prepared;
+  prepared.reserve(rods.size());
+  for (const SupersampledRod& r : rods) prepared.push_back(prepare_rod(r, o));
+  cv::Mat scene = draw_scene(prepared, o);
+  light_scene(scene, o, frame);
+  blur_scene(scene, o);
+  const cv::Mat out = expose_sensor(scene, o, frame);
   if (o.jpeg_quality > 0) return supersampled_jpeg_round_trip(out, o.jpeg_quality, o.chroma_420);
   return out;
 }
