@@ -91,27 +91,16 @@ Rotation rotations_at(const std::vector<Row>& rows, long long frame) {
   return out;
 }
 
-}  // namespace
-
-void EvaluateOptions::validate() const {
-  if (!(match_radius_px >= 0)) throw Error("evaluate.match_radius_px: expected a radius >= 0 px (0 = half the small radius)");
-}
-
-EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& truth_table, const EvaluateOptions& options) {
-  options.validate();
-  // The truth is a render's groundtruth.csv: ids and cumulative rotations. A feature table in its
-  // place would give identity switches -1 and NaN rotations with exit 0.
+// The truth is a render's groundtruth.csv: ids and cumulative rotations. A feature table in its
+// place would give identity switches -1 and NaN rotations with exit 0.
+void check_truth_columns(const CsvTable& truth_table) {
   for (const char* column : {"particle", "theta"})
     if (!truth_table.has_column(column))
       throw Error(truth_table.source + ": column '" + column + "': expected a groundtruth.csv of biax render (frame, particle, x, y, r, size, angle, theta)");
-  const std::vector<Row> tracked = load(tracked_table), truth = load(truth_table);
-  EvaluateReport rep;
-  // Truth stickers within kTruthBorderBandPx of the image border (either side) are optional:
-  // finding one is not a false positive, missing one is not a miss.
-  auto required = [](const Row& t) { return t.border_px >= kTruthBorderBandPx; };
-  rep.truth_features = std::count_if(truth.begin(), truth.end(), required);
-  long long matched_optional = 0;
-  rep.tracked_features = static_cast<long long>(tracked.size());
+}
+
+// The option's match radius, or half the smallest sticker radius of the truth.
+double match_radius(const EvaluateOptions& options, const std::vector<Row>& truth, const CsvTable& truth_table) {
   double match_r = options.match_radius_px;
   if (match_r <= 0) {
     double r_min = 1e300;
@@ -120,12 +109,20 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
     if (r_min == 1e300) throw Error(truth_table.source + ": column 'r': expected sticker radii (or give a match radius)");
     match_r = 0.5 * r_min;
   }
-  std::map<long long, std::vector<std::size_t>> truth_by_frame, tracked_by_frame;
-  for (std::size_t i = 0; i < truth.size(); ++i) truth_by_frame[truth[i].frame].push_back(i);
-  for (std::size_t i = 0; i < tracked.size(); ++i) tracked_by_frame[tracked[i].frame].push_back(i);
-  rep.frames = static_cast<long long>(truth_by_frame.size());
-  // Tables of two different sequences (or a truth for other frames) share no frame: every truth
-  // sticker would count as missed, recall 0, exit 0. Refused, naming both ranges.
+  return match_r;
+}
+
+using RowsByFrame = std::map<long long, std::vector<std::size_t>>;
+RowsByFrame rows_by_frame(const std::vector<Row>& rows) {
+  RowsByFrame out;
+  for (std::size_t i = 0; i < rows.size(); ++i) out[rows[i].frame].push_back(i);
+  return out;
+}
+
+// Tables of two different sequences (or a truth for other frames) share no frame: every truth
+// sticker would count as missed, recall 0, exit 0. Refused, naming both ranges.
+void require_common_frames(const RowsByFrame& tracked_by_frame, const RowsByFrame& truth_by_frame,
+                           const CsvTable& tracked_table, const CsvTable& truth_table) {
   if (!tracked_by_frame.empty() && !truth_by_frame.empty() &&
       std::none_of(tracked_by_frame.begin(), tracked_by_frame.end(),
                    [&](const auto& f) { return truth_by_frame.count(f.first) > 0; }))
@@ -133,131 +130,196 @@ EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& 
                 ", got frames " + std::to_string(tracked_by_frame.begin()->first) + "-" +
                 std::to_string(tracked_by_frame.rbegin()->first) + " against the truth's " +
                 std::to_string(truth_by_frame.begin()->first) + "-" + std::to_string(truth_by_frame.rbegin()->first));
-  const bool have_r = tracked_table.has_column("r"), have_size = tracked_table.has_column("size") && truth_table.has_column("size");
-  const bool have_angle = tracked_table.has_column("angle") && truth_table.has_column("angle");
-  const bool have_ids = tracked_table.has_column("particle") && truth_table.has_column("particle");
-  const bool have_theta = tracked_table.has_column("theta") && truth_table.has_column("theta");
+}
 
-  const bool have_mm = tracked_table.has_column("x_mm") && tracked_table.has_column("y_mm") &&
-                       truth_table.has_column("x_mm") && truth_table.has_column("y_mm");
+// Which scores both tables have the columns for.
+struct Scored {
+  bool r, size, angle, ids, theta, mm;
+};
+Scored scored_columns(const CsvTable& tracked_table, const CsvTable& truth_table) {
+  Scored s;
+  s.r = tracked_table.has_column("r");
+  s.size = tracked_table.has_column("size") && truth_table.has_column("size");
+  s.angle = tracked_table.has_column("angle") && truth_table.has_column("angle");
+  s.ids = tracked_table.has_column("particle") && truth_table.has_column("particle");
+  s.theta = tracked_table.has_column("theta") && truth_table.has_column("theta");
+  s.mm = tracked_table.has_column("x_mm") && tracked_table.has_column("y_mm") && truth_table.has_column("x_mm") &&
+         truth_table.has_column("y_mm");
+  return s;
+}
+
+struct Pair {
+  double d2;
+  std::size_t f, t;  // tracked row, truth row
+};
+
+// One frame's matching: tracked and truth rows within match_r of each other, nearest pairs
+// first, each row in one pair at most.
+std::vector<Pair> match_frame(const std::vector<Row>& tracked, const std::vector<Row>& truth,
+                              const std::vector<std::size_t>& fids, const std::vector<std::size_t>& tids, double match_r) {
+  // Grid of truth stickers with cell = match radius: candidates lie in the 3x3 neighbourhood.
+  std::unordered_map<long long, std::vector<std::size_t>> grid;
+  // Cells of match_r; the index is clamped in double before the cast (fuzzing: x = 1.9e62 made
+  // it overflow). Rows beyond 2^30 cells share the edge cell, which only adds candidates.
+  auto cell = [&](double v) {
+    return static_cast<long long>(std::clamp(std::floor(v / match_r), -1073741824.0, 1073741823.0)) + (1LL << 30);
+  };
+  auto key = [&](double x, double y) { return static_cast<long long>((static_cast<unsigned long long>(cell(y)) << 32) | static_cast<unsigned long long>(cell(x))); };
+  for (std::size_t t : tids) grid[key(truth[t].x, truth[t].y)].push_back(t);
+  std::vector<Pair> pairs;
+  for (std::size_t f : fids) {
+    const Row& a = tracked[f];
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        auto g = grid.find(key(a.x + dx * match_r, a.y + dy * match_r));
+        if (g == grid.end()) continue;
+        for (std::size_t t : g->second) {
+          const double d2 = (a.x - truth[t].x) * (a.x - truth[t].x) + (a.y - truth[t].y) * (a.y - truth[t].y);
+          if (d2 <= match_r * match_r) pairs.push_back({d2, f, t});
+        }
+      }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.d2 < b.d2; });
+  std::vector<Pair> matched;
+  std::unordered_map<std::size_t, char> used_f, used_t;
+  for (const Pair& p : pairs) {
+    if (used_f.count(p.f) || used_t.count(p.t)) continue;
+    used_f[p.f] = 1, used_t[p.t] = 1;
+    matched.push_back(p);
+  }
+  return matched;
+}
+
+// (frame, other table's id) per id, for identity changes.
+using IdsOverFrames = std::map<long long, std::vector<std::pair<long long, long long>>>;
+
+// The sums over the matched pairs of required truth stickers.
+struct MatchSums {
   double se_mm = 0, max_mm = 0;
   long long n_mm = 0;
   double se_c = 0, se_r = 0, sum_r = 0, se_a = 0, se_t = 0;
   long long n_r = 0, size_ok = 0, n_truth_angle = 0, n_theta = 0;
   std::vector<double> angle_errors;
-  // (track id, frame) -> truth id, and (truth id, frame) -> track id, for identity changes.
-  std::map<long long, std::vector<std::pair<long long, long long>>> by_track, by_truth;
-  for (const auto& [frame, tids] : truth_by_frame) {
-    auto it = tracked_by_frame.find(frame);
-    if (it == tracked_by_frame.end()) continue;
-    const std::vector<std::size_t>& fids = it->second;
-    // Grid of truth stickers with cell = match radius: candidates lie in the 3x3 neighbourhood.
-    std::unordered_map<long long, std::vector<std::size_t>> grid;
-    // Cells of match_r; the index is clamped in double before the cast (fuzzing: x = 1.9e62 made
-    // it overflow). Rows beyond 2^30 cells share the edge cell, which only adds candidates.
-    auto cell = [&](double v) {
-      return static_cast<long long>(std::clamp(std::floor(v / match_r), -1073741824.0, 1073741823.0)) + (1LL << 30);
-    };
-    auto key = [&](double x, double y) { return static_cast<long long>((static_cast<unsigned long long>(cell(y)) << 32) | static_cast<unsigned long long>(cell(x))); };
-    for (std::size_t t : tids) grid[key(truth[t].x, truth[t].y)].push_back(t);
-    struct Pair { double d2; std::size_t f, t; };
-    std::vector<Pair> pairs;
-    for (std::size_t f : fids) {
-      const Row& a = tracked[f];
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          auto g = grid.find(key(a.x + dx * match_r, a.y + dy * match_r));
-          if (g == grid.end()) continue;
-          for (std::size_t t : g->second) {
-            const double d2 = (a.x - truth[t].x) * (a.x - truth[t].x) + (a.y - truth[t].y) * (a.y - truth[t].y);
-            if (d2 <= match_r * match_r) pairs.push_back({d2, f, t});
-          }
-        }
+  IdsOverFrames by_track, by_truth;  // track id -> truth ids, truth id -> track ids
+
+  void add(const Row& a, const Row& b, double d2, long long frame, const Scored& have, EvaluateReport& rep) {
+    ++rep.matched;
+    se_c += d2;
+    rep.centre_max_px = std::max(rep.centre_max_px, std::sqrt(d2));
+    if (have.r && std::isfinite(a.r) && std::isfinite(b.r)) se_r += (a.r - b.r) * (a.r - b.r), sum_r += a.r - b.r, ++n_r;
+    if (have.size && a.size == b.size) ++size_ok;
+    if (have.mm && std::isfinite(a.x_mm) && std::isfinite(b.x_mm)) {
+      const double e2 = (a.x_mm - b.x_mm) * (a.x_mm - b.x_mm) + (a.y_mm - b.y_mm) * (a.y_mm - b.y_mm);
+      se_mm += e2, ++n_mm, max_mm = std::max(max_mm, std::sqrt(e2));
     }
-    std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.d2 < b.d2; });
-    std::unordered_map<std::size_t, char> used_f, used_t;
-    for (const Pair& p : pairs) {
-      if (used_f.count(p.f) || used_t.count(p.t)) continue;
-      used_f[p.f] = 1, used_t[p.t] = 1;
-      const Row& a = tracked[p.f];
-      const Row& b = truth[p.t];
-      if (!required(b)) {
-        ++matched_optional;
-        continue;
+    if (have.angle && std::isfinite(b.angle)) {
+      ++n_truth_angle;
+      if (std::isfinite(a.angle)) {
+        const double e = wrap_deg(a.angle - b.angle);
+        se_a += e * e;
+        angle_errors.push_back(std::abs(e));
       }
-      ++rep.matched;
-      se_c += p.d2;
-      rep.centre_max_px = std::max(rep.centre_max_px, std::sqrt(p.d2));
-      if (have_r && std::isfinite(a.r) && std::isfinite(b.r)) se_r += (a.r - b.r) * (a.r - b.r), sum_r += a.r - b.r, ++n_r;
-      if (have_size && a.size == b.size) ++size_ok;
-      if (have_mm && std::isfinite(a.x_mm) && std::isfinite(b.x_mm)) {
-        const double e2 = (a.x_mm - b.x_mm) * (a.x_mm - b.x_mm) + (a.y_mm - b.y_mm) * (a.y_mm - b.y_mm);
-        se_mm += e2, ++n_mm, max_mm = std::max(max_mm, std::sqrt(e2));
-      }
-      if (have_angle && std::isfinite(b.angle)) {
-        ++n_truth_angle;
-        if (std::isfinite(a.angle)) {
-          const double e = wrap_deg(a.angle - b.angle);
-          se_a += e * e;
-          angle_errors.push_back(std::abs(e));
-        }
-      }
-      if (have_theta && std::isfinite(a.theta) && std::isfinite(b.theta)) se_t += (a.theta - b.theta) * (a.theta - b.theta), ++n_theta;
-      if (have_ids) {
-        by_track[a.particle].push_back({frame, b.particle});
-        by_truth[b.particle].push_back({frame, a.particle});
-      }
+    }
+    if (have.theta && std::isfinite(a.theta) && std::isfinite(b.theta)) se_t += (a.theta - b.theta) * (a.theta - b.theta), ++n_theta;
+    if (have.ids) {
+      by_track[a.particle].push_back({frame, b.particle});
+      by_truth[b.particle].push_back({frame, a.particle});
     }
   }
+};
+
+// Recall, precision and the error metrics from the sums.
+void metrics_into(MatchSums& s, long long matched_optional, const Scored& have, EvaluateReport& rep) {
   rep.recall = rep.truth_features ? static_cast<double>(rep.matched) / rep.truth_features : kNaN;
   rep.optional_matched = matched_optional;
   rep.precision = rep.tracked_features > matched_optional
                       ? static_cast<double>(rep.matched) / (rep.tracked_features - matched_optional) : kNaN;
-  rep.centre_rms_px = rep.matched ? std::sqrt(se_c / rep.matched) : kNaN;
-  if (n_r) rep.radius_rms_px = std::sqrt(se_r / n_r), rep.radius_bias_px = sum_r / n_r;
-  if (have_size && rep.matched) rep.size_accuracy = static_cast<double>(size_ok) / rep.matched;
+  rep.centre_rms_px = rep.matched ? std::sqrt(s.se_c / rep.matched) : kNaN;
+  if (s.n_r) rep.radius_rms_px = std::sqrt(s.se_r / s.n_r), rep.radius_bias_px = s.sum_r / s.n_r;
+  if (have.size && rep.matched) rep.size_accuracy = static_cast<double>(s.size_ok) / rep.matched;
+  std::vector<double>& angle_errors = s.angle_errors;
   rep.angle_pairs = static_cast<long long>(angle_errors.size());
-  if (n_truth_angle) rep.angle_coverage = static_cast<double>(rep.angle_pairs) / n_truth_angle;
+  if (s.n_truth_angle) rep.angle_coverage = static_cast<double>(rep.angle_pairs) / s.n_truth_angle;
   if (!angle_errors.empty()) {
-    rep.orientation_rms_deg = std::sqrt(se_a / angle_errors.size());
+    rep.orientation_rms_deg = std::sqrt(s.se_a / angle_errors.size());
     std::sort(angle_errors.begin(), angle_errors.end());
     rep.orientation_max_deg = angle_errors.back();
     rep.orientation_p99_deg = angle_errors[static_cast<std::size_t>(0.99 * (angle_errors.size() - 1))];
     rep.orientation_outliers = std::count_if(angle_errors.begin(), angle_errors.end(), [](double e) { return e > 10.0; });
   }
-  if (n_theta) rep.theta_rms_deg = std::sqrt(se_t / n_theta);
-  if (n_mm) rep.position_rms_mm = std::sqrt(se_mm / n_mm), rep.position_max_mm = max_mm;
-  if (have_ids) {
-    auto changes = [](std::map<long long, std::vector<std::pair<long long, long long>>>& m) {
-      long long n = 0;
-      for (auto& [id, seq] : m) {
-        std::sort(seq.begin(), seq.end());
-        for (std::size_t i = 1; i < seq.size(); ++i)
-          if (seq[i].second != seq[i - 1].second) ++n;
-      }
-      return n;
-    };
-    rep.track_changes = changes(by_track);
-    rep.truth_splits = changes(by_truth);
-    rep.identity_switches = rep.track_changes + rep.truth_splits;
+  if (s.n_theta) rep.theta_rms_deg = std::sqrt(s.se_t / s.n_theta);
+  if (s.n_mm) rep.position_rms_mm = std::sqrt(s.se_mm / s.n_mm), rep.position_max_mm = s.max_mm;
+}
+
+// Changes of the other table's id along each id's frames.
+long long identity_changes(IdsOverFrames& m) {
+  long long n = 0;
+  for (auto& [id, seq] : m) {
+    std::sort(seq.begin(), seq.end());
+    for (std::size_t i = 1; i < seq.size(); ++i)
+      if (seq[i].second != seq[i - 1].second) ++n;
   }
-  if (!truth_by_frame.empty()) {
-    // r_m at the truth's last frame, or, if the tracks miss it, at the last frame both tables
-    // have (a missing frame is not a missing theta column).
-    rep.last_frame = truth_by_frame.rbegin()->first;
-    for (auto f = truth_by_frame.rbegin(); f != truth_by_frame.rend(); ++f)
-      if (tracked_by_frame.count(f->first)) {
-        rep.last_frame = f->first;
-        break;
-      }
-    if (have_theta) {
-      const Rotation a = rotations_at(tracked, rep.last_frame), b = rotations_at(truth, rep.last_frame);
-      rep.rm_last_deg = a.rm, rep.rm_last_truth_deg = b.rm;
-      rep.rm_relative_error = (a.rm - b.rm) / b.rm;
-      rep.rotation_ratio = a.ratio, rep.rotation_ratio_truth = b.ratio;
-      rep.rotation_ratio_relative_error = (a.ratio - b.ratio) / b.ratio;
+  return n;
+}
+
+// r_m at the truth's last frame, or, if the tracks miss it, at the last frame both tables have
+// (a missing frame is not a missing theta column).
+void last_frame_rotations_into(const std::vector<Row>& tracked, const std::vector<Row>& truth,
+                               const RowsByFrame& tracked_by_frame, const RowsByFrame& truth_by_frame, bool have_theta,
+                               EvaluateReport& rep) {
+  rep.last_frame = truth_by_frame.rbegin()->first;
+  for (auto f = truth_by_frame.rbegin(); f != truth_by_frame.rend(); ++f)
+    if (tracked_by_frame.count(f->first)) {
+      rep.last_frame = f->first;
+      break;
+    }
+  if (have_theta) {
+    const Rotation a = rotations_at(tracked, rep.last_frame), b = rotations_at(truth, rep.last_frame);
+    rep.rm_last_deg = a.rm, rep.rm_last_truth_deg = b.rm;
+    rep.rm_relative_error = (a.rm - b.rm) / b.rm;
+    rep.rotation_ratio = a.ratio, rep.rotation_ratio_truth = b.ratio;
+    rep.rotation_ratio_relative_error = (a.ratio - b.ratio) / b.ratio;
+  }
+}
+
+}  // namespace
+
+void EvaluateOptions::validate() const {
+  if (!(match_radius_px >= 0)) throw Error("evaluate.match_radius_px: expected a radius >= 0 px (0 = half the small radius)");
+}
+
+EvaluateReport evaluate_tracking(const CsvTable& tracked_table, const CsvTable& truth_table, const EvaluateOptions& options) {
+  options.validate();
+  check_truth_columns(truth_table);
+  const std::vector<Row> tracked = load(tracked_table), truth = load(truth_table);
+  EvaluateReport rep;
+  // Truth stickers within kTruthBorderBandPx of the image border (either side) are optional:
+  // finding one is not a false positive, missing one is not a miss.
+  auto required = [](const Row& t) { return t.border_px >= kTruthBorderBandPx; };
+  rep.truth_features = std::count_if(truth.begin(), truth.end(), required);
+  rep.tracked_features = static_cast<long long>(tracked.size());
+  const double match_r = match_radius(options, truth, truth_table);
+  const RowsByFrame truth_by_frame = rows_by_frame(truth), tracked_by_frame = rows_by_frame(tracked);
+  rep.frames = static_cast<long long>(truth_by_frame.size());
+  require_common_frames(tracked_by_frame, truth_by_frame, tracked_table, truth_table);
+  const Scored have = scored_columns(tracked_table, truth_table);
+  MatchSums sums;
+  long long matched_optional = 0;
+  for (const auto& [frame, tids] : truth_by_frame) {
+    auto it = tracked_by_frame.find(frame);
+    if (it == tracked_by_frame.end()) continue;
+    for (const Pair& p : match_frame(tracked, truth, it->second, tids, match_r)) {
+      if (!required(truth[p.t])) ++matched_optional;
+      else sums.add(tracked[p.f], truth[p.t], p.d2, frame, have, rep);
     }
   }
+  metrics_into(sums, matched_optional, have, rep);
+  if (have.ids) {
+    rep.track_changes = identity_changes(sums.by_track);
+    rep.truth_splits = identity_changes(sums.by_truth);
+    rep.identity_switches = rep.track_changes + rep.truth_splits;
+  }
+  if (!truth_by_frame.empty()) last_frame_rotations_into(tracked, truth, tracked_by_frame, truth_by_frame, have.theta, rep);
   return rep;
 }
 
