@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <optional>
 
 #include <opencv2/imgproc.hpp>
 
@@ -202,76 +203,117 @@ std::size_t render_cache_bytes() {
   return c.map.empty() ? 0 : c.map.total() * c.map.elemSize();
 }
 
-cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector<ParticleLook>& looks,
-                     const CameraModel& camera, const RenderOptions& o, long long frame) {
-  camera.validate();
-  o.validate();
+namespace {
+
+// render_frame's steps: each particle placed in the view, the linear scene drawn band by band,
+// then detail::finish_frame's optics and sensor.
+
+// Particle p as drawn by `camera` (with its local map ideal -> frame pixels on a real camera),
+// or nothing when it falls outside the frame (or its centre's ray misses the plane).
+std::optional<Drawn> place_particle(const ParticleState& p, const std::vector<ParticleLook>& looks, const CameraModel& camera,
+                                    const RenderOptions& o) {
   const int W = camera.width_px, H = camera.height_px;
   const double s = camera.px_per_m;
-  const bool real = !camera.orthographic();
-  // A real camera: the ideal-view coordinates each frame pixel sees (the shapes are drawn there,
-  // their signed distances scaled to frame pixels), NaN where the ray misses the plane.
-  const cv::Mat ideal = real ? cached_ideal_coordinates(camera) : cv::Mat();
-  std::vector<Drawn> drawn;
-  drawn.reserve(states.size());
-  for (const ParticleState& p : states) {
-    if (p.corners > 64) throw_field_error("state.corners", "at most 64 corners for rendering");
-    Drawn d{};
-    d.cx = camera.to_x_px(p.x);
-    d.cy = camera.to_y_px(p.y);
-    d.ox = d.cx, d.oy = d.cy, d.scale = 1, d.stretch = 1;
-    if (real) {
-      // The local map ideal -> frame pixels, from one ideal pixel either way.
-      const cv::Point2d o = camera.to_px(p.x, p.y), ex = camera.to_px(p.x + 1 / s, p.y),
-                        ey = camera.to_px(p.x, p.y - 1 / s);
-      const cv::Point2d jx = ex - o, jy = ey - o;
-      d.ox = o.x, d.oy = o.y;
-      d.scale = std::sqrt(std::abs(jx.x * jy.y - jx.y * jy.x));
-      d.stretch = 1.05 * (std::hypot(jx.x, jx.y) + std::hypot(jy.x, jy.y));
-      if (!std::isfinite(d.scale)) continue;
-    }
-    d.face_r = p.inscribed_radius * s;
-    d.corners = p.corners;
-    d.reach = p.corners ? d.face_r / std::cos(M_PI / p.corners) : d.face_r;
-    const double reach_out = d.reach * d.stretch;
-    if (d.ox + reach_out < -2 || d.oy + reach_out < -2 || d.ox - reach_out > W + 1 || d.oy - reach_out > H + 1) continue;
-    for (int k = 0; k < p.corners; ++k) {
-      // particle_state.h: face k's outward normal at angle + 2 pi k / Nc (y up) -> image y down.
-      const double a = p.angle + 2 * M_PI * k / p.corners;
-      d.nx[k] = std::cos(a);
-      d.ny[k] = -std::sin(a);
-    }
-    const ParticleLook* look = detail::find_look(looks, p.particle);
-    d.sticker_r = o.sticker_fraction * d.face_r;
-    const double a = detail::sticker_angle_rad(p, look);
-    const double off = o.dot_offset_fraction * d.sticker_r;
-    d.rx = d.cx - off * std::cos(a), d.ry = d.cy + off * std::sin(a);
-    d.gx = d.cx + off * std::cos(a), d.gy = d.cy - off * std::sin(a);
-    d.dot_r = o.dot_radius_fraction * d.sticker_r;
-    const double b = look ? look->brightness : 1.0;
-    // The brightness factor scales the face's radiance (its reflectance).
-    for (int c = 0; c < 3; ++c) d.face[c] = static_cast<float>(detail::scene_level(o.face_bgr[c], o) * b);
-    d.y0 = std::max(0, static_cast<int>(std::floor(d.oy - reach_out - kEdgeGuardPx)));
-    d.y1 = std::min(H - 1, static_cast<int>(std::ceil(d.oy + reach_out + kEdgeGuardPx)));
-    drawn.push_back(d);
+  if (p.corners > 64) throw_field_error("state.corners", "at most 64 corners for rendering");
+  Drawn d{};
+  d.cx = camera.to_x_px(p.x);
+  d.cy = camera.to_y_px(p.y);
+  d.ox = d.cx, d.oy = d.cy, d.scale = 1, d.stretch = 1;
+  if (!camera.orthographic()) {
+    // The local map ideal -> frame pixels, from one ideal pixel either way.
+    const cv::Point2d o = camera.to_px(p.x, p.y), ex = camera.to_px(p.x + 1 / s, p.y),
+                      ey = camera.to_px(p.x, p.y - 1 / s);
+    const cv::Point2d jx = ex - o, jy = ey - o;
+    d.ox = o.x, d.oy = o.y;
+    d.scale = std::sqrt(std::abs(jx.x * jy.y - jx.y * jy.x));
+    d.stretch = 1.05 * (std::hypot(jx.x, jx.y) + std::hypot(jy.x, jy.y));
+    if (!std::isfinite(d.scale)) return std::nullopt;
   }
+  d.face_r = p.inscribed_radius * s;
+  d.corners = p.corners;
+  d.reach = p.corners ? d.face_r / std::cos(M_PI / p.corners) : d.face_r;
+  const double reach_out = d.reach * d.stretch;
+  if (d.ox + reach_out < -2 || d.oy + reach_out < -2 || d.ox - reach_out > W + 1 || d.oy - reach_out > H + 1) return std::nullopt;
+  for (int k = 0; k < p.corners; ++k) {
+    // particle_state.h: face k's outward normal at angle + 2 pi k / Nc (y up) -> image y down.
+    const double a = p.angle + 2 * M_PI * k / p.corners;
+    d.nx[k] = std::cos(a);
+    d.ny[k] = -std::sin(a);
+  }
+  const ParticleLook* look = detail::find_look(looks, p.particle);
+  d.sticker_r = o.sticker_fraction * d.face_r;
+  const double a = detail::sticker_angle_rad(p, look);
+  const double off = o.dot_offset_fraction * d.sticker_r;
+  d.rx = d.cx - off * std::cos(a), d.ry = d.cy + off * std::sin(a);
+  d.gx = d.cx + off * std::cos(a), d.gy = d.cy - off * std::sin(a);
+  d.dot_r = o.dot_radius_fraction * d.sticker_r;
+  const double b = look ? look->brightness : 1.0;
+  // The brightness factor scales the face's radiance (its reflectance).
+  for (int c = 0; c < 3; ++c) d.face[c] = static_cast<float>(detail::scene_level(o.face_bgr[c], o) * b);
+  d.y0 = std::max(0, static_cast<int>(std::floor(d.oy - reach_out - kEdgeGuardPx)));
+  d.y1 = std::min(H - 1, static_cast<int>(std::ceil(d.oy + reach_out + kEdgeGuardPx)));
+  return d;
+}
+
+// The colours as linear levels of the scene (render.encoding).
+struct SceneColours {
+  float background[3], sticker[3], red[3], green[3];
+};
+SceneColours scene_colours(const RenderOptions& o) {
+  auto level = [&](const cv::Scalar& c, int ch) { return detail::scene_level(c[ch], o); };
+  SceneColours c;
+  for (int ch = 0; ch < 3; ++ch) {
+    c.background[ch] = level(o.background_bgr, ch);
+    c.sticker[ch] = level(o.sticker_bgr, ch);
+    c.red[ch] = level(o.red_bgr, ch);
+    c.green[ch] = level(o.green_bgr, ch);
+  }
+  return c;
+}
+
+void blend(float* px, const float* col, float a) {
+  if (a <= 0) return;
+  for (int c = 0; c < 3; ++c) px[c] += a * (col[c] - px[c]);
+}
+
+// Particle d over scene pixel p, which looks at (qx, qy) in ideal pixels: face, sticker and dots
+// by their coverage.
+void draw_particle_pixel(const Drawn& d, const SceneColours& colours, double qx, double qy, float* p) {
+  const double px = qx - d.cx, py = qy - d.cy;
+  const double dist = std::sqrt(px * px + py * py);
+  double sd;
+  if (d.corners == 0) {
+    sd = dist - d.face_r;
+  } else {
+    // Convex polygon: max over faces of the half-plane distance (exact near the faces,
+    // which is where coverage is fractional, except right at a corner).
+    double m = -1e30;
+    for (int k = 0; k < d.corners; ++k) m = std::max(m, px * d.nx[k] + py * d.ny[k]);
+    sd = m - d.face_r;
+  }
+  sd *= d.scale;
+  if (sd >= 0.5) return;
+  blend(p, d.face, coverage(sd));
+  const double sds = (dist - d.sticker_r) * d.scale;
+  if (sds >= 0.5) return;
+  blend(p, colours.sticker, coverage(sds));
+  blend(p, colours.red, coverage((std::hypot(qx - d.rx, qy - d.ry) - d.dot_r) * d.scale));
+  blend(p, colours.green, coverage((std::hypot(qx - d.gx, qy - d.gy) - d.dot_r) * d.scale));
+}
+
+// The linear scene: the background, then the particles in order, band by band of kBandRows.
+// `ideal` (a real camera) holds the ideal-view coordinates each frame pixel sees.
+cv::Mat draw_scene(const std::vector<Drawn>& drawn, const cv::Mat& ideal, const CameraModel& camera, const RenderOptions& o) {
+  const int W = camera.width_px, H = camera.height_px;
+  const bool real = !camera.orthographic();
   const int bands = (H + kBandRows - 1) / kBandRows;
   std::vector<std::vector<int>> in_band(static_cast<std::size_t>(bands));
   for (int i = 0; i < static_cast<int>(drawn.size()); ++i)
     for (int b = drawn[static_cast<std::size_t>(i)].y0 / kBandRows; b <= drawn[static_cast<std::size_t>(i)].y1 / kBandRows; ++b)
       in_band[static_cast<std::size_t>(b)].push_back(i);
-
   cv::Mat scene(H, W, CV_32FC3);
-  // The colours as linear levels of the scene (render.encoding).
-  auto level = [&](const cv::Scalar& c, int ch) { return detail::scene_level(c[ch], o); };
-  const float bg[3] = {level(o.background_bgr, 0), level(o.background_bgr, 1), level(o.background_bgr, 2)};
-  const float st[3] = {level(o.sticker_bgr, 0), level(o.sticker_bgr, 1), level(o.sticker_bgr, 2)};
-  const float red[3] = {level(o.red_bgr, 0), level(o.red_bgr, 1), level(o.red_bgr, 2)};
-  const float green[3] = {level(o.green_bgr, 0), level(o.green_bgr, 1), level(o.green_bgr, 2)};
-  auto blend = [](float* px, const float* col, float a) {
-    if (a <= 0) return;
-    for (int c = 0; c < 3; ++c) px[c] += a * (col[c] - px[c]);
-  };
+  const SceneColours colours = scene_colours(o);
+  const float* bg = colours.background;
 #pragma omp parallel for schedule(dynamic, 1)
   for (int b = 0; b < bands; ++b) {
     const int r0 = b * kBandRows, r1 = std::min(H, r0 + kBandRows);
@@ -292,31 +334,28 @@ cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector
           // Where this pixel looks, in ideal pixels (orthographic: itself).
           const double qx = seen ? seen[x][0] : x, qy = seen ? seen[x][1] : y;
           if (!(qx == qx)) continue;
-          const double px = qx - d.cx, py = qy - d.cy;
-          const double dist = std::sqrt(px * px + py * py);
-          double sd;
-          if (d.corners == 0) {
-            sd = dist - d.face_r;
-          } else {
-            // Convex polygon: max over faces of the half-plane distance (exact near the faces,
-            // which is where coverage is fractional, except right at a corner).
-            double m = -1e30;
-            for (int k = 0; k < d.corners; ++k) m = std::max(m, px * d.nx[k] + py * d.ny[k]);
-            sd = m - d.face_r;
-          }
-          sd *= d.scale;
-          if (sd >= 0.5) continue;
-          float* p = row + 3 * x;
-          blend(p, d.face, coverage(sd));
-          const double sds = (dist - d.sticker_r) * d.scale;
-          if (sds >= 0.5) continue;
-          blend(p, st, coverage(sds));
-          blend(p, red, coverage((std::hypot(qx - d.rx, qy - d.ry) - d.dot_r) * d.scale));
-          blend(p, green, coverage((std::hypot(qx - d.gx, qy - d.gy) - d.dot_r) * d.scale));
+          draw_particle_pixel(d, colours, qx, qy, row + 3 * x);
         }
       }
     }
   }
+  return scene;
+}
+
+}  // namespace
+
+cv::Mat render_frame(const std::vector<ParticleState>& states, const std::vector<ParticleLook>& looks,
+                     const CameraModel& camera, const RenderOptions& o, long long frame) {
+  camera.validate();
+  o.validate();
+  // A real camera: the ideal-view coordinates each frame pixel sees (the shapes are drawn there,
+  // their signed distances scaled to frame pixels), NaN where the ray misses the plane.
+  const cv::Mat ideal = !camera.orthographic() ? cached_ideal_coordinates(camera) : cv::Mat();
+  std::vector<Drawn> drawn;
+  drawn.reserve(states.size());
+  for (const ParticleState& p : states)
+    if (std::optional<Drawn> d = place_particle(p, looks, camera, o)) drawn.push_back(*d);
+  cv::Mat scene = draw_scene(drawn, ideal, camera, o);
   return detail::finish_frame(scene, o, frame);
 }
 
