@@ -40,21 +40,10 @@ ExperimentMeta load_meta(const std::filesystem::path& path) {
   return m;
 }
 
-}  // namespace
-
-Experiment load_experiment(const std::filesystem::path& folder) {
-  if (!std::filesystem::is_directory(folder)) throw Error(folder.string() + ": expected an experiment folder");
-  Experiment e;
-  e.folder = folder;
-  e.meta = load_meta(folder / "meta.toml");
-
-  const auto loads_path = folder / "loads.csv";
-  if (!std::filesystem::exists(loads_path)) throw Error(loads_path.string() + ": expected the load log");
-  const CsvTable loads = read_csv(loads_path);
-  if (loads.size() < 2) throw Error(loads_path.string() + ": expected at least two rows of shear");
+// The principal strains from eps_1, eps_3 or from the wall displacements.
+void load_strains(const CsvTable& loads, const std::string& loads_path, const ExperimentMeta& meta,
+                  std::vector<double>& eps_1, std::vector<double>& eps_3) {
   const std::size_t n = loads.size();
-
-  std::vector<double> eps_1, eps_3;
   if (loads.has_column("eps_1") && loads.has_column("eps_3")) {
     eps_1 = loads.numbers("eps_1");
     eps_3 = loads.numbers("eps_3");
@@ -63,13 +52,19 @@ Experiment load_experiment(const std::filesystem::path& folder) {
     const auto top = loads.numbers("top_displacement");
     const auto right = loads.numbers("right_displacement");
     for (std::size_t i = 0; i < n; ++i) {
-      eps_1.push_back((top[i] - top[0]) / e.meta.box_height);
-      eps_3.push_back((right[i] - right[0]) / e.meta.box_width);
+      eps_1.push_back((top[i] - top[0]) / meta.box_height);
+      eps_3.push_back((right[i] - right[0]) / meta.box_width);
     }
   } else {
-    throw Error(loads_path.string() + ": expected strain columns eps_1, eps_3 or wall displacement columns "
+    throw Error(loads_path + ": expected strain columns eps_1, eps_3 or wall displacement columns "
                 "top_displacement, right_displacement");
   }
+}
+
+// The principal stresses from sigma_1, sigma_3 or from the wall forces, into e.sigma_1, sigma_3.
+void load_stresses(const CsvTable& loads, const std::string& loads_path, const std::vector<double>& eps_1,
+                   const std::vector<double>& eps_3, Experiment& e) {
+  const std::size_t n = loads.size();
   if (loads.has_column("sigma_1") && loads.has_column("sigma_3")) {
     e.sigma_1 = loads.numbers("sigma_1");
     e.sigma_3 = loads.numbers("sigma_3");
@@ -84,9 +79,14 @@ Experiment load_experiment(const std::filesystem::path& folder) {
       e.sigma_3.push_back(right[i] / (height * e.meta.rod_length));
     }
   } else {
-    throw Error(loads_path.string() + ": expected stress columns sigma_1, sigma_3 or wall force columns "
+    throw Error(loads_path + ": expected stress columns sigma_1, sigma_3 or wall force columns "
                 "top_force, right_force");
   }
+}
+
+// The frame column, or the row numbers.
+std::vector<long long> load_frames(const CsvTable& loads) {
+  const std::size_t n = loads.size();
   std::vector<long long> frames;
   if (loads.has_column("frame")) {
     const std::size_t c = loads.column("frame");
@@ -94,8 +94,11 @@ Experiment load_experiment(const std::filesystem::path& folder) {
   } else {
     for (std::size_t i = 0; i < n; ++i) frames.push_back(static_cast<long long>(i));
   }
+  return frames;
+}
 
-  const auto rotation_path = folder / "rotation.csv";
+// rotation.csv's r_m by frame.
+std::map<long long, double> load_rotations(const std::filesystem::path& rotation_path) {
   if (!std::filesystem::exists(rotation_path))
     throw Error(rotation_path.string() + ": expected the rotations tracked from the frames (run `biax track "
                 "FRAMES --loads loads.csv --out DIR` and copy DIR/rotation.csv here)");
@@ -103,16 +106,22 @@ Experiment load_experiment(const std::filesystem::path& folder) {
   const std::size_t c_frame = rotation.column("frame"), c_rm = rotation.column("r_m");
   std::map<long long, double> r_m_by_frame;
   for (std::size_t i = 0; i < rotation.size(); ++i) r_m_by_frame[rotation.integer(i, c_frame)] = rotation.number_or_missing(i, c_rm);
+  return r_m_by_frame;
+}
 
-  // Rows with frame >= 0 were photographed and must have a rotation; rows with frame < 0 are
-  // load-log entries between photographs, whose r_m is interpolated in eps_s between the
-  // photographed rows around them (rows after the last photograph are dropped).
-  struct Row {
-    double eps_s, eps_v, q_over_p, r_m;
-    long long frame;
-  };
-  std::vector<Row> rows;
-  for (std::size_t i = 0; i < n; ++i) {
+// One row of the load log on the way to the curves (r_m NaN where not photographed).
+struct CurveRow {
+  double eps_s, eps_v, q_over_p, r_m;
+  long long frame;
+};
+
+// Rows with frame >= 0 were photographed and must have a rotation; the others are load-log
+// entries between photographs. eps_s kept strictly increasing.
+std::vector<CurveRow> curve_rows(const std::vector<double>& eps_1, const std::vector<double>& eps_3, const Experiment& e,
+                                 const std::vector<long long>& frames, const std::map<long long, double>& r_m_by_frame,
+                                 const std::filesystem::path& rotation_path) {
+  std::vector<CurveRow> rows;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
     double r_m = std::nan("");
     if (frames[i] >= 0) {
       const auto it = r_m_by_frame.find(frames[i]);
@@ -125,13 +134,19 @@ Experiment load_experiment(const std::filesystem::path& folder) {
     if (!rows.empty() && !(eps_s > rows.back().eps_s)) continue;  // keep eps_s strictly increasing
     rows.push_back({eps_s, eps_1[i] + eps_3[i], stress_ratio(e.sigma_1[i], e.sigma_3[i]), r_m, frames[i]});
   }
+  return rows;
+}
+
+// The rows from the first photographed to the last, the r_m of those between photographs
+// interpolated in eps_s between the photographed rows around them, into e.frames and e.curves.
+void photographed_span_into(std::vector<CurveRow>& rows, const std::string& loads_path, Experiment& e) {
   std::size_t first = rows.size(), last = 0;
   for (std::size_t i = 0; i < rows.size(); ++i)
     if (!std::isnan(rows[i].r_m)) {
       first = std::min(first, i);
       last = i;
     }
-  if (first == rows.size()) throw Error(loads_path.string() + ": column 'frame': expected photographed rows (frame >= 0)");
+  if (first == rows.size()) throw Error(loads_path + ": column 'frame': expected photographed rows (frame >= 0)");
   for (std::size_t i = first, previous = first; i <= last; ++i) {
     if (!std::isnan(rows[i].r_m)) {
       previous = i;
@@ -149,6 +164,28 @@ Experiment load_experiment(const std::filesystem::path& folder) {
     e.curves.q_over_p.push_back(rows[i].q_over_p);
     e.curves.r_m_deg.push_back(rows[i].r_m);
   }
+}
+
+}  // namespace
+
+Experiment load_experiment(const std::filesystem::path& folder) {
+  if (!std::filesystem::is_directory(folder)) throw Error(folder.string() + ": expected an experiment folder");
+  Experiment e;
+  e.folder = folder;
+  e.meta = load_meta(folder / "meta.toml");
+
+  const auto loads_path = folder / "loads.csv";
+  if (!std::filesystem::exists(loads_path)) throw Error(loads_path.string() + ": expected the load log");
+  const CsvTable loads = read_csv(loads_path);
+  if (loads.size() < 2) throw Error(loads_path.string() + ": expected at least two rows of shear");
+  std::vector<double> eps_1, eps_3;
+  load_strains(loads, loads_path.string(), e.meta, eps_1, eps_3);
+  load_stresses(loads, loads_path.string(), eps_1, eps_3, e);
+  const std::vector<long long> frames = load_frames(loads);
+  const auto rotation_path = folder / "rotation.csv";
+  const std::map<long long, double> r_m_by_frame = load_rotations(rotation_path);
+  std::vector<CurveRow> rows = curve_rows(eps_1, eps_3, e, frames, r_m_by_frame, rotation_path);
+  photographed_span_into(rows, loads_path.string(), e);
   return e;
 }
 
