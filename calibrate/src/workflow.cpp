@@ -78,8 +78,10 @@ std::string configuration_section(const std::string& toml) { return toml; }
 
 }  // namespace
 
-CalibrationSummary run_calibrate(const CalibrateRequest& r) {
-  if (r.experiments.empty()) throw Error("calibrate: expected at least one experiment folder");
+namespace {
+
+// The DEM model of the calibration: its keys, grid, runs folder and threads per run.
+DemModel calibration_model(const CalibrateRequest& r) {
   DemModel model;
   model.parameter_keys = split_keys(r.setup.parameter_keys);
   model.grid = strain_grid(r.setup);
@@ -94,26 +96,19 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   model.threads_per_run = r.setup.threads_per_run > 0 ? r.setup.threads_per_run
                                                      : std::max(1, cores / std::max(1, r.setup.calibration.parallel_runs));
-  std::vector<GridCurves> experiments;
-  for (const auto& folder : r.experiments) {
-    model.experiments.push_back(load_experiment(folder));
-    experiments.push_back(resample(model.experiments.back().curves, model.grid, (folder / "loads.csv").string()));
-  }
-  ensure_directory(r.out_dir);  // after the inputs are read: a bad experiment leaves no folder behind
-  write_file_atomic(r.out_dir / "calibration.toml", "# biax calibrate: the configuration of this calibration\n" + r.setup_toml);
+  return model;
+}
 
-  // The store key covers the model configuration and grid, so a changed setup never reuses runs.
+// The store key covers the model configuration and grid, so a changed setup never reuses runs.
+std::string store_context(const DemModel& model) {
   std::string context = model.model_toml + "|grid";
   for (double g : model.grid) context += "," + fmt(g, "%.9g");
-  const RunStore store(r.out_dir / "store", context);
-  spdlog::info("calibrating {} against {} experiment(s); runs in {}", r.setup.parameter_keys, experiments.size(),
-               model.runs_dir.string());
-  const ReplicateRun replicates = make_dem_replicate_run(model);
-  const CalibrationSummary summary =
-      calibrate(experiments, make_dem_model_run(model), r.setup.calibration, &store, &replicates);
-  const CalibrationAddenda addenda = r.addenda ? r.addenda(summary) : CalibrationAddenda{};
+  return context;
+}
 
-  // calibration.json: the result for scripts.
+// calibration.json: the result for scripts.
+void write_calibration_json(const CalibrateRequest& r, const DemModel& model, const CalibrationSummary& summary,
+                            const CalibrationAddenda& addenda) {
   nlohmann::json j = summary.to_json();
   const double G = summary.estimate.front(), G_sigma = summary.sigma.front();
   j["G"] = G;
@@ -127,9 +122,10 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   j["run"] = run_metadata();
   j["configuration"] = r.setup_json;
   write_file_atomic(r.out_dir / "calibration.json", j.dump(2));
+}
 
-  // The report.
-  HtmlReport report("biax calibration: " + r.setup.parameter_keys);
+// The report's result, method, and the tables of the runs and the iterations.
+void report_result_and_tables(HtmlReport& report, const CalibrationSummary& summary, const CalibrationAddenda& addenda) {
   report.heading("Result");
   report.paragraph(summary.brief_report() + addenda.result_text);
   report.paragraph("Method: a sequential design of DEM runs in log-parameter space; a kernel-weighted quadratic "
@@ -154,13 +150,15 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
                     fmt(it.surrogate_cost)});
   report.heading("Iterations");
   report.table({"iteration", "runs", "estimate", "sigma", "step (%)", "surrogate degree", "surrogate cost"}, rows);
+}
 
-  const fs::path figures = r.out_dir / "figures";
-  // Convergence: estimate and its 1-sigma band per iteration; cost of every run against the parameter.
+// Convergence: estimate and its 1-sigma band per iteration; cost of every run against the parameter.
+void report_convergence(HtmlReport& report, const fs::path& figures, const std::string& parameter_key,
+                        const CalibrationSummary& summary, const CalibrationAddenda& addenda) {
   PlotSpec conv;
   conv.title = "calibration convergence";
   conv.xlabel = "iteration";
-  conv.ylabel = gnuplot_literal(model.parameter_keys.front());
+  conv.ylabel = gnuplot_literal(parameter_key);
   PlotSeries est, lo, hi;
   est.title = "estimate";
   est.style = "linespoints lw 2 pt 7";
@@ -182,7 +180,7 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   report.figure(write_figure(figures, "convergence", conv).svg, "estimate per iteration with its 1-sigma band");
   PlotSpec costs;
   costs.title = "cost of every model run";
-  costs.xlabel = gnuplot_literal(model.parameter_keys.front());
+  costs.xlabel = gnuplot_literal(parameter_key);
   costs.ylabel = "cost (chi^2 / 2)";
   costs.log_x = true;
   costs.log_y = true;
@@ -196,12 +194,17 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
     }
   costs.series = {pts};
   report.figure(write_figure(figures, "run_costs", costs).svg, "cost against the parameter, every run of the design");
+}
 
-  // Experiment against the run nearest the estimate, per experiment.
-  // The run's own packing: the runs nearest the estimate are often packing replicates, whose
-  // folders are not the calibration packing's (the section was empty then).
-  std::vector<double> nearest = summary.runs.front().parameters;
-  int nearest_replicate = summary.runs.front().replicate;
+// The successful run nearest the estimate (in log parameters), and its packing. The run's own
+// packing: the runs nearest the estimate are often packing replicates, whose folders are not
+// the calibration packing's (the report's fit section was empty then).
+struct NearestRun {
+  std::vector<double> parameters;
+  int replicate = 0;
+};
+NearestRun run_nearest_estimate(const CalibrationSummary& summary) {
+  NearestRun nearest{summary.runs.front().parameters, summary.runs.front().replicate};
   double best_distance = 1e300;
   for (const auto& run : summary.runs) {
     if (run.status != "ok") continue;
@@ -209,19 +212,34 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
     for (std::size_t i = 0; i < run.parameters.size(); ++i) d += std::pow(std::log(run.parameters[i] / summary.estimate[i]), 2);
     if (d < best_distance) {
       best_distance = d;
-      nearest = run.parameters;
-      nearest_replicate = run.replicate;
+      nearest.parameters = run.parameters;
+      nearest.replicate = run.replicate;
     }
   }
+  return nearest;
+}
+
+// Experiment against the run nearest the estimate, per experiment.
+void report_fits(HtmlReport& report, const fs::path& figures, const DemModel& model, const CalibrationSummary& summary) {
+  const NearestRun nearest = run_nearest_estimate(summary);
   report.heading("Experiment against the calibrated model");
   for (std::size_t e = 0; e < model.experiments.size(); ++e) {
-    const fs::path folder = run_folder(model, nearest, e, nearest_replicate);
+    const fs::path folder = run_folder(model, nearest.parameters, e, nearest.replicate);
     if (!fs::exists(folder / "history.csv")) continue;
     curve_figures(report, figures, "fit_" + model.experiments[e].meta.name, model.experiments[e].meta.name,
                   model.experiments[e].curves, load_run_curves(folder),
-                  "model at " + fmt(nearest.front()) +
-                      (nearest_replicate > 0 ? " (packing " + std::to_string(nearest_replicate) + ")" : std::string()));
+                  "model at " + fmt(nearest.parameters.front()) +
+                      (nearest.replicate > 0 ? " (packing " + std::to_string(nearest.replicate) + ")" : std::string()));
   }
+}
+
+void write_calibration_report(const CalibrateRequest& r, const DemModel& model, const CalibrationSummary& summary,
+                              const CalibrationAddenda& addenda) {
+  HtmlReport report("biax calibration: " + r.setup.parameter_keys);
+  report_result_and_tables(report, summary, addenda);
+  const fs::path figures = r.out_dir / "figures";
+  report_convergence(report, figures, model.parameter_keys.front(), summary, addenda);
+  report_fits(report, figures, model, summary);
   for (const auto& [title, html] : addenda.sections) {
     report.heading(title);
     report.raw_html(html);
@@ -231,6 +249,30 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   report.heading("Provenance");
   report.preformatted(run_metadata().dump(2));
   report.write(r.out_dir / "report.html");
+}
+
+}  // namespace
+
+CalibrationSummary run_calibrate(const CalibrateRequest& r) {
+  if (r.experiments.empty()) throw Error("calibrate: expected at least one experiment folder");
+  DemModel model = calibration_model(r);
+  std::vector<GridCurves> experiments;
+  for (const auto& folder : r.experiments) {
+    model.experiments.push_back(load_experiment(folder));
+    experiments.push_back(resample(model.experiments.back().curves, model.grid, (folder / "loads.csv").string()));
+  }
+  ensure_directory(r.out_dir);  // after the inputs are read: a bad experiment leaves no folder behind
+  write_file_atomic(r.out_dir / "calibration.toml", "# biax calibrate: the configuration of this calibration\n" + r.setup_toml);
+
+  const RunStore store(r.out_dir / "store", store_context(model));
+  spdlog::info("calibrating {} against {} experiment(s); runs in {}", r.setup.parameter_keys, experiments.size(),
+               model.runs_dir.string());
+  const ReplicateRun replicates = make_dem_replicate_run(model);
+  const CalibrationSummary summary =
+      calibrate(experiments, make_dem_model_run(model), r.setup.calibration, &store, &replicates);
+  const CalibrationAddenda addenda = r.addenda ? r.addenda(summary) : CalibrationAddenda{};
+  write_calibration_json(r, model, summary, addenda);
+  write_calibration_report(r, model, summary, addenda);
   return summary;
 }
 
