@@ -1,6 +1,9 @@
 # biax_calibrate — see include/biax/calibrate/ for the public headers.
 add_library(biax_calibrate
   src/calibration.cpp
+  src/calibration_design.cpp
+  src/calibration_runs.cpp
+  src/calibration_uncertainty.cpp
   src/curves.cpp
   src/dem_model.cpp
   src/experiment.cpp
@@ -8,6 +11,7 @@ add_library(biax_calibrate
   src/run_store.cpp
   src/setup.cpp
   src/surrogate.cpp
+  src/surrogate_solve.cpp
   src/validation.cpp
   src/workflow.cpp
 )
