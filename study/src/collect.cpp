@@ -158,36 +158,17 @@ double coordination_of(const std::vector<int>& contacts) {
   return denom > 0 ? double(sum - one) / denom : kNaN;
 }
 
-BandProfile measure_band(const fs::path& study_dir, const StudyConfig& config, const RunResult& run, const fs::path& figures) {
-  BandProfile b;
-  b.run_id = run.id;
-  const fs::path frames = study_dir / "runs" / run.id / "frames";
-  std::error_code ec;
-  if (!fs::exists(frames / "states.csv", ec) || !fs::exists(frames / "loads.csv", ec)) {
-    b.note = "the run has no frames (output.frame_interval = 0)";
-    return b;
-  }
-  const CsvTable table = read_csv(frames / "states.csv");
-  const CsvTable loads = read_csv(frames / "loads.csv");
-  const std::vector<long long> frame_list = analysis::table_frames(table);
-  if (frame_list.size() < 2) {
-    b.note = "fewer than two frames";
-    return b;
-  }
-  const long long from = analysis::frame_nearest_strain(loads, frame_list, config.band_from);
-  const long long to = analysis::frame_nearest_strain(loads, frame_list, config.band_to);
+// eps_s of each frame of the load log.
+std::map<long long, double> frame_strains(const CsvTable& loads) {
   std::map<long long, double> frame_eps_s;
-  {
-    const std::size_t c_frame = loads.column("frame"), c_eps = loads.column("eps_s");
-    for (std::size_t i = 0; i < loads.size(); ++i) frame_eps_s[loads.integer(i, c_frame)] = loads.number(i, c_eps);
-  }
-  b.eps_s_from = frame_eps_s[from];
-  b.eps_s_to = frame_eps_s[to];
-  if (from == to || std::abs(b.eps_s_to - config.band_to) > 0.02 || std::abs(b.eps_s_from - config.band_from) > 0.02) {
-    b.note = "the run does not reach the band interval (frames at eps_s " + format_number(b.eps_s_from) + " and " +
-             format_number(b.eps_s_to) + ")";
-    return b;
-  }
+  const std::size_t c_frame = loads.column("frame"), c_eps = loads.column("eps_s");
+  for (std::size_t i = 0; i < loads.size(); ++i) frame_eps_s[loads.integer(i, c_frame)] = loads.number(i, c_eps);
+  return frame_eps_s;
+}
+
+// The particles in the shear band between frames from and to (local strains), into b's counts.
+std::set<long long> band_particles(const CsvTable& table, long long from, long long to, const StudyConfig& config,
+                                   BandProfile& b) {
   const analysis::MatchedStates matched = analysis::match_states(table, from, to);
   analysis::LocalStrainOptions options;
   options.band_threshold = config.band_threshold;
@@ -198,12 +179,15 @@ BandProfile measure_band(const fs::path& study_dir, const StudyConfig& config, c
   b.particles = static_cast<int>(strains.particles.size());
   b.in_band = strains.particles_in_band;
   b.band_fraction = strains.band_fraction();
+  return band;
+}
 
-  // Every frame against the first (the start of shear): mean |theta| and Z^m in and out of the
-  // band. The DEM's angles are continuous (never wrapped), so theta is their difference.
-  const std::vector<ParticleState> states = read_particle_states(frames / "states.csv");
-  std::map<long long, std::vector<const ParticleState*>> by_frame;
-  for (const auto& s : states) by_frame[s.frame].push_back(&s);
+using StatesByFrame = std::map<long long, std::vector<const ParticleState*>>;
+
+// Every frame against the first (the start of shear): mean |theta| and Z^m in and out of the
+// band. The DEM's angles are continuous (never wrapped), so theta is their difference.
+void band_profile_over_frames(const StatesByFrame& by_frame, const std::set<long long>& band,
+                              std::map<long long, double>& frame_eps_s, const RunResult& run, BandProfile& b) {
   std::map<long long, double> angle0;
   for (const ParticleState* s : by_frame.begin()->second) angle0[s->particle] = s->angle;
   bool have_contacts = true;
@@ -238,7 +222,11 @@ BandProfile measure_band(const fs::path& study_dir, const StudyConfig& config, c
   b.z_m_cs_in = mean_of(z_in_cs);
   b.z_m_cs_out = mean_of(z_out_cs);
   if (!have_contacts) b.note = "the state file has no contacts column (a run of an older biax): Z^m in the band not measured";
-  b.measured = true;
+}
+
+// The band map of the run at the band's first frame, figures/band_map_<shape>_<boundary>.png.
+void draw_band_map(StatesByFrame& by_frame, long long from, const std::set<long long>& band, const RunResult& run,
+                   const fs::path& figures, BandProfile& b) {
   const std::string stem = "band_map_" + run.shape + "_" + run.boundary;
   try {
     std::vector<ParticleState> first;
@@ -248,6 +236,41 @@ BandProfile measure_band(const fs::path& study_dir, const StudyConfig& config, c
   } catch (const std::exception& e) {
     spdlog::warn("study collect: {}: band map not drawn: {}", run.id, e.what());
   }
+}
+
+BandProfile measure_band(const fs::path& study_dir, const StudyConfig& config, const RunResult& run, const fs::path& figures) {
+  BandProfile b;
+  b.run_id = run.id;
+  const fs::path frames = study_dir / "runs" / run.id / "frames";
+  std::error_code ec;
+  if (!fs::exists(frames / "states.csv", ec) || !fs::exists(frames / "loads.csv", ec)) {
+    b.note = "the run has no frames (output.frame_interval = 0)";
+    return b;
+  }
+  const CsvTable table = read_csv(frames / "states.csv");
+  const CsvTable loads = read_csv(frames / "loads.csv");
+  const std::vector<long long> frame_list = analysis::table_frames(table);
+  if (frame_list.size() < 2) {
+    b.note = "fewer than two frames";
+    return b;
+  }
+  const long long from = analysis::frame_nearest_strain(loads, frame_list, config.band_from);
+  const long long to = analysis::frame_nearest_strain(loads, frame_list, config.band_to);
+  std::map<long long, double> frame_eps_s = frame_strains(loads);
+  b.eps_s_from = frame_eps_s[from];
+  b.eps_s_to = frame_eps_s[to];
+  if (from == to || std::abs(b.eps_s_to - config.band_to) > 0.02 || std::abs(b.eps_s_from - config.band_from) > 0.02) {
+    b.note = "the run does not reach the band interval (frames at eps_s " + format_number(b.eps_s_from) + " and " +
+             format_number(b.eps_s_to) + ")";
+    return b;
+  }
+  const std::set<long long> band = band_particles(table, from, to, config, b);
+  const std::vector<ParticleState> states = read_particle_states(frames / "states.csv");
+  StatesByFrame by_frame;
+  for (const auto& s : states) by_frame[s.frame].push_back(&s);
+  band_profile_over_frames(by_frame, band, frame_eps_s, run, b);
+  b.measured = true;
+  draw_band_map(by_frame, from, band, run, figures, b);
   return b;
 }
 
@@ -355,130 +378,137 @@ nlohmann::json to_json(const AcrossShapes& a) {
   return j;
 }
 
-}  // namespace
-
-StudyResults collect_study(const fs::path& study_dir) {
-  const StoredStudy stored = read_study(study_dir);
-  const StudyConfig& config = stored.config;
-  StudyResults results;
-  for (const auto& cell : stored.cells) {
-    results.runs.push_back(read_run(study_dir, cell));
-    if (!results.runs.back().complete) results.missing.push_back(cell.id + " (" + results.runs.back().status + ")");
-  }
-  const fs::path figures = study_dir / "figures";
-  ensure_directory(figures);
-
-  // R of each shape, measured on its raster (never typed in), at 600 dpi and over resolutions.
-  std::map<int, analysis::PolygonRoundness> roundness;
+// R of each shape, measured on its raster (never typed in), at 600 dpi and over resolutions.
+struct ShapeRoundness {
+  std::map<int, analysis::PolygonRoundness> at_study_dpi;  // by corners
   std::map<int, analysis::RoundnessSpread> spread;
+};
+ShapeRoundness measure_shape_roundness(const StudyConfig& config) {
+  ShapeRoundness out;
   const double diameter_px = kRoundnessDiameterMm / 25.4 * kRoundnessDpi;
   for (const auto& shape : config.shapes) {
-    roundness[shape.corners] = analysis::polygon_roundness(shape.corners, diameter_px, kRoundnessOrientations);
-    spread[shape.corners] = analysis::polygon_roundness_spread(
+    out.at_study_dpi[shape.corners] = analysis::polygon_roundness(shape.corners, diameter_px, kRoundnessOrientations);
+    out.spread[shape.corners] = analysis::polygon_roundness_spread(
         shape.corners, kRoundnessDiameterMm, {kRoundnessSpreadDpi.begin(), kRoundnessSpreadDpi.end()}, kRoundnessOrientations);
   }
+  return out;
+}
 
-  for (const auto& boundary : config.boundaries) {
-    for (const auto& shape : config.shapes) {
-      ShapeResult s;
-      s.shape = shape.name;
-      s.corners = shape.corners;
-      s.boundary = boundary;
-      s.roundness = roundness[shape.corners].mean;
-      s.roundness_sd = roundness[shape.corners].sd;
-      const analysis::RoundnessSpread& sp = spread[shape.corners];
-      s.roundness_spread = sp.sd;
-      s.roundness_min = sp.min;
-      s.roundness_max = sp.max;
-      s.roundness_failures = sp.failures;
-      std::vector<double> p, q, r_m30, z_m;
-      const RunResult* band_run = nullptr;
-      for (const auto& r : results.runs) {
-        if (r.shape != shape.name || r.boundary != boundary) continue;
-        ++s.runs_expected;
-        if (!r.complete) continue;
-        ++s.runs_complete;
-        p.push_back(r.p_cs);
-        q.push_back(r.q_cs);
-        r_m30.push_back(r.r_m.back());
-        z_m.push_back(r.z_m_cs);
-        if (!band_run && std::abs(r.sigma3 - config.band_sigma3) <= 1e-6 * r.sigma3) band_run = &r;
-      }
-      if (!p.empty()) {
-        s.m_cs = analysis::fit_through_origin(p, q);
-        s.m_cs_fitted = true;
-      }
-      s.r_m30 = mean_of(r_m30);
-      s.r_m30_standard_error = standard_error_of(r_m30);
-      s.z_m_cs = mean_of(z_m);
-      if (band_run) {
-        try {
-          s.band = measure_band(study_dir, config, *band_run, figures);
-        } catch (const std::exception& e) {
-          s.band.note = e.what();
-          spdlog::warn("study collect: {}: band not measured: {}", band_run->id, e.what());
-        }
-        const fs::path map = study_dir / "runs" / band_run->id / "figures" / "rotation_map.png";
-        if (fs::exists(map)) s.rotation_map_png = (fs::path("runs") / band_run->id / "figures" / "rotation_map.png").string();
-      } else {
-        s.band.note = "no complete run at study.band_sigma3";
-      }
-      results.shapes.push_back(std::move(s));
-    }
-    AcrossShapes a;
-    a.boundary = boundary;
-    std::vector<double> R, M, RM, Z, Rb, RMb, Zb, sR, sM, sRM;
-    for (const auto& s : results.shapes) {
-      if (s.boundary != boundary || !s.m_cs_fitted || !(s.roundness > 0)) continue;
-      R.push_back(s.roundness);
-      M.push_back(s.m_cs.slope);
-      RM.push_back(s.r_m30);
-      Z.push_back(s.z_m_cs);
-      sR.push_back(s.roundness_spread);
-      sM.push_back(s.m_cs.slope_standard_error);
-      sRM.push_back(s.r_m30_standard_error);
-      if (s.band.measured && std::isfinite(s.band.z_m_cs_in)) {
-        Rb.push_back(s.roundness);
-        RMb.push_back(s.band.r_m_end_in);
-        Zb.push_back(s.band.z_m_cs_in);
-      }
-    }
-    a.shapes = static_cast<int>(R.size());
-    auto all_finite = [](const std::vector<double>& v) { return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); }); };
-    // Each fit on its own: a study that stops short of 30 % has no r_m(30 %) but still an M_cs.
-    if (R.size() >= 3 && all_finite(M)) {
-      try {
-        a.m_cs_vs_r = analysis::choose_power_law_form(R, M);
-        a.fitted = true;
-      } catch (const std::exception& e) {
-        spdlog::warn("study collect: {}: M_cs against R not fitted: {}", boundary, e.what());
-      }
-    }
-    auto fit_line = [&](const std::vector<double>& y, analysis::LinearFit& out, const char* what) {
-      if (R.size() < 3 || !all_finite(y)) return false;
-      try {
-        out = analysis::fit_linear(R, y);
-        return true;
-      } catch (const std::exception& e) {
-        spdlog::warn("study collect: {}: {} against R not fitted: {}", boundary, what, e.what());
-        return false;
-      }
-    };
-    a.r_m30_fitted = fit_line(RM, a.r_m30_vs_r, "r_m(30 %)");
-    fit_with_errors_in_r(a, R, sR, M, sM, RM, sRM);
-    a.z_m_fitted = fit_line(Z, a.z_m_vs_r, "Z^m");
-    if (Rb.size() >= 3 && all_finite(RMb)) {
-      try {
-        a.r_m_band_vs_r = analysis::fit_linear(Rb, RMb);
-        a.z_m_band_vs_r = analysis::fit_linear(Rb, Zb);
-        a.band_fitted = true;
-      } catch (const std::exception& e) {
-        spdlog::warn("study collect: {}: band fits failed: {}", boundary, e.what());
-      }
-    }
-    results.across.push_back(a);
+// The band of the shape's run at study.band_sigma3 (its failure a note, not fatal), and the
+// run's own rotation map.
+void band_of_shape(const fs::path& study_dir, const StudyConfig& config, const RunResult* band_run, const fs::path& figures,
+                   ShapeResult& s) {
+  if (!band_run) {
+    s.band.note = "no complete run at study.band_sigma3";
+    return;
   }
+  try {
+    s.band = measure_band(study_dir, config, *band_run, figures);
+  } catch (const std::exception& e) {
+    s.band.note = e.what();
+    spdlog::warn("study collect: {}: band not measured: {}", band_run->id, e.what());
+  }
+  const fs::path map = study_dir / "runs" / band_run->id / "figures" / "rotation_map.png";
+  if (fs::exists(map)) s.rotation_map_png = (fs::path("runs") / band_run->id / "figures" / "rotation_map.png").string();
+}
 
+// One shape on one boundary: its R, M_cs through the origin, r_m(30 %), Z^m and band.
+ShapeResult shape_result(const fs::path& study_dir, const StudyConfig& config, const ShapeRoundness& roundness,
+                         const StudyShape& shape, const std::string& boundary, const std::vector<RunResult>& runs,
+                         const fs::path& figures) {
+  ShapeResult s;
+  s.shape = shape.name;
+  s.corners = shape.corners;
+  s.boundary = boundary;
+  s.roundness = roundness.at_study_dpi.at(shape.corners).mean;
+  s.roundness_sd = roundness.at_study_dpi.at(shape.corners).sd;
+  const analysis::RoundnessSpread& sp = roundness.spread.at(shape.corners);
+  s.roundness_spread = sp.sd;
+  s.roundness_min = sp.min;
+  s.roundness_max = sp.max;
+  s.roundness_failures = sp.failures;
+  std::vector<double> p, q, r_m30, z_m;
+  const RunResult* band_run = nullptr;
+  for (const auto& r : runs) {
+    if (r.shape != shape.name || r.boundary != boundary) continue;
+    ++s.runs_expected;
+    if (!r.complete) continue;
+    ++s.runs_complete;
+    p.push_back(r.p_cs);
+    q.push_back(r.q_cs);
+    r_m30.push_back(r.r_m.back());
+    z_m.push_back(r.z_m_cs);
+    if (!band_run && std::abs(r.sigma3 - config.band_sigma3) <= 1e-6 * r.sigma3) band_run = &r;
+  }
+  if (!p.empty()) {
+    s.m_cs = analysis::fit_through_origin(p, q);
+    s.m_cs_fitted = true;
+  }
+  s.r_m30 = mean_of(r_m30);
+  s.r_m30_standard_error = standard_error_of(r_m30);
+  s.z_m_cs = mean_of(z_m);
+  band_of_shape(study_dir, config, band_run, figures, s);
+  return s;
+}
+
+// The fits against R over the shapes of one boundary.
+AcrossShapes across_shapes(const std::string& boundary, const std::vector<ShapeResult>& shapes) {
+  AcrossShapes a;
+  a.boundary = boundary;
+  std::vector<double> R, M, RM, Z, Rb, RMb, Zb, sR, sM, sRM;
+  for (const auto& s : shapes) {
+    if (s.boundary != boundary || !s.m_cs_fitted || !(s.roundness > 0)) continue;
+    R.push_back(s.roundness);
+    M.push_back(s.m_cs.slope);
+    RM.push_back(s.r_m30);
+    Z.push_back(s.z_m_cs);
+    sR.push_back(s.roundness_spread);
+    sM.push_back(s.m_cs.slope_standard_error);
+    sRM.push_back(s.r_m30_standard_error);
+    if (s.band.measured && std::isfinite(s.band.z_m_cs_in)) {
+      Rb.push_back(s.roundness);
+      RMb.push_back(s.band.r_m_end_in);
+      Zb.push_back(s.band.z_m_cs_in);
+    }
+  }
+  a.shapes = static_cast<int>(R.size());
+  auto all_finite = [](const std::vector<double>& v) { return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); }); };
+  // Each fit on its own: a study that stops short of 30 % has no r_m(30 %) but still an M_cs.
+  if (R.size() >= 3 && all_finite(M)) {
+    try {
+      a.m_cs_vs_r = analysis::choose_power_law_form(R, M);
+      a.fitted = true;
+    } catch (const std::exception& e) {
+      spdlog::warn("study collect: {}: M_cs against R not fitted: {}", boundary, e.what());
+    }
+  }
+  auto fit_line = [&](const std::vector<double>& y, analysis::LinearFit& out, const char* what) {
+    if (R.size() < 3 || !all_finite(y)) return false;
+    try {
+      out = analysis::fit_linear(R, y);
+      return true;
+    } catch (const std::exception& e) {
+      spdlog::warn("study collect: {}: {} against R not fitted: {}", boundary, what, e.what());
+      return false;
+    }
+  };
+  a.r_m30_fitted = fit_line(RM, a.r_m30_vs_r, "r_m(30 %)");
+  fit_with_errors_in_r(a, R, sR, M, sM, RM, sRM);
+  a.z_m_fitted = fit_line(Z, a.z_m_vs_r, "Z^m");
+  if (Rb.size() >= 3 && all_finite(RMb)) {
+    try {
+      a.r_m_band_vs_r = analysis::fit_linear(Rb, RMb);
+      a.z_m_band_vs_r = analysis::fit_linear(Rb, Zb);
+      a.band_fitted = true;
+    } catch (const std::exception& e) {
+      spdlog::warn("study collect: {}: band fits failed: {}", boundary, e.what());
+    }
+  }
+  return a;
+}
+
+// study.csv, shapes.csv, report.html and summary.json (last: it lists the others).
+void write_results(const fs::path& study_dir, const StudyConfig& config, StudyResults& results) {
   write_study_csv(study_dir / "study.csv", results.runs);
   write_shapes_csv(study_dir / "shapes.csv", results.shapes);
   nlohmann::json j;
@@ -497,6 +527,27 @@ StudyResults collect_study(const fs::path& study_dir) {
   results.outputs.push_back("report.html");
   j["outputs"] = results.outputs;
   write_file_atomic(study_dir / "summary.json", j.dump(2) + "\n");
+}
+
+}  // namespace
+
+StudyResults collect_study(const fs::path& study_dir) {
+  const StoredStudy stored = read_study(study_dir);
+  const StudyConfig& config = stored.config;
+  StudyResults results;
+  for (const auto& cell : stored.cells) {
+    results.runs.push_back(read_run(study_dir, cell));
+    if (!results.runs.back().complete) results.missing.push_back(cell.id + " (" + results.runs.back().status + ")");
+  }
+  const fs::path figures = study_dir / "figures";
+  ensure_directory(figures);
+  const ShapeRoundness roundness = measure_shape_roundness(config);
+  for (const auto& boundary : config.boundaries) {
+    for (const auto& shape : config.shapes)
+      results.shapes.push_back(shape_result(study_dir, config, roundness, shape, boundary, results.runs, figures));
+    results.across.push_back(across_shapes(boundary, results.shapes));
+  }
+  write_results(study_dir, config, results);
   return results;
 }
 
