@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 #include <mutex>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -122,6 +123,129 @@ std::string StudySummary::brief_report() const {
   return out;
 }
 
+namespace {
+
+// study.toml and study.json: the configuration the study ran with.
+void write_study_files(const fs::path& out, const StudyConfig& config) {
+  write_file_atomic(out / "study.toml", config.to_toml());
+  nlohmann::json study_json = config.to_json();
+  study_json["run"] = run_metadata();
+  write_file_atomic(out / "study.json", study_json.dump(2) + "\n");
+}
+
+// A cell's folder that cannot be reused is kept aside, never overwritten: one of another
+// configuration, or one whose outputs cannot be used (as evidence; the cell runs afresh).
+void set_aside_unusable(const fs::path& dir, const RunCell& cell, const std::string& stored_hash) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && stored_hash != cell.hash) {
+    const fs::path aside = superseded_name(dir, stored_hash);
+    fs::rename(dir, aside, ec);
+    if (ec) throw Error(dir.string() + ": cannot move a run of another configuration aside to " + aside.string() + ": " + ec.message());
+    spdlog::info("study: {} ran with another configuration; kept as {}", cell.id, aside.filename().string());
+  }
+  if (fs::exists(dir / "summary.json") && stored_hash == cell.hash) {
+    if (const std::string why = unusable_outputs(dir); !why.empty()) {
+      fs::path aside = dir.string() + ".unusable";
+      for (int k = 2; fs::exists(aside); ++k) aside = dir.string() + ".unusable-" + std::to_string(k);
+      fs::rename(dir, aside, ec);
+      if (ec) throw Error(dir.string() + ": cannot move an unusable run aside to " + aside.string() + ": " + ec.message());
+      spdlog::warn("study: {}: its outputs cannot be used ({}); kept as {}, running it again", cell.id, why,
+                   aside.filename().string());
+    }
+  }
+}
+
+// What to do with one cell: reuse its finished run (no job), resume it, or start it; the
+// record's status and the summary's counts say which.
+std::optional<RunJob> plan_cell(const fs::path& out, const StudyConfig& config, RunRecord& record, StudySummary& summary) {
+  const RunCell& cell = record.cell;
+  const fs::path dir = out / run_dir(cell);
+  const nlohmann::json stored = read_json_or_null(dir / "study_run.json");
+  const std::string stored_hash = stored.is_object() ? stored.value("hash", std::string()) : std::string();
+  set_aside_unusable(dir, cell, stored_hash);
+  if (fs::exists(dir / "summary.json") && stored_hash == cell.hash) {
+    record.status = RunStatus::reused;
+    record.threads = stored.value("threads", 0);
+    ++summary.reused;
+    return std::nullopt;
+  }
+  RunJob job;
+  job.id = cell.id;
+  job.dir = dir;
+  if (stored_hash == cell.hash && fs::exists(dir / "checkpoint" / "protocol.json") && fs::exists(dir / "config.toml")) {
+    record.status = RunStatus::resumed;
+    job.fixed_threads = std::max(1, stored.value("threads", 1));
+    job.prepare = [dir](int) { return std::vector<std::string>{"simulate", "--resume", dir.string()}; };
+    ++summary.resumed;
+  } else {
+    record.status = RunStatus::started;
+    const std::string source = config.source;
+    job.prepare = [dir, cell, source](int threads) {
+      ensure_directory(dir);
+      write_file_atomic(dir / "input.toml", "# biax study: cell " + cell.id + "\n" + cell_config_toml(cell, threads, source));
+      const nlohmann::json j = {{"id", cell.id}, {"hash", cell.hash}, {"threads", threads}, {"run", run_metadata()}};
+      write_file_atomic(dir / "study_run.json", j.dump(2) + "\n");
+      return std::vector<std::string>{"simulate", (dir / "input.toml").string(), "--out", dir.string()};
+    };
+    ++summary.started;
+  }
+  return job;
+}
+
+// A finished job's record: pending (a dry run), submitted, done or failed.
+void record_outcome(const JobOutcome& o, const fs::path& out, RunRecord& r, StudySummary& summary) {
+  r.seconds = o.seconds;
+  r.threads = o.threads;
+  if (o.ok && o.dry_run) {
+    r.status = RunStatus::pending;  // written, not run (a batch back end's dry run)
+    r.message = o.last_log_line;
+  } else if (o.ok && o.submitted) {
+    r.status = RunStatus::submitted;
+    ++summary.submitted;
+  } else if (o.ok && fs::exists(out / run_dir(r.cell) / "summary.json")) {
+    r.status = RunStatus::done;
+  } else {
+    r.status = RunStatus::failed;
+    r.message = o.ok ? "finished without a summary.json" : o.last_log_line;
+    ++summary.failed;
+  }
+}
+
+// The jobs on the executor, runs.csv rewritten as each ends, a progress bar on a terminal.
+void run_jobs(const std::vector<RunJob>& jobs, const std::vector<std::size_t>& job_run, Executor& executor,
+              const StudyOptions& options, StudySummary& summary) {
+  const fs::path& out = options.out_dir;
+  ProgressBar bar("study", static_cast<double>(jobs.size()), options.progress && isatty(STDERR_FILENO));
+  std::mutex table_mutex;
+  auto on_end = [&](const JobOutcome& o) {
+    std::lock_guard<std::mutex> guard(table_mutex);
+    for (std::size_t k = 0; k < jobs.size(); ++k) {
+      if (jobs[k].id != o.id) continue;
+      RunRecord& r = summary.runs[job_run[k]];
+      record_outcome(o, out, r, summary);
+      if (!bar.enabled())
+        spdlog::info("study: {} {} ({}){}", r.cell.id, to_string(r.status), format_duration(o.seconds),
+                     r.status == RunStatus::failed ? ": " + r.message : "");
+    }
+    try {
+      write_run_table(out / "runs.csv", summary.runs);
+    } catch (const std::exception& e) {
+      spdlog::warn("study: {}", e.what());
+    }
+  };
+  auto on_status = [&](const ExecutorStatus& s) {
+    char text[160];
+    std::snprintf(text, sizeof text, "%d/%d done, %d running, %d failed%s%s", s.done, s.total, s.running, s.failed,
+                  s.eta_seconds >= 0 ? ", ETA " : "", s.eta_seconds >= 0 ? format_duration(s.eta_seconds).c_str() : "");
+    bar.update(s.done, text);
+  };
+  spdlog::info("study: running {} run(s) on {}", jobs.size(), executor.name());
+  executor.run(jobs, on_end, on_status);
+  bar.finish();
+}
+
+}  // namespace
+
 StudySummary run_study(const StudyConfig& config, const StudyOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const fs::path& out = options.out_dir;
@@ -130,70 +254,18 @@ StudySummary run_study(const StudyConfig& config, const StudyOptions& options) {
   const std::vector<RunCell> cells = build_run_table(config);
   ensure_directory(out / "runs");
   const FolderLock lock(out);
-
-  write_file_atomic(out / "study.toml", config.to_toml());
-  nlohmann::json study_json = config.to_json();
-  study_json["run"] = run_metadata();
-  write_file_atomic(out / "study.json", study_json.dump(2) + "\n");
+  write_study_files(out, config);
 
   StudySummary summary;
   summary.runs.resize(cells.size());
   std::vector<RunJob> jobs;
   std::vector<std::size_t> job_run;  // jobs[k] runs summary.runs[job_run[k]]
   for (std::size_t i = 0; i < cells.size(); ++i) {
-    RunRecord& record = summary.runs[i];
-    record.cell = cells[i];
-    const RunCell& cell = record.cell;
-    const fs::path dir = out / run_dir(cell);
-    const nlohmann::json stored = read_json_or_null(dir / "study_run.json");
-    const std::string stored_hash = stored.is_object() ? stored.value("hash", std::string()) : std::string();
-    std::error_code ec;
-    if (fs::exists(dir, ec) && stored_hash != cell.hash) {
-      // Another configuration ran here: keep it aside, never overwrite it.
-      const fs::path aside = superseded_name(dir, stored_hash);
-      fs::rename(dir, aside, ec);
-      if (ec) throw Error(dir.string() + ": cannot move a run of another configuration aside to " + aside.string() + ": " + ec.message());
-      spdlog::info("study: {} ran with another configuration; kept as {}", cell.id, aside.filename().string());
+    summary.runs[i].cell = cells[i];
+    if (std::optional<RunJob> job = plan_cell(out, config, summary.runs[i], summary)) {
+      jobs.push_back(std::move(*job));
+      job_run.push_back(i);
     }
-    if (fs::exists(dir / "summary.json") && stored_hash == cell.hash) {
-      if (const std::string why = unusable_outputs(dir); !why.empty()) {
-        // Kept aside as evidence, and the cell runs afresh.
-        fs::path aside = dir.string() + ".unusable";
-        for (int k = 2; fs::exists(aside); ++k) aside = dir.string() + ".unusable-" + std::to_string(k);
-        fs::rename(dir, aside, ec);
-        if (ec) throw Error(dir.string() + ": cannot move an unusable run aside to " + aside.string() + ": " + ec.message());
-        spdlog::warn("study: {}: its outputs cannot be used ({}); kept as {}, running it again", cell.id, why,
-                     aside.filename().string());
-      }
-    }
-    if (fs::exists(dir / "summary.json") && stored_hash == cell.hash) {
-      record.status = RunStatus::reused;
-      record.threads = stored.value("threads", 0);
-      ++summary.reused;
-      continue;
-    }
-    RunJob job;
-    job.id = cell.id;
-    job.dir = dir;
-    if (stored_hash == cell.hash && fs::exists(dir / "checkpoint" / "protocol.json") && fs::exists(dir / "config.toml")) {
-      record.status = RunStatus::resumed;
-      job.fixed_threads = std::max(1, stored.value("threads", 1));
-      job.prepare = [dir](int) { return std::vector<std::string>{"simulate", "--resume", dir.string()}; };
-      ++summary.resumed;
-    } else {
-      record.status = RunStatus::started;
-      const std::string source = config.source;
-      job.prepare = [dir, cell, source](int threads) {
-        ensure_directory(dir);
-        write_file_atomic(dir / "input.toml", "# biax study: cell " + cell.id + "\n" + cell_config_toml(cell, threads, source));
-        const nlohmann::json j = {{"id", cell.id}, {"hash", cell.hash}, {"threads", threads}, {"run", run_metadata()}};
-        write_file_atomic(dir / "study_run.json", j.dump(2) + "\n");
-        return std::vector<std::string>{"simulate", (dir / "input.toml").string(), "--out", dir.string()};
-      };
-      ++summary.started;
-    }
-    jobs.push_back(std::move(job));
-    job_run.push_back(i);
   }
   write_run_table(out / "runs.csv", summary.runs);
   spdlog::info("study {}: {} cells ({} reused, {} to resume, {} to start) in {}", config.name, cells.size(), summary.reused,
@@ -207,49 +279,7 @@ StudySummary run_study(const StudyConfig& config, const StudyOptions& options) {
     local = make_local_executor(lo);
     executor = local.get();
   }
-  if (!jobs.empty()) {
-    ProgressBar bar("study", static_cast<double>(jobs.size()), options.progress && isatty(STDERR_FILENO));
-    std::mutex table_mutex;
-    auto on_end = [&](const JobOutcome& o) {
-      std::lock_guard<std::mutex> guard(table_mutex);
-      for (std::size_t k = 0; k < jobs.size(); ++k) {
-        if (jobs[k].id != o.id) continue;
-        RunRecord& r = summary.runs[job_run[k]];
-        r.seconds = o.seconds;
-        r.threads = o.threads;
-        if (o.ok && o.dry_run) {
-          r.status = RunStatus::pending;  // written, not run (a batch back end's dry run)
-          r.message = o.last_log_line;
-        } else if (o.ok && o.submitted) {
-          r.status = RunStatus::submitted;
-          ++summary.submitted;
-        } else if (o.ok && fs::exists(out / run_dir(r.cell) / "summary.json")) {
-          r.status = RunStatus::done;
-        } else {
-          r.status = RunStatus::failed;
-          r.message = o.ok ? "finished without a summary.json" : o.last_log_line;
-          ++summary.failed;
-        }
-        if (!bar.enabled())
-          spdlog::info("study: {} {} ({}){}", r.cell.id, to_string(r.status), format_duration(o.seconds),
-                       r.status == RunStatus::failed ? ": " + r.message : "");
-      }
-      try {
-        write_run_table(out / "runs.csv", summary.runs);
-      } catch (const std::exception& e) {
-        spdlog::warn("study: {}", e.what());
-      }
-    };
-    auto on_status = [&](const ExecutorStatus& s) {
-      char text[160];
-      std::snprintf(text, sizeof text, "%d/%d done, %d running, %d failed%s%s", s.done, s.total, s.running, s.failed,
-                    s.eta_seconds >= 0 ? ", ETA " : "", s.eta_seconds >= 0 ? format_duration(s.eta_seconds).c_str() : "");
-      bar.update(s.done, text);
-    };
-    spdlog::info("study: running {} run(s) on {}", jobs.size(), executor->name());
-    executor->run(jobs, on_end, on_status);
-    bar.finish();
-  }
+  if (!jobs.empty()) run_jobs(jobs, job_run, *executor, options, summary);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // A batch back end has only submitted the runs: its own dependent job collects.
   summary.collected = options.collect && (jobs.empty() || executor->waits_for_jobs());
