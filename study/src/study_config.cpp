@@ -144,11 +144,9 @@ StudyShape parse_shape(const std::string& text, const std::string& source, const
   throw_input_error(source, field, "a shape \"disk\" or \"polygon_NN\" (NN >= 3 corners, e.g. \"polygon_05\"), got \"" + text + "\"");
 }
 
-StudyConfig load_study_config(const fs::path& path, const std::vector<std::string>& cli_overrides,
-                              const fs::path& calibration_dir, const std::vector<std::string>& boundaries) {
-  StudyConfig c;
-  c.source = path.string();
-  const std::string& src = c.source;
+namespace {
+
+toml::table parse_study_file(const fs::path& path, const std::string& src) {
   toml::table root;
   try {
     root = toml::parse(read_file(path), src);
@@ -158,10 +156,13 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
   for (const auto& [k, node] : root)
     if (k.str() != "study" && k.str() != "simulate")
       throw_input_error(src, std::string(k.str()), "only the tables [study] and [simulate]");
-  const toml::table* study = root["study"].as_table();
-  if (!study) throw_input_error(src, "[study]", "a [study] table with shapes and sigma3");
+  return root;
+}
+
+// The keys of [study] but its replicates (read once the grid's lists are known).
+void read_study_table(const toml::table& study, const std::string& src, StudyConfig& c) {
   bool have_shapes = false, have_sigma3 = false;
-  for (const auto& [key, node] : *study) {
+  for (const auto& [key, node] : study) {
     const std::string k(key.str()), field = "study." + k;
     if (k == "name") {
       const auto s = node.value<std::string>();
@@ -181,7 +182,7 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
     } else if (k == "seeds") {
       c.seeds = seed_list(node, src, field);
     } else if (k == "replicates") {
-      continue;  // read once the grid's lists are known (below)
+      continue;
     } else if (k == "box_size") {
       c.box_size = number(node, src, field);
     } else if (k == "band_sigma3") {
@@ -199,9 +200,10 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
   }
   if (!have_shapes) throw_input_error(src, "study.shapes", "a list of shapes, e.g. [\"polygon_05\", \"disk\"]");
   if (!have_sigma3) throw_input_error(src, "study.sigma3", "a list of confining pressures in Pa, e.g. [19.6e3, 39.2e3, 58.8e3]");
-  if (!boundaries.empty()) c.boundaries = boundaries;
+}
 
-  // Every list non-empty, without repeats: a repeated entry would be a duplicated cell.
+// Every list of the grid non-empty, without repeats: a repeated entry would be a duplicated cell.
+void check_grid_lists(const StudyConfig& c, const std::string& src) {
   if (c.shapes.empty()) throw_input_error(src, "study.shapes", "at least one shape");
   if (c.sigma3.empty()) throw_input_error(src, "study.sigma3", "at least one pressure");
   if (c.boundaries.empty()) throw_input_error(src, "study.boundaries", "at least one of \"walls\", \"periodic\"");
@@ -225,12 +227,70 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
   for (std::size_t i = 0; i < c.seeds.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (c.seeds[i] == c.seeds[j]) throw_input_error(src, "study.seeds", "each seed once, " + std::to_string(c.seeds[i]) + " is twice");
-  if (const toml::node* replicates = study->get("replicates")) c.replicates = read_replicates(*replicates, c, src);
+}
+
+void check_box_and_band(const StudyConfig& c, const std::string& src) {
   if (!(c.box_size >= 0)) throw_input_error(src, "study.box_size", "a side in m >= 0 (0: simulate's default)");
   if (!(c.band_sigma3 > 0)) throw_input_error(src, "study.band_sigma3", "a pressure > 0 Pa");
   if (!(c.band_from >= 0 && c.band_to > c.band_from))
     throw_input_error(src, "study.band_from, study.band_to", "0 <= band_from < band_to");
   if (!(c.band_threshold > 0)) throw_input_error(src, "study.band_threshold", "a strain > 0 (SPEC: 0.05)");
+}
+
+// G from a biax calibrate folder, as one more override (refused when an override sets it too).
+void take_calibrated_shear_modulus(const fs::path& calibration_dir, const std::string& src, StudyConfig& c) {
+  const fs::path cal = calibration_dir / "calibration.json";
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file(cal));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(cal.string() + ": expected the JSON that biax calibrate writes (" + e.what() + ")");
+  }
+  if (!j.contains("G") || !j["G"].is_number() || !(j["G"].get<double>() > 0))
+    throw Error(cal.string() + ": G: expected the calibrated shear modulus in Pa (> 0)");
+  const std::string keys = j.value("parameter_keys", std::string("material.shear_modulus"));
+  if (keys.find("material.shear_modulus") != 0)
+    throw Error(cal.string() + ": parameter_keys: expected material.shear_modulus first, got \"" + keys + "\"");
+  c.shear_modulus.kind = "calibration";
+  c.shear_modulus.calibration_dir = fs::absolute(calibration_dir).string();
+  c.shear_modulus.sigma = j.value("G_sigma", 0.0);
+  for (const auto& o : c.simulate_overrides)
+    if (o.rfind("material.shear_modulus=", 0) == 0)
+      throw Error(src + ": material.shear_modulus: set twice, by --calibration and by an override; expected one");
+  c.simulate_overrides.push_back("material.shear_modulus=" + fmt(j["G"].get<double>()));
+}
+
+// Every override checked against simulate's schema once, with the grid's keys refused; G as
+// simulate will run it.
+void check_simulate_overrides(const std::string& src, StudyConfig& c) {
+  biaxial::BiaxialConfig probe;
+  ConfigSchema schema;
+  biaxial::bind_biaxial_config(schema, probe);
+  for (const auto& o : c.simulate_overrides) {
+    const std::string key = o.substr(0, o.find('='));
+    if (grid_keys().count(key))
+      throw_input_error(src, key, "no value here: the study's grid sets it for each cell (study.shapes, sigma3, boundaries, seeds)");
+    schema.apply_override(o, src + " [simulate]");
+  }
+  schema.validate(src + " [simulate]");
+  c.shear_modulus.value = probe.shear_modulus;
+}
+
+}  // namespace
+
+StudyConfig load_study_config(const fs::path& path, const std::vector<std::string>& cli_overrides,
+                              const fs::path& calibration_dir, const std::vector<std::string>& boundaries) {
+  StudyConfig c;
+  c.source = path.string();
+  const std::string& src = c.source;
+  const toml::table root = parse_study_file(path, src);
+  const toml::table* study = root["study"].as_table();
+  if (!study) throw_input_error(src, "[study]", "a [study] table with shapes and sigma3");
+  read_study_table(*study, src, c);
+  if (!boundaries.empty()) c.boundaries = boundaries;
+  check_grid_lists(c, src);
+  if (const toml::node* replicates = study->get("replicates")) c.replicates = read_replicates(*replicates, c, src);
+  check_box_and_band(c, src);
 
   // [simulate]: any biax simulate key, checked against simulate's schema now so that a typo stops
   // the study before any run starts.
@@ -245,43 +305,13 @@ StudyConfig load_study_config(const fs::path& path, const std::vector<std::strin
 
   // G: the calibration's, else whatever the overrides or simulate's default give.
   if (!calibration_dir.empty()) {
-    const fs::path cal = calibration_dir / "calibration.json";
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(read_file(cal));
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(cal.string() + ": expected the JSON that biax calibrate writes (" + e.what() + ")");
-    }
-    if (!j.contains("G") || !j["G"].is_number() || !(j["G"].get<double>() > 0))
-      throw Error(cal.string() + ": G: expected the calibrated shear modulus in Pa (> 0)");
-    const std::string keys = j.value("parameter_keys", std::string("material.shear_modulus"));
-    if (keys.find("material.shear_modulus") != 0)
-      throw Error(cal.string() + ": parameter_keys: expected material.shear_modulus first, got \"" + keys + "\"");
-    c.shear_modulus.kind = "calibration";
-    c.shear_modulus.calibration_dir = fs::absolute(calibration_dir).string();
-    c.shear_modulus.sigma = j.value("G_sigma", 0.0);
-    for (const auto& o : c.simulate_overrides)
-      if (o.rfind("material.shear_modulus=", 0) == 0)
-        throw Error(src + ": material.shear_modulus: set twice, by --calibration and by an override; expected one");
-    c.simulate_overrides.push_back("material.shear_modulus=" + fmt(j["G"].get<double>()));
+    take_calibrated_shear_modulus(calibration_dir, src, c);
   } else {
     const std::size_t from_file = c.simulate_overrides.size() - cli_overrides.size();
     for (std::size_t i = 0; i < c.simulate_overrides.size(); ++i)
       if (c.simulate_overrides[i].rfind("material.shear_modulus=", 0) == 0) c.shear_modulus.kind = i < from_file ? "study file" : "--set";
   }
-
-  // Check every override against simulate's schema once, with the grid's keys refused.
-  biaxial::BiaxialConfig probe;
-  ConfigSchema schema;
-  biaxial::bind_biaxial_config(schema, probe);
-  for (const auto& o : c.simulate_overrides) {
-    const std::string key = o.substr(0, o.find('='));
-    if (grid_keys().count(key))
-      throw_input_error(src, key, "no value here: the study's grid sets it for each cell (study.shapes, sigma3, boundaries, seeds)");
-    schema.apply_override(o, src + " [simulate]");
-  }
-  schema.validate(src + " [simulate]");
-  c.shear_modulus.value = probe.shear_modulus;
+  check_simulate_overrides(src, c);
   return c;
 }
 
