@@ -214,16 +214,47 @@ class SlurmExecutor final : public Executor {
     const fs::path slurm_dir = study_dir_ / "slurm";
     ensure_directory(slurm_dir);
     std::vector<slurm::Submission> history = slurm::read_jobs(study_dir_);
-    const auto task_of = slurm::latest_task_of_cells(history);
-
-    // A cell whose task of an earlier submission Slurm still holds is left to it: submitting it
-    // again would run two tasks on one folder.
     slurm::Queue queue;
+    std::set<std::string> live_arrays;
+    const std::vector<std::size_t> to_submit = cells_to_submit(jobs, history, queue, outcomes, result, live_arrays);
+    std::vector<std::size_t> task_job;
+    const std::vector<Task> tasks = prepare_tasks(jobs, to_submit, on_end, outcomes, task_job);
+    result.tasks = static_cast<int>(tasks.size());
+    if (!tasks.empty()) {
+      const fs::path logs = link_task_logs(slurm_dir, history.size() + 1, tasks);
+      const std::string name = study_name();
+      result.array_script = slurm_dir / "study_array.sbatch";
+      result.collect_script = slurm_dir / "collect.sbatch";
+      write_file_atomic(result.array_script, array_script(name, o_, o_.program, logs, tasks));
+      write_file_atomic(result.collect_script, collect_script(name, o_, o_.program, study_dir_));
+      if (o_.dry_run) {
+        for (std::size_t k = 0; k < tasks.size(); ++k) {
+          JobOutcome& out = outcomes[task_job[k]];
+          out.ok = out.dry_run = true;
+          out.last_log_line = "dry run: not submitted (array task " + std::to_string(k) + " of " + result.array_script.string() + ")";
+        }
+      } else {
+        submit_tasks(tasks, task_job, queue, live_arrays, history, outcomes, result);
+      }
+    }
+    for (std::size_t i = 0; i < jobs.size(); ++i)
+      if (outcomes[i].ok && on_end) on_end(outcomes[i]);
+    if (submission_) *submission_ = result;
+    return outcomes;
+  }
+
+ private:
+  // A cell whose task of an earlier submission Slurm still holds is left to it: submitting it
+  // again would run two tasks on one folder. Those cells' outcomes are set (submitted, their
+  // arrays into live_arrays); the others are returned. The queue is read into `queue`.
+  std::vector<std::size_t> cells_to_submit(const std::vector<RunJob>& jobs, const std::vector<slurm::Submission>& history,
+                                           slurm::Queue& queue, std::vector<JobOutcome>& outcomes, SlurmSubmission& result,
+                                           std::set<std::string>& live_arrays) const {
+    const auto task_of = slurm::latest_task_of_cells(history);
     if (!history.empty() && !o_.dry_run) {
       queue = slurm::read_queue();
       if (!queue.ok) spdlog::warn("study: cannot read the queue ({}); cells of earlier submissions may be submitted twice", queue.error);
     }
-    std::set<std::string> live_arrays;
     std::vector<std::size_t> to_submit;
     for (std::size_t i = 0; i < jobs.size(); ++i) {
       outcomes[i].id = jobs[i].id;
@@ -239,11 +270,15 @@ class SlurmExecutor final : public Executor {
       }
       to_submit.push_back(i);
     }
+    return to_submit;
+  }
 
-    // Each run prepared (input.toml, study_run.json) with the task's cpus as its threads; a
-    // resumed run keeps the count it started with.
+  // Each run prepared (input.toml, study_run.json) with the task's cpus as its threads; a
+  // resumed run keeps the count it started with. A run that cannot be prepared ends at once.
+  std::vector<Task> prepare_tasks(const std::vector<RunJob>& jobs, const std::vector<std::size_t>& to_submit,
+                                  const std::function<void(const JobOutcome&)>& on_end, std::vector<JobOutcome>& outcomes,
+                                  std::vector<std::size_t>& task_job) const {
     std::vector<Task> tasks;
-    std::vector<std::size_t> task_job;
     for (std::size_t i : to_submit) {
       const RunJob& job = jobs[i];
       const int threads = job.fixed_threads > 0 ? job.fixed_threads : o_.cpus_per_task;
@@ -260,17 +295,13 @@ class SlurmExecutor final : public Executor {
         if (on_end) on_end(outcomes[i]);
       }
     }
-    result.tasks = static_cast<int>(tasks.size());
-    if (tasks.empty()) {
-      for (std::size_t i = 0; i < jobs.size(); ++i)
-        if (outcomes[i].ok && on_end) on_end(outcomes[i]);
-      if (submission_) *submission_ = result;
-      return outcomes;
-    }
+    return tasks;
+  }
 
-    // Task k's output: logs/<submission>/k.log -> its run's log.txt (a folder per submission, so
-    // a task of an earlier array that is requeued still finds its own run's log).
-    const fs::path logs = slurm_dir / "logs" / std::to_string(history.size() + 1);
+  // Task k's output: logs/<submission>/k.log -> its run's log.txt (a folder per submission, so
+  // a task of an earlier array that is requeued still finds its own run's log).
+  static fs::path link_task_logs(const fs::path& slurm_dir, std::size_t submission, const std::vector<Task>& tasks) {
+    const fs::path logs = slurm_dir / "logs" / std::to_string(submission);
     std::error_code ec;
     fs::remove_all(logs, ec);
     ensure_directory(logs);
@@ -278,53 +309,42 @@ class SlurmExecutor final : public Executor {
       fs::create_symlink(tasks[k].dir / "log.txt", logs / (std::to_string(k) + ".log"), ec);
       if (ec) throw Error((logs / (std::to_string(k) + ".log")).string() + ": cannot link it to the run's log: " + ec.message());
     }
-    const std::string name = study_name();
-    result.array_script = slurm_dir / "study_array.sbatch";
-    result.collect_script = slurm_dir / "collect.sbatch";
-    write_file_atomic(result.array_script, array_script(name, o_, o_.program, logs, tasks));
-    write_file_atomic(result.collect_script, collect_script(name, o_, o_.program, study_dir_));
-
-    if (o_.dry_run) {
-      for (std::size_t k = 0; k < tasks.size(); ++k) {
-        JobOutcome& out = outcomes[task_job[k]];
-        out.ok = out.dry_run = true;
-        out.last_log_line = "dry run: not submitted (array task " + std::to_string(k) + " of " + result.array_script.string() + ")";
-      }
-    } else {
-      result.array_job = submit({"sbatch", "--parsable", result.array_script.string()});
-      // Recorded at once: a failure of the next sbatch must not lose the array's id.
-      slurm::Submission record{result.array_job, "", {}, now_utc()};
-      for (const auto& t : tasks) record.tasks.push_back(t.id);
-      history.push_back(record);
-      slurm::write_jobs(study_dir_, history);
-      std::string dependency = "afterany:" + result.array_job;
-      for (const auto& a : live_arrays) dependency += ":" + a;
-      result.collect_job = submit({"sbatch", "--parsable", "--dependency=" + dependency, result.collect_script.string()});
-      result.submitted = true;
-      // The collect jobs of earlier submissions that have not started would collect a part of
-      // the study: the new one, which waits for every array still running, replaces them.
-      for (const auto& s : history) {
-        const auto q = queue.state.find(s.collect_job);
-        if (!s.collect_job.empty() && q != queue.state.end() && q->second == "PENDING") {
-          slurm::run_command({"scancel", s.collect_job});
-          spdlog::info("study: cancelled the earlier collect job {} (the new one {} waits for every run)", s.collect_job, result.collect_job);
-        }
-      }
-      history.back().collect_job = result.collect_job;
-      slurm::write_jobs(study_dir_, history);
-      for (std::size_t k = 0; k < tasks.size(); ++k) {
-        JobOutcome& out = outcomes[task_job[k]];
-        out.ok = out.submitted = true;
-        out.last_log_line = "submitted as task " + result.array_job + "_" + std::to_string(k);
-      }
-    }
-    for (std::size_t i = 0; i < jobs.size(); ++i)
-      if (outcomes[i].ok && on_end) on_end(outcomes[i]);
-    if (submission_) *submission_ = result;
-    return outcomes;
+    return logs;
   }
 
- private:
+  // sbatch of the array, then of the collect job after it and every array still running (the
+  // earlier collect jobs not yet started cancelled); jobs.json holds both.
+  void submit_tasks(const std::vector<Task>& tasks, const std::vector<std::size_t>& task_job, const slurm::Queue& queue,
+                    const std::set<std::string>& live_arrays, std::vector<slurm::Submission>& history,
+                    std::vector<JobOutcome>& outcomes, SlurmSubmission& result) const {
+    result.array_job = submit({"sbatch", "--parsable", result.array_script.string()});
+    // Recorded at once: a failure of the next sbatch must not lose the array's id.
+    slurm::Submission record{result.array_job, "", {}, now_utc()};
+    for (const auto& t : tasks) record.tasks.push_back(t.id);
+    history.push_back(record);
+    slurm::write_jobs(study_dir_, history);
+    std::string dependency = "afterany:" + result.array_job;
+    for (const auto& a : live_arrays) dependency += ":" + a;
+    result.collect_job = submit({"sbatch", "--parsable", "--dependency=" + dependency, result.collect_script.string()});
+    result.submitted = true;
+    // The collect jobs of earlier submissions that have not started would collect a part of
+    // the study: the new one, which waits for every array still running, replaces them.
+    for (const auto& s : history) {
+      const auto q = queue.state.find(s.collect_job);
+      if (!s.collect_job.empty() && q != queue.state.end() && q->second == "PENDING") {
+        slurm::run_command({"scancel", s.collect_job});
+        spdlog::info("study: cancelled the earlier collect job {} (the new one {} waits for every run)", s.collect_job, result.collect_job);
+      }
+    }
+    history.back().collect_job = result.collect_job;
+    slurm::write_jobs(study_dir_, history);
+    for (std::size_t k = 0; k < tasks.size(); ++k) {
+      JobOutcome& out = outcomes[task_job[k]];
+      out.ok = out.submitted = true;
+      out.last_log_line = "submitted as task " + result.array_job + "_" + std::to_string(k);
+    }
+  }
+
   // The study's name (study.json, which the driver has written), for the jobs' names.
   std::string study_name() const {
     try {
