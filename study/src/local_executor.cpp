@@ -66,6 +66,107 @@ pid_t spawn(const fs::path& program, const std::vector<std::string>& arguments, 
   return pid;
 }
 
+// One call of LocalExecutor::run: the jobs waiting and running, the outcomes and the status.
+class LocalRun {
+ public:
+  LocalRun(const LocalExecutorOptions& options, const std::vector<RunJob>& jobs, const std::function<void(const JobOutcome&)>& on_end)
+      : options_(options), jobs_(jobs), on_end_(on_end), outcomes_(jobs.size()) {
+    for (std::size_t i = 0; i < jobs.size(); ++i) waiting_.push_back(i);
+    status_.total = static_cast<int>(jobs.size());
+  }
+
+  bool done() const { return waiting_.empty() && running_.empty(); }
+  bool any_running() const { return !running_.empty(); }
+  ExecutorStatus& status() { return status_; }
+  std::vector<JobOutcome>& outcomes() { return outcomes_; }
+
+  // Starts waiting jobs while cores are free, each with its share of them (a resumed run with
+  // the threads it started with).
+  void start_waiting() {
+    int busy = 0;
+    for (const auto& [pid, r] : running_) busy += r.threads;
+    int free_cores = options_.cores - busy;
+    while (!waiting_.empty() && free_cores > 0) {
+      const std::size_t index = waiting_.front();
+      const RunJob& job = jobs_[index];
+      const int share = std::max(1, free_cores / std::max<int>(1, std::min<int>(free_cores, static_cast<int>(waiting_.size()))));
+      const int threads = job.fixed_threads > 0 ? job.fixed_threads : share;
+      if (threads > free_cores && !running_.empty()) break;  // a resumed wide run waits for its cores
+      waiting_.pop_front();
+      JobOutcome outcome;
+      outcome.id = job.id;
+      outcome.threads = threads;
+      try {
+        std::error_code ec;
+        fs::create_directories(job.dir, ec);
+        const std::vector<std::string> arguments = job.prepare(threads);
+        const pid_t pid = spawn(options_.program, arguments, job.dir / "log.txt");
+        running_[pid] = {index, Clock::now(), threads};
+        outcomes_[index] = outcome;
+        free_cores -= threads;
+      } catch (const std::exception& e) {
+        outcome.last_log_line = e.what();
+        finish(index, outcome);
+      }
+    }
+  }
+
+  // Reaps every child that has ended.
+  void reap_ended() {
+    for (;;) {
+      int wstatus = 0;
+      const pid_t pid = waitpid(-1, &wstatus, WNOHANG);
+      if (pid <= 0) break;
+      const auto it = running_.find(pid);
+      if (it == running_.end()) continue;
+      const Running r = it->second;
+      running_.erase(it);
+      JobOutcome outcome = outcomes_[r.index];
+      outcome.seconds = std::chrono::duration<double>(Clock::now() - r.start).count();
+      if (WIFEXITED(wstatus)) outcome.exit_code = WEXITSTATUS(wstatus);
+      if (WIFSIGNALED(wstatus)) outcome.signal = WTERMSIG(wstatus);
+      outcome.ok = WIFEXITED(wstatus) && outcome.exit_code == 0;
+      outcome.last_log_line = last_log_line(jobs_[r.index].dir / "log.txt");
+      if (outcome.signal) outcome.last_log_line = "killed by signal " + std::to_string(outcome.signal) + "; log: " + outcome.last_log_line;
+      finished_thread_seconds_ += outcome.seconds * r.threads;
+      ++finished_here_;
+      finish(r.index, outcome);
+    }
+  }
+
+  // The running count, the elapsed time and the ETA: core-seconds still to spend (the waiting
+  // runs at the mean so far, the running ones at what the mean leaves of them) over the cores.
+  void update_status() {
+    status_.running = static_cast<int>(running_.size());
+    status_.elapsed_seconds = std::chrono::duration<double>(Clock::now() - start_).count();
+    if (finished_here_ == 0) return;
+    const double mean = finished_thread_seconds_ / finished_here_;
+    double left = mean * static_cast<double>(waiting_.size());
+    for (const auto& [pid, r] : running_)
+      left += std::max(0.0, mean - std::chrono::duration<double>(Clock::now() - r.start).count() * r.threads);
+    status_.eta_seconds = left / options_.cores;
+  }
+
+ private:
+  void finish(std::size_t index, const JobOutcome& outcome) {
+    outcomes_[index] = outcome;
+    ++status_.done;
+    if (!outcome.ok) ++status_.failed;
+    if (on_end_) on_end_(outcome);
+  }
+
+  const LocalExecutorOptions& options_;
+  const std::vector<RunJob>& jobs_;
+  const std::function<void(const JobOutcome&)>& on_end_;
+  std::vector<JobOutcome> outcomes_;
+  std::deque<std::size_t> waiting_;
+  std::map<pid_t, Running> running_;
+  ExecutorStatus status_;
+  const Clock::time_point start_ = Clock::now();
+  double finished_thread_seconds_ = 0;  // core-seconds of the runs finished, for the ETA
+  int finished_here_ = 0;
+};
+
 class LocalExecutor final : public Executor {
  public:
   explicit LocalExecutor(const LocalExecutorOptions& o) : o_(o) {
@@ -76,92 +177,22 @@ class LocalExecutor final : public Executor {
 
   std::vector<JobOutcome> run(const std::vector<RunJob>& jobs, const std::function<void(const JobOutcome&)>& on_end,
                               const std::function<void(const ExecutorStatus&)>& on_status) override {
-    std::vector<JobOutcome> outcomes(jobs.size());
-    std::deque<std::size_t> waiting;
-    for (std::size_t i = 0; i < jobs.size(); ++i) waiting.push_back(i);
-    std::map<pid_t, Running> running;
-    ExecutorStatus status;
-    status.total = static_cast<int>(jobs.size());
-    const auto start = Clock::now();
+    LocalRun run(o_, jobs, on_end);
     auto last_status = Clock::now() - std::chrono::hours(1);
-    double finished_thread_seconds = 0;  // core-seconds of the runs finished, for the ETA
-    int finished_here = 0;
-
-    auto finish = [&](std::size_t index, JobOutcome outcome) {
-      outcomes[index] = outcome;
-      ++status.done;
-      if (!outcome.ok) ++status.failed;
-      if (on_end) on_end(outcome);
-    };
-
-    while (!waiting.empty() || !running.empty()) {
-      int busy = 0;
-      for (const auto& [pid, r] : running) busy += r.threads;
-      int free_cores = o_.cores - busy;
-      while (!waiting.empty() && free_cores > 0) {
-        const std::size_t index = waiting.front();
-        const RunJob& job = jobs[index];
-        const int share = std::max(1, free_cores / std::max<int>(1, std::min<int>(free_cores, static_cast<int>(waiting.size()))));
-        const int threads = job.fixed_threads > 0 ? job.fixed_threads : share;
-        if (threads > free_cores && !running.empty()) break;  // a resumed wide run waits for its cores
-        waiting.pop_front();
-        JobOutcome outcome;
-        outcome.id = job.id;
-        outcome.threads = threads;
-        try {
-          std::error_code ec;
-          fs::create_directories(job.dir, ec);
-          const std::vector<std::string> arguments = job.prepare(threads);
-          const pid_t pid = spawn(o_.program, arguments, job.dir / "log.txt");
-          running[pid] = {index, Clock::now(), threads};
-          outcomes[index] = outcome;
-          free_cores -= threads;
-        } catch (const std::exception& e) {
-          outcome.last_log_line = e.what();
-          finish(index, outcome);
-        }
-      }
-      // Reap every child that has ended.
-      for (;;) {
-        int wstatus = 0;
-        const pid_t pid = waitpid(-1, &wstatus, WNOHANG);
-        if (pid <= 0) break;
-        const auto it = running.find(pid);
-        if (it == running.end()) continue;
-        const Running r = it->second;
-        running.erase(it);
-        JobOutcome outcome = outcomes[r.index];
-        outcome.seconds = std::chrono::duration<double>(Clock::now() - r.start).count();
-        if (WIFEXITED(wstatus)) outcome.exit_code = WEXITSTATUS(wstatus);
-        if (WIFSIGNALED(wstatus)) outcome.signal = WTERMSIG(wstatus);
-        outcome.ok = WIFEXITED(wstatus) && outcome.exit_code == 0;
-        outcome.last_log_line = last_log_line(jobs[r.index].dir / "log.txt");
-        if (outcome.signal) outcome.last_log_line = "killed by signal " + std::to_string(outcome.signal) + "; log: " + outcome.last_log_line;
-        finished_thread_seconds += outcome.seconds * r.threads;
-        ++finished_here;
-        finish(r.index, outcome);
-      }
-      status.running = static_cast<int>(running.size());
-      status.elapsed_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-      if (finished_here > 0) {
-        // Core-seconds still to spend (the waiting runs at the mean so far, the running ones at
-        // what the mean leaves of them) over the cores.
-        const double mean = finished_thread_seconds / finished_here;
-        double left = mean * static_cast<double>(waiting.size());
-        for (const auto& [pid, r] : running)
-          left += std::max(0.0, mean - std::chrono::duration<double>(Clock::now() - r.start).count() * r.threads);
-        status.eta_seconds = left / o_.cores;
-      }
+    while (!run.done()) {
+      run.start_waiting();
+      run.reap_ended();
+      run.update_status();
       if (on_status && Clock::now() - last_status >= std::chrono::duration<double>(o_.status_interval_seconds)) {
-        on_status(status);
+        on_status(run.status());
         last_status = Clock::now();
       }
-      if (!running.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      if (run.any_running()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    status.running = 0;
-    status.eta_seconds = 0;
-    if (on_status) on_status(status);
-    return outcomes;
+    run.status().running = 0;
+    run.status().eta_seconds = 0;
+    if (on_status) on_status(run.status());
+    return run.outcomes();
   }
 
  private:
