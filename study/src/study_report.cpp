@@ -72,11 +72,8 @@ PlotSeries curve(const std::string& title, double x0, double x1, F f, const std:
   return s;
 }
 
-// Every boundary's M_cs(R), r_m(30 %)(R) and Z^m(R) on one set of axes each, with its fits, and
-// a table of the shapes' values per boundary with their ratio to the last boundary's (the
-// periodic cell when both are run).
-void write_boundaries_side_by_side(HtmlReport& report, const fs::path& figures, const StudyResults& results) {
-  report.heading("Boundaries side by side");
+// Every boundary's M_cs(R), r_m(30 %)(R) and Z^m(R) on one set of axes each, with its fits.
+void report_boundary_figures(HtmlReport& report, const fs::path& figures, const StudyResults& results) {
   PlotSpec mr = make_spec("M_{cs} against roundness", "R (Wadell, after Zheng and Hryciw)", "M_{cs}");
   PlotSpec rmr = make_spec("r_m at eps_s = 30 % against roundness", "R", "r_m (deg)");
   PlotSpec zr = make_spec("Z^m at CS against roundness", "R", "Z^m");
@@ -108,7 +105,11 @@ void write_boundaries_side_by_side(HtmlReport& report, const fs::path& figures, 
                 "r_m at eps_s = 30 % against R, every boundary");
   report.figure(write_figure(figures, "z_m_vs_roundness_boundaries", with_key_outside(zr)).svg,
                 "Z^m at CS against R, every boundary");
+}
 
+// A table of the shapes' values per boundary with their ratio to the last boundary's (the
+// periodic cell when both are run).
+void report_boundary_table(HtmlReport& report, const StudyResults& results) {
   const std::string& reference = results.across.back().boundary;
   std::vector<std::string> header{"shape"};
   for (const auto& a : results.across) header.push_back("M_cs " + a.boundary);
@@ -146,6 +147,12 @@ void write_boundaries_side_by_side(HtmlReport& report, const fs::path& figures, 
     rows.push_back(row);
   }
   report.table(header, rows);
+}
+
+void write_boundaries_side_by_side(HtmlReport& report, const fs::path& figures, const StudyResults& results) {
+  report.heading("Boundaries side by side");
+  report_boundary_figures(report, figures, results);
+  report_boundary_table(report, results);
 }
 
 // What the runs used: G, boundaries, pressures, seeds, the band's definition; the cells left out.
