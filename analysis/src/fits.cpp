@@ -252,23 +252,15 @@ LinearFit fit_linear(const std::vector<double>& x, const std::vector<double>& y)
 
 // --- power law --------------------------------------------------------------------------------
 
-PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double>& y, PowerLawForm form) {
+namespace {
+
+// The start of the power law's Levenberg-Marquardt: the lowest-cost candidate of the profile
+// over b, the log-log line (y of one sign), and for the offset form the pure fit (c = 0), so the
+// offset fit is never worse than pure.
+Eigen::VectorXd power_law_start(const PowerLawProblem& problem, const std::vector<double>& x, const std::vector<double>& y,
+                                int p) {
   constexpr const char* fn = "fit_power_law";
-  const bool offset = form == PowerLawForm::offset;
-  const int p = offset ? 3 : 2;
-  const char* model = offset ? "a power law with an offset" : "a power law";
-  validate(fn, x, y, p, model, true);
-  require_distinct_x(fn, x, p, model);
-
-  const auto n = static_cast<Eigen::Index>(x.size());
-  PowerLawProblem problem;
-  problem.offset = offset;
-  problem.x = Eigen::Map<const Eigen::ArrayXd>(x.data(), n);
-  problem.y = Eigen::Map<const Eigen::ArrayXd>(y.data(), n);
-  problem.log_x = problem.x.log();
-
-  // Start: the lowest-cost candidate of the profile over b, the log-log line (y of one sign),
-  // and for the offset form the pure fit (c = 0), so the offset fit is never worse than pure.
+  const bool offset = problem.offset;
   Eigen::VectorXd best;
   double best_cost = std::numeric_limits<double>::infinity();
   const auto consider = [&](const Eigen::VectorXd& t) {
@@ -299,8 +291,48 @@ PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double
     consider(t);
   }
   if (!std::isfinite(best_cost)) throw_input_error(fn, "y", "values a power law can fit (no finite starting point)");
+  return best;
+}
 
-  const LmResult lm = levenberg_marquardt(problem, best);
+// Covariance s^2 (J^T J)^-1 from J P = Q R: (J^T J)^-1 = P R^-1 R^-T P^T, into the standard
+// errors (NaN where J is rank deficient or there is no degree of freedom).
+void power_law_standard_errors(const PowerLawProblem& problem, const LmResult& lm, int p, PowerLawFit& fit) {
+  const bool offset = problem.offset;
+  const auto n = problem.x.size();
+  fit.a_standard_error = fit.b_standard_error = kNaN;
+  fit.c_standard_error = offset ? kNaN : 0.0;
+  if (n <= p) return;
+  const Eigen::MatrixXd J = problem.jacobian(lm.theta);
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(J);
+  if (qr.rank() != p) return;
+  const Eigen::MatrixXd R = qr.matrixR().topLeftCorner(p, p).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd R_inv =
+      R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
+  const Eigen::MatrixXd inverse = qr.colsPermutation() * (R_inv * R_inv.transpose()) *
+                                  qr.colsPermutation().transpose();
+  const double s2 = lm.cost / static_cast<double>(n - p);
+  fit.a_standard_error = std::sqrt(s2 * inverse(0, 0));
+  fit.b_standard_error = std::sqrt(s2 * inverse(1, 1));
+  if (offset) fit.c_standard_error = std::sqrt(s2 * inverse(2, 2));
+}
+
+}  // namespace
+
+PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double>& y, PowerLawForm form) {
+  constexpr const char* fn = "fit_power_law";
+  const bool offset = form == PowerLawForm::offset;
+  const int p = offset ? 3 : 2;
+  const char* model = offset ? "a power law with an offset" : "a power law";
+  validate(fn, x, y, p, model, true);
+  require_distinct_x(fn, x, p, model);
+
+  const auto n = static_cast<Eigen::Index>(x.size());
+  PowerLawProblem problem;
+  problem.offset = offset;
+  problem.x = Eigen::Map<const Eigen::ArrayXd>(x.data(), n);
+  problem.y = Eigen::Map<const Eigen::ArrayXd>(y.data(), n);
+  problem.log_x = problem.x.log();
+  const LmResult lm = levenberg_marquardt(problem, power_law_start(problem, x, y, p));
   PowerLawFit fit;
   fit.form = form;
   fit.points = static_cast<int>(n);
@@ -311,25 +343,7 @@ PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double
   fit.converged = lm.converged;
   fit.iterations = lm.iterations;
   fit.r_squared = centred_r_squared(lm.cost, total_sum_squares(y));
-
-  // Covariance s^2 (J^T J)^-1 from J P = Q R: (J^T J)^-1 = P R^-1 R^-T P^T.
-  fit.a_standard_error = fit.b_standard_error = kNaN;
-  fit.c_standard_error = offset ? kNaN : 0.0;
-  if (n > p) {
-    const Eigen::MatrixXd J = problem.jacobian(lm.theta);
-    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(J);
-    if (qr.rank() == p) {
-      const Eigen::MatrixXd R = qr.matrixR().topLeftCorner(p, p).triangularView<Eigen::Upper>();
-      const Eigen::MatrixXd R_inv =
-          R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
-      const Eigen::MatrixXd inverse = qr.colsPermutation() * (R_inv * R_inv.transpose()) *
-                                      qr.colsPermutation().transpose();
-      const double s2 = lm.cost / static_cast<double>(n - p);
-      fit.a_standard_error = std::sqrt(s2 * inverse(0, 0));
-      fit.b_standard_error = std::sqrt(s2 * inverse(1, 1));
-      if (offset) fit.c_standard_error = std::sqrt(s2 * inverse(2, 2));
-    }
-  }
+  power_law_standard_errors(problem, lm, p, fit);
   return fit;
 }
 
