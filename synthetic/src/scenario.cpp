@@ -116,40 +116,65 @@ AffineStrain scenario_strain(const ScenarioOptions& o, int k) {
   return e;
 }
 
-std::vector<ParticleState> make_scenario(const ScenarioOptions& o, ScenarioSummary* summary) {
-  o.validate();
-  cv::RNG rng(o.seed * 2654435761ull + 12345);
+namespace {
+
+// make_scenario's steps, in the order they draw from its one random stream.
+
+// The packing before shearing: big and small disks (a polygon's inscribed circle, grown by the
+// relax factor) in the box's numbers of the mass fractions, relaxed apart.
+struct ScenarioPacking {
+  std::vector<Disk> disks;
+  std::vector<int> sizes;  // 0 small, 1 big
+  long long n_big = 0, n_small = 0;
+};
+ScenarioPacking initial_packing(const ScenarioOptions& o, double relax_factor, cv::RNG& rng) {
   const double rb = 0.5 * o.big_inscribed_diameter_m, rs = 0.5 * o.small_inscribed_diameter_m;
-  const double relax_factor = o.corners ? o.polygon_relax_factor : 1.0;
   // Number ratio small/big from the mass fractions (same shape and density: mass ~ r^2).
   const double ratio = o.big_mass_fraction > 0 ? (1 - o.big_mass_fraction) / o.big_mass_fraction * (rb * rb) / (rs * rs) : 1e9;
   const double area = o.packing_fraction * o.box_width_m * o.box_height_m;
   const double per_big = M_PI * relax_factor * relax_factor * (rb * rb + ratio * rs * rs);
-  long long n_big = o.big_mass_fraction > 0 ? std::llround(area / per_big) : 0;
-  long long n_small = o.big_mass_fraction > 0 ? std::llround(ratio * n_big)
-                                              : std::llround(area / (M_PI * relax_factor * relax_factor * rs * rs));
-  std::vector<Disk> disks;
-  std::vector<int> sizes;
-  for (long long i = 0; i < n_big + n_small; ++i) {
-    const bool big = i < n_big;
+  ScenarioPacking p;
+  p.n_big = o.big_mass_fraction > 0 ? std::llround(area / per_big) : 0;
+  p.n_small = o.big_mass_fraction > 0 ? std::llround(ratio * p.n_big)
+                                      : std::llround(area / (M_PI * relax_factor * relax_factor * rs * rs));
+  for (long long i = 0; i < p.n_big + p.n_small; ++i) {
+    const bool big = i < p.n_big;
     const double r = relax_factor * (big ? rb : rs);
-    disks.push_back({rng.uniform(r, o.box_width_m - r), rng.uniform(r, o.box_height_m - r), r});
-    sizes.push_back(big ? 1 : 0);
+    p.disks.push_back({rng.uniform(r, o.box_width_m - r), rng.uniform(r, o.box_height_m - r), r});
+    p.sizes.push_back(big ? 1 : 0);
   }
-  relax(disks, o.box_width_m, o.box_height_m, o.relax_iterations);
-  // Shuffle ids so id order says nothing about size.
-  const std::size_t n = disks.size();
+  relax(p.disks, o.box_width_m, o.box_height_m, o.relax_iterations);
+  return p;
+}
+
+// Shuffled ids, so that id order says nothing about size: order[id] is the disk.
+std::vector<std::size_t> shuffled_order(std::size_t n, cv::RNG& rng) {
   std::vector<std::size_t> order(n);
   for (std::size_t i = 0; i < n; ++i) order[i] = i;
   for (std::size_t i = n; i > 1; --i) std::swap(order[i - 1], order[static_cast<std::size_t>(rng.uniform(0, static_cast<int>(i)))]);
+  return order;
+}
 
-  std::vector<double> angle(n), rate(n);
+// Each disk's start angle and rotation rate (deg/frame): Gaussian, small ones scaled by the
+// rotation ratio, a fraction turning fast either way.
+void initial_rotations(const ScenarioOptions& o, const std::vector<int>& sizes, cv::RNG& rng, std::vector<double>& angle,
+                       std::vector<double>& rate) {
+  const std::size_t n = sizes.size();
+  angle.resize(n), rate.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     angle[i] = rng.uniform(0.0, 2 * M_PI);
     const double sigma = o.big_rotation_sigma_deg * (sizes[i] ? 1.0 : o.rotation_ratio);
     rate[i] = rng.gaussian(sigma);
     if (rng.uniform(0.0, 1.0) < o.large_rotation_fraction) rate[i] = (rng.uniform(0, 2) ? 1 : -1) * rng.uniform(10.0, 25.0);
   }
+}
+
+// Every frame: the packing strained affinely about the box centre (and drifted), each disk
+// turned by its rate plus a jitter.
+std::vector<ParticleState> scenario_frames(const ScenarioOptions& o, const ScenarioPacking& p, const std::vector<std::size_t>& order,
+                                           std::vector<double>& angle, const std::vector<double>& rate, cv::RNG& rng) {
+  const double rb = 0.5 * o.big_inscribed_diameter_m, rs = 0.5 * o.small_inscribed_diameter_m;
+  const std::size_t n = p.disks.size();
   const double xc = 0.5 * o.box_width_m, yc = 0.5 * o.box_height_m;
   std::vector<ParticleState> states;
   states.reserve(n * static_cast<std::size_t>(o.frames));
@@ -158,35 +183,55 @@ std::vector<ParticleState> make_scenario(const ScenarioOptions& o, ScenarioSumma
     for (std::size_t j = 0; j < n; ++j) {
       const std::size_t i = order[j];
       if (k > 0) {
-        const double sigma = o.big_rotation_sigma_deg * (sizes[i] ? 1.0 : o.rotation_ratio);
+        const double sigma = o.big_rotation_sigma_deg * (p.sizes[i] ? 1.0 : o.rotation_ratio);
         angle[i] += (rate[i] + 0.3 * rng.gaussian(std::max(1e-12, sigma))) * M_PI / 180.0;
       }
       ParticleState s;
       s.frame = o.first_frame + k;
       s.particle = static_cast<long long>(j);
-      s.x = xc + (disks[i].x - xc) * (1 - e.eps_3) + o.drift_x_m_per_frame * k;
-      s.y = yc + (disks[i].y - yc) * (1 - e.eps_1);
+      s.x = xc + (p.disks[i].x - xc) * (1 - e.eps_3) + o.drift_x_m_per_frame * k;
+      s.y = yc + (p.disks[i].y - yc) * (1 - e.eps_1);
       s.angle = angle[i];
       s.corners = o.corners;
-      s.inscribed_radius = sizes[i] ? rb : rs;
-      s.size = sizes[i];
+      s.inscribed_radius = p.sizes[i] ? rb : rs;
+      s.size = p.sizes[i];
       states.push_back(s);
     }
   }
-  if (summary) {
-    summary->particles = static_cast<long long>(n);
-    summary->big = n_big;
-    summary->small = n_small;
-    const double shape_area = o.corners ? o.corners * std::tan(M_PI / o.corners) : M_PI;  // per r^2
-    summary->packing_fraction_achieved = shape_area * (n_big * rb * rb + n_small * rs * rs) / (o.box_width_m * o.box_height_m);
-    double worst = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t j = i + 1; j < n; ++j) {
-        const double d = std::hypot(disks[i].x - disks[j].x, disks[i].y - disks[j].y);
-        if (d < disks[i].r + disks[j].r) worst = std::max(worst, (disks[i].r + disks[j].r - d) / (relax_factor * rs));
-      }
-    summary->max_overlap_fraction = worst;
-  }
+  return states;
+}
+
+// The counts, the packing fraction achieved and the worst overlap left by the relaxation.
+void summarise(const ScenarioOptions& o, const ScenarioPacking& p, double relax_factor, ScenarioSummary& summary) {
+  const double rb = 0.5 * o.big_inscribed_diameter_m, rs = 0.5 * o.small_inscribed_diameter_m;
+  const std::size_t n = p.disks.size();
+  const std::vector<Disk>& disks = p.disks;
+  summary.particles = static_cast<long long>(n);
+  summary.big = p.n_big;
+  summary.small = p.n_small;
+  const double shape_area = o.corners ? o.corners * std::tan(M_PI / o.corners) : M_PI;  // per r^2
+  summary.packing_fraction_achieved = shape_area * (p.n_big * rb * rb + p.n_small * rs * rs) / (o.box_width_m * o.box_height_m);
+  double worst = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const double d = std::hypot(disks[i].x - disks[j].x, disks[i].y - disks[j].y);
+      if (d < disks[i].r + disks[j].r) worst = std::max(worst, (disks[i].r + disks[j].r - d) / (relax_factor * rs));
+    }
+  summary.max_overlap_fraction = worst;
+}
+
+}  // namespace
+
+std::vector<ParticleState> make_scenario(const ScenarioOptions& o, ScenarioSummary* summary) {
+  o.validate();
+  cv::RNG rng(o.seed * 2654435761ull + 12345);
+  const double relax_factor = o.corners ? o.polygon_relax_factor : 1.0;
+  const ScenarioPacking packing = initial_packing(o, relax_factor, rng);
+  const std::vector<std::size_t> order = shuffled_order(packing.disks.size(), rng);
+  std::vector<double> angle, rate;
+  initial_rotations(o, packing.sizes, rng, angle, rate);
+  std::vector<ParticleState> states = scenario_frames(o, packing, order, angle, rate, rng);
+  if (summary) summarise(o, packing, relax_factor, *summary);
   return states;
 }
 
