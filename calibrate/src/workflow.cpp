@@ -276,22 +276,22 @@ CalibrationSummary run_calibrate(const CalibrateRequest& r) {
   return summary;
 }
 
-ValidateOutcome run_validate(const ValidateRequest& r) {
-  const fs::path cal_json = r.calibration_dir / "calibration.json", cal_toml = r.calibration_dir / "calibration.toml";
-  if (!fs::exists(cal_json)) throw Error(cal_json.string() + ": expected the output of biax calibrate");
-  if (!fs::exists(cal_toml)) throw Error(cal_toml.string() + ": expected the output of biax calibrate");
-  if (r.experiments.empty()) throw Error("validate: expected at least one experiment folder");
-  const nlohmann::json cal = nlohmann::json::parse(read_file(cal_json));
-  CalibrationSetup setup;
-  ConfigSchema schema;
+namespace {
+
+// The calibration's setup (calibration.toml) with this command's overrides, into setup (which
+// schema is bound to).
+void load_validation_setup(const ValidateRequest& r, const fs::path& cal_toml, ConfigSchema& schema, CalibrationSetup& setup) {
   bind_calibration_setup(schema, setup);
   schema.load_file(cal_toml);
   for (const auto& o : r.overrides) schema.apply_override(o);
   finish_calibration_setup(setup, cal_toml.string());
+}
 
+// The DEM model at the calibrated parameters (into outcome.parameters), with the experiments.
+DemModel validation_model(const ValidateRequest& r, const nlohmann::json& cal, const CalibrationSetup& setup,
+                          ValidateOutcome& outcome) {
   DemModel model;
   model.parameter_keys = cal.at("parameter_keys").get<std::vector<std::string>>();
-  ValidateOutcome outcome;
   for (const auto& key : model.parameter_keys) outcome.parameters.push_back(cal.at("parameters").at(key).at("value").get<double>());
   {
     biaxial::BiaxialConfig copy = setup.model;
@@ -303,6 +303,61 @@ ValidateOutcome run_validate(const ValidateRequest& r) {
   const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   model.threads_per_run = cores;
   for (const auto& folder : r.experiments) model.experiments.push_back(load_experiment(folder));
+  return model;
+}
+
+// One experiment's metrics: a table row each (with its pass/fail status) and its JSON.
+nlohmann::json report_metrics(HtmlReport& report, const ValidationResult& result) {
+  std::vector<std::vector<std::string>> rows;
+  std::vector<std::string> status;
+  nlohmann::json metrics = nlohmann::json::array();
+  for (const auto& m : result.metrics) {
+    const bool is_rms = m.name.rfind("RMS", 0) == 0;
+    rows.push_back({m.name, is_rms ? "" : fmt(m.experiment), is_rms ? "" : fmt(m.simulation),
+                    m.relative ? fmt(100 * m.difference, "%.2f") + " %" : fmt(m.difference),
+                    m.relative ? fmt(100 * m.tolerance, "%.1f") + " %" : fmt(m.tolerance), m.pass ? "pass" : "FAIL"});
+    status.push_back(m.pass ? "pass" : "fail");
+    nlohmann::json metric = {{"name", m.name}, {"unit", m.unit}, {"difference", m.difference},
+                             {"relative", m.relative}, {"tolerance", m.tolerance}, {"pass", m.pass}};
+    if (!is_rms) metric["experiment"] = m.experiment, metric["simulation"] = m.simulation;  // a curve has no one value
+    metrics.push_back(metric);
+  }
+  report.table({"metric", "experiment", "simulation", "difference", "tolerance", "result"}, rows, status);
+  return metrics;
+}
+
+// Experiment e run at the calibrated parameters and compared; its section of the report and
+// its entry of validation.json.
+ValidationResult validate_experiment(DemModel& model, std::size_t e, const CalibrationSetup& setup, const ValidateOutcome& outcome,
+                                     HtmlReport& report, const fs::path& figures, nlohmann::json& out_json) {
+  const Experiment& exp = model.experiments[e];
+  spdlog::info("validating against {} ({}{}, sigma3 = {} Pa)", exp.meta.name, exp.meta.shape,
+               exp.meta.shape == "polygon" ? " " + std::to_string(exp.meta.corners) : std::string(), exp.meta.sigma3);
+  model.grid = {std::max(exp.curves.eps_s.front(), 0.0), std::min(exp.curves.eps_s.back(), setup.model.final_shear_strain)};
+  (void)run_dem(model, outcome.parameters, e);
+  const Curves simulated = load_run_curves(run_folder(model, outcome.parameters, e));
+  const ValidationResult result = compare_curves(exp.curves, simulated, setup.validation);
+  report.heading(exp.meta.name + (result.pass ? ": PASS" : ": FAIL"));
+  const nlohmann::json metrics = report_metrics(report, result);
+  curve_figures(report, figures, "validation_" + exp.meta.name, exp.meta.name, exp.curves, simulated, "calibrated model");
+  out_json["experiments"].push_back({{"name", exp.meta.name}, {"folder", fs::absolute(exp.folder).string()},
+                                     {"pass", result.pass}, {"metrics", metrics}});
+  return result;
+}
+
+}  // namespace
+
+ValidateOutcome run_validate(const ValidateRequest& r) {
+  const fs::path cal_json = r.calibration_dir / "calibration.json", cal_toml = r.calibration_dir / "calibration.toml";
+  if (!fs::exists(cal_json)) throw Error(cal_json.string() + ": expected the output of biax calibrate");
+  if (!fs::exists(cal_toml)) throw Error(cal_toml.string() + ": expected the output of biax calibrate");
+  if (r.experiments.empty()) throw Error("validate: expected at least one experiment folder");
+  const nlohmann::json cal = nlohmann::json::parse(read_file(cal_json));
+  CalibrationSetup setup;
+  ConfigSchema schema;
+  load_validation_setup(r, cal_toml, schema, setup);
+  ValidateOutcome outcome;
+  DemModel model = validation_model(r, cal, setup, outcome);
   ensure_directory(r.out_dir);  // after the inputs are read: a bad experiment leaves no folder behind
   // The configuration in force (the calibration's, with this command's overrides), beside the result.
   write_file_atomic(r.out_dir / "validation.toml", "# biax validate: the configuration of this validation\n" + schema.to_toml());
@@ -317,39 +372,12 @@ ValidateOutcome run_validate(const ValidateRequest& r) {
   out_json["parameters"] = outcome.parameters;
   out_json["parameter_keys"] = model.parameter_keys;
   out_json["experiments"] = nlohmann::json::array();
-  const fs::path figures = r.out_dir / "figures";
   outcome.pass = true;
   for (std::size_t e = 0; e < model.experiments.size(); ++e) {
-    const Experiment& exp = model.experiments[e];
-    spdlog::info("validating against {} ({}{}, sigma3 = {} Pa)", exp.meta.name, exp.meta.shape,
-                 exp.meta.shape == "polygon" ? " " + std::to_string(exp.meta.corners) : std::string(), exp.meta.sigma3);
-    model.grid = {std::max(exp.curves.eps_s.front(), 0.0), std::min(exp.curves.eps_s.back(), setup.model.final_shear_strain)};
-    (void)run_dem(model, outcome.parameters, e);
-    const Curves simulated = load_run_curves(run_folder(model, outcome.parameters, e));
-    const ValidationResult result = compare_curves(exp.curves, simulated, setup.validation);
+    const ValidationResult result = validate_experiment(model, e, setup, outcome, report, r.out_dir / "figures", out_json);
     outcome.results.push_back(result);
-    outcome.experiment_names.push_back(exp.meta.name);
+    outcome.experiment_names.push_back(model.experiments[e].meta.name);
     outcome.pass = outcome.pass && result.pass;
-
-    report.heading(exp.meta.name + (result.pass ? ": PASS" : ": FAIL"));
-    std::vector<std::vector<std::string>> rows;
-    std::vector<std::string> status;
-    nlohmann::json metrics = nlohmann::json::array();
-    for (const auto& m : result.metrics) {
-      const bool is_rms = m.name.rfind("RMS", 0) == 0;
-      rows.push_back({m.name, is_rms ? "" : fmt(m.experiment), is_rms ? "" : fmt(m.simulation),
-                      m.relative ? fmt(100 * m.difference, "%.2f") + " %" : fmt(m.difference),
-                      m.relative ? fmt(100 * m.tolerance, "%.1f") + " %" : fmt(m.tolerance), m.pass ? "pass" : "FAIL"});
-      status.push_back(m.pass ? "pass" : "fail");
-      nlohmann::json metric = {{"name", m.name}, {"unit", m.unit}, {"difference", m.difference},
-                               {"relative", m.relative}, {"tolerance", m.tolerance}, {"pass", m.pass}};
-      if (!is_rms) metric["experiment"] = m.experiment, metric["simulation"] = m.simulation;  // a curve has no one value
-      metrics.push_back(metric);
-    }
-    report.table({"metric", "experiment", "simulation", "difference", "tolerance", "result"}, rows, status);
-    curve_figures(report, figures, "validation_" + exp.meta.name, exp.meta.name, exp.curves, simulated, "calibrated model");
-    out_json["experiments"].push_back({{"name", exp.meta.name}, {"folder", fs::absolute(exp.folder).string()},
-                                       {"pass", result.pass}, {"metrics", metrics}});
   }
   out_json["pass"] = outcome.pass;
   out_json["configuration"] = schema.to_json();
