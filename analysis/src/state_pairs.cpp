@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 
 #include "biax/common/error.h"
 
@@ -30,34 +31,45 @@ std::vector<long long> table_frames(const CsvTable& table) {
   return frames;
 }
 
-MatchedStates match_states(const CsvTable& table, long long from, long long to) {
-  MatchedStates m;
-  m.frame_from = from, m.frame_to = to;
-  const std::size_t frame = table.column("frame"), particle = table.column("particle");
-  const std::size_t x = table.column("x"), y = table.column("y");
-  const bool state_file = table.has_column("corners") && table.has_column("inscribed_radius") && table.has_column("angle");
-  m.kind = state_file ? "particle state file" : "trajectory table";
-  m.unit = state_file ? "m" : "px";
-  m.y_up = state_file;
-  const std::optional<std::size_t> radius = table.find_column(state_file ? "inscribed_radius" : "r");
-  std::optional<std::size_t> rotation;
-  if (state_file)
-    rotation = table.column("angle");
-  else
-    rotation = table.find_column("theta");
-  m.has_rotation = rotation.has_value();
+namespace {
 
-  std::map<long long, Row> first, second;
+// The table's columns for match_states: a particle state file (m, y up, angle in rad) or a
+// trajectory table (px, theta in deg), into m's kind, unit, y_up and has_rotation.
+struct StateColumns {
+  std::size_t frame, particle, x, y;
+  bool state_file;
+  std::optional<std::size_t> radius, rotation;
+};
+StateColumns state_columns(const CsvTable& table, MatchedStates& m) {
+  StateColumns c;
+  c.frame = table.column("frame"), c.particle = table.column("particle");
+  c.x = table.column("x"), c.y = table.column("y");
+  c.state_file = table.has_column("corners") && table.has_column("inscribed_radius") && table.has_column("angle");
+  m.kind = c.state_file ? "particle state file" : "trajectory table";
+  m.unit = c.state_file ? "m" : "px";
+  m.y_up = c.state_file;
+  c.radius = table.find_column(c.state_file ? "inscribed_radius" : "r");
+  if (c.state_file)
+    c.rotation = table.column("angle");
+  else
+    c.rotation = table.find_column("theta");
+  m.has_rotation = c.rotation.has_value();
+  return c;
+}
+
+// The rows of frames from and to by particle (one per particle and frame).
+void rows_of_frames(const CsvTable& table, const StateColumns& c, long long from, long long to, std::map<long long, Row>& first,
+                    std::map<long long, Row>& second) {
   for (std::size_t i = 0; i < table.size(); ++i) {
-    const long long f = table.integer(i, frame);
+    const long long f = table.integer(i, c.frame);
     if (f != from && f != to) continue;
     Row r;
-    r.p = {table.number(i, x), table.number(i, y)};
+    r.p = {table.number(i, c.x), table.number(i, c.y)};
     if (!std::isfinite(r.p.x) || !std::isfinite(r.p.y))
       throw Error(table.source + ": line " + std::to_string(table.line_numbers[i]) + ": x, y: expected finite numbers");
-    if (rotation) r.rotation = table.number(i, *rotation);
-    if (radius) r.radius = table.number(i, *radius);
-    const long long id = table.integer(i, particle);
+    if (c.rotation) r.rotation = table.number(i, *c.rotation);
+    if (c.radius) r.radius = table.number(i, *c.radius);
+    const long long id = table.integer(i, c.particle);
     auto& into = f == from ? first : second;
     if (!into.emplace(id, r).second)
       throw Error(table.source + ": line " + std::to_string(table.line_numbers[i]) + ": particle " + std::to_string(id) +
@@ -66,6 +78,11 @@ MatchedStates match_states(const CsvTable& table, long long from, long long to) 
   }
   if (first.empty()) throw Error(table.source + ": frame " + std::to_string(from) + ": expected in the table, it has no rows");
   if (second.empty()) throw Error(table.source + ": frame " + std::to_string(to) + ": expected in the table, it has no rows");
+}
+
+// The particles of both frames, in id order, with their turn between them (deg); the others counted.
+void pair_rows(const std::map<long long, Row>& first, const std::map<long long, Row>& second, const StateColumns& c,
+               MatchedStates& m) {
   for (const auto& [id, r] : first) {
     const auto s = second.find(id);
     if (s == second.end()) {
@@ -77,16 +94,27 @@ MatchedStates match_states(const CsvTable& table, long long from, long long to) 
     m.after.push_back(s->second.p);
     m.radius.push_back(r.radius);
     double turn = kNaN;
-    if (state_file) {
+    if (c.state_file) {
       turn = std::remainder(s->second.rotation - r.rotation, 2 * kPi) * 180 / kPi;
       if (turn <= -180) turn += 360;
-    } else if (rotation) {
+    } else if (c.rotation) {
       turn = s->second.rotation - r.rotation;
     }
     m.rotation_deg.push_back(turn);
   }
   for (const auto& [id, r] : second)
     if (!first.count(id)) ++m.only_in_one;
+}
+
+}  // namespace
+
+MatchedStates match_states(const CsvTable& table, long long from, long long to) {
+  MatchedStates m;
+  m.frame_from = from, m.frame_to = to;
+  const StateColumns columns = state_columns(table, m);
+  std::map<long long, Row> first, second;
+  rows_of_frames(table, columns, from, to, first, second);
+  pair_rows(first, second, columns, m);
   if (m.ids.size() < 3)
     throw Error(table.source + ": frames " + std::to_string(from) + " and " + std::to_string(to) +
                 ": expected at least 3 particles in both, found " + std::to_string(m.ids.size()));
