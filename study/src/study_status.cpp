@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <map>
 #include <set>
 
 #include "biax/common/csv.h"
@@ -36,6 +37,72 @@ std::string StudyStatus::brief_report() const {
   return out;
 }
 
+namespace {
+
+// What Slurm says of the study's submissions (nothing when it was never sent to Slurm).
+struct SlurmView {
+  std::map<std::string, std::string> task_of;  // cell id -> its latest task
+  slurm::Queue queue;
+  slurm::Accounting accounting;
+};
+SlurmView slurm_view(const fs::path& study_dir) {
+  SlurmView v;
+  const std::vector<slurm::Submission> jobs = slurm::read_jobs(study_dir);
+  v.task_of = slurm::latest_task_of_cells(jobs);
+  if (!jobs.empty()) {
+    v.queue = slurm::read_queue();
+    std::vector<std::string> arrays;
+    for (const auto& s : jobs) arrays.push_back(s.array_job);
+    v.accounting = slurm::read_accounting(arrays);
+  }
+  return v;
+}
+
+// The columns of runs.csv that the status reads.
+struct RunsColumns {
+  std::size_t id, dir, status, message;
+};
+
+// Row i of runs.csv: done (its summary.json), queued (running or pending), ended without
+// finishing, submitted (no squeue to tell more), failed here, or not run.
+CellStatus cell_status(const fs::path& study_dir, const CsvTable& runs, const RunsColumns& col, std::size_t i,
+                       const SlurmView& slurm) {
+  const std::size_t c_id = col.id, c_dir = col.dir, c_status = col.status, c_message = col.message;
+  const slurm::Queue& queue = slurm.queue;
+  const slurm::Accounting& accounting = slurm.accounting;
+  CellStatus c;
+  c.id = runs.rows[i][c_id];
+  const fs::path dir = study_dir / runs.rows[i][c_dir];
+  c.log = fs::path(runs.rows[i][c_dir]) / "log.txt";
+  const auto task = slurm.task_of.find(c.id);
+  if (task != slurm.task_of.end()) c.job = task->second;
+  std::error_code ec;
+  const auto queued = c.job.empty() ? queue.state.end() : queue.state.find(c.job);
+  const auto accounted = c.job.empty() ? accounting.state.end() : accounting.state.find(c.job);
+  if (fs::exists(dir / "summary.json", ec)) {
+    c.state = "done";
+  } else if (queued != queue.state.end()) {
+    c.slurm_state = queued->second;
+    c.state = is_running(queued->second) ? "running" : "pending";
+  } else if (!c.job.empty() && (queue.ok || accounting.ok)) {
+    // Submitted, no longer queued, and no summary: it ended without finishing.
+    c.state = "failed";
+    if (accounted != accounting.state.end()) c.slurm_state = accounted->second;
+    const std::string last = last_log_line(dir / "log.txt");
+    c.message = (c.slurm_state.empty() ? "ended without a summary.json" : c.slurm_state) + (last.empty() ? "" : "; log: " + last);
+  } else if (!c.job.empty()) {
+    c.state = "submitted";
+  } else if (runs.rows[i][c_status] == "failed") {
+    c.state = "failed";
+    c.message = runs.rows[i][c_message];
+  } else {
+    c.state = "not run";
+  }
+  return c;
+}
+
+}  // namespace
+
 StudyStatus study_status(const fs::path& study_dir) {
   StudyStatus status;
   std::error_code ec_study;
@@ -44,49 +111,12 @@ StudyStatus study_status(const fs::path& study_dir) {
                 (output_folder_command(study_dir).empty() ? std::string("it is not one")
                                                           : "it holds the outputs of `biax " + output_folder_command(study_dir) + "`"));
   const CsvTable runs = read_csv(study_dir / "runs.csv");
-  const std::size_t c_id = runs.column("id"), c_dir = runs.column("dir"), c_status = runs.column("status"),
-                    c_message = runs.column("message");
-  const std::vector<slurm::Submission> jobs = slurm::read_jobs(study_dir);
-  const auto task_of = slurm::latest_task_of_cells(jobs);
-  slurm::Queue queue;
-  slurm::Accounting accounting;
-  if (!jobs.empty()) {
-    queue = slurm::read_queue();
-    std::vector<std::string> arrays;
-    for (const auto& s : jobs) arrays.push_back(s.array_job);
-    accounting = slurm::read_accounting(arrays);
-  }
-  status.squeue = queue.ok;
-  status.sacct = accounting.ok;
+  const RunsColumns columns{runs.column("id"), runs.column("dir"), runs.column("status"), runs.column("message")};
+  const SlurmView slurm = slurm_view(study_dir);
+  status.squeue = slurm.queue.ok;
+  status.sacct = slurm.accounting.ok;
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    CellStatus c;
-    c.id = runs.rows[i][c_id];
-    const fs::path dir = study_dir / runs.rows[i][c_dir];
-    c.log = fs::path(runs.rows[i][c_dir]) / "log.txt";
-    const auto task = task_of.find(c.id);
-    if (task != task_of.end()) c.job = task->second;
-    std::error_code ec;
-    const auto queued = c.job.empty() ? queue.state.end() : queue.state.find(c.job);
-    const auto accounted = c.job.empty() ? accounting.state.end() : accounting.state.find(c.job);
-    if (fs::exists(dir / "summary.json", ec)) {
-      c.state = "done";
-    } else if (queued != queue.state.end()) {
-      c.slurm_state = queued->second;
-      c.state = is_running(queued->second) ? "running" : "pending";
-    } else if (!c.job.empty() && (queue.ok || accounting.ok)) {
-      // Submitted, no longer queued, and no summary: it ended without finishing.
-      c.state = "failed";
-      if (accounted != accounting.state.end()) c.slurm_state = accounted->second;
-      const std::string last = last_log_line(dir / "log.txt");
-      c.message = (c.slurm_state.empty() ? "ended without a summary.json" : c.slurm_state) + (last.empty() ? "" : "; log: " + last);
-    } else if (!c.job.empty()) {
-      c.state = "submitted";
-    } else if (runs.rows[i][c_status] == "failed") {
-      c.state = "failed";
-      c.message = runs.rows[i][c_message];
-    } else {
-      c.state = "not run";
-    }
+    CellStatus c = cell_status(study_dir, runs, columns, i, slurm);
     status.done += c.state == "done";
     status.running += c.state == "running";
     status.pending += c.state == "pending";
