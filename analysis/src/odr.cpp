@@ -69,6 +69,42 @@ void validate(OdrModel model, const std::vector<double>& x, const std::vector<do
     if (!std::isfinite(v)) throw_input_error("fit_odr", "start", "finite values");
 }
 
+// The residuals of every point on the problem: with x free (x*, kept positive for a power law)
+// where it has an error, else on y alone; the two-parameter models hold the third entry of
+// `theta` constant.
+void add_odr_residuals(ceres::Problem& problem, OdrModel model, const std::vector<double>& x, const std::vector<double>& y,
+                       const std::vector<double>& sx, const std::vector<double>& sy, double* theta, std::vector<double>& x_fitted) {
+  problem.AddParameterBlock(theta, 3);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (sx[i] == 0) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ExactXResidual, 1, 3>(new ExactXResidual{model, x[i], y[i], sy[i]}),
+                               nullptr, theta);
+      continue;
+    }
+    double* x_star = &x_fitted[i];
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<PointResidual, 2, 3, 1>(new PointResidual{model, x[i], y[i], sx[i], sy[i]}), nullptr,
+        theta, x_star);
+    if (model != OdrModel::line) problem.SetParameterLowerBound(x_star, 0, kSmallestPowerLawX);
+  }
+  if (parameter_count(model) == 2) problem.SetManifold(theta, new ceres::SubsetManifold(3, {2}));
+}
+
+// The parameters' standard errors from the covariance, scaled by the reduced chi-squared.
+void odr_standard_errors(ceres::Problem& problem, double* theta, int p, OdrFit& fit) {
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.null_space_rank = -1;  // a flat direction gives a huge error, not a failure
+  ceres::Covariance covariance(covariance_options);
+  if (!covariance.Compute({std::make_pair(theta, theta)}, &problem)) return;
+  double c[9];
+  covariance.GetCovarianceBlockInTangentSpace(theta, theta, c);
+  for (int k = 0; k < p; ++k) {
+    const double v = c[k * p + k] * fit.reduced_chi_squared;
+    fit.standard_errors[static_cast<std::size_t>(k)] = v >= 0 ? std::sqrt(v) : kNaN;
+  }
+}
+
 }  // namespace
 
 OdrFit fit_odr(OdrModel model, const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& sx,
@@ -82,26 +118,9 @@ OdrFit fit_odr(OdrModel model, const std::vector<double>& x, const std::vector<d
   fit.parameters = start;
   fit.parameters.resize(3, 0.0);  // one block of three for every model (a third unused by two)
   fit.x_fitted = x;
-
   ceres::Problem problem;
   double* theta = fit.parameters.data();
-  problem.AddParameterBlock(theta, 3);
-  std::vector<const double*> blocks{theta};
-  for (std::size_t i = 0; i < n; ++i) {
-    if (sx[i] == 0) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ExactXResidual, 1, 3>(new ExactXResidual{model, x[i], y[i], sy[i]}),
-                               nullptr, theta);
-      continue;
-    }
-    double* x_star = &fit.x_fitted[i];
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<PointResidual, 2, 3, 1>(new PointResidual{model, x[i], y[i], sx[i], sy[i]}), nullptr,
-        theta, x_star);
-    if (model != OdrModel::line) problem.SetParameterLowerBound(x_star, 0, kSmallestPowerLawX);
-    blocks.push_back(x_star);
-  }
-  // The two-parameter models hold the block's third entry constant.
-  if (p == 2) problem.SetManifold(theta, new ceres::SubsetManifold(3, {2}));
+  add_odr_residuals(problem, model, x, y, sx, sy, theta, fit.x_fitted);
 
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
@@ -115,22 +134,8 @@ OdrFit fit_odr(OdrModel model, const std::vector<double>& x, const std::vector<d
   fit.chi_squared = 2 * summary.final_cost;  // Ceres minimises half the sum of squares
   const int dof = static_cast<int>(n) - p;
   fit.reduced_chi_squared = dof > 0 ? fit.chi_squared / dof : kNaN;
-
   fit.standard_errors.assign(static_cast<std::size_t>(p), kNaN);
-  if (dof > 0) {
-    ceres::Covariance::Options covariance_options;
-    covariance_options.algorithm_type = ceres::DENSE_SVD;
-    covariance_options.null_space_rank = -1;  // a flat direction gives a huge error, not a failure
-    ceres::Covariance covariance(covariance_options);
-    if (covariance.Compute({std::make_pair(theta, theta)}, &problem)) {
-      double c[9];
-      covariance.GetCovarianceBlockInTangentSpace(theta, theta, c);
-      for (int k = 0; k < p; ++k) {
-        const double v = c[k * p + k] * fit.reduced_chi_squared;
-        fit.standard_errors[static_cast<std::size_t>(k)] = v >= 0 ? std::sqrt(v) : kNaN;
-      }
-    }
-  }
+  if (dof > 0) odr_standard_errors(problem, theta, p, fit);
   fit.parameters.resize(static_cast<std::size_t>(p));
   return fit;
 }
