@@ -50,27 +50,31 @@ TriangleStrain triangle_strain(const Point2 before[3], const Point2 after[3]) {
   return t;
 }
 
-LocalStrainResult local_strains(const std::vector<long long>& ids, const std::vector<Point2>& before,
-                                const std::vector<Point2>& after, const LocalStrainOptions& options) {
-  options.validate();
-  if (before.size() != after.size() || ids.size() != before.size())
-    throw Error("local strains: expected as many ids, first and second positions");
-  if (before.size() < 3) throw Error("local strains: expected at least 3 particles in both states, got " + std::to_string(before.size()));
-  const std::vector<std::array<int, 3>> triangles = delaunay_triangles(before);
+namespace {
 
-  // The median edge length sets the scale of a contact triangle.
+// The median edge length of the triangulation, which sets the scale of a contact triangle.
+double median_edge_length(const std::vector<std::array<int, 3>>& triangles, const std::vector<Point2>& before) {
   std::vector<double> edges;
   edges.reserve(3 * triangles.size());
   for (const auto& t : triangles)
     for (int k = 0; k < 3; ++k) edges.push_back(length(before[static_cast<std::size_t>(t[k])], before[static_cast<std::size_t>(t[(k + 1) % 3])]));
-  LocalStrainResult result;
   if (edges.empty()) throw Error("local strains: expected particles spread over an area, all " + std::to_string(before.size()) + " centres lie on a line");
   std::nth_element(edges.begin(), edges.begin() + edges.size() / 2, edges.end());
-  result.median_edge = edges[edges.size() / 2];
+  return edges[edges.size() / 2];
+}
 
+// Per particle, the area-weighted sums of the strains of its triangles.
+struct StrainSums {
+  std::vector<double> weight, sum_s, sum_v;
+  std::vector<int> count;
+};
+
+// The triangles of contact size (short edges, good shape, finite strain) into the particles'
+// sums; the others counted as dropped.
+StrainSums sum_triangle_strains(const std::vector<std::array<int, 3>>& triangles, const std::vector<Point2>& before,
+                                const std::vector<Point2>& after, const LocalStrainOptions& options, LocalStrainResult& result) {
   const std::size_t n = before.size();
-  std::vector<double> weight(n, 0.0), sum_s(n, 0.0), sum_v(n, 0.0);
-  std::vector<int> count(n, 0);
+  StrainSums sums{std::vector<double>(n, 0.0), std::vector<double>(n, 0.0), std::vector<double>(n, 0.0), std::vector<int>(n, 0)};
   for (const auto& t : triangles) {
     const Point2 b[3] = {before[static_cast<std::size_t>(t[0])], before[static_cast<std::size_t>(t[1])], before[static_cast<std::size_t>(t[2])]};
     const Point2 a[3] = {after[static_cast<std::size_t>(t[0])], after[static_cast<std::size_t>(t[1])], after[static_cast<std::size_t>(t[2])]};
@@ -86,29 +90,51 @@ LocalStrainResult local_strains(const std::vector<long long>& ids, const std::ve
     const double w = std::abs(s.area);
     for (int k = 0; k < 3; ++k) {
       const auto i = static_cast<std::size_t>(t[k]);
-      weight[i] += w, sum_s[i] += w * s.eps_s, sum_v[i] += w * s.eps_v, ++count[i];
+      sums.weight[i] += w, sums.sum_s[i] += w * s.eps_s, sums.sum_v[i] += w * s.eps_v, ++sums.count[i];
     }
   }
   if (result.triangles_used == 0)
     throw Error("local strains: expected triangles of contact size, all " + std::to_string(triangles.size()) +
                 " were dropped (bands.max_edge_factor, bands.min_triangle_quality)");
+  return sums;
+}
+
+// Each particle's strains (NaN without a triangle) and whether it is in the band.
+void particle_strains(const std::vector<long long>& ids, const std::vector<Point2>& before, const StrainSums& sums,
+                      const LocalStrainOptions& options, LocalStrainResult& result) {
+  const std::size_t n = before.size();
   result.particles.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     ParticleStrain& p = result.particles[i];
     p.particle = ids[i];
     p.x = before[i].x, p.y = before[i].y;
-    p.triangles = count[i];
-    if (count[i] == 0) {
+    p.triangles = sums.count[i];
+    if (sums.count[i] == 0) {
       p.eps_s = p.eps_v = p.eps_d = kNaN;
       ++result.particles_without_triangle;
       continue;
     }
-    p.eps_s = sum_s[i] / weight[i];
-    p.eps_v = sum_v[i] / weight[i];
+    p.eps_s = sums.sum_s[i] / sums.weight[i];
+    p.eps_v = sums.sum_v[i] / sums.weight[i];
     p.eps_d = 0.5 * p.eps_s;
     p.in_band = p.eps_d > options.band_threshold;
     result.particles_in_band += p.in_band;
   }
+}
+
+}  // namespace
+
+LocalStrainResult local_strains(const std::vector<long long>& ids, const std::vector<Point2>& before,
+                                const std::vector<Point2>& after, const LocalStrainOptions& options) {
+  options.validate();
+  if (before.size() != after.size() || ids.size() != before.size())
+    throw Error("local strains: expected as many ids, first and second positions");
+  if (before.size() < 3) throw Error("local strains: expected at least 3 particles in both states, got " + std::to_string(before.size()));
+  const std::vector<std::array<int, 3>> triangles = delaunay_triangles(before);
+  LocalStrainResult result;
+  result.median_edge = median_edge_length(triangles, before);
+  const StrainSums sums = sum_triangle_strains(triangles, before, after, options, result);
+  particle_strains(ids, before, sums, options, result);
   return result;
 }
 
