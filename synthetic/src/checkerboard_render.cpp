@@ -58,12 +58,13 @@ std::vector<cv::Point2d> board_corners_px(const CameraModel& camera, const Check
   return out;
 }
 
-std::vector<BoardPlacement> checkerboard_views(const CameraModel& camera, const Checkerboard& board, int views,
-                                               double max_tilt_deg, std::uint64_t seed) {
-  camera.validate();
-  board.validate();
-  if (camera.orthographic()) throw_field_error("camera.distance_m", "> 0: checkerboard views need a real camera");
-  cv::RNG rng(detail::mix(seed, 0x30000000ull));
+namespace {
+
+// A random placement for view k: tilted by up to max_tilt_deg about an in-plane axis after an
+// in-plane spin, centred on grid point k % 9 of the field (pulled in by `shrink`), raised towards
+// the camera by up to a tenth of the distance (depth helps fix the focal length).
+BoardPlacement random_placement(const CameraModel& camera, const Checkerboard& board, int k, double shrink,
+                                double max_tilt_deg, cv::RNG& rng) {
   const double bw = (board.inner_columns + 1 + 2 * board.margin_squares) * board.square_m();
   const double bh = (board.inner_rows + 1 + 2 * board.margin_squares) * board.square_m();
   const double field_w = camera.width_px / camera.px_per_m, field_h = camera.height_px / camera.px_per_m;
@@ -71,45 +72,60 @@ std::vector<BoardPlacement> checkerboard_views(const CameraModel& camera, const 
   // Board centres: the field centre, then its edges and corners, so the distortion is seen
   // everywhere (the corners of the field are where it is largest).
   const double grid[9][2] = {{0, 0}, {-1, -1}, {1, 1}, {-1, 1}, {1, -1}, {0, -1}, {0, 1}, {-1, 0}, {1, 0}};
+  const double tilt = max_tilt_deg * M_PI / 180 * rng.uniform(0.4, 1.0);
+  const double axis = rng.uniform(0.0, 2 * M_PI);
+  const double spin = rng.uniform(-0.3, 0.3);
+  // Rotation by `tilt` about an in-plane axis, after an in-plane spin.
+  const cv::Vec3d u(std::cos(axis), std::sin(axis), 0);
+  const cv::Matx33d ux(0, -u[2], u[1], u[2], 0, -u[0], -u[1], u[0], 0);
+  const cv::Matx33d tilt_m = cv::Matx33d::eye() + std::sin(tilt) * ux + (1 - std::cos(tilt)) * (ux * ux);
+  const cv::Matx33d spin_m(std::cos(spin), -std::sin(spin), 0, std::sin(spin), std::cos(spin), 0, 0, 0, 1);
+  const cv::Matx33d rot = tilt_m * spin_m;
+  const double gx = grid[k % 9][0] * 0.5 * std::max(0.0, field_w - bw) * shrink;
+  const double gy = grid[k % 9][1] * 0.5 * std::max(0.0, field_h - bh) * shrink;
+  const cv::Vec3d board_centre = centre + cv::Vec3d(gx, gy, rng.uniform(0.0, 0.1) * camera.distance_m);
+  const cv::Vec3d half(0.5 * (board.inner_columns - 1) * board.square_m(), 0.5 * (board.inner_rows - 1) * board.square_m(), 0);
+  BoardPlacement b;
+  b.rotation_in_box = rot;
+  b.origin_m = board_centre - rot * half;
+  return b;
+}
+
+// The board wholly in view, margin included, 2 % of the frame in from its edges.
+bool board_in_view(const CameraModel& camera, const Checkerboard& board, const BoardPlacement& b) {
+  const cv::Vec3d half(0.5 * (board.inner_columns - 1) * board.square_m(), 0.5 * (board.inner_rows - 1) * board.square_m(), 0);
+  const PlanePose pose = camera.plane_pose(b.rotation_in_box, b.origin_m);
+  const LensModel lens = camera.lens();
+  const double m = board.margin_squares * board.square_m() + board.square_m();
+  bool inside = true;
+  for (int e = 0; e <= 40 && inside; ++e) {
+    const double t = e / 40.0;
+    const double xs[4] = {-m + t * (2 * half[0] + 2 * m), 2 * half[0] + m, -m + t * (2 * half[0] + 2 * m), -m};
+    const double ys[4] = {-m, -m + t * (2 * half[1] + 2 * m), 2 * half[1] + m, -m + t * (2 * half[1] + 2 * m)};
+    for (int c = 0; c < 4 && inside; ++c) {
+      cv::Point2d p;
+      inside = project_plane_point(pose, lens, xs[c], ys[c], p) && p.x > 0.02 * camera.width_px &&
+               p.y > 0.02 * camera.height_px && p.x < 0.98 * camera.width_px && p.y < 0.98 * camera.height_px;
+    }
+  }
+  return inside;
+}
+
+}  // namespace
+
+std::vector<BoardPlacement> checkerboard_views(const CameraModel& camera, const Checkerboard& board, int views,
+                                               double max_tilt_deg, std::uint64_t seed) {
+  camera.validate();
+  board.validate();
+  if (camera.orthographic()) throw_field_error("camera.distance_m", "> 0: checkerboard views need a real camera");
+  cv::RNG rng(detail::mix(seed, 0x30000000ull));
   std::vector<BoardPlacement> out;
   for (int k = 0; k < views; ++k) {
     bool placed = false;
     for (int attempt = 0; attempt < 200 && !placed; ++attempt) {
       const double shrink = 1.0 - attempt / 200.0;  // pull towards the centre when it does not fit
-      const double tilt = max_tilt_deg * M_PI / 180 * rng.uniform(0.4, 1.0);
-      const double axis = rng.uniform(0.0, 2 * M_PI);
-      const double spin = rng.uniform(-0.3, 0.3);
-      // Rotation by `tilt` about an in-plane axis, after an in-plane spin.
-      const cv::Vec3d u(std::cos(axis), std::sin(axis), 0);
-      const cv::Matx33d ux(0, -u[2], u[1], u[2], 0, -u[0], -u[1], u[0], 0);
-      const cv::Matx33d tilt_m = cv::Matx33d::eye() + std::sin(tilt) * ux + (1 - std::cos(tilt)) * (ux * ux);
-      const cv::Matx33d spin_m(std::cos(spin), -std::sin(spin), 0, std::sin(spin), std::cos(spin), 0, 0, 0, 1);
-      const cv::Matx33d rot = tilt_m * spin_m;
-      const double gx = grid[k % 9][0] * 0.5 * std::max(0.0, field_w - bw) * shrink;
-      const double gy = grid[k % 9][1] * 0.5 * std::max(0.0, field_h - bh) * shrink;
-      // Raised towards the camera by up to a tenth of the distance: depth helps fix the focal length.
-      const cv::Vec3d board_centre = centre + cv::Vec3d(gx, gy, rng.uniform(0.0, 0.1) * camera.distance_m);
-      const cv::Vec3d half(0.5 * (board.inner_columns - 1) * board.square_m(), 0.5 * (board.inner_rows - 1) * board.square_m(),
-                           0);
-      BoardPlacement b;
-      b.rotation_in_box = rot;
-      b.origin_m = board_centre - rot * half;
-      // Wholly in view, margin included, 2 % of the frame in from its edges.
-      const PlanePose pose = camera.plane_pose(b.rotation_in_box, b.origin_m);
-      const LensModel lens = camera.lens();
-      const double m = board.margin_squares * board.square_m() + board.square_m();
-      bool inside = true;
-      for (int e = 0; e <= 40 && inside; ++e) {
-        const double t = e / 40.0;
-        const double xs[4] = {-m + t * (2 * half[0] + 2 * m), 2 * half[0] + m, -m + t * (2 * half[0] + 2 * m), -m};
-        const double ys[4] = {-m, -m + t * (2 * half[1] + 2 * m), 2 * half[1] + m, -m + t * (2 * half[1] + 2 * m)};
-        for (int c = 0; c < 4 && inside; ++c) {
-          cv::Point2d p;
-          inside = project_plane_point(pose, lens, xs[c], ys[c], p) && p.x > 0.02 * camera.width_px &&
-                   p.y > 0.02 * camera.height_px && p.x < 0.98 * camera.width_px && p.y < 0.98 * camera.height_px;
-        }
-      }
-      if (inside) {
+      const BoardPlacement b = random_placement(camera, board, k, shrink, max_tilt_deg, rng);
+      if (board_in_view(camera, board, b)) {
         out.push_back(b);
         placed = true;
       }
@@ -119,17 +135,14 @@ std::vector<BoardPlacement> checkerboard_views(const CameraModel& camera, const 
   return out;
 }
 
-cv::Mat render_checkerboard(const CameraModel& camera, const Checkerboard& board, const BoardPlacement& placement,
-                            const RenderOptions& o, long long frame) {
-  camera.validate();
-  board.validate();
-  o.validate();
-  if (camera.orthographic()) throw_field_error("camera.distance_m", "> 0: checkerboards are rendered for a real camera");
+namespace {
+
+// The board coordinates (m) seen at each pixel centre (NaN where the ray misses the plane).
+cv::Mat board_coordinates(const CameraModel& camera, const BoardPlacement& placement) {
   const int W = camera.width_px, H = camera.height_px;
   const PlanePose pose = camera.plane_pose(placement.rotation_in_box, placement.origin_m);
   const LensModel lens = camera.lens();
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  // Board coordinates (m) seen at each pixel centre, then each pixel's footprint from them.
   cv::Mat ab(H, W, CV_64FC2);
 #pragma omp parallel for schedule(static)
   for (int y = 0; y < H; ++y) {
@@ -139,6 +152,13 @@ cv::Mat render_checkerboard(const CameraModel& camera, const Checkerboard& board
       row[x] = backproject_pixel(pose, lens, cv::Point2d(x, y), a, b) ? cv::Vec2d(a, b) : cv::Vec2d(nan, nan);
     }
   }
+  return ab;
+}
+
+// The linear scene: each pixel's footprint (from the board coordinates of its neighbours) over
+// the squares, the white board around them and the background.
+cv::Mat checkerboard_scene(const cv::Mat& ab, const Checkerboard& board, const RenderOptions& o) {
+  const int W = ab.cols, H = ab.rows;
   const double sq = board.square_m(), m = board.margin_squares * sq;
   // Squares span [-sq, inner * sq]; the white board adds the margin around them.
   const double a0 = -sq, a1 = board.inner_columns * sq, b0 = -sq, b1 = board.inner_rows * sq;
@@ -179,6 +199,18 @@ cv::Mat render_checkerboard(const CameraModel& camera, const Checkerboard& board
       out[3 * x] = v[0], out[3 * x + 1] = v[1], out[3 * x + 2] = v[2];
     }
   }
+  return scene;
+}
+
+}  // namespace
+
+cv::Mat render_checkerboard(const CameraModel& camera, const Checkerboard& board, const BoardPlacement& placement,
+                            const RenderOptions& o, long long frame) {
+  camera.validate();
+  board.validate();
+  o.validate();
+  if (camera.orthographic()) throw_field_error("camera.distance_m", "> 0: checkerboards are rendered for a real camera");
+  cv::Mat scene = checkerboard_scene(board_coordinates(camera, placement), board, o);
   return detail::finish_frame(scene, o, frame);
 }
 
