@@ -116,6 +116,27 @@ struct LmResult {
   int iterations = 0;
 };
 
+// Stop rule of levenberg_marquardt: every column of J (nearly) orthogonal to the residual.
+bool gradient_vanishes(const Eigen::MatrixXd& J, const Eigen::VectorXd& r, const Eigen::VectorXd& column_norms) {
+  const Eigen::VectorXd g = J.transpose() * r;
+  double cosine = 0;
+  for (Eigen::Index j = 0; j < column_norms.size(); ++j)
+    if (column_norms[j] > 0) cosine = std::max(cosine, std::abs(g[j]) / (column_norms[j] * r.norm()));
+  return cosine <= kGradientTolerance;
+}
+
+// The step minimising |J delta - r|^2 + lambda |D delta|^2 (D the column scales), by QR of
+// [J; sqrt(lambda) D].
+Eigen::VectorXd damped_step(const Eigen::MatrixXd& J, const Eigen::VectorXd& r, const Eigen::VectorXd& scale, double lambda) {
+  const Eigen::Index n = J.rows(), p = J.cols();
+  Eigen::MatrixXd A(n + p, p);
+  A.topRows(n) = J;
+  A.bottomRows(p) = (std::sqrt(lambda) * scale.cwiseMax(std::numeric_limits<double>::min())).asDiagonal();
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + p);
+  rhs.head(n) = r;
+  return A.colPivHouseholderQr().solve(rhs);
+}
+
 LmResult levenberg_marquardt(const PowerLawProblem& problem, Eigen::VectorXd theta) {
   const int p = problem.parameters();
   const double zero_cost = kZeroCostFraction * problem.y.square().sum();
@@ -132,23 +153,11 @@ LmResult levenberg_marquardt(const PowerLawProblem& problem, Eigen::VectorXd the
     }
     const Eigen::VectorXd column_norms = J.colwise().norm().transpose();
     scale = scale.cwiseMax(column_norms);
-    // Gradient test: every column of J (nearly) orthogonal to the residual.
-    const Eigen::VectorXd g = J.transpose() * r;
-    double cosine = 0;
-    for (int j = 0; j < p; ++j)
-      if (column_norms[j] > 0) cosine = std::max(cosine, std::abs(g[j]) / (column_norms[j] * r.norm()));
-    if (cosine <= kGradientTolerance) {
+    if (gradient_vanishes(J, r, column_norms)) {
       out.converged = true;
       break;
     }
-    // Step: minimise |J delta - r|^2 + lambda |D delta|^2, by QR of [J; sqrt(lambda) D].
-    const Eigen::Index n = J.rows();
-    Eigen::MatrixXd A(n + p, p);
-    A.topRows(n) = J;
-    A.bottomRows(p) = (std::sqrt(lambda) * scale.cwiseMax(std::numeric_limits<double>::min())).asDiagonal();
-    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + p);
-    rhs.head(n) = r;
-    const Eigen::VectorXd delta = A.colPivHouseholderQr().solve(rhs);
+    const Eigen::VectorXd delta = damped_step(J, r, scale, lambda);
     ++out.iterations;
     const Eigen::VectorXd trial = theta + delta;
     const double trial_cost = problem.cost(trial);
