@@ -248,9 +248,16 @@ void take_calibrated_shear_modulus(const fs::path& calibration_dir, const std::s
   }
   if (!j.contains("G") || !j["G"].is_number() || !(j["G"].get<double>() > 0))
     throw Error(cal.string() + ": G: expected the calibrated shear modulus in Pa (> 0)");
-  const std::string keys = j.value("parameter_keys", std::string("material.shear_modulus"));
-  if (keys.find("material.shear_modulus") != 0)
-    throw Error(cal.string() + ": parameter_keys: expected material.shear_modulus first, got \"" + keys + "\"");
+  // biax calibrate writes the calibrated keys as a list; a single key as a string is read too.
+  std::string first = "material.shear_modulus";
+  if (j.contains("parameter_keys")) {
+    const nlohmann::json& keys = j["parameter_keys"];
+    if (keys.is_string()) first = keys.get<std::string>();
+    else if (keys.is_array() && !keys.empty() && keys[0].is_string()) first = keys[0].get<std::string>();
+    else first = keys.dump();
+  }
+  if (first != "material.shear_modulus")
+    throw Error(cal.string() + ": parameter_keys: expected material.shear_modulus first, got " + first);
   c.shear_modulus.kind = "calibration";
   c.shear_modulus.calibration_dir = fs::absolute(calibration_dir).string();
   c.shear_modulus.sigma = j.value("G_sigma", 0.0);

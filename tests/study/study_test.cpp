@@ -101,7 +101,9 @@ TEST(StudyConfig, BadStudyFilesAreOneLineAndStartNothing) {
 TEST(StudyConfig, GComesFromACalibrationFolderAndIsRecorded) {
   const fs::path dir = scratch("calibration");
   fs::create_directories(dir / "cal");
-  std::ofstream(dir / "cal" / "calibration.json") << R"({"G": 18.3e9, "G_sigma": 1.2e9, "parameter_keys": "material.shear_modulus"})";
+  // As biax calibrate writes it: the keys as a list (a study refused it as "type must be string").
+  std::ofstream(dir / "cal" / "calibration.json")
+      << R"({"G": 18.3e9, "G_sigma": 1.2e9, "parameter_keys": ["material.shear_modulus", "material.friction_particle"]})";
   const fs::path file = write_study(dir, kTinyStudy);
   const StudyConfig c = load_study_config(file, {}, dir / "cal");
   EXPECT_EQ(c.shear_modulus.kind, "calibration");
@@ -115,6 +117,11 @@ TEST(StudyConfig, GComesFromACalibrationFolderAndIsRecorded) {
   EXPECT_DOUBLE_EQ(load_study_config(file, {"material.shear_modulus=20e9"}).shear_modulus.value, 20e9);
   EXPECT_THROW(load_study_config(file, {"material.shear_modulus=20e9"}, dir / "cal"), Error);
   EXPECT_EQ(load_study_config(file).shear_modulus.kind, "default");
+  // One key as a string is read too; another first key, or none with G, is refused.
+  std::ofstream(dir / "cal" / "calibration.json") << R"({"G": 18.3e9, "parameter_keys": "material.shear_modulus"})";
+  EXPECT_DOUBLE_EQ(load_study_config(file, {}, dir / "cal").shear_modulus.value, 18.3e9);
+  std::ofstream(dir / "cal" / "calibration.json") << R"({"G": 18.3e9, "parameter_keys": ["material.friction_particle"]})";
+  EXPECT_THROW(load_study_config(file, {}, dir / "cal"), Error);
   std::ofstream(dir / "cal" / "calibration.json") << R"({"G_sigma": 1.2e9})";
   EXPECT_THROW(load_study_config(file, {}, dir / "cal"), Error);
   fs::remove_all(dir);
