@@ -7,6 +7,9 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
+#include <tuple>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -87,18 +90,11 @@ ContactMeans contact_means(const biax::CsvTable& table, long long frame, const b
 
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-void run(BandsArgs& a) {
-  a.options.validate("biax bands");
-  const bool by_frame = a.from >= 0 || a.to >= 0, by_strain = !std::isnan(a.from_eps_s) || !std::isnan(a.to_eps_s);
-  if (by_frame && by_strain) throw biax::Error("biax bands: --from/--to and --from-eps-s/--to-eps-s: expected one pair, not both");
-  if (by_frame && (a.from < 0 || a.to < 0)) throw biax::Error("biax bands: --from and --to: expected both frame numbers");
-  if (by_strain && a.loads.empty()) throw biax::Error("biax bands: --loads: expected a load log (frame, eps_s) to pick frames by strain");
-
-  const biax::CsvTable table = biax::read_csv(a.table);
-  const std::vector<long long> frames = biax::analysis::table_frames(table);
-  if (frames.empty()) throw biax::Error(a.table + ": expected rows of two frames, the table is empty");
-  std::optional<biax::CsvTable> loads;
-  if (!a.loads.empty()) loads = biax::read_csv(a.loads);
+// The two frames compared: --from/--to, the frames nearest --from-eps-s/--to-eps-s in the load
+// log (default 24 % and 30 %), or the table's first and last; refused when they are the same.
+std::pair<long long, long long> frames_compared(const BandsArgs& a, const std::vector<long long>& frames,
+                                                const std::optional<biax::CsvTable>& loads) {
+  const bool by_frame = a.from >= 0 || a.to >= 0;
   long long from = frames.front(), to = frames.back();
   if (by_frame) {
     from = a.from, to = a.to;
@@ -113,55 +109,65 @@ void run(BandsArgs& a) {
     if (!by_frame && loads) why += " (the frames nearest the two eps_s in " + a.loads + "; give --from/--to or other --from-eps-s/--to-eps-s)";
     throw biax::Error(why);
   }
-  const auto states = biax::analysis::match_states(table, from, to);
-  const auto strains = biax::analysis::local_strains(states.ids, states.before, states.after, a.options);
-  const RotationMeans turn = rotation_means(states, strains);
-  const ContactMeans contacts = contact_means(table, to, strains);
+  return {from, to};
+}
 
+// Mean, median and 90th percentile of the particles' local eps_s (NaN without any).
+struct LocalStrainStats {
+  double mean = kNaN, median = kNaN, p90 = kNaN;
+};
+LocalStrainStats local_strain_stats(const biax::analysis::LocalStrainResult& strains) {
   std::vector<double> local;
   for (const auto& p : strains.particles)
     if (std::isfinite(p.eps_s)) local.push_back(p.eps_s);
-  double mean_eps_s = kNaN, median_eps_s = kNaN, p90_eps_s = kNaN;
-  if (!local.empty()) {
-    mean_eps_s = 0;
-    for (double v : local) mean_eps_s += v;
-    mean_eps_s /= static_cast<double>(local.size());
-    std::sort(local.begin(), local.end());
-    median_eps_s = local[local.size() / 2];
-    p90_eps_s = local[std::min(local.size() - 1, static_cast<std::size_t>(0.9 * local.size()))];
-  }
-  // The load log's strains of the two frames (its frame and eps_s columns are checked here,
-  // before any output).
-  const auto strain_of = [&](long long f) {
-    if (!loads) return kNaN;
-    const std::size_t fc = loads->column("frame"), ec = loads->column("eps_s");
-    for (std::size_t i = 0; i < loads->size(); ++i)
-      if (loads->integer(i, fc) == f) return loads->number(i, ec);
-    return kNaN;
-  };
-  const double eps_s_from = strain_of(from), eps_s_to = strain_of(to);
-  biax::imageio::EncodeOptions encode;
-  encode.png_compression = 1;
-  const std::vector<unsigned char> png =
-      biax::imageio::encode(biax::analysis::draw_strain_map(states, strains, a.options), ".png", encode);
+  LocalStrainStats s;
+  if (local.empty()) return s;
+  s.mean = 0;
+  for (double v : local) s.mean += v;
+  s.mean /= static_cast<double>(local.size());
+  std::sort(local.begin(), local.end());
+  s.median = local[local.size() / 2];
+  s.p90 = local[std::min(local.size() - 1, static_cast<std::size_t>(0.9 * local.size()))];
+  return s;
+}
 
-  // Outputs only after every input was read, the strains computed and the map drawn.
-  const std::filesystem::path out(a.out);
-  const auto folder = biax::cli::take_output_folder(a.out, "bands", a.force);
-  {
-    biax::CsvWriter w(out / "bands.csv", {"particle", "x", "y", "eps_s", "eps_d", "eps_v", "triangles", "in_band", "rotation_deg"});
-    for (std::size_t i = 0; i < strains.particles.size(); ++i) {
-      const auto& p = strains.particles[i];
-      w << p.particle << p.x << p.y << p.eps_s << p.eps_d << p.eps_v << p.triangles << (p.in_band ? 1 : 0) << states.rotation_deg[i];
-      w.end_row();
-    }
-    w.commit();
-  }
-  biax::write_file_atomic(out / "strain_map.png", std::string_view(reinterpret_cast<const char*>(png.data()), png.size()), true);
+// A frame's eps_s in the load log (its frame and eps_s columns are checked here, before any
+// output); NaN without a log or the frame.
+double strain_of(const std::optional<biax::CsvTable>& loads, long long f) {
+  if (!loads) return kNaN;
+  const std::size_t fc = loads->column("frame"), ec = loads->column("eps_s");
+  for (std::size_t i = 0; i < loads->size(); ++i)
+    if (loads->integer(i, fc) == f) return loads->number(i, ec);
+  return kNaN;
+}
 
+// Everything bands computed, for its outputs.
+struct BandsResult {
+  long long from = 0, to = 0;
+  double eps_s_from = kNaN, eps_s_to = kNaN;
+  biax::analysis::MatchedStates states;
+  biax::analysis::LocalStrainResult strains;
+  RotationMeans turn;
+  ContactMeans contacts;
+  LocalStrainStats local;
+};
+
+void write_bands_csv(const std::filesystem::path& out, const BandsResult& r) {
+  biax::CsvWriter w(out / "bands.csv", {"particle", "x", "y", "eps_s", "eps_d", "eps_v", "triangles", "in_band", "rotation_deg"});
+  for (std::size_t i = 0; i < r.strains.particles.size(); ++i) {
+    const auto& p = r.strains.particles[i];
+    w << p.particle << p.x << p.y << p.eps_s << p.eps_d << p.eps_v << p.triangles << (p.in_band ? 1 : 0) << r.states.rotation_deg[i];
+    w.end_row();
+  }
+  w.commit();
+}
+
+nlohmann::json bands_summary(const BandsArgs& a, const BandsResult& r) {
+  const auto& states = r.states;
+  const auto& strains = r.strains;
   nlohmann::json j;
   j["input"] = {{"table", a.table}, {"kind", states.kind}, {"unit", states.unit}, {"loads", a.loads}};
-  j["frames"] = {{"from", from}, {"to", to}, {"eps_s_from", number_or_null(eps_s_from)}, {"eps_s_to", number_or_null(eps_s_to)}};
+  j["frames"] = {{"from", r.from}, {"to", r.to}, {"eps_s_from", number_or_null(r.eps_s_from)}, {"eps_s_to", number_or_null(r.eps_s_to)}};
   j["configuration"] = {{"threshold", a.options.band_threshold},
                         {"max_edge_factor", a.options.max_edge_factor},
                         {"min_triangle_quality", a.options.min_triangle_quality}};
@@ -173,37 +179,73 @@ void run(BandsArgs& a) {
   j["triangles"] = {{"used", strains.triangles_used}, {"dropped", strains.triangles_dropped}, {"median_edge", strains.median_edge}};
   // The sample's own increment, for scale: a uniform deformation gives every particle about it
   // (eps_d about half of it), so a threshold below that puts most of the sample in the band.
-  j["eps_s_increment"] = number_or_null(eps_s_to - eps_s_from);
-  j["local_eps_s"] = {{"mean", number_or_null(mean_eps_s)}, {"median", number_or_null(median_eps_s)}, {"p90", number_or_null(p90_eps_s)}};
+  j["eps_s_increment"] = number_or_null(r.eps_s_to - r.eps_s_from);
+  j["local_eps_s"] = {{"mean", number_or_null(r.local.mean)}, {"median", number_or_null(r.local.median)}, {"p90", number_or_null(r.local.p90)}};
   j["rotation_deg"] = {{"known", states.has_rotation},
-                       {"mean_abs_in_band", number_or_null(turn.in_band)},
-                       {"mean_abs_outside", number_or_null(turn.outside)},
-                       {"ratio_in_band_to_outside", number_or_null(turn.in_band / turn.outside)}};
-  j["contacts"] = {{"known", contacts.known},
-                    {"frame", to},
-                    {"mean_in_band", number_or_null(contacts.mean_in_band)},
-                    {"mean_outside", number_or_null(contacts.mean_outside)},
-                    {"z_m_in_band", number_or_null(contacts.z_m_in_band)},
-                    {"z_m_outside", number_or_null(contacts.z_m_outside)}};
+                       {"mean_abs_in_band", number_or_null(r.turn.in_band)},
+                       {"mean_abs_outside", number_or_null(r.turn.outside)},
+                       {"ratio_in_band_to_outside", number_or_null(r.turn.in_band / r.turn.outside)}};
+  j["contacts"] = {{"known", r.contacts.known},
+                    {"frame", r.to},
+                    {"mean_in_band", number_or_null(r.contacts.mean_in_band)},
+                    {"mean_outside", number_or_null(r.contacts.mean_outside)},
+                    {"z_m_in_band", number_or_null(r.contacts.z_m_in_band)},
+                    {"z_m_outside", number_or_null(r.contacts.z_m_outside)}};
   j["run"] = biax::run_metadata();
-  biax::write_file_atomic(out / "summary.json", j.dump(2) + "\n");
-  folder->commit();
+  return j;
+}
 
+void print_bands_line(const BandsArgs& a, const BandsResult& r) {
   std::printf("frames %lld -> %lld: %zu particles, %d in the band (%.1f %%, eps_d > %g), mean local eps_s %.4f",
-              from, to, strains.particles.size(), strains.particles_in_band, 100 * strains.band_fraction(),
-              a.options.band_threshold, mean_eps_s);
-  if (std::isfinite(turn.in_band) && std::isfinite(turn.outside))
-    std::printf("; mean |rotation| %.2f deg in the band, %.2f deg outside", turn.in_band, turn.outside);
-  if (contacts.known) {
+              r.from, r.to, r.strains.particles.size(), r.strains.particles_in_band, 100 * r.strains.band_fraction(),
+              a.options.band_threshold, r.local.mean);
+  if (std::isfinite(r.turn.in_band) && std::isfinite(r.turn.outside))
+    std::printf("; mean |rotation| %.2f deg in the band, %.2f deg outside", r.turn.in_band, r.turn.outside);
+  if (r.contacts.known) {
     // Z^m is undefined where no particle has two contacts or more (a band of rattlers, a tiny sample).
     const auto z = [](double v) {
       char b[32];
       std::snprintf(b, sizeof b, "%.2f", v);
       return std::isfinite(v) ? std::string(b) : std::string("undefined (no particle with 2+ contacts)");
     };
-    std::printf("; Z^m %s in the band, %s outside", z(contacts.z_m_in_band).c_str(), z(contacts.z_m_outside).c_str());
+    std::printf("; Z^m %s in the band, %s outside", z(r.contacts.z_m_in_band).c_str(), z(r.contacts.z_m_outside).c_str());
   }
   std::printf("\nwrote %s/{bands.csv, strain_map.png, summary.json}\n", a.out.c_str());
+}
+
+void run(BandsArgs& a) {
+  a.options.validate("biax bands");
+  const bool by_frame = a.from >= 0 || a.to >= 0, by_strain = !std::isnan(a.from_eps_s) || !std::isnan(a.to_eps_s);
+  if (by_frame && by_strain) throw biax::Error("biax bands: --from/--to and --from-eps-s/--to-eps-s: expected one pair, not both");
+  if (by_frame && (a.from < 0 || a.to < 0)) throw biax::Error("biax bands: --from and --to: expected both frame numbers");
+  if (by_strain && a.loads.empty()) throw biax::Error("biax bands: --loads: expected a load log (frame, eps_s) to pick frames by strain");
+
+  const biax::CsvTable table = biax::read_csv(a.table);
+  const std::vector<long long> frames = biax::analysis::table_frames(table);
+  if (frames.empty()) throw biax::Error(a.table + ": expected rows of two frames, the table is empty");
+  std::optional<biax::CsvTable> loads;
+  if (!a.loads.empty()) loads = biax::read_csv(a.loads);
+  BandsResult r;
+  std::tie(r.from, r.to) = frames_compared(a, frames, loads);
+  r.states = biax::analysis::match_states(table, r.from, r.to);
+  r.strains = biax::analysis::local_strains(r.states.ids, r.states.before, r.states.after, a.options);
+  r.turn = rotation_means(r.states, r.strains);
+  r.contacts = contact_means(table, r.to, r.strains);
+  r.local = local_strain_stats(r.strains);
+  r.eps_s_from = strain_of(loads, r.from), r.eps_s_to = strain_of(loads, r.to);
+  biax::imageio::EncodeOptions encode;
+  encode.png_compression = 1;
+  const std::vector<unsigned char> png =
+      biax::imageio::encode(biax::analysis::draw_strain_map(r.states, r.strains, a.options), ".png", encode);
+
+  // Outputs only after every input was read, the strains computed and the map drawn.
+  const std::filesystem::path out(a.out);
+  const auto folder = biax::cli::take_output_folder(a.out, "bands", a.force);
+  write_bands_csv(out, r);
+  biax::write_file_atomic(out / "strain_map.png", std::string_view(reinterpret_cast<const char*>(png.data()), png.size()), true);
+  biax::write_file_atomic(out / "summary.json", bands_summary(a, r).dump(2) + "\n");
+  folder->commit();
+  print_bands_line(a, r);
 }
 
 biax::cli::CommandRegistration reg(45, [](CLI::App& app) {
