@@ -259,40 +259,36 @@ WorldInternalsHandle& WorldInternalsHandle::operator=(WorldInternalsHandle&& oth
 }
 WorldInternalsHandle::~WorldInternalsHandle() = default;
 
-void rebuild_contacts(World& w) {
+namespace {
+
+// Wrap into the cell: between builds particles may stray past a seam, the pairs' image shifts
+// (fixed until the next build) keep their contacts right meanwhile. A particle moved by k cells
+// takes the velocity of its new place in the deforming cell: the mean flow differs by k edge
+// velocities between the two (its fluctuation, what it moves relative to its neighbours with, is
+// unchanged).
+void wrap_into_cell(World& w) {
   const std::size_t n = w.size();
-  WorldInternals& in = *w.internal;
-  // Old pair keys with their shear history, to carry over to the new list (both sorted).
-  const std::vector<std::uint32_t> old_first = w.neighbours.first, old_second = w.neighbours.second;
-  const std::vector<double> old_shear = w.pairs.shear;
-  if (w.cell.enabled) {
-    // Wrap into the cell: between builds particles may stray past a seam, the pairs' image
-    // shifts (fixed until the next build) keep their contacts right meanwhile. A particle moved
-    // by k cells takes the velocity of its new place in the deforming cell: the mean flow differs
-    // by k edge velocities between the two (its fluctuation, what it moves relative to its
-    // neighbours with, is unchanged).
-    const PeriodicCell& cell = w.cell;
-    for (std::size_t i = 0; i < n; ++i) {
-      const double kx = std::floor((w.x[i] - cell.origin.x) / cell.width);
-      const double ky = std::floor((w.y[i] - cell.origin.y) / cell.height);
-      const bool free = !(w.frozen[i] & kFrozenTranslation);
-      if (kx != 0) {
-        w.x[i] -= kx * cell.width;
-        if (free) w.vx[i] -= kx * cell.width_rate;
-        w.image_x[i] += static_cast<int>(kx);
-      }
-      if (ky != 0) {
-        w.y[i] -= ky * cell.height;
-        if (free) w.vy[i] -= ky * cell.height_rate;
-        w.image_y[i] += static_cast<int>(ky);
-      }
+  const PeriodicCell& cell = w.cell;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double kx = std::floor((w.x[i] - cell.origin.x) / cell.width);
+    const double ky = std::floor((w.y[i] - cell.origin.y) / cell.height);
+    const bool free = !(w.frozen[i] & kFrozenTranslation);
+    if (kx != 0) {
+      w.x[i] -= kx * cell.width;
+      if (free) w.vx[i] -= kx * cell.width_rate;
+      w.image_x[i] += static_cast<int>(kx);
     }
-    in.least_cell_size = minimum_periodic_cell_size(w.bounding_radius, w.neighbours.skin);
-    const PeriodicBounds bounds{cell.origin, cell.width, cell.height};
-    build_neighbour_list(w.neighbours, w.x, w.y, w.bounding_radius, &bounds);
-  } else {
-    build_neighbour_list(w.neighbours, w.x, w.y, w.bounding_radius);
+    if (ky != 0) {
+      w.y[i] -= ky * cell.height;
+      if (free) w.vy[i] -= ky * cell.height_rate;
+      w.image_y[i] += static_cast<int>(ky);
+    }
   }
+}
+
+// The new pair arrays, each pair's shear history carried over from the old list (both sorted).
+void carry_pair_history(World& w, const std::vector<std::uint32_t>& old_first, const std::vector<std::uint32_t>& old_second,
+                        const std::vector<double>& old_shear) {
   const std::size_t m = w.neighbours.first.size();
   PairContacts& c = w.pairs;
   auto resize = [m](auto&... v) { (v.assign(m, {}), ...); };
@@ -305,7 +301,12 @@ void rebuild_contacts(World& w) {
     while (q < old_first.size() && ((std::uint64_t(old_first[q]) << 32) | old_second[q]) < key) ++q;
     if (q < old_first.size() && ((std::uint64_t(old_first[q]) << 32) | old_second[q]) == key) c.shear[p] = old_shear[q];
   }
-  // Each particle's pairs (world.h): the `first` ranges of the sorted list and a CSR of the rest.
+}
+
+// Each particle's pairs (world_internal.h): the `first` ranges of the sorted list and a CSR of the rest.
+void index_pairs_by_particle(World& w) {
+  const std::size_t n = w.size(), m = w.neighbours.first.size();
+  WorldInternals& in = *w.internal;
   in.first_pair_offset.assign(n + 1, 0);
   in.second_pair_offset.assign(n + 1, 0);
   for (std::size_t p = 0; p < m; ++p) {
@@ -320,7 +321,13 @@ void rebuild_contacts(World& w) {
   std::vector<int> fill(in.second_pair_offset.begin(), in.second_pair_offset.end() - 1);
   for (std::size_t p = 0; p < m; ++p)
     in.second_pairs[static_cast<std::size_t>(fill[w.neighbours.second[p]]++)] = static_cast<std::uint32_t>(p);
-  // Wall candidates: particles whose bounding circle is within the skin of the wall.
+}
+
+// Wall candidates: particles whose bounding circle is within the skin of the wall; the others'
+// wall contact state cleared, and every particle's wall force.
+void find_wall_candidates(World& w) {
+  const std::size_t n = w.size();
+  WorldInternals& in = *w.internal;
   WallContacts& wc = w.wall_contacts;
   const std::size_t nw = w.walls.size();
   if (wc.shear.size() != nw * n) {
@@ -345,6 +352,26 @@ void rebuild_contacts(World& w) {
   std::fill(w.wall_fy.begin(), w.wall_fy.end(), 0.0);
   std::fill(w.wall_torque.begin(), w.wall_torque.end(), 0.0);
   std::fill(w.wall_contact_count.begin(), w.wall_contact_count.end(), 0);
+}
+
+}  // namespace
+
+void rebuild_contacts(World& w) {
+  // Old pair keys with their shear history, to carry over to the new list (both sorted).
+  const std::vector<std::uint32_t> old_first = w.neighbours.first, old_second = w.neighbours.second;
+  const std::vector<double> old_shear = w.pairs.shear;
+  if (w.cell.enabled) {
+    wrap_into_cell(w);
+    const PeriodicCell& cell = w.cell;
+    w.internal->least_cell_size = minimum_periodic_cell_size(w.bounding_radius, w.neighbours.skin);
+    const PeriodicBounds bounds{cell.origin, cell.width, cell.height};
+    build_neighbour_list(w.neighbours, w.x, w.y, w.bounding_radius, &bounds);
+  } else {
+    build_neighbour_list(w.neighbours, w.x, w.y, w.bounding_radius);
+  }
+  carry_pair_history(w, old_first, old_second, old_shear);
+  index_pairs_by_particle(w);
+  find_wall_candidates(w);
   w.neighbours_stale = false;
 }
 
