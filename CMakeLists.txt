@@ -16,7 +16,17 @@ option(BIAX_BUILD_PYTHON "Build the Python module (import biax; pybind11, python
 option(BIAX_NATIVE "Compile for this machine's CPU (-march=native); results stay bit-reproducible only on the same CPU" OFF)
 option(BIAX_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; see fuzz/README.md)" OFF)
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+option(BIAX_WERROR "Treat compiler warnings as errors (CI builds with it)" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)
+if(BIAX_WERROR)
+  add_compile_options(-Werror)
+  # GCC 12 reports -Wrestrict inside std::string's operator+ on "literal" + std::string
+  # (GCC bug 105329, a false positive wherever it gets inlined): a warning there, not an error.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    add_compile_options(-Wno-error=restrict)
+  endif()
+endif()
 if(BIAX_BUILD_PYTHON)
   # The libraries are linked into the Python module (a shared object) as well as into biax.
   # -fno-semantic-interposition keeps the inlining of a non-PIC build. Measured (biax -j 1

@@ -60,7 +60,8 @@ fi
 
 jobs=$(nproc 2>/dev/null || echo 2)
 if [ ! -f build/CMakeCache.txt ]; then
-  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+  # BIAX_WERROR=ON (CI sets it): compiler warnings are errors.
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DBIAX_WERROR="${BIAX_WERROR:-OFF}"
 fi
 cmake --build build -j "$jobs"
 echo "setup: built build/biax"

@@ -68,7 +68,9 @@ TEST(PeriodicRun, ShearHoldsSigma3AndMobilisesStrength) {
   for (const HistoryRow& r : rows) {
     for (double v : {r.eps_v, r.sigma_1, r.sigma_3, r.q_over_p, r.r_m, r.z_m}) ASSERT_TRUE(std::isfinite(v));
       // With integral action the lateral servo holds sigma3 to well within 1 % (measured 0.15 %).
-    if (r.eps_s > 0.01) EXPECT_NEAR(r.sigma_3 / 39.2e3, 1, 0.01) << r.eps_s;
+    if (r.eps_s > 0.01) {
+      EXPECT_NEAR(r.sigma_3 / 39.2e3, 1, 0.01) << r.eps_s;
+    }
   }
   EXPECT_TRUE(s.sigma3_held);
   EXPECT_GT(rows.back().q_over_p, 0.3);     // strength mobilised (dense disks, mu 0.2)

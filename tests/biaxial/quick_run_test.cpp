@@ -66,7 +66,9 @@ TEST_F(QuickRun, Sigma3HeldAndStrainMonotone) {
     EXPECT_GE(r.eps_1, (*history_)[i - 1].eps_1) << "row " << i;  // the top wall only moves down
     // The servo with integral action keeps sigma_3 within 2 % (a warning beyond 1 %); the
     // residual is the wall's response to individual contact rearrangements in a small sample.
-    if (r.eps_s > 0.01) EXPECT_NEAR(r.sigma_3 / 39.2e3, 1.0, 0.02) << "row " << i;
+    if (r.eps_s > 0.01) {
+      EXPECT_NEAR(r.sigma_3 / 39.2e3, 1.0, 0.02) << "row " << i;
+    }
   }
   EXPECT_LT(summary_->max_sigma3_deviation, 0.02);
 }

@@ -117,8 +117,6 @@ TEST(Disks, MomentumConservedInFreeSpace) {
   const auto m0 = momentum();
   const StepSummary st = step(w, 4000);
   ASSERT_EQ(st.status, StepStatus::Ok) << st.diagnostic;
-  long long contacts = 0;
-  for (auto p : w.pairs.points) contacts += p != 0;
   const auto m1 = momentum();
   const double scale = w.mass[0] * 0.3 * 25;
   EXPECT_NEAR(m1[0], m0[0], 1e-12 * scale);

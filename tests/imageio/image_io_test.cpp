@@ -105,9 +105,12 @@ TEST(ImageIo, ExifOrientationIsAppliedAsOpenCvDoes) {
     // APP1: "Exif\0\0", little-endian TIFF header, one IFD entry: 0x0112 SHORT 1 = orientation.
     const std::vector<unsigned char> app1 = {0xFF, 0xE1, 0x00, 0x22, 'E', 'x', 'i', 'f', 0, 0, 'I', 'I', 0x2A, 0, 8, 0, 0, 0,
                                              1,    0,    0x12, 0x01, 3,   0,   1,   0,   0, 0, orientation, 0, 0, 0, 0, 0, 0, 0};
-    std::vector<unsigned char> bytes(jpeg.begin(), jpeg.begin() + 2);
-    bytes.insert(bytes.end(), app1.begin(), app1.end());
-    bytes.insert(bytes.end(), jpeg.begin() + 2, jpeg.end());
+    // The segment after the SOI marker. (Sized, then copied: GCC 12 warns falsely of bounds in
+    // vector::insert of a short range here.)
+    std::vector<unsigned char> bytes(jpeg.size() + app1.size());
+    std::copy(jpeg.begin(), jpeg.begin() + 2, bytes.begin());
+    std::copy(app1.begin(), app1.end(), bytes.begin() + 2);
+    std::copy(jpeg.begin() + 2, jpeg.end(), bytes.begin() + 2 + static_cast<std::ptrdiff_t>(app1.size()));
     const cv::Mat ours = decode(bytes.data(), bytes.size(), "exif.jpg");
     EXPECT_TRUE(same(ours, opencv_decode(bytes))) << "orientation " << int(orientation);
     EXPECT_EQ(ours.cols, orientation >= 5 ? m.rows : m.cols);

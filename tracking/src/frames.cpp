@@ -163,7 +163,7 @@ FrameSource::FrameSource(const std::string& spec) : spec_(spec) {
       cv::Mat image;
       if (!video_->read(image) || image.empty())
         throw Error(spec + ": expected a video with frames, the first frame does not decode");
-      first_ = {0, 0, spec + "#0", imageio::to_bgr8(image.clone())};
+      first_ = {0, 0, spec + "#0", imageio::to_bgr8(image.clone()), {}};
       first_image_ = first_.image;
       first_pending_ = true;
       frame_size_ = first_.image.size();
@@ -243,7 +243,7 @@ bool FrameSource::next(DecodedFrame& out) {
     if (!video_->read(image) || image.empty()) return false;
     // VideoCapture may hand out its internal buffer, overwritten by the next read: own a copy,
     // since frames are processed on other threads while the next one is decoded.
-    out = {cursor_, static_cast<long long>(cursor_), spec_ + "#" + std::to_string(cursor_), imageio::to_bgr8(image.clone())};
+    out = {cursor_, static_cast<long long>(cursor_), spec_ + "#" + std::to_string(cursor_), imageio::to_bgr8(image.clone()), {}};
     check_size(out.image, out.name);
     ++cursor_;
     return true;

@@ -186,6 +186,7 @@ int drop_far_from_median(EdgePoints& e, double cx, double cy, double r, double i
   // from it, then misses the edge's outer plateau: measured on the other camera with sticker
   // reflectance 0.2, coarse radius 9.48 px for a true 10.97, 17 of 32 rays left.
   const int m = e.count;
+  if (m <= 0) return 0;  // (refine_sticker calls it with 3 or more)
   std::array<double, kMaxRays> d;
   double d_min = 1e300, d_max = 0;
   for (int i = 0; i < m; ++i) {
@@ -218,6 +219,7 @@ bool fit_points(const EdgePoints& e, int gn, double& fx, double& fy, double& fr)
 // Returns the points kept (e.count is left as it was).
 int robust_trim(EdgePoints& e, double fx, double fy, double fr) {
   const int m = e.count;
+  if (m <= 0) return 0;  // (refine_sticker calls it with 3 or more)
   std::array<double, kMaxRays> res;
   for (int i = 0; i < m; ++i)
     res[static_cast<std::size_t>(i)] = std::abs(dist(e.x[static_cast<std::size_t>(i)] - fx, e.y[static_cast<std::size_t>(i)] - fy) - fr);
