@@ -81,7 +81,7 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
   // The threshold chosen for this sequence (detect.candidate_threshold = auto) is written into
   // track_config.toml, so that the file reruns the same detection.
   schema.apply_override(std::string("detect.candidate_threshold=\"") +
-                            biax::tracking::Choice<biax::tracking::CandidateThreshold>::name_of(result.summary.geometry.candidate_threshold) + "\"",
+                            biax::Choice<biax::tracking::CandidateThreshold>::name_of(result.summary.geometry.candidate_threshold) + "\"",
                         "the sequence's first frame");
   biax::tracking::write_track_outputs(a.out, result, a.options, schema.to_toml());
   folder->commit();

@@ -4,6 +4,7 @@ add_library(biax_common
   src/error.cpp
   src/atomic_file.cpp
   src/csv.cpp
+  src/choice.cpp
   src/config.cpp
   src/figure.cpp
   src/html_report.cpp

@@ -6,6 +6,9 @@
 #include <cstdio>
 #include <limits>
 #include <numeric>
+#include <string_view>
+#include <type_traits>
+#include <utility>
 
 #include <opencv2/imgproc.hpp>
 
@@ -21,34 +24,36 @@ double distance(const Point2& a, const Point2& b) { return std::hypot(a.x - b.x,
 double cross(const Point2& a, const Point2& b) { return a.x * b.y - a.y * b.x; }
 Point2 operator-(const Point2& a, const Point2& b) { return {a.x - b.x, a.y - b.y}; }
 
-// The variant names, one table for the CLI, summary.json and set_roundness_option. An enum's
-// value is its name's index.
-struct VariantNames {
+// The variant keys, one table for the CLI, summary.json and set_roundness_option: each key's
+// field, read and set by its enum's names (roundness.h).
+struct VariantKey {
   const char* key;
-  std::vector<const char*> names;
-  int (*get)(const RoundnessOptions&);
-  void (*set)(RoundnessOptions&, int);
+  std::vector<std::string> (*names)();
+  const char* (*get)(const RoundnessOptions&);
+  void (*set)(RoundnessOptions&, std::string_view);
+  bool (*is_named)(const RoundnessOptions&);
 };
-#define BIAX_VARIANT(field, Enum, ...)                                                   \
-  VariantNames {                                                                         \
-    #field, {__VA_ARGS__}, [](const RoundnessOptions& o) { return static_cast<int>(o.field); }, \
-        [](RoundnessOptions& o, int v) { o.field = static_cast<Enum>(v); }               \
-  }
-const std::array<VariantNames, 9>& variant_table() {
-  static const std::array<VariantNames, 9> table = {
-      BIAX_VARIANT(smoothing, Loess, "quadratic", "linear"),
-      BIAX_VARIANT(loess_window, LoessWindow, "nearest", "periodic"),
-      BIAX_VARIANT(loess_weights, LoessWeights, "tricube", "uniform"),
-      BIAX_VARIANT(segmentation, Segmentation, "kovesi", "douglas_peucker"),
-      BIAX_VARIANT(convexity, Convexity, "centre_ray", "turn"),
-      BIAX_VARIANT(circle_test, CircleTest, "boundary", "boundary_tolerance", "key_points"),
-      BIAX_VARIANT(circle_fit, CircleFit, "geometric", "algebraic"),
-      BIAX_VARIANT(corner_search, CornerSearch, "zheng", "greedy"),
-      BIAX_VARIANT(inscribed, InscribedRadius, "pixel_centres", "pixel_edges"),
+template <auto Field>
+VariantKey variant_key(const char* key) {
+  using E = std::remove_cvref_t<decltype(std::declval<RoundnessOptions&>().*Field)>;
+  return {key, &Choice<E>::names, [](const RoundnessOptions& o) { return Choice<E>::name_of(o.*Field); },
+          [](RoundnessOptions& o, std::string_view name) { o.*Field = Choice<E>::value_of(name); },
+          [](const RoundnessOptions& o) { return Choice<E>::is_named(o.*Field); }};
+}
+const std::array<VariantKey, 9>& variant_table() {
+  static const std::array<VariantKey, 9> table = {
+      variant_key<&RoundnessOptions::smoothing>("smoothing"),
+      variant_key<&RoundnessOptions::loess_window>("loess_window"),
+      variant_key<&RoundnessOptions::loess_weights>("loess_weights"),
+      variant_key<&RoundnessOptions::segmentation>("segmentation"),
+      variant_key<&RoundnessOptions::convexity>("convexity"),
+      variant_key<&RoundnessOptions::circle_test>("circle_test"),
+      variant_key<&RoundnessOptions::circle_fit>("circle_fit"),
+      variant_key<&RoundnessOptions::corner_search>("corner_search"),
+      variant_key<&RoundnessOptions::inscribed>("inscribed"),
   };
   return table;
 }
-#undef BIAX_VARIANT
 
 // Weighted least squares of r against t (a polynomial of degree 1 or 2), its value at t = 0.
 // t is scaled by `scale` for conditioning (the value at 0 does not change).
@@ -250,20 +255,17 @@ void RoundnessOptions::validate(const std::string& source) const {
   if (!(loess_span > 0 && loess_span < 0.5)) throw_input_error(source, "roundness.loess_span", "a fraction in (0, 0.5)");
   if (!(line_tolerance_px > 0)) throw_input_error(source, "roundness.line_tolerance_px", "a distance > 0 px");
   if (!(circle_factor > 0 && circle_factor <= 1)) throw_input_error(source, "roundness.circle_factor", "a factor in (0, 1]");
-  for (const auto& v : variant_table()) {
-    const int value = v.get(*this);
-    if (value < 0 || value >= static_cast<int>(v.names.size())) throw_input_error(source, std::string("roundness.") + v.key, "a known variant");
-  }
+  for (const auto& v : variant_table())
+    if (!v.is_named(*this)) throw_input_error(source, std::string("roundness.") + v.key, "a known variant");
 }
 
 void set_roundness_option(RoundnessOptions& options, const std::string& key, const std::string& value, const std::string& source) {
   for (const auto& v : variant_table()) {
     if (key != v.key) continue;
+    const std::vector<std::string> names = v.names();
+    if (std::find(names.begin(), names.end(), value) != names.end()) return v.set(options, value);
     std::string choices;
-    for (std::size_t i = 0; i < v.names.size(); ++i) {
-      if (value == v.names[i]) return v.set(options, static_cast<int>(i));
-      choices += (i ? ", " : "") + std::string(v.names[i]);
-    }
+    for (const auto& name : names) choices += (choices.empty() ? "" : ", ") + name;
     throw_input_error(source, "roundness." + key, "one of " + choices + ", got '" + value + "'");
   }
   std::string keys;
@@ -273,13 +275,13 @@ void set_roundness_option(RoundnessOptions& options, const std::string& key, con
 
 std::vector<std::pair<std::string, std::string>> roundness_option_names(const RoundnessOptions& options) {
   std::vector<std::pair<std::string, std::string>> out;
-  for (const auto& v : variant_table()) out.emplace_back(v.key, v.names[static_cast<std::size_t>(v.get(options))]);
+  for (const auto& v : variant_table()) out.emplace_back(v.key, v.get(options));
   return out;
 }
 
 std::vector<std::string> roundness_option_choices(const std::string& key) {
   for (const auto& v : variant_table())
-    if (key == v.key) return {v.names.begin(), v.names.end()};
+    if (key == v.key) return v.names();
   return {};
 }
 

@@ -14,10 +14,10 @@
 namespace biax::biaxial {
 
 void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
-  s.add("sample.shape", &c.shape, "-", "rod cross-section").choices({"disk", "polygon"});
-  s.add("sample.boundary", &c.boundary, "-",
+  s.add("sample.shape", c.shape.text(), "-", "rod cross-section").choices(Choice<RodShape>::names());
+  s.add("sample.boundary", c.boundary.text(), "-",
         "walls (the rigid box) or periodic (a deforming periodic cell, stresses from the contacts)")
-      .choices({"walls", "periodic"});
+      .choices(Choice<SampleBoundary>::names());
   s.add("sample.corners", &c.corners, "-", "corners of the regular polygons (shape = polygon)").range(3, 200);
   s.add("sample.big_diameter", &c.big_diameter, "m", "inscribed diameter of the big rods").positive();
   s.add("sample.small_diameter", &c.small_diameter, "m", "inscribed diameter of the small rods").positive();
@@ -33,23 +33,23 @@ void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
         "G during generation; 0 = material.shear_modulus (fix it to share one packing across G values)")
       .non_negative();
 
-  s.add("box.stress_measure", &c.stress_measure, "-",
+  s.add("box.stress_measure", c.stress_measure.text(), "-",
         "how shear reads sigma_1 and sigma_3 in the box: loading_walls (top and right walls' forces), opposite_walls "
         "(the mean of each pair of opposite walls) or central_region (Love-Weber inside a band of box.measure_margin)")
-      .choices({"loading_walls", "opposite_walls", "central_region"});
+      .choices(Choice<StressMeasure>::names());
   s.add("box.measure_margin", &c.measure_margin, "big diameters",
         "band along each wall left out of the central_region measurement").non_negative();
-  s.add("box.lateral_servo", &c.lateral_servo, "-",
+  s.add("box.lateral_servo", c.lateral_servo.text(), "-",
         "what the lateral servo holds at sigma3 during shear: right_wall (its force) or opposite_walls (the mean of "
         "left and right)")
-      .choices({"right_wall", "opposite_walls"});
-  s.add("box.side_walls", &c.side_walls, "-",
+      .choices(Choice<LateralServo>::names());
+  s.add("box.side_walls", c.side_walls.text(), "-",
         "side walls during shear: left_fixed (the right wall moves) or symmetric (both move, equally)")
-      .choices({"left_fixed", "symmetric"});
-  s.add("box.wall_surface", &c.wall_surface, "-",
+      .choices(Choice<SideWalls>::names());
+  s.add("box.wall_surface", c.wall_surface.text(), "-",
         "the walls' surfaces during shear: fixed (at rest along the wall) or follows_sample (moving along the wall with "
         "the sample's affine deformation, so friction resists only the non-affine motion)")
-      .choices({"fixed", "follows_sample"});
+      .choices(Choice<WallSurface>::names());
 
   s.add("material.density", &c.density, "kg/m^3", "particle density").positive();
   s.add("material.shear_modulus", &c.shear_modulus, "Pa", "shear modulus G of the Hertz-Mindlin law").positive();
@@ -57,10 +57,10 @@ void bind_biaxial_config(ConfigSchema& s, BiaxialConfig& c) {
   s.add("material.friction", &c.friction, "-", "particle-particle friction coefficient").non_negative();
   s.add("material.wall_friction", &c.wall_friction, "-", "particle-wall friction coefficient").non_negative();
   s.add("material.damping", &c.damping, "-", "local (Cundall) damping coefficient").range(0, 1, true, false);
-  s.add("material.damping_velocity", &c.damping_velocity, "-",
+  s.add("material.damping_velocity", c.damping_velocity.text(), "-",
         "velocity the local damping opposes during shear: fluctuation (relative to the box's mean deformation) or "
         "absolute (PFC's); a periodic cell always damps the fluctuation")
-      .choices({"fluctuation", "absolute"});
+      .choices(Choice<DampingVelocity>::names());
   s.add("material.thickness", &c.thickness, "m", "prism thickness for mass and stress (1 m as the 2D code; 0.05 for the rods)")
       .positive();
 
@@ -280,7 +280,7 @@ void BiaxialConfig::validate(const std::string& source) const {
   if (big_diameter > 0.25 * std::min(box_width, box_height))
     throw Error(source + ": key 'sample.big_diameter': expected at most a quarter of the box size");
   check_sample_size(*this, source);
-  if (stress_measure == "central_region") {
+  if (stress_measure == StressMeasure::central_region) {
     // The region must hold particles: at least two big diameters across at the end of shear.
     const auto [width, height] = sample_box(*this);
     const double across = std::min(width, height) * (1 - final_shear_strain) - 2 * measure_margin * big_diameter;
@@ -289,11 +289,11 @@ void BiaxialConfig::validate(const std::string& source) const {
                   "box inside it, got " + shortest(measure_margin) + " big diameters on a " + shortest(std::min(width, height)) +
                   " m box");
   }
-  if (boundary == "periodic") {
+  if (boundary == SampleBoundary::periodic) {
     // The engine needs three grid cells of the largest reach across (dem PeriodicCell): the big
     // particles' bounding diameter plus the neighbour skin (0.3 small radius), three times over.
     // The cell shortens by eps_1 <= eps_s (while eps_v <= eps_s) during shear: the size at its end.
-    const double bounding = shape == "disk" ? big_diameter : big_diameter / std::cos(M_PI / corners);
+    const double bounding = shape == RodShape::disk ? big_diameter : big_diameter / std::cos(M_PI / corners);
     const double least = 3 * (bounding + 0.15 * small_diameter) / (1 - final_shear_strain);
     const auto [width, height] = sample_box(*this);
     if (std::min(width, height) < least)
@@ -312,7 +312,7 @@ BiaxialConfig load_biaxial_config(const std::string& toml_path, const std::vecto
 
 double cross_section_area(const BiaxialConfig& c, double inscribed_diameter) {
   const double r = 0.5 * inscribed_diameter;
-  if (c.shape == "disk") return M_PI * r * r;
+  if (c.shape == RodShape::disk) return M_PI * r * r;
   // Regular Nc-gon of inscribed radius r: area = Nc r^2 tan(pi/Nc).
   return c.corners * r * r * std::tan(M_PI / c.corners);
 }

@@ -53,7 +53,7 @@ dem::MeanFlow box_mean_flow(const dem::World& world, const detail::SampleFrame& 
   dem::MeanFlow f;
   // Zero where the box stays put: the fixed bottom, and the fixed left wall or, with symmetric
   // side walls, the centre line between them.
-  f.origin = {c.side_walls == "symmetric" ? box.x0 + 0.5 * box.width : box.x0, box.y0};
+  f.origin = {c.side_walls == SideWalls::symmetric ? box.x0 + 0.5 * box.width : box.x0, box.y0};
   f.l_xx = lateral_rate;
   f.l_yy = -world.walls[dem::kTop].velocity / box.height;  // the top wall's inward velocity is downward
   return f;
@@ -254,7 +254,7 @@ void begin_shear(Run& run) {
   detail::configure_servo(world.walls[dem::kRight], run.c, run.st.servo_speed);
   world.walls[dem::kBottom].mode = dem::WallMode::Fixed;
   dem::Wall& left = world.walls[dem::kLeft];
-  if (run.c.side_walls == "symmetric") {
+  if (run.c.side_walls == SideWalls::symmetric) {
     // Each side wall moves half as far as the right one alone would: the servo's speed cap halved.
     left.mode = dem::WallMode::Mirror;
     left.mirror_of = dem::kRight;
@@ -342,13 +342,13 @@ void shear_step(Run& run, double eps_s) {
     const double left_force = world.walls[dem::kLeft].normal_force;
     if (detail::holds_side_wall_mean(c)) {
       const double mean_target = run.st.right_servo.target(wanted, 0.5 * (left_force + right.normal_force));
-      right.servo.target_force = c.side_walls == "symmetric" ? mean_target : 2 * mean_target - left_force;
+      right.servo.target_force = c.side_walls == SideWalls::symmetric ? mean_target : 2 * mean_target - left_force;
     } else {
       right.servo.target_force = run.st.right_servo.target(wanted, right.normal_force);
     }
     const dem::MeanFlow flow = box_mean_flow(world, box, run.st.lateral_rate, c);
-    if (c.damping_velocity == "fluctuation") world.mean_flow = flow;
-    if (c.wall_surface == "follows_sample")
+    if (c.damping_velocity == DampingVelocity::fluctuation) world.mean_flow = flow;
+    if (c.wall_surface == WallSurface::follows_sample)
       for (dem::Wall& wall : world.walls) wall.surface_flow = flow;
   }
   const double t0 = world.time;
@@ -462,7 +462,7 @@ BiaxialSummary finish(Run& run, double shear_seconds, long long shear_steps_befo
   if (!st.frame_loads.empty()) write_frames(run, summary);
   if (c.figures) {
     const fs::path figures = run.out / "figures";
-    const std::string title = c.shape == "disk" ? "disks" : std::to_string(c.corners) + "-gons";
+    const std::string title = c.shape == RodShape::disk ? "disks" : std::to_string(c.corners) + "-gons";
     for (const auto& p : write_history_figures(figures, st.history, title)) summary.outputs.push_back(fs::relative(p, run.out).string());
     for (const auto& p : write_end_of_shear_maps(world, figures)) summary.outputs.push_back(fs::relative(p, run.out).string());
   }

@@ -61,7 +61,7 @@ bool place_particles(const std::vector<dem::Shape>& shapes, const std::vector<in
 
 std::vector<dem::Shape> sample_shapes(const BiaxialConfig& c) {
   auto make = [&](double diameter) {
-    return c.shape == "disk" ? dem::make_disk(0.5 * diameter) : dem::make_regular_polygon(c.corners, 0.5 * diameter);
+    return c.shape == RodShape::disk ? dem::make_disk(0.5 * diameter) : dem::make_regular_polygon(c.corners, 0.5 * diameter);
   };
   return {make(c.small_diameter), make(c.big_diameter)};
 }
@@ -84,7 +84,7 @@ dem::World make_loose_sample(const BiaxialConfig& c, SampleInfo& info) {
   // jamming coverage (~0.55 for disks): coverage at scale s is s^2 x (circle area / shape area)
   // x solid fraction 1/(1+e).
   double circle_over_shape = 1.0;
-  if (c.shape == "polygon") circle_over_shape = (M_PI / std::pow(std::cos(M_PI / c.corners), 2)) / (c.corners * std::tan(M_PI / c.corners));
+  if (c.shape == RodShape::polygon) circle_over_shape = (M_PI / std::pow(std::cos(M_PI / c.corners), 2)) / (c.corners * std::tan(M_PI / c.corners));
   double scale = std::sqrt(0.40 * (1 + c.target_void_ratio) / circle_over_shape);
   std::vector<dem::ParticleSpec> particles;
   while (!place_particles(final_shapes, order, width, height, scale, rng, particles)) {
@@ -112,7 +112,7 @@ dem::World make_loose_sample(const BiaxialConfig& c, SampleInfo& info) {
   setup.material.friction_wall = c.generation_friction;
   setup.material.damping = c.damping;
   setup.material.thickness = c.thickness;
-  if (c.boundary == "periodic") {
+  if (c.boundary == SampleBoundary::periodic) {
     // The same box as a periodic cell: the placement keeps every bounding circle inside it, so no
     // pair overlaps across a seam either.
     setup.cell.enabled = true;

@@ -80,9 +80,9 @@ LoadingStresses loading_stresses(const dem::World& world, double thickness) {
 }
 
 LoadingStresses shear_stresses(const dem::World& world, const BiaxialConfig& c) {
-  if (world.cell.enabled || c.stress_measure == "loading_walls") return loading_stresses(world, c.thickness);
+  if (world.cell.enabled || c.stress_measure == StressMeasure::loading_walls) return loading_stresses(world, c.thickness);
   const dem::BoxMeasure box = dem::measure_box(world);
-  if (c.stress_measure == "opposite_walls") return {box.sigma_yy, box.sigma_xx, box.width, box.height};
+  if (c.stress_measure == StressMeasure::opposite_walls) return {box.sigma_yy, box.sigma_xx, box.width, box.height};
   const double margin = c.measure_margin * c.big_diameter;
   const dem::Stress2 lw =
       dem::love_weber_stress_in(world, {box.x0 + margin, box.y0 + margin, box.x1 - margin, box.y1 - margin});
@@ -90,7 +90,7 @@ LoadingStresses shear_stresses(const dem::World& world, const BiaxialConfig& c) 
 }
 
 bool holds_side_wall_mean(const BiaxialConfig& c) {
-  return c.lateral_servo == "opposite_walls" || c.side_walls == "symmetric";
+  return c.lateral_servo == LateralServo::opposite_walls || c.side_walls == SideWalls::symmetric;
 }
 
 double held_lateral_stress(const dem::World& world, const BiaxialConfig& c) {

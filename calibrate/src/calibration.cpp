@@ -222,27 +222,6 @@ class Calibrator {
 
 }  // namespace
 
-std::vector<std::string> loss_names() {
-  std::vector<std::string> out;
-  for (const auto& l : kLossNames) out.emplace_back(l.name);
-  return out;
-}
-
-const char* loss_name(Loss loss) {
-  for (const auto& l : kLossNames)
-    if (l.loss == loss) return l.name;
-  return "";
-}
-
-Loss loss_from_name(const std::string& name, const std::string& where) {
-  std::string list;
-  for (const auto& l : kLossNames) {
-    if (name == l.name) return l.loss;
-    list += (list.empty() ? "" : ", ") + std::string(l.name);
-  }
-  throw Error(where + ": expected one of " + list + ", got '" + name + "'");
-}
-
 void CalibrationOptions::validate() const {
   if (parameters.empty()) throw Error("calibration: parameters: expected at least one parameter to fit");
   for (const auto& p : parameters) {
@@ -266,9 +245,11 @@ void CalibrationOptions::validate() const {
     throw Error("calibration: max_runs: expected at least initial_design_runs (" + std::to_string(initial_design_runs) + ")");
   if (!(tolerance > 0)) throw Error("calibration: tolerance: expected a positive fraction");
   if (parallel_runs < 1) throw Error("calibration: parallel_runs: expected at least 1");
-  if (!*loss_name(loss))
-    throw Error("calibration: loss: expected one of none, huber, cauchy, soft_l1, got the value " +
-                std::to_string(static_cast<int>(loss)));
+  try {
+    (void)loss.value();
+  } catch (const Error& e) {
+    throw Error(std::string("calibration: loss: ") + e.what());
+  }
   if (!(loss_scale > 0)) throw Error("calibration: loss_scale: expected a positive number of sigmas");
   residual.validate();
 }

@@ -23,7 +23,7 @@ ExperimentMeta load_meta(const std::filesystem::path& path) {
   ExperimentMeta m;
   ConfigSchema schema;
   schema.add("experiment.name", &m.name, "-", "label");
-  schema.add("experiment.shape", &m.shape, "-", "rod cross-section").choices({"disk", "polygon"});
+  schema.add("experiment.shape", m.shape.text(), "-", "rod cross-section").choices(Choice<biaxial::RodShape>::names());
   schema.add("experiment.corners", &m.corners, "-", "corners of the polygonal rods (0 for disks)").range(0, 1000);
   schema.add("experiment.sigma3", &m.sigma3, "Pa", "confining pressure").positive();
   schema.add("experiment.box_width", &m.box_width, "m", "inner width").positive();
@@ -34,7 +34,7 @@ ExperimentMeta load_meta(const std::filesystem::path& path) {
   schema.add("experiment.big_mass_fraction", &m.big_mass_fraction, "-", "mass fraction of big rods").range(0, 1, false, false);
   schema.load_file(path);
   if (m.sigma3 <= 0) throw Error(path.string() + ": key 'experiment.sigma3': expected the confining pressure in Pa");
-  if (m.shape == "polygon" && m.corners < 3)
+  if (m.shape == biaxial::RodShape::polygon && m.corners < 3)
     throw Error(path.string() + ": key 'experiment.corners': expected >= 3 for shape = \"polygon\"");
   if (m.name.empty()) m.name = path.parent_path().filename().string();
   return m;
@@ -202,7 +202,7 @@ void write_experiment_from_simulation(const std::filesystem::path& run_dir, cons
   std::snprintf(meta, sizeof meta,
                 "# Synthetic experiment made by the DEM (%s)\n[experiment]\nname = \"%s\"\nshape = \"%s\"\ncorners = %d\n"
                 "sigma3 = %.10g\nrod_length = %.10g\nbig_diameter = %.10g\nsmall_diameter = %.10g\nbig_mass_fraction = %.10g\n",
-                run_dir.string().c_str(), name.c_str(), c.shape.c_str(), c.shape == "polygon" ? c.corners : 0, c.sigma3,
+                run_dir.string().c_str(), name.c_str(), c.shape.name().c_str(), c.shape == biaxial::RodShape::polygon ? c.corners : 0, c.sigma3,
                 c.thickness, c.big_diameter, c.small_diameter, c.big_mass_fraction);
   write_file_atomic(out_dir / "meta.toml", meta);
 

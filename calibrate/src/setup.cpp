@@ -25,13 +25,13 @@ void bind_calibration_setup(ConfigSchema& s, CalibrationSetup& c) {
         "packings (sample seeds) the design runs cycle through; > 1 fits the typical packing, not one").range(1, 50);
   s.add("calibration.threads_per_run", &c.threads_per_run, "-", "OpenMP threads of each run; 0 = cores / parallel_runs")
       .non_negative();
-  s.add("calibration.loss", &c.loss, "-", "robust loss on each residual").choices(loss_names());
+  s.add("calibration.loss", o.loss.text(), "-", "robust loss on each residual").choices(Choice<Loss>::names());
   s.add("calibration.loss_scale", &o.loss_scale, "sigma", "residual size where the robust loss sets in").positive();
   s.add("calibration.grid_start", &c.grid_start, "-", "first eps_s of the comparison grid").non_negative();
   s.add("calibration.grid_end", &c.grid_end, "-", "last eps_s of the comparison grid").positive();
   s.add("calibration.grid_points", &c.grid_points, "-", "points of the comparison grid").range(3, 10000);
-  s.add("calibration.grid_spacing", &c.grid_spacing, "-", "sqrt: denser at small strains where G acts; linear")
-      .choices({"sqrt", "linear"});
+  s.add("calibration.grid_spacing", c.grid_spacing.text(), "-", "sqrt: denser at small strains where G acts; linear")
+      .choices(Choice<GridSpacing>::names());
   ResidualOptions& r = o.residual;
   s.add("residual.sigma_q_over_p", &r.sigma_q_over_p, "-", "measurement uncertainty of q/p").positive();
   s.add("residual.sigma_eps_v", &r.sigma_eps_v, "-", "measurement uncertainty of eps_v").positive();
@@ -91,7 +91,6 @@ void finish_calibration_setup(CalibrationSetup& c, const std::string& source) {
     p.upper = c.upper[i];
     c.calibration.parameters.push_back(p);
   }
-  c.calibration.loss = loss_from_name(c.loss, source + ": key 'calibration.loss'");
   if (c.grid_end <= c.grid_start) throw Error(source + ": key 'calibration.grid_end': expected above grid_start");
   if (c.grid_end > c.model.final_shear_strain + 1e-12)
     throw Error(source + ": key 'calibration.grid_end': expected at most loading.final_shear_strain (" +
@@ -101,7 +100,7 @@ void finish_calibration_setup(CalibrationSetup& c, const std::string& source) {
 }
 
 std::vector<double> strain_grid(const CalibrationSetup& c) {
-  if (c.grid_spacing == "linear") return make_grid(c.grid_start, c.grid_end, c.grid_points);
+  if (c.grid_spacing == GridSpacing::linear) return make_grid(c.grid_start, c.grid_end, c.grid_points);
   std::vector<double> grid;
   const double a = std::sqrt(c.grid_start), b = std::sqrt(c.grid_end);
   for (int i = 0; i < c.grid_points; ++i) {
@@ -122,8 +121,8 @@ ModelConfig model_config(const std::string& model_toml, const ExperimentMeta& e,
     std::snprintf(buf, sizeof buf, "%.12g", v);
     schema.apply_override(key + "=" + buf, "experiment " + e.name);
   };
-  schema.apply_override("sample.shape=" + e.shape, "experiment " + e.name);
-  if (e.shape == "polygon") schema.apply_override("sample.corners=" + std::to_string(e.corners), "experiment " + e.name);
+  schema.apply_override("sample.shape=" + e.shape.name(), "experiment " + e.name);
+  if (e.shape == biaxial::RodShape::polygon) schema.apply_override("sample.corners=" + std::to_string(e.corners), "experiment " + e.name);
   set("loading.sigma3", e.sigma3);
   set("sample.big_diameter", e.big_diameter);
   set("sample.small_diameter", e.small_diameter);

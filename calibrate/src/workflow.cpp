@@ -331,8 +331,8 @@ nlohmann::json report_metrics(HtmlReport& report, const ValidationResult& result
 ValidationResult validate_experiment(DemModel& model, std::size_t e, const CalibrationSetup& setup, const ValidateOutcome& outcome,
                                      HtmlReport& report, const fs::path& figures, nlohmann::json& out_json) {
   const Experiment& exp = model.experiments[e];
-  spdlog::info("validating against {} ({}{}, sigma3 = {} Pa)", exp.meta.name, exp.meta.shape,
-               exp.meta.shape == "polygon" ? " " + std::to_string(exp.meta.corners) : std::string(), exp.meta.sigma3);
+  spdlog::info("validating against {} ({}{}, sigma3 = {} Pa)", exp.meta.name, exp.meta.shape.name(),
+               exp.meta.shape == biaxial::RodShape::polygon ? " " + std::to_string(exp.meta.corners) : std::string(), exp.meta.sigma3);
   model.grid = {std::max(exp.curves.eps_s.front(), 0.0), std::min(exp.curves.eps_s.back(), setup.model.final_shear_strain)};
   (void)run_dem(model, outcome.parameters, e);
   const Curves simulated = load_run_curves(run_folder(model, outcome.parameters, e));

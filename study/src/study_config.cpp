@@ -219,7 +219,7 @@ void check_grid_lists(const StudyConfig& c, const std::string& src) {
       if (std::abs(c.sigma3[i] - c.sigma3[j]) <= 1e-9 * c.sigma3[i])
         throw_input_error(src, "study.sigma3", "each pressure once, " + fmt(c.sigma3[i]) + " is twice (a duplicated cell)");
   for (std::size_t i = 0; i < c.boundaries.size(); ++i) {
-    if (c.boundaries[i] != "walls" && c.boundaries[i] != "periodic")
+    if (!Choice<biaxial::SampleBoundary>::is_name(c.boundaries[i]))
       throw_input_error(src, "study.boundaries", "\"walls\" or \"periodic\", got \"" + c.boundaries[i] + "\"");
     for (std::size_t j = 0; j < i; ++j)
       if (c.boundaries[i] == c.boundaries[j]) throw_input_error(src, "study.boundaries", "each boundary once, " + c.boundaries[i] + " is twice");

@@ -105,7 +105,7 @@ void RenderOptions::validate() const {
   if (!(blur_sigma_px >= 0 && blur_sigma_px <= 10)) throw_field_error("render.blur_sigma_px", "a blur in [0, 10] px");
   if (!(noise_sigma >= 0 && noise_sigma <= 100)) throw_field_error("render.noise_sigma", "a level in [0, 100]");
   if (jpeg_quality < 0 || jpeg_quality > 100) throw_field_error("render.jpeg_quality", "0 (PNG) or a JPEG quality in 1..100");
-  if (encoding != "srgb" && encoding != "linear") throw_field_error("render.encoding", "srgb or linear, got '" + encoding + "'");
+  if (!encoding.known()) throw_field_error("render.encoding", "srgb or linear, got '" + encoding.name() + "'");
 }
 
 std::vector<ParticleLook> draw_looks(const std::vector<long long>& particle_ids, const RenderOptions& options) {
@@ -128,7 +128,7 @@ std::vector<ParticleLook> draw_looks(const std::vector<long long>& particle_ids,
 }
 
 float detail::scene_level(double value, const RenderOptions& options) {
-  return options.encoding == "srgb" ? static_cast<float>(255.0 * srgb_to_linear(value / 255.0)) : static_cast<float>(value);
+  return options.encoding == PixelEncoding::srgb ? static_cast<float>(255.0 * srgb_to_linear(value / 255.0)) : static_cast<float>(value);
 }
 
 namespace {
@@ -176,7 +176,7 @@ cv::Mat detail::finish_frame(cv::Mat& scene, const RenderOptions& o, long long f
   }
   if (o.blur_sigma_px > 0) cv::GaussianBlur(scene, scene, cv::Size(), o.blur_sigma_px, o.blur_sigma_px, cv::BORDER_REFLECT);
   static const SrgbEncoder encode;
-  const bool srgb = o.encoding == "srgb";
+  const bool srgb = o.encoding == PixelEncoding::srgb;
   cv::Mat out(H, W, CV_8UC3);
 #pragma omp parallel for schedule(static)
   for (int y = 0; y < H; ++y) {

@@ -28,7 +28,7 @@ void add_render_config(ConfigSchema& s, RenderSettings& a) {
   s.add("render.blur_sigma_px", &r.blur_sigma_px, "px", "Optical blur (Gaussian sigma)").range(0, 10);
   s.add("render.noise_sigma", &r.noise_sigma, "8-bit levels", "Sensor noise std").range(0, 100);
   s.add("render.jpeg_quality", &r.jpeg_quality, "-", "0 = PNG frames, 1..100 = JPEG quality").range(0, 100);
-  s.add("render.encoding", &r.encoding, "-", "Pixel values: srgb (composed and blurred in linear light, then sRGB-encoded, as a camera writes JPEG/PNG) or linear (radiance, a raw sensor)").choices({"srgb", "linear"});
+  s.add("render.encoding", r.encoding.text(), "-", "Pixel values: srgb (composed and blurred in linear light, then sRGB-encoded, as a camera writes JPEG/PNG) or linear (radiance, a raw sensor)").choices(Choice<PixelEncoding>::names());
 }
 
 namespace {

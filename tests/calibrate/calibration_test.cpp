@@ -217,9 +217,9 @@ TEST(Calibration, OptionsAreValidatedByName) {
   o.loss = static_cast<Loss>(17);  // not one of kLossNames
   EXPECT_THROW(o.validate(), Error);
   // The configuration's name of the loss: one table both ways, and an unknown name lists them.
-  for (const auto& l : kLossNames) EXPECT_EQ(loss_from_name(loss_name(l.loss)), l.loss);
+  for (const auto& l : kLossNames) EXPECT_EQ(Choice<Loss>::value_of(Choice<Loss>::name_of(l.value)), l.value);
   try {
-    (void)loss_from_name("square");
+    (void)Choice<Loss>::value_of("square");
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("expected one of none, huber, cauchy, soft_l1, got 'square'"), std::string::npos)

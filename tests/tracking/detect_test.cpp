@@ -314,7 +314,7 @@ TEST(Detect, BadOptionsNameTheField) {
   };
   DetectOptions o;
   EXPECT_EQ(message(o), "");
-  o.hough_method = "circles";
+  *o.hough_method.text() = "circles";  // as a schema would, bypassing its choices
   EXPECT_NE(message(o).find("detect.hough_method"), std::string::npos);
   o = DetectOptions{};
   o.refine_rays = 2;
@@ -323,7 +323,7 @@ TEST(Detect, BadOptionsNameTheField) {
   o.small_radius_px = -3;
   EXPECT_NE(message(o).find("detect.small_radius_px"), std::string::npos);
   o = DetectOptions{};
-  o.candidates = "magic";
+  *o.candidates.text() = "magic";
   EXPECT_NE(message(o).find("detect.candidates"), std::string::npos);
   StickerGeometry g{10, 5, 0};
   EXPECT_THROW(g.validate(), Error);

@@ -136,12 +136,6 @@ void dark_mask(const cv::Mat& img, CandidateThreshold which, cv::Mat& mask, doub
 
 }  // namespace
 
-void throw_unknown_choice(std::string_view name, const std::vector<std::string>& names) {
-  std::string list;
-  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-  throw Error("expected one of " + list + ", got '" + std::string(name) + "'");
-}
-
 void DetectOptions::validate() const {
   // Every range and choice is declared once, in add_detect_config (detect_config.cpp); checking a
   // schema bound to a copy applies exactly those. Only relations between keys are added here.
@@ -361,7 +355,7 @@ void hough(const cv::Mat& img, double rs, double rb, const DetectOptions& option
     const int min_r = std::max(1, static_cast<int>(std::floor(r_lo)));
     const int max_r = static_cast<int>(std::ceil(r_hi));
     std::vector<cv::Vec3f> found;
-    if (options.hough_method == "gradient_alt")
+    if (options.hough_method == HoughMethod::gradient_alt)
       cv::HoughCircles(img, found, cv::HOUGH_GRADIENT_ALT, 1.5, min_dist, options.hough_canny_threshold * 3,
                        options.hough_alt_circularity, min_r, max_r);
     else
@@ -550,7 +544,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
   std::vector<cv::Vec3f> circles;
   std::size_t blob_count = 0;      // the first blob_count circles are round blobs,
   std::size_t distance_count = 0;  // the next distance_count distance-transform peaks
-  if (options.candidates == "hough") {
+  if (options.candidates == CandidateMethod::hough) {
     hough(small, sc.rs, sc.rb, options, circles);
   } else {
     std::vector<int> ambiguous;

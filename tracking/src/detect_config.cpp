@@ -3,10 +3,10 @@
 namespace biax::tracking {
 
 void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
-  s.add("detect.candidates", &d.candidates, "-", "Candidate finder: blobs (Otsu components, detect.fallback on ambiguous ones) or hough (whole frame)").choices({"blobs", "hough"});
+  s.add("detect.candidates", d.candidates.text(), "-", "Candidate finder: blobs (Otsu components, detect.fallback on ambiguous ones) or hough (whole frame)").choices(Choice<CandidateMethod>::names());
   s.add("detect.fallback", d.fallback.text(), "-", "blobs: components that are not round but hold a sticker-sized disk: distance (transform maxima), hough (crops) or none").choices(Choice<CandidateFallback>::names());
   s.add("detect.candidate_threshold", d.candidate_threshold.text(), "-", "blobs: dark components split at otsu (the whole frame's Otsu level), bright (each pixel against its own face level: stickers lighter than black) or auto (the one that detects more stickers on the first frame)").choices(Choice<CandidateThreshold>::names());
-  s.add("detect.hough_method", &d.hough_method, "-", "cv::HoughCircles method: gradient or gradient_alt").choices({"gradient", "gradient_alt"});
+  s.add("detect.hough_method", d.hough_method.text(), "-", "cv::HoughCircles method: gradient or gradient_alt").choices(Choice<HoughMethod>::names());
   s.add("detect.hough_downscale", &d.hough_downscale, "-", "Hough runs on the image shrunk by this factor").range(1, 8);
   s.add("detect.hough_canny_threshold", &d.hough_canny_threshold, "8-bit levels", "Canny upper threshold (param1)").positive();
   s.add("detect.hough_accumulator_threshold", &d.hough_accumulator_threshold, "votes", "HOUGH_GRADIENT accumulator threshold (param2)").positive();

@@ -249,7 +249,7 @@ DemoSummary run_demo(const DemoOptions& o) {
     setup.grid_start = 0.0002;
     setup.grid_end = 0.002;
     setup.grid_points = 19;
-    setup.grid_spacing = "sqrt";
+    setup.grid_spacing = calibrate::GridSpacing::sqrt;
     setup.calibration.residual.weight_r_m = 0;
   } else {
     setup.grid_end = 0.10;

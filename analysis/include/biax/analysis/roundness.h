@@ -47,18 +47,19 @@
 // A disk gives R ~ 1; sharp corners give small R, set by the pixels and the smoothing. R is a
 // property of the image as much as of the shape: compare particles imaged alike (the SPEC fixes
 // 600 dpi; `polygon_image` draws a regular polygon so).
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
+#include "biax/common/choice.h"
 #include "biax/common/particle_state.h"
 
 namespace biax::analysis {
 
-// Each step's variant; the first of each is Zheng & Hryciw's. The names used by the CLI and
-// summary.json are in one table (roundness.cpp: set_roundness_option, roundness_option_names).
+// Each step's variant; the first of each is Zheng & Hryciw's.
 enum class Loess { quadratic, linear };             // local fit degree: MATLAB 'loess' / 'lowess' (biax former)
 enum class LoessWindow { nearest, periodic };       // span points nearest in phi, one-sided at the ends / wrapped (biax former)
 enum class LoessWeights { tricube, uniform };       // MATLAB's smooth / none (the wadell_rs port's loess, an ordinary least-squares fit)
@@ -74,6 +75,34 @@ enum class CornerSearch { zheng, greedy };
 // greedy (biax former): the convex points from a concave key point on, the longest run of >= 3
 // from each start whose centre is nearer the inscribed centre than the run's points are, no wrap.
 enum class InscribedRadius { pixel_centres, pixel_edges };  // bwdist max / max - 0.5 px (biax former)
+
+// Each variant's names (the CLI's flags, summary.json, set_roundness_option), one table per enum.
+inline constexpr ChoiceName<Loess> kLoessNames[] = {{Loess::quadratic, "quadratic"}, {Loess::linear, "linear"}};
+inline constexpr ChoiceName<LoessWindow> kLoessWindowNames[] = {{LoessWindow::nearest, "nearest"},
+                                                                {LoessWindow::periodic, "periodic"}};
+inline constexpr ChoiceName<LoessWeights> kLoessWeightsNames[] = {{LoessWeights::tricube, "tricube"},
+                                                                  {LoessWeights::uniform, "uniform"}};
+inline constexpr ChoiceName<Segmentation> kSegmentationNames[] = {{Segmentation::kovesi, "kovesi"},
+                                                                  {Segmentation::douglas_peucker, "douglas_peucker"}};
+inline constexpr ChoiceName<Convexity> kConvexityNames[] = {{Convexity::centre_ray, "centre_ray"}, {Convexity::turn, "turn"}};
+inline constexpr ChoiceName<CircleTest> kCircleTestNames[] = {{CircleTest::boundary, "boundary"},
+                                                              {CircleTest::boundary_tolerance, "boundary_tolerance"},
+                                                              {CircleTest::key_points, "key_points"}};
+inline constexpr ChoiceName<CircleFit> kCircleFitNames[] = {{CircleFit::geometric, "geometric"},
+                                                            {CircleFit::algebraic, "algebraic"}};
+inline constexpr ChoiceName<CornerSearch> kCornerSearchNames[] = {{CornerSearch::zheng, "zheng"},
+                                                                  {CornerSearch::greedy, "greedy"}};
+inline constexpr ChoiceName<InscribedRadius> kInscribedRadiusNames[] = {{InscribedRadius::pixel_centres, "pixel_centres"},
+                                                                        {InscribedRadius::pixel_edges, "pixel_edges"}};
+constexpr std::span<const ChoiceName<Loess>> choice_names(Loess) { return kLoessNames; }
+constexpr std::span<const ChoiceName<LoessWindow>> choice_names(LoessWindow) { return kLoessWindowNames; }
+constexpr std::span<const ChoiceName<LoessWeights>> choice_names(LoessWeights) { return kLoessWeightsNames; }
+constexpr std::span<const ChoiceName<Segmentation>> choice_names(Segmentation) { return kSegmentationNames; }
+constexpr std::span<const ChoiceName<Convexity>> choice_names(Convexity) { return kConvexityNames; }
+constexpr std::span<const ChoiceName<CircleTest>> choice_names(CircleTest) { return kCircleTestNames; }
+constexpr std::span<const ChoiceName<CircleFit>> choice_names(CircleFit) { return kCircleFitNames; }
+constexpr std::span<const ChoiceName<CornerSearch>> choice_names(CornerSearch) { return kCornerSearchNames; }
+constexpr std::span<const ChoiceName<InscribedRadius>> choice_names(InscribedRadius) { return kInscribedRadiusNames; }
 
 struct RoundnessOptions {
   double loess_span = 0.07;         // fraction of the boundary points in each local fit (Zheng & Hryciw's default)

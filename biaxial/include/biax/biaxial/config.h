@@ -6,16 +6,17 @@
 #include <string>
 #include <vector>
 
+#include "biax/biaxial/config_choices.h"
 #include "biax/common/config.h"
 
 namespace biax::biaxial {
 
 struct BiaxialConfig {
   // [sample]
-  std::string shape = "disk";        // "disk" or "polygon"
+  Choice<RodShape> shape = RodShape::disk;  // "disk" or "polygon"
   // "walls": the rigid box (bottom and left fixed, top and right loading); "periodic": a periodic
   // cell of the same size deformed the same way, its stresses the Love-Weber average.
-  std::string boundary = "walls";
+  Choice<SampleBoundary> boundary = SampleBoundary::walls;
   int corners = 6;                   // polygon corners (shape = "polygon")
   double big_diameter = 0.010;       // m, inscribed diameter of the big rods
   double small_diameter = 0.006;     // m
@@ -43,19 +44,19 @@ struct BiaxialConfig {
   // load cells); "opposite_walls": each the mean of the two opposite walls' forces (PFC's biaxial
   // test); "central_region": the Love-Weber stress of the particles whose centres lie inside the
   // box less a band of measure_margin big diameters along each wall (PFC's measurement circles).
-  std::string stress_measure = "loading_walls";
+  Choice<StressMeasure> stress_measure = StressMeasure::loading_walls;
   double measure_margin = 3;          // big diameters (central_region)
   // The lateral servo holds sigma3 on "right_wall" (its own force) or on "opposite_walls" (the
   // mean of the left and right walls' forces, PFC's servo). With side_walls = "symmetric" the two
   // walls move as one and hold their mean either way.
-  std::string lateral_servo = "right_wall";
+  Choice<LateralServo> lateral_servo = LateralServo::right_wall;
   // "left_fixed": the left wall stays put, the right one is the servo (the experiment's); "symmetric": both side
   // walls move, equally and oppositely (the apparatus's side walls, which both move normally).
-  std::string side_walls = "left_fixed";
+  Choice<SideWalls> side_walls = SideWalls::left_fixed;
   // "fixed": the walls' surfaces are at rest along the walls; "follows_sample": each wall's
   // surface moves along it with the sample's affine deformation field (platens that stretch with
   // the sample), so the wall friction resists only the non-affine motion at the walls.
-  std::string wall_surface = "follows_sample";
+  Choice<WallSurface> wall_surface = WallSurface::follows_sample;
 
   // [material]
   double density = 2710;             // kg/m^3
@@ -67,7 +68,7 @@ struct BiaxialConfig {
   // The velocity whose sign the local damping takes during shear: "fluctuation" (relative to the
   // box's mean deformation field, dem::MeanFlow) or "absolute" (PFC's local damping as such). A
   // periodic cell always damps the fluctuation (its cell sets the mean flow).
-  std::string damping_velocity = "fluctuation";
+  Choice<DampingVelocity> damping_velocity = DampingVelocity::fluctuation;
   double thickness = 1.0;            // m, prism thickness for mass and stress
 
   // [loading]

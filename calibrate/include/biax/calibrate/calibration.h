@@ -23,6 +23,7 @@
 // (full re-calibrations of one experiment on three packings gave 21.9, 20.5 and 18.4 GPa, while
 // the replicates of the first implied 21.7 and 21.1), so this part is a lower bound.
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,7 @@
 #include "biax/calibrate/curves.h"
 #include "biax/calibrate/residuals.h"
 #include "biax/calibrate/run_store.h"
+#include "biax/common/choice.h"
 
 namespace biax::calibrate {
 
@@ -44,16 +46,9 @@ struct Parameter {
 // The robust loss on each residual (calibration.loss), and its TOML names: one table, which the
 // configuration key's choices, the echoed configuration and the error messages all read.
 enum class Loss { none, huber, cauchy, soft_l1 };
-struct LossName {
-  Loss loss;
-  const char* name;
-};
-inline constexpr LossName kLossNames[] = {
+inline constexpr ChoiceName<Loss> kLossNames[] = {
     {Loss::none, "none"}, {Loss::huber, "huber"}, {Loss::cauchy, "cauchy"}, {Loss::soft_l1, "soft_l1"}};
-std::vector<std::string> loss_names();
-const char* loss_name(Loss loss);  // "" for a value outside the table
-// The loss called `name`; throws biax::Error "<where>: expected one of none, huber, ..., got '<name>'".
-Loss loss_from_name(const std::string& name, const std::string& where = "calibration: loss");
+constexpr std::span<const ChoiceName<Loss>> choice_names(Loss) { return kLossNames; }
 
 struct CalibrationOptions {
   std::vector<Parameter> parameters{Parameter{}};
@@ -62,7 +57,7 @@ struct CalibrationOptions {
   int max_runs = 12;               // budget of model runs (per experiment set)
   double tolerance = 0.005;        // stop when every parameter moves by less than this fraction
   int parallel_runs = 2;           // model runs evaluated at once
-  Loss loss = Loss::huber;
+  Choice<Loss> loss = Loss::huber;
   double loss_scale = 3.0;         // residual size (in sigmas) where the robust loss sets in
   ResidualOptions residual;
   int packing_replicates = 2;      // runs (within max_runs) at the final estimate on other packings

@@ -16,13 +16,14 @@
 #include <string>
 #include <vector>
 
+#include "biax/biaxial/config_choices.h"
 #include "biax/calibrate/curves.h"
 
 namespace biax::calibrate {
 
 struct ExperimentMeta {
   std::string name;
-  std::string shape = "disk";     // "disk" or "polygon"
+  Choice<biaxial::RodShape> shape = biaxial::RodShape::disk;  // "disk" or "polygon"
   int corners = 0;                // polygon corners (0 for disks)
   double sigma3 = 0;              // Pa
   double box_width = 0.35, box_height = 0.35;  // m, inner size at the start of shear

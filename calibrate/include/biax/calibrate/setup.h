@@ -6,6 +6,7 @@
 // and the DEM model's own keys ([sample], [material], [loading], [numerics], [output], exactly as
 // for `biax simulate`), which every model run starts from. The experiment's meta.toml then sets
 // the shape, sizes, mix and sigma3 of each run, and the fitted parameters their values.
+#include <span>
 #include <string>
 #include <vector>
 
@@ -13,9 +14,16 @@
 #include "biax/calibrate/calibration.h"
 #include "biax/calibrate/experiment.h"
 #include "biax/calibrate/validation.h"
+#include "biax/common/choice.h"
 #include "biax/common/config.h"
 
 namespace biax::calibrate {
+
+// The comparison grid's spacing in eps_s (calibration.grid_spacing): even in sqrt(eps_s), denser at
+// small strains where G acts, or even in eps_s.
+enum class GridSpacing { sqrt, linear };
+inline constexpr ChoiceName<GridSpacing> kGridSpacingNames[] = {{GridSpacing::sqrt, "sqrt"}, {GridSpacing::linear, "linear"}};
+constexpr std::span<const ChoiceName<GridSpacing>> choice_names(GridSpacing) { return kGridSpacingNames; }
 
 struct CalibrationSetup {
   biaxial::BiaxialConfig model;
@@ -27,17 +35,13 @@ struct CalibrationSetup {
   std::vector<double> initial{10e9}, lower{1e9}, upper{200e9};
   double grid_start = 0.002, grid_end = 0.30;
   int grid_points = 60;
-  std::string grid_spacing = "sqrt";  // "sqrt": denser at small strains, where G acts; "linear"
-  // calibration.loss as the configuration names it (kLossNames): finish_calibration_setup sets
-  // calibration.loss from it, as it sets calibration.parameters from parameter_keys.
-  std::string loss = loss_name(CalibrationOptions{}.loss);
+  Choice<GridSpacing> grid_spacing = GridSpacing::sqrt;
   int threads_per_run = 0;            // 0: cores / parallel_runs
 };
 
 // Binds every key; model keys keep their biax simulate names.
 void bind_calibration_setup(ConfigSchema& schema, CalibrationSetup& setup);
-// Fills calibration.parameters from parameter_keys/initial/lower/upper and calibration.loss from
-// loss, and checks them.
+// Fills calibration.parameters from parameter_keys/initial/lower/upper, and checks them.
 void finish_calibration_setup(CalibrationSetup& setup, const std::string& source);
 std::vector<double> strain_grid(const CalibrationSetup& setup);
 

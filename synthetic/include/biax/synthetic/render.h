@@ -17,15 +17,23 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
 #include "biax/camera/camera_model.h"
+#include "biax/common/choice.h"
 #include "biax/common/particle_state.h"
 
 namespace biax::synthetic {
+
+// How a frame's values relate to radiance (render.encoding); see RenderOptions::encoding.
+enum class PixelEncoding { srgb, linear };
+inline constexpr ChoiceName<PixelEncoding> kPixelEncodingNames[] = {{PixelEncoding::srgb, "srgb"},
+                                                                    {PixelEncoding::linear, "linear"}};
+constexpr std::span<const ChoiceName<PixelEncoding>> choice_names(PixelEncoding) { return kPixelEncodingNames; }
 
 struct RenderOptions {
   double sticker_fraction = 0.8;       // sticker diameter / inscribed face diameter
@@ -36,7 +44,7 @@ struct RenderOptions {
   // composed, lit and blurred in linear radiance, then encoded by the sRGB curve
   // (common/srgb.h) before noise and quantisation. "linear": values are radiance (a raw or
   // scientific sensor), composed and blurred as they are.
-  std::string encoding = "srgb";
+  Choice<PixelEncoding> encoding = PixelEncoding::srgb;
   // Colours, 8-bit B, G, R before lighting.
   cv::Scalar background_bgr{48, 46, 44};
   cv::Scalar face_bgr{192, 188, 184};

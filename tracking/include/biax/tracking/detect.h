@@ -18,95 +18,13 @@
 
 #include <opencv2/core.hpp>
 
+#include "biax/common/choice.h"
+#include "biax/tracking/detect_choices.h"
 #include "biax/tracking/features.h"
 
 namespace biax::tracking {
 
 struct RadiusCorrection;  // refine.h
-
-// The sub-pixel refinement (detect.refine_method) and the blob finder's fallback
-// (detect.fallback); see DetectOptions.
-enum class RefineMethod { rays, moments };
-enum class CandidateFallback { distance, hough, none };
-enum class RadiusMethod { class_profile, profile, crossing };
-// How pixel values relate to radiance (detect.response): the sRGB curve of camera JPEG and PNG
-// files (common/srgb.h), linear (raw or scientific sensors), or a pure power (response_gamma).
-enum class Response { srgb, linear, gamma };
-// The level that splits the sticker image into dark components (detect.candidate_threshold):
-// Otsu's over the whole frame, or each pixel against its own face (stickers lighter than black,
-// which the first puts with the faces); automatic: the one that detects more stickers on the
-// sequence's first frame (choose_candidate_threshold).
-enum class CandidateThreshold { automatic, otsu, bright };
-
-// Each enum's TOML names, one table per enum: the configuration keys (their choices), the
-// echoed configuration and the error messages listing the choices all read them.
-template <class E>
-struct ChoiceName {
-  E value;
-  const char* name;
-};
-inline constexpr ChoiceName<RefineMethod> kRefineMethodNames[] = {{RefineMethod::rays, "rays"},
-                                                                  {RefineMethod::moments, "moments"}};
-inline constexpr ChoiceName<CandidateFallback> kCandidateFallbackNames[] = {
-    {CandidateFallback::distance, "distance"}, {CandidateFallback::hough, "hough"}, {CandidateFallback::none, "none"}};
-inline constexpr ChoiceName<RadiusMethod> kRadiusMethodNames[] = {
-    {RadiusMethod::class_profile, "class_profile"}, {RadiusMethod::profile, "profile"}, {RadiusMethod::crossing, "crossing"}};
-inline constexpr ChoiceName<Response> kResponseNames[] = {
-    {Response::srgb, "srgb"}, {Response::linear, "linear"}, {Response::gamma, "gamma"}};
-constexpr std::span<const ChoiceName<RefineMethod>> choice_names(RefineMethod) { return kRefineMethodNames; }
-constexpr std::span<const ChoiceName<Response>> choice_names(Response) { return kResponseNames; }
-inline constexpr ChoiceName<CandidateThreshold> kCandidateThresholdNames[] = {
-    {CandidateThreshold::automatic, "auto"}, {CandidateThreshold::otsu, "otsu"}, {CandidateThreshold::bright, "bright"}};
-constexpr std::span<const ChoiceName<CandidateThreshold>> choice_names(CandidateThreshold) { return kCandidateThresholdNames; }
-constexpr std::span<const ChoiceName<RadiusMethod>> choice_names(RadiusMethod) { return kRadiusMethodNames; }
-constexpr std::span<const ChoiceName<CandidateFallback>> choice_names(CandidateFallback) { return kCandidateFallbackNames; }
-
-// Throws biax::Error "'<name>': expected one of <names>".
-[[noreturn]] void throw_unknown_choice(std::string_view name, const std::vector<std::string>& names);
-
-// An option that is one of an enum's values. Code reads and sets the enum; the value is kept as
-// its TOML name because the configuration schema (common/config.h) binds strings, not enums:
-// text() is the string a ConfigSchema key binds, names() its choices. A name outside the table
-// (assigned here, or through text() by a schema whose choices were bypassed) throws
-// biax::Error when assigned or read.
-template <class E>
-class Choice {
- public:
-  Choice(E value) : name_(name_of(value)) {}  // NOLINT: implicit, as a plain enum field
-  Choice& operator=(E value) {
-    name_ = name_of(value);
-    return *this;
-  }
-  Choice& operator=(std::string_view name) {
-    (void)value_of(name);
-    name_ = name;
-    return *this;
-  }
-  E value() const { return value_of(name_); }
-  operator E() const { return value(); }  // NOLINT: switch (options.refine_method), comparisons
-  friend bool operator==(const Choice& a, E b) { return a.value() == b; }
-  const std::string& name() const { return name_; }
-  std::string* text() { return &name_; }
-
-  static const char* name_of(E value) {
-    for (const auto& c : choice_names(E{}))
-      if (c.value == value) return c.name;
-    return "?";
-  }
-  static E value_of(std::string_view name) {
-    for (const auto& c : choice_names(E{}))
-      if (name == c.name) return c.value;
-    throw_unknown_choice(name, names());
-  }
-  static std::vector<std::string> names() {
-    std::vector<std::string> out;
-    for (const auto& c : choice_names(E{})) out.emplace_back(c.name);
-    return out;
-  }
-
- private:
-  std::string name_;
-};
 
 struct DetectOptions {
   // --- candidates ---
@@ -115,7 +33,7 @@ struct DetectOptions {
   // only on the crops of components that are not one round blob (stickers merged with a dark gap
   // or with each other). "hough": cv::HoughCircles over the whole frame, one pass per size class:
   // several times slower, and it misses more stickers (bench/README.md has the figures).
-  std::string candidates = "blobs";
+  Choice<CandidateMethod> candidates = CandidateMethod::blobs;
   // With "blobs", components that are not one round blob but hold a sticker-sized disk (a
   // sticker merged with a dark gap through a broken ring, or with a neighbour's sticker):
   // distance takes the maxima of the component's distance transform as candidates (each peak
@@ -135,7 +53,7 @@ struct DetectOptions {
   Choice<CandidateThreshold> candidate_threshold = CandidateThreshold::automatic;
   // "gradient" (cv::HOUGH_GRADIENT) or "gradient_alt" (cv::HOUGH_GRADIENT_ALT). Chosen by
   // measurement on the sample sequences; see the comment in detect.cpp for the figures.
-  std::string hough_method = "gradient";
+  Choice<HoughMethod> hough_method = HoughMethod::gradient;
   // Candidates are found on the sticker image shrunk by this factor (>= 1); refinement is at
   // full resolution.
   double hough_downscale = 2.0;
