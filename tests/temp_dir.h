@@ -15,6 +15,13 @@ inline std::filesystem::path temp_path(const std::string& name) {
   return std::filesystem::temp_directory_path() / ("biax_" + name + "_" + std::to_string(::getpid()));
 }
 
+// The one folder that several test processes share on purpose (a run made once for all of them,
+// a lock file): biax_<name>, without the pid. The name says what makes it change (e.g. the biax
+// binary's time stamp).
+inline std::filesystem::path shared_temp_path(const std::string& name) {
+  return std::filesystem::temp_directory_path() / ("biax_" + name);
+}
+
 class TempDir {
  public:
   explicit TempDir(const std::string& name) : path_(temp_path(name)) {

@@ -15,13 +15,14 @@
 #include "biax/common/error.h"
 #include "biax/common/particle_state.h"
 #include "../cli_run.h"
+#include "../temp_dir.h"
 
 namespace biax::analysis {
 namespace {
 namespace fs = std::filesystem;
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_bands_test_" + name + "_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("bands_test_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -18,6 +18,7 @@
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
 #include "../cli_run.h"
+#include "../temp_dir.h"
 
 namespace biax::analysis {
 namespace {
@@ -250,7 +251,7 @@ namespace {
 
 TEST(RoundnessCli, MeasuresAnImageAndRejectsAnEmptyOne) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("biax_roundness_cli_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("roundness_cli");
   fs::remove_all(dir);
   fs::create_directories(dir);
   // A hexagon drawn dark on white, covering most of the image (the CLI takes the border's colour
@@ -279,7 +280,7 @@ TEST(RoundnessCli, MeasuresAnImageAndRejectsAnEmptyOne) {
 // of "the image is empty".
 TEST(RoundnessCli, SaysWhatItThresholdedAndWhenTheImageIsNotBinary) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("biax_roundness_grey_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("roundness_grey");
   fs::remove_all(dir);
   fs::create_directories(dir);
   cv::Mat disk(200, 200, CV_8UC1, cv::Scalar(0));

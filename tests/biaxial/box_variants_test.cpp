@@ -75,7 +75,7 @@ double box_height(const BoxRun& r, const HistoryRow& row) {
 // 2H over the current sizes, as the row's averaged wall forces give it; the default reads the
 // top and right walls alone, which differ from it by the wall friction's share.
 TEST(BoxVariants, OppositeWallsReadTheMeanOfEachPair) {
-  const BoxRun r = run_box("biax_box_opposite", {"box.stress_measure=opposite_walls"});
+  const BoxRun r = run_box("box_opposite", {"box.stress_measure=opposite_walls"});
   const double t = r.config.thickness;
   int compared = 0;
   double largest_difference = 0;
@@ -106,16 +106,16 @@ TEST(BoxVariants, TheLateralServoOnTheMeanHoldsTheMean) {
     }
     return worst;
   };
-  const BoxRun mean = run_box("biax_box_mean_servo", {"box.lateral_servo=opposite_walls"});
+  const BoxRun mean = run_box("box_mean_servo", {"box.lateral_servo=opposite_walls"});
   EXPECT_LT(worst_mean_deviation(mean), 0.01);
-  const BoxRun right = run_box("biax_box_right_servo", {});
+  const BoxRun right = run_box("box_right_servo", {});
   EXPECT_GT(worst_mean_deviation(right), 0.02);
 }
 
 // (4) Symmetric side walls: the left wall travels exactly as far as the right during shear, and
 // the sample's strain is the box's, as with a fixed left wall.
 TEST(BoxVariants, SymmetricSideWallsMoveEqually) {
-  const BoxRun r = run_box("biax_box_symmetric", {"box.side_walls=symmetric"});
+  const BoxRun r = run_box("box_symmetric", {"box.side_walls=symmetric"});
   const double left = r.end.walls[dem::kLeft].displacement - r.start.walls[dem::kLeft].displacement;
   const double right = r.end.walls[dem::kRight].displacement - r.start.walls[dem::kRight].displacement;
   EXPECT_NEAR(left, right, 1e-12);  // the same velocity every step; the running sums' rounding
@@ -138,8 +138,8 @@ TEST(BoxVariants, FollowingSurfacesCarryLessFrictionThanFixedOnes) {
     }
     return tangential / normal;
   };
-  const BoxRun fixed = run_box("biax_box_fixed_surface", {});
-  const BoxRun following = run_box("biax_box_following_surface", {"box.wall_surface=follows_sample"});
+  const BoxRun fixed = run_box("box_fixed_surface", {});
+  const BoxRun following = run_box("box_following_surface", {"box.wall_surface=follows_sample"});
   const double mu = fixed.config.wall_friction;
   // Fixed platens: the friction is mobilised, a good part of mu (the sample slides along them).
   EXPECT_GT(platen_friction_share(fixed), 0.3 * mu);
@@ -150,7 +150,7 @@ TEST(BoxVariants, FollowingSurfacesCarryLessFrictionThanFixedOnes) {
 // (5) The central region's Love-Weber stress: with no band left out it is the box's Love-Weber
 // stress, which history.csv records beside it.
 TEST(BoxVariants, TheCentralRegionWithoutAMarginIsTheWholeBoxLoveWeber) {
-  const BoxRun r = run_box("biax_box_region", {"box.stress_measure=central_region", "box.measure_margin=0"});
+  const BoxRun r = run_box("box_region", {"box.stress_measure=central_region", "box.measure_margin=0"});
   int compared = 0;
   for (const HistoryRow& row : r.history) {
     if (row.eps_s < 0.005) continue;

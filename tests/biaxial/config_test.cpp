@@ -8,12 +8,14 @@
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
 #include "biax/biaxial/history.h"
+#include "../temp_dir.h"
 
 namespace biax::biaxial {
 namespace {
 
 std::string error_of(const std::string& toml, const std::vector<std::string>& overrides = {}) {
-  const auto path = std::filesystem::temp_directory_path() / "biax_biaxial_config_test.toml";
+  const biax::testing::TempDir dir("biaxial_config_test");
+  const auto path = dir / "config.toml";
   write_file_atomic(path, toml);
   try {
     (void)load_biaxial_config(path.string(), overrides);
@@ -92,7 +94,8 @@ TEST(BiaxialHistory, CsvRoundTrip) {
     rows[i].q_over_p = 0.1 * i;
     rows[i].lw_sigma_xy = -12.5 * i;
   }
-  const auto path = std::filesystem::temp_directory_path() / "biax_history_test.csv";
+  const biax::testing::TempDir dir("history_test");
+  const auto path = dir / "history.csv";
   write_history(path, rows);
   const auto back = read_history(path);
   ASSERT_EQ(back.size(), 3u);

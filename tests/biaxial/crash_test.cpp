@@ -16,6 +16,7 @@
 #include "biax/common/atomic_file.h"
 #include "../cli_run.h"
 #include "../cli_run.h"
+#include "../temp_dir.h"
 
 namespace biax::biaxial {
 namespace {
@@ -27,7 +28,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 TEST(CrashConsistency, SimulateKilledAtRandomMomentsResumesBitForBit) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_crash_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("crash");
   fs::remove_all(dir);
   fs::create_directories(dir);
   // A checkpoint every ~0.1 s, so that most kills find one; one thread, for bit-identical sums.

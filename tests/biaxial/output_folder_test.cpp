@@ -17,6 +17,7 @@
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
 #include "../cli_run.h"
+#include "../temp_dir.h"
 
 namespace biax::biaxial {
 namespace {
@@ -26,7 +27,7 @@ using biax::testing::expect_one_line_error;
 using biax::testing::run_biax;
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_folder_test_" + name + "_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("folder_test_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -33,7 +33,7 @@ testing::QuickSetup periodic_quick(const std::string& name, std::vector<std::str
 TEST(PeriodicRun, StaticPackingHoldsTheServoTargetInItsOwnStress) {
   // Isotropic compression converged to 0.2 % and an unbalanced-force ratio of 1e-4: the cell's
   // Love-Weber stress is the target within 0.5 % on both axes (what is left is the 0.2 %).
-  testing::QuickSetup l = periodic_quick("biax_periodic_iso", {"loading.isotropic_tolerance=0.002",
+  testing::QuickSetup l = periodic_quick("periodic_iso", {"loading.isotropic_tolerance=0.002",
                                                   "loading.unbalanced_force_tolerance=1e-4"});
   l.options.stop_at_eps_s = 0;
   run_biaxial(l.config, l.options);
@@ -61,7 +61,7 @@ TEST(PeriodicRun, StaticPackingHoldsTheServoTargetInItsOwnStress) {
 
 TEST(PeriodicRun, ShearHoldsSigma3AndMobilisesStrength) {
   // With every output the box writes (figures, maps, VTK), drawn in the cell.
-  testing::QuickSetup l = periodic_quick("biax_periodic_shear", {"output.vtk=true", "output.figures=true"});
+  testing::QuickSetup l = periodic_quick("periodic_shear", {"output.vtk=true", "output.figures=true"});
   const BiaxialSummary s = run_biaxial(l.config, l.options);
   const auto rows = read_history(l.options.out_dir / "history.csv");
   ASSERT_GT(rows.size(), 40u);
@@ -86,9 +86,9 @@ TEST(PeriodicRun, ShearHoldsSigma3AndMobilisesStrength) {
 TEST(PeriodicRun, InterruptedAndResumedRunEqualsUninterrupted) {
   const std::vector<std::string> shorter{"loading.final_shear_strain=0.02", "output.cs_window_start=0.01",
                                          "output.cs_window_end=0.02"};
-  testing::QuickSetup whole = periodic_quick("biax_periodic_whole", shorter);
+  testing::QuickSetup whole = periodic_quick("periodic_whole", shorter);
   run_biaxial(whole.config, whole.options);
-  testing::QuickSetup parts = periodic_quick("biax_periodic_parts", shorter);
+  testing::QuickSetup parts = periodic_quick("periodic_parts", shorter);
   parts.options.stop_at_eps_s = 0.008;
   ASSERT_TRUE(run_biaxial(parts.config, parts.options).stopped_early);
   parts.options.stop_at_eps_s = -1;
@@ -103,7 +103,7 @@ TEST(PeriodicRun, InterruptedAndResumedRunEqualsUninterrupted) {
 TEST(PeriodicRun, CellTooSmallIsRefusedWithOneLine) {
   try {
     // 20 rods: the box that holds them at e = 0.2 is ~30 mm, under three 10 mm rods and the skin.
-    periodic_quick("biax_periodic_small", {"sample.particle_count=20"});
+    periodic_quick("periodic_small", {"sample.particle_count=20"});
     FAIL() << "a cell for 20 rods was accepted";
   } catch (const Error& e) {
     const std::string m = e.what();

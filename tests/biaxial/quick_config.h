@@ -11,6 +11,7 @@
 #include "biax/biaxial/config.h"
 #include "biax/biaxial/protocol.h"
 #include "biax/common/config.h"
+#include "../temp_dir.h"
 
 namespace biax::biaxial::testing {
 
@@ -26,7 +27,7 @@ inline QuickSetup quick_setup(const std::string& name, const std::vector<std::st
   schema.load_file(std::string(BIAX_SOURCE_DIR) + "/examples/biaxial_quick.toml");
   for (const auto& o : overrides) schema.apply_override(o);
   q.config.validate();
-  q.options.out_dir = std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
+  q.options.out_dir = biax::testing::temp_path(name);
   std::filesystem::remove_all(q.options.out_dir);
   q.options.progress = false;
   q.options.config_toml = schema.to_toml();

@@ -36,7 +36,7 @@ class QuickRun : public ::testing::Test {
     fs::path dir;
   };
   static void SetUpTestSuite() {
-    Loaded l = quick("biax_quick_run");
+    Loaded l = quick("quick_run");
     BiaxialSummary summary = run_biaxial(l.config, l.options);
     shared_ = std::make_unique<Shared>(Shared{summary, read_history(l.options.out_dir / "history.csv"), l.options.out_dir});
     summary_ = &shared_->summary;
@@ -102,9 +102,9 @@ TEST_F(QuickRun, WritesItsOutputs) {
 TEST(QuickRunResume, InterruptedAndResumedRunEqualsUninterrupted) {
   const std::vector<std::string> shorter{"loading.final_shear_strain=0.02", "output.cs_window_start=0.01",
                                          "output.cs_window_end=0.02", "output.figures=false", "output.vtk=false"};
-  Loaded whole = quick("biax_resume_whole", shorter);
+  Loaded whole = quick("resume_whole", shorter);
   (void)run_biaxial(whole.config, whole.options);
-  Loaded parts = quick("biax_resume_parts", shorter);
+  Loaded parts = quick("resume_parts", shorter);
   parts.options.stop_at_eps_s = 0.008;
   const BiaxialSummary first = run_biaxial(parts.config, parts.options);
   ASSERT_TRUE(first.stopped_early);

@@ -17,6 +17,7 @@
 #include "biax/common/config.h"
 #include "biax/common/error.h"
 #include "quick_config.h"
+#include "../temp_dir.h"
 
 namespace biax::biaxial {
 namespace {
@@ -99,7 +100,7 @@ std::vector<std::string> tiny(std::vector<std::string> more) {
 
 TEST(IsotropicConvergence, AnUnconvergedPhaseIsAnErrorUnlessAllowed) {
   // An isotropic tolerance no packing meets: the phase uses its whole budget.
-  auto q = testing::quick_setup("biax_unconverged", tiny({"loading.isotropic_tolerance=1e-15"}));
+  auto q = testing::quick_setup("unconverged", tiny({"loading.isotropic_tolerance=1e-15"}));
   try {
     (void)run_biaxial(q.config, q.options);
     ADD_FAILURE() << "an unconverged isotropic phase went on to shear";
@@ -113,7 +114,7 @@ TEST(IsotropicConvergence, AnUnconvergedPhaseIsAnErrorUnlessAllowed) {
   EXPECT_FALSE(fs::exists(q.options.out_dir / "history.csv"));
   fs::remove_all(q.options.out_dir);
 
-  auto allowed = testing::quick_setup("biax_unconverged_allowed",
+  auto allowed = testing::quick_setup("unconverged_allowed",
                                       tiny({"loading.isotropic_tolerance=1e-15", "loading.allow_unconverged_isotropic=true"}));
   allowed.options.stop_at_eps_s = 0;
   const BiaxialSummary s = run_biaxial(allowed.config, allowed.options);
@@ -142,7 +143,7 @@ std::string resume_error(const testing::QuickSetup& q) {
 }
 
 TEST(ProtocolCheckpoint, AOneDigitEditIsRefusedNamingTheFile) {
-  auto q = stopped_run("biax_protocol_edit");
+  auto q = stopped_run("protocol_edit");
   const fs::path protocol = q.options.out_dir / "checkpoint" / "protocol.json";
   std::string text = read_file(protocol);
   // One digit of the servo's integral term (a value the shear goes on from).
@@ -161,7 +162,7 @@ TEST(ProtocolCheckpoint, AOneDigitEditIsRefusedNamingTheFile) {
 }
 
 TEST(ProtocolCheckpoint, ATruncatedFileIsRefusedNamingTheFile) {
-  auto q = stopped_run("biax_protocol_truncated");
+  auto q = stopped_run("protocol_truncated");
   const fs::path protocol = q.options.out_dir / "checkpoint" / "protocol.json";
   const std::string text = read_file(protocol);
   write_file_atomic(protocol, text.substr(0, text.size() / 2));
@@ -196,7 +197,7 @@ TEST(Messages, NameTheKeyTheUserSetAndAPossibleRange) {
 }
 
 TEST(SimulateCli, ResumeWithAnotherOutIsRefused) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_resume_out_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("resume_out");
   fs::create_directories(dir / "run");
   const fs::path err = dir / "stderr.txt";
   const std::string command = std::string(BIAX_BINARY) + " simulate --resume " + (dir / "run").string() + " --out " +

@@ -93,7 +93,7 @@ void expect_each_wall_equals_love_weber(const dem::World& w) {
 }
 
 TEST(StressBookkeeping, RelaxedPackingWithFrictionlessWalls) {
-  dem::World w = protocol_world(0.0, 0.0, "biax_stress_iso0");
+  dem::World w = protocol_world(0.0, 0.0, "stress_iso0");
   ASSERT_LT(relax(w, false, 39.2e3), 1e-5);
   expect_each_wall_equals_love_weber(w);
   expect_love_weber_equals_boundary(w);
@@ -101,7 +101,7 @@ TEST(StressBookkeeping, RelaxedPackingWithFrictionlessWalls) {
 }
 
 TEST(StressBookkeeping, RelaxedPackingWithFrictionalWalls) {
-  dem::World w = protocol_world(0.2, 0.0, "biax_stress_iso2");
+  dem::World w = protocol_world(0.2, 0.0, "stress_iso2");
   ASSERT_LT(relax(w, false, 39.2e3), 1e-5);
   expect_walls_balance(w);
   expect_love_weber_equals_boundary(w);
@@ -111,7 +111,7 @@ TEST(StressBookkeeping, HoldInMidShear) {
   // Sheared to eps_s = 3 %, then the top wall stopped and the right servo left on.
   for (double mu_wall : {0.0, 0.2}) {
     SCOPED_TRACE("wall friction " + std::to_string(mu_wall));
-    dem::World w = protocol_world(mu_wall, 0.03, "biax_stress_hold");
+    dem::World w = protocol_world(mu_wall, 0.03, "stress_hold");
     ASSERT_LT(relax(w, true, 39.2e3), 1e-5);
     expect_walls_balance(w);
     expect_love_weber_equals_boundary(w);
@@ -133,7 +133,7 @@ TEST(StressBookkeeping, DampingTakesNoLoadDuringShear) {
   // in this 220-disk one). Damping the fluctuation (the default), its net force over the shear
   // is ~0.1 % here: below 0.5 %, which the absolute damping fails by a factor of three.
   auto drag_share = [](const std::string& mode) {
-    testing::QuickSetup q = testing::quick_setup("biax_stress_drag_" + mode,
+    testing::QuickSetup q = testing::quick_setup("stress_drag_" + mode,
                                                  {"material.wall_friction=0", "material.damping_velocity=" + mode,
                                                   "output.vtk=false", "output.figures=false", "output.frame_interval=0"});
     run_biaxial(q.config, q.options);

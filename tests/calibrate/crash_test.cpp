@@ -15,6 +15,7 @@
 #include "biax/common/atomic_file.h"
 #include "../cli_run.h"
 #include "reduced_lab.h"
+#include "../temp_dir.h"
 
 namespace biax::calibrate {
 namespace {
@@ -26,7 +27,7 @@ using testing::start_biax;
 using testing::wait_or_kill;
 
 TEST(CrashConsistency, CalibrateKilledAtRandomMomentsEndsWithTheSameResult) {
-  const fs::path root = fs::temp_directory_path() / ("biax_calibrate_crash_" + std::to_string(::getpid()));
+  const fs::path root = biax::testing::temp_path("calibrate_crash");
   fs::remove_all(root);
   // The experiment: a DEM run at a hidden G, with its true rotations.
   reduced_lab::make_reduced_experiment(root, reduced_lab::kHiddenShearModulus);

@@ -15,6 +15,7 @@
 #include "biax/calibrate/workflow.h"
 #include "biax/common/atomic_file.h"
 #include "reduced_lab.h"
+#include "../temp_dir.h"
 
 namespace biax::calibrate {
 namespace {
@@ -24,7 +25,7 @@ namespace fs = std::filesystem;
 constexpr double kHiddenG = reduced_lab::kHiddenShearModulus;
 
 TEST(DemCalibration, RecoversHiddenShearModulusOnTheSamePacking) {
-  const fs::path root = fs::temp_directory_path() / ("biax_dem_calibration_" + std::to_string(::getpid()));
+  const fs::path root = biax::testing::temp_path("dem_calibration");
   fs::remove_all(root);
   // The laboratory.
   reduced_lab::make_reduced_experiment(root, kHiddenG);

@@ -22,6 +22,7 @@
 #include "biax/camera/calibration.h"
 #include "biax/common/csv.h"
 #include "biax/synthetic/evaluate.h"
+#include "../temp_dir.h"
 
 namespace fs = std::filesystem;
 namespace bc = biax::camera;
@@ -57,7 +58,7 @@ class RealCameraRun : public ::testing::Test {
   static fs::path dir;
   static void SetUpTestSuite() {
     const auto stamp = fs::last_write_time(BIAX_BINARY).time_since_epoch().count();
-    dir = fs::temp_directory_path() / ("biax_real_camera_" + std::to_string(stamp));
+    dir = biax::testing::shared_temp_path("real_camera_" + std::to_string(stamp));
     fs::create_directories(dir);
     const int lock = ::open((dir / "lock").c_str(), O_CREAT | O_RDWR, 0644);
     ASSERT_GE(lock, 0);
@@ -73,7 +74,7 @@ class RealCameraRun : public ::testing::Test {
   static void TearDownTestSuite() { fs::remove_all(own); }
   static void build() {
     // Older runs (other binaries) are removed.
-    for (const auto& e : fs::directory_iterator(fs::temp_directory_path()))
+    for (const auto& e : fs::directory_iterator(dir.parent_path()))
       if (e.path().filename().string().rfind("biax_real_camera_", 0) == 0 && e.path() != dir) fs::remove_all(e.path());
     const std::string boards = (dir / "boards").string();
     ASSERT_EQ(run(biax_cmd() + " -q render --checkerboards --out " + boards + kCamera +

@@ -21,6 +21,7 @@
 #include "biax/synthetic/render.h"
 #include "biax/tracking/detect.h"
 #include "../synthetic/synthetic_scene.h"
+#include "../temp_dir.h"
 
 namespace bc = biax::camera;
 namespace bs = biax::synthetic;
@@ -273,7 +274,7 @@ TEST(CameraCalibration, TheCameraFileRoundTripsAndBadKeysAreNamed) {
   c.plane_homography = cv::Matx33d(0.171, 1e-3, -3.2, 2e-4, -0.17, 351.7, 1e-6, -2e-6, 1);
   c.plane_source = "plane \"x\".png";
   c.box_width_mm = 350, c.box_height_mm = 350;
-  const auto dir = std::filesystem::temp_directory_path() / ("biax_camera_" + std::to_string(::getpid()));
+  const auto dir = biax::testing::temp_path("camera");
   std::filesystem::create_directories(dir);
   {
     std::ofstream f(dir / "camera.toml");

@@ -17,6 +17,7 @@
 
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
+#include "../temp_dir.h"
 
 namespace fs = std::filesystem;
 
@@ -25,8 +26,7 @@ namespace {
 class AtomicFileTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("biax_atomic_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = biax::testing::temp_path(std::string("atomic_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

@@ -12,6 +12,7 @@
 #include "../cli_run.h"
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
+#include "../temp_dir.h"
 
 namespace biax {
 namespace {
@@ -19,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(ReadFile, AFolderIsRefusedNamingIt) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_read_dir_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("read_dir");
   fs::create_directories(dir);
   try {
     (void)read_file(dir);
@@ -31,7 +32,7 @@ TEST(ReadFile, AFolderIsRefusedNamingIt) {
 }
 
 TEST(ReadFile, EveryCommandRefusesAFolderForAFile) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_cli_dir_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("cli_dir");
   fs::create_directories(dir / "folder");
   const std::string folder = (dir / "folder").string(), frames = std::string(BIAX_SOURCE_DIR) + "/sample_frames/disks";
   const std::vector<std::string> commands = {

@@ -48,7 +48,7 @@ TEST(HtmlReport, RendersEveryFigureInChromium) {
     report.figure(files.svg, "figure " + std::to_string(k));
   }
   report.write(dir / "report.html");
-  const std::string dom = testing::chromium_dom(dir / "report.html", "biax_chromium_profile");
+  const std::string dom = testing::chromium_dom(dir / "report.html", "chromium_profile");
   ASSERT_FALSE(dom.empty()) << "chromium produced no DOM";
   std::smatch m;
   ASSERT_TRUE(std::regex_search(dom, m, std::regex("data-figures-rendered=\"(\\d+)\""))) << dom.substr(0, 500);

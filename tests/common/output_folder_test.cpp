@@ -11,6 +11,7 @@
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
 #include "biax/common/output_folder.h"
+#include "../temp_dir.h"
 
 namespace biax {
 namespace {
@@ -20,7 +21,7 @@ namespace fs = std::filesystem;
 class OutputFolder : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::temp_directory_path() / ("biax_output_folder_" + std::to_string(::getpid()));
+    root_ = biax::testing::temp_path("output_folder");
     fs::remove_all(root_);
     fs::create_directories(root_);
   }

@@ -10,12 +10,13 @@
 
 #include "biax/common/error.h"
 #include "biax/common/particle_state.h"
+#include "../temp_dir.h"
 
 namespace biax {
 namespace {
 
 std::string error_reading(const std::string& corners) {
-  const auto path = std::filesystem::temp_directory_path() / ("biax_states_" + std::to_string(::getpid()) + ".csv");
+  const auto path = (biax::testing::temp_path("states") += ".csv");
   std::ofstream(path) << "frame,particle,x,y,angle,corners,inscribed_radius,size\n0,0,0.01,0.01,0," << corners << ",0.005,0\n";
   std::string message;
   try {

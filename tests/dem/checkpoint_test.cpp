@@ -14,6 +14,7 @@
 #include "biax/dem/timestep.h"
 #include "biax/dem/vtk.h"
 #include "test_worlds.h"
+#include "../temp_dir.h"
 
 using namespace biax::dem;
 using namespace biax::dem::testing;
@@ -22,7 +23,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_dem_test_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("dem_test");
   fs::create_directories(dir);
   return dir / name;
 }

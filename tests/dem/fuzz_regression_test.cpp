@@ -10,6 +10,7 @@
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
 #include "biax/dem/checkpoint.h"
+#include "../temp_dir.h"
 
 using namespace biax::dem;
 namespace fs = std::filesystem;
@@ -18,7 +19,7 @@ namespace fs = std::filesystem;
 // supported size": the shape and wall counts were not bounded by the file's size, so a file with
 // a valid checksum and a count of 2^40 asked for terabytes (std::bad_alloc, not a biax::Error).
 TEST(FuzzRegression, ACheckpointShapeCountBeyondTheFileIsRefused) {
-  const fs::path path = fs::temp_directory_path() / ("biax_dem_fuzz_" + std::to_string(::getpid()) + ".bin");
+  const fs::path path = (biax::testing::temp_path("dem_fuzz") += ".bin");
   save_checkpoint(World{}, path);
   std::string bytes = biax::read_file(path);
   World w;
@@ -46,7 +47,7 @@ TEST(FuzzRegression, ACheckpointStringLengthNear2To64IsATruncation) {
   std::string bytes = biax::read_file(BIAX_SOURCE_DIR "/fuzz/corpus/checkpoint/regression_string_length.bin");
   const std::uint64_t sum = checkpoint_checksum(bytes);
   bytes.append(reinterpret_cast<const char*>(&sum), sizeof sum);
-  const fs::path path = fs::temp_directory_path() / ("biax_dem_fuzz_string_" + std::to_string(::getpid()) + ".bin");
+  const fs::path path = (biax::testing::temp_path("dem_fuzz_string") += ".bin");
   biax::write_file_atomic(path, bytes, true);
   try {
     (void)load_checkpoint(path);

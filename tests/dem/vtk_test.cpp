@@ -12,6 +12,7 @@
 
 #include "biax/dem/vtk.h"
 #include "test_worlds.h"
+#include "../temp_dir.h"
 
 using namespace biax::dem;
 
@@ -31,7 +32,7 @@ TEST(Vtk, Base64MatchesRfc4648) {
 TEST(Vtk, ParticleFileIsBinaryWithOnePolygonPerParticle) {
   WorldSetup s = biax::dem::testing::grid_in_box(make_regular_polygon(6, 0.005), make_disk(0.003), 4, 3, 9);
   World w = make_world(s);
-  const auto path = std::filesystem::temp_directory_path() / ("biax_vtk_test_" + std::to_string(::getpid()) + ".vtp");
+  const auto path = (biax::testing::temp_path("vtk_test") += ".vtp");
   write_vtk_particles(w, path, 16, {{"eps_s", 0.125}});
   std::ifstream in(path);
   std::stringstream text;

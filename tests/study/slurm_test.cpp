@@ -31,6 +31,7 @@
 #include "biax/common/csv.h"
 #include "biax/study/executor.h"
 #include "../cli_run.h"
+#include "../temp_dir.h"
 
 namespace biax::study {
 namespace {
@@ -138,9 +139,9 @@ class Cluster {
   std::string error;  // why it did not start ("" when it did)
 
   bool start() {
-    lock_fd_ = open((fs::temp_directory_path() / "biax_slurm_test.lock").c_str(), O_RDWR | O_CREAT, 0644);
+    lock_fd_ = open(biax::testing::shared_temp_path("slurm_test.lock").c_str(), O_RDWR | O_CREAT, 0644);
     if (lock_fd_ < 0 || flock(lock_fd_, LOCK_EX) != 0) return fail("cannot take /tmp/biax_slurm_test.lock");
-    root = fs::temp_directory_path() / ("biax_slurm_test_" + std::to_string(getpid()));
+    root = biax::testing::temp_path("slurm_test");
     fs::remove_all(root);
     for (const char* d : {"munge", "state", "spool", "log"}) fs::create_directories(root / d);
     fs::permissions(root / "munge", fs::perms::owner_all, fs::perm_options::replace);
@@ -462,7 +463,7 @@ TEST_F(SlurmStudy, ACancelledTaskIsTheOnlyOneResubmittedAndResumesFromItsCheckpo
 
 // No cluster needed: --dry-run writes both scripts with the options asked for and submits nothing.
 TEST(SlurmScripts, ADryRunWritesTheScriptsAndSubmitsNothing) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_slurm_dry_" + std::to_string(getpid()));
+  const fs::path dir = biax::testing::temp_path("slurm_dry");
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::ofstream(dir / "study.toml") << kSlurmStudy;
@@ -500,7 +501,7 @@ TEST(SlurmScripts, ADryRunWritesTheScriptsAndSubmitsNothing) {
 // partition or a study's name put a shell command ahead of the #SBATCH lines; a space ended a
 // directive early; an impossible time went to sbatch. Each is refused in one line, nothing made.
 TEST(SlurmScripts, ValuesThatWouldBreakTheScriptsAreRefused) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_slurm_bad_" + std::to_string(getpid()));
+  const fs::path dir = biax::testing::temp_path("slurm_bad");
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::ofstream(dir / "study.toml") << kSlurmStudy;

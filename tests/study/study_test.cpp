@@ -26,6 +26,7 @@
 #include "biax/study/study_config.h"
 #include "../chromium.h"
 #include "../cli_run.h"
+#include "../temp_dir.h"
 
 namespace biax::study {
 namespace {
@@ -35,7 +36,7 @@ using biax::testing::expect_one_line_error;
 using biax::testing::run_biax;
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_study_test_" + name + "_" + std::to_string(getpid()));
+  const fs::path dir = biax::testing::temp_path("study_test_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -206,7 +207,7 @@ class TinyStudy : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new fs::path(scratch("tiny"));
     const auto stamp = fs::last_write_time(BIAX_BINARY).time_since_epoch().count();
-    shared_ = new fs::path(fs::temp_directory_path() / ("biax_study_test_shared_" + stable_hash(std::to_string(stamp))));
+    shared_ = new fs::path(biax::testing::shared_temp_path("study_test_shared_" + stable_hash(std::to_string(stamp))));
     fs::create_directories(*shared_);
     const fs::path file = write_study(*dir_, kTinyStudy);
     write_study(*shared_, kTinyStudy);
@@ -463,7 +464,7 @@ TEST_F(TinyStudy, AFailedRunIsReportedAndTheOthersCollected) {
 TEST_F(TinyStudy, TheReportRendersEveryFigureAndMapInChromium) {
   ASSERT_EQ(first_->exit_code, 0) << first_->stderr_text;
   if (std::system("command -v chromium >/dev/null 2>&1") != 0) GTEST_SKIP() << "chromium not installed (setup.sh installs it)";
-  const std::string dom = testing::chromium_dom(*shared_ / "S" / "report.html", "biax_chromium_profile_study");
+  const std::string dom = testing::chromium_dom(*shared_ / "S" / "report.html", "chromium_profile_study");
   ASSERT_FALSE(dom.empty());
   std::smatch m;
   ASSERT_TRUE(std::regex_search(dom, m, std::regex("data-figures-rendered=\"(\\d+)\"")));

@@ -11,6 +11,7 @@
 
 #include "biax/common/atomic_file.h"
 #include "biax/common/error.h"
+#include "../temp_dir.h"
 
 namespace biax::synthetic {
 namespace {
@@ -153,7 +154,7 @@ TEST(Evaluate, FeatureTableWithoutIds) {
 
 TEST(Evaluate, CliReportsAndRejectsBadInput) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("biax_evaluate_test_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("evaluate_test");
   fs::create_directories(dir);
   write_file_atomic(dir / "truth.csv", kTruth);
   const std::string ok = std::string(BIAX_BINARY) + " evaluate " + (dir / "truth.csv").string() + " " +

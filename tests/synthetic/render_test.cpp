@@ -18,6 +18,7 @@
 #include "biax/synthetic/loads.h"
 #include "biax/synthetic/scenario.h"
 #include "synthetic_scene.h"
+#include "../temp_dir.h"
 
 namespace biax::synthetic::testing {
 namespace {
@@ -148,7 +149,7 @@ TEST(Render, ScenarioIsADenseBidispersePacking) {
 }
 
 TEST(Render, StateFileThroughTheCli) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_render_test_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("render_test");
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::vector<ParticleState> states = grid_states(0, 41, 5);
@@ -203,7 +204,7 @@ TEST(Render, PeriodicCellWrapsTheParticlesAndIsOutlined) {
   // A periodic run's frame: one rod inside the cell and one past its right seam (unwrapped, as
   // the state file keeps them). With the cell, the second is drawn and listed one cell width to
   // the left, and the cell's outline is drawn.
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("biax_render_cell_" + std::to_string(::getpid()));
+  const std::filesystem::path dir = biax::testing::temp_path("render_cell");
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   camera::CameraModel cam = small_camera();
@@ -241,7 +242,7 @@ TEST(Render, ASequenceThroughARealCameraLeavesNoRayMapBehind) {
   // render_frame caches a real camera's per-pixel ray map (a sequence sees one camera); the
   // sequence drops it at its end, as a Python session rendering once would otherwise keep 64 MB
   // (a 2048 px frame's map) for its life. The frame rendered alone shows the cache is there.
-  const fs::path dir = fs::temp_directory_path() / ("biax_render_cache_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("render_cache");
   fs::remove_all(dir);
   fs::create_directories(dir);
   camera::CameraModel cam = small_camera();

@@ -16,6 +16,7 @@
 #include "biax/synthetic/supersampled_camera.h"
 #include "biax/tracking/frames.h"
 #include "biax/tracking/track.h"
+#include "../temp_dir.h"
 
 namespace biax::tracking::testing {
 namespace {
@@ -44,7 +45,7 @@ TEST(ChromaRotation, RmIsUnbiasedOnJpeg70With420Chroma) {
     rate_rad[i] = (i % 2 ? 1 : -1) * (8 + 8 * u) * M_PI / 180;
   }
   constexpr int kFrames = 3;
-  const fs::path dir = fs::temp_directory_path() / ("biax_chroma_rotation_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("chroma_rotation");
   fs::remove_all(dir);
   fs::create_directories(dir);
   for (int k = 0; k < kFrames; ++k) {

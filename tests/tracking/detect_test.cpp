@@ -20,6 +20,7 @@
 #include "../synthetic/synthetic_scene.h"
 #include "biax/synthetic/evaluate.h"
 #include "biax/synthetic/scenario.h"
+#include "../temp_dir.h"
 
 namespace biax::tracking::testing {
 namespace {
@@ -350,7 +351,7 @@ TEST(Detect, EstimatesTheTwoStickerRadii) {
 
 TEST(DetectCli, WritesFeaturesAndRejectsTruncatedFrames) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("biax_detect_test_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("detect_test");
   fs::remove_all(dir);
   fs::create_directories(dir / "frames");
   RenderOptions o;
@@ -376,7 +377,7 @@ TEST(DetectCli, WritesFeaturesAndRejectsTruncatedFrames) {
 // merged into one frame's rows; --estimate-frames 0 said "found none".
 TEST(DetectCli, EachImageIsOneFrameAndTheEstimateNeedsAFrame) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("biax_detect_once_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("detect_once");
   fs::remove_all(dir);
   fs::create_directories(dir / "a");
   fs::create_directories(dir / "b");

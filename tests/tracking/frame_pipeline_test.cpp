@@ -11,6 +11,7 @@
 #include "biax/tracking/frame_pipeline.h"
 #include "biax/tracking/overlay.h"
 #include "biax/imageio/rotation_colours.h"
+#include "../temp_dir.h"
 
 namespace biax::tracking {
 namespace {
@@ -45,7 +46,7 @@ FrameOutput blobs(const DecodedFrame& f) {
 class FramePipelineTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("biax_pipeline_test_" + std::to_string(::getpid()));
+    dir_ = biax::testing::temp_path("pipeline_test");
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

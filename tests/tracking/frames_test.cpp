@@ -8,6 +8,7 @@
 
 #include "biax/common/error.h"
 #include "biax/tracking/frames.h"
+#include "../temp_dir.h"
 
 namespace biax::tracking {
 namespace {
@@ -16,7 +17,7 @@ namespace fs = std::filesystem;
 class FramesTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("biax_frames_test_" + std::to_string(::getpid()));
+    dir_ = biax::testing::temp_path("frames_test");
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "biax/tracking/feature_io.h"
+#include "../temp_dir.h"
 
 // Found reviewing what fuzz/state_fuzz.cpp reaches (UBSan: "1e+10 is outside the range of
 // representable values of type 'int'"):
@@ -14,7 +15,7 @@
 // (-1), as nan is; sizes within int are kept as before.
 TEST(FuzzRegression, AFeatureSizeBeyondIntIsNotClassified) {
   const std::filesystem::path path =
-      std::filesystem::temp_directory_path() / ("biax_features_fuzz_" + std::to_string(::getpid()) + ".csv");
+      (biax::testing::temp_path("features_fuzz") += ".csv");
   std::ofstream(path) << "frame,x,y,r,size\n0,1,2,3,1e10\n0,4,5,3,-1e300\n0,6,7,3,1\n";
   const auto features = biax::tracking::read_features_csv(path);
   std::filesystem::remove(path);

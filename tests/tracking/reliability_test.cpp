@@ -23,6 +23,7 @@
 #include "biax/tracking/frames.h"
 #include "biax/tracking/track.h"
 #include "../cli_run.h"
+#include "../temp_dir.h"
 
 namespace biax::tracking {
 namespace {
@@ -30,7 +31,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path(name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -60,7 +61,7 @@ std::string damaged_jpeg(const std::string& bytes, std::string* warning) {
 
 TEST(CorruptFrames, AreReportedAndRotationCsvHoldsNoNan) {
   const fs::path src = fs::path(BIAX_SOURCE_DIR) / "sample_frames" / "hexagons";
-  const fs::path dir = fresh_dir("biax_corrupt_frames");
+  const fs::path dir = fresh_dir("corrupt_frames");
   const fs::path frames = dir / "frames";
   fs::create_directories(frames);
   for (int k = 0; k < 6; ++k) {
@@ -120,7 +121,7 @@ TEST(CorruptFrames, StrictDecodeRefusesDamagedData) {
 }
 
 TEST(OutputFolders, ACommandRefusesAnotherCommandsFolder) {
-  const fs::path dir = fresh_dir("biax_mixed_folders");
+  const fs::path dir = fresh_dir("mixed_folders");
   const fs::path run = dir / "run";
   mark_output_folder(run, "simulate");
   std::ofstream(run / "history.csv") << "eps_s\n0\n";
@@ -147,7 +148,7 @@ TEST(OutputFolders, ACommandRefusesAnotherCommandsFolder) {
 }
 
 TEST(Messages, NumbersAreShortAndReadable) {
-  const fs::path dir = fresh_dir("biax_messages");
+  const fs::path dir = fresh_dir("messages");
   // CLI11's own range check printed DBL_MAX with 309 digits.
   const auto threads = testing::run_biax("-j -1 simulate x.toml", dir);
   testing::expect_one_line_error(threads, "expected a number >= 0, got -1");
@@ -164,7 +165,7 @@ TEST(Messages, NumbersAreShortAndReadable) {
 // Issue 28, item 9: the link flags are link.* keys by another name, refused as --set refuses them
 // (--memory -1 was silently replaced by the default 2).
 TEST(TrackFlags, AreCheckedAsTheirConfigurationKeys) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_track_flags_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("track_flags");
   fs::create_directories(dir);
   const std::string frames = std::string(BIAX_SOURCE_DIR) + "/sample_frames/disks --out " + (dir / "out").string();
   biax::testing::expect_one_line_error(biax::testing::run_biax("track " + frames + " --memory -1", dir),
@@ -178,7 +179,7 @@ TEST(TrackFlags, AreCheckedAsTheirConfigurationKeys) {
 // Issue 28, item 10 and a message: a load log whose frames do not match the tracked ones gave
 // blank strain columns and exit 0; an empty cell was refused where "nan" was taken.
 TEST(TrackLoads, FramesThatDoNotMatchAreAnErrorOrAWarning) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_track_loads_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("track_loads");
   fs::create_directories(dir);
   const std::string frames = std::string(BIAX_SOURCE_DIR) + "/sample_frames/disks";
   const std::string log = read_file(frames + "/loads.csv");
@@ -216,7 +217,7 @@ TEST(TrackLoads, FramesThatDoNotMatchAreAnErrorOrAWarning) {
 // Issue 28, item 12 and a message: a grey frame in a colour sequence had its stickers but no
 // dots, an empty r_m and no warning; an all-grey sequence added "gnuplot failed on r_m.gp".
 TEST(GreyFrames, AreSuspectAndAnAllGreySequenceDrawsNoEmptyFigure) {
-  const fs::path dir = fs::temp_directory_path() / ("biax_grey_frames_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("grey_frames");
   fs::remove_all(dir);
   fs::create_directories(dir / "mixed");
   fs::create_directories(dir / "grey");

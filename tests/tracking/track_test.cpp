@@ -23,6 +23,7 @@
 #include "biax/tracking/rotation.h"
 #include "biax/tracking/track.h"
 #include "../cli_run.h"
+#include "../temp_dir.h"
 
 namespace biax::tracking {
 namespace {
@@ -36,7 +37,7 @@ namespace fs = std::filesystem;
 class TrackEndToEnd : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("biax_track_e2e_" + std::to_string(::getpid()));
+    dir_ = biax::testing::temp_path("track_e2e");
     fs::remove_all(dir_);
     fs::create_directories(dir_ / "frames");
     ScenarioOptions s;
@@ -238,7 +239,7 @@ TEST(TrackHarder, JpegDriftAndRodsCrossingTheEdge) {
   // 640 x 640 px of a larger box (rods leave and enter at the image edges), a rigid drift of
   // 1.2 mm (11 px) per frame on top of a 1 % strain per frame, JPEG quality 70, noise 3 levels,
   // 10 % of the rods turning 10-25 deg per frame.
-  const fs::path dir = fs::temp_directory_path() / ("biax_track_hard_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("track_hard");
   fs::remove_all(dir);
   fs::create_directories(dir);
   ScenarioOptions s;
@@ -294,7 +295,7 @@ TEST(TrackGeometry, ASampleOffTheCentreOfTheViewKeepsBothSizes) {
   // central crop sees only a corner of the sample (a handful of stickers, maybe of one size).
   // The radii must then come from the whole frames; with one size estimated, the other size's
   // stickers were rejected as too large, silently (a `biax render --states` view of a small box).
-  const fs::path dir = fs::temp_directory_path() / ("biax_track_offcentre_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("track_offcentre");
   fs::remove_all(dir);
   fs::create_directories(dir);
   ScenarioOptions s;
