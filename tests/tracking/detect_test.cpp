@@ -20,6 +20,7 @@
 #include "../synthetic/synthetic_scene.h"
 #include "biax/synthetic/evaluate.h"
 #include "biax/synthetic/scenario.h"
+#include "../temp_dir.h"
 
 namespace biax::tracking::testing {
 namespace {
@@ -314,7 +315,7 @@ TEST(Detect, BadOptionsNameTheField) {
   };
   DetectOptions o;
   EXPECT_EQ(message(o), "");
-  o.hough_method = "circles";
+  *o.hough_method.text() = "circles";  // as a schema would, bypassing its choices
   EXPECT_NE(message(o).find("detect.hough_method"), std::string::npos);
   o = DetectOptions{};
   o.refine_rays = 2;
@@ -323,7 +324,7 @@ TEST(Detect, BadOptionsNameTheField) {
   o.small_radius_px = -3;
   EXPECT_NE(message(o).find("detect.small_radius_px"), std::string::npos);
   o = DetectOptions{};
-  o.candidates = "magic";
+  *o.candidates.text() = "magic";
   EXPECT_NE(message(o).find("detect.candidates"), std::string::npos);
   StickerGeometry g{10, 5, 0};
   EXPECT_THROW(g.validate(), Error);
@@ -350,7 +351,7 @@ TEST(Detect, EstimatesTheTwoStickerRadii) {
 
 TEST(DetectCli, WritesFeaturesAndRejectsTruncatedFrames) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("biax_detect_test_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("detect_test");
   fs::remove_all(dir);
   fs::create_directories(dir / "frames");
   RenderOptions o;
@@ -376,7 +377,7 @@ TEST(DetectCli, WritesFeaturesAndRejectsTruncatedFrames) {
 // merged into one frame's rows; --estimate-frames 0 said "found none".
 TEST(DetectCli, EachImageIsOneFrameAndTheEstimateNeedsAFrame) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("biax_detect_once_" + std::to_string(::getpid()));
+  const fs::path dir = biax::testing::temp_path("detect_once");
   fs::remove_all(dir);
   fs::create_directories(dir / "a");
   fs::create_directories(dir / "b");
