@@ -45,7 +45,9 @@ TEST(CrashConsistency, CalibrateKilledAtRandomMomentsEndsWithTheSameResult) {
   for (unsigned seed : {1u, 2u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> moment(0.1, 0.7);
+    // Moments within the first 40 % of the clean run's time: the clean run may have shared the
+    // machine with more load than these (a kill at 70 % of it once came after the end).
+    std::uniform_real_distribution<double> moment(0.05, 0.4);
     const std::string out = (root / ("killed_" + std::to_string(seed))).string();
     bool finished = false;
     // Two kills at random moments, then the same command to the end.
