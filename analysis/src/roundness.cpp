@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "biax/common/error.h"
+#include "loess.h"
 
 namespace biax::analysis {
 namespace {

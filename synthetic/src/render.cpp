@@ -197,7 +197,7 @@ void detail::drop_ideal_coordinates_cache() {
   c.map.release();
 }
 
-std::size_t render_cache_bytes() {
+std::size_t detail::render_cache_bytes() {
   IdealCoordinatesCache& c = ideal_coordinates_cache();
   std::lock_guard<std::mutex> lock(c.mutex);
   return c.map.empty() ? 0 : c.map.total() * c.map.elemSize();

@@ -3,6 +3,7 @@
 // checkerboard_render.cpp): the random streams, the per-particle look, the optics and sensor
 // stage, and the real camera's ray-map cache. Not installed.
 #include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -42,5 +43,10 @@ cv::Mat finish_frame(cv::Mat& scene, const RenderOptions& options, long long fra
 
 // Empties render_frame's ray-map cache (render_cache_bytes).
 void drop_ideal_coordinates_cache();
+
+// Bytes held by render_frame's cache of a real camera's per-pixel ray map (the last camera used:
+// 64 MB at 2048 x 2048 px). render_sequence empties it when it returns or throws; a caller of
+// render_frame alone keeps it until the process ends or another sequence is rendered.
+std::size_t render_cache_bytes();
 
 }  // namespace biax::synthetic::detail

@@ -19,6 +19,7 @@
 #include "biax/common/error.h"
 #include "../cli_run.h"
 #include "../temp_dir.h"
+#include "loess.h"
 
 namespace biax::analysis {
 namespace {

@@ -17,6 +17,7 @@
 #include "biax/synthetic/ground_truth.h"
 #include "biax/synthetic/loads.h"
 #include "biax/synthetic/scenario.h"
+#include "render_internal.h"
 #include "synthetic_scene.h"
 #include "../temp_dir.h"
 
@@ -253,9 +254,9 @@ TEST(Render, ASequenceThroughARealCameraLeavesNoRayMapBehind) {
   p.x = 0.02, p.y = 0.03, p.inscribed_radius = 0.004, p.particle = 1;
   render_frame({p}, draw_looks({1}, o), cam, o, 0);
   const std::size_t map_bytes = static_cast<std::size_t>(cam.width_px) * cam.height_px * 2 * sizeof(double);  // CV_64FC2
-  EXPECT_GE(render_cache_bytes(), map_bytes);
+  EXPECT_GE(detail::render_cache_bytes(), map_bytes);
   render_sequence({p}, cam, o, dir);
-  EXPECT_EQ(render_cache_bytes(), 0u);
+  EXPECT_EQ(detail::render_cache_bytes(), 0u);
   EXPECT_TRUE(fs::exists(dir / "frame_00000.jpg") || fs::exists(dir / "frame_00000.png"));
   fs::remove_all(dir);
 }

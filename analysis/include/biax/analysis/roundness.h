@@ -163,12 +163,6 @@ struct RoundnessResult {
 // as a radius against the angle).
 RoundnessResult wadell_roundness(const cv::Mat& binary, const RoundnessOptions& options = {});
 
-// MATLAB's smooth(x, y, span, 'loess' or 'lowess') for x sorted ascending (step 2 above):
-// `neighbours` points nearest in x (ties included), tricube weights (or none: uniform), local fit
-// of the degree, evaluated at each x. Exposed for its tests.
-std::vector<double> loess_smooth(const std::vector<double>& x, const std::vector<double>& y, int neighbours, Loess degree,
-                                 LoessWeights weights = LoessWeights::tricube);
-
 // A binary image (particle 255) of a regular polygon of `corners` sides (0: a disk) with the
 // given inscribed diameter in pixels, a face normal at `angle_rad`, and a margin of empty pixels.
 // Sub-pixel vertex positions (fillPoly with fractional bits), no anti-aliasing: a binary image.

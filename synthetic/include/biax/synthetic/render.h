@@ -104,9 +104,4 @@ RenderSequenceSummary render_sequence(const std::vector<ParticleState>& states, 
                                       const RenderOptions& options, const std::filesystem::path& out_dir,
                                       const std::vector<CellFrame>& cells = {});
 
-// Bytes held by render_frame's cache of a real camera's per-pixel ray map (the last camera used:
-// 64 MB at 2048 x 2048 px). render_sequence empties it when it returns or throws; a caller of
-// render_frame alone keeps it until the process ends or another sequence is rendered.
-std::size_t render_cache_bytes();
-
 }  // namespace biax::synthetic
