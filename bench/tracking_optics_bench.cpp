@@ -574,8 +574,8 @@ int main(int argc, char** argv) {
   if (what == "radius" || what == "all") radius_tables();
   // defaults [third camera dir]: the radius bias, centre RMS and recall with the detector's defaults.
   if (what == "defaults") defaults_table(argc > 2 ? argv[2] : "");
-  // One case of the radius table: supersampled (or supersampled) BLUR GAMMA JPEG [DEFOCUS] or own BLUR LEVEL JPEG.
-  if (what == "radius1" && argc > 5 && (std::string(argv[2]) == "supersampled" || std::string(argv[2]) == "other"))
+  // One case of the radius table: supersampled BLUR GAMMA JPEG [DEFOCUS] or own BLUR LEVEL JPEG.
+  if (what == "radius1" && argc > 5 && std::string(argv[2]) == "supersampled")
     radius_supersampled(std::atof(argv[3]), argc > 6 ? std::atof(argv[6]) : 0.0, std::atof(argv[4]), 0.02, 0.06, std::atoi(argv[5]), true);
   if (what == "radius1" && argc > 5 && std::string(argv[2]) == "own") radius_own(std::atof(argv[3]), std::atoi(argv[4]), std::atoi(argv[5]));
   if (what == "rm" || what == "all") {

@@ -30,10 +30,11 @@ struct RoundnessArgs {
   double dpi = 600, inscribed_diameter_mm = 10;
   int orientations = 8;
   biax::analysis::RoundnessOptions options;
-  bool former = false;                                    // biax's former variants of every step
+  bool simplified = false;                                // the simpler alternative of every step
+  bool former = false;                                    // --former, the deprecated name of --simplified
   bool wadell_rs = false;                                 // the wadell_rs port's variants
   bool write_shapes = false;                              // the drawn rasters as <name>_aK.png (for a peer port)
-  std::vector<std::pair<std::string, std::string>> variants;  // --smoothing etc., applied after --former
+  std::vector<std::pair<std::string, std::string>> variants;  // --smoothing etc., applied after --simplified
 };
 
 struct Measured {
@@ -48,12 +49,16 @@ std::string shape_name(int corners) {
   return corners == 0 ? "disk" : "polygon_" + std::string(corners < 10 ? "0" : "") + std::to_string(corners);
 }
 
-// --former or --wadell-rs as the base (keeping --span, --tolerance, --factor), then each variant flag.
+// --simplified or --wadell-rs as the base (keeping --span, --tolerance, --factor), then each variant flag.
 void resolve_options(RoundnessArgs& a) {
-  if (a.former && a.wadell_rs) throw biax::Error("biax roundness: --former, --wadell-rs: expected one of them, not both");
-  if (a.former || a.wadell_rs) {
+  if (a.former) {
+    spdlog::warn("biax roundness: --former is deprecated, use --simplified");
+    a.simplified = true;
+  }
+  if (a.simplified && a.wadell_rs) throw biax::Error("biax roundness: --simplified, --wadell-rs: expected one of them, not both");
+  if (a.simplified || a.wadell_rs) {
     const auto numbers = a.options;
-    a.options = a.former ? biax::analysis::RoundnessOptions::former() : biax::analysis::RoundnessOptions::wadell_rs();
+    a.options = a.simplified ? biax::analysis::RoundnessOptions::simplified() : biax::analysis::RoundnessOptions::wadell_rs();
     a.options.loess_span = numbers.loess_span, a.options.line_tolerance_px = numbers.line_tolerance_px,
     a.options.circle_factor = numbers.circle_factor;
   }
@@ -256,9 +261,11 @@ biax::cli::CommandRegistration reg(47, [](CLI::App& app) {
                 "Also write the drawn shapes' rasters, <name>_aK.png per orientation K (particle white on black), to run "
                 "another implementation on the same pixels (bench/roundness/compare_peer.sh)");
   // The variants of each step (roundness.h); the names are the library's table.
-  sub->add_flag("--former", a->former,
-                "biax's former variants of every step (local linear periodic LOESS, Douglas-Peucker, turn sign, boundary test "
+  sub->add_flag("--simplified", a->simplified,
+                "The simpler alternative of every step (local linear periodic LOESS, Douglas-Peucker, turn sign, boundary test "
                 "with the tolerance, Kasa fit, greedy search, inscribed radius to the pixel edges); the flags below override it");
+  // The flag's earlier name, kept so that scripts written with it still run; not in --help.
+  sub->add_flag("--former", a->former, "Deprecated: --simplified")->group("");
   sub->add_flag("--wadell-rs", a->wadell_rs,
                 "The wadell_rs port's variants where it departs from the original (its loess: unweighted local quadratics; "
                 "turn sign, greedy search with >= 3 points, key-point test, algebraic fit); the flags below override it");

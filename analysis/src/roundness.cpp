@@ -85,7 +85,7 @@ double tricube(double u) {
   return u < 1 ? v * v * v : 0.0;
 }
 
-// biax's former smoothing window: the 2 half + 1 points around each in angle order, wrapping
+// The simplified set's smoothing window: the 2 half + 1 points around each in angle order, wrapping
 // across the cut, tricube weights over the farthest angle of them (just beyond it).
 std::vector<double> periodic_smooth(const std::vector<double>& angle, const std::vector<double>& radius, double span, Loess degree,
                                     LoessWeights weights) {
@@ -143,7 +143,7 @@ std::vector<int> kovesi_key_points(const std::vector<Point2>& p, double toleranc
   return keys;
 }
 
-// Douglas-Peucker on the closed boundary (biax's former key points): split at the farthest
+// Douglas-Peucker on the closed boundary (the simplified set's key points): split at the farthest
 // point from the chord until every point lies within the tolerance.
 void split_segment(const std::vector<Point2>& p, int n, int a, int b, double tolerance, std::vector<int>& keep) {
   const Point2& s = p[a % n];
@@ -239,7 +239,7 @@ RoundnessOptions RoundnessOptions::wadell_rs() {
   return o;
 }
 
-RoundnessOptions RoundnessOptions::former() {
+RoundnessOptions RoundnessOptions::simplified() {
   RoundnessOptions o;
   o.smoothing = Loess::linear;
   o.loess_window = LoessWindow::periodic;
@@ -350,7 +350,7 @@ bool clear_of_boundary(const CornerContext& ctx, const CornerCircle& c) {
         if (distance(q, z) < f * c.r) return false;
       return true;
     case CircleTest::boundary_tolerance: {
-      // biax's former allowance: between key points the boundary may stray from the chords by
+      // The simplified set's allowance: between key points the boundary may stray from the chords by
       // the segment tolerance, so a small circle through key points is allowed that much more.
       const double allowed = (1 - f) * c.r + ctx.options.line_tolerance_px;
       for (const auto& q : ctx.boundary)
@@ -422,7 +422,7 @@ std::vector<CornerCircle> zheng_corner_circles(const CornerContext& ctx, const s
   return circles;
 }
 
-// biax's former search: from each start the longest run of >= 3 points whose circle passes,
+// The simplified set's search: from each start the longest run of >= 3 points whose circle passes,
 // its centre nearer the inscribed centre than the run's points are; no pass across the wrap.
 std::vector<CornerCircle> greedy_corner_circles(const CornerContext& ctx, const std::vector<Point2>& convex) {
   std::vector<CornerCircle> circles;
@@ -500,8 +500,8 @@ double inscribed_circle(const cv::Mat& padded_mask, const RoundnessOptions& opti
         at = {x, y};
         break;
       }
-  // bwdist gives the distance to the nearest outside pixel's centre; biax's former radius took
-  // the particle's edge, half a pixel nearer.
+  // bwdist gives the distance to the nearest outside pixel's centre; the simplified set's radius
+  // takes the particle's edge, half a pixel nearer.
   if (options.inscribed == InscribedRadius::pixel_edges) r_max -= 0.5;
   out.inscribed_radius_px = r_max;
   out.inscribed_x = at.x - 1, out.inscribed_y = at.y - 1;  // padded -> input coordinates
@@ -561,7 +561,7 @@ std::vector<double> smooth_radii_nearest(const std::vector<double>& phi, const s
   return smooth_rho;
 }
 
-// biax's former step 2 smoothing: a periodic window; the last value is left for the caller.
+// The simplified set's step 2 smoothing: a periodic window; the last value is left for the caller.
 std::vector<double> smooth_radii_periodic(const std::vector<double>& phi, const std::vector<double>& rho,
                                           const RoundnessOptions& options) {
   const int n = static_cast<int>(phi.size());

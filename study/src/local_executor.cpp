@@ -169,21 +169,21 @@ class LocalRun {
 
 class LocalExecutor final : public Executor {
  public:
-  explicit LocalExecutor(const LocalExecutorOptions& o) : o_(o) {
-    if (o_.cores <= 0) o_.cores = std::max(1u, std::thread::hardware_concurrency());
-    if (o_.program.empty()) o_.program = own_program();
+  explicit LocalExecutor(const LocalExecutorOptions& o) : options_(o) {
+    if (options_.cores <= 0) options_.cores = std::max(1u, std::thread::hardware_concurrency());
+    if (options_.program.empty()) options_.program = own_program();
   }
-  std::string name() const override { return "local (" + std::to_string(o_.cores) + " cores)"; }
+  std::string name() const override { return "local (" + std::to_string(options_.cores) + " cores)"; }
 
   std::vector<JobOutcome> run(const std::vector<RunJob>& jobs, const std::function<void(const JobOutcome&)>& on_end,
                               const std::function<void(const ExecutorStatus&)>& on_status) override {
-    LocalRun run(o_, jobs, on_end);
+    LocalRun run(options_, jobs, on_end);
     auto last_status = Clock::now() - std::chrono::hours(1);
     while (!run.done()) {
       run.start_waiting();
       run.reap_ended();
       run.update_status();
-      if (on_status && Clock::now() - last_status >= std::chrono::duration<double>(o_.status_interval_seconds)) {
+      if (on_status && Clock::now() - last_status >= std::chrono::duration<double>(options_.status_interval_seconds)) {
         on_status(run.status());
         last_status = Clock::now();
       }
@@ -196,7 +196,7 @@ class LocalExecutor final : public Executor {
   }
 
  private:
-  LocalExecutorOptions o_;
+  LocalExecutorOptions options_;
 };
 
 }  // namespace

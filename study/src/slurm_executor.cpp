@@ -196,14 +196,14 @@ std::string submit(const std::vector<std::string>& argv) {
 class SlurmExecutor final : public Executor {
  public:
   SlurmExecutor(const SlurmOptions& o, const fs::path& study_dir, SlurmSubmission* submission)
-      : o_(o), study_dir_(fs::absolute(study_dir)), submission_(submission) {
-    if (o_.cpus_per_task < 1) throw Error("biax study: --cpus-per-task: expected at least 1");
-    if (o_.max_parallel < 0) throw Error("biax study: --max-parallel: expected 0 (no limit) or more");
-    if (o_.program.empty()) o_.program = own_program();
-    o_.program = fs::absolute(o_.program);
+      : options_(o), study_dir_(fs::absolute(study_dir)), submission_(submission) {
+    if (options_.cpus_per_task < 1) throw Error("biax study: --cpus-per-task: expected at least 1");
+    if (options_.max_parallel < 0) throw Error("biax study: --max-parallel: expected 0 (no limit) or more");
+    if (options_.program.empty()) options_.program = own_program();
+    options_.program = fs::absolute(options_.program);
   }
   std::string name() const override {
-    return std::string("slurm") + (o_.dry_run ? " (dry run)" : "") + ", " + std::to_string(o_.cpus_per_task) + " cpu(s) per task";
+    return std::string("slurm") + (options_.dry_run ? " (dry run)" : "") + ", " + std::to_string(options_.cpus_per_task) + " cpu(s) per task";
   }
   bool waits_for_jobs() const override { return false; }
 
@@ -225,9 +225,9 @@ class SlurmExecutor final : public Executor {
       const std::string name = study_name();
       result.array_script = slurm_dir / "study_array.sbatch";
       result.collect_script = slurm_dir / "collect.sbatch";
-      write_file_atomic(result.array_script, array_script(name, o_, o_.program, logs, tasks));
-      write_file_atomic(result.collect_script, collect_script(name, o_, o_.program, study_dir_));
-      if (o_.dry_run) {
+      write_file_atomic(result.array_script, array_script(name, options_, options_.program, logs, tasks));
+      write_file_atomic(result.collect_script, collect_script(name, options_, options_.program, study_dir_));
+      if (options_.dry_run) {
         for (std::size_t k = 0; k < tasks.size(); ++k) {
           JobOutcome& out = outcomes[task_job[k]];
           out.ok = out.dry_run = true;
@@ -251,7 +251,7 @@ class SlurmExecutor final : public Executor {
                                            slurm::Queue& queue, std::vector<JobOutcome>& outcomes, SlurmSubmission& result,
                                            std::set<std::string>& live_arrays) const {
     const auto task_of = slurm::latest_task_of_cells(history);
-    if (!history.empty() && !o_.dry_run) {
+    if (!history.empty() && !options_.dry_run) {
       queue = slurm::read_queue();
       if (!queue.ok) spdlog::warn("study: cannot read the queue ({}); cells of earlier submissions may be submitted twice", queue.error);
     }
@@ -281,10 +281,10 @@ class SlurmExecutor final : public Executor {
     std::vector<Task> tasks;
     for (std::size_t i : to_submit) {
       const RunJob& job = jobs[i];
-      const int threads = job.fixed_threads > 0 ? job.fixed_threads : o_.cpus_per_task;
-      if (threads > o_.cpus_per_task)
+      const int threads = job.fixed_threads > 0 ? job.fixed_threads : options_.cpus_per_task;
+      if (threads > options_.cpus_per_task)
         spdlog::warn("study: {} resumes with the {} threads it started with, more than --cpus-per-task {}", job.id, threads,
-                     o_.cpus_per_task);
+                     options_.cpus_per_task);
       outcomes[i].threads = threads;
       try {
         ensure_directory(job.dir);
@@ -354,7 +354,7 @@ class SlurmExecutor final : public Executor {
     }
   }
 
-  SlurmOptions o_;
+  SlurmOptions options_;
   fs::path study_dir_;
   SlurmSubmission* submission_;
 };

@@ -54,7 +54,7 @@ TEST(Roundness, RoundedSquareGivesItsCornerRadius) {
   // A square of inscribed radius 118 px with corners rounded to rho: R = rho / 118. The faithful
   // steps (quadratic LOESS, geometric fits, the original's boundary test) follow the arcs to about
   // a pixel at Zheng & Hryciw's span 0.07 (measured -0.9, +0.9, -0.2, -0.2 px for rho = 20, 35,
-  // 60, 90) and at a narrow span 0.03 (0.0, -0.5, -0.4, +0.1 px). biax's former variants (local
+  // 60, 90) and at a narrow span 0.03 (0.0, -0.5, -0.4, +0.1 px). The simplified variants (local
   // linear LOESS) widened every corner (measured +9.4, +7.4, +3.3, +2.3 px).
   const double half = kStudyDiameterPx / 2;
   RoundnessOptions narrow;
@@ -68,7 +68,7 @@ TEST(Roundness, RoundedSquareGivesItsCornerRadius) {
     const RoundnessResult d = wadell_roundness(img);
     EXPECT_EQ(d.corners.size(), 4u);
     EXPECT_NEAR(d.mean_corner_radius_px, rho, 2.0);
-    const RoundnessResult f = wadell_roundness(img, RoundnessOptions::former());
+    const RoundnessResult f = wadell_roundness(img, RoundnessOptions::simplified());
     EXPECT_GT(f.mean_corner_radius_px, rho + 1.5);
     EXPECT_LT(f.mean_corner_radius_px, rho + 12);
   }
@@ -96,7 +96,7 @@ TEST(Roundness, QuadraticLoessReproducesAQuadraticExactly) {
 }
 
 TEST(Roundness, QuadraticLoessShavesAPentagonVertexLessThanLinear) {
-  // The study's pentagon at 600 dpi: the local linear fit (biax's former smoothing) cuts each
+  // The study's pentagon at 600 dpi: the local linear fit (the simplified set's smoothing) cuts each
   // vertex by ~5 px, the quadratic (MATLAB's 'loess', the original's) by ~2.5 px (measured
   // 5.05-5.49 and 2.41-2.61 px). The vertex at the west is left out: there the data end
   // (phi = 0 and 2 pi) and both fits are one-sided.
@@ -133,11 +133,11 @@ TEST(Roundness, StudyPolygonsAgainstTheReferencePortTable) {
   // that step alone takes biax's faithful 0.130, 0.156, 0.182, 0.290 to 0.188, 0.224, 0.259,
   // 0.404; with the port's other steps too (RoundnessOptions::wadell_rs) 0.187, 0.222, 0.261, 0.408.
   // The 11-gon's rest: the port fits one 110 px circle across two corners where its smoothing
-  // is cut at its trace's start. biax's former variants give 0.249, 0.302, 0.351, 0.865.
+  // is cut at its trace's start. The simplified variants give 0.249, 0.302, 0.351, 0.865.
   // Asserted: the measured values (regression, +-0.02), and the port's variant near the reference.
   struct Row {
     int corners;
-    double reference, faithful, port, former;
+    double reference, faithful, port, simplified;
   };
   const Row rows[] = {{5, 0.17, 0.130, 0.187, 0.249}, {6, 0.21, 0.156, 0.222, 0.302}, {7, 0.26, 0.182, 0.261, 0.351},
                       {11, 0.49, 0.290, 0.408, 0.865}};
@@ -148,14 +148,14 @@ TEST(Roundness, StudyPolygonsAgainstTheReferencePortTable) {
     RoundnessOptions uniform;
     uniform.loess_weights = LoessWeights::uniform;
     const double weights_only = polygon_roundness(row.corners, kStudyDiameterPx, 8, uniform).mean;
-    const double former = polygon_roundness(row.corners, kStudyDiameterPx, 8, RoundnessOptions::former()).mean;
+    const double simplified = polygon_roundness(row.corners, kStudyDiameterPx, 8, RoundnessOptions::simplified()).mean;
     EXPECT_NEAR(faithful, row.faithful, 0.02);
     EXPECT_NEAR(port, row.port, 0.02);
-    EXPECT_NEAR(former, row.former, 0.02);
+    EXPECT_NEAR(simplified, row.simplified, 0.02);
     EXPECT_LT(faithful, row.reference);
     EXPECT_NEAR(port, row.reference, row.corners <= 7 ? 0.03 : 0.1);
     EXPECT_NEAR(weights_only, port, 0.01);  // the weights are the step that matters
-    EXPECT_GT(former, row.reference);
+    EXPECT_GT(simplified, row.reference);
   }
 }
 
@@ -175,8 +175,8 @@ TEST(Roundness, UniformLoessIsOrdinaryLeastSquares) {
 
 TEST(Roundness, OptionNamesRoundTrip) {
   RoundnessOptions o;
-  for (const auto& [key, name] : roundness_option_names(RoundnessOptions::former())) set_roundness_option(o, key, name);
-  EXPECT_EQ(roundness_option_names(o), roundness_option_names(RoundnessOptions::former()));
+  for (const auto& [key, name] : roundness_option_names(RoundnessOptions::simplified())) set_roundness_option(o, key, name);
+  EXPECT_EQ(roundness_option_names(o), roundness_option_names(RoundnessOptions::simplified()));
   EXPECT_EQ(roundness_option_names(RoundnessOptions{})[0], (std::pair<std::string, std::string>{"smoothing", "quadratic"}));
   EXPECT_THROW(set_roundness_option(o, "smoothing", "cubic"), Error);
   EXPECT_THROW(set_roundness_option(o, "smoothness", "linear"), Error);
@@ -208,7 +208,7 @@ TEST(Roundness, SharpCornersHolesAndCutOrConcaveParticles) {
   // A triangle's sharp corners: the original needs 4 convex key points per circle, and a 60
   // degree corner smoothed at span 0.07 holds fewer on its arc, so at most one circle is found
   // (measured: 1 at angle 0, none at 0.3, which is an error naming the cause; the original
-  // returns NaN). biax's former variants (3 points, the tolerance allowance) fit 2 of 3 at 0.
+  // returns NaN). The simplified variants (3 points, the tolerance allowance) fit 2 of 3 at 0.
   const RoundnessResult triangle = wadell_roundness(polygon_image(3, kStudyDiameterPx));
   EXPECT_LE(triangle.corners.size(), 1u);
   EXPECT_LT(triangle.roundness, wadell_roundness(polygon_image(5, kStudyDiameterPx)).roundness);
@@ -218,9 +218,9 @@ TEST(Roundness, SharpCornersHolesAndCutOrConcaveParticles) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("none fitted"), std::string::npos) << e.what();
   }
-  const RoundnessResult former = wadell_roundness(polygon_image(3, kStudyDiameterPx), RoundnessOptions::former());
-  EXPECT_GE(former.corners.size(), 2u);
-  EXPECT_LT(former.roundness, wadell_roundness(polygon_image(5, kStudyDiameterPx), RoundnessOptions::former()).roundness);
+  const RoundnessResult simplified = wadell_roundness(polygon_image(3, kStudyDiameterPx), RoundnessOptions::simplified());
+  EXPECT_GE(simplified.corners.size(), 2u);
+  EXPECT_LT(simplified.roundness, wadell_roundness(polygon_image(5, kStudyDiameterPx), RoundnessOptions::simplified()).roundness);
   // A hole does not shrink the inscribed circle.
   cv::Mat holed = polygon_image(0, 140);
   cv::circle(holed, {holed.cols / 2 + 10, holed.rows / 2}, 3, cv::Scalar(0), cv::FILLED);
@@ -274,6 +274,22 @@ TEST(RoundnessCli, MeasuresAnImageAndRejectsAnEmptyOne) {
       biax::testing::run_biax("roundness " + (dir / "empty.png").string() + " --out " + out2.string(), dir), "empty.png");
   EXPECT_FALSE(fs::exists(out2));
   fs::remove_all(dir);
+}
+
+// --former, the flag's earlier name, still selects the simplified variants (old scripts run on).
+TEST(RoundnessCli, FormerStillSelectsTheSimplifiedVariants) {
+  const biax::testing::TempDir dir("roundness_former");
+  double r[2] = {0, 0};
+  const std::string flags[2] = {"simplified", "former"};
+  for (int i = 0; i < 2; ++i) {
+    const biax::testing::RunResult run = biax::testing::run_biax(
+        "roundness --shapes 5 --orientations 1 --" + flags[i] + " --out " + (dir / flags[i]).string(), dir.path());
+    ASSERT_EQ(run.exit_code, 0) << flags[i] << ": " << run.stderr_text;
+    const CsvTable t = read_csv(dir / flags[i] / "roundness.csv");
+    r[i] = t.number(0, t.column("roundness"));
+  }
+  EXPECT_EQ(r[0], r[1]);
+  EXPECT_NE(r[0], polygon_roundness(5, 10 / 25.4 * 600, 1).mean);  // not the default variants
 }
 
 // Issue 28, item 18 and its message: a grey (blurred) particle is measured but warned of, with the

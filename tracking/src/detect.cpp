@@ -414,7 +414,7 @@ void blobs_and_ambiguous(const cv::Mat& small, const StickerGeometry& geometry, 
     // component: skipped. Components touching the frame border are kept: along a wall the
     // gaps between the rods and the border form strips of a few rods' length, and a sticker
     // wholly inside the frame merged with one (a broken ring) was lost with them (measured on
-    // the other camera, 1600 px hexagon frames: 1 % of the small stickers, all within a face
+    // the supersampled camera, 1600 px hexagon frames: 1 % of the small stickers, all within a face
     // of the border). A sticker cut by the border is dropped after refinement.
     if (fallback == CandidateFallback::none || std::max(w, h) > kFallbackMaxExtentRadii * sc.rb) continue;
     ambiguous.push_back(i);

@@ -33,7 +33,7 @@ constexpr double kNominalDotRadiusFraction = 0.2;
 
 // A dot's chroma evidence. The peak alone is what a sharp full-resolution dot shows, but blur and
 // 4:2:0 JPEG (chroma averaged over 2 x 2 pixels, then interpolated) spread a small dot's chroma
-// over ~2x its area and lower its peak by about as much (small stickers of the other camera at
+// over ~2x its area and lower its peak by about as much (small stickers of the supersampled camera at
 // JPEG 70: green peaks 30-48 where 4:4:4 gives ~80), while both keep its sum. The sum over the
 // window divided by the nominal dot area is then the mean chroma the dot had before the spread:
 // the same scale as the peak (a sharp dot's peak is its mean), so one threshold serves both. On a

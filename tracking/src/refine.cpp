@@ -116,7 +116,7 @@ inline bool ray_edge(const float* prof, int n, int plateau, int width, double mi
   // (a blob or distance-peak candidate a few px off, small stickers whose silver ring is
   // ~2.7 px wide) also holds the gap -> face rise of a neighbour, as steep as the sticker's
   // own edge (both are dark -> silver). The steepest rise then picked the neighbour on many
-  // rays: measured on the other camera (linear response, hexagons, 1600 px frames), 3 % of
+  // rays: measured on the supersampled camera (linear response, hexagons, 1600 px frames), 3 % of
   // the small stickers failed so, at whatever sub-pixel phase the distance peaks sat.
   // The rises compared end where the profile falls back by the minimum contrast from the
   // highest level so far: past the sticker's silver ring, in the gap beyond it. A light
@@ -183,7 +183,7 @@ int drop_far_from_median(EdgePoints& e, double cx, double cy, double r, double i
   // distance peak). A minority of rays that found another rise (a neighbour's edge, or on a
   // sticker lighter than black the outer rise of a dot, which min(B, G, R) shows darker than
   // the sticker) otherwise drags the Kasa fit by a pixel or more, and the fine band, placed
-  // from it, then misses the edge's outer plateau: measured on the other camera with sticker
+  // from it, then misses the edge's outer plateau: measured on the supersampled camera with sticker
   // reflectance 0.2, coarse radius 9.48 px for a true 10.97, 17 of 32 rays left.
   const int m = e.count;
   std::array<double, kMaxRays> d;

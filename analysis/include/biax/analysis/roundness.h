@@ -13,7 +13,7 @@
 //      ceil(span n) points nearest in phi (ties included), tricube weights over the farthest of
 //      them, a weighted local QUADRATIC fit evaluated at the point. The data are not periodic:
 //      near phi = 0 and 2 pi (the west point) the span is one-sided. Back to x, y; the last point
-//      set to the first. Where it matters: a local linear fit ('lowess', biax's former choice)
+//      set to the first. Where it matters: a local linear fit ('lowess', the simplified set's choice)
 //      cuts a corner's peak (on the 5-gon's vertex 5.4 px against 2.6 px), and the corner
 //      circles grow with it; the quadratic reproduces any quadratic rho(phi) exactly.
 //   3. Key points: Kovesi's lineseg on the smoothed closed boundary: from the current point, the
@@ -36,8 +36,8 @@
 //   6. R = mean corner radius / inscribed radius, the inscribed radius being the largest
 //      Euclidean distance transform value (a pixel centre to the nearest background pixel
 //      centre, MATLAB's bwdist), capped at 1.
-// Where the original's choices matter, biax's former choices stay selectable (RoundnessOptions;
-// RoundnessOptions::former() sets them all). The reference table (R 0.17-0.26 for 5-7
+// Where the original's choices matter, simpler alternatives stay selectable (RoundnessOptions;
+// RoundnessOptions::simplified() sets them all). The reference table (R 0.17-0.26 for 5-7
 // corners) is the wadell_rs port's loess, which fits the windows unweighted: that one step
 // (LoessWeights::uniform) takes biax from 0.130-0.182 to 0.188-0.259; RoundnessOptions::wadell_rs()
 // sets the port's steps (docs/guide/study.md: the side-by-side table, bench/roundness/compare_peer.sh). Not reproduced: the original converts the polar
@@ -60,21 +60,21 @@
 namespace biax::analysis {
 
 // Each step's variant; the first of each is Zheng & Hryciw's.
-enum class Loess { quadratic, linear };             // local fit degree: MATLAB 'loess' / 'lowess' (biax former)
-enum class LoessWindow { nearest, periodic };       // span points nearest in phi, one-sided at the ends / wrapped (biax former)
+enum class Loess { quadratic, linear };             // local fit degree: MATLAB 'loess' / 'lowess' (simplified)
+enum class LoessWindow { nearest, periodic };       // span points nearest in phi, one-sided at the ends / wrapped (simplified)
 enum class LoessWeights { tricube, uniform };       // MATLAB's smooth / none (the wadell_rs port's loess, an ordinary least-squares fit)
-enum class Segmentation { kovesi, douglas_peucker };  // key points: lineseg / recursive split (biax former)
-enum class Convexity { centre_ray, turn };          // convex by the ray from the inscribed centre / by the turn's sign (biax former)
+enum class Segmentation { kovesi, douglas_peucker };  // key points: lineseg / recursive split (simplified)
+enum class Convexity { centre_ray, turn };          // convex by the ray from the inscribed centre / by the turn's sign (simplified)
 enum class CircleTest { boundary, boundary_tolerance, key_points };
 // boundary: no smoothed boundary point nearer the centre than factor x r (original);
-// boundary_tolerance: ... than r - ((1 - factor) r + line tolerance) (biax former);
+// boundary_tolerance: ... than r - ((1 - factor) r + line tolerance) (simplified);
 // key_points: no key point nearer than factor x r (the wadell_rs port's reading).
-enum class CircleFit { geometric, algebraic };       // Gauss-Newton on the distances / Kasa (biax former)
+enum class CircleFit { geometric, algebraic };       // Gauss-Newton on the distances / Kasa (simplified)
 enum class CornerSearch { zheng, greedy };
 // zheng: fit_small_circles and the wrap pass above, >= 4 points, centre on a particle pixel;
-// greedy (biax former): the convex points from a concave key point on, the longest run of >= 3
+// greedy (simplified): the convex points from a concave key point on, the longest run of >= 3
 // from each start whose centre is nearer the inscribed centre than the run's points are, no wrap.
-enum class InscribedRadius { pixel_centres, pixel_edges };  // bwdist max / max - 0.5 px (biax former)
+enum class InscribedRadius { pixel_centres, pixel_edges };  // bwdist max / max - 0.5 px (simplified)
 
 // Each variant's names (the CLI's flags, summary.json, set_roundness_option), one table per enum.
 inline constexpr ChoiceName<Loess> kLoessNames[] = {{Loess::quadratic, "quadratic"}, {Loess::linear, "linear"}};
@@ -118,8 +118,11 @@ struct RoundnessOptions {
   CornerSearch corner_search = CornerSearch::zheng;
   InscribedRadius inscribed = InscribedRadius::pixel_centres;
 
-  // biax's choices before it followed the original (R 0.25, 0.30, 0.35, 0.87 for 5, 6, 7, 11 corners).
-  static RoundnessOptions former();
+  // The simpler alternative of every step: a local linear fit over a periodic window,
+  // Douglas-Peucker key points, the turn's sign, the boundary test with the line tolerance, the
+  // algebraic (Kasa) fit, the greedy search and the inscribed radius to the pixel edges (R 0.25,
+  // 0.30, 0.35, 0.87 for 5, 6, 7, 11 corners).
+  static RoundnessOptions simplified();
   // The steps of the wadell_rs port (PaPieta/wadell_rs, smoothing_method="loess") where they
   // depart from the original: unweighted local quadratics, the turn's sign, the greedy search with
   // >= 3 points, the key-point test, the algebraic (Coope) fit. Its window (the +-ceil(span n / 2)

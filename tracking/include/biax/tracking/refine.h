@@ -47,7 +47,7 @@ RefineResult refine_sticker_moments(const cv::Mat& gray, double x0, double y0, d
 // mid-level crossings give the centre, unbiased by anything that is the same all round, but their
 // radius depends on the optics: the silver ring outside a sticker of 0.8 of its face is 0.25 r
 // wide, and under a blur of sigma >= 1 px it never reaches its plateau, so the bright level read
-// beside the edge is low and the crossing too far in (-0.8 px at sigma 1.5 on the other camera).
+// beside the edge is low and the crossing too far in (-0.8 px at sigma 1.5 on the supersampled camera).
 // Here the profile averaged over all rays around the refined centre, from 0.7 r to 1.25 r + 4 px
 // in 0.25 px bins, in linear radiance (detect.response_gamma), is fitted (Levenberg-Marquardt)
 // by a blurred dark disk inside a blurred bright face:
