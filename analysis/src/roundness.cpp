@@ -746,7 +746,7 @@ RoundnessSpread polygon_roundness_spread(int corners, double inscribed_diameter_
   out.dpi = dpis;
   out.at.resize(dpis.size());
   std::vector<std::string> why(dpis.size());
-  // One resolution per thread: the finest costs most (2400 dpi: ~0.7 s for 8 orientations).
+  // One resolution per thread: the finest costs most (bench/README.md, Roundness).
 #pragma omp parallel for schedule(dynamic)
   for (long k = 0; k < static_cast<long>(dpis.size()); ++k) {
     const std::size_t i = static_cast<std::size_t>(k);

@@ -28,7 +28,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kRadToDeg = 57.29577951308232;
-// SPEC: R on a 2D image of the particle at 600 dpi; the study's shapes are sized by their
+// docs/physics.md, Definitions: R on a 2D image of the particle at 600 dpi; the study's shapes are sized by their
 // inscribed diameter, the big rods' 10 mm.
 constexpr double kRoundnessDpi = 600, kRoundnessDiameterMm = 10;
 constexpr int kRoundnessOrientations = 8;
@@ -144,7 +144,7 @@ RunResult read_run(const fs::path& study_dir, const RunCell& cell) {
   return r;
 }
 
-// Z^m over a subset of particles from their contact counts (SPEC):
+// Z^m over a subset of particles from their contact counts (docs/physics.md, Definitions):
 // (sum of contacts - N1) / (N - N0 - N1).
 double coordination_of(const std::vector<int>& contacts) {
   long long sum = 0;

@@ -1,9 +1,9 @@
 #pragma once
 // Local strains between two states of a particle assembly, and shear-band membership
-// (SPEC, "Shear band"): the particle centres of the first state are triangulated (Delaunay); on
+// (docs/physics.md, Definitions, "Shear band"): the particle centres of the first state are triangulated (Delaunay); on
 // each triangle the displacement is linear, so its gradient is constant and gives the nominal
 // (small, engineering) strain of the increment; each particle gets the area-weighted mean over
-// its incident triangles; particles whose deviatoric invariant eps_d = eps_s / 2 (SPEC: the
+// its incident triangles; particles whose deviatoric invariant eps_d = eps_s / 2 (docs/physics.md: the
 // per-triangle measure is sqrt(((e_xx - e_yy)/2)^2 + e_xy^2) = (eps_1 - eps_3)/2 of the increment)
 // is above a threshold (default 0.05) are in the band.
 //
@@ -25,7 +25,7 @@
 namespace biax::analysis {
 
 struct LocalStrainOptions {
-  double band_threshold = 0.05;  // eps_d (= eps_s / 2) above which a particle is in the band (SPEC)
+  double band_threshold = 0.05;  // eps_d (= eps_s / 2) above which a particle is in the band (docs/physics.md, Definitions)
   // Drop a triangle whose longest edge exceeds this factor x the median Delaunay edge length.
   double max_edge_factor = 2.5;
   // Drop a triangle of quality below this: q = 4 sqrt(3) A / (a^2 + b^2 + c^2), 1 for an
@@ -41,7 +41,7 @@ struct ParticleStrain {
   long long particle = 0;
   double x = 0, y = 0;  // position in the first state (the input's units)
   double eps_s = 0;     // nominal deviatoric strain of the increment, eps_1 - eps_3 (NaN: no triangle)
-  double eps_d = 0;     // SPEC's band measure, eps_s / 2 (NaN: no triangle)
+  double eps_d = 0;     // the band measure of docs/physics.md (Definitions), eps_s / 2 (NaN: no triangle)
   double eps_v = 0;     // nominal volumetric strain, compression positive (NaN: no triangle)
   int triangles = 0;    // incident triangles averaged
   bool in_band = false;

@@ -1,6 +1,7 @@
 #pragma once
-// Wadell roundness of a particle from a binary image (SPEC: R = mean radius of curvature of the
-// corners / radius of the largest inscribed circle, on a 2D image of the particle at 600 dpi),
+// Wadell roundness of a particle from a binary image (docs/physics.md, Definitions: R = mean
+// radius of curvature of the corners / radius of the largest inscribed circle, on a 2D image of
+// the particle at 600 dpi),
 // by computational geometry after Zheng & Hryciw (2015, Geotechnique 65(6)). The defaults follow
 // their MATLAB code (File Exchange 60651: discrete_boundary, nonparametric_fitting,
 // segment_boundary, concave_convex, compute_corner_circles / fit_small_circles; defaults span
@@ -37,16 +38,17 @@
 //      Euclidean distance transform value (a pixel centre to the nearest background pixel
 //      centre, MATLAB's bwdist), capped at 1.
 // Where the original's choices matter, simpler alternatives stay selectable (RoundnessOptions;
-// RoundnessOptions::simplified() sets them all). The reference table (R 0.17-0.26 for 5-7
-// corners) is the wadell_rs port's loess, which fits the windows unweighted: that one step
+// RoundnessOptions::simplified() sets them all). The reference values R 0.17-0.26 for 5-7
+// corners (docs/guide/study.md, the table's reference column) are the wadell_rs port's loess,
+// which fits the windows unweighted: that one step
 // (LoessWeights::uniform) takes biax from 0.130-0.182 to 0.188-0.259; RoundnessOptions::wadell_rs()
 // sets the port's steps (docs/guide/study.md: the side-by-side table, bench/roundness/compare_peer.sh). Not reproduced: the original converts the polar
 // boundary back about the unrounded centroid (a shift of up to 0.7 px against the image); biax
 // uses the rounded centroid both ways. biax fills holes and refuses particles that touch the
 // image edge or are not star-shaped about the centroid (rho(phi) must be a function).
 // A disk gives R ~ 1; sharp corners give small R, set by the pixels and the smoothing. R is a
-// property of the image as much as of the shape: compare particles imaged alike (the SPEC fixes
-// 600 dpi; `polygon_image` draws a regular polygon so).
+// property of the image as much as of the shape: compare particles imaged alike
+// (docs/physics.md, Definitions, fixes 600 dpi; `polygon_image` draws a regular polygon so).
 #include <span>
 #include <string>
 #include <utility>

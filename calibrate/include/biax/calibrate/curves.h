@@ -10,7 +10,7 @@ namespace biax::calibrate {
 struct Curves {
   std::vector<double> eps_s;      // -, increasing
   std::vector<double> q_over_p;   // -
-  std::vector<double> eps_v;      // -, compression positive (SPEC)
+  std::vector<double> eps_v;      // -, compression positive (docs/physics.md, Definitions)
   std::vector<double> r_m_deg;    // deg, mean |theta| since the start of shear
 };
 

@@ -20,9 +20,9 @@ struct CurveMetrics {
 struct ValidationOptions {
   double cs_window_start = 0.20, cs_window_end = 0.30;  // eps_s bounds of the critical-state window
   // A tolerance below the difference between two packings of the same model would fail a correct
-  // model: each is at least that floor, measured at the SPEC size (~2400 hexagons, 9 validations of
-  // `biax demo --full`, G within 9 % of the truth): q/p curve RMS 0.051-0.071 (hence 0.09, the
-  // largest x 1.25), CS q/p within 1.3 %. Smaller assemblies need wider ones (the reduced demo).
+  // model: each is at least that floor, measured at the experiment's size (~2400 hexagons,
+  // docs/physics.md, The experiment; 9 validations of `biax demo --full`, G within 9 % of the
+  // truth): q/p curve RMS 0.051-0.071 (hence 0.09, the largest x 1.25), CS q/p within 1.3 %. Smaller assemblies need wider ones (the reduced demo).
   double tolerance_cs_q_over_p = 0.10;   // relative
   double tolerance_final_eps_v = 0.01;   // absolute (strain)
   double tolerance_r_m_at_20 = 0.25;     // relative

@@ -1,6 +1,7 @@
 #pragma once
 // `biax study collect S`: every result of the study rebuilt from the finished runs in S (the step
-// a cluster back end runs after its jobs). Definitions are SPEC's:
+// a cluster back end runs after its jobs). The definitions are those of docs/physics.md
+// (Definitions):
 //  - per run: critical-state (CS) window means of p, q and q/p, eps_v at the end, r_m at 7.5, 15,
 //    20, 22.5 and 30 % of eps_s, Z^m and the rotation ratio at CS;
 //  - per shape and boundary: R (biax roundness on the shape's 600 dpi raster, with its spread over
@@ -26,7 +27,7 @@
 namespace biax::study {
 
 inline constexpr std::array<double, 5> kRotationStrains = {0.075, 0.15, 0.20, 0.225, 0.30};
-// The resolutions R's spread is measured over (SPEC's 600 dpi among them).
+// The resolutions R's spread is measured over (docs/physics.md's 600 dpi among them).
 inline constexpr std::array<double, 4> kRoundnessSpreadDpi = {300, 600, 1200, 2400};
 
 struct RunResult {
@@ -63,7 +64,7 @@ struct BandProfile {
 struct ShapeResult {
   std::string shape, boundary;
   int corners = 0;
-  double roundness = 0, roundness_sd = 0;  // at 600 dpi (SPEC): mean and sd over orientations
+  double roundness = 0, roundness_sd = 0;  // at 600 dpi (docs/physics.md, Definitions): mean and sd over orientations
   // R over the resolutions kRoundnessSpreadDpi and their orientations: its SD is the
   // uncertainty of R that the errors-in-both-variables fits take (analysis/odr.h).
   double roundness_spread = 0, roundness_min = 0, roundness_max = 0;

@@ -11,7 +11,7 @@
 //   seeds = [1]                             # replicates
 //   box_size = 0.35                         # m, the square sample's side (0: simulate's default)
 //   band_sigma3 = 39.2e3                    # the pressure whose runs give the shear bands
-//   band_from = 0.24                        # eps_s interval of the band (SPEC)
+//   band_from = 0.24                        # eps_s interval of the band (docs/physics.md, Definitions)
 //   band_to = 0.30
 //
 //   [study.replicates]                      # optional: more seeds for some cells
@@ -70,7 +70,7 @@ struct StudyConfig {
   double box_size = 0;                 // m; 0: simulate's default
   double band_sigma3 = 39.2e3;         // Pa
   double band_from = 0.24, band_to = 0.30;
-  double band_threshold = 0.05;        // eps_d of the increment (SPEC), for the band
+  double band_threshold = 0.05;        // eps_d of the increment (docs/physics.md, Definitions), for the band
   // `biax simulate` overrides for every run, as "key=value" (TOML values), in order: the study
   // file's [simulate] table, then the command line's --set.
   std::vector<std::string> simulate_overrides;

@@ -20,7 +20,7 @@ struct LoadRow {
   double sigma_1_pa = 0, sigma_3_pa = 0;
 };
 struct LoadModel {
-  double sigma_3_pa = 39.2e3;     // SPEC confining pressure (middle one)
+  double sigma_3_pa = 39.2e3;     // the experiment's middle confining pressure (docs/physics.md, The experiment)
   double q_max_over_sigma3 = 1.2; // ultimate deviator / sigma_3
   double hardening_strain = 0.01; // a in the hyperbola
   double rod_length_m = 0.05;

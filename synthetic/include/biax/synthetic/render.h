@@ -1,6 +1,6 @@
 #pragma once
 // The synthetic camera: renders particle states (common/particle_state.h: SI, y up) into frames
-// that look like the experiment (SPEC "The experiment"), with exact ground truth.
+// that look like the experiment (docs/physics.md, "The experiment"), with exact ground truth.
 //
 // What a frame shows, per particle: a silver face (disk or regular polygon, the shared polygon
 // convention), a black circular sticker of sticker_fraction x the inscribed diameter, and on it a

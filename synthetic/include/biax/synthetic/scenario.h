@@ -1,6 +1,6 @@
 #pragma once
-// Built-in kinematic scenario for the synthetic camera: a dense bidisperse packing of the SPEC
-// sizes (10 mm / 6 mm inscribed diameter, 2:3 big:small by mass) filling the box, moved by an
+// Built-in kinematic scenario for the synthetic camera: a dense bidisperse packing of the
+// experiment's sizes (docs/physics.md, The experiment: 10 mm / 6 mm inscribed diameter, 2:3 big:small by mass) filling the box, moved by an
 // affine pure shear about the box centre (top/bottom in, sides out), plus per-particle rotations,
 // some large (> 10 deg per frame), and an optional rigid drift so rods enter/leave the image.
 // This is kinematics only (no DEM): the packing is made dense by a cheap overlap relaxation.
