@@ -23,7 +23,7 @@ void run_calibrate(const CalibrateArgs& a) {
   using namespace biax::calibrate;
   CalibrateRequest request;
   biax::ConfigSchema schema;
-  bind_calibration_setup(schema, request.setup);
+  bind_calibration_config(schema, request.setup);
   const std::string source = biax::cli::load_config(a.config, schema);
   if (biax::cli::print_config_if_asked(a.config, schema, "calibrate")) return;
   if (a.experiments.empty()) throw biax::Error("calibrate: expected one or more EXPERIMENT folders");

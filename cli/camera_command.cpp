@@ -11,6 +11,7 @@
 
 #include "biax/camera/calibration.h"
 #include "biax/common/atomic_file.h"
+#include "biax/imageio/image_io.h"
 #include "biax/common/error.h"
 #include "biax/tracking/frames.h"
 #include "command.h"
@@ -68,9 +69,7 @@ std::vector<fs::path> list_views(const std::vector<std::string>& inputs) {
     if (fs::is_directory(in)) {
       std::vector<fs::path> here;
       for (const auto& e : fs::directory_iterator(in)) {
-        std::string ext = e.path().extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-        if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" || ext == ".bmp") here.push_back(e.path());
+        if (biax::imageio::has_image_extension(e.path())) here.push_back(e.path());
       }
       std::sort(here.begin(), here.end());
       files.insert(files.end(), here.begin(), here.end());

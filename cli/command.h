@@ -5,12 +5,12 @@
 // once by main().
 #include <functional>
 #include <memory>
-#include <vector>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "biax/common/choice.h"
 #include "biax/common/config.h"
 #include "biax/common/output_folder.h"
 
@@ -33,6 +33,14 @@ std::vector<RegisteredCommand>& registered_commands();
 // bound, DBL_MAX, as a 309-digit number ("-j -1": "not in range 0.000000 to 17976...").
 CLI::Validator non_negative_number();
 CLI::Validator positive_number();
+
+// An option that takes one of an enum's names (--scenario disk|hexagon, --backend local|slurm):
+// the names are the enum's table (common/choice.h), so the check, --help's default and the
+// command's switch read one list.
+template <class E>
+CLI::Option* add_choice_option(CLI::App* sub, const std::string& flag, biax::Choice<E>* choice, const std::string& help) {
+  return sub->add_option(flag, *choice->text(), help)->check(CLI::IsMember(biax::Choice<E>::names()))->capture_default_str();
+}
 
 // --config FILE (or the command's CONFIG argument), --set KEY=VALUE (repeatable) and
 // --print-config, handled alike by every command that has a configuration: the file is read,

@@ -64,7 +64,7 @@ void track_samples(const DemoArgs& a) {
     const fs::path in = samples / name;
     biax::tracking::TrackOptions options;
     biax::ConfigSchema schema;
-    biax::tracking::add_track_config(schema, options);
+    biax::tracking::bind_track_config(schema, options);
     if (fs::exists(in / "track.toml")) schema.load_file(in / "track.toml");
     if (fs::exists(in / "loads.csv")) options.loads_csv = (in / "loads.csv").string();
     schema.validate();

@@ -10,6 +10,7 @@
 
 #include "biax/common/atomic_file.h"
 #include "biax/common/config.h"
+#include "biax/imageio/image_io.h"
 #include "biax/common/csv.h"
 #include "biax/common/error.h"
 #include "biax/tracking/detect.h"
@@ -47,10 +48,7 @@ std::vector<fs::path> list_frames(const std::vector<std::string>& inputs) {
   for (const auto& in : inputs) {
     if (fs::is_directory(in)) {
       for (const auto& e : fs::directory_iterator(in)) {
-        std::string ext = e.path().extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-        if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" || ext == ".bmp")
-          files.push_back(e.path());
+        if (biax::imageio::has_image_extension(e.path())) files.push_back(e.path());
       }
     } else if (fs::exists(in)) {
       files.push_back(in);
@@ -123,7 +121,7 @@ biax::cli::CommandRegistration reg(15, [](CLI::App& app) {
   auto a = std::make_shared<DetectArgs>();
   auto schema = std::make_shared<biax::ConfigSchema>();
   // The same detect.* and dots.* keys as biax track (one definition in tracking/detect_config).
-  biax::tracking::add_detect_config(*schema, a->detect, a->dots);
+  biax::tracking::bind_detect_config(*schema, a->detect, a->dots);
   auto* sub = app.add_subcommand("detect",
                                  "Detect stickers and their dots in frames (no linking): a feature table with frame, x, y, r "
                                  "(px), size, edge_residual (px), angle (deg, red->green, CCW in image), dot_confidence");

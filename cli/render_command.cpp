@@ -1,7 +1,10 @@
 // biax render: the synthetic camera. Renders a state file or the built-in kinematic scenario
 // into frames with ground truth (see synthetic/render.h, synthetic/scenario.h).
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <memory>
+#include <span>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -24,8 +27,14 @@
 
 namespace {
 
+// The built-in scenario's rods (--scenario).
+enum class Scenario { disk, hexagon };
+inline constexpr biax::ChoiceName<Scenario> kScenarioNames[] = {{Scenario::disk, "disk"}, {Scenario::hexagon, "hexagon"}};
+constexpr std::span<const biax::ChoiceName<Scenario>> choice_names(Scenario) { return kScenarioNames; }
+
 struct RenderArgs {
-  std::string out, states, cell, scenario = "disk";
+  std::string out, states, cell;
+  biax::Choice<Scenario> scenario = Scenario::disk;
   biax::cli::ConfigArgs config;
   bool force = false;
   // seed, camera.*, render.*: declared once, in synthetic/render_config (the Python module's too).
@@ -40,7 +49,7 @@ struct RenderArgs {
 
 void bind(biax::ConfigSchema& s, RenderArgs& a) {
   auto& c = a.scenario_options;
-  biax::synthetic::add_render_config(s, a.settings);
+  biax::synthetic::bind_render_config(s, a.settings);
   s.add("board.inner_columns", &a.board_columns, "-", "--checkerboards: inner corners along a row").range(2, 200);
   s.add("board.inner_rows", &a.board_rows, "-", "--checkerboards: inner corners down a column").range(2, 200);
   s.add("board.square_mm", &a.board_square_mm, "mm", "--checkerboards: side of a square").positive();
@@ -48,7 +57,7 @@ void bind(biax::ConfigSchema& s, RenderArgs& a) {
   s.add("board.max_tilt_deg", &a.board_max_tilt_deg, "deg", "--checkerboards: largest tilt of a view").range(0, 70);
   s.add("board.plane_origin_x_mm", &a.plane_origin_x_mm, "mm", "--checkerboards: first inner corner of the board on the sample plane, x (< 0: the board centred)");
   s.add("board.plane_origin_y_mm", &a.plane_origin_y_mm, "mm", "--checkerboards: the same, y");
-  biax::synthetic::add_scenario_config(s, c);
+  biax::synthetic::bind_scenario_config(s, c);
   s.add("loads.sigma_3_pa", &a.loads.sigma_3_pa, "Pa", "Confining pressure of the synthetic load log").positive();
   s.add("loads.q_max_over_sigma3", &a.loads.q_max_over_sigma3, "-", "Ultimate deviator stress / sigma_3").non_negative();
   s.add("loads.hardening_strain", &a.loads.hardening_strain, "-", "Strain constant of the hyperbolic q(eps_s)").positive();
@@ -109,6 +118,115 @@ void render_checkerboards(RenderArgs& a, const biax::camera::CameraModel& cam, b
                views.size(), a.out, ox * 1e3, oy * 1e3);
 }
 
+// What is drawn and the part of the plane the default view shows: a state file (with a periodic
+// run's cells, if any) or the built-in scenario.
+struct RenderSource {
+  std::vector<biax::ParticleState> states;
+  std::vector<biax::synthetic::CellFrame> cells;
+  nlohmann::json meta;  // meta.json's "source"
+  double view_x0 = 0, view_y0 = 0, view_width = 0, view_height = 0;  // m
+};
+
+RenderSource read_state_source(RenderArgs& a) {
+  RenderSource src;
+  src.states = biax::read_particle_states(a.states);
+  if (src.states.empty()) throw biax::Error(a.states + ": expected at least one particle state row");
+  src.meta = {{"state_file", a.states}};
+  // The default view is the particles' extent over all frames (a state file does not carry its
+  // box; the scenario's 350 mm would show a small sample in a corner of the frame).
+  const biax::synthetic::StateExtent e = biax::synthetic::particle_extent(src.states, a.states);
+  src.view_x0 = e.x0, src.view_y0 = e.y0, src.view_width = e.x1 - e.x0, src.view_height = e.y1 - e.y0;
+  // A periodic run's cell (frames/cell.csv beside its states, or --cell): particles are drawn
+  // wrapped into it, the cell outlined, and the default view is the largest cell.
+  if (a.cell.empty()) {
+    const std::filesystem::path beside = std::filesystem::path(a.states).parent_path() / "cell.csv";
+    if (std::filesystem::exists(beside)) a.cell = beside.string();
+  }
+  if (!a.cell.empty()) {
+    src.cells = biax::synthetic::read_cell_frames(a.cell);
+    if (src.cells.empty()) throw biax::Error(a.cell + ": expected at least one cell row");
+    src.view_x0 = src.cells.front().x0, src.view_y0 = src.cells.front().y0, src.view_width = 0, src.view_height = 0;
+    for (const auto& c : src.cells) src.view_width = std::max(src.view_width, c.width), src.view_height = std::max(src.view_height, c.height);
+    src.meta["cell_file"] = a.cell;
+  }
+  return src;
+}
+
+RenderSource make_scenario_source(RenderArgs& a) {
+  RenderSource src;
+  if (a.scenario == Scenario::hexagon) a.scenario_options.corners = 6;
+  src.view_width = a.scenario_options.box_width_m, src.view_height = a.scenario_options.box_height_m;
+  if (a.checkerboards) return src;  // the boards need only the box's size, not its rods
+  biax::synthetic::ScenarioSummary sum;
+  src.states = biax::synthetic::make_scenario(a.scenario_options, &sum);
+  src.meta = {{"scenario", a.scenario.name()},
+              {"particles", sum.particles},
+              {"small", sum.small},
+              {"big", sum.big},
+              {"packing_fraction", sum.packing_fraction_achieved},
+              {"max_relaxation_overlap_over_small_radius", sum.max_overlap_fraction}};
+  spdlog::info("scenario: {} rods ({} small, {} big), packing fraction {:.3f}", sum.particles, sum.small, sum.big,
+               sum.packing_fraction_achieved);
+  return src;
+}
+
+// The camera: the frame size and the real-camera keys of the configuration; by default the view
+// fits the whole source, whichever side is the longer.
+biax::camera::CameraModel make_camera(const RenderArgs& a, const RenderSource& src) {
+  biax::camera::CameraModel cam;
+  cam.width_px = a.settings.width_px, cam.height_px = a.settings.height_px;
+  const double fov = a.settings.fov_width_mm > 0
+                         ? a.settings.fov_width_mm * 1e-3
+                         : std::max(src.view_width, src.view_height * static_cast<double>(cam.width_px) / cam.height_px);
+  cam.px_per_m = cam.width_px / fov;
+  const double cx = a.settings.center_x_mm >= 0 ? a.settings.center_x_mm * 1e-3 : src.view_x0 + 0.5 * src.view_width;
+  const double cy = a.settings.center_y_mm >= 0 ? a.settings.center_y_mm * 1e-3 : src.view_y0 + 0.5 * src.view_height;
+  cam.left_m = cx - 0.5 * cam.width_px / cam.px_per_m;
+  cam.top_m = cy + 0.5 * cam.height_px / cam.px_per_m;
+  biax::camera::apply_real_camera(a.settings.real, cam);
+  cam.validate();
+  return cam;
+}
+
+// The scenario's synthetic load log, loads.csv.
+void write_scenario_loads(const RenderArgs& a, const std::filesystem::path& out) {
+  biax::CsvWriter w(out / "loads.csv", {"frame", "top_displacement_m", "side_displacement_m", "top_force_n", "side_force_n",
+                                        "eps_1", "eps_3", "eps_v", "eps_s", "sigma_1", "sigma_3"});
+  for (const auto& r : biax::synthetic::synthetic_loads(a.scenario_options, a.loads)) {
+    w << r.frame << r.top_displacement_m << r.side_displacement_m << r.top_force_n << r.side_force_n << r.eps_1
+      << r.eps_3 << r.eps_v << r.eps_s << r.sigma_1_pa << r.sigma_3_pa;
+    w.end_row();
+  }
+  w.commit();
+}
+
+nlohmann::json camera_meta(const biax::camera::CameraModel& cam) {
+  return {{"width_px", cam.width_px},
+          {"height_px", cam.height_px},
+          {"px_per_m", cam.px_per_m},
+          {"px_per_mm", cam.px_per_m * 1e-3},
+          {"left_m", cam.left_m},
+          {"top_m", cam.top_m},
+          {"distance_m", cam.distance_m},
+          {"tilt_x_deg", cam.tilt_x_deg},
+          {"tilt_y_deg", cam.tilt_y_deg},
+          {"distortion_k1_k2_p1_p2_k3", {cam.k1, cam.k2, cam.p1, cam.p2, cam.k3}},
+          {"convention", cam.orthographic()
+                             ? "x_px = (X - left_m) * px_per_m - 0.5, y_px = (top_m - Y) * px_per_m - 0.5; "
+                               "pixel centres at integers, y down"
+                             : "a real camera (camera/camera_model.h, camera/lens.h): pinhole distance_m above the field "
+                               "centre, focal px_per_m * distance_m px, OpenCV's distortion"}};
+}
+
+nlohmann::json sticker_meta(const RenderArgs& a, const biax::camera::CameraModel& cam) {
+  const double small_d = a.scenario_options.small_inscribed_diameter_m, big_d = a.scenario_options.big_inscribed_diameter_m;
+  return {{"fraction_of_inscribed_diameter", a.settings.render.sticker_fraction},
+          {"small_radius_px", 0.5 * a.settings.render.sticker_fraction * small_d * cam.px_per_m},
+          {"big_radius_px", 0.5 * a.settings.render.sticker_fraction * big_d * cam.px_per_m},
+          {"dot_radius_fraction", a.settings.render.dot_radius_fraction},
+          {"dot_offset_fraction", a.settings.render.dot_offset_fraction}};
+}
+
 void run(RenderArgs& a, biax::ConfigSchema& schema) {
   biax::cli::load_config(a.config, schema);
   if (biax::cli::print_config_if_asked(a.config, schema, "render")) return;
@@ -116,60 +234,8 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
   a.settings.render.seed = static_cast<std::uint64_t>(a.settings.seed);
   a.scenario_options.seed = static_cast<std::uint64_t>(a.settings.seed);
   a.settings.render.validate();
-  std::vector<biax::ParticleState> states;
-  std::vector<biax::synthetic::CellFrame> cells;
-  nlohmann::json meta;
-  double box_w = a.scenario_options.box_width_m, box_h = a.scenario_options.box_height_m;
-  double box_x0 = 0, box_y0 = 0;  // the view's default: this box, whole
-  if (!a.states.empty()) {
-    states = biax::read_particle_states(a.states);
-    if (states.empty()) throw biax::Error(a.states + ": expected at least one particle state row");
-    meta["source"] = {{"state_file", a.states}};
-    // The default view is the particles' extent over all frames (a state file does not carry its
-    // box; the scenario's 350 mm would show a small sample in a corner of the frame).
-    const biax::synthetic::StateExtent e = biax::synthetic::particle_extent(states, a.states);
-    box_x0 = e.x0, box_y0 = e.y0, box_w = e.x1 - e.x0, box_h = e.y1 - e.y0;
-    // A periodic run's cell (frames/cell.csv beside its states, or --cell): particles are drawn
-    // wrapped into it, the cell outlined, and the default view is the largest cell.
-    if (a.cell.empty()) {
-      const std::filesystem::path beside = std::filesystem::path(a.states).parent_path() / "cell.csv";
-      if (std::filesystem::exists(beside)) a.cell = beside.string();
-    }
-    if (!a.cell.empty()) {
-      cells = biax::synthetic::read_cell_frames(a.cell);
-      if (cells.empty()) throw biax::Error(a.cell + ": expected at least one cell row");
-      box_x0 = cells.front().x0, box_y0 = cells.front().y0, box_w = 0, box_h = 0;
-      for (const auto& c : cells) box_w = std::max(box_w, c.width), box_h = std::max(box_h, c.height);
-      meta["source"]["cell_file"] = a.cell;
-    }
-  } else {
-    if (a.scenario == "hexagon") a.scenario_options.corners = 6;
-    else if (a.scenario != "disk") throw biax::Error("--scenario: expected disk or hexagon, got '" + a.scenario + "'");
-  }
-  if (a.states.empty() && !a.checkerboards) {  // the boards need only the box's size, not its rods
-    biax::synthetic::ScenarioSummary sum;
-    states = biax::synthetic::make_scenario(a.scenario_options, &sum);
-    meta["source"] = {{"scenario", a.scenario},
-                      {"particles", sum.particles},
-                      {"small", sum.small},
-                      {"big", sum.big},
-                      {"packing_fraction", sum.packing_fraction_achieved},
-                      {"max_relaxation_overlap_over_small_radius", sum.max_overlap_fraction}};
-    spdlog::info("scenario: {} rods ({} small, {} big), packing fraction {:.3f}", sum.particles, sum.small, sum.big,
-                 sum.packing_fraction_achieved);
-  }
-  biax::camera::CameraModel cam;
-  cam.width_px = a.settings.width_px, cam.height_px = a.settings.height_px;
-  // By default the whole box fits the frame, whichever side is the longer.
-  const double fov = a.settings.fov_width_mm > 0 ? a.settings.fov_width_mm * 1e-3
-                                        : std::max(box_w, box_h * static_cast<double>(cam.width_px) / cam.height_px);
-  cam.px_per_m = cam.width_px / fov;
-  const double cx = a.settings.center_x_mm >= 0 ? a.settings.center_x_mm * 1e-3 : box_x0 + 0.5 * box_w;
-  const double cy = a.settings.center_y_mm >= 0 ? a.settings.center_y_mm * 1e-3 : box_y0 + 0.5 * box_h;
-  cam.left_m = cx - 0.5 * cam.width_px / cam.px_per_m;
-  cam.top_m = cy + 0.5 * cam.height_px / cam.px_per_m;
-  biax::camera::apply_real_camera(a.settings.real, cam);
-  cam.validate();
+  const RenderSource src = a.states.empty() ? make_scenario_source(a) : read_state_source(a);
+  const biax::camera::CameraModel cam = make_camera(a, src);
   const auto folder = biax::cli::take_output_folder(a.out, "render", a.force);
   if (a.checkerboards) {
     render_checkerboards(a, cam, schema);
@@ -177,40 +243,14 @@ void run(RenderArgs& a, biax::ConfigSchema& schema) {
     return;
   }
   const std::filesystem::path out(a.out);
-  const auto summary = biax::synthetic::render_sequence(states, cam, a.settings.render, out, cells);
-  if (a.states.empty()) {
-    biax::CsvWriter w(out / "loads.csv", {"frame", "top_displacement_m", "side_displacement_m", "top_force_n", "side_force_n",
-                                          "eps_1", "eps_3", "eps_v", "eps_s", "sigma_1", "sigma_3"});
-    for (const auto& r : biax::synthetic::synthetic_loads(a.scenario_options, a.loads)) {
-      w << r.frame << r.top_displacement_m << r.side_displacement_m << r.top_force_n << r.side_force_n << r.eps_1
-        << r.eps_3 << r.eps_v << r.eps_s << r.sigma_1_pa << r.sigma_3_pa;
-      w.end_row();
-    }
-    w.commit();
-  }
+  const auto summary = biax::synthetic::render_sequence(src.states, cam, a.settings.render, out, src.cells);
+  if (a.states.empty()) write_scenario_loads(a, out);
+  nlohmann::json meta;
+  if (!src.meta.is_null()) meta["source"] = src.meta;
   meta["run"] = biax::run_metadata();
   meta["config"] = schema.to_json();
-  meta["camera"] = {{"width_px", cam.width_px},
-                    {"height_px", cam.height_px},
-                    {"px_per_m", cam.px_per_m},
-                    {"px_per_mm", cam.px_per_m * 1e-3},
-                    {"left_m", cam.left_m},
-                    {"top_m", cam.top_m},
-                    {"distance_m", cam.distance_m},
-                    {"tilt_x_deg", cam.tilt_x_deg},
-                    {"tilt_y_deg", cam.tilt_y_deg},
-                    {"distortion_k1_k2_p1_p2_k3", {cam.k1, cam.k2, cam.p1, cam.p2, cam.k3}},
-                    {"convention", cam.orthographic()
-                                       ? "x_px = (X - left_m) * px_per_m - 0.5, y_px = (top_m - Y) * px_per_m - 0.5; "
-                                         "pixel centres at integers, y down"
-                                       : "a real camera (camera/camera_model.h, camera/lens.h): pinhole distance_m above the field "
-                                         "centre, focal px_per_m * distance_m px, OpenCV's distortion"}};
-  const double small_d = a.scenario_options.small_inscribed_diameter_m, big_d = a.scenario_options.big_inscribed_diameter_m;
-  meta["sticker"] = {{"fraction_of_inscribed_diameter", a.settings.render.sticker_fraction},
-                     {"small_radius_px", 0.5 * a.settings.render.sticker_fraction * small_d * cam.px_per_m},
-                     {"big_radius_px", 0.5 * a.settings.render.sticker_fraction * big_d * cam.px_per_m},
-                     {"dot_radius_fraction", a.settings.render.dot_radius_fraction},
-                     {"dot_offset_fraction", a.settings.render.dot_offset_fraction}};
+  meta["camera"] = camera_meta(cam);
+  meta["sticker"] = sticker_meta(a, cam);
   meta["frames"] = summary.frames;
   meta["groundtruth_rows"] = summary.truth_rows;
   biax::write_file_atomic(out / "meta.json", meta.dump(2) + "\n");
@@ -232,7 +272,7 @@ biax::cli::CommandRegistration reg(10, [](CLI::App& app) {
                                             "instead of the built-in scenario");
   sub->add_option("--cell", args->cell, "A periodic run's cell per frame (CSV frame, x0, y0, width, height in m); "
                                         "default: cell.csv beside --states if there is one");
-  sub->add_option("--scenario", args->scenario, "Built-in scenario: disk or hexagon")->capture_default_str();
+  biax::cli::add_choice_option(sub, "--scenario", &args->scenario, "Built-in scenario: disk or hexagon");
   biax::cli::add_config_options(sub, &args->config, "render.jpeg_quality=85");
   sub->add_flag("--checkerboards", args->checkerboards,
                 "Render checkerboard views (board.* keys) and plane.png for `biax camera calibrate` instead of particles; "

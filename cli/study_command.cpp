@@ -18,12 +18,17 @@
 
 namespace {
 
+// Where the runs execute (--backend).
+enum class Backend { local, slurm };
+inline constexpr biax::ChoiceName<Backend> kBackendNames[] = {{Backend::local, "local"}, {Backend::slurm, "slurm"}};
+constexpr std::span<const biax::ChoiceName<Backend>> choice_names(Backend) { return kBackendNames; }
+
 struct StudyArgs {
   std::string study_file, out, calibration, collect_dir, status_dir;
   std::vector<std::string> overrides, boundaries;
   int cores = 0;
   bool no_collect = false, force = false;
-  std::string backend = "local";
+  biax::Choice<Backend> backend = Backend::local;
   biax::study::SlurmOptions slurm;
   bool slurm_option_given = false;
 };
@@ -65,14 +70,14 @@ void run(const StudyArgs& a) {
   if (a.out.empty()) throw biax::Error("biax study: --out: expected the study folder");
   const biax::study::StudyConfig config = biax::study::load_study_config(a.study_file, a.overrides, a.calibration, a.boundaries);
   (void)biax::study::build_run_table(config);  // its checks too, before any folder is made
-  if (a.backend == "slurm") biax::study::validate_slurm_options(a.slurm, std::filesystem::absolute(a.out));
+  if (a.backend == Backend::slurm) biax::study::validate_slurm_options(a.slurm, std::filesystem::absolute(a.out));
   // After the study file and the options are known good: bad ones start nothing.
   const auto folder = biax::cli::take_output_folder(a.out, "study", a.force, biax::cli::Outputs::continue_existing);
   biax::study::StudyOptions options;
   options.out_dir = a.out;
   options.cores = a.cores;
   options.collect = false;
-  if (a.backend == "local") {
+  if (a.backend == Backend::local) {
     if (a.slurm_option_given) throw biax::Error("biax study: --partition, --time, --cpus-per-task, --max-parallel, --requeue, --dry-run: only with --backend slurm");
     const biax::study::StudySummary summary = biax::study::run_study(config, options);
     std::printf("%s\n", summary.brief_report().c_str());
@@ -139,8 +144,8 @@ biax::cli::CommandRegistration registration(60, [](CLI::App& app) {
       ->delimiter(',');
   biax::cli::add_force_flag(sub, &args->force);
   sub->add_flag("--no-collect", args->no_collect, "Run only; collect later with biax study collect DIR");
-  sub->add_option("--backend", args->backend, "Where the runs execute: local (this machine, default) or slurm (a job array and a collect job, submitted with sbatch)")
-      ->check(CLI::IsMember({"local", "slurm"}));
+  biax::cli::add_choice_option(sub, "--backend", &args->backend,
+                               "Where the runs execute: local (this machine, default) or slurm (a job array and a collect job, submitted with sbatch)");
   auto slurm_given = [args](const auto&) { args->slurm_option_given = true; };
   sub->add_option("--partition", args->slurm.partition, "Slurm: the partition (default: the cluster's)")->each(slurm_given);
   sub->add_option("--time", args->slurm.time, "Slurm: the time limit of each run's task, HH:MM:SS (or M, M:S, D-H, D-H:M, D-HH:MM:SS); a task killed at it resumes when resubmitted")

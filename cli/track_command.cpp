@@ -95,7 +95,7 @@ void run(TrackArgs& a, biax::ConfigSchema& schema) {
 biax::cli::CommandRegistration reg(20, [](CLI::App& app) {
   auto a = std::make_shared<TrackArgs>();
   auto schema = std::make_shared<biax::ConfigSchema>();
-  biax::tracking::add_track_config(*schema, a->options);
+  biax::tracking::bind_track_config(*schema, a->options);
   auto* sub = app.add_subcommand(
       "track",
       "Track rod-end stickers through a photo sequence: detection, dot orientation, Crocker-Grier "

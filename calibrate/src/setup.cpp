@@ -7,7 +7,7 @@
 
 namespace biax::calibrate {
 
-void bind_calibration_setup(ConfigSchema& s, CalibrationSetup& c) {
+void bind_calibration_config(ConfigSchema& s, CalibrationSetup& c) {
   biaxial::bind_biaxial_config(s, c.model);
   CalibrationOptions& o = c.calibration;
   s.add("calibration.parameters", &c.parameter_keys, "-", "model keys to fit, comma separated");

@@ -281,7 +281,7 @@ namespace {
 // The calibration's setup (calibration.toml) with this command's overrides, into setup (which
 // schema is bound to).
 void load_validation_setup(const ValidateRequest& r, const fs::path& cal_toml, ConfigSchema& schema, CalibrationSetup& setup) {
-  bind_calibration_setup(schema, setup);
+  bind_calibration_config(schema, setup);
   schema.load_file(cal_toml);
   for (const auto& o : r.overrides) schema.apply_override(o);
   finish_calibration_setup(setup, cal_toml.string());

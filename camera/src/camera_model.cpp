@@ -71,7 +71,7 @@ bool CameraModel::to_plane_m(cv::Point2d pixel, double& x_m, double& y_m) const 
   return backproject_pixel(sample_plane_pose(), lens(), pixel, x_m, y_m);
 }
 
-void add_real_camera_config(ConfigSchema& s, RealCameraSettings& c) {
+void bind_real_camera_config(ConfigSchema& s, RealCameraSettings& c) {
   s.add("camera.distance_mm", &c.distance_mm, "mm", "A real camera (lens.h): lens centre to the field centre along the axis (0: orthographic, no lens)").non_negative();
   s.add("camera.tilt_x_deg", &c.tilt_x_deg, "deg", "Camera rotated about its x axis (right) through the field centre (needs distance_mm)").range(-60, 60, false, false);
   s.add("camera.tilt_y_deg", &c.tilt_y_deg, "deg", "Camera rotated about its y axis (down) through the field centre (needs distance_mm)").range(-60, 60, false, false);

@@ -23,6 +23,14 @@ std::string lower(std::string s) {
 
 }  // namespace
 
+bool has_image_extension(const std::filesystem::path& path) {
+  static const char* kExtensions[] = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp"};
+  const std::string ext = lower(path.extension().string());
+  for (const char* e : kExtensions)
+    if (ext == e) return true;
+  return false;
+}
+
 cv::Mat decode(const unsigned char* data, std::size_t size, const std::string& name, std::string* corrupt_data) {
   if (size == 0) throw Error(name + ": expected an image, the file is empty");
   // By content, not by name: a PNG saved as .jpg still decodes, as with cv::imdecode.

@@ -156,7 +156,7 @@ py::list detect_keys() {
   ConfigSchema schema;
   tracking::DetectOptions detect;
   tracking::DotOptions dots;
-  tracking::add_detect_config(schema, detect, dots);
+  tracking::bind_detect_config(schema, detect, dots);
   return schema_keys(schema);
 }
 
@@ -164,7 +164,7 @@ py::dict locate(const py::array& image, long long frame, const std::vector<std::
   ConfigSchema schema;
   tracking::DetectOptions detect;
   tracking::DotOptions dots;
-  tracking::add_detect_config(schema, detect, dots);
+  tracking::bind_detect_config(schema, detect, dots);
   load_overrides(schema, overrides);
   detect.validate();
   dots.validate();
@@ -179,12 +179,12 @@ py::dict locate(const py::array& image, long long frame, const std::vector<std::
   return feature_columns(features);
 }
 
-// The link.* keys of `biax track` (one definition: add_track_config), without the automatic
+// The link.* keys of `biax track` (one definition: bind_track_config), without the automatic
 // search range of the tracker (a feature table has no sticker radius).
 py::list link_keys() {
   ConfigSchema schema;
   tracking::TrackOptions options;
-  tracking::add_track_config(schema, options);
+  tracking::bind_track_config(schema, options);
   py::list keys;
   for (const auto& k : schema.keys())
     if (k->key.rfind("link.", 0) == 0 && k->key != "link.search_range_factor" && k->key != "link.search_range_px" &&
@@ -200,7 +200,7 @@ py::tuple link_features(py::array_t<long long, py::array::forcecast> frame, py::
                         const std::vector<std::string>& overrides) {
   ConfigSchema schema;
   tracking::TrackOptions track;
-  tracking::add_track_config(schema, track);
+  tracking::bind_track_config(schema, track);
   for (const auto& o : overrides) {
     const std::string key = o.substr(0, o.find('='));
     if (key.rfind("link.", 0) != 0 || key == "link.search_range_factor" || key == "link.search_range_px" ||

@@ -146,7 +146,7 @@ py::tuple simulate(const std::string& config_path, const std::vector<std::string
 py::list track_keys() {
   tracking::TrackOptions options;
   ConfigSchema schema;
-  tracking::add_track_config(schema, options);
+  tracking::bind_track_config(schema, options);
   return schema_keys(schema);
 }
 
@@ -222,7 +222,7 @@ py::tuple track(const std::string& spec, const std::vector<std::string>& overrid
                 py::object progress, bool force) {
   ConfigSchema schema;
   tracking::TrackOptions options;
-  tracking::add_track_config(schema, options);
+  tracking::bind_track_config(schema, options);
   load_overrides(schema, overrides);
   options.validate("biax track");
   const bool glob = spec.find_first_of("*?[") != std::string::npos;
@@ -256,7 +256,7 @@ py::tuple track(const std::string& spec, const std::vector<std::string>& overrid
 py::list render_keys() {
   synthetic::RenderSettings settings;
   ConfigSchema schema;
-  synthetic::add_render_config(schema, settings);
+  synthetic::bind_render_config(schema, settings);
   return schema_keys(schema);
 }
 
@@ -269,7 +269,7 @@ py::dict render(py::array_t<long long, py::array::forcecast> frame, py::array_t<
                 const std::vector<std::string>& overrides, const std::string& out, bool force) {
   ConfigSchema schema;
   synthetic::RenderSettings settings;
-  synthetic::add_render_config(schema, settings);
+  synthetic::bind_render_config(schema, settings);
   load_overrides(schema, overrides);
   settings.render.seed = static_cast<std::uint64_t>(settings.seed);
   settings.render.validate();

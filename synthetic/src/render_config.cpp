@@ -9,7 +9,7 @@
 
 namespace biax::synthetic {
 
-void add_render_config(ConfigSchema& s, RenderSettings& a) {
+void bind_render_config(ConfigSchema& s, RenderSettings& a) {
   auto& r = a.render;
   s.add("seed", &a.seed, "-", "Seed of every random choice (packing, rotations, dot offsets, flicker, noise)");
   s.add("camera.width_px", &a.width_px, "px", "Frame width").range(8, 32768);
@@ -17,7 +17,7 @@ void add_render_config(ConfigSchema& s, RenderSettings& a) {
   s.add("camera.fov_width_mm", &a.fov_width_mm, "mm", "Field of view across the frame width (0 = the whole box: the scenario's, or the extent of a state file's particles; smaller: rods cross the image edge)").non_negative();
   s.add("camera.center_x_mm", &a.center_x_mm, "mm", "Physical point at the image centre, x (< 0 = box centre)");
   s.add("camera.center_y_mm", &a.center_y_mm, "mm", "Physical point at the image centre, y up (< 0 = box centre)");
-  camera::add_real_camera_config(s, a.real);
+  camera::bind_real_camera_config(s, a.real);
   s.add("render.sticker_fraction", &r.sticker_fraction, "-", "Sticker diameter / inscribed face diameter").range(0, 1, false, false);
   s.add("render.dot_radius_fraction", &r.dot_radius_fraction, "-", "Dot radius / sticker radius").range(0, 0.5, false, false);
   s.add("render.dot_offset_fraction", &r.dot_offset_fraction, "-", "Dot centre distance from the sticker centre / sticker radius").range(0, 1, false, false);

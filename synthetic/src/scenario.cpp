@@ -73,7 +73,7 @@ void relax(std::vector<Disk>& disks, double width, double height, int iterations
 
 }  // namespace
 
-void add_scenario_config(ConfigSchema& s, ScenarioOptions& c) {
+void bind_scenario_config(ConfigSchema& s, ScenarioOptions& c) {
   s.add("scenario.corners", &c.corners, "-", "0 = disks, >= 3 = regular polygons (6 = hexagonal rods)").range(0, 64);
   s.add("scenario.frames", &c.frames, "-", "Number of frames").range(1, 1e6);
   s.add("scenario.first_frame", &c.first_frame, "-", "Number of the first frame");
@@ -94,10 +94,10 @@ void add_scenario_config(ConfigSchema& s, ScenarioOptions& c) {
 }
 
 void ScenarioOptions::validate() const {
-  // The ranges, as declared once in add_scenario_config, on a copy; then what a range cannot say.
+  // The ranges, as declared once in bind_scenario_config, on a copy; then what a range cannot say.
   ScenarioOptions copy = *this;
   ConfigSchema schema;
-  add_scenario_config(schema, copy);
+  bind_scenario_config(schema, copy);
   schema.validate("scenario options");
   if (corners != 0 && corners < 3) throw_field_error("scenario.corners", "0 (disks) or >= 3");
   if (!(big_inscribed_diameter_m >= small_inscribed_diameter_m)) throw_field_error("scenario.big_inscribed_diameter_m", "a diameter >= the small one in m");

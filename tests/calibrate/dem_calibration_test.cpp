@@ -33,7 +33,7 @@ TEST(DemCalibration, RecoversHiddenShearModulusOnTheSamePacking) {
   // The calibration, told nothing of G but its bounds.
   CalibrateRequest request;
   ConfigSchema schema;
-  bind_calibration_setup(schema, request.setup);
+  bind_calibration_config(schema, request.setup);
   for (const auto& s : reduced_lab::kReducedModel) schema.apply_override(s);
   schema.apply_override("output.frame_interval=0");
   schema.apply_override("calibration.grid_end=0.08");

@@ -137,12 +137,12 @@ void dark_mask(const cv::Mat& img, CandidateThreshold which, cv::Mat& mask, doub
 }  // namespace
 
 void DetectOptions::validate() const {
-  // Every range and choice is declared once, in add_detect_config (detect_config.cpp); checking a
+  // Every range and choice is declared once, in bind_detect_config (detect_config.cpp); checking a
   // schema bound to a copy applies exactly those. Only relations between keys are added here.
   DetectOptions copy = *this;
   DotOptions dots;
   ConfigSchema schema;
-  add_detect_config(schema, copy, dots);
+  bind_detect_config(schema, copy, dots);
   schema.validate("detect options");
   if (big_radius_px > 0 && small_radius_px > big_radius_px) throw_field_error("detect.big_radius_px", "a radius >= detect.small_radius_px");
   if (!(max_radius_px > min_radius_px)) throw_field_error("detect.max_radius_px", "a radius > detect.min_radius_px");

@@ -2,7 +2,7 @@
 
 namespace biax::tracking {
 
-void add_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
+void bind_detect_config(ConfigSchema& s, DetectOptions& d, DotOptions& o) {
   s.add("detect.candidates", d.candidates.text(), "-", "Candidate finder: blobs (Otsu components, detect.fallback on ambiguous ones) or hough (whole frame)").choices(Choice<CandidateMethod>::names());
   s.add("detect.fallback", d.fallback.text(), "-", "blobs: components that are not round but hold a sticker-sized disk: distance (transform maxima), hough (crops) or none").choices(Choice<CandidateFallback>::names());
   s.add("detect.candidate_threshold", d.candidate_threshold.text(), "-", "blobs: dark components split at otsu (the whole frame's Otsu level), bright (each pixel against its own face level: stickers lighter than black) or auto (the one that detects more stickers on the first frame)").choices(Choice<CandidateThreshold>::names());

@@ -247,11 +247,11 @@ void locate_dots(const cv::Mat& img, const Feature& f, const DotOptions& o, DotE
 }  // namespace
 
 void DotOptions::validate() const {
-  // Ranges declared once, in add_detect_config (detect_config.cpp); relations between keys here.
+  // Ranges declared once, in bind_detect_config (detect_config.cpp); relations between keys here.
   DetectOptions detect;
   DotOptions copy = *this;
   ConfigSchema schema;
-  add_detect_config(schema, detect, copy);
+  bind_detect_config(schema, detect, copy);
   schema.validate("dot options");
   if (!(max_separation_fraction > min_separation_fraction)) throw_field_error("dots.max_separation_fraction", "a fraction > dots.min_separation_fraction");
 }

@@ -27,12 +27,6 @@ std::string lower(std::string s) {
   return s;
 }
 
-bool has_image_extension(const fs::path& p) {
-  static const char* kExtensions[] = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp"};
-  const std::string ext = lower(p.extension().string());
-  return std::any_of(std::begin(kExtensions), std::end(kExtensions), [&](const char* e) { return ext == e; });
-}
-
 bool is_glob(const std::string& s) { return s.find_first_of("*?[") != std::string::npos; }
 
 // The last run of digits in the file stem, if any.
@@ -145,11 +139,11 @@ FrameSource::FrameSource(const std::string& spec) : spec_(spec) {
     if (files_.empty()) throw Error(spec + ": expected the pattern to match image files, it matches none");
   } else if (fs::is_directory(spec)) {
     for (const auto& entry : fs::directory_iterator(spec))
-      if (entry.is_regular_file() && has_image_extension(entry.path())) files_.push_back(entry.path());
+      if (entry.is_regular_file() && imageio::has_image_extension(entry.path())) files_.push_back(entry.path());
     if (files_.empty())
       throw Error(spec + ": expected a folder of images (png, jpg, jpeg, tif, tiff, bmp), it has none");
   } else if (fs::is_regular_file(spec)) {
-    if (has_image_extension(spec)) {
+    if (imageio::has_image_extension(spec)) {
       files_.emplace_back(spec);  // a single image is a one-frame sequence
     } else {
       {

@@ -54,11 +54,11 @@ nlohmann::json link_json(const LinkSummary& s) {
 }  // namespace
 
 void TrackOptions::validate(const std::string& source) const {
-  // Every range is declared once, in add_track_config below (and add_detect_config); a schema bound
+  // Every range is declared once, in bind_track_config below (and bind_detect_config); a schema bound
   // to a copy checks exactly those. Only relations between keys are written out here.
   TrackOptions copy = *this;
   ConfigSchema schema;
-  add_track_config(schema, copy);
+  bind_track_config(schema, copy);
   schema.validate(source);
   detect.validate();
   dots.validate();
@@ -84,14 +84,14 @@ void TrackOptions::validate(const std::string& source) const {
     throw_input_error(source, "roi.from_camera", "a camera file (input.camera / --camera) holding the box size");
 }
 
-void add_track_config(ConfigSchema& s, TrackOptions& o) {
+void bind_track_config(ConfigSchema& s, TrackOptions& o) {
   s.add("geometry.px_per_mm", &o.px_per_mm, "px/mm", "Image scale (0: unknown; then radii are estimated or given in px)").non_negative();
   s.add("geometry.small_sticker_diameter_mm", &o.small_sticker_diameter_mm, "mm", "Small sticker diameter (0: estimate from the first frames)").non_negative();
   s.add("geometry.big_sticker_diameter_mm", &o.big_sticker_diameter_mm, "mm", "Big sticker diameter (0: estimate)").non_negative();
   s.add("geometry.estimate_frames", &o.estimate_frames, "frames", "Frames used to estimate the sticker radii").range(1, 100);
   s.add("geometry.estimate_crop_px", &o.estimate_crop_px, "px", "Estimate the radii on the central square of this side (0: whole frames)").range(0, 1e6);
 
-  add_detect_config(s, o.detect, o.dots);
+  bind_detect_config(s, o.detect, o.dots);
 
   auto& l = o.link;
   s.add("link.search_range_px", &l.search_range_px, "px", "Largest distance between a predicted and a found position (0: search_range_factor x small sticker radius)").non_negative();

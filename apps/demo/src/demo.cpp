@@ -111,7 +111,7 @@ fs::path track_images(const DemoOptions& o, const fs::path& images, const std::s
   if (fs::exists(out / "rotation.csv")) return out;
   tracking::TrackOptions options;
   ConfigSchema schema;
-  tracking::add_track_config(schema, options);
+  tracking::bind_track_config(schema, options);
   options.px_per_mm = o.px_per_mm;
   // Sticker diameters as rendered: sticker_fraction of the inscribed face diameters of the
   // demo's rods (synthetic/render.h; the demo keeps the experiment's sizes of BiaxialConfig).
@@ -197,40 +197,40 @@ CalibrationAddenda hidden_truth(const CalibrationSummary& cal, double truth, con
   return a;
 }
 
-}  // namespace
+// Steps 1-3, the laboratory: the experiments, simulated with the hidden G, photographed and
+// tracked, and written as the experiment folders a laboratory would give biax calibrate.
+struct DemoLab {
+  std::vector<fs::path> circle_experiments;
+  fs::path circles_run, circles_tracked;
+  fs::path hexagons_run, hexagons_tracked, hexagons;
+};
 
-DemoSummary run_demo(const DemoOptions& o) {
-  const auto start = std::chrono::steady_clock::now();
-  ensure_directory(o.out_dir);
-  DemoSummary summary;
-  summary.true_shear_modulus = o.true_shear_modulus;
-
-  // 1-3: the laboratory: the experiments, photographed and tracked. The circles at 39.2 kPa come
-  // first (the report's kinematics section shows them); with three pressures, one refilled
-  // packing per pressure, as in the laboratory.
+DemoLab run_laboratory(const DemoOptions& o) {
+  // The circles at 39.2 kPa come first (the report's kinematics section shows them); with three
+  // pressures, one refilled packing per pressure, as in the laboratory.
   std::vector<std::pair<std::string, double>> circle_tests{{"circles", 39.2e3}};
   if (o.three_pressures) circle_tests = {{"circles", 39.2e3}, {"circles_19.6kPa", 19.6e3}, {"circles_58.8kPa", 58.8e3}};
-  std::vector<fs::path> circle_runs, circle_experiments, circle_tracks;
+  DemoLab lab;
   for (std::size_t k = 0; k < circle_tests.size(); ++k) {
     const auto& [name, sigma3] = circle_tests[k];
-    circle_runs.push_back(simulate_experiment(o, name, "disk", o.experiment_seed + 10 * static_cast<long long>(k), sigma3));
-    circle_tracks.push_back(track_images(o, render_frames(o, circle_runs.back(), name), name));
-    circle_experiments.push_back(o.out_dir / "experiments" / name);
-    calibrate::write_experiment_from_simulation(circle_runs.back(), circle_experiments.back(), name,
-                                                circle_tracks.back() / "rotation.csv");
+    const fs::path run = simulate_experiment(o, name, "disk", o.experiment_seed + 10 * static_cast<long long>(k), sigma3);
+    const fs::path tracked = track_images(o, render_frames(o, run, name), name);
+    lab.circle_experiments.push_back(o.out_dir / "experiments" / name);
+    calibrate::write_experiment_from_simulation(run, lab.circle_experiments.back(), name, tracked / "rotation.csv");
+    if (k == 0) lab.circles_run = run, lab.circles_tracked = tracked;
   }
-  const fs::path circles_run = circle_runs.front(), circles_tracked = circle_tracks.front();
-  const fs::path hexagons_run = simulate_experiment(o, "hexagons", "polygon", o.experiment_seed + 1);
-  const fs::path hexagons_images = render_frames(o, hexagons_run, "hexagons");
-  const fs::path hexagons_tracked = track_images(o, hexagons_images, "hexagons");
-  const fs::path hexagons = o.out_dir / "experiments" / "hexagons";
-  calibrate::write_experiment_from_simulation(hexagons_run, hexagons, "hexagons", hexagons_tracked / "rotation.csv");
+  lab.hexagons_run = simulate_experiment(o, "hexagons", "polygon", o.experiment_seed + 1);
+  lab.hexagons_tracked = track_images(o, render_frames(o, lab.hexagons_run, "hexagons"), "hexagons");
+  lab.hexagons = o.out_dir / "experiments" / "hexagons";
+  calibrate::write_experiment_from_simulation(lab.hexagons_run, lab.hexagons, "hexagons", lab.hexagons_tracked / "rotation.csv");
+  return lab;
+}
 
-  // 4: calibration on the circles, told nothing of the hidden G.
-  CalibrateRequest request;
+// Step 4's setup: the demo's model, design and grid, into `request` (its TOML and JSON too).
+void set_demo_calibration(const DemoOptions& o, CalibrateRequest& request) {
   ConfigSchema schema;
   calibrate::CalibrationSetup& setup = request.setup;
-  calibrate::bind_calibration_setup(schema, setup);
+  calibrate::bind_calibration_config(schema, setup);
   set_demo_model(o, setup.model);
   setup.model.seed = o.experiment_seed + (o.other_packing_seed ? 100 : 0);
   setup.model.frame_interval = 0;
@@ -261,13 +261,20 @@ DemoSummary run_demo(const DemoOptions& o) {
   }
   schema.validate("demo");
   calibrate::finish_calibration_setup(setup, "demo");
-  request.experiments = circle_experiments;
   request.setup_toml = schema.to_toml();
   request.setup_json = schema.to_json();
+}
+
+// Step 4: calibration on the circles, told nothing of the hidden G; the report gets the hidden
+// value and the tracked-against-true section.
+void calibrate_on_circles(const DemoOptions& o, const DemoLab& lab, DemoSummary& summary) {
+  CalibrateRequest request;
+  set_demo_calibration(o, request);
+  request.experiments = lab.circle_experiments;
   request.out_dir = o.out_dir / "calibration";
   const std::string kinematics =
-      kinematics_section(request.out_dir / "figures", {{"circles", circles_run}, {"hexagons", hexagons_run}},
-                         {circles_tracked, hexagons_tracked});
+      kinematics_section(request.out_dir / "figures", {{"circles", lab.circles_run}, {"hexagons", lab.hexagons_run}},
+                         {lab.circles_tracked, lab.hexagons_tracked});
   request.addenda = [&](const CalibrationSummary& cal) { return hidden_truth(cal, o.true_shear_modulus, kinematics); };
   const CalibrationSummary cal = calibrate::run_calibrate(request);
   summary.shear_modulus = cal.estimate.front();
@@ -283,17 +290,20 @@ DemoSummary run_demo(const DemoOptions& o) {
     summary.calibration_stop = off;
   }
   summary.calibration_report = request.out_dir / "report.html";
+}
 
-  // 5: validation on the hexagons, untouched.
+// Step 5: validation on the hexagons, untouched.
+void validate_on_hexagons(const DemoOptions& o, const DemoLab& lab, DemoSummary& summary) {
   ValidateRequest validate;
-  validate.experiments = {hexagons};
-  validate.calibration_dir = request.out_dir;
+  validate.experiments = {lab.hexagons};
+  validate.calibration_dir = o.out_dir / "calibration";
   validate.out_dir = o.out_dir / "validation";
   const ValidateOutcome outcome = calibrate::run_validate(validate);
   summary.validation_pass = outcome.pass;
   summary.validation_report = validate.out_dir / "report.html";
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
 
+void write_demo_json(const DemoOptions& o, const DemoSummary& summary) {
   nlohmann::json j = {{"G_true", summary.true_shear_modulus},
                       {"G", summary.shear_modulus},
                       {"G_sigma", summary.shear_modulus_sigma},
@@ -312,6 +322,20 @@ DemoSummary run_demo(const DemoOptions& o) {
                       {"validation_report", summary.validation_report.string()},
                       {"run", run_metadata()}};
   write_file_atomic(o.out_dir / "demo.json", j.dump(2));
+}
+
+}  // namespace
+
+DemoSummary run_demo(const DemoOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
+  ensure_directory(o.out_dir);
+  DemoSummary summary;
+  summary.true_shear_modulus = o.true_shear_modulus;
+  const DemoLab lab = run_laboratory(o);
+  calibrate_on_circles(o, lab, summary);
+  validate_on_hexagons(o, lab, summary);
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  write_demo_json(o, summary);
   return summary;
 }
 

@@ -40,7 +40,7 @@ struct CalibrationSetup {
 };
 
 // Binds every key; model keys keep their biax simulate names.
-void bind_calibration_setup(ConfigSchema& schema, CalibrationSetup& setup);
+void bind_calibration_config(ConfigSchema& schema, CalibrationSetup& setup);
 // Fills calibration.parameters from parameter_keys/initial/lower/upper, and checks them.
 void finish_calibration_setup(CalibrationSetup& setup, const std::string& source);
 std::vector<double> strain_grid(const CalibrationSetup& setup);

@@ -53,7 +53,7 @@ struct RealCameraSettings {
   double tilt_x_deg = 0, tilt_y_deg = 0;
   double k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
 };
-void add_real_camera_config(ConfigSchema& schema, RealCameraSettings& settings);
+void bind_real_camera_config(ConfigSchema& schema, RealCameraSettings& settings);
 void apply_real_camera(const RealCameraSettings& settings, CameraModel& camera);
 
 }  // namespace biax::camera

@@ -36,6 +36,10 @@ cv::Mat decode(const unsigned char* data, std::size_t size, const std::string& n
 // scaled by 1/257, other depths by 255 / their maximum. Already 8-bit BGR: returned as is (shared).
 cv::Mat to_bgr8(cv::Mat image);
 
+// Whether a file name has one of the extensions biax reads as a still image, in any case: png,
+// jpg, jpeg, tif, tiff, bmp. What a folder of frames or of checkerboard views is listed by.
+bool has_image_extension(const std::filesystem::path& path);
+
 // decode() converted by to_bgr8.
 cv::Mat decode_bgr8(const unsigned char* data, std::size_t size, const std::string& name,
                     std::string* corrupt_data = nullptr);

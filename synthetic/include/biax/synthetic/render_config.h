@@ -22,9 +22,9 @@ struct RenderSettings {
   RenderOptions render;
 };
 
-// Binds seed, camera.* (the real camera's keys too: camera/camera_model.h add_real_camera_config)
+// Binds seed, camera.* (the real camera's keys too: camera/camera_model.h bind_real_camera_config)
 // and render.* to `settings`.
-void add_render_config(ConfigSchema& schema, RenderSettings& settings);
+void bind_render_config(ConfigSchema& schema, RenderSettings& settings);
 
 // The camera of `settings` over `states` (wrapped into `cells` when given): by default the whole
 // extent of the particles over all frames (or the largest cell) fits the frame. Throws

@@ -39,14 +39,14 @@ struct ScenarioOptions {
   double large_rotation_fraction = 0.03;  // rods that turn 10..25 deg per frame
   std::uint64_t seed = 1;
 
-  // Throws biax::Error "scenario.<field>: expected ...": the ranges of add_scenario_config, then
+  // Throws biax::Error "scenario.<field>: expected ...": the ranges of bind_scenario_config, then
   // the relations between keys.
   void validate() const;
 };
 
 // Binds the scenario.* keys to `options`. Every key's range is declared here, once: `biax
 // render`'s configuration and ScenarioOptions::validate both apply these.
-void add_scenario_config(ConfigSchema& schema, ScenarioOptions& options);
+void bind_scenario_config(ConfigSchema& schema, ScenarioOptions& options);
 
 struct ScenarioSummary {
   long long particles = 0, small = 0, big = 0;

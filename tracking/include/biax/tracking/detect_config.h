@@ -8,6 +8,6 @@
 
 namespace biax::tracking {
 
-void add_detect_config(ConfigSchema& schema, DetectOptions& detect, DotOptions& dots);
+void bind_detect_config(ConfigSchema& schema, DetectOptions& detect, DotOptions& dots);
 
 }  // namespace biax::tracking

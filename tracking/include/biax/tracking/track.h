@@ -81,7 +81,7 @@ struct TrackOptions {
 };
 
 // Binds every key of TrackOptions (detect.*, dots.*, link.*, geometry.*, output.*, input.*).
-void add_track_config(ConfigSchema& schema, TrackOptions& options);
+void bind_track_config(ConfigSchema& schema, TrackOptions& options);
 
 struct StageTimes {
   double decode_cpu = 0, detect_cpu = 0, dots_cpu = 0;  // summed over workers, s
