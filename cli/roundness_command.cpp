@@ -1,4 +1,4 @@
-// biax roundness [IMAGES...] --out DIR: Wadell roundness (SPEC; Zheng & Hryciw 2015) of the
+// biax roundness [IMAGES...] --out DIR: Wadell roundness (docs/physics.md, "Definitions"; Zheng & Hryciw 2015) of the
 // roundness study's shapes drawn at 600 dpi, or of binary particle images.
 #include <algorithm>
 #include <cmath>
@@ -249,7 +249,7 @@ biax::cli::CommandRegistration reg(47, [](CLI::App& app) {
   sub->add_option("--out", a->out, "Output folder (created)")->required();
   sub->add_option("--shapes", a->shapes, "Corners of the shapes to draw (0: disk) [-] (default 5 6 7 11 13 15 20 0)")
       ->delimiter(',');
-  sub->add_option("--dpi", a->dpi, "Resolution the shapes are drawn at [dots per inch] (default 600, SPEC)");
+  sub->add_option("--dpi", a->dpi, "Resolution the shapes are drawn at [dots per inch] (default 600, as the study measures it)");
   sub->add_option("--inscribed-diameter-mm", a->inscribed_diameter_mm, "Inscribed diameter of the drawn shapes [mm] (default 10)");
   sub->add_option("--orientations", a->orientations, "Angles each drawn shape is measured at, over its symmetry angle [-] (default 8)")
       ->check(CLI::Range(1, 360));

@@ -668,7 +668,7 @@ std::vector<CornerCircle> corner_circles(const CornerContext& ctx, const std::ve
   if (circles.empty())
     throw Error("roundness: expected corner circles, none fitted (" + std::to_string(convex.size()) +
                 " convex key points; corners this sharp may hold fewer than the 4 key points a circle needs: a wider "
-                "loess_span or biax's former variants fit some)");
+                "loess_span or the simplified variants (RoundnessOptions::simplified, --simplified) fit some)");
   return circles;
 }
 

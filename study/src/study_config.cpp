@@ -234,7 +234,7 @@ void check_box_and_band(const StudyConfig& c, const std::string& src) {
   if (!(c.band_sigma3 > 0)) throw_input_error(src, "study.band_sigma3", "a pressure > 0 Pa");
   if (!(c.band_from >= 0 && c.band_to > c.band_from))
     throw_input_error(src, "study.band_from, study.band_to", "0 <= band_from < band_to");
-  if (!(c.band_threshold > 0)) throw_input_error(src, "study.band_threshold", "a strain > 0 (SPEC: 0.05)");
+  if (!(c.band_threshold > 0)) throw_input_error(src, "study.band_threshold", "a strain > 0 (the protocol's is 0.05)");
 }
 
 // G from a biax calibrate folder, as one more override (refused when an override sets it too).

@@ -178,7 +178,7 @@ void report_study_setup(HtmlReport& report, const StudyConfig& config, const Stu
                    ". " + std::to_string(results.runs.size()) + " runs; the shear bands from the runs at sigma3 = " +
                    fmt("%.1f", config.band_sigma3 / 1e3) + " kPa between eps_s = " + fmt("%.3g", 100 * config.band_from) +
                    " and " + fmt("%.3g", 100 * config.band_to) + " %, particles with eps_d > " +
-                   fmt("%.3g", config.band_threshold) + " in the band (SPEC).");
+                   fmt("%.3g", config.band_threshold) + " in the band (docs/physics.md, \"Definitions\").");
   if (!results.missing.empty()) {
     std::string list;
     for (const auto& m : results.missing) list += (list.empty() ? "" : "; ") + m;

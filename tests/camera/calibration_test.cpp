@@ -151,7 +151,7 @@ TEST_F(RealCameraRun, PositionsInMillimetresAtTheCornersOfTheField) {
   EXPECT_GT(all.recall, 0.999);
   const bs::EvaluateReport corners = bs::evaluate_tracking(corners_only(tracked), corners_only(truth));
   ASSERT_GT(corners.matched, 40);
-  // The target: 0.05 mm RMS at the corners of the field with k1 = -0.1.
+  // The target: 0.05 mm RMS at the corners of the field with k1 = -0.1.
   EXPECT_LT(corners.position_rms_mm, 0.05) << corners.brief_report();
   EXPECT_LT(all.position_rms_mm, 0.05) << all.brief_report();
   // The orientations are measured in the box frame: the truth's physical angles, to the

@@ -124,7 +124,7 @@ TEST_F(AtomicFileTest, ADirectoryOrASocketIsRefusedWithTheirName) {
 }
 
 TEST_F(AtomicFileTest, TheCommandsWriteToStdoutAndRefuseToDestroyADevice) {
-  // The reproduction: `biax link ... --out /dev/full` replaced the device.
+  // The reproduction of the bug: `biax link ... --out /dev/full` replaced the device.
   {
     std::ofstream f(dir_ / "features.csv");
     f << "frame,x,y\n0,10,10\n0,50,50\n1,11,10\n1,51,50\n";

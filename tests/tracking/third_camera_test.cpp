@@ -56,7 +56,7 @@ TEST(ThirdCamera, EveryStickerIsFoundWithAnUnbiasedRadiusByDefault) {
   for (char u : used) false_positives += !u;
   ASSERT_GT(required, 2500);
   // Before: 5 of this frame's 2564 small stickers missed, all centred at x mod 2 and y mod 2 in
-  // [1.3, 1.7] (the corner of a downscaled pixel). The goal is recall >= 0.9995: at most
+  // [1.3, 1.7] (the corner of a downscaled pixel). The goal is recall >= 0.9995: at most
   // one miss here, and none at those phases.
   EXPECT_LE(missed, 1) << "of " << required << ":" << where;
   EXPECT_EQ(missed_at_corner, 0) << where;
