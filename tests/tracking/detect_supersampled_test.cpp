@@ -304,14 +304,16 @@ namespace {
 TEST(SupersampledCamera, StickersOfReflectance0_30AreFoundOnlyAtTheBrightThreshold) {
   // Stickers lighter than black: at reflectance 0.30 Otsu's global level puts every one with the
   // faces (no candidate at all). The bright threshold sets each pixel against its own face's
-  // level, at full resolution, and its rays accept a smaller step (detect.bright_min_edge_contrast);
-  // auto chooses it on the first frame by the number of round blobs; a ray's edge is the first
-  // rise before the profile falls into the gap beyond the sticker's ring (refine.cpp). Measured
-  // on this packing: recall 0.9981 for disks (5 of 2645 missed, all small, 4 of them without a
-  // candidate) and 0.9987 for hexagons (3 of 2397); it was 0.78 with the upper level of three
-  // classes over the whole frame. Issue 29's goal, 0.999, is not quite reached. The bound 0.995
-  // fails with any part undone (0.894 without full resolution, 0.911 without the smaller step,
-  // 0.992 with the steepest rise searched past the ring). Noise ~5 levels.
+  // level, at full resolution, with a second pass at a higher level for the rods whose face is
+  // dim beside its neighbours' (detect.cpp, kRaisedLevel); its rays accept a smaller step
+  // (detect.bright_min_edge_contrast); auto chooses it on the first frame by the stickers
+  // detected; a ray's edge is the first rise before the profile falls into the gap beyond the
+  // sticker's ring (refine.cpp). Measured on this packing: recall 0.99962 for disks (1 of 2645
+  // missed, small) and 1.0 for hexagons (2397), one detection at no sticker on the hexagons, as
+  // before the second pass (which found 4 and 3 more). Goal (issue 29): >= 0.999. The bound
+  // fails with any part undone: without the second pass 0.9981 (disks) and 0.9987 (hexagons);
+  // 0.894 without full resolution, 0.911 without the smaller step, 0.992 with the steepest rise
+  // searched past the ring. Noise ~5 levels.
   SupersampledCameraOptions o;
   o.electrons_at_white = 600;
   for (const int corners : {0, 6}) {
@@ -326,7 +328,7 @@ TEST(SupersampledCamera, StickersOfReflectance0_30AreFoundOnlyAtTheBrightThresho
     const int total = rec.total[0] + rec.total[1];
     ASSERT_GT(total, 2000);
     EXPECT_EQ(at_otsu.misses[0] + at_otsu.misses[1], total) << "Otsu's level finds none of them";
-    EXPECT_GT(1.0 - static_cast<double>(rec.misses[0] + rec.misses[1]) / total, 0.995) << "corners " << corners;
+    EXPECT_GE(1.0 - static_cast<double>(rec.misses[0] + rec.misses[1]) / total, 0.999) << "corners " << corners << ", missed at" << rec.where;
   }
 }
 

@@ -90,7 +90,13 @@ bool more_detected(std::size_t bright, std::size_t otsu) { return bright > otsu 
 // then near 1 on the faces whatever the lighting's fall-off and a rod's own contrast, ~0.3-0.6
 // on a grey sticker, ~0 in a gap; Otsu splits that ratio. Where the face level itself is dark
 // (a void wider than the square, the frame outside the box) the ratio is 1: no candidates.
-void face_relative_mask(const cv::Mat& img, double largest_radius_px, const DetectOptions& options, cv::Mat& mask) {
+// raised_mask, if given: the split at kRaisedLevel above Otsu's level (find_candidates' second pass).
+// The light stickers' second level: a quarter of the way from Otsu's level on the face-relative
+// ratio to the faces' 1.
+constexpr double kRaisedLevel = 0.25;
+
+void face_relative_mask(const cv::Mat& img, double largest_radius_px, const DetectOptions& options, cv::Mat& mask,
+                        cv::Mat* raised_mask = nullptr) {
   thread_local cv::Mat tl_face, tl_ratio;
   cv::Mat &face = tl_face, &ratio = tl_ratio;
   const int side = 2 * static_cast<int>(std::ceil(largest_radius_px)) + 3;
@@ -117,17 +123,19 @@ void face_relative_mask(const cv::Mat& img, double largest_radius_px, const Dete
     uchar* r = ratio.ptr<uchar>(y);
     for (int x = 0; x < img.cols; ++x) r[x] = tl_lut[static_cast<std::size_t>(fv[x]) * 256 + v[x]];
   }
-  cv::threshold(ratio, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+  const double otsu = cv::threshold(ratio, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+  if (raised_mask) cv::threshold(ratio, *raised_mask, otsu + kRaisedLevel * (255 - otsu), 255, cv::THRESH_BINARY_INV);
 }
 
 // The dark components of an 8-bit sticker image (255 in `mask`) at the candidate threshold.
 // largest_radius_px: the largest sticker's radius in img's pixels when known (the bright
 // threshold is then each pixel against its own face), 0 before the radii are estimated (the
 // bright threshold is then the upper level of three classes over the whole image).
+// raised_mask: face_relative_mask's (left empty by the other thresholds).
 void dark_mask(const cv::Mat& img, CandidateThreshold which, cv::Mat& mask, double largest_radius_px = 0,
-               const DetectOptions* options = nullptr) {
+               const DetectOptions* options = nullptr, cv::Mat* raised_mask = nullptr) {
   if (which == CandidateThreshold::bright && largest_radius_px > 0 && options)
-    face_relative_mask(img, largest_radius_px, *options, mask);
+    face_relative_mask(img, largest_radius_px, *options, mask, raised_mask);
   else if (which == CandidateThreshold::bright)
     cv::threshold(img, mask, upper_of_three_classes(img), 255, cv::THRESH_BINARY_INV);
   else
@@ -382,16 +390,15 @@ struct CandidateScale {
   double rs, rb;  // small and big sticker radii, downscaled px
 };
 
-// The dark components of `small` that are round sticker-sized blobs (their centroid and the
-// radius of their area), and the others a sticker may hide in (`ambiguous`, by label).
-void blobs_and_ambiguous(const cv::Mat& small, const StickerGeometry& geometry, const DetectOptions& options, const CandidateScale& sc,
+// The components of a dark mask of the sticker image (dark_mask) that are round sticker-sized
+// blobs (their centroid and the radius of their area), and the others a sticker may hide in
+// (`ambiguous`, by label). Dark components: Otsu splits the dark levels (sticker, background)
+// from the silver faces, whatever the exposure of the frame; a sticker is a round component of
+// its own because the silver ring of its face surrounds it.
+void blobs_and_ambiguous(const cv::Mat& mask, const DetectOptions& options, const CandidateScale& sc,
                  cv::Mat& labels, cv::Mat& stats, std::vector<cv::Vec3f>& circles, std::vector<int>& ambiguous) {
-  // Dark components: Otsu splits the dark levels (sticker, background) from the silver faces,
-  // whatever the exposure of the frame; a sticker is a round component of its own because the
-  // silver ring of its face surrounds it.
-  thread_local cv::Mat tl_mask, tl_centroids;
-  cv::Mat &mask = tl_mask, &centroids = tl_centroids;
-  dark_mask(small, geometry.candidate_threshold, mask, options.max_radius_factor * sc.rb, &options);
+  thread_local cv::Mat tl_centroids;
+  cv::Mat& centroids = tl_centroids;
   const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
   const double a_min = M_PI * std::pow(options.min_radius_factor * sc.rs, 2);
   const double a_max = M_PI * std::pow(options.max_radius_factor * sc.rb, 2);
@@ -525,14 +532,55 @@ std::vector<Feature> full_resolution(const std::vector<cv::Vec3f>& circles, doub
 
 }  // namespace
 
+// The round blobs of a dark mask of the sticker image `small`, and the stickers its other
+// components hide (the fallback's distance peaks or Hough circles), in downscaled px.
+struct BlobCandidates {
+  std::vector<cv::Vec3f> blobs, fallback;
+};
+BlobCandidates blob_candidates(const cv::Mat& small, const cv::Mat& mask, const DetectOptions& options,
+                               const CandidateScale& sc) {
+  // Per-thread label images, reused frame after frame (see find_candidates).
+  thread_local cv::Mat tl_labels, tl_stats;
+  cv::Mat &labels = tl_labels, &stats = tl_stats;
+  BlobCandidates out;
+  std::vector<int> ambiguous;
+  blobs_and_ambiguous(mask, options, sc, labels, stats, out.blobs, ambiguous);
+  std::vector<std::vector<cv::Vec3f>> extra(ambiguous.size());
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int k = 0; k < static_cast<int>(ambiguous.size()); ++k)
+    extra[static_cast<std::size_t>(k)] = component_stickers(small, labels, stats, ambiguous[static_cast<std::size_t>(k)], options, sc);
+  for (const auto& e : extra) out.fallback.insert(out.fallback.end(), e.begin(), e.end());
+  return out;
+}
+
+// Adds to `found` the candidates of `more` (each to its kind: round blobs, fallback peaks) that
+// are not within `apart` of one `found` holds. A first-pass candidate further off (4-5 px: the
+// peak of a sticker whose ring broke, on the hexagons) keeps the second's beside it; duplicates
+// that refine onto one sticker are dropped after refinement (classify.cpp).
+void add_new_candidates(const BlobCandidates& more, double apart, BlobCandidates& found) {
+  std::vector<cv::Vec3f> by_y = found.blobs;  // the first pass's, sorted by y for a window search
+  by_y.insert(by_y.end(), found.fallback.begin(), found.fallback.end());
+  std::sort(by_y.begin(), by_y.end(), [](const cv::Vec3f& a, const cv::Vec3f& b) { return a[1] < b[1]; });
+  const float d = static_cast<float>(apart);
+  const auto is_new = [&](const cv::Vec3f& c) {
+    auto it = std::lower_bound(by_y.begin(), by_y.end(), c[1] - d, [](const cv::Vec3f& a, float y) { return a[1] < y; });
+    for (; it != by_y.end() && (*it)[1] < c[1] + d; ++it)
+      if (((*it)[0] - c[0]) * ((*it)[0] - c[0]) + ((*it)[1] - c[1]) * ((*it)[1] - c[1]) < d * d) return false;
+    return true;
+  };
+  for (const cv::Vec3f& c : more.blobs)
+    if (is_new(c)) found.blobs.push_back(c);
+  for (const cv::Vec3f& c : more.fallback)
+    if (is_new(c)) found.fallback.push_back(c);
+}
+
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
                                      const DetectOptions& options, std::vector<double>* error_px) {
   const double f = candidate_downscale(geometry, options);
   // Per-thread work images, reused frame after frame: a fresh 4 MB allocation per frame costs
   // page faults that, on a virtual machine, weigh as much as the labelling itself.
   // (References, so the OpenMP threads below see this thread's buffers, not their own.)
-  thread_local cv::Mat tl_small, tl_labels, tl_stats;
-  cv::Mat &labels = tl_labels, &stats = tl_stats;
+  thread_local cv::Mat tl_small;
   cv::Mat small;
   if (f > 1.0) {
     cv::resize(gray, tl_small, cv::Size(), 1.0 / f, 1.0 / f, cv::INTER_AREA);
@@ -547,15 +595,20 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
   if (options.candidates == CandidateMethod::hough) {
     hough(small, sc.rs, sc.rb, options, circles);
   } else {
-    std::vector<int> ambiguous;
-    blobs_and_ambiguous(small, geometry, options, sc, labels, stats, circles, ambiguous);
-    blob_count = circles.size();
-    std::vector<std::vector<cv::Vec3f>> extra(ambiguous.size());
-#pragma omp parallel for schedule(dynamic, 4)
-    for (int k = 0; k < static_cast<int>(ambiguous.size()); ++k)
-      extra[static_cast<std::size_t>(k)] = component_stickers(small, labels, stats, ambiguous[static_cast<std::size_t>(k)], options, sc);
-    for (const auto& e : extra) circles.insert(circles.end(), e.begin(), e.end());
-    distance_count = options.fallback == CandidateFallback::hough ? 0 : circles.size() - blob_count;
+    thread_local cv::Mat tl_mask, tl_raised_mask;
+    const bool second_pass = geometry.candidate_threshold == CandidateThreshold::bright;
+    dark_mask(small, geometry.candidate_threshold, tl_mask, options.max_radius_factor * sc.rb, &options,
+              second_pass ? &tl_raised_mask : nullptr);
+    BlobCandidates found = blob_candidates(small, tl_mask, options, sc);
+    // Light stickers: a second pass at a higher ratio (kRaisedLevel) adds the stickers whose own
+    // face is dim beside its neighbours' (a grey sticker of 0.55-0.6 of the face level the closing
+    // gives, half of it above Otsu's level) and those whose ring is broken into a gap.
+    if (second_pass && !tl_raised_mask.empty())
+      add_new_candidates(blob_candidates(small, tl_raised_mask, options, sc), 0.25 * sc.rs, found);
+    blob_count = found.blobs.size();
+    distance_count = options.fallback == CandidateFallback::hough ? 0 : found.fallback.size();
+    circles = std::move(found.blobs);
+    circles.insert(circles.end(), found.fallback.begin(), found.fallback.end());
   }
   std::vector<Feature> out = full_resolution(circles, f);
   if (error_px) {
