@@ -95,6 +95,19 @@ std::string unusable_outputs(const fs::path& dir) {
   return "";
 }
 
+// Whether a run's checkpoint is that of a finished run (phase "done", biaxial/protocol_state.cpp).
+// Unreadable: no (a resume then reports what is wrong with it).
+bool checkpoint_is_complete(const fs::path& protocol_json) {
+  std::error_code ec;
+  if (!fs::exists(protocol_json, ec)) return false;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_file(protocol_json));
+    return j.is_object() && j.value("phase", std::string()) == "done";
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 }  // namespace
 
 const char* to_string(RunStatus s) {
@@ -143,8 +156,14 @@ void set_aside_unusable(const fs::path& dir, const RunCell& cell, const std::str
     if (ec) throw Error(dir.string() + ": cannot move a run of another configuration aside to " + aside.string() + ": " + ec.message());
     spdlog::info("study: {} ran with another configuration; kept as {}", cell.id, aside.filename().string());
   }
-  if (fs::exists(dir / "summary.json") && stored_hash == cell.hash) {
-    if (const std::string why = unusable_outputs(dir); !why.empty()) {
+  // A finished run's checkpoint without its summary.json (deleted, or lost with a disk): a resume
+  // would be refused as complete, so it cannot continue either; it runs again.
+  const bool finished_without_summary = stored_hash == cell.hash && !fs::exists(dir / "summary.json") &&
+                                        checkpoint_is_complete(dir / "checkpoint" / "protocol.json");
+  if (finished_without_summary || (fs::exists(dir / "summary.json") && stored_hash == cell.hash)) {
+    if (const std::string why = finished_without_summary ? "its checkpoint is complete but summary.json is missing"
+                                                         : unusable_outputs(dir);
+        !why.empty()) {
       fs::path aside = dir.string() + ".unusable";
       for (int k = 2; fs::exists(aside); ++k) aside = dir.string() + ".unusable-" + std::to_string(k);
       fs::rename(dir, aside, ec);

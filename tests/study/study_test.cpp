@@ -335,6 +335,29 @@ TEST_F(TinyStudy, AReusedRunWithCorruptOutputsRunsAgain) {
   EXPECT_EQ(status.exit_code, 2) << status.stderr_text;
 }
 
+// A finished run whose summary.json was deleted (its checkpoint, complete, still there) cannot be
+// resumed: simulate --resume refuses a complete run. It runs again, its folder kept aside, and
+// the study ends complete (it failed with exit 2 before).
+TEST_F(TinyStudy, AFinishedRunWithoutItsSummaryRunsAgain) {
+  ASSERT_EQ(first_->exit_code, 0) << first_->stderr_text;
+  const fs::path S = *dir_ / "S_no_summary";
+  fs::copy(*shared_ / "S", S, fs::copy_options::recursive);
+  const fs::path a = S / "runs" / "disk_19.6kPa_walls_s3";
+  ASSERT_TRUE(fs::exists(a / "checkpoint" / "protocol.json"));
+  fs::remove(a / "summary.json");
+  const auto r = run_biax("study " + (*dir_ / "study.toml").string() + " -j 1 --out " + S.string(), *dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  const CsvTable runs = read_csv(S / "runs.csv");
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (runs.rows[i][runs.column("id")] == a.filename()) {
+      EXPECT_EQ(runs.rows[i][runs.column("status")], "done");
+    }
+  }
+  EXPECT_TRUE(fs::exists(a / "summary.json"));
+  EXPECT_TRUE(fs::exists(S / "runs" / "disk_19.6kPa_walls_s3.unusable"));
+  EXPECT_TRUE(nlohmann::json::parse(read_file(S / "summary.json"))["complete"].get<bool>());
+}
+
 TEST_F(TinyStudy, AChangedConfigurationRerunsAndKeepsTheOldRun) {
   ASSERT_EQ(first_->exit_code, 0) << first_->stderr_text;
   // A copy of the finished study with one pressure more and one key changed for every run.
