@@ -84,6 +84,12 @@ bool clearly_more(std::size_t bright, std::size_t otsu) { return bright > otsu +
 // (reflectance 0.20-0.25) Otsu's loses 14-20 of 2645 small stickers that the bright one finds.
 bool more_detected(std::size_t bright, std::size_t otsu) { return bright > otsu + std::max<std::size_t>(3, otsu / 500); }
 
+// The light stickers' second level: a quarter of the way from Otsu's level on the face-relative
+// ratio to the faces' 1.
+constexpr double kRaisedLevel = 0.25;
+// Its candidates are new unless within this many small radii of one of the first pass's.
+constexpr double kRaisedNewApartRadii = 0.25;
+
 // Stickers lighter than black, each against its own face: the image's local face level is its
 // closing (max, then min) over a square wider than the largest sticker, which fills every sticker
 // and thin gap with the level of the faces around it; each pixel's radiance over that level's is
@@ -91,10 +97,6 @@ bool more_detected(std::size_t bright, std::size_t otsu) { return bright > otsu 
 // on a grey sticker, ~0 in a gap; Otsu splits that ratio. Where the face level itself is dark
 // (a void wider than the square, the frame outside the box) the ratio is 1: no candidates.
 // raised_mask, if given: the split at kRaisedLevel above Otsu's level (find_candidates' second pass).
-// The light stickers' second level: a quarter of the way from Otsu's level on the face-relative
-// ratio to the faces' 1.
-constexpr double kRaisedLevel = 0.25;
-
 void face_relative_mask(const cv::Mat& img, double largest_radius_px, const DetectOptions& options, cv::Mat& mask,
                         cv::Mat* raised_mask = nullptr) {
   thread_local cv::Mat tl_face, tl_ratio;
@@ -134,9 +136,12 @@ void face_relative_mask(const cv::Mat& img, double largest_radius_px, const Dete
 // raised_mask: face_relative_mask's (left empty by the other thresholds).
 void dark_mask(const cv::Mat& img, CandidateThreshold which, cv::Mat& mask, double largest_radius_px = 0,
                const DetectOptions* options = nullptr, cv::Mat* raised_mask = nullptr) {
-  if (which == CandidateThreshold::bright && largest_radius_px > 0 && options)
+  if (which == CandidateThreshold::bright && largest_radius_px > 0 && options) {
     face_relative_mask(img, largest_radius_px, *options, mask, raised_mask);
-  else if (which == CandidateThreshold::bright)
+    return;
+  }
+  if (raised_mask) raised_mask->release();  // no second level: not a stale one of an earlier frame
+  if (which == CandidateThreshold::bright)
     cv::threshold(img, mask, upper_of_three_classes(img), 255, cv::THRESH_BINARY_INV);
   else
     cv::threshold(img, mask, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
@@ -532,6 +537,8 @@ std::vector<Feature> full_resolution(const std::vector<cv::Vec3f>& circles, doub
 
 }  // namespace
 
+namespace {
+
 // The round blobs of a dark mask of the sticker image `small`, and the stickers its other
 // components hide (the fallback's distance peaks or Hough circles), in downscaled px.
 struct BlobCandidates {
@@ -574,6 +581,8 @@ void add_new_candidates(const BlobCandidates& more, double apart, BlobCandidates
     if (is_new(c)) found.fallback.push_back(c);
 }
 
+}  // namespace
+
 std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry& geometry,
                                      const DetectOptions& options, std::vector<double>* error_px) {
   const double f = candidate_downscale(geometry, options);
@@ -604,7 +613,7 @@ std::vector<Feature> find_candidates(const cv::Mat& gray, const StickerGeometry&
     // face is dim beside its neighbours' (a grey sticker of 0.55-0.6 of the face level the closing
     // gives, half of it above Otsu's level) and those whose ring is broken into a gap.
     if (second_pass && !tl_raised_mask.empty())
-      add_new_candidates(blob_candidates(small, tl_raised_mask, options, sc), 0.25 * sc.rs, found);
+      add_new_candidates(blob_candidates(small, tl_raised_mask, options, sc), kRaisedNewApartRadii * sc.rs, found);
     blob_count = found.blobs.size();
     distance_count = options.fallback == CandidateFallback::hough ? 0 : found.fallback.size();
     circles = std::move(found.blobs);
